@@ -1,0 +1,106 @@
+"""pfollow: adaptive and robust following of 3-D paths by manipulators, on Pinocchio.
+
+The method of "Adaptive and robust following of 3D paths by a holonomic manipulator":
+the tool's position relative to a path by the orthogonal projection xi = (s, q2, q3), a
+kinematic controller (eq. 27) and dynamic controllers: non-adaptive (eq. 32), adaptive
+(eqs. 36-37) and robust (eq. 49).
+"""
+
+from .controllers import (
+    AdaptiveController,
+    ComputedTorque,
+    ControlOutput,
+    DynamicController,
+    KinematicController,
+    KinematicReference,
+    PathFollowingController,
+    RobustController,
+)
+from .curves import Curve, Helix, PathPoint, project
+from .disturbances import (
+    CoulombFriction,
+    Disturbance,
+    DisturbanceSum,
+    SinusoidalTorque,
+    ViscousFriction,
+)
+from .exceptions import (
+    FrameNotFound,
+    InvalidInertia,
+    InvalidParameter,
+    ModelError,
+    NonFiniteState,
+    ParameterNotFound,
+    PfollowError,
+    ProjectionError,
+    RobotNotFound,
+    SimulationError,
+    SingularConfiguration,
+    UnsupportedRobot,
+)
+from .lyapunov import lyapunov_v1, lyapunov_v2, lyapunov_v3
+from .parametrization import PaperRTRParameters, Parametrization, StandardParameters
+from .path_kinematics import (
+    OrthogonalKinematics,
+    PaperKinematics,
+    PathCoordinates,
+    PathKinematics,
+    path_coordinates,
+)
+from .plant import Plant
+from .robot import Robot, ToolKinematics
+from .simulation import SimulationResult, Simulator
+from .timing import Polynomial, TimingLaw, TimingSample
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AdaptiveController",
+    "ComputedTorque",
+    "ControlOutput",
+    "CoulombFriction",
+    "Curve",
+    "Disturbance",
+    "DisturbanceSum",
+    "DynamicController",
+    "FrameNotFound",
+    "Helix",
+    "InvalidInertia",
+    "InvalidParameter",
+    "KinematicController",
+    "KinematicReference",
+    "ModelError",
+    "NonFiniteState",
+    "OrthogonalKinematics",
+    "PaperKinematics",
+    "PaperRTRParameters",
+    "ParameterNotFound",
+    "Parametrization",
+    "PathCoordinates",
+    "PathFollowingController",
+    "PathKinematics",
+    "PathPoint",
+    "PfollowError",
+    "Plant",
+    "Polynomial",
+    "ProjectionError",
+    "RobotNotFound",
+    "RobustController",
+    "SimulationError",
+    "SimulationResult",
+    "Simulator",
+    "SingularConfiguration",
+    "SinusoidalTorque",
+    "StandardParameters",
+    "TimingLaw",
+    "TimingSample",
+    "ToolKinematics",
+    "UnsupportedRobot",
+    "ViscousFriction",
+    "__version__",
+    "lyapunov_v1",
+    "lyapunov_v2",
+    "lyapunov_v3",
+    "path_coordinates",
+    "project",
+]

@@ -1,0 +1,19 @@
+"""Controllers: the kinematic stage (eq. 27) and the dynamic stages (eqs. 32, 36-37, 49)."""
+
+from .adaptive import AdaptiveController
+from .base import ControlOutput, DynamicController
+from .computed_torque import ComputedTorque
+from .kinematic import KinematicController, KinematicReference
+from .path_following import PathFollowingController
+from .robust import RobustController
+
+__all__ = [
+    "AdaptiveController",
+    "ComputedTorque",
+    "ControlOutput",
+    "DynamicController",
+    "KinematicController",
+    "KinematicReference",
+    "PathFollowingController",
+    "RobustController",
+]

@@ -1,0 +1,56 @@
+"""Adaptive dynamic controller, eqs. (36)-(37)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..exceptions import InvalidParameter
+from ..gains import gain_matrix
+from ..parametrization import Parametrization
+from .base import DynamicController
+from .kinematic import KinematicReference
+
+
+class AdaptiveController(DynamicController):
+    """u = M0 theta_ddot_ref + C0 theta_dot_ref + D0 + Y1 a_hat - Kd e_dot (eq. 36),
+    d a_hat/dt = -Gamma Y1^T e_dot (eq. 37), Y1 = Y1(q, v, theta_dot_ref, theta_ddot_ref).
+
+    Args:
+        parametrization: which parameters are unknown and their regressor.
+        Kd: damping gain.
+        Gamma: adaptation gain, symmetric positive definite k x k (scalar, vector or matrix),
+            in the units of the parametrisation's ``a``.
+        initial_estimates: a_hat(0), k values (default zeros).
+        backstepping: see :class:`DynamicController`.
+    """
+
+    def __init__(
+        self,
+        parametrization: Parametrization,
+        Kd=100.0,
+        Gamma=1.0,
+        initial_estimates: Sequence[float] | None = None,
+        backstepping: bool = False,
+    ):
+        super().__init__(parametrization.model.nv, Kd, backstepping)
+        self.parametrization = parametrization
+        k = parametrization.size
+        self.estimate_names = parametrization.names
+        self.Gamma = gain_matrix(Gamma, k, "controller.Gamma") if k else np.zeros((0, 0))
+        a0 = np.zeros(k) if initial_estimates is None else np.asarray(initial_estimates, float)
+        if a0.shape != (k,) or not np.all(np.isfinite(a0)):
+            raise InvalidParameter(
+                f"controller.initial_estimates: expected {k} finite values for "
+                f"{list(self.estimate_names)}, got {initial_estimates!r}"
+            )
+        self._a0 = a0
+
+    def initial_estimates(self) -> np.ndarray:
+        return self._a0.copy()
+
+    def model_torque(self, q, v, ref: KinematicReference, a_hat):
+        tau0, Y1 = self.parametrization.evaluate(q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
+        e_dot = v - ref.theta_dot_ref
+        return tau0 + Y1.dot(a_hat), -self.Gamma.dot(Y1.T.dot(e_dot))

@@ -1,0 +1,64 @@
+"""The dynamic stage of the cascade: torques that realise theta_dot_ref."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+import numpy as np
+
+from ..gains import gain_matrix
+from .kinematic import KinematicReference
+
+
+class ControlOutput(NamedTuple):
+    """One evaluation of a path-following controller."""
+
+    torque: np.ndarray
+    """u, the joint torques/forces [N m, N]."""
+    estimate_rate: np.ndarray
+    """d a_hat / dt (empty for non-adaptive controllers)."""
+    reference: KinematicReference
+    """The kinematic stage's output."""
+
+
+class DynamicController(ABC):
+    """u = tau_model(q, v, theta_dot_ref, theta_ddot_ref, a_hat) - Kd e_dot [- (P J)^T e_xi].
+
+    e_dot = v - theta_dot_ref. The optional backstepping term -(P J)^T e_xi (off by default, as
+    in the paper) cancels the cross term e_xi^T P J e_dot that the paper's derivations of
+    V2_dot and V3_dot drop: with it, V2_dot = -e_xi^T Kp e_xi - e_dot^T Kd e_dot holds exactly.
+
+    Args:
+        nv: number of joints.
+        Kd: positive definite damping gain (scalar, vector or matrix).
+        backstepping: add -(P J)^T e_xi.
+    """
+
+    estimate_names: tuple[str, ...] = ()
+
+    def __init__(self, nv: int, Kd=100.0, backstepping: bool = False):
+        self.Kd = gain_matrix(Kd, nv, "controller.Kd")
+        self.backstepping = bool(backstepping)
+
+    @property
+    def n_estimates(self) -> int:
+        """Size k of the parameter estimate a_hat."""
+        return len(self.estimate_names)
+
+    def initial_estimates(self) -> np.ndarray:
+        """a_hat(0)."""
+        return np.zeros(0)
+
+    @abstractmethod
+    def model_torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
+        """(tau_model, d a_hat/dt) before damping and switching terms."""
+
+    def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
+        """(u, d a_hat/dt) at state (q, v) with estimate a_hat."""
+        e_dot = v - ref.theta_dot_ref
+        tau, rate = self.model_torque(q, v, ref, a_hat)
+        u = tau - self.Kd.dot(e_dot)
+        if self.backstepping:
+            u = u - ref.task_jacobian.T.dot(ref.e_xi)
+        return u, rate

@@ -1,0 +1,27 @@
+"""Non-adaptive dynamic controller, eq. (32)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..robot import Robot
+from .base import DynamicController
+from .kinematic import KinematicReference
+
+
+class ComputedTorque(DynamicController):
+    """u = M theta_ddot_ref + C(q, v) theta_dot_ref + D - Kd e_dot (eq. 32).
+
+    Args:
+        model: the controller's (fully known) model of the arm.
+        Kd: damping gain. backstepping: see :class:`DynamicController`.
+    """
+
+    def __init__(self, model: Robot, Kd=100.0, backstepping: bool = False):
+        super().__init__(model.nv, Kd, backstepping)
+        self.model = model
+        self._empty = np.zeros(0)
+
+    def model_torque(self, q, v, ref: KinematicReference, a_hat):
+        tau = self.model.reference_torque(q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
+        return tau, self._empty

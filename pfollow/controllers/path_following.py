@@ -1,0 +1,35 @@
+"""The cascade of Figure 2: kinematic controller (27) feeding a dynamic controller."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import ControlOutput, DynamicController
+from .kinematic import KinematicController
+
+
+class PathFollowingController:
+    """Kinematic stage plus dynamic stage.
+
+    Args:
+        kinematic: produces theta_dot_ref, theta_ddot_ref (eq. 27).
+        dynamic: realises them with torques (eqs. 32, 36-37 or 49).
+    """
+
+    def __init__(self, kinematic: KinematicController, dynamic: DynamicController):
+        self.kinematic = kinematic
+        self.dynamic = dynamic
+
+    @property
+    def estimate_names(self) -> tuple[str, ...]:
+        return self.dynamic.estimate_names
+
+    def initial_estimates(self) -> np.ndarray:
+        return self.dynamic.initial_estimates()
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray,
+                 s_hint: float) -> ControlOutput:
+        """The torque and the estimate rate at time t [s], state (q, v) and estimate a_hat."""
+        ref = self.kinematic.reference(t, q, v, s_hint)
+        u, rate = self.dynamic.torque(q, v, ref, a_hat)
+        return ControlOutput(u, rate, ref)

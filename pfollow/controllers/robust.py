@@ -1,0 +1,48 @@
+"""Robust (sliding-mode) dynamic controller, eq. (49)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import InvalidParameter
+from ..gains import nonnegative_vector
+from .adaptive import AdaptiveController
+from .kinematic import KinematicReference
+
+
+class RobustController(AdaptiveController):
+    """Eq. (49): the adaptive law (36)-(37) plus the switching term -Ks sign(e_dot).
+
+    With a parametrisation of no unknowns it is the non-adaptive law (32) plus the switching
+    term. The paper's condition for V4_dot <= 0 (eq. 55) is Ks >= A + epsilon, with A the
+    bound of the structural disturbance (Assumption 1).
+
+    Args:
+        Ks: switching gain per joint (scalar or nv values) [N m, N], > 0.
+        boundary_layer: phi >= 0 [rad/s, m/s]. 0 (default) gives sign(e_dot) as in the
+            paper; phi > 0 replaces it with sat(e_dot / phi), which removes chattering at the
+            cost of an ultimate error bound of order phi instead of convergence to zero.
+        Other arguments as :class:`AdaptiveController`.
+    """
+
+    def __init__(self, parametrization, Kd=100.0, Ks=1.0, boundary_layer: float = 0.0, Gamma=1.0,
+                 initial_estimates=None, backstepping: bool = False):
+        super().__init__(parametrization, Kd, Gamma, initial_estimates, backstepping)
+        nv = parametrization.model.nv
+        self.Ks = nonnegative_vector(Ks, nv, "controller.Ks")
+        if np.any(self.Ks <= 0.0):
+            raise InvalidParameter(f"controller.Ks: {Ks!r} must be > 0")
+        phi = float(boundary_layer)
+        if not (np.isfinite(phi) and phi >= 0.0):
+            raise InvalidParameter(f"controller.boundary_layer: {boundary_layer!r} must be >= 0")
+        self.boundary_layer = phi
+
+    def switching(self, e_dot: np.ndarray) -> np.ndarray:
+        """sign(e_dot), or sat(e_dot/phi) inside the boundary layer."""
+        if self.boundary_layer > 0.0:
+            return np.clip(e_dot / self.boundary_layer, -1.0, 1.0)
+        return np.sign(e_dot)
+
+    def torque(self, q, v, ref: KinematicReference, a_hat):
+        u, rate = super().torque(q, v, ref, a_hat)
+        return u - self.Ks * self.switching(v - ref.theta_dot_ref), rate

@@ -1,0 +1,67 @@
+"""The circular helix, the paper's path (eq. 60)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..exceptions import InvalidParameter
+from .base import Curve, PathPoint
+
+
+class Helix(Curve):
+    """r(s) = (a cos(s/L), a sin(s/L), b s/L), L = sqrt(a^2 + b^2), about the world z axis.
+
+    Curvature c = a / L^2, torsion tau = b / L^2 (constant). Serret-Frenet frame (paper
+    section 9): T = (-a sin, a cos, b)/L, N = (-cos, -sin, 0) (towards the axis),
+    B = T x N = (b sin, -b cos, a)/L.
+
+    Args:
+        radius: a [m], > 0.
+        pitch: rise per turn 2 pi b [m]; negative for a left-handed helix.
+
+    The paper's helix (eq. 60) is ``Helix(radius=1, pitch=2*pi)``: c = tau = 1/2.
+    """
+
+    def __init__(self, radius: float = 1.0, pitch: float = 2.0 * math.pi):
+        radius, pitch = float(radius), float(pitch)
+        if not (math.isfinite(radius) and radius > 0.0):
+            raise InvalidParameter(f"path.radius: {radius:g} must be a finite number > 0")
+        if not math.isfinite(pitch):
+            raise InvalidParameter(f"path.pitch: {pitch:g} must be finite")
+        self.radius = radius
+        self.pitch = pitch
+        self._b = pitch / (2.0 * math.pi)
+        self._L = math.hypot(radius, self._b)
+        self.curvature = radius / self._L**2
+        self.torsion = self._b / self._L**2
+        self.projection_window = math.pi * self._L  # half a turn
+
+    def derivatives(self, s: float, order: int) -> list[np.ndarray]:
+        a, b, L = self.radius, self._b, self._L
+        phi = s / L
+        cs, sn = math.cos(phi), math.sin(phi)
+        out = [np.array([a * cs, a * sn, b * phi])]
+        # d^k/ds^k of (a cos, a sin) cycles through (-sin, cos), (-cos, -sin), (sin, -cos), ...
+        cyc = ((-sn, cs), (-cs, -sn), (sn, -cs), (cs, sn))
+        for k in range(1, order + 1):
+            x, y = cyc[(k - 1) % 4]
+            scale = a / L**k
+            out.append(np.array([scale * x, scale * y, b / L if k == 1 else 0.0]))
+        return out
+
+    def frame(self, s: float) -> PathPoint:
+        a, b, L = self.radius, self._b, self._L
+        phi = s / L
+        cs, sn = math.cos(phi), math.sin(phi)
+        rotation = np.array(
+            [[-a * sn / L, -cs, b * sn / L], [a * cs / L, -sn, -b * cs / L], [b / L, 0.0, a / L]]
+        )
+        return PathPoint(
+            float(s), np.array([a * cs, a * sn, b * phi]), rotation,
+            (self.curvature, 0.0, self.torsion), (0.0, 0.0, 0.0),
+        )
+
+    def __repr__(self) -> str:
+        return f"Helix(radius={self.radius:g}, pitch={self.pitch:g})"

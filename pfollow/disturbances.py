@@ -1,0 +1,94 @@
+"""Structural disturbances delta: forces missing from the controller's model (eq. 4).
+
+The plant obeys M a + C v + D + delta = u. Each disturbance knows a bound A with
+||delta||_2 <= A (Assumption 1, eq. 5), ``math.inf`` where none holds for all states.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+
+import numpy as np
+
+from .gains import nonnegative_vector
+
+
+class Disturbance(ABC):
+    """delta(t, q, v) [N m, N]."""
+
+    @abstractmethod
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The disturbance torque at time t [s] and state (q, v)."""
+
+    @property
+    @abstractmethod
+    def bound(self) -> float:
+        """A with ||delta|| <= A for all t, q, v (Assumption 1); inf if unbounded."""
+
+
+class ViscousFriction(Disturbance):
+    """delta = b v, b >= 0 per joint [N m s/rad, N s/m]. Bounded only if |v_i| <= v_max_i."""
+
+    def __init__(self, coefficients, nv: int, v_max: Sequence[float] | float | None = None):
+        self.coefficients = nonnegative_vector(coefficients, nv, "plant.friction.viscous")
+        self.v_max = None if v_max is None else nonnegative_vector(v_max, nv, "plant.friction.v_max")
+
+    def __call__(self, t, q, v):
+        return self.coefficients * v
+
+    @property
+    def bound(self) -> float:
+        if self.v_max is None:
+            return math.inf
+        return float(np.linalg.norm(self.coefficients * self.v_max))
+
+
+class CoulombFriction(Disturbance):
+    """delta = f_c sign(v) per joint [N m, N]; ``smoothing`` eps > 0 uses tanh(v/eps)."""
+
+    def __init__(self, levels, nv: int, smoothing: float = 0.0):
+        self.levels = nonnegative_vector(levels, nv, "plant.friction.coulomb")
+        self.smoothing = float(nonnegative_vector(smoothing, 1, "plant.friction.smoothing")[0])
+
+    def __call__(self, t, q, v):
+        if self.smoothing > 0.0:
+            return self.levels * np.tanh(v / self.smoothing)
+        return self.levels * np.sign(v)
+
+    @property
+    def bound(self) -> float:
+        return float(np.linalg.norm(self.levels))
+
+
+class SinusoidalTorque(Disturbance):
+    """delta = amplitude sin(2 pi f t + phase) + offset per joint; bounded by construction."""
+
+    def __init__(self, amplitude, nv: int, frequency: float = 0.0, phase: float = 0.0,
+                 offset=0.0):
+        self.amplitude = np.broadcast_to(np.asarray(amplitude, float), (nv,)).copy()
+        self.offset = np.broadcast_to(np.asarray(offset, float), (nv,)).copy()
+        self.frequency = float(frequency)
+        self.phase = float(phase)
+
+    def __call__(self, t, q, v):
+        return self.amplitude * math.sin(2 * math.pi * self.frequency * t + self.phase) + self.offset
+
+    @property
+    def bound(self) -> float:
+        return float(np.linalg.norm(np.abs(self.amplitude) + np.abs(self.offset)))
+
+
+class DisturbanceSum(Disturbance):
+    """The sum of several disturbances; its bound is the sum of their bounds."""
+
+    def __init__(self, terms: Sequence[Disturbance]):
+        self.terms = list(terms)
+
+    def __call__(self, t, q, v):
+        return sum(d(t, q, v) for d in self.terms)
+
+    @property
+    def bound(self) -> float:
+        return float(sum(d.bound for d in self.terms))

@@ -1,0 +1,86 @@
+"""Exceptions raised by pfollow.
+
+Every error raised on purpose by the library derives from :class:`PfollowError`, so
+callers can catch one type. Messages name the offending key, file or value and,
+where there is a finite set of valid choices, list them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+def _choices(choices: Iterable[str]) -> str:
+    return ", ".join(repr(c) for c in choices)
+
+
+class PfollowError(Exception):
+    """Base class of all errors raised by pfollow."""
+
+
+class ModelError(PfollowError, ValueError):
+    """A robot model cannot be loaded or is not physically valid."""
+
+
+class RobotNotFound(ModelError):
+    """A URDF file or an example-robot-data name does not exist."""
+
+    def __init__(self, name: str, choices: Iterable[str] = ()):
+        choices = list(choices)
+        msg = f"robot {name!r} not found: it is neither a URDF file nor an example-robot-data name"
+        if choices:
+            msg += f" (example robots: {_choices(choices)})"
+        super().__init__(msg)
+        self.name = name
+        self.choices = choices
+
+
+class FrameNotFound(ModelError):
+    """The requested end-effector frame is not in the model."""
+
+    def __init__(self, frame: str, choices: Iterable[str]):
+        self.frame = frame
+        self.choices = list(choices)
+        super().__init__(f"frame {frame!r} not found in the model; frames: {_choices(self.choices)}")
+
+
+class InvalidInertia(ModelError):
+    """A body's inertial parameters are not physically valid."""
+
+
+class UnsupportedRobot(ModelError):
+    """The model is valid but not one pfollow can control (joint kind, number of joints)."""
+
+
+class InvalidParameter(PfollowError, ValueError):
+    """A gain, curve or timing parameter has a value outside its allowed range."""
+
+
+class ParameterNotFound(InvalidParameter):
+    """An unknown dynamic parameter name was requested."""
+
+    def __init__(self, name: str, choices: Iterable[str]):
+        self.name = name
+        self.choices = list(choices)
+        super().__init__(f"unknown dynamic parameter {name!r}; valid names: {_choices(self.choices)}")
+
+
+class ProjectionError(PfollowError):
+    """The orthogonal projection of the tool onto the path could not be found."""
+
+
+class SimulationError(PfollowError):
+    """A simulation step failed. ``time`` is the simulated time [s] at which it failed."""
+
+    def __init__(self, time: float, cause: str):
+        self.time = float(time)
+        self.cause = cause
+        super().__init__(f"at t = {self.time:.6g} s: {cause}")
+
+
+class NonFiniteState(SimulationError):
+    """The simulated state or the control became NaN or infinite (the run diverged)."""
+
+
+class SingularConfiguration(SimulationError):
+    """The map P J from joint velocities to path-coordinate rates is not invertible."""

@@ -1,0 +1,52 @@
+"""Validation of controller gains (scalars, per-axis vectors or symmetric matrices)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .exceptions import InvalidParameter
+
+
+def gain_matrix(value, n: int, name: str) -> np.ndarray:
+    """Return ``value`` as an ``n x n`` symmetric positive definite matrix.
+
+    ``value`` may be a positive scalar (times identity), a vector of ``n`` positive numbers
+    (a diagonal) or an ``n x n`` symmetric positive definite matrix. Anything else raises
+    :class:`InvalidParameter` naming ``name``.
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameter(f"{name}: {value!r} is not a number, a vector or a matrix") from exc
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameter(f"{name}: {value!r} has non-finite entries")
+    if arr.ndim == 0:
+        if arr <= 0.0:
+            raise InvalidParameter(f"{name}: {float(arr):g} must be > 0")
+        return float(arr) * np.eye(n)
+    if arr.ndim == 1:
+        if arr.shape != (n,):
+            raise InvalidParameter(f"{name}: expected {n} values, got {arr.shape[0]}")
+        if np.any(arr <= 0.0):
+            raise InvalidParameter(f"{name}: all entries of {arr.tolist()} must be > 0")
+        return np.diag(arr)
+    if arr.shape != (n, n):
+        raise InvalidParameter(f"{name}: expected a {n}x{n} matrix, got shape {arr.shape}")
+    if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-12 * np.abs(arr).max()):
+        raise InvalidParameter(f"{name}: the matrix is not symmetric")
+    eig = np.linalg.eigvalsh(arr)
+    if eig[0] <= 0.0:
+        raise InvalidParameter(
+            f"{name}: the matrix is not positive definite (eigenvalues {eig.tolist()})"
+        )
+    return arr.copy()
+
+
+def nonnegative_vector(value, n: int, name: str) -> np.ndarray:
+    """Return ``value`` (scalar or ``n`` values) as a vector of ``n`` numbers >= 0."""
+    arr = np.array(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
+        raise InvalidParameter(f"{name}: expected a number >= 0 or {n} of them, got {value!r}")
+    return arr

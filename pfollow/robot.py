@@ -1,0 +1,316 @@
+"""A fixed-base arm over Pinocchio: kinematics of a tool frame and the dynamic model.
+
+Conventions: joint coordinates ``q`` (size ``nq``), velocities ``v`` (size ``nv``) as in
+Pinocchio; the paper's theta is ``q`` and theta_dot is ``v``. Tool quantities are in the world
+frame: the position Jacobian is the linear part of the frame Jacobian in
+``LOCAL_WORLD_ALIGNED`` (origin at the tool, axes of the world), so ``p_dot = J v``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot
+from .inertia import check_model_inertias, check_urdf_inertials, parameter_names, standard_parameters
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+SUPPORTED_JOINTS = {
+    "JointModelRX": "revolute",
+    "JointModelRY": "revolute",
+    "JointModelRZ": "revolute",
+    "JointModelRevoluteUnaligned": "revolute",
+    "JointModelRUBX": "continuous",
+    "JointModelRUBY": "continuous",
+    "JointModelRUBZ": "continuous",
+    "JointModelRevoluteUnboundedUnaligned": "continuous",
+    "JointModelPX": "prismatic",
+    "JointModelPY": "prismatic",
+    "JointModelPZ": "prismatic",
+    "JointModelPrismaticUnaligned": "prismatic",
+}
+"""Pinocchio joint models pfollow handles, with the URDF kind each comes from."""
+
+TASK_DIMENSION = 3
+"""Dimension of the path-following task: the tool's position in 3-D space."""
+
+
+class ToolKinematics(NamedTuple):
+    """Position of the tool and its Jacobian, from one pass of Pinocchio."""
+
+    position: np.ndarray
+    """p = k(q), the tool position in the world frame [m] (eq. 23)."""
+    jacobian: np.ndarray
+    """J(q), 3 x nv, world-aligned: p_dot = J v (eq. 24)."""
+    jacobian_dot: np.ndarray
+    """dJ/dt along the velocity v, 3 x nv: p_ddot = J a + J_dot v."""
+
+
+class Robot:
+    """A fixed-base, non-redundant arm with a named end-effector (tool) frame.
+
+    The model is validated at construction: finite and physically valid inertias
+    (:func:`pfollow.inertia.check_inertia`), supported joint kinds, the frame exists, and the
+    arm has exactly as many degrees of freedom as the 3-D position task.
+
+    Args:
+        model: a Pinocchio model (it is copied).
+        frame: name of the end-effector frame.
+        name: a label for messages and recordings.
+        urdf_path: the URDF the model came from, if any (used by the viewer).
+        package_dirs: directories where the URDF's ``package://`` meshes resolve.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        frame: str,
+        *,
+        name: str | None = None,
+        urdf_path: str | os.PathLike | None = None,
+        package_dirs: Sequence[str | os.PathLike] = (),
+    ):
+        self.model = pin.Model(model)
+        self.name = name or model.name
+        self.urdf_path = None if urdf_path is None else str(urdf_path)
+        self.package_dirs = [str(d) for d in package_dirs]
+        self._check_joints()
+        check_model_inertias(self.model)
+        if not np.all(np.isfinite(self.model.gravity.linear)):
+            raise ModelError(f"{self.name}: gravity {self.model.gravity.linear} is not finite")
+        if not self.model.existFrame(frame):
+            raise FrameNotFound(frame, [f.name for f in self.model.frames])
+        self.frame = frame
+        self.frame_id = self.model.getFrameId(frame)
+        self.data = self.model.createData()
+        # Zero-gravity twin: rnea/regressor on it give only the velocity-quadratic terms.
+        self._model_no_gravity = pin.Model(self.model)
+        self._model_no_gravity.gravity = pin.Motion.Zero()
+        self._data_no_gravity = self._model_no_gravity.createData()
+        self._zero_v = np.zeros(self.model.nv)
+        M = self.mass_matrix(pin.neutral(self.model))
+        if np.linalg.eigvalsh(M)[0] <= 0.0:
+            raise ModelError(f"{self.name}: the mass matrix is singular (a joint moves no mass)")
+
+    # ------------------------------------------------------------------ loading
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike,
+        frame: str,
+        package_dirs: Sequence[str | os.PathLike] = (),
+        name: str | None = None,
+    ) -> Robot:
+        """Load a fixed-base arm from a URDF file."""
+        path = Path(path)
+        if not path.is_file():
+            raise RobotNotFound(str(path))
+        check_urdf_inertials(path)
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (ValueError, RuntimeError) as exc:
+            raise ModelError(f"{path}: not a valid URDF ({exc})") from exc
+        return cls(model, frame, name=name or path.stem, urdf_path=path, package_dirs=package_dirs)
+
+    @classmethod
+    def from_example(cls, name: str, frame: str) -> Robot:
+        """Load an arm shipped by example-robot-data (e.g. ``"ur5"``), with a fixed base."""
+        from example_robot_data.robots_loader import ROBOTS
+
+        if name not in ROBOTS:
+            raise RobotNotFound(name, sorted(ROBOTS))
+        loader = ROBOTS[name]()
+        return cls.from_urdf(loader.df_path, frame, package_dirs=[loader.model_path], name=name)
+
+    @classmethod
+    def load(cls, robot: str | os.PathLike, frame: str, package_dirs=()) -> Robot:
+        """Load ``robot``: a URDF path if such a file exists, else an example-robot-data name."""
+        if Path(robot).suffix.lower() == ".urdf" or Path(robot).is_file():
+            return cls.from_urdf(robot, frame, package_dirs)
+        return cls.from_example(str(robot), frame)
+
+    def _check_joints(self) -> None:
+        for j in range(1, self.model.njoints):
+            kind = self.model.joints[j].shortname()
+            if kind not in SUPPORTED_JOINTS:
+                raise UnsupportedRobot(
+                    f"{self.name}: joint {self.model.names[j]!r} is a {kind}; pfollow supports "
+                    "fixed-base arms with revolute, continuous and prismatic joints"
+                )
+        if self.model.nv != TASK_DIMENSION:
+            raise UnsupportedRobot(
+                f"{self.name}: the arm has {self.model.nv} degrees of freedom but a 3-D position "
+                f"path needs a non-redundant arm with exactly {TASK_DIMENSION}; lock the others "
+                "(robot.locked_joints)"
+            )
+
+    # ---------------------------------------------------------------- variants
+    def with_parameters(self, parameters: np.ndarray) -> Robot:
+        """A copy whose bodies have the standard parameters ``parameters`` (10 per body)."""
+        parameters = np.asarray(parameters, dtype=float)
+        if parameters.shape != (self.n_parameters,):
+            raise ModelError(f"expected {self.n_parameters} parameters, got {parameters.shape}")
+        model = pin.Model(self.model)
+        for j in range(1, model.njoints):
+            body = parameters[10 * (j - 1) : 10 * j]
+            # FromDynamicParameters divides by the mass: a massless body is Inertia.Zero()
+            model.inertias[j] = (
+                pin.Inertia.Zero() if not np.any(body) else pin.Inertia.FromDynamicParameters(body)
+            )
+        return self._variant(model)
+
+    def with_payload(
+        self,
+        mass: float,
+        com: Sequence[float] = (0.0, 0.0, 0.0),
+        inertia: np.ndarray | None = None,
+        frame: str | None = None,
+    ) -> Robot:
+        """A copy carrying a rigid payload fixed to ``frame`` (default: the tool frame).
+
+        Args:
+            mass: payload mass [kg], >= 0.
+            com: payload centre of mass in ``frame`` [m].
+            inertia: 3x3 rotational inertia about the payload's centre of mass [kg m^2]
+                (default zero: a point mass).
+            frame: frame the payload is attached to.
+        """
+        frame = frame or self.frame
+        if not self.model.existFrame(frame):
+            raise FrameNotFound(frame, [f.name for f in self.model.frames])
+        f = self.model.frames[self.model.getFrameId(frame)]
+        rot = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
+        payload = pin.Inertia(float(mass), np.asarray(com, dtype=float), rot)
+        model = pin.Model(self.model)
+        model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + f.placement.act(payload)
+        return self._variant(model)
+
+    def _variant(self, model: pin.Model) -> Robot:
+        return Robot(
+            model, self.frame, name=self.name, urdf_path=self.urdf_path,
+            package_dirs=self.package_dirs,
+        )
+
+    # ------------------------------------------------------------- properties
+    @property
+    def nq(self) -> int:
+        """Size of the configuration vector q."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Number of degrees of freedom (size of v and of the torque u)."""
+        return self.model.nv
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """Gravity acceleration in the world frame [m/s^2]."""
+        return self.model.gravity.linear.copy()
+
+    @property
+    def n_parameters(self) -> int:
+        """Number of standard inertial parameters, 10 per body."""
+        return 10 * (self.model.njoints - 1)
+
+    @property
+    def parameter_names(self) -> list[str]:
+        """``"<link>.<name>"`` for each standard parameter, e.g. ``"link3.mc_x"``."""
+        return parameter_names(self.model)
+
+    @property
+    def standard_parameters(self) -> np.ndarray:
+        """Stacked standard inertial parameters pi (Pinocchio's order, about joint frames)."""
+        return standard_parameters(self.model)
+
+    def neutral(self) -> np.ndarray:
+        """The neutral configuration (zeros for revolute and prismatic joints)."""
+        return pin.neutral(self.model)
+
+    def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """q (+) dq on the configuration manifold (``pin.integrate``)."""
+        return pin.integrate(self.model, q, dq)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """The tangent vector dq with q0 (+) dq = q1 (``pin.difference``)."""
+        return pin.difference(self.model, q0, q1)
+
+    # --------------------------------------------------------------- kinematics
+    def tool_position(self, q: np.ndarray) -> np.ndarray:
+        """p = k(q), position of the tool in the world frame [m] (eq. 23)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self.frame_id).translation.copy()
+
+    def jacobian_position_world_aligned(self, q: np.ndarray) -> np.ndarray:
+        """J(q) with p_dot = J v, 3 x nv (eq. 24)."""
+        return pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, LWA)[:3].copy()
+
+    def tool_kinematics(self, q: np.ndarray, v: np.ndarray) -> ToolKinematics:
+        """p, J and dJ/dt at (q, v) from one kinematic pass."""
+        model, data, fid = self.model, self.data, self.frame_id
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        oMf = pin.updateFramePlacement(model, data, fid)
+        J = pin.getFrameJacobian(model, data, fid, LWA)[:3]
+        Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)[:3]
+        return ToolKinematics(oMf.translation.copy(), J.copy(), Jdot.copy())
+
+    # ----------------------------------------------------------------- dynamics
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q), symmetric positive definite [kg, kg m, kg m^2] (eq. 1)."""
+        return pin.crba(self.model, self.data, q).copy()
+
+    def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v), the Christoffel Coriolis matrix: M_dot = C + C^T (eq. 1)."""
+        return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+
+    def gravity_torque(self, q: np.ndarray) -> np.ndarray:
+        """D(q), the generalized gravity [N, N m] (eq. 1)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """M a + C(q, v) v + D [N, N m] (``pin.rnea``)."""
+        return pin.rnea(self.model, self.data, q, v, a).copy()
+
+    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """The acceleration solving M a + C v + D = tau (``pin.aba``)."""
+        return pin.aba(self.model, self.data, q, v, tau).copy()
+
+    def reference_torque(
+        self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray
+    ) -> np.ndarray:
+        """M(q) a_ref + C(q, v) v_ref + D(q) [N, N m], the model part of eq. (32).
+
+        By polarisation of the symmetric bilinear Christoffel form c(x, y) = C(q, x) y:
+        c(v, v_ref) = c(w+, w+) - c(w-, w-) with w+- = (v +- v_ref)/2, so two RNEA calls
+        suffice: rnea(q, w+, a_ref) - rnea_no_gravity(q, w-, 0).
+        """
+        wp = 0.5 * (v + v_ref)
+        wm = 0.5 * (v - v_ref)
+        return pin.rnea(self.model, self.data, q, wp, a_ref) - pin.rnea(
+            self._model_no_gravity, self._data_no_gravity, q, wm, self._zero_v
+        )
+
+    def regressor(
+        self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray
+    ) -> np.ndarray:
+        """The Slotine-Li regressor Y, nv x n_parameters, on standard parameters.
+
+        Y(q, v, v_ref, a_ref) pi = M(q) a_ref + C(q, v) v_ref + D(q) (eqs. 2, 36). Pinocchio's
+        ``computeJointTorqueRegressor(q, x, a)`` gives M a + c(x, x) + D; polarising as in
+        :meth:`reference_torque` gives the mixed term in two calls.
+        """
+        wp = 0.5 * (v + v_ref)
+        wm = 0.5 * (v - v_ref)
+        return pin.computeJointTorqueRegressor(
+            self.model, self.data, q, wp, a_ref
+        ) - pin.computeJointTorqueRegressor(
+            self._model_no_gravity, self._data_no_gravity, q, wm, self._zero_v
+        )
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"

@@ -1,0 +1,227 @@
+"""Closed-loop simulation of a plant under a path-following controller."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .controllers import PathFollowingController
+from .exceptions import InvalidParameter, NonFiniteState, PfollowError, SimulationError
+from .plant import Plant
+
+INTEGRATORS = ("rk4", "euler")
+"""``rk4``: classical fixed-step Runge-Kutta; ``euler``: semi-implicit (symplectic) Euler."""
+CONTROL_MODES = ("continuous", "sampled")
+"""``continuous``: the controller is evaluated at every integrator stage (the paper's Simulink
+runs); ``sampled``: once per step, its torque and estimate rate held over the step."""
+
+
+@dataclass
+class SimulationResult:
+    """What a simulation produced, one row per recorded sample (also on failure)."""
+
+    t: np.ndarray
+    """Time [s], (N,)."""
+    q: np.ndarray
+    """Joint positions, (N, nq)."""
+    v: np.ndarray
+    """Joint velocities, (N, nv)."""
+    u: np.ndarray
+    """Commanded torques [N m, N], (N, nv)."""
+    xi: np.ndarray
+    """Path coordinates (s, q2, q3) [m], (N, 3)."""
+    xi_d: np.ndarray
+    """Desired path coordinates (s_d, q2d, q3d) [m], (N, 3)."""
+    theta_dot_ref: np.ndarray
+    """Kinematic controller output, (N, nv)."""
+    a_hat: np.ndarray
+    """Parameter estimates, (N, k)."""
+    estimate_names: tuple[str, ...] = ()
+    status: str = "complete"
+    """``complete``, ``failed`` or ``interrupted``."""
+    error: PfollowError | None = None
+    """The typed error that stopped a failed run."""
+    wall_time: float = 0.0
+    """Wall-clock duration of the run [s]."""
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "complete"
+
+    @property
+    def message(self) -> str:
+        if self.status == "complete":
+            return "complete"
+        if self.error is not None:
+            return f"{self.status}: {self.error}"
+        return f"{self.status} at t = {self.t[-1] if len(self.t) else 0.0:.6g} s"
+
+    @property
+    def s(self) -> np.ndarray:
+        return self.xi[:, 0]
+
+    @property
+    def s_d(self) -> np.ndarray:
+        return self.xi_d[:, 0]
+
+    @property
+    def e_xi(self) -> np.ndarray:
+        """xi - xi_d [m]: (e_s, e2, e3)."""
+        return self.xi - self.xi_d
+
+    @property
+    def e_dot(self) -> np.ndarray:
+        """v - theta_dot_ref."""
+        return self.v - self.theta_dot_ref
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+class Simulator:
+    """Fixed-step simulation of ``plant`` under ``controller``.
+
+    The state is (q, v, a_hat); the foot point s is recomputed by projection at every
+    controller evaluation, warm-started at the previous one, so the condition
+    (T, p - r(s)) = 0 never drifts. Every step checks that the state and the torque are
+    finite; the controller checks that P J is invertible.
+
+    Args:
+        plant: the true robot.
+        controller: the cascade.
+        dt: time step [s].
+        integrator: one of :data:`INTEGRATORS`.
+        control: one of :data:`CONTROL_MODES`.
+    """
+
+    def __init__(self, plant: Plant, controller: PathFollowingController, dt: float,
+                 integrator: str = "rk4", control: str = "continuous"):
+        if not (np.isfinite(dt) and dt > 0):
+            raise InvalidParameter(f"simulation.dt: {dt!r} must be a number > 0 [s]")
+        if integrator not in INTEGRATORS:
+            raise InvalidParameter(f"simulation.integrator: {integrator!r} is not one of {INTEGRATORS}")
+        if control not in CONTROL_MODES:
+            raise InvalidParameter(f"simulation.control: {control!r} is not one of {CONTROL_MODES}")
+        self.plant = plant
+        self.controller = controller
+        self.dt = float(dt)
+        self.integrator = integrator
+        self.control = control
+
+    def run(
+        self,
+        q0: Sequence[float],
+        duration: float,
+        v0: Sequence[float] | None = None,
+        a_hat0: Sequence[float] | None = None,
+        s0: float = 0.0,
+        record_every: int = 1,
+        progress: Callable[[float], None] | None = None,
+    ) -> SimulationResult:
+        """Simulate from (q0, v0) for ``duration`` [s] and return what was simulated.
+
+        A failure (divergence, singular P J, lost projection) or Ctrl-C ends the run early:
+        the result then holds every sample recorded until then, ``status`` says why and
+        ``error`` is the typed exception with the time it happened. ``s0`` is the hint for
+        the first projection. ``progress(t)`` is called at every recorded sample.
+        """
+        robot = self.plant.robot
+        nq, nv = robot.nq, robot.nv
+        q = _vector(q0, nq, "simulation.q0")
+        v = np.zeros(nv) if v0 is None else _vector(v0, nv, "simulation.v0")
+        a = self.controller.initial_estimates() if a_hat0 is None else np.asarray(a_hat0, float)
+        k = len(self.controller.estimate_names)
+        if a.shape != (k,):
+            raise InvalidParameter(f"a_hat0: expected {k} values, got {a.shape}")
+        if not (np.isfinite(duration) and duration >= 0):
+            raise InvalidParameter(f"simulation.duration: {duration!r} must be a number >= 0 [s]")
+        record_every = max(1, int(record_every))
+        n_steps = int(round(duration / self.dt))
+        rows = n_steps // record_every + 1
+        rec = {
+            "t": np.empty(rows), "q": np.empty((rows, nq)), "v": np.empty((rows, nv)),
+            "u": np.empty((rows, nv)), "xi": np.empty((rows, 3)), "xi_d": np.empty((rows, 3)),
+            "theta_dot_ref": np.empty((rows, nv)), "a_hat": np.empty((rows, k)),
+        }
+        n_rec = 0
+        status, error = "complete", None
+        s_hint = float(s0)
+        dt = self.dt
+        wall0 = time.perf_counter()
+        t = 0.0
+        try:
+            for i in range(n_steps + 1):
+                t = i * dt
+                out = self.controller(t, q, v, a, s_hint)
+                s_hint = float(out.reference.xi[0])
+                if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.estimate_rate))):
+                    raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
+                if i % record_every == 0:
+                    ref = out.reference
+                    for key, val in (("t", t), ("q", q), ("v", v), ("u", out.torque),
+                                     ("xi", ref.xi), ("xi_d", ref.xi_d),
+                                     ("theta_dot_ref", ref.theta_dot_ref), ("a_hat", a)):
+                        rec[key][n_rec] = val
+                    n_rec += 1
+                    if progress is not None:
+                        progress(t)
+                if i == n_steps:
+                    break
+                q, v, a = self._step(t, q, v, a, out, s_hint)
+                if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(a))):
+                    raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
+        except SimulationError as exc:
+            status, error = "failed", exc
+        except PfollowError as exc:
+            status, error = "failed", SimulationError(t, f"{type(exc).__name__}: {exc}")
+            error.__cause__ = exc
+        except (FloatingPointError, np.linalg.LinAlgError) as exc:
+            status, error = "failed", NonFiniteState(t, f"numerical failure ({exc})")
+        except KeyboardInterrupt:
+            status = "interrupted"
+        result = SimulationResult(
+            **{key: val[:n_rec] for key, val in rec.items()},
+            estimate_names=tuple(self.controller.estimate_names), status=status, error=error,
+            wall_time=time.perf_counter() - wall0,
+        )
+        if status == "interrupted":
+            result.error = None
+        return result
+
+    def _step(self, t, q, v, a, out, s_hint):
+        dt, plant, robot = self.dt, self.plant, self.plant.robot
+        u, rate = out.torque, out.estimate_rate
+        if self.integrator == "euler":
+            v_new = v + dt * plant.acceleration(t, q, v, u)
+            return robot.integrate(q, dt * v_new), v_new, a + dt * rate
+        if self.control == "sampled":
+            def f(tt, qq, vv, aa):
+                return vv, plant.acceleration(tt, qq, vv, u), rate
+        else:
+            def f(tt, qq, vv, aa):
+                o = self.controller(tt, qq, vv, aa, s_hint)
+                return vv, plant.acceleration(tt, qq, vv, o.torque), o.estimate_rate
+        k1 = (v, plant.acceleration(t, q, v, u), rate)
+        h = 0.5 * dt
+        k2 = f(t + h, robot.integrate(q, h * k1[0]), v + h * k1[1], a + h * k1[2])
+        k3 = f(t + h, robot.integrate(q, h * k2[0]), v + h * k2[1], a + h * k2[2])
+        k4 = f(t + dt, robot.integrate(q, dt * k3[0]), v + dt * k3[1], a + dt * k3[2])
+        c = dt / 6.0
+        return (
+            robot.integrate(q, c * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])),
+            v + c * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
+            a + c * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]),
+        )
+
+
+def _vector(value, n: int, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise InvalidParameter(f"{name}: expected {n} values, got {np.shape(value)}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameter(f"{name}: {arr.tolist()} has non-finite values")
+    return arr.copy()

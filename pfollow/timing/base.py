@@ -1,0 +1,25 @@
+"""Timing laws s_d(t): the desired arc length along the path against time."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+
+class TimingSample(NamedTuple):
+    """s_d and its time derivatives at one instant."""
+
+    s: float
+    """s_d(t) [m]."""
+    s_dot: float
+    """ds_d/dt [m/s]."""
+    s_ddot: float
+    """d^2 s_d/dt^2 [m/s^2]."""
+
+
+class TimingLaw(ABC):
+    """A twice-differentiable s_d(t)."""
+
+    @abstractmethod
+    def __call__(self, t: float) -> TimingSample:
+        """s_d, its rate and its acceleration at time t [s]."""

@@ -1,0 +1,44 @@
+"""Polynomial timing law; covers the paper's eqs. (61) and (71)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from ..exceptions import InvalidParameter
+from .base import TimingLaw, TimingSample
+
+
+class Polynomial(TimingLaw):
+    """s_d(t) = sum_i c_i t^i.
+
+    Args:
+        coefficients: (c_0, c_1, ...) in [m], [m/s], [m/s^2], ...
+
+    The paper's linear law (eq. 61) is ``Polynomial([0, 0.1])``; its square law (eq. 71) is
+    ``Polynomial([0, 0.1, -0.0001])``.
+    """
+
+    def __init__(self, coefficients: Sequence[float]):
+        coeffs = [float(c) for c in coefficients]
+        if not coeffs or not all(math.isfinite(c) for c in coeffs):
+            raise InvalidParameter(
+                f"timing.coefficients: {list(coefficients)!r} must be a non-empty list of numbers"
+            )
+        self.coefficients = tuple(coeffs)
+        self._d1 = tuple(i * c for i, c in enumerate(coeffs))[1:]
+        self._d2 = tuple(i * c for i, c in enumerate(self._d1))[1:]
+
+    @staticmethod
+    def _horner(coeffs: Sequence[float], t: float) -> float:
+        acc = 0.0
+        for c in reversed(coeffs):
+            acc = acc * t + c
+        return acc
+
+    def __call__(self, t: float) -> TimingSample:
+        h = self._horner
+        return TimingSample(h(self.coefficients, t), h(self._d1, t), h(self._d2, t))
+
+    def __repr__(self) -> str:
+        return f"Polynomial({list(self.coefficients)})"

@@ -1,0 +1,26 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pfollow import Robot
+
+ROOT = Path(__file__).resolve().parents[1]
+RTR_URDF = ROOT / "urdf" / "rtr.urdf"
+
+
+@pytest.fixture(scope="session")
+def rtr() -> Robot:
+    """The paper's RTR, loaded once."""
+    return Robot.from_urdf(RTR_URDF, "tool")
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261213)
+
+
+def random_rtr_state(rng, n=3):
+    """A configuration away from the RTR's singularity sin(q3) = 0, and a velocity."""
+    q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(-1, 1), rng.uniform(0.3, 2.8)])
+    return q, rng.normal(size=n)
