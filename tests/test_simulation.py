@@ -1,0 +1,103 @@
+"""The simulator: integrators, control modes, and keeping what was simulated on failure."""
+
+import numpy as np
+import pytest
+
+from pfollow import (
+    ComputedTorque,
+    Helix,
+    InvalidParameter,
+    KinematicController,
+    NonFiniteState,
+    PathFollowingController,
+    Plant,
+    Polynomial,
+    SimulationError,
+    Simulator,
+    SingularConfiguration,
+)
+
+Q0 = np.array([0.0, -0.9, 1.5])
+
+
+def _sim(rtr, dt, Kd=20.0, kinematics="orthogonal", Kp=1.0, **kw):
+    kin = KinematicController(rtr, Helix(), Polynomial([0, 0.1]), Kp=Kp, kinematics=kinematics)
+    return Simulator(Plant(rtr), PathFollowingController(kin, ComputedTorque(rtr, Kd=Kd)), dt, **kw)
+
+
+@pytest.mark.parametrize(
+    ("integrator", "control", "order"),
+    [("rk4", "continuous", 4), ("euler", "sampled", 1), ("euler", "continuous", 1)],
+)
+def test_convergence_order(rtr, integrator, control, order):
+    """Halving dt divides the error by about 2^order."""
+    def final(dt):
+        res = _sim(rtr, dt, integrator=integrator, control=control).run(Q0, 0.4, v0=[0.3, 0.2, -0.2])
+        return np.concatenate([res.q[-1], res.v[-1]])
+    ref = final(1e-4)
+    e1, e2 = (np.abs(final(dt) - ref).max() for dt in (8e-3, 4e-3))
+    assert 2 ** order * 0.6 < e1 / e2 < 2 ** order * 1.6
+
+
+def test_sampled_rk4_holds_the_torque(rtr):
+    cont = _sim(rtr, 4e-3).run(Q0, 0.2, v0=[0.3, 0.2, -0.2])
+    held = _sim(rtr, 4e-3, control="sampled").run(Q0, 0.2, v0=[0.3, 0.2, -0.2])
+    diff = np.abs(cont.q[-1] - held.q[-1]).max()
+    assert 1e-9 < diff < 1e-3
+
+
+def test_divergence_keeps_the_samples(rtr):
+    res = _sim(rtr, 0.05, Kd=5000.0, integrator="euler").run(Q0, 5.0)
+    assert res.status == "failed"
+    assert isinstance(res.error, SimulationError)
+    assert 0.0 < res.error.time < 5.0
+    assert len(res) >= 2 and res.t[-1] <= res.error.time
+    assert np.all(np.isfinite(res.q))
+    assert "t = " in res.message
+
+
+def test_non_finite_state_is_typed(rtr):
+    res = _sim(rtr, 0.05, Kd=5000.0, integrator="euler").run(Q0, 5.0)
+    assert isinstance(res.error, (NonFiniteState, SingularConfiguration, SimulationError))
+
+
+def test_paper_form_fails_at_the_goal_and_ours_does_not(rtr):
+    """The paper's P is singular when the tool reaches the path (q2 = 0).
+
+    From e_dot = 0, q2 = q2(0) exp(-Kp t) hits the singularity margin c |q2| = 1e-6 at
+    t = ln(c q2(0) / 1e-6) / Kp = 1.93 s.
+    """
+    sim = _sim(rtr, 2e-3, Kp=5.0, kinematics="paper")
+    v0 = sim.controller.kinematic.reference(0.0, Q0, np.zeros(3), 0.0).theta_dot_ref
+    paper = sim.run(Q0, 4.0, v0=v0)
+    assert paper.status == "failed" and isinstance(paper.error, SingularConfiguration)
+    q2_0 = paper.xi[0, 1]
+    assert paper.error.time == pytest.approx(np.log(0.5 * q2_0 / 1e-6) / 5.0, abs=0.01)
+    ortho = _sim(rtr, 2e-3, Kp=5.0).run(Q0, 4.0, v0=v0)
+    assert ortho.ok and np.abs(ortho.e_xi[-1, 1:]).max() < 1e-6
+
+
+def test_interrupt_keeps_the_samples(rtr):
+    def stop(t):
+        if t >= 0.1:
+            raise KeyboardInterrupt
+    res = _sim(rtr, 1e-3).run(Q0, 2.0, progress=stop)
+    assert res.status == "interrupted"
+    assert res.t[-1] == pytest.approx(0.1)
+    assert len(res) == 101
+
+
+def test_record_every(rtr):
+    res = _sim(rtr, 1e-3).run(Q0, 0.1, record_every=10)
+    assert len(res) == 11 and res.t[-1] == pytest.approx(0.1)
+
+
+def test_bad_arguments(rtr):
+    with pytest.raises(InvalidParameter, match="simulation.integrator"):
+        _sim(rtr, 1e-3, integrator="rk45")
+    with pytest.raises(InvalidParameter, match="simulation.control"):
+        _sim(rtr, 1e-3, control="hybrid")
+    with pytest.raises(InvalidParameter, match="simulation.dt"):
+        _sim(rtr, -1.0)
+    with pytest.raises(InvalidParameter, match="simulation.q0"):
+        _sim(rtr, 1e-3).run([0.0, 1.0], 1.0)
