@@ -84,6 +84,7 @@ __all__ = [
     "Plant",
     "Polynomial",
     "ProjectionError",
+    "Robot",
     "RobotNotFound",
     "RobustController",
     "SimulationError",

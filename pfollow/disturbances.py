@@ -33,7 +33,9 @@ class ViscousFriction(Disturbance):
 
     def __init__(self, coefficients, nv: int, v_max: Sequence[float] | float | None = None):
         self.coefficients = nonnegative_vector(coefficients, nv, "plant.friction.viscous")
-        self.v_max = None if v_max is None else nonnegative_vector(v_max, nv, "plant.friction.v_max")
+        self.v_max = (
+            None if v_max is None else nonnegative_vector(v_max, nv, "plant.friction.v_max")
+        )
 
     def __call__(self, t, q, v):
         return self.coefficients * v
@@ -65,15 +67,16 @@ class CoulombFriction(Disturbance):
 class SinusoidalTorque(Disturbance):
     """delta = amplitude sin(2 pi f t + phase) + offset per joint; bounded by construction."""
 
-    def __init__(self, amplitude, nv: int, frequency: float = 0.0, phase: float = 0.0,
-                 offset=0.0):
+    def __init__(self, amplitude, nv: int, frequency: float = 0.0, phase: float = 0.0, offset=0.0):
         self.amplitude = np.broadcast_to(np.asarray(amplitude, float), (nv,)).copy()
         self.offset = np.broadcast_to(np.asarray(offset, float), (nv,)).copy()
         self.frequency = float(frequency)
         self.phase = float(phase)
 
     def __call__(self, t, q, v):
-        return self.amplitude * math.sin(2 * math.pi * self.frequency * t + self.phase) + self.offset
+        return (
+            self.amplitude * math.sin(2 * math.pi * self.frequency * t + self.phase) + self.offset
+        )
 
     @property
     def bound(self) -> float:

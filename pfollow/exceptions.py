@@ -41,7 +41,9 @@ class FrameNotFound(ModelError):
     def __init__(self, frame: str, choices: Iterable[str]):
         self.frame = frame
         self.choices = list(choices)
-        super().__init__(f"frame {frame!r} not found in the model; frames: {_choices(self.choices)}")
+        super().__init__(
+            f"frame {frame!r} not found in the model; frames: {_choices(self.choices)}"
+        )
 
 
 class InvalidInertia(ModelError):
@@ -62,7 +64,9 @@ class ParameterNotFound(InvalidParameter):
     def __init__(self, name: str, choices: Iterable[str]):
         self.name = name
         self.choices = list(choices)
-        super().__init__(f"unknown dynamic parameter {name!r}; valid names: {_choices(self.choices)}")
+        super().__init__(
+            f"unknown dynamic parameter {name!r}; valid names: {_choices(self.choices)}"
+        )
 
 
 class ProjectionError(PfollowError):

@@ -41,7 +41,9 @@ def parameter_names(model: pin.Model) -> list[str]:
 
 def standard_parameters(model: pin.Model) -> np.ndarray:
     """The stacked standard parameter vector pi (10 per body) such that Y pi = rnea."""
-    return np.concatenate([model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)])
+    return np.concatenate(
+        [model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)]
+    )
 
 
 def check_inertia(name: str, inertia: pin.Inertia, rtol: float = 1e-9) -> None:
@@ -80,7 +82,7 @@ def check_inertia(name: str, inertia: pin.Inertia, rtol: float = 1e-9) -> None:
 def check_model_inertias(model: pin.Model) -> None:
     """Check every body of ``model`` with :func:`check_inertia`; the total mass must be > 0."""
     names = body_names(model)
-    for j, name in zip(range(1, model.njoints), names):
+    for j, name in zip(range(1, model.njoints), names, strict=True):
         check_inertia(name, model.inertias[j])
     if sum(model.inertias[j].mass for j in range(1, model.njoints)) <= 0.0:
         raise InvalidInertia("the model has no mass: at least one moving body needs mass > 0")
@@ -101,7 +103,9 @@ def check_urdf_inertials(path: str | Path) -> None:
         inertial = link.find("inertial")
         if inertial is None:
             continue
-        fields = [("mass", "value")] + [("inertia", k) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")]
+        fields = [("mass", "value")] + [
+            ("inertia", k) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        ]
         for tag, attr in fields:
             elem = inertial.find(tag)
             text = None if elem is None else elem.get(attr)
@@ -111,5 +115,6 @@ def check_urdf_inertials(path: str | Path) -> None:
                 value = math.nan
             if not math.isfinite(value):
                 raise InvalidInertia(
-                    f"{path}: link {link.get('name')!r}: <{tag} {attr}={text!r}> must be a finite number"
+                    f"{path}: link {link.get('name')!r}: <{tag} {attr}={text!r}> "
+                    "must be a finite number"
                 )

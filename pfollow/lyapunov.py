@@ -22,7 +22,9 @@ def lyapunov_v1(result: SimulationResult) -> np.ndarray:
 def lyapunov_v2(result: SimulationResult, robot: Robot) -> np.ndarray:
     """V2 along the run, with M of ``robot`` (the true arm)."""
     e_dot = result.e_dot
-    kinetic = np.array([ed @ robot.mass_matrix(q) @ ed for q, ed in zip(result.q, e_dot)])
+    kinetic = np.array(
+        [ed @ robot.mass_matrix(q) @ ed for q, ed in zip(result.q, e_dot, strict=True)]
+    )
     return lyapunov_v1(result) + 0.5 * kinetic
 
 

@@ -43,17 +43,25 @@ class Parametrization(ABC):
 
     def evaluate(self, q, v, v_ref, a_ref) -> tuple[np.ndarray, np.ndarray]:
         """(tau_known, Y1): M0 a_ref + C0 v_ref + D0 and the regressor of eq. (36)."""
+        return self.torque(q, v, v_ref, a_ref, np.zeros(self.size))
+
+    def torque(self, q, v, v_ref, a_ref, a_hat) -> tuple[np.ndarray, np.ndarray]:
+        """(tau_known + Y1 a_hat, Y1): the model part of eq. (36) with estimates a_hat.
+
+        Computed as model.reference_torque + Y1 (a_hat - a_model).
+        """
         Y1 = self.regressor(q, v, v_ref, a_ref)
         tau = self.model.reference_torque(q, v, v_ref, a_ref)
         if self.size:
-            tau = tau - Y1.dot(self._model_values)
+            tau = tau + Y1.dot(a_hat - self.model_values)
         return tau, Y1
 
     @property
-    def _model_values(self) -> np.ndarray:
-        if not hasattr(self, "_cached_model_values"):
-            self._cached_model_values = self.values(self.model)
-        return self._cached_model_values
+    def model_values(self) -> np.ndarray:
+        """The parameters ``a`` in the controller's model (they cancel out of the law)."""
+        if getattr(self, "_model_values", None) is None:
+            self._model_values = self.values(self.model)
+        return self._model_values
 
 
 class StandardParameters(Parametrization):
@@ -68,7 +76,9 @@ class StandardParameters(Parametrization):
             paper's a5 = g m3 l3/2 = g mc_x); the adaptation gain acts on ``a``.
     """
 
-    def __init__(self, model: Robot, names: Sequence[str] | str, scales: Sequence[float] | None = None):
+    def __init__(
+        self, model: Robot, names: Sequence[str] | str, scales: Sequence[float] | None = None
+    ):
         all_names = model.parameter_names
         if isinstance(names, str):
             names = [names]
@@ -88,8 +98,14 @@ class StandardParameters(Parametrization):
         super().__init__(model, expanded)
         self.index = np.array([all_names.index(n) for n in expanded], dtype=int)
         scales = np.ones(len(expanded)) if scales is None else np.asarray(scales, dtype=float)
-        if scales.shape != (len(expanded),) or np.any(scales == 0) or not np.all(np.isfinite(scales)):
-            raise InvalidParameter(f"controller.scales: {scales!r} must be {len(expanded)} non-zero numbers")
+        if (
+            scales.shape != (len(expanded),)
+            or np.any(scales == 0)
+            or not np.all(np.isfinite(scales))
+        ):
+            raise InvalidParameter(
+                f"controller.scales: {scales!r} must be {len(expanded)} non-zero numbers"
+            )
         self.scales = scales
         pi = model.standard_parameters.copy()
         pi[self.index] = 0.0
@@ -101,9 +117,11 @@ class StandardParameters(Parametrization):
     def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
         return self.model.regressor(q, v, v_ref, a_ref)[:, self.index] / self.scales
 
-    def evaluate(self, q, v, v_ref, a_ref) -> tuple[np.ndarray, np.ndarray]:
+    def torque(self, q, v, v_ref, a_ref, a_hat) -> tuple[np.ndarray, np.ndarray]:
         Y = self.model.regressor(q, v, v_ref, a_ref)
-        return Y.dot(self._pi_known), Y[:, self.index] / self.scales
+        pi = self._pi_known.copy()
+        pi[self.index] = a_hat / self.scales
+        return Y.dot(pi), Y[:, self.index] / self.scales
 
 
 class PaperRTRParameters(Parametrization):
@@ -127,9 +145,10 @@ class PaperRTRParameters(Parametrization):
             raise InvalidParameter(f"controller.unknown: parameters listed twice in {names}")
         for link in ("link2", "link3"):
             if f"{link}.m" not in model.parameter_names:
+                links = sorted({n.split(".")[0] for n in model.parameter_names})
                 raise InvalidParameter(
-                    f"the paper's RTR parametrisation needs links 'link2' and 'link3' (the RTR "
-                    f"of urdf/rtr.urdf); model {model.name!r} has {sorted({n.split('.')[0] for n in model.parameter_names})}"
+                    "the paper's RTR parametrisation needs links 'link2' and 'link3' (the RTR "
+                    f"of urdf/rtr.urdf); model {model.name!r} has {links}"
                 )
         super().__init__(model, names)
         self.g = float(np.linalg.norm(model.gravity))
@@ -145,8 +164,6 @@ class PaperRTRParameters(Parametrization):
         return np.array([table[n] for n in self.names])
 
     def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
-        cols = {
-            "a4": (0.0, a_ref[1] + self.g, 0.0),
-            "a5": (0.0, 0.0, math.cos(q[2])),
-        }
-        return np.array([cols[n] for n in self.names], dtype=float).reshape(self.size, 3).T
+        row2 = [a_ref[1] + self.g if n == "a4" else 0.0 for n in self.names]
+        row3 = [math.cos(q[2]) if n == "a5" else 0.0 for n in self.names]
+        return np.array([[0.0] * self.size, row2, row3])

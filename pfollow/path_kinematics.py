@@ -43,9 +43,7 @@ class PathCoordinates(NamedTuple):
 def skew_apply(k: tuple[float, float, float], x) -> np.ndarray:
     """Omega(k) x for Omega = [[0, -ka, -kb], [ka, 0, -kc], [kb, kc, 0]]."""
     ka, kb, kc = k
-    return np.array(
-        [-ka * x[1] - kb * x[2], ka * x[0] - kc * x[2], kb * x[0] + kc * x[1]]
-    )
+    return np.array([-ka * x[1] - kb * x[2], ka * x[0] - kc * x[2], kb * x[0] + kc * x[1]])
 
 
 def path_coordinates(curve: Curve, p: np.ndarray, s_hint: float) -> PathCoordinates:
@@ -126,9 +124,7 @@ class PaperKinematics(PathKinematics):
         _, q2, q3 = coords.xi
         Q = coords.point.rotation
         T, N, B = Q[:, 0], Q[:, 1], Q[:, 2]
-        return np.vstack(
-            (-T / (c * q2), N - (tau / c) * (q3 / q2) * T, B + (tau / c) * T)
-        )
+        return np.vstack((-T / (c * q2), N - (tau / c) * (q3 / q2) * T, B + (tau / c) * T))
 
     def drift(self, coords: PathCoordinates, s_dot: float) -> np.ndarray:
         r_dot = coords.point.rotation[:, 0] * s_dot

@@ -17,7 +17,12 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot
-from .inertia import check_model_inertias, check_urdf_inertials, parameter_names, standard_parameters
+from .inertia import (
+    check_model_inertias,
+    check_urdf_inertials,
+    parameter_names,
+    standard_parameters,
+)
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -193,7 +198,10 @@ class Robot:
 
     def _variant(self, model: pin.Model) -> Robot:
         return Robot(
-            model, self.frame, name=self.name, urdf_path=self.urdf_path,
+            model,
+            self.frame,
+            name=self.name,
+            urdf_path=self.urdf_path,
             package_dirs=self.package_dirs,
         )
 
@@ -259,6 +267,15 @@ class Robot:
         Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)[:3]
         return ToolKinematics(oMf.translation.copy(), J.copy(), Jdot.copy())
 
+    def _tool_kinematics_rows(self, q: np.ndarray, v: np.ndarray):
+        """(p, J, J_dot) as nested Python lists: the controller's hot path, no array copies."""
+        model, data, fid = self.model, self.data, self.frame_id
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        p = pin.updateFramePlacement(model, data, fid).translation.tolist()
+        J = pin.getFrameJacobian(model, data, fid, LWA)
+        Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
+        return p, J[:3].tolist(), Jdot[:3].tolist(), J[:3].copy()
+
     # ----------------------------------------------------------------- dynamics
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """M(q), symmetric positive definite [kg, kg m, kg m^2] (eq. 1)."""
@@ -289,8 +306,8 @@ class Robot:
         c(v, v_ref) = c(w+, w+) - c(w-, w-) with w+- = (v +- v_ref)/2, so two RNEA calls
         suffice: rnea(q, w+, a_ref) - rnea_no_gravity(q, w-, 0).
         """
-        wp = 0.5 * (v + v_ref)
-        wm = 0.5 * (v - v_ref)
+        wp = (v + v_ref) * 0.5
+        wm = (v - v_ref) * 0.5
         return pin.rnea(self.model, self.data, q, wp, a_ref) - pin.rnea(
             self._model_no_gravity, self._data_no_gravity, q, wm, self._zero_v
         )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -98,12 +99,20 @@ class Simulator:
         control: one of :data:`CONTROL_MODES`.
     """
 
-    def __init__(self, plant: Plant, controller: PathFollowingController, dt: float,
-                 integrator: str = "rk4", control: str = "continuous"):
+    def __init__(
+        self,
+        plant: Plant,
+        controller: PathFollowingController,
+        dt: float,
+        integrator: str = "rk4",
+        control: str = "continuous",
+    ):
         if not (np.isfinite(dt) and dt > 0):
             raise InvalidParameter(f"simulation.dt: {dt!r} must be a number > 0 [s]")
         if integrator not in INTEGRATORS:
-            raise InvalidParameter(f"simulation.integrator: {integrator!r} is not one of {INTEGRATORS}")
+            raise InvalidParameter(
+                f"simulation.integrator: {integrator!r} is not one of {INTEGRATORS}"
+            )
         if control not in CONTROL_MODES:
             raise InvalidParameter(f"simulation.control: {control!r} is not one of {CONTROL_MODES}")
         self.plant = plant
@@ -140,39 +149,54 @@ class Simulator:
         if not (np.isfinite(duration) and duration >= 0):
             raise InvalidParameter(f"simulation.duration: {duration!r} must be a number >= 0 [s]")
         record_every = max(1, int(record_every))
-        n_steps = int(round(duration / self.dt))
+        n_steps = round(duration / self.dt)
         rows = n_steps // record_every + 1
         rec = {
-            "t": np.empty(rows), "q": np.empty((rows, nq)), "v": np.empty((rows, nv)),
-            "u": np.empty((rows, nv)), "xi": np.empty((rows, 3)), "xi_d": np.empty((rows, 3)),
-            "theta_dot_ref": np.empty((rows, nv)), "a_hat": np.empty((rows, k)),
+            "t": np.empty(rows),
+            "q": np.empty((rows, nq)),
+            "v": np.empty((rows, nv)),
+            "u": np.empty((rows, nv)),
+            "xi": np.empty((rows, 3)),
+            "xi_d": np.empty((rows, 3)),
+            "theta_dot_ref": np.empty((rows, nv)),
+            "a_hat": np.empty((rows, k)),
         }
         n_rec = 0
         status, error = "complete", None
         s_hint = float(s0)
         dt = self.dt
+        controller = self.controller
+        t_rec, q_rec, v_rec, u_rec = rec["t"], rec["q"], rec["v"], rec["u"]
+        xi_rec, xid_rec, tdr_rec, a_rec = rec["xi"], rec["xi_d"], rec["theta_dot_ref"], rec["a_hat"]
         wall0 = time.perf_counter()
         t = 0.0
         try:
             for i in range(n_steps + 1):
                 t = i * dt
-                out = self.controller(t, q, v, a, s_hint)
-                s_hint = float(out.reference.xi[0])
-                if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.estimate_rate))):
+                out = controller(t, q, v, a, s_hint)
+                ref = out.reference
+                xi = ref.coordinates.xi
+                if not _finite(out.torque, out.estimate_rate):
                     raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
                 if i % record_every == 0:
-                    ref = out.reference
-                    for key, val in (("t", t), ("q", q), ("v", v), ("u", out.torque),
-                                     ("xi", ref.xi), ("xi_d", ref.xi_d),
-                                     ("theta_dot_ref", ref.theta_dot_ref), ("a_hat", a)):
-                        rec[key][n_rec] = val
+                    t_rec[n_rec] = t
+                    q_rec[n_rec] = q
+                    v_rec[n_rec] = v
+                    u_rec[n_rec] = out.torque
+                    xi_rec[n_rec] = xi
+                    xid_rec[n_rec] = ref.xi_d
+                    tdr_rec[n_rec] = ref.theta_dot_ref
+                    a_rec[n_rec] = a
                     n_rec += 1
                     if progress is not None:
                         progress(t)
                 if i == n_steps:
                     break
-                q, v, a = self._step(t, q, v, a, out, s_hint)
-                if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(a))):
+                s_now, s_rate = float(xi[0]), float(ref.xi_dot[0])
+                q, v, a = self._step(t, q, v, a, out, s_now, s_rate)
+                # warm start of the next projection: the foot point predicted one step ahead
+                s_hint = s_now + s_rate * dt
+                if not _finite(q, v, a):
                     raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
         except SimulationError as exc:
             status, error = "failed", exc
@@ -185,26 +209,31 @@ class Simulator:
             status = "interrupted"
         result = SimulationResult(
             **{key: val[:n_rec] for key, val in rec.items()},
-            estimate_names=tuple(self.controller.estimate_names), status=status, error=error,
+            estimate_names=tuple(self.controller.estimate_names),
+            status=status,
+            error=error,
             wall_time=time.perf_counter() - wall0,
         )
         if status == "interrupted":
             result.error = None
         return result
 
-    def _step(self, t, q, v, a, out, s_hint):
+    def _step(self, t, q, v, a, out, s_now, s_rate):
         dt, plant, robot = self.dt, self.plant, self.plant.robot
         u, rate = out.torque, out.estimate_rate
         if self.integrator == "euler":
             v_new = v + dt * plant.acceleration(t, q, v, u)
             return robot.integrate(q, dt * v_new), v_new, a + dt * rate
         if self.control == "sampled":
+
             def f(tt, qq, vv, aa):
                 return vv, plant.acceleration(tt, qq, vv, u), rate
         else:
+
             def f(tt, qq, vv, aa):
-                o = self.controller(tt, qq, vv, aa, s_hint)
+                o = self.controller(tt, qq, vv, aa, s_now + s_rate * (tt - t))
                 return vv, plant.acceleration(tt, qq, vv, o.torque), o.estimate_rate
+
         k1 = (v, plant.acceleration(t, q, v, u), rate)
         h = 0.5 * dt
         k2 = f(t + h, robot.integrate(q, h * k1[0]), v + h * k1[1], a + h * k1[2])
@@ -216,6 +245,12 @@ class Simulator:
             v + c * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
             a + c * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]),
         )
+
+
+def _finite(*arrays: np.ndarray) -> bool:
+    """Whether every entry is finite: x.x is NaN or inf if any entry is (or overflows, which
+    for a state means divergence too); one dot product is far cheaper than np.isfinite."""
+    return all(math.isfinite(x.dot(x)) for x in arrays)
 
 
 def _vector(value, n: int, name: str) -> np.ndarray:

@@ -39,6 +39,4 @@ def position(q):
 def jacobian(q):
     s1, c1, s3, c3 = sin(q[0]), cos(q[0]), sin(q[2]), cos(q[2])
     rho = L3 * c3 + L2
-    return np.array(
-        [[-s1 * rho, 0, -c1 * s3 * L3], [c1 * rho, 0, -s1 * s3 * L3], [0, 1, c3 * L3]]
-    )
+    return np.array([[-s1 * rho, 0, -c1 * s3 * L3], [c1 * rho, 0, -s1 * s3 * L3], [0, 1, c3 * L3]])

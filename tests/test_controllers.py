@@ -37,8 +37,12 @@ def test_computed_torque_eq32(rtr, rng):
         ref = kin.reference(1.0, q, v, 0.0)
         u, rate = dyn.torque(q, v, ref, np.zeros(0))
         tr, ar = ref.theta_dot_ref, ref.theta_ddot_ref
-        expected = (rtr.mass_matrix(q) @ ar + rtr.coriolis_matrix(q, v) @ tr + rtr.gravity_torque(q)
-                    - np.diag([10.0, 20.0, 30.0]) @ (v - tr))
+        expected = (
+            rtr.mass_matrix(q) @ ar
+            + rtr.coriolis_matrix(q, v) @ tr
+            + rtr.gravity_torque(q)
+            - np.diag([10.0, 20.0, 30.0]) @ (v - tr)
+        )
         np.testing.assert_allclose(u, expected, atol=1e-9)
         assert rate.shape == (0,)
 
@@ -55,7 +59,7 @@ def test_backstepping_term(rtr, rng):
 @pytest.mark.parametrize("unknown", [["a5"], ["a4", "a5"]])
 def test_adaptive_with_true_estimates_is_computed_torque(rtr, rng, unknown):
     par = PaperRTRParameters(rtr, unknown)
-    Gamma = np.diag([3.0, 800.0][-len(unknown):])
+    Gamma = np.diag([3.0, 800.0][-len(unknown) :])
     adaptive = AdaptiveController(par, Kd=50.0, Gamma=Gamma)
     kin = _kin(rtr)
     q, v = Q0 + 0.02, rng.normal(size=3)
@@ -132,8 +136,9 @@ def test_v2_needs_the_backstepping_term(rtr):
 
 def test_v2_non_increasing_with_backstepping(rtr):
     kin = _kin(rtr, [0.5, 1.0, 2.0])
-    res = _simulate(rtr, ComputedTorque(rtr, Kd=20.0, backstepping=True), kin, 3.0,
-                    v0=[0.4, -0.3, 0.5])
+    res = _simulate(
+        rtr, ComputedTorque(rtr, Kd=20.0, backstepping=True), kin, 3.0, v0=[0.4, -0.3, 0.5]
+    )
     V = lyapunov_v2(res, rtr)
     assert np.diff(V).max() < 1e-12 * V[0]
     assert V[-1] < 0.1 * V[0]
@@ -142,8 +147,9 @@ def test_v2_non_increasing_with_backstepping(rtr):
 def test_v3_non_increasing_adaptive_with_backstepping(rtr):
     par = PaperRTRParameters(rtr, ["a4", "a5"])
     Gamma = np.diag([2.0, 800.0])
-    dyn = AdaptiveController(par, Kd=20.0, Gamma=Gamma, initial_estimates=[30.0, 60.0],
-                             backstepping=True)
+    dyn = AdaptiveController(
+        par, Kd=20.0, Gamma=Gamma, initial_estimates=[30.0, 60.0], backstepping=True
+    )
     kin = _kin(rtr, 0.5)
     res = _simulate(rtr, dyn, kin, 3.0, v0=_aligned_start(rtr, kin))
     V = lyapunov_v3(res, rtr, par.values(rtr), Gamma)
@@ -159,12 +165,33 @@ def test_robust_controller_rejects_bounded_friction(rtr):
     Ks = friction.bound + 1.0
     none = StandardParameters(rtr, [])
     kin = _kin(rtr)
-    plain = _simulate(rtr, ComputedTorque(rtr, Kd=20.0), kin, 3.0, plant=plant,
-                      integrator="euler", control="sampled")
-    robust = _simulate(rtr, RobustController(none, Kd=20.0, Ks=Ks), kin, 3.0, plant=plant,
-                       integrator="euler", control="sampled")
-    layer = _simulate(rtr, RobustController(none, Kd=20.0, Ks=Ks, boundary_layer=0.05), kin, 3.0,
-                      plant=plant, integrator="euler", control="sampled")
+    plain = _simulate(
+        rtr,
+        ComputedTorque(rtr, Kd=20.0),
+        kin,
+        3.0,
+        plant=plant,
+        integrator="euler",
+        control="sampled",
+    )
+    robust = _simulate(
+        rtr,
+        RobustController(none, Kd=20.0, Ks=Ks),
+        kin,
+        3.0,
+        plant=plant,
+        integrator="euler",
+        control="sampled",
+    )
+    layer = _simulate(
+        rtr,
+        RobustController(none, Kd=20.0, Ks=Ks, boundary_layer=0.05),
+        kin,
+        3.0,
+        plant=plant,
+        integrator="euler",
+        control="sampled",
+    )
     tail = slice(-1000, None)
     e_plain = np.abs(plain.e_dot[tail]).max()
     assert np.abs(robust.e_dot[tail]).max() < 0.05 * e_plain

@@ -55,7 +55,9 @@ def test_theta_ddot_ref_along_a_simulated_trajectory(rtr):
     sim = Simulator(Plant(rtr), PathFollowingController(kin, ComputedTorque(rtr, Kd=20.0)), 1e-3)
     res = sim.run(Q0, 1.0, v0=[0.2, -0.1, 0.3])
     assert res.ok
-    refs = [kin.reference(t, q, v, s) for t, q, v, s in zip(res.t, res.q, res.v, res.s)]
+    refs = [
+        kin.reference(t, q, v, s) for t, q, v, s in zip(res.t, res.q, res.v, res.s, strict=True)
+    ]
     tdr = np.array([r.theta_dot_ref for r in refs])
     tddr = np.array([r.theta_ddot_ref for r in refs])
     fd = (tdr[2:] - tdr[:-2]) / (2e-3)

@@ -47,9 +47,13 @@ def test_paper_form_is_the_same_relation(rng):
             paper.matrix(coords) @ p_dot + paper.drift(coords, xi_dot[0]), xi_dot, atol=1e-12
         )
         w = rng.normal(size=3)
-        np.testing.assert_allclose(paper.tool_velocity(coords, w), ortho.tool_velocity(coords, w), atol=1e-10)
+        np.testing.assert_allclose(
+            paper.tool_velocity(coords, w), ortho.tool_velocity(coords, w), atol=1e-10
+        )
         c = coords.point.curvatures[0]
-        assert np.linalg.det(paper.matrix(coords)) == pytest.approx(-1 / (c * xi[1]), rel=1e-10)  # eq. 26
+        assert np.linalg.det(paper.matrix(coords)) == pytest.approx(
+            -1 / (c * xi[1]), rel=1e-10
+        )  # eq. 26
 
 
 def test_paper_form_conditioning_blows_up_on_the_path():

@@ -7,7 +7,14 @@ import rtr_closed_form as cf
 from conftest import RTR_URDF, random_rtr_state
 from finite_difference import derivative
 
-from pfollow import FrameNotFound, InvalidInertia, ModelError, Robot, RobotNotFound, UnsupportedRobot
+from pfollow import (
+    FrameNotFound,
+    InvalidInertia,
+    ModelError,
+    Robot,
+    RobotNotFound,
+    UnsupportedRobot,
+)
 
 
 def test_rtr_matches_closed_form(rtr, rng):
@@ -17,7 +24,9 @@ def test_rtr_matches_closed_form(rtr, rng):
         np.testing.assert_allclose(rtr.coriolis_matrix(q, v), cf.coriolis_matrix(q, v), atol=1e-9)
         np.testing.assert_allclose(rtr.gravity_torque(q), cf.gravity(q), atol=1e-9)
         np.testing.assert_allclose(rtr.tool_position(q), cf.position(q), atol=1e-9)
-        np.testing.assert_allclose(rtr.jacobian_position_world_aligned(q), cf.jacobian(q), atol=1e-9)
+        np.testing.assert_allclose(
+            rtr.jacobian_position_world_aligned(q), cf.jacobian(q), atol=1e-9
+        )
 
 
 def test_paper_m23_has_a_stray_factor_l2(rtr):
@@ -64,20 +73,24 @@ def test_regressor_symmetry_in_velocities(rtr, rng):
     for _ in range(10):
         q, v = random_rtr_state(rng)
         vr, ar = rng.normal(size=3), rng.normal(size=3)
-        np.testing.assert_allclose(rtr.regressor(q, v, vr, ar), rtr.regressor(q, vr, v, ar), atol=1e-10)
+        np.testing.assert_allclose(
+            rtr.regressor(q, v, vr, ar), rtr.regressor(q, vr, v, ar), atol=1e-10
+        )
 
 
 def test_pinocchio_regressor_with_vref_is_not_slotine_li(rtr, rng):
     """computeJointTorqueRegressor(q, v_ref, a_ref) gives C(q, v_ref) v_ref: wrong here."""
     q, v = random_rtr_state(rng)
     vr, ar = rng.normal(size=3), rng.normal(size=3)
-    naive = pin.computeJointTorqueRegressor(rtr.model, rtr.data, q, vr, ar) @ rtr.standard_parameters
+    naive = (
+        pin.computeJointTorqueRegressor(rtr.model, rtr.data, q, vr, ar) @ rtr.standard_parameters
+    )
     assert np.abs(naive - rtr.reference_torque(q, v, vr, ar)).max() > 1e-3
 
 
 def test_standard_parameters_of_rods(rtr):
     names = rtr.parameter_names
-    pi = dict(zip(names, rtr.standard_parameters))
+    pi = dict(zip(names, rtr.standard_parameters, strict=True))
     assert pi["link3.m"] == 20 and pi["link3.mc_x"] == pytest.approx(10.0)
     assert pi["link3.I_zz"] == pytest.approx(20 * 1.0**2 / 3)  # about the joint axis end
     assert pi["link2.I_zz"] == pytest.approx(20 * 0.9**2 / 3)
@@ -135,7 +148,9 @@ def test_triangle_inequality_is_checked(tmp_path):
 
 
 def test_non_psd_inertia_is_rejected(tmp_path):
-    text = RTR_URDF.read_text().replace('iyy="1.35" iyz="0" izz="1.35"', 'iyy="-1.35" iyz="0" izz="1.35"')
+    text = RTR_URDF.read_text().replace(
+        'iyy="1.35" iyz="0" izz="1.35"', 'iyy="-1.35" iyz="0" izz="1.35"'
+    )
     (tmp_path / "psd.urdf").write_text(text)
     with pytest.raises(InvalidInertia, match="positive semi-definite"):
         Robot.from_urdf(tmp_path / "psd.urdf", "tool")
@@ -172,7 +187,11 @@ def test_another_three_joint_urdf_arm():
     rng = np.random.default_rng(1)
     q, v = rng.uniform(-1, 1, 3), rng.normal(size=3)
     vr, ar = rng.normal(size=3), rng.normal(size=3)
-    expected = robot.mass_matrix(q) @ ar + robot.coriolis_matrix(q, v) @ vr + robot.gravity_torque(q)
-    np.testing.assert_allclose(robot.regressor(q, v, vr, ar) @ robot.standard_parameters, expected, atol=1e-10)
+    expected = (
+        robot.mass_matrix(q) @ ar + robot.coriolis_matrix(q, v) @ vr + robot.gravity_torque(q)
+    )
+    np.testing.assert_allclose(
+        robot.regressor(q, v, vr, ar) @ robot.standard_parameters, expected, atol=1e-10
+    )
     Jfd = derivative(lambda h: robot.tool_position(q + h * v), 0.0, 1e-4)
     np.testing.assert_allclose(robot.jacobian_position_world_aligned(q) @ v, Jfd, atol=1e-9)

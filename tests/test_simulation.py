@@ -31,12 +31,16 @@ def _sim(rtr, dt, Kd=20.0, kinematics="orthogonal", Kp=1.0, **kw):
 )
 def test_convergence_order(rtr, integrator, control, order):
     """Halving dt divides the error by about 2^order."""
+
     def final(dt):
-        res = _sim(rtr, dt, integrator=integrator, control=control).run(Q0, 0.4, v0=[0.3, 0.2, -0.2])
+        res = _sim(rtr, dt, integrator=integrator, control=control).run(
+            Q0, 0.4, v0=[0.3, 0.2, -0.2]
+        )
         return np.concatenate([res.q[-1], res.v[-1]])
+
     ref = final(1e-4)
     e1, e2 = (np.abs(final(dt) - ref).max() for dt in (8e-3, 4e-3))
-    assert 2 ** order * 0.6 < e1 / e2 < 2 ** order * 1.6
+    assert 2**order * 0.6 < e1 / e2 < 2**order * 1.6
 
 
 def test_sampled_rk4_holds_the_torque(rtr):
@@ -81,6 +85,7 @@ def test_interrupt_keeps_the_samples(rtr):
     def stop(t):
         if t >= 0.1:
             raise KeyboardInterrupt
+
     res = _sim(rtr, 1e-3).run(Q0, 2.0, progress=stop)
     assert res.status == "interrupted"
     assert res.t[-1] == pytest.approx(0.1)

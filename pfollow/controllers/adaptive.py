@@ -46,11 +46,11 @@ class AdaptiveController(DynamicController):
                 f"{list(self.estimate_names)}, got {initial_estimates!r}"
             )
         self._a0 = a0
+        self._minus_Gamma = -self.Gamma
 
     def initial_estimates(self) -> np.ndarray:
         return self._a0.copy()
 
-    def model_torque(self, q, v, ref: KinematicReference, a_hat):
-        tau0, Y1 = self.parametrization.evaluate(q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
-        e_dot = v - ref.theta_dot_ref
-        return tau0 + Y1.dot(a_hat), -self.Gamma.dot(Y1.T.dot(e_dot))
+    def model_torque(self, q, v, ref: KinematicReference, a_hat, e_dot):
+        tau, Y1 = self.parametrization.torque(q, v, ref.theta_dot_ref, ref.theta_ddot_ref, a_hat)
+        return tau, self._minus_Gamma.dot(Y1.T.dot(e_dot))

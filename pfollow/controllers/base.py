@@ -51,13 +51,15 @@ class DynamicController(ABC):
         return np.zeros(0)
 
     @abstractmethod
-    def model_torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
-        """(tau_model, d a_hat/dt) before damping and switching terms."""
+    def model_torque(
+        self, q, v, ref: KinematicReference, a_hat, e_dot
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(tau_model, d a_hat/dt) before damping and switching; e_dot = v - theta_dot_ref."""
 
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(u, d a_hat/dt) at state (q, v) with estimate a_hat."""
         e_dot = v - ref.theta_dot_ref
-        tau, rate = self.model_torque(q, v, ref, a_hat)
+        tau, rate = self.model_torque(q, v, ref, a_hat, e_dot)
         u = tau - self.Kd.dot(e_dot)
         if self.backstepping:
             u = u - ref.task_jacobian.T.dot(ref.e_xi)

@@ -22,6 +22,6 @@ class ComputedTorque(DynamicController):
         self.model = model
         self._empty = np.zeros(0)
 
-    def model_torque(self, q, v, ref: KinematicReference, a_hat):
+    def model_torque(self, q, v, ref: KinematicReference, a_hat, e_dot):
         tau = self.model.reference_torque(q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
         return tau, self._empty

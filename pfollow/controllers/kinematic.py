@@ -2,44 +2,78 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
-from ..curves import Curve
+from .._linalg3 import inverse_hadamard
+from ..curves import Curve, project
 from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import gain_matrix
-from ..path_kinematics import KINEMATICS, PathCoordinates, PathKinematics, path_coordinates, skew_apply
+from ..path_kinematics import KINEMATICS, OrthogonalKinematics, PathCoordinates, PathKinematics
 from ..robot import Robot
 from ..timing import TimingLaw
 
 
-class KinematicReference(NamedTuple):
-    """Output of the kinematic controller at one instant."""
+class KinematicReference:
+    """Output of the kinematic controller at one instant.
 
-    coordinates: PathCoordinates
-    """Path coordinates of the tool (xi, frame at the foot point)."""
-    xi_d: np.ndarray
-    """(s_d(t), q2d, q3d) [m]."""
-    xi_dot: np.ndarray
-    """Actual xi_dot = P J v [m/s]."""
-    xi_dot_d: np.ndarray
-    """d xi_d / dt [m/s]."""
-    theta_dot_ref: np.ndarray
-    """Reference joint velocities, eq. (27)."""
-    theta_ddot_ref: np.ndarray
-    """d theta_dot_ref / dt along the actual motion."""
-    task_jacobian: np.ndarray
-    """P J: xi_dot = P J v, 3 x nv (eq. 25)."""
+    Attributes:
+        coordinates: path coordinates of the tool (xi, the frame at the foot point).
+        xi_d: (s_d(t), q2d, q3d) [m].
+        xi_dot: the actual xi_dot = P J v [m/s].
+        xi_dot_d: d xi_d / dt [m/s].
+        theta_dot_ref: reference joint velocities, eq. (27).
+        theta_ddot_ref: d theta_dot_ref / dt along the actual motion.
+    """
+
+    __slots__ = (
+        "_J",
+        "_task_jacobian",
+        "coordinates",
+        "theta_ddot_ref",
+        "theta_dot_ref",
+        "xi_d",
+        "xi_dot",
+        "xi_dot_d",
+    )
+
+    def __init__(
+        self,
+        coordinates: PathCoordinates,
+        xi_d,
+        xi_dot,
+        xi_dot_d,
+        theta_dot_ref,
+        theta_ddot_ref,
+        jacobian: np.ndarray,
+    ):
+        self.coordinates = coordinates
+        self.xi_d = xi_d
+        self.xi_dot = xi_dot
+        self.xi_dot_d = xi_dot_d
+        self.theta_dot_ref = theta_dot_ref
+        self.theta_ddot_ref = theta_ddot_ref
+        self._J = jacobian
+        self._task_jacobian = None
 
     @property
     def xi(self) -> np.ndarray:
+        """(s, q2, q3) [m]."""
         return self.coordinates.xi
 
     @property
     def e_xi(self) -> np.ndarray:
         """xi - xi_d [m]."""
         return self.coordinates.xi - self.xi_d
+
+    @property
+    def task_jacobian(self) -> np.ndarray:
+        """P J = G^-1 Q^T J: xi_dot = P J v, 3 x nv (eq. 25); computed on first use."""
+        if self._task_jacobian is None:
+            c = self.coordinates
+            h, b = c.h, c.beta
+            Ginv = np.array([[1.0 / h, 0, 0], [-b[1] / h, 1, 0], [-b[2] / h, 0, 1]])
+            self._task_jacobian = Ginv.dot(c.point.rotation.T.dot(self._J))
+        return self._task_jacobian
 
 
 class KinematicController:
@@ -48,7 +82,8 @@ class KinematicController:
     theta_ddot_ref is its exact time derivative along the actual motion (q, v). With
     p_dot_ref = Q g, g = G w, w = xi_dot_d - Kp e_xi (the orthogonal form):
 
-        p_ddot_ref = Q (s_dot Omega g + g_dot),  J theta_ddot_ref = p_ddot_ref - J_dot theta_dot_ref,
+        p_ddot_ref = Q (s_dot Omega g + g_dot),
+        J theta_ddot_ref = p_ddot_ref - J_dot theta_dot_ref,
         g_dot = w_dot_1 (e1 + beta) + w_1 beta_dot + (0, w_dot_2, w_dot_3),
         beta_dot = Omega' s_dot rho + Omega rho_dot,  w_dot = xi_ddot_d - Kp (xi_dot - xi_dot_d),
 
@@ -90,6 +125,8 @@ class KinematicController:
             kinematics = KINEMATICS[kinematics]()
         self.kinematics = kinematics
         self.singular_tolerance = float(singular_tolerance)
+        self._Kp = self.Kp.tolist()
+        self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """xi_d, xi_dot_d, xi_ddot_d at time t."""
@@ -100,59 +137,104 @@ class KinematicController:
             np.array([sd.s_ddot, 0.0, 0.0]),
         )
 
-    def reference(self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float) -> KinematicReference:
+    def reference(
+        self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float
+    ) -> KinematicReference:
         """theta_dot_ref and theta_ddot_ref at time t [s] and state (q, v).
 
         ``s_hint`` warm-starts the projection (the previous foot point). Raises
         :class:`SingularConfiguration` where J or the kinematics form is singular.
+
+        The 3-vector algebra is done on Python floats (see :mod:`pfollow._linalg3`); the
+        numpy forms in :mod:`pfollow.path_kinematics` are the reference it is tested against.
         """
-        kin = self.robot.tool_kinematics(q, v)
-        J = kin.jacobian
-        norms = np.sqrt(np.einsum("ij,ij->j", J, J))
-        ratio = abs(np.linalg.det(J)) / max(norms.prod(), 1e-300)
+        p, J, Jdot, J_array = self.robot._tool_kinematics_rows(q, v)
+        Jinv, ratio = inverse_hadamard(J)
         if ratio < self.singular_tolerance:
             raise SingularConfiguration(
                 t, f"the arm's position Jacobian J is singular (|det J|/prod|J_i| = {ratio:.3g})"
             )
-        coords = path_coordinates(self.curve, kin.position, s_hint)
-        margin = self.kinematics.singularity_margin(coords)
+        s = project(self.curve, p, s_hint)
+        point = self.curve.frame(s)
+        (T0, U0, V0), (T1, U1, V1), (T2, U2, V2) = point.rotation.tolist()  # Q = [T U1 U2]
+        rx, ry, rz = point.position.tolist()
+        px, py, pz = p
+        dx, dy, dz = px - rx, py - ry, pz - rz
+        q2 = U0 * dx + U1 * dy + U2 * dz
+        q3 = V0 * dx + V1 * dy + V2 * dz
+        ka, kb, kc = point.curvatures
+        dka, dkb, dkc = point.curvature_rates
+        # beta = Omega (0, q2, q3), h = 1 + beta_0
+        b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
+        h = 1.0 + b0
+        coords = PathCoordinates(np.array((s, q2, q3)), point, np.array((b0, b1, b2)), h)
+        margin = h if self._orthogonal else self.kinematics.singularity_margin(coords)
         if margin < self.singular_tolerance:
             raise SingularConfiguration(
-                t, f"P is singular in the {self.kinematics.name!r} form (margin {margin:.3g}; "
-                f"q2 = {coords.xi[1]:.3g} m)"
+                t,
+                f"P is singular in the {self.kinematics.name!r} form (margin {margin:.3g}; "
+                f"q2 = {q2:.3g} m)",
             )
-        Jinv = np.linalg.inv(J)
-        Q = coords.point.rotation
-        beta, h = coords.beta, coords.h
 
-        xi_d, xi_dot_d, xi_ddot_d = self.desired(t)
-        # actual rates (orthogonal identity; valid for either form)
-        u = Q.T @ kin.jacobian.dot(v)
-        s_dot = u[0] / h
-        xi_dot = np.array([s_dot, u[1] - beta[1] * s_dot, u[2] - beta[2] * s_dot])
+        # actual rates from Q^T p_dot = G xi_dot (the orthogonal identity, valid for either form)
+        v0, v1, v2 = v.tolist()
+        (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = J
+        pd0 = j00 * v0 + j01 * v1 + j02 * v2
+        pd1 = j10 * v0 + j11 * v1 + j12 * v2
+        pd2 = j20 * v0 + j21 * v1 + j22 * v2
+        s_dot = (T0 * pd0 + T1 * pd1 + T2 * pd2) / h
+        q2_dot = U0 * pd0 + U1 * pd1 + U2 * pd2 - b1 * s_dot
+        q3_dot = V0 * pd0 + V1 * pd1 + V2 * pd2 - b2 * s_dot
 
-        w = xi_dot_d - self.Kp.dot(coords.xi - xi_d)
-        w_dot = xi_ddot_d - self.Kp.dot(xi_dot - xi_dot_d)
-        p_dot_ref = self.kinematics.tool_velocity(coords, w)
-        theta_dot_ref = Jinv.dot(p_dot_ref)
+        # w = xi_dot_d - Kp e_xi and its time derivative
+        sd, sd_dot, sd_ddot = self.timing(t)
+        q2d, q3d = self.offsets
+        e0, e1, e2 = s - sd, q2 - q2d, q3 - q3d
+        f0, f1, f2 = s_dot - sd_dot, q2_dot, q3_dot
+        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._Kp
+        w0 = sd_dot - (k00 * e0 + k01 * e1 + k02 * e2)
+        w1 = -(k10 * e0 + k11 * e1 + k12 * e2)
+        w2 = -(k20 * e0 + k21 * e1 + k22 * e2)
+        wd0 = sd_ddot - (k00 * f0 + k01 * f1 + k02 * f2)
+        wd1 = -(k10 * f0 + k11 * f1 + k12 * f2)
+        wd2 = -(k20 * f0 + k21 * f1 + k22 * f2)
 
-        k, dk = coords.point.curvatures, coords.point.curvature_rates
-        rho = (0.0, coords.xi[1], coords.xi[2])
-        rho_dot = (0.0, xi_dot[1], xi_dot[2])
-        beta_dot = s_dot * skew_apply(dk, rho) + skew_apply(k, rho_dot)
-        g = np.array([h * w[0], beta[1] * w[0] + w[1], beta[2] * w[0] + w[2]])
-        g_dot = np.array(
-            [
-                w_dot[0] * h + w[0] * beta_dot[0],
-                w_dot[0] * beta[1] + w[0] * beta_dot[1] + w_dot[1],
-                w_dot[0] * beta[2] + w[0] * beta_dot[2] + w_dot[2],
-            ]
-        )
-        p_ddot_ref = Q.dot(s_dot * skew_apply(k, g) + g_dot)
-        theta_ddot_ref = Jinv.dot(p_ddot_ref - kin.jacobian_dot.dot(theta_dot_ref))
+        # p_dot_ref = Q g, g = G w; theta_dot_ref = J^-1 p_dot_ref (eq. 27)
+        g0, g1, g2 = h * w0, b1 * w0 + w1, b2 * w0 + w2
+        if self._orthogonal:
+            pr0 = T0 * g0 + U0 * g1 + V0 * g2
+            pr1 = T1 * g0 + U1 * g1 + V1 * g2
+            pr2 = T2 * g0 + U2 * g1 + V2 * g2
+        else:
+            pr0, pr1, pr2 = self.kinematics.tool_velocity(coords, np.array((w0, w1, w2))).tolist()
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = Jinv
+        tr0 = i00 * pr0 + i01 * pr1 + i02 * pr2
+        tr1 = i10 * pr0 + i11 * pr1 + i12 * pr2
+        tr2 = i20 * pr0 + i21 * pr1 + i22 * pr2
 
-        Ginv = np.array([[1.0 / h, 0, 0], [-beta[1] / h, 1, 0], [-beta[2] / h, 0, 1]])
-        task_jacobian = Ginv.dot(Q.T.dot(J))
+        # p_ddot_ref = Q (s_dot Omega g + g_dot), beta_dot = s_dot Omega' rho + Omega rho_dot
+        bd0 = s_dot * (-dka * q2 - dkb * q3) - ka * q2_dot - kb * q3_dot
+        bd1 = s_dot * (-dkc * q3) - kc * q3_dot
+        bd2 = s_dot * (dkc * q2) + kc * q2_dot
+        a0 = s_dot * (-ka * g1 - kb * g2) + wd0 * h + w0 * bd0
+        a1 = s_dot * (ka * g0 - kc * g2) + wd0 * b1 + w0 * bd1 + wd1
+        a2 = s_dot * (kb * g0 + kc * g1) + wd0 * b2 + w0 * bd2 + wd2
+        (d00, d01, d02), (d10, d11, d12), (d20, d21, d22) = Jdot
+        c0 = T0 * a0 + U0 * a1 + V0 * a2 - (d00 * tr0 + d01 * tr1 + d02 * tr2)
+        c1 = T1 * a0 + U1 * a1 + V1 * a2 - (d10 * tr0 + d11 * tr1 + d12 * tr2)
+        c2 = T2 * a0 + U2 * a1 + V2 * a2 - (d20 * tr0 + d21 * tr1 + d22 * tr2)
         return KinematicReference(
-            coords, xi_d, xi_dot, xi_dot_d, theta_dot_ref, theta_ddot_ref, task_jacobian
+            coords,
+            np.array((sd, q2d, q3d)),
+            np.array((s_dot, q2_dot, q3_dot)),
+            np.array((sd_dot, 0.0, 0.0)),
+            np.array((tr0, tr1, tr2)),
+            np.array(
+                (
+                    i00 * c0 + i01 * c1 + i02 * c2,
+                    i10 * c0 + i11 * c1 + i12 * c2,
+                    i20 * c0 + i21 * c1 + i22 * c2,
+                )
+            ),
+            J_array,
         )

@@ -27,8 +27,9 @@ class PathFollowingController:
     def initial_estimates(self) -> np.ndarray:
         return self.dynamic.initial_estimates()
 
-    def __call__(self, t: float, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray,
-                 s_hint: float) -> ControlOutput:
+    def __call__(
+        self, t: float, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray, s_hint: float
+    ) -> ControlOutput:
         """The torque and the estimate rate at time t [s], state (q, v) and estimate a_hat."""
         ref = self.kinematic.reference(t, q, v, s_hint)
         u, rate = self.dynamic.torque(q, v, ref, a_hat)

@@ -25,8 +25,16 @@ class RobustController(AdaptiveController):
         Other arguments as :class:`AdaptiveController`.
     """
 
-    def __init__(self, parametrization, Kd=100.0, Ks=1.0, boundary_layer: float = 0.0, Gamma=1.0,
-                 initial_estimates=None, backstepping: bool = False):
+    def __init__(
+        self,
+        parametrization,
+        Kd=100.0,
+        Ks=1.0,
+        boundary_layer: float = 0.0,
+        Gamma=1.0,
+        initial_estimates=None,
+        backstepping: bool = False,
+    ):
         super().__init__(parametrization, Kd, Gamma, initial_estimates, backstepping)
         nv = parametrization.model.nv
         self.Ks = nonnegative_vector(Ks, nv, "controller.Ks")

@@ -50,6 +50,14 @@ class Curve(ABC):
     def derivatives(self, s: float, order: int) -> list[np.ndarray]:
         """[r, r', ..., r^(order)] at s, derivatives by arc length (so |r'| = 1)."""
 
+    def projection_terms(self, s: float) -> tuple[tuple, tuple, tuple]:
+        """(r, r', r'') at s as tuples of floats, for the projection's Newton iterations.
+
+        Curves with a closed form override this to avoid array allocations in the hot loop.
+        """
+        r, d1, d2 = self.derivatives(s, 2)
+        return tuple(r.tolist()), tuple(d1.tolist()), tuple(d2.tolist())
+
     def position(self, s: float) -> np.ndarray:
         """r(s) [m]."""
         return self.derivatives(s, 0)[0]

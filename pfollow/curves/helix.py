@@ -51,6 +51,16 @@ class Helix(Curve):
             out.append(np.array([scale * x, scale * y, b / L if k == 1 else 0.0]))
         return out
 
+    def projection_terms(self, s: float) -> tuple[tuple, tuple, tuple]:
+        a, b, L = self.radius, self._b, self._L
+        phi = s / L
+        cs, sn = math.cos(phi), math.sin(phi)
+        return (
+            (a * cs, a * sn, b * phi),
+            (-a * sn / L, a * cs / L, b / L),
+            (-a * cs / L**2, -a * sn / L**2, 0.0),
+        )
+
     def frame(self, s: float) -> PathPoint:
         a, b, L = self.radius, self._b, self._L
         phi = s / L
@@ -59,8 +69,11 @@ class Helix(Curve):
             [[-a * sn / L, -cs, b * sn / L], [a * cs / L, -sn, -b * cs / L], [b / L, 0.0, a / L]]
         )
         return PathPoint(
-            float(s), np.array([a * cs, a * sn, b * phi]), rotation,
-            (self.curvature, 0.0, self.torsion), (0.0, 0.0, 0.0),
+            float(s),
+            np.array([a * cs, a * sn, b * phi]),
+            rotation,
+            (self.curvature, 0.0, self.torsion),
+            (0.0, 0.0, 0.0),
         )
 
     def __repr__(self) -> str:

@@ -15,7 +15,7 @@ def project(
     p: np.ndarray,
     s_hint: float,
     *,
-    tol: float = 1e-13,
+    tol: float = 1e-14,
     max_iter: int = 25,
     samples: int = 256,
 ) -> float:
@@ -27,37 +27,41 @@ def project(
     curve is sampled over ``s_hint +- curve.projection_window`` and Newton restarts from the
     nearest sample. Raises :class:`ProjectionError` if no foot point is found on the curve.
     """
-    p = np.asarray(p, dtype=float)
+    p = tuple(p) if isinstance(p, (list, tuple)) else tuple(np.asarray(p, dtype=float).tolist())
     s = _newton(curve, p, float(s_hint), tol, max_iter)
     if s is not None:
         return s
     lo = max(curve.s_min, s_hint - curve.projection_window)
     hi = min(curve.s_max, s_hint + curve.projection_window)
     grid = np.linspace(lo, hi, samples)
-    dist = [float(np.sum((curve.position(si) - p) ** 2)) for si in grid]
+    dist = [float(np.sum((curve.position(si) - np.array(p)) ** 2)) for si in grid]
     for i in np.argsort(dist)[:3]:
         s = _newton(curve, p, float(grid[i]), tol, max_iter)
         if s is not None:
             return s
     raise ProjectionError(
-        f"no orthogonal projection of the point {p.tolist()} onto the path near "
+        f"no orthogonal projection of the point {list(p)} onto the path near "
         f"s = {s_hint:g} m (searched s in [{lo:g}, {hi:g}] m): the point is beyond an end of "
         "the path or at a centre of curvature"
     )
 
 
-def _newton(curve: Curve, p: np.ndarray, s: float, tol: float, max_iter: int) -> float | None:
+def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> float | None:
+    """Newton's method in floats. Convergence is quadratic, so once a step is below
+    sqrt(tol) the error left after it, of order c * step^2, is below tol: accept then."""
+    px, py, pz = p
+    accept = math.sqrt(tol)
     for _ in range(max_iter):
-        r, d1, d2 = curve.derivatives(s, 2)
-        d = p - r
-        f = float(d1 @ d)
-        fp = float(d2 @ d) - 1.0
+        (rx, ry, rz), (tx, ty, tz), (nx, ny, nz) = curve.projection_terms(s)
+        dx, dy, dz = px - rx, py - ry, pz - rz
+        f = tx * dx + ty * dy + tz * dz
+        fp = nx * dx + ny * dy + nz * dz - 1.0
         if fp >= -1e-9:  # not a minimum of the distance: the point is past a centre of curvature
             return None
         step = -f / fp
         s += step
-        if not curve.in_domain(s) or not math.isfinite(s):
+        if not (math.isfinite(s) and curve.s_min <= s <= curve.s_max):
             return None
-        if abs(step) <= tol * max(1.0, abs(s)):
+        if abs(step) <= accept * max(1.0, abs(s)):
             return s
     return None
