@@ -94,7 +94,9 @@ class StandardParameters(Parametrization):
             else:
                 raise ParameterNotFound(name, ["all", *sorted(links), *all_names])
         if len(set(expanded)) != len(expanded):
-            raise InvalidParameter(f"controller.unknown: parameters listed twice in {list(names)}")
+            raise InvalidParameter(
+                f"controller.dynamic.unknown: parameters listed twice in {list(names)}"
+            )
         super().__init__(model, expanded)
         self.index = np.array([all_names.index(n) for n in expanded], dtype=int)
         scales = np.ones(len(expanded)) if scales is None else np.asarray(scales, dtype=float)
@@ -104,7 +106,7 @@ class StandardParameters(Parametrization):
             or not np.all(np.isfinite(scales))
         ):
             raise InvalidParameter(
-                f"controller.scales: {scales!r} must be {len(expanded)} non-zero numbers"
+                f"controller.dynamic.scales: {scales!r} must be {len(expanded)} non-zero numbers"
             )
         self.scales = scales
         pi = model.standard_parameters.copy()
@@ -142,7 +144,9 @@ class PaperRTRParameters(Parametrization):
             if n not in self.CHOICES:
                 raise ParameterNotFound(n, self.CHOICES)
         if len(set(names)) != len(names):
-            raise InvalidParameter(f"controller.unknown: parameters listed twice in {names}")
+            raise InvalidParameter(
+                f"controller.dynamic.unknown: parameters listed twice in {names}"
+            )
         for link in ("link2", "link3"):
             if f"{link}.m" not in model.parameter_names:
                 links = sorted({n.split(".")[0] for n in model.parameter_names})

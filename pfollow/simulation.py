@@ -40,6 +40,12 @@ class SimulationResult:
     """Kinematic controller output, (N, nv)."""
     a_hat: np.ndarray
     """Parameter estimates, (N, k)."""
+    p: np.ndarray
+    """Tool position [m], (N, 3)."""
+    r: np.ndarray
+    """Foot point r(s) on the path [m], (N, 3)."""
+    rotation: np.ndarray
+    """Path frame [T, U1, U2] at the foot point (columns), (N, 3, 3)."""
     estimate_names: tuple[str, ...] = ()
     status: str = "complete"
     """``complete``, ``failed`` or ``interrupted``."""
@@ -160,6 +166,9 @@ class Simulator:
             "xi_d": np.empty((rows, 3)),
             "theta_dot_ref": np.empty((rows, nv)),
             "a_hat": np.empty((rows, k)),
+            "p": np.empty((rows, 3)),
+            "r": np.empty((rows, 3)),
+            "rotation": np.empty((rows, 3, 3)),
         }
         n_rec = 0
         status, error = "complete", None
@@ -168,6 +177,7 @@ class Simulator:
         controller = self.controller
         t_rec, q_rec, v_rec, u_rec = rec["t"], rec["q"], rec["v"], rec["u"]
         xi_rec, xid_rec, tdr_rec, a_rec = rec["xi"], rec["xi_d"], rec["theta_dot_ref"], rec["a_hat"]
+        p_rec, r_rec, rot_rec = rec["p"], rec["r"], rec["rotation"]
         wall0 = time.perf_counter()
         t = 0.0
         try:
@@ -187,6 +197,10 @@ class Simulator:
                     xid_rec[n_rec] = ref.xi_d
                     tdr_rec[n_rec] = ref.theta_dot_ref
                     a_rec[n_rec] = a
+                    point = ref.coordinates.point
+                    p_rec[n_rec] = ref.position
+                    r_rec[n_rec] = point.position
+                    rot_rec[n_rec] = point.rotation
                     n_rec += 1
                     if progress is not None:
                         progress(t)

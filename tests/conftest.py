@@ -24,3 +24,23 @@ def random_rtr_state(rng, n=3):
     """A configuration away from the RTR's singularity sin(q3) = 0, and a velocity."""
     q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(-1, 1), rng.uniform(0.3, 2.8)])
     return q, rng.normal(size=n)
+
+
+PAPER_CONFIGS = ROOT / "configs" / "paper"
+
+
+def paper_config_dict(name: str = "linear_one_param") -> dict:
+    """A paper config as a mapping, with the URDF path made absolute."""
+    import yaml
+
+    data = yaml.safe_load((PAPER_CONFIGS / f"{name}.yaml").read_text())
+    data["robot"]["urdf"] = str(RTR_URDF)
+    return data
+
+
+def write_config(tmp_path, data: dict, name: str = "exp.yaml"):
+    import yaml
+
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path

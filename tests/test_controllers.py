@@ -74,15 +74,15 @@ def test_adaptive_with_true_estimates_is_computed_torque(rtr, rng, unknown):
 
 def test_gain_validation(rtr):
     par = PaperRTRParameters(rtr, ["a4", "a5"])
-    with pytest.raises(InvalidParameter, match="controller.Kd"):
+    with pytest.raises(InvalidParameter, match="controller.dynamic.Kd"):
         ComputedTorque(rtr, Kd=0.0)
-    with pytest.raises(InvalidParameter, match="controller.Gamma.*symmetric"):
+    with pytest.raises(InvalidParameter, match="controller.dynamic.Gamma.*symmetric"):
         AdaptiveController(par, Gamma=[[1.0, 2.0], [0.0, 1.0]])
-    with pytest.raises(InvalidParameter, match="controller.Gamma.*positive definite"):
+    with pytest.raises(InvalidParameter, match="controller.dynamic.Gamma.*positive definite"):
         AdaptiveController(par, Gamma=[[1.0, 2.0], [2.0, 1.0]])
     with pytest.raises(InvalidParameter, match="initial_estimates"):
         AdaptiveController(par, initial_estimates=[1.0])
-    with pytest.raises(InvalidParameter, match="controller.Ks"):
+    with pytest.raises(InvalidParameter, match="controller.dynamic.Ks"):
         RobustController(par, Ks=0.0)
 
 

@@ -38,11 +38,11 @@ class AdaptiveController(DynamicController):
         self.parametrization = parametrization
         k = parametrization.size
         self.estimate_names = parametrization.names
-        self.Gamma = gain_matrix(Gamma, k, "controller.Gamma") if k else np.zeros((0, 0))
+        self.Gamma = gain_matrix(Gamma, k, "controller.dynamic.Gamma") if k else np.zeros((0, 0))
         a0 = np.zeros(k) if initial_estimates is None else np.asarray(initial_estimates, float)
         if a0.shape != (k,) or not np.all(np.isfinite(a0)):
             raise InvalidParameter(
-                f"controller.initial_estimates: expected {k} finite values for "
+                f"controller.dynamic.initial_estimates: expected {k} finite values for "
                 f"{list(self.estimate_names)}, got {initial_estimates!r}"
             )
         self._a0 = a0

@@ -38,7 +38,7 @@ class DynamicController(ABC):
     estimate_names: tuple[str, ...] = ()
 
     def __init__(self, nv: int, Kd=100.0, backstepping: bool = False):
-        self.Kd = gain_matrix(Kd, nv, "controller.Kd")
+        self.Kd = gain_matrix(Kd, nv, "controller.dynamic.Kd")
         self.backstepping = bool(backstepping)
 
     @property

@@ -23,12 +23,14 @@ class KinematicReference:
         xi_dot_d: d xi_d / dt [m/s].
         theta_dot_ref: reference joint velocities, eq. (27).
         theta_ddot_ref: d theta_dot_ref / dt along the actual motion.
+        position: the tool position p [m].
     """
 
     __slots__ = (
         "_J",
         "_task_jacobian",
         "coordinates",
+        "position",
         "theta_ddot_ref",
         "theta_dot_ref",
         "xi_d",
@@ -45,8 +47,10 @@ class KinematicReference:
         theta_dot_ref,
         theta_ddot_ref,
         jacobian: np.ndarray,
+        position: np.ndarray,
     ):
         self.coordinates = coordinates
+        self.position = position
         self.xi_d = xi_d
         self.xi_dot = xi_dot
         self.xi_dot_d = xi_dot_d
@@ -115,12 +119,12 @@ class KinematicController:
         self.robot = robot
         self.curve = curve
         self.timing = timing
-        self.Kp = gain_matrix(Kp, 3, "controller.Kp")
+        self.Kp = gain_matrix(Kp, 3, "controller.kinematic.Kp")
         self.offsets = (float(offsets[0]), float(offsets[1]))
         if isinstance(kinematics, str):
             if kinematics not in KINEMATICS:
                 raise InvalidParameter(
-                    f"controller.kinematics: {kinematics!r} is not one of {sorted(KINEMATICS)}"
+                    f"controller.kinematic.form: {kinematics!r} is not one of {sorted(KINEMATICS)}"
                 )
             kinematics = KINEMATICS[kinematics]()
         self.kinematics = kinematics
@@ -237,4 +241,5 @@ class KinematicController:
                 )
             ),
             J_array,
+            np.array(p),
         )

@@ -1,0 +1,213 @@
+"""The ``pfollow`` command line: run, plot and check experiments."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .config import ConfigError, dump_config, load_config
+from .exceptions import PfollowError
+
+EXIT_USAGE = 2
+"""Exit status for bad input: a config, file or value that is invalid."""
+EXIT_FAILED = 1
+"""Exit status of a run whose simulation failed (its recording is still written)."""
+EXIT_INTERRUPTED = 130
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="pfollow",
+        description="Adaptive and robust 3-D path following for URDF manipulators.",
+        epilog="example: pfollow run configs/paper/linear_one_param.yaml",
+    )
+    p.add_argument("--debug", action="store_true", help="show tracebacks instead of one line")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser(
+        "run",
+        help="run one experiment and write its recording",
+        description="Run the experiment CONFIG (YAML) and write an HDF5 recording.",
+        epilog="example: pfollow run configs/paper/linear_one_param.yaml "
+        "--set simulation.duration=20 -o runs/short.h5",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    run.add_argument("config", help="experiment configuration (YAML)")
+    run.add_argument(
+        "-o",
+        "--output",
+        help="recording to write (default: output.path, else runs/<config name>.h5)",
+    )
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a dotted key; VALUE is parsed as YAML "
+        "(e.g. simulation.q0=[0,-0.9,1.45]); repeatable",
+    )
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.set_defaults(func=cmd_run)
+
+    plot = sub.add_parser(
+        "plot",
+        help="write PNG figures of a recording",
+        description="Write path.png, errors.png, estimates.png, torques.png and summary.png.",
+        epilog="example: pfollow plot runs/linear_one_param.h5 -o figures/linear_one_param",
+    )
+    plot.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    plot.add_argument(
+        "-o",
+        "--output",
+        help="folder for the figures (default: next to the recording, <name>_figures)",
+    )
+    plot.set_defaults(func=cmd_plot)
+
+    check = sub.add_parser(
+        "check",
+        help="validate a configuration and print it resolved",
+        description="Validate CONFIG, build the robot, controller and plant, and print the "
+        "resolved configuration without running.",
+        epilog="example: pfollow check configs/paper/linear_one_param.yaml",
+    )
+    check.add_argument("config", help="experiment configuration (YAML)")
+    check.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a dotted key (as for run)",
+    )
+    check.set_defaults(func=cmd_check)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except PfollowError as exc:
+        if args.debug:
+            raise
+        print(f"pfollow: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print("pfollow: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _build(config_path: str, overrides: list[str]):
+    from .experiment import build_experiment
+
+    if not Path(config_path).is_file():
+        raise ConfigError(f"{config_path}: configuration file not found")
+    config = load_config(config_path, overrides)
+    try:
+        return build_experiment(config, Path(config_path).parent)
+    except ConfigError as exc:
+        raise ConfigError(f"{config_path}: {exc}") from exc
+
+
+def cmd_check(args) -> int:
+    experiment = _build(args.config, args.set)
+    print(dump_config(experiment.config), end="")
+    m = experiment.model
+    print(
+        f"# robot {m.name!r}: {m.nv} joints, frame {m.frame!r}; "
+        f"unknown parameters: {list(experiment.param_names) or 'none'}"
+    )
+    return 0
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def cmd_run(args) -> int:
+    from .recording import recording_from_result, save_recording
+
+    experiment = _build(args.config, args.set)
+    config = experiment.config
+    out = Path(args.output or config.output.path or f"runs/{experiment.name}.h5")
+    show = not args.quiet and sys.stderr.isatty()
+    bar = None
+    progress = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=config.simulation.duration,
+            unit="s",
+            unit_scale=False,
+            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]",
+            desc=experiment.name,
+            file=sys.stderr,
+        )
+
+        def progress(t: float) -> None:
+            bar.update(t - bar.n)
+
+    if not args.quiet:
+        print(
+            f"pfollow: running {experiment.name} ({config.simulation.duration:g} s simulated, "
+            f"dt = {config.simulation.dt:g} s) -> {out}",
+            file=sys.stderr,
+            flush=True,
+        )
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        result = experiment.run(progress=progress)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if bar is not None:
+            bar.close()
+    recording = recording_from_result(result, experiment)
+    old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)  # do not tear the file
+    try:
+        save_recording(recording, out)
+    finally:
+        signal.signal(signal.SIGINT, old_int)
+    if not args.quiet:
+        _summary(recording, out)
+    if result.status == "interrupted":
+        return EXIT_INTERRUPTED
+    return 0 if result.ok else EXIT_FAILED
+
+
+def _summary(rec, out: Path) -> None:
+    e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
+    print(
+        f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "
+        f"{rec.wall_time:.3g} s (real-time factor {rec.real_time_factor:.3g})"
+    )
+    print(f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m")
+    for j, name in enumerate(rec.param_names):
+        print(
+            f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
+            f"error {rec.a_tilde[-1, j]:+.3e})"
+        )
+    print(f"  recording: {out}")
+
+
+def cmd_plot(args) -> int:
+    from .recording import load_recording
+
+    rec = load_recording(args.recording)
+    out = (
+        Path(args.output)
+        if args.output
+        else Path(args.recording).with_name(Path(args.recording).stem + "_figures")
+    )
+    for path in rec.plot(out):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,312 @@
+"""The experiment configuration: a YAML file validated against a pydantic schema.
+
+Every section forbids unknown keys. Values that depend on the robot (the length of q0, the
+size of Kd, frame names) are checked when the experiment is built
+(:func:`pfollow.experiment.build_experiment`). See docs/config.md for the keys.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .exceptions import PfollowError
+
+Gain = float | list[float] | list[list[float]]
+"""A positive scalar, a vector of positive numbers (diagonal) or a symmetric positive
+definite matrix."""
+
+
+class ConfigError(PfollowError, ValueError):
+    """A configuration file or value is invalid. The message names the file and the key."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class RobotConfig(_Section):
+    """The arm: a URDF file or an example-robot-data name, and its end-effector frame."""
+
+    urdf: str | None = None
+    example: str | None = None
+    frame: str
+    package_dirs: list[str] = []
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.urdf is None) == (self.example is None):
+            raise ValueError("give exactly one of 'urdf' (a file) or 'example' (a robot name)")
+        return self
+
+
+class HelixPath(_Section):
+    """Circular helix about the world z axis (eq. 60 with radius 1 and pitch 2 pi)."""
+
+    kind: Literal["helix"]
+    radius: float = Field(1.0, gt=0)
+    pitch: float = 2.0 * math.pi
+
+
+PathConfig = HelixPath  # a discriminated union once there are several kinds
+
+
+class PolynomialTiming(_Section):
+    """s_d(t) = sum_i c_i t^i."""
+
+    kind: Literal["polynomial"]
+    coefficients: list[float] = Field(min_length=1)
+
+
+TimingConfig = PolynomialTiming
+
+
+class KinematicConfig(_Section):
+    """The kinematic controller (eq. 27)."""
+
+    Kp: Gain = 1.0
+    form: Literal["orthogonal", "paper"] = "orthogonal"
+    offsets: tuple[float, float] = (0.0, 0.0)
+
+
+class NonAdaptiveConfig(_Section):
+    """Eq. (32): fully known model."""
+
+    kind: Literal["non_adaptive"]
+    Kd: Gain = 100.0
+    backstepping: bool = False
+
+
+class AdaptiveConfig(_Section):
+    """Eqs. (36)-(37): unknown parameters estimated online."""
+
+    kind: Literal["adaptive"]
+    Kd: Gain = 100.0
+    backstepping: bool = False
+    parametrization: Literal["standard", "paper_rtr"] = "standard"
+    unknown: list[str] = Field(min_length=1)
+    scales: list[float] | None = None
+    Gamma: Gain = 1.0
+    initial_estimates: list[float] | None = None
+
+
+class RobustConfig(_Section):
+    """Eq. (49): switching term Ks sign(e_dot), with or without unknown parameters."""
+
+    kind: Literal["robust"]
+    Kd: Gain = 100.0
+    backstepping: bool = False
+    Ks: float | list[float] = 1.0
+    boundary_layer: float = Field(0.0, ge=0)
+    parametrization: Literal["standard", "paper_rtr"] = "standard"
+    unknown: list[str] = []
+    scales: list[float] | None = None
+    Gamma: Gain = 1.0
+    initial_estimates: list[float] | None = None
+
+
+DynamicConfig = Annotated[
+    NonAdaptiveConfig | AdaptiveConfig | RobustConfig, Field(discriminator="kind")
+]
+
+
+class ControllerConfig(_Section):
+    kinematic: KinematicConfig = KinematicConfig()
+    dynamic: DynamicConfig
+
+
+class PayloadConfig(_Section):
+    """A rigid payload on the true robot, unknown to the controller's model."""
+
+    mass: float = Field(ge=0)
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia: list[list[float]] | None = None
+    frame: str | None = None
+
+
+class FrictionConfig(_Section):
+    """Joint friction delta = viscous * v + coulomb * sign(v) (per joint, or one number)."""
+
+    viscous: float | list[float] | None = None
+    coulomb: float | list[float] | None = None
+    smoothing: float = Field(0.0, ge=0)
+
+
+class ExternalTorqueConfig(_Section):
+    """delta = amplitude sin(2 pi frequency t + phase) + offset (per joint)."""
+
+    amplitude: float | list[float] = 0.0
+    frequency: float = Field(0.0, ge=0)
+    phase: float = 0.0
+    offset: float | list[float] = 0.0
+
+
+class PlantConfig(_Section):
+    """The true robot: the controller's model plus a payload and a structural disturbance."""
+
+    payload: PayloadConfig | None = None
+    friction: FrictionConfig | None = None
+    external_torque: ExternalTorqueConfig | None = None
+
+
+class SimulationConfig(_Section):
+    duration: float = Field(gt=0)
+    dt: float = Field(1e-3, gt=0)
+    integrator: Literal["rk4", "euler"] = "rk4"
+    control: Literal["continuous", "sampled"] = "continuous"
+    q0: list[float]
+    v0: list[float] | None = None
+    s0: float = 0.0
+
+
+class OutputConfig(_Section):
+    path: str | None = None
+    record_every: int = Field(1, ge=1)
+
+
+class ExperimentConfig(_Section):
+    """A whole experiment, as read from one YAML file."""
+
+    name: str | None = None
+    description: str = ""
+    robot: RobotConfig
+    path: PathConfig
+    timing: TimingConfig
+    controller: ControllerConfig
+    plant: PlantConfig = PlantConfig()
+    simulation: SimulationConfig
+    output: OutputConfig = OutputConfig()
+
+
+# ----------------------------------------------------------------------------- loading
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping with the safe loader (no object construction)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: configuration file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of keys at the top level")
+    return data
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """Apply ``KEY=VALUE`` overrides; KEY is dotted, VALUE is parsed as YAML."""
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set {item!r}: expected KEY=VALUE, e.g. simulation.duration=20")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"--set {item!r}: the value is not valid YAML") from exc
+        node = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            child = node.get(part)
+            if not isinstance(child, dict):
+                child = {}
+                node[part] = child
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
+def parse_config(data: dict[str, Any], source: str = "<config>") -> ExperimentConfig:
+    """Validate a mapping; errors become one :class:`ConfigError` naming the key."""
+    try:
+        return ExperimentConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{source}: {_describe(exc)}") from None
+
+
+def load_config(path: str | Path, overrides: list[str] = ()) -> ExperimentConfig:
+    """Read, override and validate the YAML configuration at ``path``."""
+    data = apply_overrides(read_yaml(path), list(overrides))
+    config = parse_config(data, str(path))
+    if config.name is None:
+        config.name = Path(path).stem
+    return config
+
+
+_TAGS = {"helix", "polynomial", "non_adaptive", "adaptive", "robust"}
+
+
+def _clean(loc) -> tuple[list[str], bool]:
+    """Dotted-key parts of a pydantic location, without union tags and member types."""
+    parts, in_union = [], False
+    for p in loc:
+        if isinstance(p, str) and (p in _TAGS or "[" in p or p in {"float", "int", "str", "bool"}):
+            in_union = in_union or p not in _TAGS
+            continue
+        parts.append(str(p))
+    return parts, in_union
+
+
+def _describe(exc: ValidationError) -> str:
+    """The first validation error as 'key: problem', listing valid keys for unknown ones."""
+    errors = exc.errors()
+    err = errors[0]
+    parts, in_union = _clean(err["loc"])
+    key = ".".join(parts) or "(top level)"
+    value = err.get("input")
+    shown = "" if isinstance(value, dict) else f" (got {value!r})"
+    if err["type"] == "extra_forbidden":
+        valid = _fields_at(err["loc"][:-1])
+        return f"unknown key {key!r}; valid keys here: {', '.join(valid)}"
+    if err["type"] == "missing":
+        return f"{key}: required key is missing"
+    if in_union:
+        return f"{key}: expected a number, a list of numbers or a list of lists of numbers{shown}"
+    if err["type"] == "union_tag_invalid":
+        return f"{key}: {err['msg']}"
+    return f"{key}: {err['msg']}{shown}"
+
+
+def _fields_at(loc) -> list[str]:
+    model: Any = ExperimentConfig
+    for part in loc:
+        if isinstance(part, str) and part in _TAGS:
+            continue
+        field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
+        if field is None:
+            break
+        model = _section_type(field.annotation, loc)
+    return sorted(model.model_fields) if hasattr(model, "model_fields") else []
+
+
+def _section_type(annotation, loc):
+    from typing import get_args
+
+    candidates = [
+        a for a in _flatten(annotation) if isinstance(a, type) and issubclass(a, BaseModel)
+    ]
+    for cand in candidates:
+        kind = cand.model_fields.get("kind")
+        if kind is not None and any(t in loc for t in get_args(kind.annotation)):
+            return cand
+    return candidates[0] if candidates else annotation
+
+
+def _flatten(annotation):
+    from typing import get_args
+
+    args = get_args(annotation)
+    if not args:
+        return [annotation]
+    out = []
+    for a in args:
+        out.extend(_flatten(a))
+    return out
+
+
+def dump_config(config: ExperimentConfig) -> str:
+    """The resolved configuration as YAML text."""
+    return yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False)

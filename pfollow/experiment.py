@@ -1,0 +1,206 @@
+"""Build an experiment (robot, path, timing, controller, plant, simulator) from a config."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import ConfigError, ExperimentConfig
+from .controllers import (
+    AdaptiveController,
+    ComputedTorque,
+    DynamicController,
+    KinematicController,
+    PathFollowingController,
+    RobustController,
+)
+from .curves import Curve, Helix
+from .disturbances import (
+    CoulombFriction,
+    Disturbance,
+    DisturbanceSum,
+    SinusoidalTorque,
+    ViscousFriction,
+)
+from .exceptions import FrameNotFound, PfollowError, RobotNotFound
+from .parametrization import PaperRTRParameters, Parametrization, StandardParameters
+from .plant import Plant
+from .robot import Robot
+from .simulation import SimulationResult, Simulator
+from .timing import Polynomial, TimingLaw
+
+
+@dataclass
+class Experiment:
+    """Everything a configured run needs, built and validated."""
+
+    config: ExperimentConfig
+    model: Robot
+    """The controller's model of the arm."""
+    plant: Plant
+    """The true arm (the model plus payload and disturbance)."""
+    curve: Curve
+    timing: TimingLaw
+    controller: PathFollowingController
+    simulator: Simulator
+    parametrization: Parametrization | None
+
+    @property
+    def name(self) -> str:
+        return self.config.name or "experiment"
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return () if self.parametrization is None else self.parametrization.names
+
+    @property
+    def a_true(self) -> np.ndarray:
+        """The unknown parameters' true values: those of the plant's robot."""
+        if self.parametrization is None:
+            return np.zeros(0)
+        return self.parametrization.values(self.plant.robot)
+
+    def run(self, progress=None) -> SimulationResult:
+        """Simulate as configured; failures and Ctrl-C return what was simulated."""
+        sim = self.config.simulation
+        return self.simulator.run(
+            sim.q0,
+            sim.duration,
+            v0=sim.v0,
+            s0=sim.s0,
+            record_every=self.config.output.record_every,
+            progress=progress,
+        )
+
+
+def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Experiment:
+    """Build an :class:`Experiment`. Relative file names resolve against ``base_dir`` (the
+    config file's folder). Invalid values raise :class:`ConfigError` naming the key."""
+    base_dir = Path(base_dir)
+    model = _robot(config, base_dir)
+    curve = _curve(config)
+    timing = _timing(config)
+    try:
+        kin_cfg = config.controller.kinematic
+        kinematic = KinematicController(
+            model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets, kinematics=kin_cfg.form
+        )
+        dynamic, parametrization = _dynamic(config, model)
+        plant = _plant(config, model)
+    except ConfigError:
+        raise
+    except PfollowError as exc:
+        raise ConfigError(str(exc)) from exc
+    sim = config.simulation
+    names = [model.model.names[j] for j in range(1, model.model.njoints)]
+    if len(sim.q0) != model.nq:
+        raise ConfigError(
+            f"simulation.q0: expected {model.nq} values (joints {names}), got {len(sim.q0)}"
+        )
+    if sim.v0 is not None and len(sim.v0) != model.nv:
+        raise ConfigError(f"simulation.v0: expected {model.nv} values, got {len(sim.v0)}")
+    controller = PathFollowingController(kinematic, dynamic)
+    try:
+        simulator = Simulator(plant, controller, sim.dt, sim.integrator, sim.control)
+    except PfollowError as exc:
+        raise ConfigError(str(exc)) from exc
+    return Experiment(config, model, plant, curve, timing, controller, simulator, parametrization)
+
+
+def _robot(config: ExperimentConfig, base_dir: Path) -> Robot:
+    rc = config.robot
+    try:
+        if rc.urdf is not None:
+            path = Path(rc.urdf)
+            if not path.is_absolute():
+                path = base_dir / path
+            dirs = [str(d if Path(d).is_absolute() else base_dir / d) for d in rc.package_dirs]
+            return Robot.from_urdf(path.resolve(), rc.frame, package_dirs=dirs)
+        return Robot.from_example(rc.example, rc.frame)
+    except RobotNotFound as exc:
+        key = "robot.urdf" if rc.urdf is not None else "robot.example"
+        what = f"file {str(path)!r} not found" if rc.urdf is not None else str(exc)
+        raise ConfigError(f"{key}: {what}") from exc
+    except FrameNotFound as exc:
+        raise ConfigError(f"robot.frame: {exc}") from exc
+    except PfollowError as exc:
+        raise ConfigError(f"robot: {exc}") from exc
+
+
+def _curve(config: ExperimentConfig) -> Curve:
+    pc = config.path
+    try:
+        return Helix(radius=pc.radius, pitch=pc.pitch)
+    except PfollowError as exc:
+        raise ConfigError(str(exc)) from exc
+
+
+def _timing(config: ExperimentConfig) -> TimingLaw:
+    try:
+        return Polynomial(config.timing.coefficients)
+    except PfollowError as exc:
+        raise ConfigError(str(exc)) from exc
+
+
+def _parametrization(dc, model: Robot) -> Parametrization:
+    if dc.parametrization == "paper_rtr":
+        return PaperRTRParameters(model, dc.unknown)
+    return StandardParameters(model, dc.unknown, scales=dc.scales)
+
+
+def _dynamic(
+    config: ExperimentConfig, model: Robot
+) -> tuple[DynamicController, Parametrization | None]:
+    dc = config.controller.dynamic
+    if dc.kind == "non_adaptive":
+        return ComputedTorque(model, Kd=dc.Kd, backstepping=dc.backstepping), None
+    par = _parametrization(dc, model)
+    if dc.kind == "adaptive":
+        ctl = AdaptiveController(
+            par,
+            Kd=dc.Kd,
+            Gamma=dc.Gamma,
+            initial_estimates=dc.initial_estimates,
+            backstepping=dc.backstepping,
+        )
+    else:
+        ctl = RobustController(
+            par,
+            Kd=dc.Kd,
+            Ks=dc.Ks,
+            boundary_layer=dc.boundary_layer,
+            Gamma=dc.Gamma,
+            initial_estimates=dc.initial_estimates,
+            backstepping=dc.backstepping,
+        )
+    return ctl, (par if par.size else None)
+
+
+def _plant(config: ExperimentConfig, model: Robot) -> Plant:
+    pc = config.plant
+    robot = model
+    if pc.payload is not None:
+        p = pc.payload
+        try:
+            robot = model.with_payload(
+                p.mass, p.com, None if p.inertia is None else np.array(p.inertia), frame=p.frame
+            )
+        except FrameNotFound as exc:
+            raise ConfigError(f"plant.payload.frame: {exc}") from exc
+    terms: list[Disturbance] = []
+    nv = model.nv
+    if pc.friction is not None:
+        f = pc.friction
+        if f.viscous is not None:
+            terms.append(ViscousFriction(f.viscous, nv))
+        if f.coulomb is not None:
+            terms.append(CoulombFriction(f.coulomb, nv, smoothing=f.smoothing))
+    if pc.external_torque is not None:
+        e = pc.external_torque
+        terms.append(
+            SinusoidalTorque(e.amplitude, nv, frequency=e.frequency, phase=e.phase, offset=e.offset)
+        )
+    disturbance = None if not terms else terms[0] if len(terms) == 1 else DisturbanceSum(terms)
+    return Plant(robot, disturbance)

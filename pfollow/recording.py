@@ -1,0 +1,218 @@
+"""Recordings: a run's time series and metadata in one HDF5 file (format in docs/recording.md)."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from .exceptions import PfollowError
+
+FORMAT_VERSION = 1
+
+SERIES = (
+    "t",
+    "q",
+    "v",
+    "u",
+    "s",
+    "s_d",
+    "xi",
+    "xi_d",
+    "theta_dot_ref",
+    "a_hat",
+    "p",
+    "r",
+    "rotation",
+)
+"""Datasets with one row per recorded sample."""
+
+
+class RecordingError(PfollowError):
+    """A recording file is missing, truncated or not a pfollow recording."""
+
+
+@dataclass
+class Recording:
+    """A run read back from (or about to be written to) an HDF5 file.
+
+    Time series have one row per sample: ``t`` [s] (N), ``q``, ``v``, ``u`` (N x n),
+    ``s``, ``s_d`` (N) [m], ``xi``, ``xi_d`` (N x 3) [m], ``theta_dot_ref`` (N x n),
+    ``a_hat`` (N x k), ``p`` tool position and ``r`` foot point (N x 3) [m], ``rotation`` the
+    path frame at the foot point (N x 3 x 3). ``a_true`` (k) and ``param_names`` (k) describe
+    the unknown parameters.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    u: np.ndarray
+    s: np.ndarray
+    s_d: np.ndarray
+    xi: np.ndarray
+    xi_d: np.ndarray
+    theta_dot_ref: np.ndarray
+    a_hat: np.ndarray
+    p: np.ndarray
+    r: np.ndarray
+    rotation: np.ndarray
+    a_true: np.ndarray
+    param_names: list[str]
+    joint_names: list[str]
+    joint_units: list[str]
+    """Units of each joint's coordinate: "rad" or "m"."""
+    config: dict = field(default_factory=dict)
+    status: str = "complete"
+    message: str = "complete"
+    wall_time: float = 0.0
+    pfollow_version: str = ""
+    pinocchio_version: str = ""
+    created: str = ""
+    path: Path | None = None
+
+    @property
+    def name(self) -> str:
+        return str(self.config.get("name") or (self.path.stem if self.path else "run"))
+
+    @property
+    def e_xi(self) -> np.ndarray:
+        """(e_s, e2, e3) = xi - xi_d [m]."""
+        return self.xi - self.xi_d
+
+    @property
+    def a_tilde(self) -> np.ndarray:
+        """Estimate errors a_hat - a (N x k)."""
+        return self.a_hat - self.a_true
+
+    @property
+    def simulated_time(self) -> float:
+        return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time per wall-clock second."""
+        return self.simulated_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+    @property
+    def torque_units(self) -> list[str]:
+        return ["N m" if u == "rad" else "N" for u in self.joint_units]
+
+    def plot(self, out_dir: str | Path) -> list[Path]:
+        """Write the standard figures to ``out_dir`` (see :mod:`pfollow.plotting`)."""
+        from .plotting import plot_recording
+
+        return plot_recording(self, out_dir)
+
+
+def recording_from_result(result, experiment) -> Recording:
+    """Pack a :class:`SimulationResult` of an :class:`Experiment` as a :class:`Recording`."""
+    from . import __version__
+    from .config import dump_config
+
+    model = experiment.model.model
+    joints = [model.names[j] for j in range(1, model.njoints)]
+    units = []
+    for j in range(1, model.njoints):
+        kind = model.joints[j].shortname()
+        units.extend(["m" if "JointModelP" in kind else "rad"] * model.joints[j].nv)
+    return Recording(
+        t=result.t,
+        q=result.q,
+        v=result.v,
+        u=result.u,
+        s=result.s,
+        s_d=result.s_d,
+        xi=result.xi,
+        xi_d=result.xi_d,
+        theta_dot_ref=result.theta_dot_ref,
+        a_hat=result.a_hat,
+        p=result.p,
+        r=result.r,
+        rotation=result.rotation,
+        a_true=experiment.a_true,
+        param_names=list(experiment.param_names),
+        joint_names=joints,
+        joint_units=units,
+        config=yaml.safe_load(dump_config(experiment.config)),
+        status=result.status,
+        message=result.message,
+        wall_time=result.wall_time,
+        pfollow_version=__version__,
+        pinocchio_version=pin.__version__,
+        created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    )
+
+
+def save_recording(recording: Recording, path: str | Path) -> Path:
+    """Write ``recording`` to ``path`` (HDF5), atomically: a temporary file is renamed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part")
+    with h5py.File(tmp, "w") as f:
+        for key in SERIES:
+            data = np.asarray(getattr(recording, key), dtype=float)
+            f.create_dataset(key, data=data, compression="gzip", compression_opts=4, shuffle=True)
+        f.create_dataset("a_true", data=np.asarray(recording.a_true, dtype=float))
+        strings = h5py.string_dtype()
+        for key in ("param_names", "joint_names", "joint_units"):
+            f.create_dataset(
+                key, data=np.array(getattr(recording, key), dtype=object), dtype=strings
+            )
+        attrs = f.attrs
+        attrs["format"] = "pfollow-recording"
+        attrs["format_version"] = FORMAT_VERSION
+        attrs["config"] = yaml.safe_dump(recording.config, sort_keys=False)
+        attrs["status"] = recording.status
+        attrs["message"] = recording.message
+        attrs["wall_time"] = float(recording.wall_time)
+        attrs["pfollow_version"] = recording.pfollow_version
+        attrs["pinocchio_version"] = recording.pinocchio_version
+        attrs["created"] = recording.created
+    os.replace(tmp, path)
+    recording.path = path
+    return path
+
+
+def load_recording(path: str | Path) -> Recording:
+    """Read a recording written by :func:`save_recording` (or ``pfollow run``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise RecordingError(f"{path}: recording not found")
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("format") != "pfollow-recording":
+                raise RecordingError(f"{path}: not a pfollow recording (no 'format' attribute)")
+            missing = [k for k in (*SERIES, "a_true", "param_names") if k not in f]
+            if missing:
+                raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
+            data = {k: f[k][()] for k in (*SERIES, "a_true")}
+            names = {
+                k: [x.decode() if isinstance(x, bytes) else str(x) for x in f[k][()]]
+                for k in ("param_names", "joint_names", "joint_units")
+            }
+            attrs = dict(f.attrs)
+    except RecordingError:
+        raise
+    except (OSError, KeyError, ValueError) as exc:
+        raise RecordingError(f"{path}: cannot read the recording ({exc})") from exc
+    n = len(data["t"])
+    if any(len(data[k]) != n for k in SERIES):
+        raise RecordingError(f"{path}: truncated recording, datasets have different lengths")
+    return Recording(
+        **data,
+        **names,
+        config=yaml.safe_load(str(attrs.get("config", "{}"))) or {},
+        status=str(attrs.get("status", "")),
+        message=str(attrs.get("message", "")),
+        wall_time=float(attrs.get("wall_time", 0.0)),
+        pfollow_version=str(attrs.get("pfollow_version", "")),
+        pinocchio_version=str(attrs.get("pinocchio_version", "")),
+        created=str(attrs.get("created", "")),
+        path=path,
+    )

@@ -1,0 +1,121 @@
+"""The command line, run as a user runs it: a subprocess, exit statuses, files left behind."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from conftest import PAPER_CONFIGS, paper_config_dict, write_config
+
+from pfollow.recording import load_recording
+
+CONFIG = PAPER_CONFIGS / "linear_one_param.yaml"
+
+
+def pfollow(*args, timeout=120):
+    return subprocess.run(
+        [sys.executable, "-m", "pfollow.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def test_help_has_examples():
+    for cmd in ("run", "plot", "check"):
+        out = pfollow(cmd, "--help")
+        assert out.returncode == 0 and "example: pfollow " + cmd in out.stdout
+
+
+def test_check_prints_resolved_config():
+    out = pfollow("check", CONFIG, "--set", "simulation.duration=7")
+    assert out.returncode == 0
+    assert "duration: 7" in out.stdout and "unknown parameters: ['a5']" in out.stdout
+
+
+def test_run_and_plot(tmp_path):
+    rec_path = tmp_path / "run.h5"
+    out = pfollow("run", CONFIG, "--set", "simulation.duration=0.5", "-o", rec_path)
+    assert out.returncode == 0, out.stderr
+    assert "real-time factor" in out.stdout and "estimate a5" in out.stdout
+    assert "final path errors" in out.stdout
+    rec = load_recording(rec_path)
+    assert rec.status == "complete" and rec.t[-1] == pytest.approx(0.5)
+    figs = tmp_path / "figs"
+    out = pfollow("plot", rec_path, "-o", figs)
+    assert out.returncode == 0, out.stderr
+    names = sorted(p.name for p in figs.iterdir())
+    assert names == ["errors.png", "estimates.png", "path.png", "summary.png", "torques.png"]
+    assert all((figs / n).stat().st_size > 10_000 for n in names)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [
+        (lambda d: d["controller"]["dynamic"].update(Kd=-1), "controller.dynamic.Kd"),
+        (lambda d: d.update(extra=1), "unknown key 'extra'"),
+        (lambda d: d["robot"].update(frame="hand"), "robot.frame"),
+        (lambda d: d["simulation"].update(q0=[1, 2]), "simulation.q0"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, mutate, message):
+    data = paper_config_dict()
+    mutate(data)
+    path = write_config(tmp_path, data)
+    out = pfollow("run", path)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pfollow: error: ") and message in lines[0]
+    assert "Traceback" not in out.stderr
+
+
+def test_missing_files_exit_2(tmp_path):
+    out = pfollow("run", tmp_path / "nope.yaml")
+    assert out.returncode == 2 and "configuration file not found" in out.stderr
+    out = pfollow("plot", tmp_path / "nope.h5")
+    assert out.returncode == 2 and "recording not found" in out.stderr
+
+
+def test_debug_shows_traceback(tmp_path):
+    out = pfollow("--debug", "run", tmp_path / "nope.yaml")
+    assert out.returncode != 0 and "Traceback" in out.stderr
+
+
+def test_diverged_run_exits_1_and_keeps_the_file(tmp_path):
+    rec_path = tmp_path / "div.h5"
+    out = pfollow(
+        "run",
+        CONFIG,
+        "--set",
+        "simulation.dt=0.05",
+        "--set",
+        "simulation.integrator=euler",
+        "--set",
+        "controller.dynamic.Kd=5000",
+        "-o",
+        rec_path,
+    )
+    assert out.returncode == 1
+    rec = load_recording(rec_path)
+    assert rec.status == "failed" and len(rec.t) >= 1
+
+
+def test_ctrl_c_keeps_what_was_simulated(tmp_path):
+    rec_path = tmp_path / "int.h5"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), "-o", str(rec_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    line = proc.stderr.readline()  # "pfollow: running ..." once the simulation starts
+    assert "running" in line
+    time.sleep(1.5)
+    os.kill(proc.pid, signal.SIGINT)
+    proc.wait(timeout=60)
+    assert proc.returncode == 130
+    rec = load_recording(rec_path)
+    assert rec.status == "interrupted"
+    assert 0.1 < rec.t[-1] < 90 and len(rec.t) > 10

@@ -1,0 +1,142 @@
+"""Configuration: schema validation, overrides, safe loading; each bad input, one clear error."""
+
+import pytest
+from conftest import PAPER_CONFIGS, paper_config_dict, write_config
+
+from pfollow.config import ConfigError, apply_overrides, load_config, parse_config, read_yaml
+from pfollow.experiment import build_experiment
+
+
+def _build(data, tmp_path):
+    path = write_config(tmp_path, data)
+    return build_experiment(load_config(path), tmp_path)
+
+
+@pytest.mark.parametrize("path", sorted(PAPER_CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_shipped_configs_build(path):
+    exp = build_experiment(load_config(path), path.parent)
+    assert exp.name == path.stem
+    assert exp.config.simulation.duration == 100.0
+
+
+def test_paper_values(tmp_path):
+    exp = _build(paper_config_dict("linear_two_params"), tmp_path)
+    assert exp.param_names == ("a4", "a5")
+    assert exp.a_true == pytest.approx([40.0, 98.1])
+    assert exp.controller.kinematic.Kp[0, 0] == 0.05
+    assert exp.controller.dynamic.Gamma[1, 1] == 800.0
+
+
+def test_unknown_key_lists_valid_keys():
+    data = paper_config_dict()
+    data["controller"]["dynamic"]["Gama"] = 1.0
+    with pytest.raises(ConfigError, match="unknown key 'controller.dynamic.Gama'.*Gamma.*Kd"):
+        parse_config(data)
+    data = paper_config_dict()
+    data["simulaton"] = {}
+    with pytest.raises(ConfigError, match="unknown key 'simulaton'.*simulation"):
+        parse_config(data)
+
+
+def test_wrong_type():
+    data = paper_config_dict()
+    data["simulation"]["duration"] = "long"
+    with pytest.raises(ConfigError, match="simulation.duration.*'long'"):
+        parse_config(data)
+    data = paper_config_dict()
+    data["controller"]["dynamic"]["Kd"] = "strong"
+    with pytest.raises(ConfigError, match="controller.dynamic.Kd: expected a number"):
+        parse_config(data)
+
+
+def test_missing_key_and_bad_choice():
+    data = paper_config_dict()
+    del data["simulation"]["q0"]
+    with pytest.raises(ConfigError, match="simulation.q0: required"):
+        parse_config(data)
+    data = paper_config_dict()
+    data["simulation"]["integrator"] = "rk45"
+    with pytest.raises(ConfigError, match="simulation.integrator.*'rk4' or 'euler'"):
+        parse_config(data)
+    data = paper_config_dict()
+    data["controller"]["dynamic"]["kind"] = "magic"
+    with pytest.raises(ConfigError, match="controller.dynamic.*non_adaptive"):
+        parse_config(data)
+
+
+def test_missing_config_and_urdf(tmp_path):
+    with pytest.raises(ConfigError, match="nowhere.yaml: configuration file not found"):
+        load_config(tmp_path / "nowhere.yaml")
+    data = paper_config_dict()
+    data["robot"]["urdf"] = "missing.urdf"
+    with pytest.raises(ConfigError, match="robot.urdf: file .*missing.urdf.* not found"):
+        _build(data, tmp_path)
+
+
+def test_unknown_frame_lists_frames(tmp_path):
+    data = paper_config_dict()
+    data["robot"]["frame"] = "gripper"
+    with pytest.raises(ConfigError, match="robot.frame.*'gripper'.*'tool'"):
+        _build(data, tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        (("controller", "dynamic", "Kd"), -100.0, "controller.dynamic.Kd: -100 must be > 0"),
+        (("controller", "kinematic", "Kp"), 0.0, "controller.kinematic.Kp: 0 must be > 0"),
+        (("controller", "dynamic", "Gamma"), -800.0, "controller.dynamic.Gamma: -800 must be > 0"),
+        (("simulation", "dt"), 0.0, "simulation.dt: Input should be greater than 0"),
+    ],
+)
+def test_non_positive_gains(tmp_path, key, value, message):
+    data = paper_config_dict()
+    node = data
+    for k in key[:-1]:
+        node = node[k]
+    node[key[-1]] = value
+    with pytest.raises(ConfigError, match=message):
+        _build(data, tmp_path)
+
+
+def test_gamma_not_spd(tmp_path):
+    data = paper_config_dict("linear_two_params")
+    data["controller"]["dynamic"]["Gamma"] = [[800.0, 900.0], [900.0, 800.0]]
+    with pytest.raises(ConfigError, match="controller.dynamic.Gamma.*not positive definite"):
+        _build(data, tmp_path)
+    data["controller"]["dynamic"]["Gamma"] = [[800.0, 1.0], [0.0, 800.0]]
+    with pytest.raises(ConfigError, match="controller.dynamic.Gamma.*not symmetric"):
+        _build(data, tmp_path)
+
+
+def test_q0_wrong_length(tmp_path):
+    data = paper_config_dict()
+    data["simulation"]["q0"] = [0.0, -0.9]
+    with pytest.raises(ConfigError, match=r"simulation.q0: expected 3 values .*joint1.*got 2"):
+        _build(data, tmp_path)
+
+
+def test_unknown_parameter_name(tmp_path):
+    data = paper_config_dict()
+    data["controller"]["dynamic"]["unknown"] = ["a7"]
+    with pytest.raises(ConfigError, match="'a7'.*'a4', 'a5'"):
+        _build(data, tmp_path)
+
+
+def test_overrides():
+    data = apply_overrides(
+        paper_config_dict(),
+        ["simulation.duration=20", "simulation.q0=[0, -0.9, 1.45]", "plant.payload.mass=2.5"],
+    )
+    assert data["simulation"]["duration"] == 20
+    assert data["simulation"]["q0"] == [0, -0.9, 1.45]
+    assert data["plant"]["payload"] == {"mass": 2.5}
+    with pytest.raises(ConfigError, match="KEY=VALUE"):
+        apply_overrides({}, ["simulation.duration"])
+
+
+def test_yaml_is_loaded_safely(tmp_path):
+    path = tmp_path / "evil.yaml"
+    path.write_text("robot: !!python/object/apply:os.system ['echo pwned']\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        read_yaml(path)

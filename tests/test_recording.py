@@ -1,0 +1,68 @@
+"""Recordings: HDF5 round trip, and nothing lost when a run fails or is interrupted."""
+
+import h5py
+import numpy as np
+import pytest
+from conftest import paper_config_dict
+
+from pfollow.config import parse_config
+from pfollow.experiment import build_experiment
+from pfollow.recording import RecordingError, load_recording, recording_from_result, save_recording
+
+
+def _experiment(**sim):
+    data = paper_config_dict()
+    data["simulation"].update(sim)
+    config = parse_config(data)
+    config.name = "test"
+    return build_experiment(config)
+
+
+def test_round_trip(tmp_path):
+    exp = _experiment(duration=0.2)
+    result = exp.run()
+    path = save_recording(recording_from_result(result, exp), tmp_path / "r.h5")
+    rec = load_recording(path)
+    np.testing.assert_array_equal(rec.t, result.t)
+    np.testing.assert_array_equal(rec.q, result.q)
+    np.testing.assert_array_equal(rec.xi_d, result.xi_d)
+    assert rec.s.shape == rec.s_d.shape == (len(result),)
+    assert rec.a_hat.shape == (len(result), 1)
+    assert rec.param_names == ["a5"] and rec.a_true == pytest.approx([98.1])
+    assert rec.joint_units == ["rad", "m", "rad"]
+    assert rec.status == "complete" and rec.config["controller"]["kinematic"]["Kp"] == 0.05
+    assert rec.pinocchio_version.startswith(("3", "4"))
+    with h5py.File(path) as f:  # the documented names are the file's names
+        for key in ("t", "q", "v", "u", "s", "s_d", "xi", "xi_d", "a_hat", "a_true", "param_names"):
+            assert key in f
+        assert f["q"].shape == (len(result), 3)
+        assert "config" in f.attrs and "status" in f.attrs and "wall_time" in f.attrs
+
+
+def test_failed_run_is_recorded(tmp_path):
+    exp = _experiment(duration=5.0, dt=0.05, integrator="euler")
+    exp.simulator.controller.dynamic.Kd *= 50  # unstable at this step
+    result = exp.run()
+    assert result.status == "failed"
+    rec = load_recording(save_recording(recording_from_result(result, exp), tmp_path / "f.h5"))
+    assert rec.status == "failed" and "t = " in rec.message
+    assert 1 <= len(rec.t) < 100 and np.all(np.isfinite(rec.q))
+
+
+def test_truncated_and_foreign_files(tmp_path):
+    exp = _experiment(duration=0.05)
+    path = save_recording(recording_from_result(exp.run(), exp), tmp_path / "r.h5")
+    data = path.read_bytes()
+    (tmp_path / "cut.h5").write_bytes(data[: len(data) // 3])
+    with pytest.raises(RecordingError, match="cut.h5"):
+        load_recording(tmp_path / "cut.h5")
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        f["x"] = [1, 2]
+    with pytest.raises(RecordingError, match="not a pfollow recording"):
+        load_recording(tmp_path / "other.h5")
+    with h5py.File(path, "a") as f:
+        del f["xi"]
+    with pytest.raises(RecordingError, match="missing datasets.*xi"):
+        load_recording(path)
+    with pytest.raises(RecordingError, match="not found"):
+        load_recording(tmp_path / "none.h5")
