@@ -6,6 +6,7 @@ kinematic controller (eq. 27) and dynamic controllers: non-adaptive (eq. 32), ad
 (eqs. 36-37) and robust (eq. 49).
 """
 
+from .config import ConfigError, ExperimentConfig, load_config
 from .controllers import (
     AdaptiveController,
     ComputedTorque,
@@ -38,6 +39,7 @@ from .exceptions import (
     SingularConfiguration,
     UnsupportedRobot,
 )
+from .experiment import Experiment, build_experiment
 from .lyapunov import lyapunov_v1, lyapunov_v2, lyapunov_v3
 from .parametrization import PaperRTRParameters, Parametrization, StandardParameters
 from .path_kinematics import (
@@ -48,6 +50,7 @@ from .path_kinematics import (
     path_coordinates,
 )
 from .plant import Plant
+from .recording import Recording, RecordingError, load_recording, save_recording
 from .robot import Robot, ToolKinematics
 from .simulation import SimulationResult, Simulator
 from .timing import Polynomial, TimingLaw, TimingSample
@@ -57,12 +60,15 @@ __version__ = "0.1.0"
 __all__ = [
     "AdaptiveController",
     "ComputedTorque",
+    "ConfigError",
     "ControlOutput",
     "CoulombFriction",
     "Curve",
     "Disturbance",
     "DisturbanceSum",
     "DynamicController",
+    "Experiment",
+    "ExperimentConfig",
     "FrameNotFound",
     "Helix",
     "InvalidInertia",
@@ -84,6 +90,8 @@ __all__ = [
     "Plant",
     "Polynomial",
     "ProjectionError",
+    "Recording",
+    "RecordingError",
     "Robot",
     "RobotNotFound",
     "RobustController",
@@ -99,9 +107,13 @@ __all__ = [
     "UnsupportedRobot",
     "ViscousFriction",
     "__version__",
+    "build_experiment",
+    "load_config",
+    "load_recording",
     "lyapunov_v1",
     "lyapunov_v2",
     "lyapunov_v3",
     "path_coordinates",
     "project",
+    "save_recording",
 ]

@@ -156,6 +156,7 @@ class PaperRTRParameters(Parametrization):
                 )
         super().__init__(model, names)
         self.g = float(np.linalg.norm(model.gravity))
+        self._cols = tuple(names)
 
     def values(self, robot: Robot) -> np.ndarray:
         names = robot.parameter_names
@@ -168,6 +169,8 @@ class PaperRTRParameters(Parametrization):
         return np.array([table[n] for n in self.names])
 
     def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
-        row2 = [a_ref[1] + self.g if n == "a4" else 0.0 for n in self.names]
+        if self._cols == ("a5",):  # the paper's one-parameter case, eq. (64)
+            return np.array(((0.0,), (0.0,), (math.cos(q[2]),)))
+        row2 = [float(a_ref[1]) + self.g if n == "a4" else 0.0 for n in self.names]
         row3 = [math.cos(q[2]) if n == "a5" else 0.0 for n in self.names]
         return np.array([[0.0] * self.size, row2, row3])

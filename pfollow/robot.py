@@ -274,7 +274,7 @@ class Robot:
         p = pin.updateFramePlacement(model, data, fid).translation.tolist()
         J = pin.getFrameJacobian(model, data, fid, LWA)
         Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
-        return p, J[:3].tolist(), Jdot[:3].tolist(), J[:3].copy()
+        return p, J[:3].tolist(), Jdot[:3].tolist()
 
     # ----------------------------------------------------------------- dynamics
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -300,17 +300,15 @@ class Robot:
     def reference_torque(
         self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray
     ) -> np.ndarray:
-        """M(q) a_ref + C(q, v) v_ref + D(q) [N, N m], the model part of eq. (32).
+        """M(q) a_ref + C(q, v) v_ref + D(q) [N m, N], the model part of eq. (32).
 
-        By polarisation of the symmetric bilinear Christoffel form c(x, y) = C(q, x) y:
-        c(v, v_ref) = c(w+, w+) - c(w-, w-) with w+- = (v +- v_ref)/2, so two RNEA calls
-        suffice: rnea(q, w+, a_ref) - rnea_no_gravity(q, w-, 0).
+        ``rnea(q, 0, a_ref)`` gives M a_ref + D; Pinocchio's Christoffel-consistent
+        ``computeCoriolisMatrix`` gives C(q, v). (Three calls and one addition: at this size
+        each numpy operation costs as much as a Pinocchio call.)
         """
-        wp = (v + v_ref) * 0.5
-        wm = (v - v_ref) * 0.5
-        return pin.rnea(self.model, self.data, q, wp, a_ref) - pin.rnea(
-            self._model_no_gravity, self._data_no_gravity, q, wm, self._zero_v
-        )
+        tau = pin.rnea(self.model, self.data, q, self._zero_v, a_ref)
+        tau = tau + pin.computeCoriolisMatrix(self.model, self.data, q, v).dot(v_ref)
+        return tau
 
     def regressor(
         self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray

@@ -185,7 +185,6 @@ class Simulator:
                 t = i * dt
                 out = controller(t, q, v, a, s_hint)
                 ref = out.reference
-                xi = ref.coordinates.xi
                 if not _finite(out.torque, out.estimate_rate):
                     raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
                 if i % record_every == 0:
@@ -193,7 +192,7 @@ class Simulator:
                     q_rec[n_rec] = q
                     v_rec[n_rec] = v
                     u_rec[n_rec] = out.torque
-                    xi_rec[n_rec] = xi
+                    xi_rec[n_rec] = ref.xi
                     xid_rec[n_rec] = ref.xi_d
                     tdr_rec[n_rec] = ref.theta_dot_ref
                     a_rec[n_rec] = a
@@ -206,7 +205,7 @@ class Simulator:
                         progress(t)
                 if i == n_steps:
                     break
-                s_now, s_rate = float(xi[0]), float(ref.xi_dot[0])
+                s_now, s_rate = ref.s, ref.s_dot
                 q, v, a = self._step(t, q, v, a, out, s_now, s_rate)
                 # warm start of the next projection: the foot point predicted one step ahead
                 s_hint = s_now + s_rate * dt
@@ -235,9 +234,11 @@ class Simulator:
     def _step(self, t, q, v, a, out, s_now, s_rate):
         dt, plant, robot = self.dt, self.plant, self.plant.robot
         u, rate = out.torque, out.estimate_rate
-        if self.integrator == "euler":
-            v_new = v + dt * plant.acceleration(t, q, v, u)
-            return robot.integrate(q, dt * v_new), v_new, a + dt * rate
+        if self.integrator == "euler":  # semi-implicit: v first, then q with the new v
+            v_new = plant.acceleration(t, q, v, u)  # a fresh array: update it in place
+            v_new *= dt
+            v_new += v
+            return robot.integrate(q, v_new * dt), v_new, a + rate * dt
         if self.control == "sampled":
 
             def f(tt, qq, vv, aa):
@@ -262,9 +263,10 @@ class Simulator:
 
 
 def _finite(*arrays: np.ndarray) -> bool:
-    """Whether every entry is finite: x.x is NaN or inf if any entry is (or overflows, which
-    for a state means divergence too); one dot product is far cheaper than np.isfinite."""
-    return all(math.isfinite(x.dot(x)) for x in arrays)
+    """Whether every entry is finite: a sum is NaN or infinite if any term is (or when it
+    overflows, which for a state is divergence too). Summing Python floats is several times
+    cheaper than np.isfinite at these sizes."""
+    return math.isfinite(sum(sum(x.tolist()) for x in arrays))
 
 
 def _vector(value, n: int, name: str) -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._linalg3 import inverse_hadamard
-from ..curves import Curve, project
+from ..curves import Curve, PathPoint, project
 from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import gain_matrix
 from ..path_kinematics import KINEMATICS, OrthogonalKinematics, PathCoordinates, PathKinematics
@@ -16,68 +16,95 @@ from ..timing import TimingLaw
 class KinematicReference:
     """Output of the kinematic controller at one instant.
 
+    The controller computes on floats; the array attributes are built on first access.
+
     Attributes:
-        coordinates: path coordinates of the tool (xi, the frame at the foot point).
-        xi_d: (s_d(t), q2d, q3d) [m].
-        xi_dot: the actual xi_dot = P J v [m/s].
-        xi_dot_d: d xi_d / dt [m/s].
         theta_dot_ref: reference joint velocities, eq. (27).
         theta_ddot_ref: d theta_dot_ref / dt along the actual motion.
-        position: the tool position p [m].
+        s, s_dot: the foot point's arc length [m] and its actual rate [m/s].
     """
 
     __slots__ = (
         "_J",
-        "_task_jacobian",
-        "coordinates",
-        "position",
+        "_cache",
+        "_frame",
+        "_rates",
+        "_state",
+        "s",
+        "s_dot",
         "theta_ddot_ref",
         "theta_dot_ref",
-        "xi_d",
-        "xi_dot",
-        "xi_dot_d",
     )
 
-    def __init__(
-        self,
-        coordinates: PathCoordinates,
-        xi_d,
-        xi_dot,
-        xi_dot_d,
-        theta_dot_ref,
-        theta_ddot_ref,
-        jacobian: np.ndarray,
-        position: np.ndarray,
-    ):
-        self.coordinates = coordinates
-        self.position = position
-        self.xi_d = xi_d
-        self.xi_dot = xi_dot
-        self.xi_dot_d = xi_dot_d
+    def __init__(self, state, rates, frame, theta_dot_ref, theta_ddot_ref, jacobian_rows):
+        # state: (s, q2, q3, s_d, q2d, q3d, s_d_dot, h, beta, p); rates: (s', q2', q3')
+        self._state = state
+        self._rates = rates
+        self._frame = frame  # (r, rows of Q, curvatures, curvature rates)
+        self.s = state[0]
+        self.s_dot = rates[0]
         self.theta_dot_ref = theta_dot_ref
         self.theta_ddot_ref = theta_ddot_ref
-        self._J = jacobian
-        self._task_jacobian = None
+        self._J = jacobian_rows
+        self._cache = {}
+
+    def _get(self, key, build):
+        value = self._cache.get(key)
+        if value is None:
+            value = self._cache[key] = build()
+        return value
 
     @property
     def xi(self) -> np.ndarray:
         """(s, q2, q3) [m]."""
-        return self.coordinates.xi
+        return self._get("xi", lambda: np.array(self._state[0:3]))
+
+    @property
+    def xi_d(self) -> np.ndarray:
+        """(s_d(t), q2d, q3d) [m]."""
+        return self._get("xi_d", lambda: np.array(self._state[3:6]))
+
+    @property
+    def xi_dot(self) -> np.ndarray:
+        """The actual xi_dot = P J v [m/s]."""
+        return self._get("xi_dot", lambda: np.array(self._rates))
+
+    @property
+    def xi_dot_d(self) -> np.ndarray:
+        """d xi_d / dt [m/s]."""
+        return self._get("xi_dot_d", lambda: np.array((self._state[6], 0.0, 0.0)))
 
     @property
     def e_xi(self) -> np.ndarray:
         """xi - xi_d [m]."""
-        return self.coordinates.xi - self.xi_d
+        return self.xi - self.xi_d
+
+    @property
+    def position(self) -> np.ndarray:
+        """The tool position p [m]."""
+        return self._get("position", lambda: np.array(self._state[9]))
+
+    @property
+    def coordinates(self) -> PathCoordinates:
+        """Path coordinates of the tool: xi and the path frame at the foot point."""
+
+        def build():
+            r, rows, k, dk = self._frame
+            point = PathPoint(self.s, np.array(r), np.array(rows), k, dk)
+            return PathCoordinates(self.xi, point, np.array(self._state[8]), self._state[7])
+
+        return self._get("coordinates", build)
 
     @property
     def task_jacobian(self) -> np.ndarray:
-        """P J = G^-1 Q^T J: xi_dot = P J v, 3 x nv (eq. 25); computed on first use."""
-        if self._task_jacobian is None:
-            c = self.coordinates
-            h, b = c.h, c.beta
+        """P J = G^-1 Q^T J: xi_dot = P J v, 3 x nv (eq. 25)."""
+
+        def build():
+            h, b = self._state[7], self._state[8]
             Ginv = np.array([[1.0 / h, 0, 0], [-b[1] / h, 1, 0], [-b[2] / h, 0, 1]])
-            self._task_jacobian = Ginv.dot(c.point.rotation.T.dot(self._J))
-        return self._task_jacobian
+            return Ginv.dot(np.array(self._frame[1]).T.dot(np.array(self._J)))
+
+        return self._get("task_jacobian", build)
 
 
 class KinematicController:
@@ -152,27 +179,31 @@ class KinematicController:
         The 3-vector algebra is done on Python floats (see :mod:`pfollow._linalg3`); the
         numpy forms in :mod:`pfollow.path_kinematics` are the reference it is tested against.
         """
-        p, J, Jdot, J_array = self.robot._tool_kinematics_rows(q, v)
+        p, J, Jdot = self.robot._tool_kinematics_rows(q, v)
         Jinv, ratio = inverse_hadamard(J)
         if ratio < self.singular_tolerance:
             raise SingularConfiguration(
                 t, f"the arm's position Jacobian J is singular (|det J|/prod|J_i| = {ratio:.3g})"
             )
         s = project(self.curve, p, s_hint)
-        point = self.curve.frame(s)
-        (T0, U0, V0), (T1, U1, V1), (T2, U2, V2) = point.rotation.tolist()  # Q = [T U1 U2]
-        rx, ry, rz = point.position.tolist()
+        frame = self.curve.frame_rows(s)
+        (rx, ry, rz), rows, (ka, kb, kc), (dka, dkb, dkc) = frame
+        (T0, U0, V0), (T1, U1, V1), (T2, U2, V2) = rows  # Q = [T U1 U2]
         px, py, pz = p
         dx, dy, dz = px - rx, py - ry, pz - rz
         q2 = U0 * dx + U1 * dy + U2 * dz
         q3 = V0 * dx + V1 * dy + V2 * dz
-        ka, kb, kc = point.curvatures
-        dka, dkb, dkc = point.curvature_rates
         # beta = Omega (0, q2, q3), h = 1 + beta_0
         b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
         h = 1.0 + b0
-        coords = PathCoordinates(np.array((s, q2, q3)), point, np.array((b0, b1, b2)), h)
-        margin = h if self._orthogonal else self.kinematics.singularity_margin(coords)
+        coords = None
+        if self._orthogonal:
+            margin = h
+        else:
+            r_, rows_ = np.array(frame[0]), np.array(rows)
+            point = PathPoint(s, r_, rows_, (ka, kb, kc), (dka, dkb, dkc))
+            coords = PathCoordinates(np.array((s, q2, q3)), point, np.array((b0, b1, b2)), h)
+            margin = self.kinematics.singularity_margin(coords)
         if margin < self.singular_tolerance:
             raise SingularConfiguration(
                 t,
@@ -228,10 +259,9 @@ class KinematicController:
         c1 = T1 * a0 + U1 * a1 + V1 * a2 - (d10 * tr0 + d11 * tr1 + d12 * tr2)
         c2 = T2 * a0 + U2 * a1 + V2 * a2 - (d20 * tr0 + d21 * tr1 + d22 * tr2)
         return KinematicReference(
-            coords,
-            np.array((sd, q2d, q3d)),
-            np.array((s_dot, q2_dot, q3_dot)),
-            np.array((sd_dot, 0.0, 0.0)),
+            (s, q2, q3, sd, q2d, q3d, sd_dot, h, (b0, b1, b2), p),
+            (s_dot, q2_dot, q3_dot),
+            frame,
             np.array((tr0, tr1, tr2)),
             np.array(
                 (
@@ -240,6 +270,5 @@ class KinematicController:
                     i20 * c0 + i21 * c1 + i22 * c2,
                 )
             ),
-            J_array,
-            np.array(p),
+            J,
         )

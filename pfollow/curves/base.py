@@ -58,6 +58,13 @@ class Curve(ABC):
         r, d1, d2 = self.derivatives(s, 2)
         return tuple(r.tolist()), tuple(d1.tolist()), tuple(d2.tolist())
 
+    def frame_rows(self, s: float) -> tuple[tuple, tuple, tuple, tuple]:
+        """(r, rows of Q, curvatures, curvature rates) at s, as floats: :meth:`frame` without
+        arrays, for the controller's hot loop. Curves with a closed form override it."""
+        pt = self.frame(s)
+        rows = tuple(tuple(row) for row in pt.rotation.tolist())
+        return tuple(pt.position.tolist()), rows, pt.curvatures, pt.curvature_rates
+
     def position(self, s: float) -> np.ndarray:
         """r(s) [m]."""
         return self.derivatives(s, 0)[0]

@@ -37,6 +37,9 @@ class Helix(Curve):
         self.curvature = radius / self._L**2
         self.torsion = self._b / self._L**2
         self.projection_window = math.pi * self._L  # half a turn
+        self._inv_L = 1.0 / self._L
+        self._a_L, self._a_L2, self._b_L = radius / self._L, radius / self._L**2, self._b / self._L
+        self._k, self._dk = (self.curvature, 0.0, self.torsion), (0.0, 0.0, 0.0)
 
     def derivatives(self, s: float, order: int) -> list[np.ndarray]:
         a, b, L = self.radius, self._b, self._L
@@ -52,29 +55,25 @@ class Helix(Curve):
         return out
 
     def projection_terms(self, s: float) -> tuple[tuple, tuple, tuple]:
-        a, b, L = self.radius, self._b, self._L
-        phi = s / L
+        phi = s * self._inv_L
         cs, sn = math.cos(phi), math.sin(phi)
+        a, aL, aL2 = self.radius, self._a_L, self._a_L2
         return (
-            (a * cs, a * sn, b * phi),
-            (-a * sn / L, a * cs / L, b / L),
-            (-a * cs / L**2, -a * sn / L**2, 0.0),
+            (a * cs, a * sn, self._b * phi),
+            (-aL * sn, aL * cs, self._b_L),
+            (-aL2 * cs, -aL2 * sn, 0.0),
         )
 
-    def frame(self, s: float) -> PathPoint:
-        a, b, L = self.radius, self._b, self._L
-        phi = s / L
+    def frame_rows(self, s: float) -> tuple[tuple, tuple, tuple, tuple]:
+        phi = s * self._inv_L
         cs, sn = math.cos(phi), math.sin(phi)
-        rotation = np.array(
-            [[-a * sn / L, -cs, b * sn / L], [a * cs / L, -sn, -b * cs / L], [b / L, 0.0, a / L]]
-        )
-        return PathPoint(
-            float(s),
-            np.array([a * cs, a * sn, b * phi]),
-            rotation,
-            (self.curvature, 0.0, self.torsion),
-            (0.0, 0.0, 0.0),
-        )
+        a, aL, bL = self.radius, self._a_L, self._b_L
+        rows = ((-aL * sn, -cs, bL * sn), (aL * cs, -sn, -bL * cs), (bL, 0.0, aL))
+        return (a * cs, a * sn, self._b * phi), rows, self._k, self._dk
+
+    def frame(self, s: float) -> PathPoint:
+        r, rows, k, dk = self.frame_rows(s)
+        return PathPoint(float(s), np.array(r), np.array(rows), k, dk)
 
     def __repr__(self) -> str:
         return f"Helix(radius={self.radius:g}, pitch={self.pitch:g})"

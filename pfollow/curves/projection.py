@@ -27,7 +27,8 @@ def project(
     curve is sampled over ``s_hint +- curve.projection_window`` and Newton restarts from the
     nearest sample. Raises :class:`ProjectionError` if no foot point is found on the curve.
     """
-    p = tuple(p) if isinstance(p, (list, tuple)) else tuple(np.asarray(p, dtype=float).tolist())
+    if not isinstance(p, (list, tuple)):
+        p = np.asarray(p, dtype=float).tolist()
     s = _newton(curve, p, float(s_hint), tol, max_iter)
     if s is not None:
         return s
@@ -51,8 +52,10 @@ def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> floa
     sqrt(tol) the error left after it, of order c * step^2, is below tol: accept then."""
     px, py, pz = p
     accept = math.sqrt(tol)
+    terms = curve.projection_terms
+    s_min, s_max = curve.s_min, curve.s_max
     for _ in range(max_iter):
-        (rx, ry, rz), (tx, ty, tz), (nx, ny, nz) = curve.projection_terms(s)
+        (rx, ry, rz), (tx, ty, tz), (nx, ny, nz) = terms(s)
         dx, dy, dz = px - rx, py - ry, pz - rz
         f = tx * dx + ty * dy + tz * dz
         fp = nx * dx + ny * dy + nz * dz - 1.0
@@ -60,8 +63,8 @@ def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> floa
             return None
         step = -f / fp
         s += step
-        if not (math.isfinite(s) and curve.s_min <= s <= curve.s_max):
+        if not s_min <= s <= s_max:  # also False for NaN
             return None
-        if abs(step) <= accept * max(1.0, abs(s)):
+        if abs(step) <= accept * (abs(s) if abs(s) > 1.0 else 1.0):
             return s
     return None
