@@ -51,7 +51,42 @@ def _parser() -> argparse.ArgumentParser:
         "(e.g. simulation.q0=[0,-0.9,1.45]); repeatable",
     )
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument(
+        "--view",
+        action="store_true",
+        help="open the Meshcat viewer on the finished run (until Ctrl-C)",
+    )
     run.set_defaults(func=cmd_run)
+
+    view = sub.add_parser(
+        "view",
+        help="show a recording in the browser (Meshcat, localhost)",
+        description="Start a Meshcat server on 127.0.0.1, print its URL and play the recording "
+        "as an animation (pause and scrub with Meshcat's controls) until Ctrl-C.",
+        epilog="example: pfollow view runs/linear_one_param.h5 --open --speed 5",
+    )
+    view.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    view.add_argument(
+        "--port",
+        type=int,
+        default=None,
+        help="web port on 127.0.0.1 (default: the first free from 7000)",
+    )
+    view.add_argument("--open", action="store_true", help="open the page in the default browser")
+    _playback_options(view, fps=30.0)
+    view.set_defaults(func=cmd_view)
+
+    export = sub.add_parser(
+        "export-html",
+        help="write the Meshcat scene and animation as one HTML file",
+        description="Write the viewer's scene and animation as one self-contained HTML file "
+        "that plays offline, without a server.",
+        epilog="example: pfollow export-html runs/linear_one_param.h5 -o linear_one_param.html",
+    )
+    export.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    export.add_argument("-o", "--output", required=True, help="HTML file to write")
+    _playback_options(export, fps=25.0)
+    export.set_defaults(func=cmd_export_html)
 
     plot = sub.add_parser(
         "plot",
@@ -84,6 +119,21 @@ def _parser() -> argparse.ArgumentParser:
     )
     check.set_defaults(func=cmd_check)
     return p
+
+
+def _playback_options(parser, fps: float) -> None:
+    parser.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="simulated seconds per second of playback (default 1: real time)",
+    )
+    parser.add_argument(
+        "--fps",
+        type=float,
+        default=fps,
+        help=f"animation frames per second of playback (default {fps:g})",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -177,6 +227,10 @@ def cmd_run(args) -> int:
         _summary(recording, out)
     if result.status == "interrupted":
         return EXIT_INTERRUPTED
+    if args.view:
+        from .viewer import serve
+
+        serve(recording, announce=lambda msg: print(msg, flush=True))
     return 0 if result.ok else EXIT_FAILED
 
 
@@ -193,6 +247,31 @@ def _summary(rec, out: Path) -> None:
             f"error {rec.a_tilde[-1, j]:+.3e})"
         )
     print(f"  recording: {out}")
+
+
+def cmd_view(args) -> int:
+    from .recording import load_recording
+    from .viewer import serve
+
+    rec = load_recording(args.recording)
+    serve(
+        rec,
+        port=args.port,
+        open_browser=args.open,
+        fps=args.fps,
+        speed=args.speed,
+        announce=lambda msg: print(msg, flush=True),
+    )
+    return 0
+
+
+def cmd_export_html(args) -> int:
+    from .recording import load_recording
+    from .viewer import export_html
+
+    out = export_html(load_recording(args.recording), args.output, fps=args.fps, speed=args.speed)
+    print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
+    return 0
 
 
 def cmd_plot(args) -> int:

@@ -36,6 +36,7 @@ class RobotConfig(_Section):
     example: str | None = None
     frame: str
     package_dirs: list[str] = []
+    locked_joints: dict[str, float] = {}
 
     @model_validator(mode="after")
     def _one_source(self):

@@ -79,8 +79,8 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     """Build an :class:`Experiment`. Relative file names resolve against ``base_dir`` (the
     config file's folder). Invalid values raise :class:`ConfigError` naming the key."""
     base_dir = Path(base_dir)
-    model = _robot(config, base_dir)
-    curve = _curve(config)
+    model = load_robot(config, base_dir)
+    curve = build_curve(config)
     timing = _timing(config)
     try:
         kin_cfg = config.controller.kinematic
@@ -109,16 +109,27 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     return Experiment(config, model, plant, curve, timing, controller, simulator, parametrization)
 
 
-def _robot(config: ExperimentConfig, base_dir: Path) -> Robot:
+def load_robot(config: ExperimentConfig, base_dir: str | Path = ".") -> Robot:
+    """The robot of ``config``. Relative paths resolve against ``base_dir``; on success the
+    config is updated with the absolute paths, so the resolved config names its files."""
     rc = config.robot
+    base_dir = Path(base_dir)
     try:
         if rc.urdf is not None:
             path = Path(rc.urdf)
             if not path.is_absolute():
                 path = base_dir / path
-            dirs = [str(d if Path(d).is_absolute() else base_dir / d) for d in rc.package_dirs]
-            return Robot.from_urdf(path.resolve(), rc.frame, package_dirs=dirs)
-        return Robot.from_example(rc.example, rc.frame)
+            path = path.resolve()
+            dirs = [
+                str((Path(d) if Path(d).is_absolute() else base_dir / d).resolve())
+                for d in rc.package_dirs
+            ]
+            robot = Robot.from_urdf(
+                path, rc.frame, package_dirs=dirs, locked_joints=rc.locked_joints
+            )
+            rc.urdf, rc.package_dirs = str(path), dirs
+            return robot
+        return Robot.from_example(rc.example, rc.frame, locked_joints=rc.locked_joints)
     except RobotNotFound as exc:
         key = "robot.urdf" if rc.urdf is not None else "robot.example"
         what = f"file {str(path)!r} not found" if rc.urdf is not None else str(exc)
@@ -129,7 +140,8 @@ def _robot(config: ExperimentConfig, base_dir: Path) -> Robot:
         raise ConfigError(f"robot: {exc}") from exc
 
 
-def _curve(config: ExperimentConfig) -> Curve:
+def build_curve(config: ExperimentConfig) -> Curve:
+    """The path of ``config``."""
     pc = config.path
     try:
         return Helix(radius=pc.radius, pitch=pc.pitch)

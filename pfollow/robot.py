@@ -9,7 +9,7 @@ frame: the position Jacobian is the linear part of the frame Jacobian in
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
@@ -70,6 +70,8 @@ class Robot:
         name: a label for messages and recordings.
         urdf_path: the URDF the model came from, if any (used by the viewer).
         package_dirs: directories where the URDF's ``package://`` meshes resolve.
+        locked_joints: joints of the URDF fixed at a value to obtain ``model`` (see
+            :meth:`from_urdf`); kept so the viewer can reduce the visual geometry alike.
     """
 
     def __init__(
@@ -80,11 +82,13 @@ class Robot:
         name: str | None = None,
         urdf_path: str | os.PathLike | None = None,
         package_dirs: Sequence[str | os.PathLike] = (),
+        locked_joints: Mapping[str, float] | None = None,
     ):
         self.model = pin.Model(model)
         self.name = name or model.name
         self.urdf_path = None if urdf_path is None else str(urdf_path)
         self.package_dirs = [str(d) for d in package_dirs]
+        self.locked_joints = dict(locked_joints or {})
         self._check_joints()
         check_model_inertias(self.model)
         if not np.all(np.isfinite(self.model.gravity.linear)):
@@ -111,8 +115,15 @@ class Robot:
         frame: str,
         package_dirs: Sequence[str | os.PathLike] = (),
         name: str | None = None,
+        locked_joints: Mapping[str, float] | None = None,
     ) -> Robot:
-        """Load a fixed-base arm from a URDF file."""
+        """Load a fixed-base arm from a URDF file.
+
+        Args:
+            locked_joints: joint name -> value [rad or m]: those joints are fixed
+                (``pin.buildReducedModel``), e.g. the wrist of a 6-joint arm, so that the
+                remaining joints match the 3-D position task.
+        """
         path = Path(path)
         if not path.is_file():
             raise RobotNotFound(str(path))
@@ -121,17 +132,36 @@ class Robot:
             model = pin.buildModelFromUrdf(str(path))
         except (ValueError, RuntimeError) as exc:
             raise ModelError(f"{path}: not a valid URDF ({exc})") from exc
-        return cls(model, frame, name=name or path.stem, urdf_path=path, package_dirs=package_dirs)
+        locked = dict(locked_joints or {})
+        if locked:
+            ids, q_ref = _lock(model, locked)
+            model = pin.buildReducedModel(model, ids, q_ref)
+        return cls(
+            model,
+            frame,
+            name=name or path.stem,
+            urdf_path=path,
+            package_dirs=package_dirs,
+            locked_joints=locked,
+        )
 
     @classmethod
-    def from_example(cls, name: str, frame: str) -> Robot:
+    def from_example(
+        cls, name: str, frame: str, locked_joints: Mapping[str, float] | None = None
+    ) -> Robot:
         """Load an arm shipped by example-robot-data (e.g. ``"ur5"``), with a fixed base."""
         from example_robot_data.robots_loader import ROBOTS
 
         if name not in ROBOTS:
             raise RobotNotFound(name, sorted(ROBOTS))
         loader = ROBOTS[name]()
-        return cls.from_urdf(loader.df_path, frame, package_dirs=[loader.model_path], name=name)
+        return cls.from_urdf(
+            loader.df_path,
+            frame,
+            package_dirs=[os.path.normpath(os.path.join(loader.model_path, "..", ".."))],
+            name=name,
+            locked_joints=locked_joints,
+        )
 
     @classmethod
     def load(cls, robot: str | os.PathLike, frame: str, package_dirs=()) -> Robot:
@@ -203,7 +233,25 @@ class Robot:
             name=self.name,
             urdf_path=self.urdf_path,
             package_dirs=self.package_dirs,
+            locked_joints=self.locked_joints,
         )
+
+    def visual_model(self) -> pin.GeometryModel:
+        """The URDF's visual geometry, reduced like the model (meshes resolved through
+        ``package_dirs``). Raises :class:`ModelError` if the model has no URDF."""
+        if self.urdf_path is None:
+            raise ModelError(f"{self.name}: no URDF file to read the visual geometry from")
+        full = pin.buildModelFromUrdf(self.urdf_path)
+        try:
+            geom = pin.buildGeomFromUrdf(
+                full, self.urdf_path, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
+            )
+        except (ValueError, RuntimeError) as exc:
+            raise ModelError(f"{self.urdf_path}: cannot load the visual geometry ({exc})") from exc
+        if self.locked_joints:
+            ids, q_ref = _lock(full, self.locked_joints)
+            _, geom = pin.buildReducedModel(full, geom, ids, q_ref)
+        return geom
 
     # ------------------------------------------------------------- properties
     @property
@@ -329,3 +377,29 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"
+
+
+def _lock(model: pin.Model, locked: Mapping[str, float]) -> tuple[list[int], np.ndarray]:
+    """Joint ids and the reference configuration for ``pin.buildReducedModel``."""
+    names = [model.names[j] for j in range(1, model.njoints)]
+    q_ref = pin.neutral(model)
+    ids = []
+    for name, value in locked.items():
+        if not model.existJointName(name):
+            raise ModelError(
+                f"robot.locked_joints: no joint {name!r}; joints: {', '.join(map(repr, names))}"
+            )
+        j = model.getJointId(name)
+        joint = model.joints[j]
+        value = float(value)
+        if joint.nq == 1:
+            q_ref[joint.idx_q] = value
+        elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
+            q_ref[joint.idx_q : joint.idx_q + 2] = (np.cos(value), np.sin(value))
+        else:
+            raise ModelError(
+                f"robot.locked_joints: joint {name!r} of kind "
+                f"{joint.shortname()} cannot be locked at one value"
+            )
+        ids.append(j)
+    return sorted(ids), q_ref

@@ -35,7 +35,7 @@
   <link name="link1">
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.03" length="4.0"/></geometry>
+      <geometry><cylinder radius="0.05" length="4.0"/></geometry>
       <material name="steel"><color rgba="0.7 0.7 0.75 1"/></material>
     </visual>
   </link>
@@ -57,7 +57,7 @@
     </inertial>
     <visual>
       <origin xyz="0.45 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.025" length="0.9"/></geometry>
+      <geometry><cylinder radius="0.045" length="0.9"/></geometry>
       <material name="blue"><color rgba="0.2 0.4 0.8 1"/></material>
     </visual>
   </link>
@@ -79,7 +79,7 @@
     </inertial>
     <visual>
       <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.02" length="1.0"/></geometry>
+      <geometry><cylinder radius="0.04" length="1.0"/></geometry>
       <material name="orange"><color rgba="0.9 0.5 0.1 1"/></material>
     </visual>
   </link>
@@ -93,7 +93,7 @@
   <link name="tool">
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.035"/></geometry>
+      <geometry><sphere radius="0.06"/></geometry>
       <material name="red"><color rgba="0.85 0.1 0.1 1"/></material>
     </visual>
   </link>
