@@ -241,6 +241,12 @@ def _summary(rec, out: Path) -> None:
         f"{rec.wall_time:.3g} s (real-time factor {rec.real_time_factor:.3g})"
     )
     print(f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m")
+    t_end = rec.path_end_time
+    if t_end is not None:
+        print(
+            f"  the path ended: s_d reached its end (s = {rec.s_d[-1]:.4g} m) at t = {t_end:.4g} s "
+            "and was held there"
+        )
     for j, name in enumerate(rec.param_names):
         print(
             f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "

@@ -45,15 +45,43 @@ class RobotConfig(_Section):
         return self
 
 
-class HelixPath(_Section):
-    """Circular helix about the world z axis (eq. 60 with radius 1 and pitch 2 pi)."""
+class _PathBase(_Section):
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotation: list[float] | list[list[float]] = [0.0, 0.0, 0.0]
+    frame: Literal["frenet", "parallel"] = "frenet"
+
+
+class HelixPath(_PathBase):
+    """Circular helix about the z axis of its placement (eq. 60: radius 1, pitch 2 pi)."""
 
     kind: Literal["helix"]
     radius: float = Field(1.0, gt=0)
     pitch: float = 2.0 * math.pi
 
 
-PathConfig = HelixPath  # a discriminated union once there are several kinds
+class CirclePath(_PathBase):
+    """Circle about the z axis of its placement."""
+
+    kind: Literal["circle"]
+    radius: float = Field(1.0, gt=0)
+
+
+class LinePath(_PathBase):
+    """Straight segment; needs frame: parallel (its curvature is zero)."""
+
+    kind: Literal["line"]
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+
+
+class SplinePath(_PathBase):
+    """Interpolating spline through points (a list, or a CSV file of x, y, z rows)."""
+
+    kind: Literal["spline"]
+    points: list[tuple[float, float, float]] | str
+
+
+PathConfig = Annotated[HelixPath | CirclePath | LinePath | SplinePath, Field(discriminator="kind")]
 
 
 class PolynomialTiming(_Section):
@@ -63,7 +91,31 @@ class PolynomialTiming(_Section):
     coefficients: list[float] = Field(min_length=1)
 
 
-TimingConfig = PolynomialTiming
+class ConstantSpeedTiming(_Section):
+    kind: Literal["constant_speed"]
+    speed: float
+    s0: float = 0.0
+
+
+class TrapezoidalTiming(_Section):
+    kind: Literal["trapezoidal"]
+    distance: float = Field(gt=0)
+    v_max: float = Field(gt=0)
+    a_max: float = Field(gt=0)
+    s0: float = 0.0
+
+
+class QuinticTiming(_Section):
+    kind: Literal["quintic"]
+    s0: float = 0.0
+    s1: float
+    duration: float = Field(gt=0)
+
+
+TimingConfig = Annotated[
+    PolynomialTiming | ConstantSpeedTiming | TrapezoidalTiming | QuinticTiming,
+    Field(discriminator="kind"),
+]
 
 
 class KinematicConfig(_Section):
@@ -237,7 +289,19 @@ def load_config(path: str | Path, overrides: list[str] = ()) -> ExperimentConfig
     return config
 
 
-_TAGS = {"helix", "polynomial", "non_adaptive", "adaptive", "robust"}
+_TAGS = {
+    "helix",
+    "circle",
+    "line",
+    "spline",
+    "polynomial",
+    "constant_speed",
+    "trapezoidal",
+    "quintic",
+    "non_adaptive",
+    "adaptive",
+    "robust",
+}
 
 
 def _clean(loc) -> tuple[list[str], bool]:

@@ -16,7 +16,16 @@ from .controllers import (
     PathFollowingController,
     RobustController,
 )
-from .curves import Curve, Helix
+from .curves import (
+    Circle,
+    Curve,
+    Helix,
+    Line,
+    ParallelTransport,
+    Placed,
+    Spline,
+    rotation_matrix,
+)
 from .disturbances import (
     CoulombFriction,
     Disturbance,
@@ -29,7 +38,7 @@ from .parametrization import PaperRTRParameters, Parametrization, StandardParame
 from .plant import Plant
 from .robot import Robot
 from .simulation import SimulationResult, Simulator
-from .timing import Polynomial, TimingLaw
+from .timing import ConstantSpeed, Polynomial, Quintic, TimingLaw, Trapezoidal
 
 
 @dataclass
@@ -80,7 +89,7 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     config file's folder). Invalid values raise :class:`ConfigError` naming the key."""
     base_dir = Path(base_dir)
     model = load_robot(config, base_dir)
-    curve = build_curve(config)
+    curve = build_curve(config, base_dir)
     timing = _timing(config)
     try:
         kin_cfg = config.controller.kinematic
@@ -140,18 +149,48 @@ def load_robot(config: ExperimentConfig, base_dir: str | Path = ".") -> Robot:
         raise ConfigError(f"robot: {exc}") from exc
 
 
-def build_curve(config: ExperimentConfig) -> Curve:
-    """The path of ``config``."""
+def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
+    """The path of ``config``, placed and with its frame (``path.frame``)."""
     pc = config.path
     try:
-        return Helix(radius=pc.radius, pitch=pc.pitch)
+        if pc.kind == "helix":
+            curve: Curve = Helix(radius=pc.radius, pitch=pc.pitch)
+        elif pc.kind == "circle":
+            curve = Circle(radius=pc.radius)
+        elif pc.kind == "line":
+            curve = Line(pc.start, pc.end)
+        elif isinstance(pc.points, str):
+            path = Path(pc.points)
+            path = path if path.is_absolute() else Path(base_dir) / path
+            curve = Spline.from_csv(path.resolve())
+            pc.points = str(path.resolve())
+        else:
+            curve = Spline(pc.points)
+        if not _is_identity(pc.origin, pc.rotation):
+            curve = Placed(curve, pc.origin, pc.rotation)
+        if pc.frame == "parallel":
+            return ParallelTransport(curve)
+        curve.check_frame()
+        return curve
     except PfollowError as exc:
         raise ConfigError(str(exc)) from exc
 
 
+def _is_identity(origin, rotation) -> bool:
+    """Whether a placement (origin, roll-pitch-yaw or matrix) leaves the curve where it is."""
+    return not any(origin) and bool(np.allclose(rotation_matrix(rotation), np.eye(3), atol=0.0))
+
+
 def _timing(config: ExperimentConfig) -> TimingLaw:
+    tc = config.timing
     try:
-        return Polynomial(config.timing.coefficients)
+        if tc.kind == "polynomial":
+            return Polynomial(tc.coefficients)
+        if tc.kind == "constant_speed":
+            return ConstantSpeed(tc.speed, tc.s0)
+        if tc.kind == "trapezoidal":
+            return Trapezoidal(tc.distance, tc.v_max, tc.a_max, tc.s0)
+        return Quintic(tc.s0, tc.s1, tc.duration)
     except PfollowError as exc:
         raise ConfigError(str(exc)) from exc
 

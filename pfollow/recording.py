@@ -68,6 +68,8 @@ class Recording:
     joint_units: list[str]
     """Units of each joint's coordinate: "rad" or "m"."""
     config: dict = field(default_factory=dict)
+    path_range: tuple[float, float] = (-np.inf, np.inf)
+    """(s_min, s_max) of the path [m]; infinite for an unbounded curve."""
     status: str = "complete"
     message: str = "complete"
     wall_time: float = 0.0
@@ -98,6 +100,17 @@ class Recording:
     def real_time_factor(self) -> float:
         """Simulated time per wall-clock second."""
         return self.simulated_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+    @property
+    def path_end_time(self) -> float | None:
+        """When s_d reached an end of a finite path (and was held there) [s], or None."""
+        lo, hi = self.path_range
+        s_d = self.s_d
+        # an end counts once s_d arrives at it, not where it starts
+        arrived_hi = (s_d >= hi) & (np.minimum.accumulate(s_d) < hi)
+        arrived_lo = (s_d <= lo) & (np.maximum.accumulate(s_d) > lo)
+        at_end = arrived_hi | arrived_lo
+        return float(self.t[np.argmax(at_end)]) if at_end.any() else None
 
     @property
     def torque_units(self) -> list[str]:
@@ -140,6 +153,7 @@ def recording_from_result(result, experiment) -> Recording:
         joint_names=joints,
         joint_units=units,
         config=yaml.safe_load(dump_config(experiment.config)),
+        path_range=(float(experiment.curve.s_min), float(experiment.curve.s_max)),
         status=result.status,
         message=result.message,
         wall_time=result.wall_time,
@@ -168,6 +182,7 @@ def save_recording(recording: Recording, path: str | Path) -> Path:
         attrs["format"] = "pfollow-recording"
         attrs["format_version"] = FORMAT_VERSION
         attrs["config"] = yaml.safe_dump(recording.config, sort_keys=False)
+        attrs["path_range"] = np.asarray(recording.path_range, dtype=float)
         attrs["status"] = recording.status
         attrs["message"] = recording.message
         attrs["wall_time"] = float(recording.wall_time)
@@ -208,6 +223,7 @@ def load_recording(path: str | Path) -> Recording:
         **data,
         **names,
         config=yaml.safe_load(str(attrs.get("config", "{}"))) or {},
+        path_range=tuple(float(x) for x in attrs.get("path_range", (-np.inf, np.inf))),
         status=str(attrs.get("status", "")),
         message=str(attrs.get("message", "")),
         wall_time=float(attrs.get("wall_time", 0.0)),

@@ -124,7 +124,7 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve]:
     try:
         config = parse_config(rec.config, str(source))
         robot = load_robot(config, "/")
-        curve = build_curve(config)
+        curve = build_curve(config, "/")
     except ConfigError as exc:
         raise ViewerError(f"{source}: cannot rebuild the robot it names: {exc}") from exc
     return robot, curve

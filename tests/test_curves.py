@@ -6,7 +6,17 @@ import numpy as np
 import pytest
 from finite_difference import derivative
 
-from pfollow import Helix, InvalidParameter, ProjectionError, project
+from pfollow import InvalidParameter, ProjectionError
+from pfollow.curves import (
+    Circle,
+    Helix,
+    Line,
+    ParallelTransport,
+    Placed,
+    Spline,
+    project,
+    rotation_matrix,
+)
 from pfollow.curves.base import Curve
 
 PAPER = Helix(radius=1.0, pitch=2 * math.pi)
@@ -50,7 +60,7 @@ def test_serret_frenet_equations(helix):
 def test_generic_frenet_matches_analytic_helix():
     helix = Helix(0.7, 1.3)
     for s in np.linspace(-2, 2, 5):
-        generic, analytic = Curve.frame(helix, s), helix.frame(s)
+        generic, analytic = Curve._frame(helix, s), helix.frame(s)
         np.testing.assert_allclose(generic.rotation, analytic.rotation, atol=1e-14)
         np.testing.assert_allclose(generic.curvatures, analytic.curvatures, atol=1e-14)
         np.testing.assert_allclose(generic.curvature_rates, 0.0, atol=1e-14)
@@ -87,12 +97,145 @@ def test_projection_from_a_far_hint_uses_the_search():
     assert project(PAPER, p, 2.0 + 3.5) == pytest.approx(2.0, abs=1e-10)
 
 
+def test_finite_curve_extends_along_its_end_tangents():
+    """A tool past the end of a segment projects onto the tangent extension: s > s_max."""
+    line = Line([0.0, 0.0, 0.0], [1.0, 0.0, 0.0])
+    assert project(line, np.array([3.0, 1.0, 0.0]), 0.5) == pytest.approx(3.0, abs=1e-12)
+    assert project(line, np.array([-0.5, 0.2, 0.0]), 0.5) == pytest.approx(-0.5, abs=1e-12)
+    spline = Spline(np.c_[np.linspace(0, 2, 7), np.sin(np.linspace(0, 2, 7)), np.zeros(7)])
+    end = spline.frame(spline.s_max)
+    past = spline.frame(spline.s_max + 0.3)
+    np.testing.assert_allclose(past.position, end.position + 0.3 * end.rotation[:, 0], atol=1e-12)
+    np.testing.assert_allclose(past.rotation, end.rotation, atol=1e-15)
+    assert past.curvatures == (0.0, 0.0, 0.0)
+
+
 def test_projection_failure_is_typed():
-    class Segment(Curve):
-        s_min, s_max, projection_window = 0.0, 1.0, 1.0
+    """At the centre of a circle every point of it is a foot point: no minimum to converge to."""
+    with pytest.raises(ProjectionError, match="centre of curvature"):
+        project(Circle(0.5), np.array([0.0, 0.0, 0.0]), 0.2)
 
-        def derivatives(self, s, order):
-            return [np.array([s, 0.0, 0.0]), np.array([1.0, 0, 0])] + [np.zeros(3)] * (order - 1)
 
-    with pytest.raises(ProjectionError, match="beyond an end"):
-        project(Segment(), np.array([3.0, 1.0, 0.0]), 0.5)
+SPLINE = Spline(
+    np.c_[np.linspace(0, 3, 8), np.sin(2 * np.linspace(0, 3, 8)), 0.2 * np.linspace(0, 3, 8)]
+)
+SPLINE_CUBIC = Spline(np.c_[[0, 1, 2, 3, 4], [0, 1, 0, -1, 0], [0, 0.5, 1.0, 0.5, 0]])
+CURVES = {
+    "helix": PAPER,
+    "circle": Circle(0.7),
+    "line": Line([0.1, -0.2, 0.3], [1.0, 0.5, 1.2]),
+    "spline5": SPLINE,
+    "spline3": SPLINE_CUBIC,
+    "placed_helix": Placed(Helix(0.4, 0.3), origin=[0.5, 0.1, 0.2], rotation=[0.3, -0.2, 1.0]),
+}
+
+
+def _samples(curve, n=6):
+    lo = curve.s_min if np.isfinite(curve.s_min) else -4.0
+    hi = curve.s_max if np.isfinite(curve.s_max) else 4.0
+    return np.linspace(lo + 0.07 * (hi - lo), hi - 0.07 * (hi - lo), n)
+
+
+@pytest.mark.parametrize("name", sorted(CURVES))
+def test_arc_length_parametrisation(name):
+    """|r'(s)| = 1, and a fine polyline's length agrees with s (to its own O(h^2) error)."""
+    curve = CURVES[name]
+    for s in _samples(curve):
+        assert np.linalg.norm(curve.derivatives(s, 1)[1]) == pytest.approx(1.0, abs=1e-9)
+        fd = derivative(curve.position, s, 1e-4)
+        np.testing.assert_allclose(curve.derivatives(s, 1)[1], fd, atol=1e-9)
+    a, b = _samples(curve, 2)
+    grid = np.linspace(a, b, 4001)
+    pts = np.array([curve.position(x) for x in grid])
+    assert np.linalg.norm(np.diff(pts, axis=0), axis=1).sum() == pytest.approx(b - a, rel=1e-6)
+
+
+def test_spline_length_is_accurate_to_1e9():
+    from scipy.integrate import quad
+
+    g = SPLINE._g
+    exact, _ = quad(
+        lambda u: np.linalg.norm(g(u, 1)),
+        SPLINE._knots[0],
+        SPLINE._knots[-1],
+        limit=400,
+        epsabs=1e-14,
+        epsrel=1e-14,
+    )
+    assert SPLINE.s_max == pytest.approx(exact, rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["spline5", "spline3"])
+def test_spline_derivatives(name):
+    curve = CURVES[name]
+    for s in _samples(curve):
+        for k in range(1, 4 if curve.degree == 5 else 3):
+            fd = derivative(lambda x, k=k: curve.derivatives(x, k - 1)[k - 1], s, 1e-4)
+            np.testing.assert_allclose(curve.derivatives(s, k)[k], fd, atol=1e-7)
+
+
+def _frame_equation_error(curve, s):
+    pt = curve.frame(s)
+    ka, kb, kc = pt.curvatures
+    Omega = np.array([[0, -ka, -kb], [ka, 0, -kc], [kb, kc, 0]])
+    dQ = derivative(lambda x: curve.frame(x).rotation, s, 1e-4)
+    dk = derivative(lambda x: np.array(curve.frame(x).curvatures), s, 1e-4)
+    return np.abs(dQ - pt.rotation @ Omega).max(), np.abs(dk - np.array(pt.curvature_rates)).max()
+
+
+@pytest.mark.parametrize("name", ["helix", "circle", "spline5", "placed_helix"])
+def test_frenet_frame_equations(name):
+    for s in _samples(CURVES[name]):
+        frame_err, rate_err = _frame_equation_error(CURVES[name], s)
+        assert frame_err < 1e-8 and rate_err < 1e-6
+
+
+@pytest.mark.parametrize("name", sorted(CURVES))
+def test_parallel_transport_frame_equations(name):
+    """Bishop: dT/ds = k1 M1 + k2 M2, dM1/ds = -k1 T, dM2/ds = -k2 T (no twist)."""
+    curve = ParallelTransport(CURVES[name])
+    for s in _samples(curve):
+        Q = curve.frame(s).rotation
+        np.testing.assert_allclose(Q.T @ Q, np.eye(3), atol=1e-12)
+        frame_err, rate_err = _frame_equation_error(curve, s)
+        assert frame_err < 1e-7 and rate_err < 1e-6
+
+
+def test_bishop_frame_on_the_helix_turns_at_minus_tau():
+    """M1 = cos(phi) N + sin(phi) B with phi' = -tau: the closed form of the Bishop frame."""
+    bishop = ParallelTransport(PAPER)
+    for s in (-3.0, 0.0, 1.7, 6.2):
+        Q, F = bishop.frame(s).rotation, PAPER.frame(s).rotation
+        phi = np.arctan2(Q[:, 1] @ F[:, 2], Q[:, 1] @ F[:, 1])
+        assert phi == pytest.approx(-0.5 * s, abs=1e-9)
+
+
+def test_frenet_on_a_straight_line_names_the_parallel_frame():
+    with pytest.raises(InvalidParameter, match="path.frame: parallel"):
+        CURVES["line"].frame(0.5)
+    with pytest.raises(InvalidParameter, match="path.frame: parallel"):
+        Spline(np.c_[np.linspace(0, 4, 9), np.zeros(9), np.zeros(9)]).check_frame()
+
+
+@pytest.mark.parametrize("name", ["spline5", "placed_helix", "line"])
+def test_projection_on_general_curves(name, rng):
+    curve = ParallelTransport(CURVES[name])
+    for s in _samples(curve):
+        Q = curve.frame(s).rotation
+        p = curve.position(s) + Q[:, 1:] @ rng.uniform(-0.05, 0.05, 2)
+        assert project(curve, p, s + 0.02) == pytest.approx(s, abs=1e-9)
+
+
+def test_placement():
+    inner = Helix(0.4, 0.3)
+    placed = CURVES["placed_helix"]
+    R = rotation_matrix([0.3, -0.2, 1.0])
+    for s in (-1.0, 0.5):
+        np.testing.assert_allclose(
+            placed.position(s), R @ inner.position(s) + [0.5, 0.1, 0.2], atol=1e-14
+        )
+        np.testing.assert_allclose(
+            placed.frame(s).rotation, R @ inner.frame(s).rotation, atol=1e-14
+        )
+    with pytest.raises(InvalidParameter, match="path.rotation"):
+        rotation_matrix([[1, 0, 0], [0, 1, 0], [0, 0, -1]])

@@ -91,3 +91,32 @@ def test_bad_gain_and_form(rtr):
         _controller(rtr, Kp=-1.0)
     with pytest.raises(InvalidParameter, match="orthogonal"):
         _controller(rtr, kinematics="frenet")
+
+
+@pytest.mark.parametrize("kind", ["spline", "line", "placed_helix"])
+def test_theta_ddot_ref_with_parallel_transport(rtr, rng, kind):
+    """The analytic derivative holds for the Bishop frame on general curves (k_a, k_b != 0)."""
+    from pfollow.curves import Line, ParallelTransport, Placed, Spline
+    from pfollow.timing import ConstantSpeed
+
+    phi = np.linspace(0, 1.2, 8)
+    curves = {
+        "spline": Spline(np.c_[1.2 * np.cos(phi), 1.2 * np.sin(phi), 0.1 + 0.1 * np.sin(3 * phi)]),
+        "line": Line([1.3, -0.3, 0.0], [1.1, 0.6, 0.4]),
+        "placed_helix": Placed(Helix(1.1, 1.0), origin=[0.0, 0.0, -0.2], rotation=[0.05, 0.0, 0.3]),
+    }
+    curve = ParallelTransport(curves[kind])
+    ctl = KinematicController(rtr, curve, ConstantSpeed(0.1, 0.2), Kp=[0.5, 1.0, 2.0])
+    s0 = 0.3
+    target = curve.position(s0) + curve.frame(s0).rotation[:, 1:] @ [0.02, -0.03]
+    q = np.array([0.2, -0.8, 1.2])
+    for _ in range(40):
+        q = q - np.linalg.solve(
+            rtr.jacobian_position_world_aligned(q), rtr.tool_position(q) - target
+        )
+    for _ in range(5):
+        v, t = rng.normal(scale=0.3, size=3), rng.uniform(0, 3)
+        ref = ctl.reference(t, q, v, s0)
+        assert ref.xi[0] == pytest.approx(s0, abs=1e-9)
+        fd = derivative(lambda h: ctl.reference(t + h, q + h * v, v, s0).theta_dot_ref, 0.0)
+        np.testing.assert_allclose(ref.theta_ddot_ref, fd, atol=1e-7)

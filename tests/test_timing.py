@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 from finite_difference import derivative
 
@@ -22,3 +23,48 @@ def test_bad_coefficients():
         Polynomial([])
     with pytest.raises(InvalidParameter):
         Polynomial([0.0, float("nan")])
+
+
+from pfollow.timing import ConstantSpeed, Quintic, Trapezoidal  # noqa: E402
+
+LAWS = [
+    Polynomial([0.3, -0.2, 0.05]),
+    ConstantSpeed(0.25, s0=1.0),
+    Trapezoidal(2.0, v_max=0.5, a_max=0.4),
+    Trapezoidal(0.2, v_max=0.5, a_max=0.4),  # too short to reach v_max: triangular
+    Quintic(0.5, 3.0, duration=4.0),
+]
+
+
+@pytest.mark.parametrize("law", LAWS, ids=lambda law: type(law).__name__)
+def test_profile_derivatives(law):
+    for t in (0.37, 1.3, 2.2, 3.1):
+        assert law(t).s_dot == pytest.approx(derivative(lambda x: law(x).s, t, 1e-5), abs=1e-8)
+        assert law(t).s_ddot == pytest.approx(derivative(lambda x: law(x).s_dot, t, 1e-5), abs=1e-6)
+
+
+def test_trapezoidal_limits_and_end():
+    law = Trapezoidal(2.0, v_max=0.5, a_max=0.4)
+    ts = np.linspace(0, law.duration + 1, 2001)
+    samples = [law(t) for t in ts]
+    assert max(x.s_dot for x in samples) == pytest.approx(0.5)
+    assert max(abs(x.s_ddot) for x in samples) == pytest.approx(0.4)
+    assert law(law.duration + 0.5) == (2.0, 0.0, 0.0)
+    tri = Trapezoidal(0.2, v_max=0.5, a_max=0.4)
+    assert tri.v_peak == pytest.approx(np.sqrt(0.2 * 0.4)) and tri.t_cruise == pytest.approx(0.0)
+    assert tri(tri.duration).s == pytest.approx(0.2)
+
+
+def test_quintic_is_rest_to_rest():
+    law = Quintic(0.5, 3.0, duration=4.0)
+    assert law(0.0) == (0.5, 0.0, 0.0) and law(4.0) == (3.0, 0.0, 0.0)
+    assert law(2.0).s == pytest.approx(1.75) and law(2.0).s_ddot == pytest.approx(0.0, abs=1e-12)
+    for t in (1e-6, 4.0 - 1e-6):
+        assert abs(law(t).s_dot) < 1e-9 and abs(law(t).s_ddot) < 1e-4
+
+
+def test_profile_validation():
+    with pytest.raises(InvalidParameter, match="timing.v_max"):
+        Trapezoidal(1.0, v_max=0.0, a_max=1.0)
+    with pytest.raises(InvalidParameter, match="timing.duration"):
+        Quintic(0.0, 1.0, duration=-1.0)

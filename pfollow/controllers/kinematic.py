@@ -10,7 +10,7 @@ from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import gain_matrix
 from ..path_kinematics import KINEMATICS, OrthogonalKinematics, PathCoordinates, PathKinematics
 from ..robot import Robot
-from ..timing import TimingLaw
+from ..timing import TimingLaw, TimingSample
 
 
 class KinematicReference:
@@ -157,11 +157,22 @@ class KinematicController:
         self.kinematics = kinematics
         self.singular_tolerance = float(singular_tolerance)
         self._Kp = self.Kp.tolist()
+        self._s_min, self._s_max = curve.s_min, curve.s_max
         self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
+
+    def desired_arc_length(self, t: float) -> TimingSample:
+        """s_d(t) and its derivatives, held at an end of a finite path once it is reached
+        (speed and acceleration then zero)."""
+        sd = self.timing(t)
+        if sd.s >= self._s_max:
+            return TimingSample(self._s_max, 0.0, 0.0)
+        if sd.s <= self._s_min:
+            return TimingSample(self._s_min, 0.0, 0.0)
+        return sd
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """xi_d, xi_dot_d, xi_ddot_d at time t."""
-        sd = self.timing(t)
+        sd = self.desired_arc_length(t)
         return (
             np.array([sd.s, self.offsets[0], self.offsets[1]]),
             np.array([sd.s_dot, 0.0, 0.0]),
@@ -222,7 +233,7 @@ class KinematicController:
         q3_dot = V0 * pd0 + V1 * pd1 + V2 * pd2 - b2 * s_dot
 
         # w = xi_dot_d - Kp e_xi and its time derivative
-        sd, sd_dot, sd_ddot = self.timing(t)
+        sd, sd_dot, sd_ddot = self.desired_arc_length(t)
         q2d, q3d = self.offsets
         e0, e1, e2 = s - sd, q2 - q2d, q3 - q3d
         f0, f1, f2 = s_dot - sd_dot, q2_dot, q3_dot

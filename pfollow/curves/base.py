@@ -39,7 +39,13 @@ class PathPoint(NamedTuple):
 
 
 class Curve(ABC):
-    """A smooth curve r(s) by arc length s on [s_min, s_max] (either end may be infinite)."""
+    """A smooth curve r(s) by arc length s on [s_min, s_max] (either end may be infinite).
+
+    Subclasses implement :meth:`_derivatives` on [s_min, s_max]. Beyond a finite end the curve
+    is extended along its end tangent (a straight line, frame held, curvatures zero), so that
+    the orthogonal projection of a tool that overshoots the end still exists and the path
+    coordinates stay exact there.
+    """
 
     s_min: float = -math.inf
     s_max: float = math.inf
@@ -47,8 +53,33 @@ class Curve(ABC):
     """Half-width [m] of arc length searched around a hint when Newton's method fails."""
 
     @abstractmethod
+    def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
+        """[r, r', ..., r^(order)] at s in [s_min, s_max], by arc length (|r'| = 1)."""
+
+    @property
+    def length(self) -> float:
+        """s_max - s_min [m] (inf for an unbounded curve)."""
+        return self.s_max - self.s_min
+
+    @property
+    def finite(self) -> bool:
+        return math.isfinite(self.s_min) and math.isfinite(self.s_max)
+
+    def _end(self, s: float) -> float | None:
+        """The end s is beyond, or None inside the curve."""
+        if s > self.s_max:
+            return self.s_max
+        if s < self.s_min:
+            return self.s_min
+        return None
+
     def derivatives(self, s: float, order: int) -> list[np.ndarray]:
         """[r, r', ..., r^(order)] at s, derivatives by arc length (so |r'| = 1)."""
+        end = self._end(s)
+        if end is None:
+            return self._derivatives(s, order)
+        r, t = self._derivatives(end, 1)
+        return [r + (s - end) * t, t] + [np.zeros(3)] * (order - 1)
 
     def projection_terms(self, s: float) -> tuple[tuple, tuple, tuple]:
         """(r, r', r'') at s as tuples of floats, for the projection's Newton iterations.
@@ -70,16 +101,30 @@ class Curve(ABC):
         return self.derivatives(s, 0)[0]
 
     def frame(self, s: float) -> PathPoint:
-        """The Serret-Frenet frame at s (eqs. 7-9), from the first four derivatives.
+        """The path frame at s: Serret-Frenet here; frame wrappers override :meth:`_frame`.
+
+        Beyond a finite end: the end frame, moved along the tangent, with zero curvatures.
+        """
+        end = self._end(s)
+        if end is not None:
+            pt = self._frame(end)
+            zero = (0.0, 0.0, 0.0)
+            return PathPoint(float(s), self.position(s), pt.rotation, zero, zero)
+        return self._frame(s)
+
+    def _frame(self, s: float) -> PathPoint:
+        """The Serret-Frenet frame at s in the domain (eqs. 7-9), from r' ... r''''.
 
         c = |r''|, N = r''/c, B = T x N, tau = (T x r'', r''')/c^2 (eq. 9),
-        c' = (r'', r''')/c, tau' = (T x r'', r'''')/c^2 - 2 tau c'/c.
+        dc/ds = (r'', r''')/c, dtau/ds = (T x r'', r'''')/c^2 - 2 tau c'/c.
         """
-        r, d1, d2, d3, d4 = self.derivatives(s, 4)
+        r, d1, d2, d3, d4 = self._derivatives(s, 4)
         c = float(np.linalg.norm(d2))
-        if c <= 1e-12:
+        if c <= FRENET_MIN_CURVATURE:
             raise InvalidParameter(
-                f"the Serret-Frenet frame is undefined at s = {s:g} m: the curvature is zero"
+                f"path.frame: the Serret-Frenet frame is undefined at s = {s:g} m, where the "
+                "curvature is zero (a straight piece or an inflection point); use "
+                "path.frame: parallel"
             )
         n = d2 / c
         b = np.cross(d1, n)
@@ -89,6 +134,18 @@ class Curve(ABC):
         dtau = float(txd2 @ d4) / c**2 - 2.0 * tau * dc / c
         return PathPoint(float(s), r, np.column_stack((d1, n, b)), (c, 0.0, tau), (dc, 0.0, dtau))
 
+    def check_frame(self, samples: int = 400) -> None:
+        """Raise :class:`InvalidParameter` if the frame is undefined somewhere on the curve
+        (sampled; an unbounded curve is sampled over one projection window about 0)."""
+        lo = self.s_min if math.isfinite(self.s_min) else -self.projection_window
+        hi = self.s_max if math.isfinite(self.s_max) else self.projection_window
+        for s in np.linspace(lo, hi, samples):
+            self._frame(float(s))
+
     def in_domain(self, s: float) -> bool:
         """Whether s lies on the curve."""
         return self.s_min <= s <= self.s_max
+
+
+FRENET_MIN_CURVATURE = 1e-9
+"""Below this curvature [1/m] the Serret-Frenet frame is treated as undefined."""

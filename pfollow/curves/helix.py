@@ -41,7 +41,7 @@ class Helix(Curve):
         self._a_L, self._a_L2, self._b_L = radius / self._L, radius / self._L**2, self._b / self._L
         self._k, self._dk = (self.curvature, 0.0, self.torsion), (0.0, 0.0, 0.0)
 
-    def derivatives(self, s: float, order: int) -> list[np.ndarray]:
+    def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
         a, b, L = self.radius, self._b, self._L
         phi = s / L
         cs, sn = math.cos(phi), math.sin(phi)
@@ -71,7 +71,7 @@ class Helix(Curve):
         rows = ((-aL * sn, -cs, bL * sn), (aL * cs, -sn, -bL * cs), (bL, 0.0, aL))
         return (a * cs, a * sn, self._b * phi), rows, self._k, self._dk
 
-    def frame(self, s: float) -> PathPoint:
+    def _frame(self, s: float) -> PathPoint:
         r, rows, k, dk = self.frame_rows(s)
         return PathPoint(float(s), np.array(r), np.array(rows), k, dk)
 

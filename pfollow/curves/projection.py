@@ -32,8 +32,8 @@ def project(
     s = _newton(curve, p, float(s_hint), tol, max_iter)
     if s is not None:
         return s
-    lo = max(curve.s_min, s_hint - curve.projection_window)
-    hi = min(curve.s_max, s_hint + curve.projection_window)
+    lo = s_hint - curve.projection_window
+    hi = s_hint + curve.projection_window
     grid = np.linspace(lo, hi, samples)
     dist = [float(np.sum((curve.position(si) - np.array(p)) ** 2)) for si in grid]
     for i in np.argsort(dist)[:3]:
@@ -42,8 +42,8 @@ def project(
             return s
     raise ProjectionError(
         f"no orthogonal projection of the point {list(p)} onto the path near "
-        f"s = {s_hint:g} m (searched s in [{lo:g}, {hi:g}] m): the point is beyond an end of "
-        "the path or at a centre of curvature"
+        f"s = {s_hint:g} m (searched s in [{lo:g}, {hi:g}] m): the point is at or beyond a "
+        "centre of curvature of the path"
     )
 
 
@@ -53,7 +53,6 @@ def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> floa
     px, py, pz = p
     accept = math.sqrt(tol)
     terms = curve.projection_terms
-    s_min, s_max = curve.s_min, curve.s_max
     for _ in range(max_iter):
         (rx, ry, rz), (tx, ty, tz), (nx, ny, nz) = terms(s)
         dx, dy, dz = px - rx, py - ry, pz - rz
@@ -63,7 +62,7 @@ def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> floa
             return None
         step = -f / fp
         s += step
-        if not s_min <= s <= s_max:  # also False for NaN
+        if s != s:  # NaN (a finite curve extends along its end tangents: any s is valid)
             return None
         if abs(step) <= accept * (abs(s) if abs(s) > 1.0 else 1.0):
             return s

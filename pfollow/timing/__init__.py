@@ -2,5 +2,6 @@
 
 from .base import TimingLaw, TimingSample
 from .polynomial import Polynomial
+from .profiles import ConstantSpeed, Quintic, Trapezoidal
 
-__all__ = ["Polynomial", "TimingLaw", "TimingSample"]
+__all__ = ["ConstantSpeed", "Polynomial", "Quintic", "TimingLaw", "TimingSample", "Trapezoidal"]

@@ -1,0 +1,43 @@
+"""A straight segment."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..exceptions import InvalidParameter
+from .base import Curve
+
+
+class Line(Curve):
+    """r(s) = start + s u, s in [0, |end - start|], u the unit direction.
+
+    Its curvature is zero: the Serret-Frenet frame is undefined, use
+    :class:`~pfollow.curves.ParallelTransport`.
+
+    Args:
+        start, end: end points [m].
+    """
+
+    def __init__(self, start: Sequence[float], end: Sequence[float]):
+        self.start = np.asarray(start, dtype=float)
+        self.end = np.asarray(end, dtype=float)
+        if self.start.shape != (3,) or self.end.shape != (3,):
+            raise InvalidParameter("path.start, path.end: expected three coordinates each")
+        if not (np.all(np.isfinite(self.start)) and np.all(np.isfinite(self.end))):
+            raise InvalidParameter("path.start, path.end: coordinates must be finite")
+        length = float(np.linalg.norm(self.end - self.start))
+        if length <= 0.0:
+            raise InvalidParameter("path.start, path.end: the two points must differ")
+        self.direction = (self.end - self.start) / length
+        self.s_min, self.s_max = 0.0, length
+        self.projection_window = length
+
+    def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
+        return [self.start + s * self.direction, self.direction.copy()] + [np.zeros(3)] * (
+            order - 1
+        )
+
+    def __repr__(self) -> str:
+        return f"Line({self.start.tolist()}, {self.end.tolist()})"

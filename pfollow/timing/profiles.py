@@ -1,0 +1,91 @@
+"""Timing laws beyond polynomials: constant speed, trapezoidal speed, quintic rest to rest."""
+
+from __future__ import annotations
+
+import math
+
+from ..exceptions import InvalidParameter
+from .base import TimingLaw, TimingSample
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidParameter(f"timing.{name}: {value!r} must be a finite number > 0")
+    return value
+
+
+class ConstantSpeed(TimingLaw):
+    """s_d(t) = s0 + speed t.
+
+    Args:
+        speed: [m/s], any finite number (negative runs backwards along the path).
+        s0: s_d(0) [m].
+    """
+
+    def __init__(self, speed: float, s0: float = 0.0):
+        self.speed, self.s0 = float(speed), float(s0)
+        if not (math.isfinite(self.speed) and math.isfinite(self.s0)):
+            raise InvalidParameter("timing.speed, timing.s0: must be finite numbers")
+
+    def __call__(self, t: float) -> TimingSample:
+        return TimingSample(self.s0 + self.speed * t, self.speed, 0.0)
+
+
+class Trapezoidal(TimingLaw):
+    """Rest to rest over ``distance`` with speed and acceleration limits.
+
+    Accelerates at ``a_max`` to ``v_max``, cruises, decelerates at ``a_max`` and stops at
+    s0 + distance (a triangular profile when the distance is too short to reach v_max); then
+    holds. The acceleration is discontinuous at the switching times, so theta_ddot_ref is too.
+
+    Args:
+        distance: [m] > 0. v_max: [m/s] > 0. a_max: [m/s^2] > 0. s0: start [m].
+    """
+
+    def __init__(self, distance: float, v_max: float, a_max: float, s0: float = 0.0):
+        self.distance = _positive("distance", distance)
+        self.v_max = _positive("v_max", v_max)
+        self.a_max = _positive("a_max", a_max)
+        self.s0 = float(s0)
+        v_peak = min(self.v_max, math.sqrt(self.distance * self.a_max))
+        self.v_peak = v_peak
+        self.t_acc = v_peak / self.a_max
+        self.t_cruise = (self.distance - v_peak * self.t_acc) / v_peak
+        self.duration = 2 * self.t_acc + self.t_cruise
+
+    def __call__(self, t: float) -> TimingSample:
+        a, v, ta, tc = self.a_max, self.v_peak, self.t_acc, self.t_cruise
+        if t <= 0.0:
+            return TimingSample(self.s0, 0.0, 0.0)
+        if t < ta:
+            return TimingSample(self.s0 + 0.5 * a * t * t, a * t, a)
+        if t < ta + tc:
+            return TimingSample(self.s0 + 0.5 * v * ta + v * (t - ta), v, 0.0)
+        if t < self.duration:
+            r = self.duration - t
+            return TimingSample(self.s0 + self.distance - 0.5 * a * r * r, a * r, -a)
+        return TimingSample(self.s0 + self.distance, 0.0, 0.0)
+
+
+class Quintic(TimingLaw):
+    """Rest to rest from s0 to s1 in ``duration``: s = s0 + (s1 - s0)(10 x^3 - 15 x^4 + 6 x^5),
+    x = t / duration, with zero speed and acceleration at both ends; holds s1 afterwards.
+
+    Args:
+        s0, s1: start and end [m]. duration: [s] > 0.
+    """
+
+    def __init__(self, s0: float, s1: float, duration: float):
+        self.s0, self.s1 = float(s0), float(s1)
+        self.duration = _positive("duration", duration)
+
+    def __call__(self, t: float) -> TimingSample:
+        T, d = self.duration, self.s1 - self.s0
+        x = min(max(t / T, 0.0), 1.0)
+        if x <= 0.0 or x >= 1.0:
+            return TimingSample(self.s0 if x <= 0.0 else self.s1, 0.0, 0.0)
+        s = self.s0 + d * x**3 * (10 - 15 * x + 6 * x * x)
+        v = d * 30 * x * x * (1 - x) ** 2 / T
+        a = d * 60 * x * (1 - x) * (1 - 2 * x) / T**2
+        return TimingSample(s, v, a)

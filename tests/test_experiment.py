@@ -1,0 +1,116 @@
+"""Experiments built from configs: general paths and timing laws in closed loop."""
+
+import numpy as np
+import pytest
+from conftest import RTR_URDF, paper_config_dict
+
+from pfollow.config import ConfigError, load_config, parse_config
+from pfollow.curves import ParallelTransport, Placed
+from pfollow.experiment import build_experiment
+from pfollow.recording import recording_from_result
+
+ROOT = RTR_URDF.parents[1]
+
+
+def test_spline_is_followed_to_its_end():
+    config = load_config(
+        ROOT / "configs" / "examples" / "rtr_spline.yaml",
+        ["simulation.integrator=euler", "simulation.control=sampled", "simulation.dt=0.002"],
+    )
+    exp = build_experiment(config, ROOT / "configs" / "examples")
+    assert isinstance(exp.curve, ParallelTransport)
+    rec = recording_from_result(exp.run(), exp)
+    assert rec.status == "complete"
+    L = exp.curve.s_max
+    assert rec.s_d[-1] == pytest.approx(L, abs=1e-12)  # held at the end
+    assert rec.path_end_time == pytest.approx(L / 0.2, abs=0.01)
+    assert abs(rec.s[-1] - L) < 5e-3
+    assert np.abs(rec.e_xi[-1, 1:]).max() < 2e-3
+    assert np.abs(rec.e_xi[0]).max() > 0.02
+
+
+def _rtr_config(path: dict, timing: dict, duration=4.0, q0=(0.0, -0.8174, 1.2451)):
+    data = paper_config_dict()
+    data["path"] = path
+    data["timing"] = timing
+    data["controller"] = {"kinematic": {"Kp": 1.0}, "dynamic": {"kind": "non_adaptive", "Kd": 50.0}}
+    data["simulation"].update(
+        duration=duration, dt=0.002, integrator="euler", control="sampled", q0=list(q0)
+    )
+    return parse_config(data)
+
+
+def test_straight_line_with_the_parallel_frame():
+    config = _rtr_config(
+        {"kind": "line", "start": [1.21, 0.0, 0.13], "end": [1.0, 0.6, 0.4], "frame": "parallel"},
+        {"kind": "trapezoidal", "distance": 0.6, "v_max": 0.2, "a_max": 0.4},
+    )
+    exp = build_experiment(config)
+    res = exp.run()
+    assert res.ok, res.message
+    assert np.abs(res.e_xi[-1]).max() < 0.2 * np.abs(res.e_xi[0]).max()
+
+
+def test_line_with_frenet_is_an_error_naming_parallel():
+    config = _rtr_config(
+        {"kind": "line", "start": [1.2, 0, 0.1], "end": [1.0, 0.6, 0.4]},
+        {"kind": "constant_speed", "speed": 0.1},
+    )
+    with pytest.raises(ConfigError, match="path.frame: parallel"):
+        build_experiment(config)
+
+
+def test_placed_helix_and_quintic_timing():
+    config = _rtr_config(
+        {
+            "kind": "helix",
+            "radius": 1.0,
+            "pitch": 0.5,
+            "origin": [0, 0, -0.3],
+            "rotation": [0.0, 0.0, 0.5],
+        },
+        {"kind": "quintic", "s0": 0.0, "s1": 0.5, "duration": 3.0},
+        q0=(0.5, -0.9, 1.4),
+    )
+    exp = build_experiment(config)
+    assert isinstance(exp.curve, Placed)
+    res = exp.run()
+    assert res.ok, res.message
+    assert res.s_d[-1] == pytest.approx(0.5)
+    assert np.abs(res.e_xi[-1]).max() < 0.1 * np.abs(res.e_xi[0]).max()
+
+
+def test_path_and_timing_validation():
+    data = paper_config_dict()
+    data["path"] = {"kind": "spiral"}
+    with pytest.raises(ConfigError, match="path"):
+        parse_config(data)
+    data["path"] = {"kind": "helix", "frame": "bishop"}
+    with pytest.raises(ConfigError, match="path.frame"):
+        parse_config(data)
+    data["path"] = {"kind": "helix", "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}
+    with pytest.raises(ConfigError, match="path.rotation"):
+        build_experiment(parse_config(data))
+    data["path"] = {"kind": "helix"}
+    data["timing"] = {"kind": "trapezoidal", "distance": 1.0, "v_max": -1.0, "a_max": 1.0}
+    with pytest.raises(ConfigError, match="timing.v_max"):
+        parse_config(data)
+
+
+def test_spline_points_from_csv(tmp_path):
+    phi = np.linspace(0, 1.2, 8)
+    pts = np.c_[1.2 * np.cos(phi), 1.2 * np.sin(phi), 0.1 + 0.1 * np.sin(3 * phi)]
+    (tmp_path / "path.csv").write_text("x,y,z\n" + "\n".join(",".join(map(str, p)) for p in pts))
+    config = _rtr_config(
+        {"kind": "spline", "points": "path.csv", "frame": "parallel"},
+        {"kind": "constant_speed", "speed": 0.2},
+    )
+    exp = build_experiment(config, tmp_path)
+    assert exp.curve.s_max == pytest.approx(1.4647, abs=1e-3)
+    assert config.path.points == str((tmp_path / "path.csv").resolve())
+    bad = _rtr_config(
+        {"kind": "spline", "points": "missing.csv", "frame": "parallel"},
+        {"kind": "constant_speed", "speed": 0.2},
+    )
+    with pytest.raises(ConfigError, match="missing.csv"):
+        build_experiment(bad, tmp_path)
