@@ -17,7 +17,17 @@ from .controllers import (
     PathFollowingController,
     RobustController,
 )
-from .curves import Curve, Helix, PathPoint, project
+from .curves import (
+    Circle,
+    Curve,
+    Helix,
+    Line,
+    ParallelTransport,
+    PathPoint,
+    Placed,
+    Spline,
+    project,
+)
 from .disturbances import (
     CoulombFriction,
     Disturbance,
@@ -53,14 +63,16 @@ from .plant import Plant
 from .recording import Recording, RecordingError, load_recording, save_recording
 from .robot import Robot, ToolKinematics
 from .simulation import SimulationResult, Simulator
-from .timing import Polynomial, TimingLaw, TimingSample
+from .timing import ConstantSpeed, Polynomial, Quintic, TimingLaw, TimingSample, Trapezoidal
 
 __version__ = "0.1.0"
 
 __all__ = [
     "AdaptiveController",
+    "Circle",
     "ComputedTorque",
     "ConfigError",
+    "ConstantSpeed",
     "ControlOutput",
     "CoulombFriction",
     "Curve",
@@ -75,11 +87,13 @@ __all__ = [
     "InvalidParameter",
     "KinematicController",
     "KinematicReference",
+    "Line",
     "ModelError",
     "NonFiniteState",
     "OrthogonalKinematics",
     "PaperKinematics",
     "PaperRTRParameters",
+    "ParallelTransport",
     "ParameterNotFound",
     "Parametrization",
     "PathCoordinates",
@@ -87,9 +101,11 @@ __all__ = [
     "PathKinematics",
     "PathPoint",
     "PfollowError",
+    "Placed",
     "Plant",
     "Polynomial",
     "ProjectionError",
+    "Quintic",
     "Recording",
     "RecordingError",
     "Robot",
@@ -100,10 +116,12 @@ __all__ = [
     "Simulator",
     "SingularConfiguration",
     "SinusoidalTorque",
+    "Spline",
     "StandardParameters",
     "TimingLaw",
     "TimingSample",
     "ToolKinematics",
+    "Trapezoidal",
     "UnsupportedRobot",
     "ViscousFriction",
     "__version__",

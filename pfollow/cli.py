@@ -241,6 +241,20 @@ def _summary(rec, out: Path) -> None:
         f"{rec.wall_time:.3g} s (real-time factor {rec.real_time_factor:.3g})"
     )
     print(f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m")
+    if rec.saturation_time is not None:
+        hits = [
+            (name, rec.saturation_time[j], rec.saturation_start[j])
+            for j, name in enumerate(rec.joint_names)
+            if rec.saturation_time[j] > 0
+        ]
+        if hits:
+            for name, total, start in hits:
+                print(
+                    f"  torque saturated: {name} for {total:.4g} s in all, "
+                    f"first at t = {start:.4g} s"
+                )
+        else:
+            print("  torque limits: never reached")
     t_end = rec.path_end_time
     if t_end is not None:
         print(

@@ -204,6 +204,7 @@ class PlantConfig(_Section):
     payload: PayloadConfig | None = None
     friction: FrictionConfig | None = None
     external_torque: ExternalTorqueConfig | None = None
+    torque_limits: Literal["urdf", "none"] | list[float] = "none"
 
 
 class SimulationConfig(_Section):

@@ -55,6 +55,8 @@ class Experiment:
     controller: PathFollowingController
     simulator: Simulator
     parametrization: Parametrization | None
+    q0: np.ndarray
+    """The initial configuration (size nq)."""
 
     @property
     def name(self) -> str:
@@ -75,7 +77,7 @@ class Experiment:
         """Simulate as configured; failures and Ctrl-C return what was simulated."""
         sim = self.config.simulation
         return self.simulator.run(
-            sim.q0,
+            self.q0,
             sim.duration,
             v0=sim.v0,
             s0=sim.s0,
@@ -103,11 +105,7 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     except PfollowError as exc:
         raise ConfigError(str(exc)) from exc
     sim = config.simulation
-    names = [model.model.names[j] for j in range(1, model.model.njoints)]
-    if len(sim.q0) != model.nq:
-        raise ConfigError(
-            f"simulation.q0: expected {model.nq} values (joints {names}), got {len(sim.q0)}"
-        )
+    q0 = initial_configuration(model, sim.q0)
     if sim.v0 is not None and len(sim.v0) != model.nv:
         raise ConfigError(f"simulation.v0: expected {model.nv} values, got {len(sim.v0)}")
     controller = PathFollowingController(kinematic, dynamic)
@@ -115,7 +113,25 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
         simulator = Simulator(plant, controller, sim.dt, sim.integrator, sim.control)
     except PfollowError as exc:
         raise ConfigError(str(exc)) from exc
-    return Experiment(config, model, plant, curve, timing, controller, simulator, parametrization)
+    return Experiment(
+        config, model, plant, curve, timing, controller, simulator, parametrization, q0
+    )
+
+
+def initial_configuration(robot: Robot, values) -> np.ndarray:
+    """``simulation.q0`` as a configuration: nq values as they are, or (for arms with continuous
+    joints, whose configuration is (cos, sin) per joint) nv joint angles, mapped by
+    ``pin.integrate`` from the neutral configuration."""
+    values = np.asarray(values, dtype=float)
+    names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
+    if values.shape == (robot.nq,):
+        return values
+    if values.shape == (robot.nv,):
+        return robot.integrate(robot.neutral(), values)
+    expected = f"{robot.nv} joint values" + (
+        f" (or the {robot.nq} configuration values)" if robot.nq != robot.nv else ""
+    )
+    raise ConfigError(f"simulation.q0: expected {expected} for joints {names}, got {len(values)}")
 
 
 def load_robot(config: ExperimentConfig, base_dir: str | Path = ".") -> Robot:
@@ -254,4 +270,4 @@ def _plant(config: ExperimentConfig, model: Robot) -> Plant:
             SinusoidalTorque(e.amplitude, nv, frequency=e.frequency, phase=e.phase, offset=e.offset)
         )
     disturbance = None if not terms else terms[0] if len(terms) == 1 else DisturbanceSum(terms)
-    return Plant(robot, disturbance)
+    return Plant(robot, disturbance, torque_limits=pc.torque_limits)

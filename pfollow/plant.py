@@ -2,28 +2,81 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pinocchio as pin
 
 from .disturbances import Disturbance
+from .exceptions import InvalidParameter
 from .robot import Robot
 
 
 class Plant:
-    """M(q) a + C(q, v) v + D(q) + delta(t, q, v) = u (eqs. 1 and 4), solved by ``pin.aba``.
+    """M(q) a + C(q, v) v + D(q) + delta(t, q, v) = sat(u) (eqs. 1 and 4), by ``pin.aba``.
 
     Args:
         robot: the true arm (e.g. ``model.with_payload(...)``).
         disturbance: the structural disturbance delta, if any.
+        torque_limits: None (no saturation), ``"urdf"`` (the URDF's ``effort`` limits) or one
+            limit per joint [N m, N]; the applied torque is clip(u, -limit, limit).
     """
 
-    def __init__(self, robot: Robot, disturbance: Disturbance | None = None):
+    def __init__(
+        self,
+        robot: Robot,
+        disturbance: Disturbance | None = None,
+        torque_limits: str | Sequence[float] | None = None,
+    ):
         self.robot = robot
         self.disturbance = disturbance
         self._model = robot.model
         self._data = robot.model.createData()
+        self.torque_limits = _limits(robot, torque_limits)
+
+    def applied_torque(self, u: np.ndarray) -> np.ndarray:
+        """The torque the actuators deliver: u clipped to the limits."""
+        if self.torque_limits is None:
+            return u
+        return np.clip(u, -self.torque_limits, self.torque_limits)
+
+    def saturated(self, u: np.ndarray) -> np.ndarray | None:
+        """Which joints' commands exceed their limits (None without limits)."""
+        if self.torque_limits is None:
+            return None
+        return np.abs(u) > self.torque_limits
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The joint acceleration [rad/s^2, m/s^2] under the command u."""
-        tau = u if self.disturbance is None else u - self.disturbance(t, q, v)
+        tau = self.applied_torque(u)
+        if self.disturbance is not None:
+            tau = tau - self.disturbance(t, q, v)
         return pin.aba(self._model, self._data, q, v, tau).copy()
+
+
+def _limits(robot: Robot, spec) -> np.ndarray | None:
+    if spec is None or (isinstance(spec, str) and spec == "none"):
+        return None
+    names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
+    if isinstance(spec, str):
+        if spec != "urdf":
+            raise InvalidParameter(
+                f"plant.torque_limits: {spec!r} is not 'urdf', 'none' or a list of "
+                f"{robot.nv} numbers"
+            )
+        limits = np.asarray(robot.model.effortLimit, dtype=float).copy()
+        bad = [
+            n for n, x in zip(names, limits, strict=True) if not (np.isfinite(x) and 0 < x < 1e30)
+        ]
+        if bad:
+            raise InvalidParameter(
+                f"plant.torque_limits: 'urdf' but the URDF has no usable effort limit for {bad}; "
+                "give the limits as a list"
+            )
+        return limits
+    limits = np.asarray(spec, dtype=float)
+    if limits.shape != (robot.nv,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
+        raise InvalidParameter(
+            f"plant.torque_limits: expected {robot.nv} numbers > 0 (joints {names}), got {spec!r}"
+        )
+    return limits

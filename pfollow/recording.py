@@ -68,6 +68,12 @@ class Recording:
     joint_units: list[str]
     """Units of each joint's coordinate: "rad" or "m"."""
     config: dict = field(default_factory=dict)
+    saturated: np.ndarray | None = None
+    """(N, n) whether each joint's command exceeded its torque limit; None without limits."""
+    saturation_time: np.ndarray | None = None
+    """Per joint, total time the command was saturated [s] (counted every step)."""
+    saturation_start: np.ndarray | None = None
+    """Per joint, first time it saturated [s], NaN if never."""
     path_range: tuple[float, float] = (-np.inf, np.inf)
     """(s_min, s_max) of the path [m]; infinite for an unbounded curve."""
     status: str = "complete"
@@ -154,6 +160,9 @@ def recording_from_result(result, experiment) -> Recording:
         joint_units=units,
         config=yaml.safe_load(dump_config(experiment.config)),
         path_range=(float(experiment.curve.s_min), float(experiment.curve.s_max)),
+        saturated=result.saturated,
+        saturation_time=result.saturation_time,
+        saturation_start=result.saturation_start,
         status=result.status,
         message=result.message,
         wall_time=result.wall_time,
@@ -183,6 +192,12 @@ def save_recording(recording: Recording, path: str | Path) -> Path:
         attrs["format_version"] = FORMAT_VERSION
         attrs["config"] = yaml.safe_dump(recording.config, sort_keys=False)
         attrs["path_range"] = np.asarray(recording.path_range, dtype=float)
+        if recording.saturated is not None:
+            f.create_dataset(
+                "saturated", data=recording.saturated.astype(np.uint8), compression="gzip"
+            )
+            f.create_dataset("saturation_time", data=recording.saturation_time)
+            f.create_dataset("saturation_start", data=recording.saturation_start)
         attrs["status"] = recording.status
         attrs["message"] = recording.message
         attrs["wall_time"] = float(recording.wall_time)
@@ -207,6 +222,11 @@ def load_recording(path: str | Path) -> Recording:
             if missing:
                 raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
             data = {k: f[k][()] for k in (*SERIES, "a_true")}
+            sat = {
+                k: f[k][()] for k in ("saturated", "saturation_time", "saturation_start") if k in f
+            }
+            if "saturated" in sat:
+                sat["saturated"] = sat["saturated"].astype(bool)
             names = {
                 k: [x.decode() if isinstance(x, bytes) else str(x) for x in f[k][()]]
                 for k in ("param_names", "joint_names", "joint_units")
@@ -222,6 +242,7 @@ def load_recording(path: str | Path) -> Recording:
     return Recording(
         **data,
         **names,
+        **sat,
         config=yaml.safe_load(str(attrs.get("config", "{}"))) or {},
         path_range=tuple(float(x) for x in attrs.get("path_range", (-np.inf, np.inf))),
         status=str(attrs.get("status", "")),

@@ -53,6 +53,12 @@ class SimulationResult:
     """The typed error that stopped a failed run."""
     wall_time: float = 0.0
     """Wall-clock duration of the run [s]."""
+    saturated: np.ndarray | None = None
+    """Per sample and joint, whether the command exceeded the torque limit (N, nv), or None."""
+    saturation_time: np.ndarray | None = None
+    """Per joint, how long the command was saturated [s], counted at every step."""
+    saturation_start: np.ndarray | None = None
+    """Per joint, when it first saturated [s] (NaN if never)."""
     meta: dict = field(default_factory=dict)
 
     @property
@@ -178,6 +184,10 @@ class Simulator:
         t_rec, q_rec, v_rec, u_rec = rec["t"], rec["q"], rec["v"], rec["u"]
         xi_rec, xid_rec, tdr_rec, a_rec = rec["xi"], rec["xi_d"], rec["theta_dot_ref"], rec["a_hat"]
         p_rec, r_rec, rot_rec = rec["p"], rec["r"], rec["rotation"]
+        limited = self.plant.torque_limits is not None
+        sat_rec = np.zeros((rows, nv), dtype=bool)
+        sat_steps = np.zeros(nv, dtype=int)
+        sat_start = np.full(nv, np.nan)
         wall0 = time.perf_counter()
         t = 0.0
         try:
@@ -200,11 +210,18 @@ class Simulator:
                     p_rec[n_rec] = ref.position
                     r_rec[n_rec] = point.position
                     rot_rec[n_rec] = point.rotation
+                    if limited:
+                        sat_rec[n_rec] = self.plant.saturated(out.torque)
                     n_rec += 1
                     if progress is not None:
                         progress(t)
                 if i == n_steps:
                     break
+                if limited:
+                    sat = self.plant.saturated(out.torque)
+                    if sat.any():
+                        sat_steps += sat
+                        sat_start[sat & np.isnan(sat_start)] = t
                 s_now, s_rate = ref.s, ref.s_dot
                 q, v, a = self._step(t, q, v, a, out, s_now, s_rate)
                 # warm start of the next projection: the foot point predicted one step ahead
@@ -227,6 +244,10 @@ class Simulator:
             error=error,
             wall_time=time.perf_counter() - wall0,
         )
+        if limited:
+            result.saturated = sat_rec[:n_rec]
+            result.saturation_time = sat_steps * dt
+            result.saturation_start = sat_start
         if status == "interrupted":
             result.error = None
         return result

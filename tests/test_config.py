@@ -112,7 +112,9 @@ def test_gamma_not_spd(tmp_path):
 def test_q0_wrong_length(tmp_path):
     data = paper_config_dict()
     data["simulation"]["q0"] = [0.0, -0.9]
-    with pytest.raises(ConfigError, match=r"simulation.q0: expected 3 values .*joint1.*got 2"):
+    with pytest.raises(
+        ConfigError, match=r"simulation.q0: expected 3 joint values for joints .*joint1.*got 2"
+    ):
         _build(data, tmp_path)
 
 

@@ -114,3 +114,65 @@ def test_spline_points_from_csv(tmp_path):
     )
     with pytest.raises(ConfigError, match="missing.csv"):
         build_experiment(bad, tmp_path)
+
+
+def test_saturation_is_recorded_and_reported(tmp_path):
+    import subprocess
+    import sys
+
+    from pfollow.recording import load_recording
+
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pfollow.cli",
+            "run",
+            str(ROOT / "configs" / "paper" / "linear_one_param.yaml"),
+            "--set",
+            "simulation.duration=3",
+            "--set",
+            "plant.torque_limits=[100, 420, 15]",
+            "-o",
+            str(tmp_path / "s.h5"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "torque saturated: joint3" in out.stdout
+    rec = load_recording(tmp_path / "s.h5")
+    assert rec.saturated.shape == rec.u.shape and rec.saturated[:, 2].any()
+    assert not rec.saturated[:, 0].any()
+    assert rec.saturation_time[2] > 0 and np.isnan(rec.saturation_start[0])
+    assert np.all(np.abs(rec.u[rec.saturated[:, 2], 2]) > 15)
+
+
+def test_continuous_joints_integrate_on_the_manifold():
+    """Kinova: joint 1 is continuous (nq = 2, nv = 1); q0 may be given as joint angles."""
+    data = paper_config_dict()
+    data["robot"] = {
+        "example": "kinova",
+        "frame": "j2s6s200_end_effector",
+        "locked_joints": {
+            "j2s6s200_joint_4": 0.0,
+            "j2s6s200_joint_5": 1.0,
+            "j2s6s200_joint_6": 0.0,
+        },
+    }
+    data["path"] = {"kind": "helix", "radius": 0.35, "pitch": 0.2, "origin": [0, 0, 0.4]}
+    data["timing"] = {"kind": "constant_speed", "speed": 0.05}
+    data["controller"] = {"kinematic": {"Kp": 1.0}, "dynamic": {"kind": "non_adaptive", "Kd": 20}}
+    data["simulation"].update(duration=3.0, dt=0.002, q0=[-1.5443, 3.6355, 0.2538])
+    exp = build_experiment(parse_config(data))
+    assert exp.model.nq == 4 and exp.model.nv == 3
+    assert exp.q0[:2] == pytest.approx([np.cos(-1.5443), np.sin(-1.5443)])
+    res = exp.run()
+    assert res.ok, res.message
+    assert res.q.shape[1] == 4
+    np.testing.assert_allclose(res.q[:, 0] ** 2 + res.q[:, 1] ** 2, 1.0, atol=1e-12)
+    assert np.abs(res.e_xi[-1]).max() < 0.1 * np.abs(res.e_xi[0]).max()
+    data["simulation"]["q0"] = [0.0, 1.0]
+    with pytest.raises(ConfigError, match="simulation.q0: expected 3 joint values .or the 4"):
+        build_experiment(parse_config(data))

@@ -195,3 +195,24 @@ def test_another_three_joint_urdf_arm():
     )
     Jfd = derivative(lambda h: robot.tool_position(q + h * v), 0.0, 1e-4)
     np.testing.assert_allclose(robot.jacobian_position_world_aligned(q) @ v, Jfd, atol=1e-9)
+
+
+def test_locked_joints_reduce_the_model():
+    lock = {"wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0}
+    ur5 = Robot.from_example("ur5", "tool0", locked_joints=lock)
+    assert ur5.nv == 3 and ur5.locked_joints == lock
+    full = pin.buildModelFromUrdf(ur5.urdf_path)
+    q_full = pin.neutral(full)
+    q_full[:3] = [0.3, -1.0, 1.5]
+    q_full[3:6] = [-1.5708, -1.5708, 0.0]
+    data = full.createData()
+    pin.framesForwardKinematics(full, data, q_full)
+    expected = data.oMf[full.getFrameId("tool0")].translation
+    np.testing.assert_allclose(ur5.tool_position(np.array([0.3, -1.0, 1.5])), expected, atol=1e-12)
+    geom = ur5.visual_model()
+    assert geom.ngeoms == 7 and all(o.parentJoint <= 3 for o in geom.geometryObjects)
+
+
+def test_unknown_locked_joint_lists_joints():
+    with pytest.raises(ModelError, match="robot.locked_joints: no joint 'wrist_9'.*'elbow_joint'"):
+        Robot.from_example("ur5", "tool0", locked_joints={"wrist_9": 0.0})
