@@ -102,6 +102,23 @@ def _parser() -> argparse.ArgumentParser:
     )
     plot.set_defaults(func=cmd_plot)
 
+    inspect = sub.add_parser(
+        "inspect",
+        help="show a robot's joints, limits, frames and inertias, and check it",
+        description="Show ROBOT's joints (kinds, limits), bodies (masses, inertias) and frames, "
+        "and check that its meshes resolve, its inertias are physically valid and its joints "
+        "have effort limits. Exit status 1 if a check fails.",
+        epilog="example: pfollow inspect ur5   |   pfollow inspect urdf/rtr.urdf",
+    )
+    inspect.add_argument("robot", help="a URDF file or an example-robot-data name")
+    inspect.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        help="where package:// mesh URIs resolve (repeatable)",
+    )
+    inspect.set_defaults(func=cmd_inspect)
+
     check = sub.add_parser(
         "check",
         help="validate a configuration and print it resolved",
@@ -292,6 +309,14 @@ def cmd_export_html(args) -> int:
     out = export_html(load_recording(args.recording), args.output, fps=args.fps, speed=args.speed)
     print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
+
+
+def cmd_inspect(args) -> int:
+    from .inspection import inspect_robot
+
+    report = inspect_robot(args.robot, args.package_dir)
+    print(report.format())
+    return 1 if report.problems else 0
 
 
 def cmd_plot(args) -> int:

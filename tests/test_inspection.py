@@ -1,0 +1,99 @@
+"""pfollow inspect, and yourdfpy's forward kinematics as an independent check of Pinocchio's."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import RTR_URDF
+
+from pfollow.inspection import inspect_robot, locate
+
+ROBOTS = ["ur5", "finger_edu", "kinova", "panda", str(RTR_URDF)]
+
+
+@pytest.mark.parametrize("name", ROBOTS, ids=lambda n: n.split("/")[-1])
+def test_yourdfpy_and_pinocchio_agree_on_forward_kinematics(name):
+    import yourdfpy
+
+    urdf, _ = locate(name)
+    desc = yourdfpy.URDF.load(str(urdf), build_scene_graph=True, load_meshes=False)
+    model = pin.buildModelFromUrdf(str(urdf))
+    data = model.createData()
+    rng = np.random.default_rng(7)
+    links = [link.name for link in desc.robot.links if model.existFrame(link.name)]
+    for _ in range(5):
+        angles = {}
+        q = pin.neutral(model)
+        for j in range(1, model.njoints):
+            jn, joint = model.names[j], model.joints[j]
+            value = rng.uniform(-1.0, 1.0)
+            angles[jn] = value
+            if joint.nq == 2:
+                q[joint.idx_q : joint.idx_q + 2] = (np.cos(value), np.sin(value))
+            else:
+                q[joint.idx_q] = value
+        for joint in desc.robot.joints:  # a mimic joint follows its source, in both parsers
+            if joint.mimic is not None and joint.name in angles:
+                value = joint.mimic.multiplier * angles[joint.mimic.joint] + joint.mimic.offset
+                angles[joint.name] = value
+                jid = model.getJointId(joint.name)
+                q[model.joints[jid].idx_q] = value
+        cfg = [angles.get(jn, 0.0) for jn in desc.actuated_joint_names]
+        desc.update_cfg(cfg)
+        pin.framesForwardKinematics(model, data, q)
+        root = desc.base_link
+        for link in links:
+            expected = desc.get_transform(link, root)
+            oMf = data.oMf[model.getFrameId(link)]
+            base = (
+                data.oMf[model.getFrameId(root)] if model.existFrame(root) else pin.SE3.Identity()
+            )
+            got = (base.inverse() * oMf).homogeneous
+            np.testing.assert_allclose(got, expected, atol=1e-9, err_msg=f"{name}: {link}")
+
+
+def test_inspect_reports_a_sound_robot():
+    report = inspect_robot("ur5")
+    assert report.nv == 6 and not report.problems
+    assert {j.name for j in report.joints} >= {"shoulder_pan_joint", "elbow_joint"}
+    assert len(report.meshes) == 14 and all(f for _, f in report.meshes)
+    text = report.format()
+    assert "effort 150.0" in text and "tool0" in text and "np.float64" not in text
+
+
+def test_inspect_finds_problems(tmp_path):
+    text = RTR_URDF.read_text()
+    text = text.replace('effort="500" ', "", 1)
+    text = text.replace(
+        '<geometry><sphere radius="0.06"/></geometry>',
+        '<geometry><mesh filename="package://nowhere/tool.stl"/></geometry>',
+    )
+    bad = tmp_path / "bad.urdf"
+    bad.write_text(text)
+    report = inspect_robot(str(bad))
+    kinds = " | ".join(report.problems)
+    assert "no effort limit" in kinds and "nowhere/tool.stl" in kinds
+    assert "Pinocchio cannot build a model" in kinds  # urdfdom requires the effort attribute
+    out = subprocess.run(
+        [sys.executable, "-m", "pfollow.cli", "inspect", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert out.returncode == 1 and "3 problem(s)" in out.stdout
+    heavy = tmp_path / "negative.urdf"
+    heavy.write_text(RTR_URDF.read_text().replace('<mass value="20"/>', '<mass value="-20"/>', 1))
+    assert any("negative" in p for p in inspect_robot(str(heavy)).problems)
+
+
+def test_inspect_bad_input_exit_2(tmp_path):
+    for arg in ("no_such_robot", str(tmp_path / "missing.urdf")):
+        out = subprocess.run(
+            [sys.executable, "-m", "pfollow.cli", "inspect", arg],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert out.returncode == 2 and out.stderr.startswith("pfollow: error: ")
