@@ -144,7 +144,7 @@ class AdaptiveConfig(_Section):
     unknown: list[str] = Field(min_length=1)
     scales: list[float] | None = None
     Gamma: Gain = 1.0
-    initial_estimates: list[float] | None = None
+    initial_estimates: list[float] | Literal["nominal"] | None = None
 
 
 class RobustConfig(_Section):
@@ -159,7 +159,7 @@ class RobustConfig(_Section):
     unknown: list[str] = []
     scales: list[float] | None = None
     Gamma: Gain = 1.0
-    initial_estimates: list[float] | None = None
+    initial_estimates: list[float] | Literal["nominal"] | None = None
 
 
 DynamicConfig = Annotated[

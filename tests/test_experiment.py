@@ -176,3 +176,37 @@ def test_continuous_joints_integrate_on_the_manifold():
     data["simulation"]["q0"] = [0.0, 1.0]
     with pytest.raises(ConfigError, match="simulation.q0: expected 3 joint values .or the 4"):
         build_experiment(parse_config(data))
+
+
+EXAMPLES = sorted((ROOT / "configs" / "examples").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_example_robots(path):
+    """Every example loads, its model obeys Y pi = M a + C v_r + g, and a short run reduces
+    the path error."""
+    config = load_config(
+        path,
+        [
+            "simulation.duration=2.0",
+            "simulation.integrator=euler",
+            "simulation.control=sampled",
+            "output.record_every=1",
+        ],
+    )
+    exp = build_experiment(config, path.parent)
+    model = exp.model
+    rng = np.random.default_rng(3)
+    q = exp.q0 if model.nq == model.nv else model.integrate(exp.q0, rng.normal(size=model.nv) * 0.1)
+    v, vr, ar = (rng.normal(size=model.nv) for _ in range(3))
+    expected = (
+        model.mass_matrix(q) @ ar + model.coriolis_matrix(q, v) @ vr + model.gravity_torque(q)
+    )
+    np.testing.assert_allclose(
+        model.regressor(q, v, vr, ar) @ model.standard_parameters,
+        expected,
+        atol=1e-9 * max(1.0, np.abs(expected).max()),
+    )
+    res = exp.run()
+    assert res.ok, res.message
+    assert np.linalg.norm(res.e_xi[-1, 1:]) < 0.5 * np.linalg.norm(res.e_xi[0, 1:])

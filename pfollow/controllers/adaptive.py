@@ -22,7 +22,8 @@ class AdaptiveController(DynamicController):
         Kd: damping gain.
         Gamma: adaptation gain, symmetric positive definite k x k (scalar, vector or matrix),
             in the units of the parametrisation's ``a``.
-        initial_estimates: a_hat(0), k values (default zeros).
+        initial_estimates: a_hat(0): k values (default zeros), or ``"nominal"`` for the values
+            in the controller's model (e.g. the arm without its unknown payload).
         backstepping: see :class:`DynamicController`.
     """
 
@@ -39,7 +40,17 @@ class AdaptiveController(DynamicController):
         k = parametrization.size
         self.estimate_names = parametrization.names
         self.Gamma = gain_matrix(Gamma, k, "controller.dynamic.Gamma") if k else np.zeros((0, 0))
-        a0 = np.zeros(k) if initial_estimates is None else np.asarray(initial_estimates, float)
+        if isinstance(initial_estimates, str):
+            if initial_estimates != "nominal":
+                raise InvalidParameter(
+                    f"controller.dynamic.initial_estimates: {initial_estimates!r} is not "
+                    f"'nominal' or a list of {k} numbers"
+                )
+            a0 = parametrization.model_values.copy()
+        elif initial_estimates is None:
+            a0 = np.zeros(k)
+        else:
+            a0 = np.asarray(initial_estimates, float)
         if a0.shape != (k,) or not np.all(np.isfinite(a0)):
             raise InvalidParameter(
                 f"controller.dynamic.initial_estimates: expected {k} finite values for "
