@@ -118,12 +118,20 @@ TimingConfig = Annotated[
 ]
 
 
+class OrientationConfig(_Section):
+    """A tool orientation to hold along the path (a 6-D task, for 6-joint arms)."""
+
+    mode: Literal["constant", "path_frame"] = "path_frame"
+    rotation: list[float] | list[list[float]] = [0.0, 0.0, 0.0]
+
+
 class KinematicConfig(_Section):
     """The kinematic controller (eq. 27)."""
 
     Kp: Gain = 1.0
     form: Literal["orthogonal", "paper"] = "orthogonal"
     offsets: tuple[float, float] = (0.0, 0.0)
+    orientation: OrientationConfig | None = None
 
 
 class NonAdaptiveConfig(_Section):

@@ -16,6 +16,7 @@ from .controllers import (
     PathFollowingController,
     RobustController,
 )
+from .controllers.pose import PoseKinematicController
 from .curves import (
     Circle,
     Curve,
@@ -95,9 +96,30 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     timing = _timing(config)
     try:
         kin_cfg = config.controller.kinematic
-        kinematic = KinematicController(
-            model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets, kinematics=kin_cfg.form
-        )
+        if kin_cfg.orientation is None:
+            kinematic = KinematicController(
+                model,
+                curve,
+                timing,
+                Kp=kin_cfg.Kp,
+                offsets=kin_cfg.offsets,
+                kinematics=kin_cfg.form,
+            )
+        else:
+            if kin_cfg.form != "orthogonal":
+                raise ConfigError(
+                    "controller.kinematic.form: the 6-D task (with an orientation) "
+                    "uses the orthogonal form only"
+                )
+            kinematic = PoseKinematicController(
+                model,
+                curve,
+                timing,
+                Kp=kin_cfg.Kp,
+                offsets=kin_cfg.offsets,
+                orientation=kin_cfg.orientation.mode,
+                rotation=kin_cfg.orientation.rotation,
+            )
         dynamic, parametrization = _dynamic(config, model)
         plant = _plant(config, model)
     except ConfigError:

@@ -16,6 +16,9 @@ from .exceptions import PfollowError
 
 FORMAT_VERSION = 1
 
+OPTIONAL_SERIES = ("orientation_error",)
+"""Datasets with one row per sample that older recordings may lack."""
+
 SERIES = (
     "t",
     "q",
@@ -67,6 +70,8 @@ class Recording:
     joint_names: list[str]
     joint_units: list[str]
     """Units of each joint's coordinate: "rad" or "m"."""
+    orientation_error: np.ndarray | None = None
+    """log3(R_d^T R) [rad], (N, 3), for a 6-D task (path plus tool orientation)."""
     config: dict = field(default_factory=dict)
     saturated: np.ndarray | None = None
     """(N, n) whether each joint's command exceeded its torque limit; None without limits."""
@@ -154,6 +159,7 @@ def recording_from_result(result, experiment) -> Recording:
         p=result.p,
         r=result.r,
         rotation=result.rotation,
+        orientation_error=result.orientation_error,
         a_true=experiment.a_true,
         param_names=list(experiment.param_names),
         joint_names=joints,
@@ -178,8 +184,11 @@ def save_recording(recording: Recording, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".part")
     with h5py.File(tmp, "w") as f:
-        for key in SERIES:
-            data = np.asarray(getattr(recording, key), dtype=float)
+        for key in (*SERIES, *OPTIONAL_SERIES):
+            data = getattr(recording, key)
+            if data is None:
+                continue
+            data = np.asarray(data, dtype=float)
             f.create_dataset(key, data=data, compression="gzip", compression_opts=4, shuffle=True)
         f.create_dataset("a_true", data=np.asarray(recording.a_true, dtype=float))
         strings = h5py.string_dtype()
@@ -223,7 +232,9 @@ def load_recording(path: str | Path) -> Recording:
                 raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
             data = {k: f[k][()] for k in (*SERIES, "a_true")}
             sat = {
-                k: f[k][()] for k in ("saturated", "saturation_time", "saturation_start") if k in f
+                k: f[k][()]
+                for k in ("saturated", "saturation_time", "saturation_start", *OPTIONAL_SERIES)
+                if k in f
             }
             if "saturated" in sat:
                 sat["saturated"] = sat["saturated"].astype(bool)

@@ -42,8 +42,9 @@ SUPPORTED_JOINTS = {
 }
 """Pinocchio joint models pfollow handles, with the URDF kind each comes from."""
 
-TASK_DIMENSION = 3
-"""Dimension of the path-following task: the tool's position in 3-D space."""
+TASK_DIMENSIONS = (3, 6)
+"""Dimensions of the path-following tasks: the tool's position (3), or position and tool
+orientation (6). A non-redundant arm has as many joints as its task."""
 
 
 class ToolKinematics(NamedTuple):
@@ -178,11 +179,11 @@ class Robot:
                     f"{self.name}: joint {self.model.names[j]!r} is a {kind}; pfollow supports "
                     "fixed-base arms with revolute, continuous and prismatic joints"
                 )
-        if self.model.nv != TASK_DIMENSION:
+        if self.model.nv not in TASK_DIMENSIONS:
             raise UnsupportedRobot(
-                f"{self.name}: the arm has {self.model.nv} degrees of freedom but a 3-D position "
-                f"path needs a non-redundant arm with exactly {TASK_DIMENSION}; lock the others "
-                "(robot.locked_joints)"
+                f"{self.name}: the arm has {self.model.nv} degrees of freedom; pfollow needs a "
+                "non-redundant arm: 3 joints for a position path, 6 for a path with a tool "
+                "orientation; lock the others (robot.locked_joints)"
             )
 
     # ---------------------------------------------------------------- variants
@@ -323,6 +324,14 @@ class Robot:
         J = pin.getFrameJacobian(model, data, fid, LWA)
         Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
         return p, J[:3].tolist(), Jdot[:3].tolist()
+
+    def tool_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(p, R, J): tool position [m], rotation (tool to world) and the 6 x nv Jacobian in
+        LOCAL_WORLD_ALIGNED: (p_dot, omega) = J v, omega the world-frame angular velocity."""
+        model, data, fid = self.model, self.data, self.frame_id
+        J = pin.computeFrameJacobian(model, data, q, fid, LWA).copy()  # also places the frame
+        oMf = data.oMf[fid]
+        return oMf.translation.copy(), oMf.rotation.copy(), J
 
     # ----------------------------------------------------------------- dynamics
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:

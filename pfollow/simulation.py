@@ -46,6 +46,8 @@ class SimulationResult:
     """Foot point r(s) on the path [m], (N, 3)."""
     rotation: np.ndarray
     """Path frame [T, U1, U2] at the foot point (columns), (N, 3, 3)."""
+    orientation_error: np.ndarray
+    """log3(R_d^T R) of a 6-D task [rad], (N, 3); zeros for a position task."""
     estimate_names: tuple[str, ...] = ()
     status: str = "complete"
     """``complete``, ``failed`` or ``interrupted``."""
@@ -175,6 +177,7 @@ class Simulator:
             "p": np.empty((rows, 3)),
             "r": np.empty((rows, 3)),
             "rotation": np.empty((rows, 3, 3)),
+            "orientation_error": np.zeros((rows, 3)),
         }
         n_rec = 0
         status, error = "complete", None
@@ -184,6 +187,7 @@ class Simulator:
         t_rec, q_rec, v_rec, u_rec = rec["t"], rec["q"], rec["v"], rec["u"]
         xi_rec, xid_rec, tdr_rec, a_rec = rec["xi"], rec["xi_d"], rec["theta_dot_ref"], rec["a_hat"]
         p_rec, r_rec, rot_rec = rec["p"], rec["r"], rec["rotation"]
+        ori_rec = rec["orientation_error"]
         limited = self.plant.torque_limits is not None
         sat_rec = np.zeros((rows, nv), dtype=bool)
         sat_steps = np.zeros(nv, dtype=int)
@@ -210,6 +214,8 @@ class Simulator:
                     p_rec[n_rec] = ref.position
                     r_rec[n_rec] = point.position
                     rot_rec[n_rec] = point.rotation
+                    if ref.orientation_error is not None:
+                        ori_rec[n_rec] = ref.orientation_error
                     if limited:
                         sat_rec[n_rec] = self.plant.saturated(out.torque)
                     n_rec += 1

@@ -173,7 +173,7 @@ def test_malformed_and_missing_urdf(tmp_path):
 
 def test_redundant_arm_is_rejected():
     with pytest.raises(UnsupportedRobot, match="locked_joints"):
-        Robot.from_example("ur5", "tool0")
+        Robot.from_example("panda", "panda_hand_tcp")  # 7 arm joints + 2 fingers
 
 
 def test_unknown_example_lists_robots():

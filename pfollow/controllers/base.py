@@ -62,5 +62,5 @@ class DynamicController(ABC):
         tau, rate = self.model_torque(q, v, ref, a_hat, e_dot)
         u = tau - self.Kd.dot(e_dot)
         if self.backstepping:
-            u = u - ref.task_jacobian.T.dot(ref.e_xi)
+            u = u - ref.task_jacobian.T.dot(ref.task_error)
         return u, rate

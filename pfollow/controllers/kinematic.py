@@ -30,6 +30,7 @@ class KinematicReference:
         "_frame",
         "_rates",
         "_state",
+        "orientation_error",
         "s",
         "s_dot",
         "theta_ddot_ref",
@@ -47,6 +48,7 @@ class KinematicReference:
         self.theta_ddot_ref = theta_ddot_ref
         self._J = jacobian_rows
         self._cache = {}
+        self.orientation_error = None
 
     def _get(self, key, build):
         value = self._cache.get(key)
@@ -80,6 +82,14 @@ class KinematicReference:
         return self.xi - self.xi_d
 
     @property
+    def task_error(self) -> np.ndarray:
+        """The whole task error: e_xi, followed by the orientation error log3(R_d^T R) [rad]
+        for a 6-D task."""
+        if self.orientation_error is None:
+            return self.e_xi
+        return np.concatenate((self.e_xi, self.orientation_error))
+
+    @property
     def position(self) -> np.ndarray:
         """The tool position p [m]."""
         return self._get("position", lambda: np.array(self._state[9]))
@@ -97,7 +107,7 @@ class KinematicReference:
 
     @property
     def task_jacobian(self) -> np.ndarray:
-        """P J = G^-1 Q^T J: xi_dot = P J v, 3 x nv (eq. 25)."""
+        """P J = G^-1 Q^T J: xi_dot = P J v, 3 x nv (eq. 25); 6 x nv for a 6-D task."""
 
         def build():
             h, b = self._state[7], self._state[8]
@@ -143,6 +153,12 @@ class KinematicController:
         kinematics: str | PathKinematics = "orthogonal",
         singular_tolerance: float = 1e-6,
     ):
+        if robot.nv != 3:
+            raise InvalidParameter(
+                f"{robot.name} has {robot.nv} joints but a position path is a 3-D task: add a "
+                "tool orientation (controller.kinematic.orientation) for a 6-D task, or lock "
+                f"{robot.nv - 3} joints (robot.locked_joints)"
+            )
         self.robot = robot
         self.curve = curve
         self.timing = timing

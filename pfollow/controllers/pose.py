@@ -1,0 +1,150 @@
+"""The kinematic stage for a 6-joint arm: the path plus a tool orientation (a 6-D task)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..curves import Curve, PathPoint, project, rotation_matrix
+from ..exceptions import InvalidParameter, SingularConfiguration
+from ..gains import gain_matrix
+from ..path_kinematics import PathCoordinates
+from ..robot import Robot
+from ..timing import TimingLaw, TimingSample
+from .kinematic import KinematicReference
+
+ORIENTATION_MODES = ("constant", "path_frame")
+
+
+class PoseKinematicController:
+    """Eq. (27) extended to the task chi = (s, q2, q3, e_R), e_R = log3(R_d^T R) [rad].
+
+    R is the tool's rotation; the desired one is R_d = R_c (``"constant"``) or R_d = Q(s) R_c
+    (``"path_frame"``: the tool axes a fixed rotation R_c of the path frame [T, U1, U2]). With
+    the tool's world angular velocity omega = J_w v and the frame's, omega_d = Q w s_dot, where
+    w = (k_c, -k_b, k_a) is the axial vector of Omega, the error rate is
+
+        d e_R / dt = Jlog3(R_e) R^T (omega - omega_d),   R_e = R_d^T R,
+
+    so chi_dot = A v with A = [P J_p ; Jlog3(R_e) R^T (J_w - Q w (P J_p)_1)], P the orthogonal
+    form of :mod:`pfollow.path_kinematics`. The reference is theta_dot_ref = A^-1 (chi_dot_d -
+    Kp e_chi), e_chi = (xi - xi_d, e_R), chi_dot_d = (s_d', 0, 0, 0, 0, 0): the closed loop
+    e_chi' = -Kp e_chi holds for position and orientation. theta_ddot_ref is its derivative along
+    the actual motion, by a central difference along the flow (q (+) h v, t + h), error O(h^2).
+
+    Args:
+        robot: a 6-joint arm.
+        curve, timing, offsets: as :class:`KinematicController`.
+        Kp: positive definite 6x6 gain (scalar, 6 values or a matrix).
+        orientation: ``"constant"`` or ``"path_frame"``.
+        rotation: R_c, roll-pitch-yaw [rad] or a 3x3 matrix.
+        fd_step: h [s] of the derivative along the flow.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        curve: Curve,
+        timing: TimingLaw,
+        Kp=1.0,
+        offsets=(0.0, 0.0),
+        orientation: str = "path_frame",
+        rotation=(0.0, 0.0, 0.0),
+        singular_tolerance: float = 1e-6,
+        fd_step: float = 1e-6,
+    ):
+        if robot.nv != 6:
+            raise InvalidParameter(
+                f"controller.kinematic.orientation: a path with a tool orientation is a 6-D task "
+                f"and needs 6 joints; {robot.name} has {robot.nv}"
+            )
+        if orientation not in ORIENTATION_MODES:
+            raise InvalidParameter(
+                f"controller.kinematic.orientation.mode: {orientation!r} is not one of "
+                f"{ORIENTATION_MODES}"
+            )
+        self.robot, self.curve, self.timing = robot, curve, timing
+        self.Kp = gain_matrix(Kp, 6, "controller.kinematic.Kp")
+        self.offsets = (float(offsets[0]), float(offsets[1]))
+        self.orientation = orientation
+        self.R_c = rotation_matrix(rotation)
+        self.singular_tolerance = float(singular_tolerance)
+        self.fd_step = float(fd_step)
+
+    def desired_arc_length(self, t: float) -> TimingSample:
+        sd = self.timing(t)
+        if sd.s >= self.curve.s_max:
+            return TimingSample(self.curve.s_max, 0.0, 0.0)
+        if sd.s <= self.curve.s_min:
+            return TimingSample(self.curve.s_min, 0.0, 0.0)
+        return sd
+
+    def _task(self, t: float, q: np.ndarray, s_hint: float):
+        """(theta_dot_ref, A, e_chi, coordinates, frame, p, s_d sample)."""
+        p, R, J = self.robot.tool_pose(q)
+        s = project(self.curve, p, s_hint)
+        point = self.curve.frame(s)
+        Q = point.rotation
+        rho = Q.T @ (p - point.position)
+        ka, kb, kc = point.curvatures
+        beta = np.array([-ka * rho[1] - kb * rho[2], -kc * rho[2], kc * rho[1]])
+        h = 1.0 + beta[0]
+        if h < self.singular_tolerance:
+            raise SingularConfiguration(
+                t, f"the tool is at a centre of curvature of the path (h = {h:.3g})"
+            )
+        Ginv = np.array([[1.0 / h, 0, 0], [-beta[1] / h, 1, 0], [-beta[2] / h, 0, 1]])
+        A_pos = Ginv @ Q.T @ J[:3]
+        R_d = self.R_c if self.orientation == "constant" else Q @ self.R_c
+        R_e = R_d.T @ R
+        e_R = pin.log3(R_e)
+        omega_frame = (
+            Q @ np.array([kc, -kb, ka]) if self.orientation == "path_frame" else np.zeros(3)
+        )
+        A_ori = pin.Jlog3(R_e) @ R.T @ (J[3:] - np.outer(omega_frame, A_pos[0]))
+        A = np.vstack((A_pos, A_ori))
+        norms = np.linalg.norm(A, axis=0)
+        ratio = abs(np.linalg.det(A)) / max(norms.prod(), 1e-300)
+        if ratio < self.singular_tolerance:
+            raise SingularConfiguration(
+                t, f"the 6-D task Jacobian is singular (|det A|/prod|A_i| = {ratio:.3g})"
+            )
+        sd = self.desired_arc_length(t)
+        e = np.array([s - sd.s, rho[1] - self.offsets[0], rho[2] - self.offsets[1], *e_R])
+        w = -self.Kp @ e
+        w[0] += sd.s_dot
+        coords = PathCoordinates(np.array([s, rho[1], rho[2]]), point, beta, h)
+        return np.linalg.solve(A, w), A, e, coords, p, sd
+
+    def reference(
+        self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float
+    ) -> KinematicReference:
+        tdr, A, e, coords, p, sd = self._task(t, q, s_hint)
+        hh = self.fd_step
+        s0 = coords.xi[0]
+        plus = self._task(t + hh, self.robot.integrate(q, hh * v), s0)[0]
+        minus = self._task(t - hh, self.robot.integrate(q, -hh * v), s0)[0]
+        tddr = (plus - minus) / (2 * hh)
+        chi_dot = A @ v
+        point: PathPoint = coords.point
+        frame = (
+            tuple(point.position),
+            tuple(map(tuple, point.rotation)),
+            point.curvatures,
+            point.curvature_rates,
+        )
+        state = (
+            *coords.xi,
+            sd.s,
+            self.offsets[0],
+            self.offsets[1],
+            sd.s_dot,
+            coords.h,
+            tuple(coords.beta),
+            tuple(p),
+        )
+        ref = KinematicReference(state, tuple(chi_dot[:3]), frame, tdr, tddr, None)
+        ref._cache["task_jacobian"] = A
+        ref._cache["coordinates"] = coords
+        ref.orientation_error = e[3:].copy()
+        return ref
