@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -63,13 +64,25 @@ def plot_torques(rec: Recording, ax) -> None:
     ax.grid(alpha=0.3)
 
 
+def plot_orientation_error(rec: Recording, ax) -> None:
+    """log3(R_d^T R) against time, for a 6-D task."""
+    for i, axis in enumerate("xyz"):
+        ax.plot(rec.t, rec.orientation_error[:, i], lw=1.2, label=f"$e_{{R,{axis}}}$")
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$\log_3(R_d^T R)$ [rad]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+
+
 def _title(rec: Recording) -> str:
     status = "" if rec.status == "complete" else f" ({rec.message})"
     return f"{rec.name}{status}"
 
 
 def plot_recording(rec: Recording, out_dir: str | Path) -> list[Path]:
-    """Write path.png, errors.png, estimates.png, torques.png and summary.png to out_dir."""
+    """Write path.png, errors.png, estimates.png, torques.png and summary.png to out_dir, and
+    orientation.png for a 6-D task."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -98,6 +111,11 @@ def plot_recording(rec: Recording, out_dir: str | Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(7, 3.5))
     plot_torques(rec, ax)
     save(fig, "torques.png")
+
+    if rec.orientation_error is not None and np.any(rec.orientation_error):
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        plot_orientation_error(rec, ax)
+        save(fig, "orientation.png")
 
     fig = plt.figure(figsize=(14, 8))
     plot_path(rec, fig.add_subplot(2, 3, 1, projection="3d"))

@@ -25,7 +25,7 @@ controller:
     Kd: [20.0, 20.0, 10.0, 1.0, 1.0, 0.2]
     parametrization: standard
     unknown: [wrist_3_link]
-    Gamma: 0.5
+    Gamma: 5.0
     initial_estimates: nominal
 plant:
   payload:
