@@ -34,30 +34,3 @@ def inverse_hadamard(J: list[list[float]]) -> tuple[list[list[float]], float]:
         [c02 * k, (b * g - a * h) * k, (a * e - b * d) * k],
     ]
     return inv, ratio
-
-
-def matvec(A, x) -> tuple[float, float, float]:
-    """A x for a 3x3 A (rows) and a 3-vector x."""
-    x0, x1, x2 = x
-    return (
-        A[0][0] * x0 + A[0][1] * x1 + A[0][2] * x2,
-        A[1][0] * x0 + A[1][1] * x1 + A[1][2] * x2,
-        A[2][0] * x0 + A[2][1] * x1 + A[2][2] * x2,
-    )
-
-
-def rmatvec(A, x) -> tuple[float, float, float]:
-    """A^T x for a 3x3 A (rows) and a 3-vector x."""
-    x0, x1, x2 = x
-    return (
-        A[0][0] * x0 + A[1][0] * x1 + A[2][0] * x2,
-        A[0][1] * x0 + A[1][1] * x1 + A[2][1] * x2,
-        A[0][2] * x0 + A[1][2] * x1 + A[2][2] * x2,
-    )
-
-
-def skew_apply(k, x) -> tuple[float, float, float]:
-    """Omega(k) x with Omega = [[0, -ka, -kb], [ka, 0, -kc], [kb, kc, 0]]."""
-    ka, kb, kc = k
-    x0, x1, x2 = x
-    return (-ka * x1 - kb * x2, ka * x0 - kc * x2, kb * x0 + kc * x1)

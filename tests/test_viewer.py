@@ -53,7 +53,7 @@ def ur5_recording(tmp_path_factory):
     return _record(
         tmp_path_factory,
         "examples/ur5_position.yaml",
-        ["simulation.duration=6", "simulation.integrator=euler", "simulation.control=sampled"],
+        ["simulation.duration=12", "simulation.integrator=euler", "simulation.control=sampled"],
         "ur5",
     )
 
@@ -113,10 +113,12 @@ def test_exported_page_draws_and_animates(rtr_recording, tmp_path):
 @needs_chromium
 def test_mesh_robot_page(ur5_recording, tmp_path):
     """The UR5's meshes ship with example-robot-data and are embedded in the page."""
-    page = export_html(load_recording(ur5_recording), tmp_path / "ur5.html", speed=0.5)
+    # 12 s played at real time; the meshes take a few seconds to load, so compare late frames
+    # (the arm turns by about 0.7 rad about its base between them)
+    page = export_html(load_recording(ur5_recording), tmp_path / "ur5.html", speed=1.0)
     assert page.stat().st_size < 20e6
-    a = browser.screenshot(page.as_uri(), tmp_path / "a.png", 3000)
-    b = browser.screenshot(page.as_uri(), tmp_path / "b.png", 8000)
+    a = browser.screenshot(page.as_uri(), tmp_path / "a.png", 4000)
+    b = browser.screenshot(page.as_uri(), tmp_path / "b.png", 10000)
     assert a.std() > 20 and browser.colour_pixels(a, AMBER) > 5
     assert browser.changed_pixels(a, b).sum() > 2000  # the meshes move
 

@@ -10,7 +10,7 @@ from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import gain_matrix
 from ..path_kinematics import KINEMATICS, OrthogonalKinematics, PathCoordinates, PathKinematics
 from ..robot import Robot
-from ..timing import TimingLaw, TimingSample
+from ..timing import TimingLaw, TimingSample, held_at_ends
 
 
 class KinematicReference:
@@ -177,14 +177,8 @@ class KinematicController:
         self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
 
     def desired_arc_length(self, t: float) -> TimingSample:
-        """s_d(t) and its derivatives, held at an end of a finite path once it is reached
-        (speed and acceleration then zero)."""
-        sd = self.timing(t)
-        if sd.s >= self._s_max:
-            return TimingSample(self._s_max, 0.0, 0.0)
-        if sd.s <= self._s_min:
-            return TimingSample(self._s_min, 0.0, 0.0)
-        return sd
+        """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
+        return held_at_ends(self.timing(t), self._s_min, self._s_max)
 
     def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """xi_d, xi_dot_d, xi_ddot_d at time t."""

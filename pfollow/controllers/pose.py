@@ -10,7 +10,7 @@ from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import gain_matrix
 from ..path_kinematics import PathCoordinates
 from ..robot import Robot
-from ..timing import TimingLaw, TimingSample
+from ..timing import TimingLaw, TimingSample, held_at_ends
 from .kinematic import KinematicReference
 
 ORIENTATION_MODES = ("constant", "path_frame")
@@ -72,12 +72,8 @@ class PoseKinematicController:
         self.fd_step = float(fd_step)
 
     def desired_arc_length(self, t: float) -> TimingSample:
-        sd = self.timing(t)
-        if sd.s >= self.curve.s_max:
-            return TimingSample(self.curve.s_max, 0.0, 0.0)
-        if sd.s <= self.curve.s_min:
-            return TimingSample(self.curve.s_min, 0.0, 0.0)
-        return sd
+        """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
+        return held_at_ends(self.timing(t), self.curve.s_min, self.curve.s_max)
 
     def _task(self, t: float, q: np.ndarray, s_hint: float):
         """(theta_dot_ref, A, e_chi, coordinates, frame, p, s_d sample)."""

@@ -100,14 +100,6 @@ class ParallelTransport(Curve):
         dk = (float(d3 @ m1), float(d3 @ m2), 0.0)
         return PathPoint(float(s), r, np.column_stack((t, m1, m2)), k, dk)
 
-    def frame(self, s: float) -> PathPoint:
-        end = self._end(s)
-        if end is not None:
-            pt = self._frame(end)
-            zero = (0.0, 0.0, 0.0)
-            return PathPoint(float(s), self.position(s), pt.rotation, zero, zero)
-        return self._frame(s)
-
     def check_frame(self, samples: int = 400) -> None:
         return None  # defined everywhere
 

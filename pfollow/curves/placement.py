@@ -68,8 +68,7 @@ class Placed(Curve):
         ]
         return tuple(a + b for a, b in zip(rot[0], o, strict=True)), rot[1], rot[2]
 
-    def frame(self, s: float) -> PathPoint:
-        pt = self.curve.frame(s)
+    def _place(self, pt: PathPoint) -> PathPoint:
         return PathPoint(
             pt.s,
             self.R @ pt.position + self.origin,
@@ -78,15 +77,11 @@ class Placed(Curve):
             pt.curvature_rates,
         )
 
+    def frame(self, s: float) -> PathPoint:
+        return self._place(self.curve.frame(s))
+
     def _frame(self, s: float) -> PathPoint:
-        pt = self.curve._frame(s)
-        return PathPoint(
-            pt.s,
-            self.R @ pt.position + self.origin,
-            self.R @ pt.rotation,
-            pt.curvatures,
-            pt.curvature_rates,
-        )
+        return self._place(self.curve._frame(s))
 
     def __repr__(self) -> str:
         return f"Placed({self.curve!r}, origin={self.origin.tolist()})"

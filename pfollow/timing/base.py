@@ -23,3 +23,13 @@ class TimingLaw(ABC):
     @abstractmethod
     def __call__(self, t: float) -> TimingSample:
         """s_d, its rate and its acceleration at time t [s]."""
+
+
+def held_at_ends(sample: TimingSample, s_min: float, s_max: float) -> TimingSample:
+    """``sample`` held at an end of a finite path [s_min, s_max] once it is reached (speed and
+    acceleration zero there)."""
+    if sample.s >= s_max:
+        return TimingSample(s_max, 0.0, 0.0)
+    if sample.s <= s_min:
+        return TimingSample(s_min, 0.0, 0.0)
+    return sample
