@@ -172,8 +172,6 @@ def main(argv: list[str] | None = None) -> int:
 def _build(config_path: str, overrides: list[str]):
     from .experiment import build_experiment
 
-    if not Path(config_path).is_file():
-        raise ConfigError(f"{config_path}: configuration file not found")
     config = load_config(config_path, overrides)
     try:
         return build_experiment(config, Path(config_path).parent)

@@ -7,15 +7,15 @@ yourdfpy's forward kinematics to check Pinocchio's on every example robot.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidInertia, ModelError, RobotNotFound
+from .exceptions import InvalidInertia, ModelError
 from .inertia import body_names, check_inertia, check_urdf_inertials
+from .robot import locate_urdf
 
 
 @dataclass
@@ -90,23 +90,6 @@ def _vec(x) -> str:
     return "[" + ", ".join(f"{float(v):.4g}" for v in x) + "]"
 
 
-def locate(robot: str) -> tuple[Path, list[str]]:
-    """A URDF path and its package directories for a file name or an example-robot-data name."""
-    path = Path(robot)
-    if path.suffix.lower() == ".urdf" or path.is_file():
-        if not path.is_file():
-            raise RobotNotFound(str(path))
-        return path.resolve(), [str(path.resolve().parent)]
-    from example_robot_data.robots_loader import ROBOTS
-
-    if robot not in ROBOTS:
-        raise RobotNotFound(robot, sorted(ROBOTS))
-    loader = ROBOTS[robot]()
-    return Path(loader.df_path).resolve(), [
-        os.path.normpath(os.path.join(loader.model_path, "..", ".."))
-    ]
-
-
 def resolve_mesh(uri: str, urdf: Path, package_dirs: list[str]) -> str | None:
     """The file a mesh URI names (``package://``, ``file://`` or relative), or None."""
     if uri.startswith("package://"):
@@ -127,7 +110,7 @@ def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
     """Inspect the URDF file or example-robot-data robot ``robot``."""
     import yourdfpy
 
-    urdf, dirs = locate(robot)
+    urdf, dirs = locate_urdf(robot)
     dirs = [*package_dirs, *dirs]
     problems: list[str] = []
     try:

@@ -151,17 +151,9 @@ class Robot:
         cls, name: str, frame: str, locked_joints: Mapping[str, float] | None = None
     ) -> Robot:
         """Load an arm shipped by example-robot-data (e.g. ``"ur5"``), with a fixed base."""
-        from example_robot_data.robots_loader import ROBOTS
-
-        if name not in ROBOTS:
-            raise RobotNotFound(name, sorted(ROBOTS))
-        loader = ROBOTS[name]()
+        path, package_dirs = example_urdf(name)
         return cls.from_urdf(
-            loader.df_path,
-            frame,
-            package_dirs=[os.path.normpath(os.path.join(loader.model_path, "..", ".."))],
-            name=name,
-            locked_joints=locked_joints,
+            path, frame, package_dirs=package_dirs, name=name, locked_joints=locked_joints
         )
 
     @classmethod
@@ -309,12 +301,8 @@ class Robot:
 
     def tool_kinematics(self, q: np.ndarray, v: np.ndarray) -> ToolKinematics:
         """p, J and dJ/dt at (q, v) from one kinematic pass."""
-        model, data, fid = self.model, self.data, self.frame_id
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        oMf = pin.updateFramePlacement(model, data, fid)
-        J = pin.getFrameJacobian(model, data, fid, LWA)[:3]
-        Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)[:3]
-        return ToolKinematics(oMf.translation.copy(), J.copy(), Jdot.copy())
+        p, J, Jdot = self._tool_kinematics_rows(q, v)
+        return ToolKinematics(np.array(p), np.array(J), np.array(Jdot))
 
     def _tool_kinematics_rows(self, q: np.ndarray, v: np.ndarray):
         """(p, J, J_dot) as nested Python lists: the controller's hot path, no array copies."""
@@ -386,6 +374,29 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"
+
+
+def example_urdf(name: str) -> tuple[Path, list[str]]:
+    """The URDF of an example-robot-data robot and the package directory its
+    ``package://example-robot-data/...`` mesh URIs resolve from."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    if name not in ROBOTS:
+        raise RobotNotFound(name, sorted(ROBOTS))
+    loader = ROBOTS[name]()
+    return Path(loader.df_path).resolve(), [
+        os.path.normpath(os.path.join(loader.model_path, "..", ".."))
+    ]
+
+
+def locate_urdf(robot: str | os.PathLike) -> tuple[Path, list[str]]:
+    """(URDF path, package directories) for a URDF file or an example-robot-data name."""
+    path = Path(robot)
+    if path.suffix.lower() == ".urdf" or path.is_file():
+        if not path.is_file():
+            raise RobotNotFound(str(path))
+        return path.resolve(), [str(path.resolve().parent)]
+    return example_urdf(str(robot))
 
 
 def _lock(model: pin.Model, locked: Mapping[str, float]) -> tuple[list[int], np.ndarray]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -61,7 +61,6 @@ class SimulationResult:
     """Per joint, how long the command was saturated [s], counted at every step."""
     saturation_start: np.ndarray | None = None
     """Per joint, when it first saturated [s] (NaN if never)."""
-    meta: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:

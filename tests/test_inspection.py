@@ -8,7 +8,8 @@ import pinocchio as pin
 import pytest
 from conftest import RTR_URDF
 
-from pfollow.inspection import inspect_robot, locate
+from pfollow.inspection import inspect_robot
+from pfollow.robot import locate_urdf
 
 ROBOTS = ["ur5", "finger_edu", "kinova", "panda", str(RTR_URDF)]
 
@@ -17,7 +18,7 @@ ROBOTS = ["ur5", "finger_edu", "kinova", "panda", str(RTR_URDF)]
 def test_yourdfpy_and_pinocchio_agree_on_forward_kinematics(name):
     import yourdfpy
 
-    urdf, _ = locate(name)
+    urdf, _ = locate_urdf(name)
     desc = yourdfpy.URDF.load(str(urdf), build_scene_graph=True, load_meshes=False)
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()

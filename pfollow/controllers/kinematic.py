@@ -180,15 +180,6 @@ class KinematicController:
         """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
         return held_at_ends(self.timing(t), self._s_min, self._s_max)
 
-    def desired(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """xi_d, xi_dot_d, xi_ddot_d at time t."""
-        sd = self.desired_arc_length(t)
-        return (
-            np.array([sd.s, self.offsets[0], self.offsets[1]]),
-            np.array([sd.s_dot, 0.0, 0.0]),
-            np.array([sd.s_ddot, 0.0, 0.0]),
-        )
-
     def reference(
         self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float
     ) -> KinematicReference:

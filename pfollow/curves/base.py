@@ -61,10 +61,6 @@ class Curve(ABC):
         """s_max - s_min [m] (inf for an unbounded curve)."""
         return self.s_max - self.s_min
 
-    @property
-    def finite(self) -> bool:
-        return math.isfinite(self.s_min) and math.isfinite(self.s_max)
-
     def _end(self, s: float) -> float | None:
         """The end s is beyond, or None inside the curve."""
         if s > self.s_max:
@@ -141,10 +137,6 @@ class Curve(ABC):
         hi = self.s_max if math.isfinite(self.s_max) else self.projection_window
         for s in np.linspace(lo, hi, samples):
             self._frame(float(s))
-
-    def in_domain(self, s: float) -> bool:
-        """Whether s lies on the curve."""
-        return self.s_min <= s <= self.s_max
 
 
 FRENET_MIN_CURVATURE = 1e-9
