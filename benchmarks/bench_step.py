@@ -51,7 +51,6 @@ def pfollow_step(steps: int, integrator: str = "euler", control: str = "sampled"
             f"simulation.duration={steps * 1e-3}",
             f"simulation.integrator={integrator}",
             f"simulation.control={control}",
-            "output.record_every=1",
         ],
     )
     experiment = build_experiment(config, CONFIG.parent)

@@ -1,20 +1,24 @@
-"""3x3 linear algebra on Python floats.
+"""Small-vector algebra on Python floats, for the simulator's hot loop.
 
-At this size a numpy call costs about a microsecond of overhead, more than the arithmetic
-itself (see docs/performance.md); the hot loop uses these instead.
+At 3x3 sizes a numpy call costs 0.4-1 us of overhead, a Python float operation about 0.03 us,
+and a list comprehension over three items about 0.5 us (see docs/performance.md). So the hot
+loop passes joint-space vectors between stages as lists of floats, and these helpers are
+unrolled for length 3 (every arm of a position task) with a generic fallback for other
+lengths (the 6-D task). Matrices are lists of rows.
 """
 
 from __future__ import annotations
 
 import math
+from operator import mul, sub
 
 
-def inverse_hadamard(J: list[list[float]]) -> tuple[list[list[float]], float]:
-    """(J^-1, |det J| / prod_i |J e_i|) for a 3x3 matrix given as rows.
+def inverse_hadamard(J) -> tuple[tuple[float, ...], float]:
+    """(J^-1 as 9 floats row by row, |det J| / prod_i |J e_i|) for a 3x3 matrix given as rows.
 
     The second value, the Hadamard ratio, is in [0, 1]: 1 for orthogonal columns, 0 at a
-    singularity, whatever the units of the columns. J^-1 is None-free only when det != 0; the
-    caller checks the ratio first.
+    singularity, whatever the units of the columns. The inverse holds NaN where det J = 0;
+    the caller checks the ratio first.
     """
     (a, b, c), (d, e, f), (g, h, i) = J
     c00, c01, c02 = e * i - f * h, f * g - d * i, d * h - e * g
@@ -25,12 +29,60 @@ def inverse_hadamard(J: list[list[float]]) -> tuple[list[list[float]], float]:
         * math.sqrt(c * c + f * f + i * i)
     )
     ratio = abs(det) / norms if norms > 0.0 else 0.0
-    if det == 0.0:
-        return [[math.nan] * 3 for _ in range(3)], ratio
-    k = 1.0 / det
-    inv = [
-        [c00 * k, (c * h - b * i) * k, (b * f - c * e) * k],
-        [c01 * k, (a * i - c * g) * k, (c * d - a * f) * k],
-        [c02 * k, (b * g - a * h) * k, (a * e - b * d) * k],
-    ]
-    return inv, ratio
+    k = 1.0 / det if det != 0.0 else math.nan
+    return (
+        c00 * k,
+        (c * h - b * i) * k,
+        (b * f - c * e) * k,
+        c01 * k,
+        (a * i - c * g) * k,
+        (c * d - a * f) * k,
+        c02 * k,
+        (b * g - a * h) * k,
+        (a * e - b * d) * k,
+    ), ratio
+
+
+def difference(x, y) -> list[float]:
+    """x - y."""
+    if len(x) == 3:
+        return [x[0] - y[0], x[1] - y[1], x[2] - y[2]]
+    return list(map(sub, x, y))
+
+
+def matvec(A, x) -> list[float]:
+    """A x, A as rows."""
+    if len(x) == 3 and len(A) == 3:
+        (a, b, c), (d, e, f), (g, h, i) = A
+        x0, x1, x2 = x
+        return [a * x0 + b * x1 + c * x2, d * x0 + e * x1 + f * x2, g * x0 + h * x1 + i * x2]
+    return [sum(map(mul, row, x)) for row in A]
+
+
+def matvec_transposed(A, x) -> list[float]:
+    """A^T x, A as rows."""
+    if len(x) == 3 and len(A[0]) == 3:
+        (a, b, c), (d, e, f), (g, h, i) = A
+        x0, x1, x2 = x
+        return [a * x0 + d * x1 + g * x2, b * x0 + e * x1 + h * x2, c * x0 + f * x1 + i * x2]
+    return [sum(map(mul, col, x)) for col in zip(*A, strict=True)]
+
+
+def finite(*vectors) -> bool:
+    """Whether every entry is finite: a sum is NaN or infinite if any term is (or when it
+    overflows, which for a state is divergence too)."""
+    return math.isfinite(sum(map(sum, vectors)))
+
+
+def dot(x, y) -> float:
+    """(x, y)."""
+    if len(x) == 3:
+        return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+    return sum(map(mul, x, y))
+
+
+def axpy(a: float, x, y) -> list[float]:
+    """a x + y."""
+    if len(x) == 3:
+        return [a * x[0] + y[0], a * x[1] + y[1], a * x[2] + y[2]]
+    return [a * xi + yi for xi, yi in zip(x, y, strict=True)]

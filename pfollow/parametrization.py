@@ -13,9 +13,11 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from functools import cached_property
 
 import numpy as np
 
+from ._linalg3 import axpy
 from .exceptions import InvalidParameter, ParameterNotFound
 from .inertia import PARAMETER_SUFFIXES
 from .robot import Robot
@@ -37,9 +39,14 @@ class Parametrization(ABC):
     def values(self, robot: Robot) -> np.ndarray:
         """The parameters ``a`` of ``robot`` (e.g. the plant's true values)."""
 
-    @abstractmethod
     def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
         """Y1(q, v, v_ref, a_ref), nv x k."""
+        cols = self._regressor_columns(q, v, v_ref, a_ref)
+        return np.array(cols).T if cols else np.zeros((self.model.nv, 0))
+
+    @abstractmethod
+    def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
+        """The k columns of Y1 as lists of floats, one per unknown (the hot loop's form)."""
 
     def evaluate(self, q, v, v_ref, a_ref) -> tuple[np.ndarray, np.ndarray]:
         """(tau_known, Y1): M0 a_ref + C0 v_ref + D0 and the regressor of eq. (36)."""
@@ -50,18 +57,28 @@ class Parametrization(ABC):
 
         Computed as model.reference_torque + Y1 (a_hat - a_model).
         """
-        Y1 = self.regressor(q, v, v_ref, a_ref)
-        tau = self.model.reference_torque(q, v, v_ref, a_ref)
-        if self.size:
-            tau = tau + Y1.dot(a_hat - self.model_values)
-        return tau, Y1
+        tau, cols = self._torque_columns(q, v, v_ref, a_ref, a_hat)
+        Y1 = np.array(cols).T if cols else np.zeros((self.model.nv, 0))
+        return np.array(tau), Y1
 
-    @property
+    def _torque_columns(self, q, v, v_ref, a_ref, a_hat) -> tuple[list[float], list]:
+        """:meth:`torque` on lists of floats: (tau, columns of Y1)."""
+        tau = self.model._reference_torque_list(q, v, v_ref, a_ref)
+        if not self.size:
+            return tau, []
+        cols = self._regressor_columns(q, v, v_ref, a_ref)
+        for col, a, a0 in zip(cols, a_hat, self._model_list, strict=True):
+            tau = axpy(a - a0, col, tau)
+        return tau, cols
+
+    @cached_property
     def model_values(self) -> np.ndarray:
         """The parameters ``a`` in the controller's model (they cancel out of the law)."""
-        if getattr(self, "_model_values", None) is None:
-            self._model_values = self.values(self.model)
-        return self._model_values
+        return self.values(self.model)
+
+    @cached_property
+    def _model_list(self) -> list[float]:
+        return self.model_values.tolist()
 
 
 class StandardParameters(Parametrization):
@@ -116,14 +133,15 @@ class StandardParameters(Parametrization):
     def values(self, robot: Robot) -> np.ndarray:
         return robot.standard_parameters[self.index] * self.scales
 
-    def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
-        return self.model.regressor(q, v, v_ref, a_ref)[:, self.index] / self.scales
+    def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
+        Y = self.model.regressor(q, v, np.asarray(v_ref, float), np.asarray(a_ref, float))
+        return (Y[:, self.index] / self.scales).T.tolist()
 
-    def torque(self, q, v, v_ref, a_ref, a_hat) -> tuple[np.ndarray, np.ndarray]:
-        Y = self.model.regressor(q, v, v_ref, a_ref)
+    def _torque_columns(self, q, v, v_ref, a_ref, a_hat) -> tuple[list[float], list]:
+        Y = self.model.regressor(q, v, np.asarray(v_ref, float), np.asarray(a_ref, float))
         pi = self._pi_known.copy()
-        pi[self.index] = a_hat / self.scales
-        return Y.dot(pi), Y[:, self.index] / self.scales
+        pi[self.index] = np.asarray(a_hat, float) / self.scales
+        return Y.dot(pi).tolist(), (Y[:, self.index] / self.scales).T.tolist()
 
 
 class PaperRTRParameters(Parametrization):
@@ -156,7 +174,6 @@ class PaperRTRParameters(Parametrization):
                 )
         super().__init__(model, names)
         self.g = float(np.linalg.norm(model.gravity))
-        self._cols = tuple(names)
 
     def values(self, robot: Robot) -> np.ndarray:
         names = robot.parameter_names
@@ -168,9 +185,11 @@ class PaperRTRParameters(Parametrization):
         }
         return np.array([table[n] for n in self.names])
 
-    def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
-        if self._cols == ("a5",):  # the paper's one-parameter case, eq. (64)
-            return np.array(((0.0,), (0.0,), (math.cos(q[2]),)))
-        row2 = [float(a_ref[1]) + self.g if n == "a4" else 0.0 for n in self.names]
-        row3 = [math.cos(q[2]) if n == "a5" else 0.0 for n in self.names]
-        return np.array([[0.0] * self.size, row2, row3])
+    def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
+        cols = []
+        for name in self.names:
+            if name == "a5":  # eq. (64)
+                cols.append([0.0, 0.0, math.cos(q[2])])
+            else:  # a4, eq. (69)
+                cols.append([0.0, float(a_ref[1]) + self.g, 0.0])
+        return cols

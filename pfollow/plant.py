@@ -33,6 +33,7 @@ class Plant:
         self._model = robot.model
         self._data = robot.model.createData()
         self.torque_limits = _limits(robot, torque_limits)
+        self._limits = None if self.torque_limits is None else self.torque_limits.tolist()
 
     def applied_torque(self, u: np.ndarray) -> np.ndarray:
         """The torque the actuators deliver: u clipped to the limits."""
@@ -48,10 +49,17 @@ class Plant:
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The joint acceleration [rad/s^2, m/s^2] under the command u."""
-        tau = self.applied_torque(u)
+        return self._acceleration_array(t, q, v, np.asarray(u, dtype=float).tolist()).copy()
+
+    def _acceleration_array(self, t: float, q: np.ndarray, v: np.ndarray, u: list[float]):
+        """:meth:`acceleration` for u as a list of floats; the result is Pinocchio's buffer,
+        overwritten by the next call."""
+        if self._limits is not None:
+            u = [max(-lim, min(lim, x)) for x, lim in zip(u, self._limits, strict=True)]
+        tau = np.array(u, dtype=float)
         if self.disturbance is not None:
-            tau = tau - self.disturbance(t, q, v)
-        return pin.aba(self._model, self._data, q, v, tau).copy()
+            tau -= self.disturbance(t, q, v)
+        return pin.aba(self._model, self._data, q, v, tau)
 
 
 def _limits(robot: Robot, spec) -> np.ndarray | None:

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
+from operator import add
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
+from ._linalg3 import matvec
 from .exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot
 from .inertia import (
     check_model_inertias,
@@ -104,6 +106,8 @@ class Robot:
         self._model_no_gravity.gravity = pin.Motion.Zero()
         self._data_no_gravity = self._model_no_gravity.createData()
         self._zero_v = np.zeros(self.model.nv)
+        self.euclidean = self.model.nq == self.model.nv
+        """Whether q (+) dq = q + dq: no continuous joint (whose q is a (cos, sin) pair)."""
         M = self.mass_matrix(pin.neutral(self.model))
         if np.linalg.eigvalsh(M)[0] <= 0.0:
             raise ModelError(f"{self.name}: the mass matrix is singular (a joint moves no mass)")
@@ -348,12 +352,16 @@ class Robot:
         """M(q) a_ref + C(q, v) v_ref + D(q) [N m, N], the model part of eq. (32).
 
         ``rnea(q, 0, a_ref)`` gives M a_ref + D; Pinocchio's Christoffel-consistent
-        ``computeCoriolisMatrix`` gives C(q, v). (Three calls and one addition: at this size
-        each numpy operation costs as much as a Pinocchio call.)
+        ``computeCoriolisMatrix`` gives C(q, v).
         """
-        tau = pin.rnea(self.model, self.data, q, self._zero_v, a_ref)
-        tau = tau + pin.computeCoriolisMatrix(self.model, self.data, q, v).dot(v_ref)
-        return tau
+        return np.array(self._reference_torque_list(q, v, v_ref, a_ref))
+
+    def _reference_torque_list(self, q: np.ndarray, v: np.ndarray, v_ref, a_ref) -> list[float]:
+        """:meth:`reference_torque` with v_ref, a_ref and the result as lists of floats."""
+        model, data = self.model, self.data
+        tau = pin.rnea(model, data, q, self._zero_v, np.array(a_ref, dtype=float)).tolist()
+        Cv = matvec(pin.computeCoriolisMatrix(model, data, q, v).tolist(), v_ref)
+        return list(map(add, tau, Cv))
 
     def regressor(
         self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray

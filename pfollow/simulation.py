@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._linalg3 import axpy, finite
 from .controllers import PathFollowingController
 from .exceptions import InvalidParameter, NonFiniteState, PfollowError, SimulationError
 from .plant import Plant
@@ -159,6 +160,7 @@ class Simulator:
         k = len(self.controller.estimate_names)
         if a.shape != (k,):
             raise InvalidParameter(f"a_hat0: expected {k} values, got {a.shape}")
+        a = a.tolist()
         if not (np.isfinite(duration) and duration >= 0):
             raise InvalidParameter(f"simulation.duration: {duration!r} must be a number >= 0 [s]")
         record_every = max(1, int(record_every))
@@ -182,57 +184,55 @@ class Simulator:
         status, error = "complete", None
         s_hint = float(s0)
         dt = self.dt
-        controller = self.controller
+        evaluate = self.controller._evaluate
+        step = self._step_euler if self.integrator == "euler" else self._step_rk4
         t_rec, q_rec, v_rec, u_rec = rec["t"], rec["q"], rec["v"], rec["u"]
         xi_rec, xid_rec, tdr_rec, a_rec = rec["xi"], rec["xi_d"], rec["theta_dot_ref"], rec["a_hat"]
         p_rec, r_rec, rot_rec = rec["p"], rec["r"], rec["rotation"]
         ori_rec = rec["orientation_error"]
-        limited = self.plant.torque_limits is not None
+        limits = self.plant._limits
         sat_rec = np.zeros((rows, nv), dtype=bool)
-        sat_steps = np.zeros(nv, dtype=int)
-        sat_start = np.full(nv, np.nan)
+        sat_steps = [0] * nv
+        sat_start = [math.nan] * nv
         wall0 = time.perf_counter()
         t = 0.0
         try:
             for i in range(n_steps + 1):
                 t = i * dt
-                out = controller(t, q, v, a, s_hint)
-                ref = out.reference
-                if not _finite(out.torque, out.estimate_rate):
+                u, rate, ref = evaluate(t, q, v, a, s_hint)
+                if not finite(u, rate):
                     raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
                 if i % record_every == 0:
                     t_rec[n_rec] = t
                     q_rec[n_rec] = q
                     v_rec[n_rec] = v
-                    u_rec[n_rec] = out.torque
-                    xi_rec[n_rec] = ref.xi
-                    xid_rec[n_rec] = ref.xi_d
-                    tdr_rec[n_rec] = ref.theta_dot_ref
+                    u_rec[n_rec] = u
+                    xi_rec[n_rec] = ref._state[0:3]
+                    xid_rec[n_rec] = ref._state[3:6]
+                    tdr_rec[n_rec] = ref.v_ref
                     a_rec[n_rec] = a
-                    point = ref.coordinates.point
-                    p_rec[n_rec] = ref.position
-                    r_rec[n_rec] = point.position
-                    rot_rec[n_rec] = point.rotation
+                    p_rec[n_rec] = ref._state[9]
+                    r_rec[n_rec] = ref._frame[0]
+                    rot_rec[n_rec] = ref._frame[1]
                     if ref.orientation_error is not None:
                         ori_rec[n_rec] = ref.orientation_error
-                    if limited:
-                        sat_rec[n_rec] = self.plant.saturated(out.torque)
+                    if limits is not None:
+                        sat_rec[n_rec] = [abs(x) > lim for x, lim in zip(u, limits, strict=True)]
                     n_rec += 1
                     if progress is not None:
                         progress(t)
                 if i == n_steps:
                     break
-                if limited:
-                    sat = self.plant.saturated(out.torque)
-                    if sat.any():
-                        sat_steps += sat
-                        sat_start[sat & np.isnan(sat_start)] = t
+                if limits is not None:
+                    for j, (x, lim) in enumerate(zip(u, limits, strict=True)):
+                        if abs(x) > lim:
+                            sat_steps[j] += 1
+                            if sat_start[j] != sat_start[j]:  # NaN: the first time
+                                sat_start[j] = t
                 s_now, s_rate = ref.s, ref.s_dot
-                q, v, a = self._step(t, q, v, a, out, s_now, s_rate)
+                q, v, a = step(t, q, v, a, u, rate, s_now, s_rate)
                 # warm start of the next projection: the foot point predicted one step ahead
                 s_hint = s_now + s_rate * dt
-                if not _finite(q, v, a):
-                    raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
         except SimulationError as exc:
             status, error = "failed", exc
         except PfollowError as exc:
@@ -249,50 +249,55 @@ class Simulator:
             error=error,
             wall_time=time.perf_counter() - wall0,
         )
-        if limited:
+        if limits is not None:
             result.saturated = sat_rec[:n_rec]
-            result.saturation_time = sat_steps * dt
-            result.saturation_start = sat_start
-        if status == "interrupted":
-            result.error = None
+            result.saturation_time = np.array(sat_steps) * dt
+            result.saturation_start = np.array(sat_start)
         return result
 
-    def _step(self, t, q, v, a, out, s_now, s_rate):
-        dt, plant, robot = self.dt, self.plant, self.plant.robot
-        u, rate = out.torque, out.estimate_rate
-        if self.integrator == "euler":  # semi-implicit: v first, then q with the new v
-            v_new = plant.acceleration(t, q, v, u)  # a fresh array: update it in place
-            v_new *= dt
-            v_new += v
-            return robot.integrate(q, v_new * dt), v_new, a + rate * dt
+    def _step_euler(self, t, q, v, a, u, rate, s_now, s_rate):
+        """Semi-implicit Euler on lists of floats: v first, then q with the new v."""
+        dt, robot = self.dt, self.plant.robot
+        acc = self.plant._acceleration_array(t, q, v, u).tolist()
+        v_new = axpy(dt, acc, v.tolist())
+        if robot.euclidean:
+            q_new = axpy(dt, v_new, q.tolist())
+        else:
+            q_new = robot.integrate(q, dt * np.array(v_new)).tolist()
+        a_new = axpy(dt, rate, a)
+        if not finite(q_new, v_new, a_new):
+            raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
+        return np.array(q_new), np.array(v_new), a_new
+
+    def _step_rk4(self, t, q, v, a, u, rate, s_now, s_rate):
+        """Classical Runge-Kutta on arrays; under sampled control u and the rate are held."""
+        dt, robot, plant = self.dt, self.plant.robot, self.plant
+        a = np.array(a)
+        rate = np.array(rate)
         if self.control == "sampled":
 
             def f(tt, qq, vv, aa):
-                return vv, plant.acceleration(tt, qq, vv, u), rate
+                return vv, plant._acceleration_array(tt, qq, vv, u).copy(), rate
         else:
 
             def f(tt, qq, vv, aa):
-                o = self.controller(tt, qq, vv, aa, s_now + s_rate * (tt - t))
-                return vv, plant.acceleration(tt, qq, vv, o.torque), o.estimate_rate
+                uu, rr, _ = self.controller._evaluate(
+                    tt, qq, vv, aa.tolist(), s_now + s_rate * (tt - t)
+                )
+                return vv, plant._acceleration_array(tt, qq, vv, uu).copy(), np.array(rr)
 
-        k1 = (v, plant.acceleration(t, q, v, u), rate)
+        k1 = (v, plant._acceleration_array(t, q, v, u).copy(), rate)
         h = 0.5 * dt
         k2 = f(t + h, robot.integrate(q, h * k1[0]), v + h * k1[1], a + h * k1[2])
         k3 = f(t + h, robot.integrate(q, h * k2[0]), v + h * k2[1], a + h * k2[2])
         k4 = f(t + dt, robot.integrate(q, dt * k3[0]), v + dt * k3[1], a + dt * k3[2])
         c = dt / 6.0
-        return (
-            robot.integrate(q, c * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])),
-            v + c * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
-            a + c * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]),
-        )
-
-
-def _finite(*arrays: np.ndarray) -> bool:
-    """Whether every entry is finite: a sum is NaN or infinite if any term is (or when it
-    overflows, which for a state is divergence too). Summing Python floats is several times
-    cheaper than np.isfinite at these sizes."""
-    return math.isfinite(sum(sum(x.tolist()) for x in arrays))
+        q = robot.integrate(q, c * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]))
+        v = v + c * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        a = (a + c * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])).tolist()
+        if not finite(q.tolist(), v.tolist(), a):
+            raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
+        return q, v, a
 
 
 def _vector(value, n: int, name: str) -> np.ndarray:

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .._linalg3 import dot, matvec
 from ..exceptions import InvalidParameter
 from ..gains import gain_matrix
 from ..parametrization import Parametrization
@@ -57,11 +58,23 @@ class AdaptiveController(DynamicController):
                 f"{list(self.estimate_names)}, got {initial_estimates!r}"
             )
         self._a0 = a0
-        self._minus_Gamma = -self.Gamma
+
+    @property
+    def Gamma(self) -> np.ndarray:
+        """The adaptation gain, k x k, in the units of the parametrisation's ``a``."""
+        return self._Gamma
+
+    @Gamma.setter
+    def Gamma(self, value: np.ndarray) -> None:
+        self._Gamma = np.asarray(value, dtype=float)
+        self._minus_Gamma_rows = (-self._Gamma).tolist()
 
     def initial_estimates(self) -> np.ndarray:
         return self._a0.copy()
 
     def model_torque(self, q, v, ref: KinematicReference, a_hat, e_dot):
-        tau, Y1 = self.parametrization.torque(q, v, ref.theta_dot_ref, ref.theta_ddot_ref, a_hat)
-        return tau, self._minus_Gamma.dot(Y1.T.dot(e_dot))
+        tau, cols = self.parametrization._torque_columns(q, v, ref.v_ref, ref.a_ref, a_hat)
+        if not cols:
+            return tau, []
+        # eq. (37): -Gamma Y1^T e_dot, with Y1^T e_dot one dot product per column
+        return tau, matvec(self._minus_Gamma_rows, [dot(col, e_dot) for col in cols])

@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._linalg3 import difference, matvec
 from ..gains import gain_matrix
 from .kinematic import KinematicReference
 
@@ -42,6 +43,16 @@ class DynamicController(ABC):
         self.backstepping = bool(backstepping)
 
     @property
+    def Kd(self) -> np.ndarray:
+        """The damping gain, nv x nv [N m s/rad, N s/m]."""
+        return self._Kd
+
+    @Kd.setter
+    def Kd(self, value: np.ndarray) -> None:
+        self._Kd = np.asarray(value, dtype=float)
+        self._Kd_rows = self._Kd.tolist()
+
+    @property
     def n_estimates(self) -> int:
         """Size k of the parameter estimate a_hat."""
         return len(self.estimate_names)
@@ -52,15 +63,21 @@ class DynamicController(ABC):
 
     @abstractmethod
     def model_torque(
-        self, q, v, ref: KinematicReference, a_hat, e_dot
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(tau_model, d a_hat/dt) before damping and switching; e_dot = v - theta_dot_ref."""
+        self, q: np.ndarray, v: np.ndarray, ref: KinematicReference, a_hat, e_dot
+    ) -> tuple[list[float], list[float]]:
+        """(tau_model, d a_hat/dt) before damping and switching, as lists of floats; a_hat
+        and e_dot = v - theta_dot_ref are lists of floats too."""
 
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(u, d a_hat/dt) at state (q, v) with estimate a_hat."""
-        e_dot = v - ref.theta_dot_ref
+        u, rate = self._torque_list(q, v, ref, np.asarray(a_hat, dtype=float).tolist())
+        return np.array(u), np.array(rate)
+
+    def _torque_list(self, q, v, ref: KinematicReference, a_hat) -> tuple[list, list]:
+        """:meth:`torque` with a_hat and the results as lists of floats (the hot loop's form)."""
+        e_dot = difference(v.tolist(), ref.v_ref)
         tau, rate = self.model_torque(q, v, ref, a_hat, e_dot)
-        u = tau - self.Kd.dot(e_dot)
+        u = difference(tau, matvec(self._Kd_rows, e_dot))
         if self.backstepping:
-            u = u - ref.task_jacobian.T.dot(ref.task_error)
+            u = difference(u, ref.task_jacobian.T.dot(ref.task_error).tolist())
         return u, rate

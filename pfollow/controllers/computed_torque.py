@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..robot import Robot
 from .base import DynamicController
 from .kinematic import KinematicReference
@@ -20,8 +18,6 @@ class ComputedTorque(DynamicController):
     def __init__(self, model: Robot, Kd=100.0, backstepping: bool = False):
         super().__init__(model.nv, Kd, backstepping)
         self.model = model
-        self._empty = np.zeros(0)
 
     def model_torque(self, q, v, ref: KinematicReference, a_hat, e_dot):
-        tau = self.model.reference_torque(q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
-        return tau, self._empty
+        return self.model._reference_torque_list(q, v, ref.v_ref, ref.a_ref), []

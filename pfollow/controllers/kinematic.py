@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._linalg3 import inverse_hadamard
@@ -16,12 +18,15 @@ from ..timing import TimingLaw, TimingSample, held_at_ends
 class KinematicReference:
     """Output of the kinematic controller at one instant.
 
-    The controller computes on floats; the array attributes are built on first access.
+    The controller computes on floats (see :mod:`pfollow._linalg3`); the array attributes are
+    built on first access.
 
     Attributes:
-        theta_dot_ref: reference joint velocities, eq. (27).
-        theta_ddot_ref: d theta_dot_ref / dt along the actual motion.
+        v_ref: theta_dot_ref of eq. (27) as a list of floats [rad/s, m/s].
+        a_ref: theta_ddot_ref, d theta_dot_ref / dt along the actual motion, as a list of
+            floats [rad/s^2, m/s^2].
         s, s_dot: the foot point's arc length [m] and its actual rate [m/s].
+        orientation_error: log3(R_d^T R) [rad] of a 6-D task, else None.
     """
 
     __slots__ = (
@@ -30,24 +35,24 @@ class KinematicReference:
         "_frame",
         "_rates",
         "_state",
+        "a_ref",
         "orientation_error",
         "s",
         "s_dot",
-        "theta_ddot_ref",
-        "theta_dot_ref",
+        "v_ref",
     )
 
-    def __init__(self, state, rates, frame, theta_dot_ref, theta_ddot_ref, jacobian_rows):
+    def __init__(self, state, rates, frame, v_ref, a_ref, jacobian_rows, cache=None):
         # state: (s, q2, q3, s_d, q2d, q3d, s_d_dot, h, beta, p); rates: (s', q2', q3')
         self._state = state
         self._rates = rates
         self._frame = frame  # (r, rows of Q, curvatures, curvature rates)
         self.s = state[0]
         self.s_dot = rates[0]
-        self.theta_dot_ref = theta_dot_ref
-        self.theta_ddot_ref = theta_ddot_ref
+        self.v_ref = v_ref
+        self.a_ref = a_ref
         self._J = jacobian_rows
-        self._cache = {}
+        self._cache = {} if cache is None else cache
         self.orientation_error = None
 
     def _get(self, key, build):
@@ -55,6 +60,16 @@ class KinematicReference:
         if value is None:
             value = self._cache[key] = build()
         return value
+
+    @property
+    def theta_dot_ref(self) -> np.ndarray:
+        """theta_dot_ref, eq. (27) [rad/s, m/s]."""
+        return self._get("theta_dot_ref", lambda: np.array(self.v_ref))
+
+    @property
+    def theta_ddot_ref(self) -> np.ndarray:
+        """d theta_dot_ref / dt along the actual motion [rad/s^2, m/s^2]."""
+        return self._get("theta_ddot_ref", lambda: np.array(self.a_ref))
 
     @property
     def xi(self) -> np.ndarray:
@@ -174,11 +189,14 @@ class KinematicController:
         self.singular_tolerance = float(singular_tolerance)
         self._Kp = self.Kp.tolist()
         self._s_min, self._s_max = curve.s_min, curve.s_max
+        self._finite = math.isfinite(curve.s_min) or math.isfinite(curve.s_max)
         self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
 
     def desired_arc_length(self, t: float) -> TimingSample:
         """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
-        return held_at_ends(self.timing(t), self._s_min, self._s_max)
+        if self._finite:
+            return held_at_ends(self.timing(t), self._s_min, self._s_max)
+        return self.timing(t)
 
     def reference(
         self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float
@@ -254,7 +272,7 @@ class KinematicController:
             pr2 = T2 * g0 + U2 * g1 + V2 * g2
         else:
             pr0, pr1, pr2 = self.kinematics.tool_velocity(coords, np.array((w0, w1, w2))).tolist()
-        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = Jinv
+        i00, i01, i02, i10, i11, i12, i20, i21, i22 = Jinv
         tr0 = i00 * pr0 + i01 * pr1 + i02 * pr2
         tr1 = i10 * pr0 + i11 * pr1 + i12 * pr2
         tr2 = i20 * pr0 + i21 * pr1 + i22 * pr2
@@ -274,13 +292,11 @@ class KinematicController:
             (s, q2, q3, sd, q2d, q3d, sd_dot, h, (b0, b1, b2), p),
             (s_dot, q2_dot, q3_dot),
             frame,
-            np.array((tr0, tr1, tr2)),
-            np.array(
-                (
-                    i00 * c0 + i01 * c1 + i02 * c2,
-                    i10 * c0 + i11 * c1 + i12 * c2,
-                    i20 * c0 + i21 * c1 + i22 * c2,
-                )
-            ),
+            [tr0, tr1, tr2],
+            [
+                i00 * c0 + i01 * c1 + i02 * c2,
+                i10 * c0 + i11 * c1 + i12 * c2,
+                i20 * c0 + i21 * c1 + i22 * c2,
+            ],
             J,
         )

@@ -31,6 +31,12 @@ class PathFollowingController:
         self, t: float, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray, s_hint: float
     ) -> ControlOutput:
         """The torque and the estimate rate at time t [s], state (q, v) and estimate a_hat."""
+        u, rate, ref = self._evaluate(t, q, v, np.asarray(a_hat, dtype=float).tolist(), s_hint)
+        return ControlOutput(np.array(u), np.array(rate), ref)
+
+    def _evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat: list[float], s_hint):
+        """(u, d a_hat/dt, reference) with a_hat, u and the rate as lists of floats: the
+        simulator's hot loop."""
         ref = self.kinematic.reference(t, q, v, s_hint)
-        u, rate = self.dynamic.torque(q, v, ref, a_hat)
-        return ControlOutput(u, rate, ref)
+        u, rate = self.dynamic._torque_list(q, v, ref, a_hat)
+        return u, rate, ref

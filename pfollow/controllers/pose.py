@@ -139,8 +139,14 @@ class PoseKinematicController:
             tuple(coords.beta),
             tuple(p),
         )
-        ref = KinematicReference(state, tuple(chi_dot[:3]), frame, tdr, tddr, None)
-        ref._cache["task_jacobian"] = A
-        ref._cache["coordinates"] = coords
+        cache = {
+            "theta_dot_ref": tdr,
+            "theta_ddot_ref": tddr,
+            "task_jacobian": A,
+            "coordinates": coords,
+        }
+        ref = KinematicReference(
+            state, tuple(chi_dot[:3]), frame, tdr.tolist(), tddr.tolist(), None, cache
+        )
         ref.orientation_error = e[3:].copy()
         return ref

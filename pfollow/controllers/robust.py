@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._linalg3 import difference
 from ..exceptions import InvalidParameter
 from ..gains import nonnegative_vector
 from .adaptive import AdaptiveController
@@ -47,12 +48,27 @@ class RobustController(AdaptiveController):
             )
         self.boundary_layer = phi
 
-    def switching(self, e_dot: np.ndarray) -> np.ndarray:
-        """sign(e_dot), or sat(e_dot/phi) inside the boundary layer."""
-        if self.boundary_layer > 0.0:
-            return np.clip(e_dot / self.boundary_layer, -1.0, 1.0)
-        return np.sign(e_dot)
+    @property
+    def Ks(self) -> np.ndarray:
+        """The switching gain per joint [N m, N]."""
+        return self._Ks
 
-    def torque(self, q, v, ref: KinematicReference, a_hat):
-        u, rate = super().torque(q, v, ref, a_hat)
-        return u - self.Ks * self.switching(v - ref.theta_dot_ref), rate
+    @Ks.setter
+    def Ks(self, value: np.ndarray) -> None:
+        self._Ks = np.asarray(value, dtype=float)
+        self._Ks_list = self._Ks.tolist()
+
+    def switching(self, e_dot) -> np.ndarray:
+        """sign(e_dot), or sat(e_dot/phi) inside the boundary layer."""
+        return np.array(self._switching_list(np.asarray(e_dot, dtype=float).tolist()))
+
+    def _switching_list(self, e_dot: list[float]) -> list[float]:
+        phi = self.boundary_layer
+        if phi > 0.0:
+            return [max(-1.0, min(1.0, e / phi)) for e in e_dot]
+        return [float((e > 0.0) - (e < 0.0)) for e in e_dot]
+
+    def _torque_list(self, q, v, ref: KinematicReference, a_hat):
+        u, rate = super()._torque_list(q, v, ref, a_hat)
+        switch = self._switching_list(difference(v.tolist(), ref.v_ref))
+        return [ui - k * w for ui, k, w in zip(u, self._Ks_list, switch, strict=True)], rate

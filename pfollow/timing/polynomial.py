@@ -26,19 +26,16 @@ class Polynomial(TimingLaw):
                 f"timing.coefficients: {list(coefficients)!r} must be a non-empty list of numbers"
             )
         self.coefficients = tuple(coeffs)
-        self._d1 = tuple(i * c for i, c in enumerate(coeffs))[1:]
-        self._d2 = tuple(i * c for i, c in enumerate(self._d1))[1:]
-
-    @staticmethod
-    def _horner(coeffs: Sequence[float], t: float) -> float:
-        acc = 0.0
-        for c in reversed(coeffs):
-            acc = acc * t + c
-        return acc
+        self._reversed = tuple(reversed(coeffs))
 
     def __call__(self, t: float) -> TimingSample:
-        h = self._horner
-        return TimingSample(h(self.coefficients, t), h(self._d1, t), h(self._d2, t))
+        # Horner's scheme for the value and, alongside, the first and second derivatives
+        s = ds = e = 0.0
+        for c in self._reversed:
+            e = e * t + ds
+            ds = ds * t + s
+            s = s * t + c
+        return TimingSample(s, ds, 2.0 * e)
 
     def __repr__(self) -> str:
         return f"Polynomial({list(self.coefficients)})"
