@@ -21,6 +21,7 @@ from ._linalg3 import axpy
 from .exceptions import InvalidParameter, ParameterNotFound
 from .inertia import PARAMETER_SUFFIXES
 from .robot import Robot
+from .state import ArmState
 
 
 class Parametrization(ABC):
@@ -57,16 +58,19 @@ class Parametrization(ABC):
 
         Computed as model.reference_torque + Y1 (a_hat - a_model).
         """
-        tau, cols = self._torque_columns(q, v, v_ref, a_ref, a_hat)
+        state = ArmState(self.model, q, v)
+        tau, cols = self._torque_columns(state, v_ref, a_ref, np.asarray(a_hat, float).tolist())
         Y1 = np.array(cols).T if cols else np.zeros((self.model.nv, 0))
         return np.array(tau), Y1
 
-    def _torque_columns(self, q, v, v_ref, a_ref, a_hat) -> tuple[list[float], list]:
-        """:meth:`torque` on lists of floats: (tau, columns of Y1)."""
-        tau = self.model._reference_torque_list(q, v, v_ref, a_ref)
+    def _torque_columns(
+        self, state: ArmState, v_ref, a_ref, a_hat
+    ) -> tuple[list[float], list[list[float]]]:
+        """:meth:`torque` at ``state`` on lists of floats: (tau, columns of Y1)."""
+        tau = state.reference_torque_list(v_ref, a_ref)
         if not self.size:
             return tau, []
-        cols = self._regressor_columns(q, v, v_ref, a_ref)
+        cols = self._regressor_columns(state.q, state.v, v_ref, a_ref)
         for col, a, a0 in zip(cols, a_hat, self._model_list, strict=True):
             tau = axpy(a - a0, col, tau)
         return tau, cols
@@ -137,8 +141,10 @@ class StandardParameters(Parametrization):
         Y = self.model.regressor(q, v, np.asarray(v_ref, float), np.asarray(a_ref, float))
         return (Y[:, self.index] / self.scales).T.tolist()
 
-    def _torque_columns(self, q, v, v_ref, a_ref, a_hat) -> tuple[list[float], list]:
-        Y = self.model.regressor(q, v, np.asarray(v_ref, float), np.asarray(a_ref, float))
+    def _torque_columns(self, state: ArmState, v_ref, a_ref, a_hat):
+        Y = self.model.regressor(
+            state.q, state.v, np.asarray(v_ref, float), np.asarray(a_ref, float)
+        )
         pi = self._pi_known.copy()
         pi[self.index] = np.asarray(a_hat, float) / self.scales
         return Y.dot(pi).tolist(), (Y[:, self.index] / self.scales).T.tolist()

@@ -10,14 +10,12 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
-from operator import add
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from ._linalg3 import matvec
 from .exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot
 from .inertia import (
     check_model_inertias,
@@ -25,6 +23,7 @@ from .inertia import (
     parameter_names,
     standard_parameters,
 )
+from .state import ArmState
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -305,17 +304,8 @@ class Robot:
 
     def tool_kinematics(self, q: np.ndarray, v: np.ndarray) -> ToolKinematics:
         """p, J and dJ/dt at (q, v) from one kinematic pass."""
-        p, J, Jdot = self._tool_kinematics_rows(q, v)
+        p, J, Jdot = ArmState(self, q, v).tool_kinematics_rows()
         return ToolKinematics(np.array(p), np.array(J), np.array(Jdot))
-
-    def _tool_kinematics_rows(self, q: np.ndarray, v: np.ndarray):
-        """(p, J, J_dot) as nested Python lists: the controller's hot path, no array copies."""
-        model, data, fid = self.model, self.data, self.frame_id
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        p = pin.updateFramePlacement(model, data, fid).translation.tolist()
-        J = pin.getFrameJacobian(model, data, fid, LWA)
-        Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)
-        return p, J[:3].tolist(), Jdot[:3].tolist()
 
     def tool_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p, R, J): tool position [m], rotation (tool to world) and the 6 x nv Jacobian in
@@ -354,14 +344,7 @@ class Robot:
         ``rnea(q, 0, a_ref)`` gives M a_ref + D; Pinocchio's Christoffel-consistent
         ``computeCoriolisMatrix`` gives C(q, v).
         """
-        return np.array(self._reference_torque_list(q, v, v_ref, a_ref))
-
-    def _reference_torque_list(self, q: np.ndarray, v: np.ndarray, v_ref, a_ref) -> list[float]:
-        """:meth:`reference_torque` with v_ref, a_ref and the result as lists of floats."""
-        model, data = self.model, self.data
-        tau = pin.rnea(model, data, q, self._zero_v, np.array(a_ref, dtype=float)).tolist()
-        Cv = matvec(pin.computeCoriolisMatrix(model, data, q, v).tolist(), v_ref)
-        return list(map(add, tau, Cv))
+        return np.array(ArmState(self, q, v).reference_torque_list(v_ref, a_ref))
 
     def regressor(
         self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray

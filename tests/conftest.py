@@ -15,6 +15,12 @@ def rtr() -> Robot:
     return Robot.from_urdf(RTR_URDF, "tool")
 
 
+@pytest.fixture(scope="session")
+def ur5() -> Robot:
+    """example-robot-data's UR5 (6 joints), loaded once."""
+    return Robot.from_example("ur5", "tool0")
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)

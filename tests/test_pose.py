@@ -24,11 +24,6 @@ HELIX = Helix(0.45, 0.2)
 KD = [20.0, 20.0, 10.0, 1.0, 1.0, 0.2]
 
 
-@pytest.fixture(scope="module")
-def ur5():
-    return Robot.from_example("ur5", "tool0")
-
-
 def _controller(ur5, mode, Kp=1.0):
     return PoseKinematicController(
         ur5, HELIX, ConstantSpeed(0.05), Kp=Kp, orientation=mode, rotation=[2.35, -0.05, 2.9]

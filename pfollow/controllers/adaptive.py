@@ -10,6 +10,7 @@ from .._linalg3 import dot, matvec
 from ..exceptions import InvalidParameter
 from ..gains import gain_matrix
 from ..parametrization import Parametrization
+from ..state import ArmState
 from .base import DynamicController
 from .kinematic import KinematicReference
 
@@ -36,7 +37,7 @@ class AdaptiveController(DynamicController):
         initial_estimates: Sequence[float] | None = None,
         backstepping: bool = False,
     ):
-        super().__init__(parametrization.model.nv, Kd, backstepping)
+        super().__init__(parametrization.model, Kd, backstepping)
         self.parametrization = parametrization
         k = parametrization.size
         self.estimate_names = parametrization.names
@@ -72,8 +73,8 @@ class AdaptiveController(DynamicController):
     def initial_estimates(self) -> np.ndarray:
         return self._a0.copy()
 
-    def model_torque(self, q, v, ref: KinematicReference, a_hat, e_dot):
-        tau, cols = self.parametrization._torque_columns(q, v, ref.v_ref, ref.a_ref, a_hat)
+    def model_torque(self, state: ArmState, ref: KinematicReference, a_hat, e_dot):
+        tau, cols = self.parametrization._torque_columns(state, ref.v_ref, ref.a_ref, a_hat)
         if not cols:
             return tau, []
         # eq. (37): -Gamma Y1^T e_dot, with Y1^T e_dot one dot product per column

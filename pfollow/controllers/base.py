@@ -9,6 +9,8 @@ import numpy as np
 
 from .._linalg3 import difference, matvec
 from ..gains import gain_matrix
+from ..robot import Robot
+from ..state import ArmState
 from .kinematic import KinematicReference
 
 
@@ -31,15 +33,16 @@ class DynamicController(ABC):
     V2_dot and V3_dot drop: with it, V2_dot = -e_xi^T Kp e_xi - e_dot^T Kd e_dot holds exactly.
 
     Args:
-        nv: number of joints.
+        model: the controller's model of the arm.
         Kd: positive definite damping gain (scalar, vector or matrix).
         backstepping: add -(P J)^T e_xi.
     """
 
     estimate_names: tuple[str, ...] = ()
 
-    def __init__(self, nv: int, Kd=100.0, backstepping: bool = False):
-        self.Kd = gain_matrix(Kd, nv, "controller.dynamic.Kd")
+    def __init__(self, model: Robot, Kd=100.0, backstepping: bool = False):
+        self.model = model
+        self.Kd = gain_matrix(Kd, model.nv, "controller.dynamic.Kd")
         self.backstepping = bool(backstepping)
 
     @property
@@ -63,20 +66,22 @@ class DynamicController(ABC):
 
     @abstractmethod
     def model_torque(
-        self, q: np.ndarray, v: np.ndarray, ref: KinematicReference, a_hat, e_dot
+        self, state: ArmState, ref: KinematicReference, a_hat, e_dot
     ) -> tuple[list[float], list[float]]:
         """(tau_model, d a_hat/dt) before damping and switching, as lists of floats; a_hat
         and e_dot = v - theta_dot_ref are lists of floats too."""
 
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(u, d a_hat/dt) at state (q, v) with estimate a_hat."""
-        u, rate = self._torque_list(q, v, ref, np.asarray(a_hat, dtype=float).tolist())
+        state = ArmState(self.model, q, v)
+        u, rate = self._torque_list(state, ref, np.asarray(a_hat, dtype=float).tolist())
         return np.array(u), np.array(rate)
 
-    def _torque_list(self, q, v, ref: KinematicReference, a_hat) -> tuple[list, list]:
-        """:meth:`torque` with a_hat and the results as lists of floats (the hot loop's form)."""
-        e_dot = difference(v.tolist(), ref.v_ref)
-        tau, rate = self.model_torque(q, v, ref, a_hat, e_dot)
+    def _torque_list(self, state: ArmState, ref: KinematicReference, a_hat) -> tuple[list, list]:
+        """:meth:`torque` at ``state`` (of :attr:`model`) with a_hat and the results as lists
+        of floats: the hot loop's form."""
+        e_dot = difference(state.v_list, ref.v_ref)
+        tau, rate = self.model_torque(state, ref, a_hat, e_dot)
         u = difference(tau, matvec(self._Kd_rows, e_dot))
         if self.backstepping:
             u = difference(u, ref.task_jacobian.T.dot(ref.task_error).tolist())

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..robot import Robot
+from ..state import ArmState
 from .base import DynamicController
 from .kinematic import KinematicReference
 
@@ -16,8 +17,7 @@ class ComputedTorque(DynamicController):
     """
 
     def __init__(self, model: Robot, Kd=100.0, backstepping: bool = False):
-        super().__init__(model.nv, Kd, backstepping)
-        self.model = model
+        super().__init__(model, Kd, backstepping)
 
-    def model_torque(self, q, v, ref: KinematicReference, a_hat, e_dot):
-        return self.model._reference_torque_list(q, v, ref.v_ref, ref.a_ref), []
+    def model_torque(self, state: ArmState, ref: KinematicReference, a_hat, e_dot):
+        return state.reference_torque_list(ref.v_ref, ref.a_ref), []

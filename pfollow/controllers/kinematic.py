@@ -12,6 +12,7 @@ from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import gain_matrix
 from ..path_kinematics import KINEMATICS, OrthogonalKinematics, PathCoordinates, PathKinematics
 from ..robot import Robot
+from ..state import ArmState
 from ..timing import TimingLaw, TimingSample, held_at_ends
 
 
@@ -205,11 +206,16 @@ class KinematicController:
 
         ``s_hint`` warm-starts the projection (the previous foot point). Raises
         :class:`SingularConfiguration` where J or the kinematics form is singular.
+        """
+        return self._reference(t, ArmState(self.robot, q, v), s_hint)
+
+    def _reference(self, t: float, state: ArmState, s_hint: float) -> KinematicReference:
+        """:meth:`reference` at ``state``, whose Pinocchio pass the dynamic stage shares.
 
         The 3-vector algebra is done on Python floats (see :mod:`pfollow._linalg3`); the
         numpy forms in :mod:`pfollow.path_kinematics` are the reference it is tested against.
         """
-        p, J, Jdot = self.robot._tool_kinematics_rows(q, v)
+        p, J, Jdot = state.tool_kinematics_rows()
         Jinv, ratio = inverse_hadamard(J)
         if ratio < self.singular_tolerance:
             raise SingularConfiguration(
@@ -242,7 +248,7 @@ class KinematicController:
             )
 
         # actual rates from Q^T p_dot = G xi_dot (the orthogonal identity, valid for either form)
-        v0, v1, v2 = v.tolist()
+        v0, v1, v2 = state.v_list
         (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = J
         pd0 = j00 * v0 + j01 * v1 + j02 * v2
         pd1 = j10 * v0 + j11 * v1 + j12 * v2

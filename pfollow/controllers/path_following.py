@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..state import ArmState
 from .base import ControlOutput, DynamicController
 from .kinematic import KinematicController
 
@@ -37,6 +38,9 @@ class PathFollowingController:
     def _evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat: list[float], s_hint):
         """(u, d a_hat/dt, reference) with a_hat, u and the rate as lists of floats: the
         simulator's hot loop."""
-        ref = self.kinematic.reference(t, q, v, s_hint)
-        u, rate = self.dynamic._torque_list(q, v, ref, a_hat)
+        state = ArmState(self.kinematic.robot, q, v)
+        ref = self.kinematic._reference(t, state, s_hint)
+        if self.dynamic.model is not state.robot:  # stages on different models share nothing
+            state = ArmState(self.dynamic.model, q, v)
+        u, rate = self.dynamic._torque_list(state, ref, a_hat)
         return u, rate, ref

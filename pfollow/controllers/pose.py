@@ -10,6 +10,7 @@ from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import gain_matrix
 from ..path_kinematics import PathCoordinates
 from ..robot import Robot
+from ..state import ArmState
 from ..timing import TimingLaw, TimingSample, held_at_ends
 from .kinematic import KinematicReference
 
@@ -112,9 +113,13 @@ class PoseKinematicController:
         coords = PathCoordinates(np.array([s, rho[1], rho[2]]), point, beta, h)
         return np.linalg.solve(A, w), A, e, coords, p, sd
 
+    def _reference(self, t: float, state: ArmState, s_hint: float) -> KinematicReference:
+        return self.reference(t, state.q, state.v, s_hint)
+
     def reference(
         self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float
     ) -> KinematicReference:
+        """theta_dot_ref and theta_ddot_ref at time t [s] and state (q, v)."""
         tdr, A, e, coords, p, sd = self._task(t, q, s_hint)
         hh = self.fd_step
         s0 = coords.xi[0]

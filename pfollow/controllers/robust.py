@@ -68,7 +68,7 @@ class RobustController(AdaptiveController):
             return [max(-1.0, min(1.0, e / phi)) for e in e_dot]
         return [float((e > 0.0) - (e < 0.0)) for e in e_dot]
 
-    def _torque_list(self, q, v, ref: KinematicReference, a_hat):
-        u, rate = super()._torque_list(q, v, ref, a_hat)
-        switch = self._switching_list(difference(v.tolist(), ref.v_ref))
+    def _torque_list(self, state, ref: KinematicReference, a_hat):
+        u, rate = super()._torque_list(state, ref, a_hat)
+        switch = self._switching_list(difference(state.v_list, ref.v_ref))
         return [ui - k * w for ui, k, w in zip(u, self._Ks_list, switch, strict=True)], rate
