@@ -3,10 +3,12 @@
 The floor is the bare loop every simulator of this arm pays for: one ``pin.rnea`` and one
 ``pin.aba`` per step on the same URDF, with semi-implicit Euler. pfollow's step is the
 paper's first experiment (configs/paper/linear_one_param.yaml) with sampled control and
-semi-implicit Euler, recording every step. Both are measured alternately, several times,
-and the ratio of the medians is printed: on a shared, noisy machine the ratio is what
-carries over, not the absolute times. The real-time factor of the continuous RK4 run (the
-paper's set-up) is measured too.
+semi-implicit Euler, recording as that config does (every 10th step). Two bounds are timed
+beside it (see fused_step.py): the same step hand-fused into one pure-Python loop, checked to
+reproduce pfollow's trajectory, and that loop's Pinocchio calls alone. All are measured
+alternately, several times, and the ratios of the medians to the floor are printed: on a
+shared, noisy machine the ratio is what carries over, not the absolute times. The real-time
+factor of the continuous RK4 run (the paper's set-up) is measured too.
 
 Run: python benchmarks/bench_step.py [--steps N] [--repeats R]
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -25,6 +28,9 @@ import pinocchio as pin
 import pfollow
 from pfollow.config import load_config
 from pfollow.experiment import build_experiment
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fused_step import check, pinocchio_only, run_fused
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper" / "linear_one_param.yaml"
@@ -44,16 +50,15 @@ def floor_step(steps: int) -> float:
     return (time.perf_counter() - t0) / steps
 
 
+def paper_experiment(integrator: str = "euler", control: str = "sampled", steps: int = 0):
+    overrides = [f"simulation.integrator={integrator}", f"simulation.control={control}"]
+    if steps:
+        overrides.append(f"simulation.duration={steps * 1e-3}")
+    return build_experiment(load_config(CONFIG, overrides), CONFIG.parent)
+
+
 def pfollow_step(steps: int, integrator: str = "euler", control: str = "sampled") -> float:
-    config = load_config(
-        CONFIG,
-        [
-            f"simulation.duration={steps * 1e-3}",
-            f"simulation.integrator={integrator}",
-            f"simulation.control={control}",
-        ],
-    )
-    experiment = build_experiment(config, CONFIG.parent)
+    experiment = paper_experiment(integrator, control, steps)
     t0 = time.perf_counter()
     result = experiment.run()
     elapsed = time.perf_counter() - t0
@@ -82,21 +87,30 @@ def main() -> None:
         f"machine: {cpu_name()}, {platform.python_implementation()} {platform.python_version()}, "
         f"numpy {np.__version__}, pinocchio {pin.__version__}, pfollow {pfollow.__version__}"
     )
+    experiment = paper_experiment()
+    print(f"fused loop reproduces pfollow's q to {check(experiment):.1e} after 2000 steps")
     floor_step(2000), pfollow_step(2000)  # warm-up
-    floors, ours = [], []
+    times: dict[str, list[float]] = {"floor": [], "pfollow": [], "fused": [], "pin": []}
     for _ in range(args.repeats):
-        floors.append(floor_step(args.steps))
-        ours.append(pfollow_step(args.steps))
-    f, o = statistics.median(floors), statistics.median(ours)
-    print(
-        f"floor (rnea + aba + Euler)          : {f * 1e6:7.2f} us/step (median of {args.repeats})"
-    )
-    print(f"pfollow adaptive, sampled, Euler    : {o * 1e6:7.2f} us/step")
-    print(f"ratio pfollow / floor               : {o / f:7.2f}   (goal <= 4)")
+        times["floor"].append(floor_step(args.steps))
+        times["pfollow"].append(pfollow_step(args.steps))
+        times["fused"].append(run_fused(experiment, args.steps)[0])
+        times["pin"].append(pinocchio_only(experiment, args.steps))
+    med = {key: statistics.median(val) for key, val in times.items()}
+    f = med["floor"]
+    rows = [
+        ("floor (rnea + aba + Euler)", "floor"),
+        ("pfollow adaptive, sampled, Euler", "pfollow"),
+        ("bound: the same step hand-fused", "fused"),
+        ("bound: its Pinocchio calls alone", "pin"),
+    ]
+    for label, key in rows:
+        print(f"{label:38s}: {med[key] * 1e6:7.2f} us/step = {med[key] / f:5.2f} x floor")
+    print(f"(medians of {args.repeats}; goal for pfollow <= 4 x floor)")
     rk4 = pfollow_step(args.steps // 2, "rk4", "continuous")
     print(
-        f"pfollow adaptive, continuous, RK4   : {rk4 * 1e6:7.2f} us/step "
-        f"= {rk4 / f:.1f} x floor, real-time factor at dt = 1 ms: {1e-3 / rk4:.2f}"
+        f"pfollow adaptive, continuous, RK4     : {rk4 * 1e6:7.2f} us/step = {rk4 / f:5.1f} x "
+        f"floor, real-time factor at dt = 1 ms: {1e-3 / rk4:.2f}"
     )
 
 
