@@ -63,12 +63,14 @@ from .plant import Plant
 from .recording import Recording, RecordingError, load_recording, save_recording
 from .robot import Robot, ToolKinematics
 from .simulation import SimulationResult, Simulator
+from .state import ArmState
 from .timing import ConstantSpeed, Polynomial, Quintic, TimingLaw, TimingSample, Trapezoidal
 
 __version__ = "0.1.0"
 
 __all__ = [
     "AdaptiveController",
+    "ArmState",
     "Circle",
     "ComputedTorque",
     "ConfigError",

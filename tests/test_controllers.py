@@ -8,6 +8,7 @@ from pfollow import (
     AdaptiveController,
     ComputedTorque,
     CoulombFriction,
+    DynamicController,
     Helix,
     InvalidParameter,
     KinematicController,
@@ -54,6 +55,30 @@ def test_backstepping_term(rtr, rng):
     u0, _ = ComputedTorque(rtr, 5.0).torque(q, v, ref, np.zeros(0))
     u1, _ = ComputedTorque(rtr, 5.0, backstepping=True).torque(q, v, ref, np.zeros(0))
     np.testing.assert_allclose(u1 - u0, -ref.task_jacobian.T @ ref.e_xi, atol=1e-12)
+
+
+class PDGravity(DynamicController):
+    """The README's example of a new dynamic law: u = D(q) - Kd e_dot."""
+
+    def model_torque(self, state, ref, a_hat, e_dot):
+        zero = [0.0] * self.model.nv
+        return state.reference_torque_list(zero, zero), []
+
+
+def test_a_new_dynamic_law_from_the_readme(rtr, rng):
+    kin, pd = _kin(rtr), PDGravity(rtr, Kd=[10.0, 20.0, 30.0])
+    q, v = Q0 + 0.02, rng.normal(size=3)
+    ref = kin.reference(0.5, q, v, 0.0)
+    u, rate = pd.torque(q, v, ref, np.zeros(0))
+    expected = rtr.gravity_torque(q) - np.diag([10.0, 20.0, 30.0]) @ (v - ref.theta_dot_ref)
+    np.testing.assert_allclose(u, expected, atol=1e-10)
+    assert rate.shape == (0,)
+    # the same through the simulator's list path (from rest: e_dot = -theta_dot_ref)
+    result = Simulator(Plant(rtr), PathFollowingController(kin, pd), dt=1e-3).run(Q0, 1.0)
+    assert result.ok, result.message
+    np.testing.assert_allclose(
+        result.u[0], rtr.gravity_torque(Q0) + np.diag([10.0, 20.0, 30.0]) @ result.theta_dot_ref[0]
+    )
 
 
 @pytest.mark.parametrize("unknown", [["a5"], ["a4", "a5"]])
