@@ -50,3 +50,35 @@ def nonnegative_vector(value, n: int, name: str) -> np.ndarray:
     if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
         raise InvalidParameter(f"{name}: expected a number >= 0 or {n} of them, got {value!r}")
     return arr
+
+
+class Gain:
+    """A controller's gain attribute, stored read-only with a nested-list copy for the hot loop.
+
+    Reading the attribute gives the array; assigning it (``ctl.Kd = 2 * ctl.Kd``) stores a
+    read-only float copy and refreshes the list copy ``scale * value`` at ``copy``. The array is
+    read-only because an in-place change (``ctl.Kd[0, 0] = 5``, ``ctl.Kd *= 2``) would leave
+    that copy stale: it raises instead. Validation stays in the constructors.
+
+    Args:
+        copy: the attribute name of the list copy.
+        scale: factor of the copy (-1 for the adaptation law's -Gamma).
+    """
+
+    def __init__(self, copy: str, scale: float = 1.0):
+        self.copy = copy
+        self.scale = float(scale)
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = "_" + name
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        return obj.__dict__[self.name]
+
+    def __set__(self, obj, value) -> None:
+        arr = np.array(value, dtype=float)
+        arr.flags.writeable = False
+        obj.__dict__[self.name] = arr
+        obj.__dict__[self.copy] = (self.scale * arr).tolist()

@@ -81,6 +81,27 @@ def test_a_new_dynamic_law_from_the_readme(rtr, rng):
     )
 
 
+def test_gains_are_read_only_and_a_new_gain_takes_effect(rtr, rng):
+    """The hot loop reads list copies of the gains: an in-place change, which would leave them
+    stale, raises; assigning a new gain refreshes them."""
+    kin = _kin(rtr)
+    dyn = AdaptiveController(PaperRTRParameters(rtr, ["a5"]), Kd=10.0, Gamma=5.0)
+    with pytest.raises(ValueError, match="read-only"):
+        dyn.Kd[0, 0] = 5.0
+    with pytest.raises(ValueError, match="read-only"):
+        kin.Kp *= 2
+    q, v = Q0 + 0.01, rng.normal(size=3)
+    ref = kin.reference(0.5, q, v, 0.0)
+    u1, rate1 = dyn.torque(q, v, ref, [40.0])
+    dyn.Kd, dyn.Gamma = 30.0 * np.eye(3), 2 * dyn.Gamma
+    u2, rate2 = dyn.torque(q, v, ref, [40.0])
+    np.testing.assert_allclose(u2 - u1, -20.0 * (v - ref.theta_dot_ref), atol=1e-12)
+    np.testing.assert_allclose(rate2, 2 * rate1, rtol=1e-14)
+    kin.Kp = 2 * kin.Kp
+    faster = kin.reference(0.5, q, v, 0.0)
+    assert np.abs(faster.theta_dot_ref - ref.theta_dot_ref).max() > 1e-3
+
+
 @pytest.mark.parametrize("unknown", [["a5"], ["a4", "a5"]])
 def test_adaptive_with_true_estimates_is_computed_torque(rtr, rng, unknown):
     par = PaperRTRParameters(rtr, unknown)

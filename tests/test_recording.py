@@ -41,7 +41,8 @@ def test_round_trip(tmp_path):
 
 def test_failed_run_is_recorded(tmp_path):
     exp = _experiment(duration=5.0, dt=0.05, integrator="euler")
-    exp.simulator.controller.dynamic.Kd *= 50  # unstable at this step
+    dynamic = exp.simulator.controller.dynamic
+    dynamic.Kd = 50 * dynamic.Kd  # unstable at this step
     result = exp.run()
     assert result.status == "failed"
     rec = load_recording(save_recording(recording_from_result(result, exp), tmp_path / "f.h5"))

@@ -8,7 +8,7 @@ import numpy as np
 
 from .._linalg3 import dot, matvec
 from ..exceptions import InvalidParameter
-from ..gains import gain_matrix
+from ..gains import Gain, gain_matrix
 from ..parametrization import Parametrization
 from ..state import ArmState
 from .base import DynamicController
@@ -28,6 +28,9 @@ class AdaptiveController(DynamicController):
             in the controller's model (e.g. the arm without its unknown payload).
         backstepping: see :class:`DynamicController`.
     """
+
+    Gamma = Gain("_minus_Gamma_rows", scale=-1.0)
+    """The adaptation gain, k x k, in the units of the parametrisation's ``a`` (read-only)."""
 
     def __init__(
         self,
@@ -59,16 +62,6 @@ class AdaptiveController(DynamicController):
                 f"{list(self.estimate_names)}, got {initial_estimates!r}"
             )
         self._a0 = a0
-
-    @property
-    def Gamma(self) -> np.ndarray:
-        """The adaptation gain, k x k, in the units of the parametrisation's ``a``."""
-        return self._Gamma
-
-    @Gamma.setter
-    def Gamma(self, value: np.ndarray) -> None:
-        self._Gamma = np.asarray(value, dtype=float)
-        self._minus_Gamma_rows = (-self._Gamma).tolist()
 
     def initial_estimates(self) -> np.ndarray:
         return self._a0.copy()

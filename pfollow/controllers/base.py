@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._linalg3 import difference, matvec
-from ..gains import gain_matrix
+from ..gains import Gain, gain_matrix
 from ..robot import Robot
 from ..state import ArmState
 from .kinematic import KinematicReference
@@ -39,21 +39,13 @@ class DynamicController(ABC):
     """
 
     estimate_names: tuple[str, ...] = ()
+    Kd = Gain("_Kd_rows")
+    """The damping gain, nv x nv [N m s/rad, N s/m] (read-only; assign a new one)."""
 
     def __init__(self, model: Robot, Kd=100.0, backstepping: bool = False):
         self.model = model
         self.Kd = gain_matrix(Kd, model.nv, "controller.dynamic.Kd")
         self.backstepping = bool(backstepping)
-
-    @property
-    def Kd(self) -> np.ndarray:
-        """The damping gain, nv x nv [N m s/rad, N s/m]."""
-        return self._Kd
-
-    @Kd.setter
-    def Kd(self, value: np.ndarray) -> None:
-        self._Kd = np.asarray(value, dtype=float)
-        self._Kd_rows = self._Kd.tolist()
 
     @property
     def n_estimates(self) -> int:

@@ -9,7 +9,7 @@ import numpy as np
 from .._linalg3 import inverse_hadamard
 from ..curves import Curve, PathPoint, project
 from ..exceptions import InvalidParameter, SingularConfiguration
-from ..gains import gain_matrix
+from ..gains import Gain, gain_matrix
 from ..path_kinematics import KINEMATICS, OrthogonalKinematics, PathCoordinates, PathKinematics
 from ..robot import Robot
 from ..state import ArmState
@@ -159,6 +159,9 @@ class KinematicController:
             the kinematics form; below it :class:`SingularConfiguration` is raised.
     """
 
+    Kp = Gain("_Kp_rows")
+    """The path-error gain, 3 x 3 [1/s] (read-only; assign a new one)."""
+
     def __init__(
         self,
         robot: Robot,
@@ -188,7 +191,6 @@ class KinematicController:
             kinematics = KINEMATICS[kinematics]()
         self.kinematics = kinematics
         self.singular_tolerance = float(singular_tolerance)
-        self._Kp = self.Kp.tolist()
         self._s_min, self._s_max = curve.s_min, curve.s_max
         self._finite = math.isfinite(curve.s_min) or math.isfinite(curve.s_max)
         self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
@@ -262,7 +264,7 @@ class KinematicController:
         q2d, q3d = self.offsets
         e0, e1, e2 = s - sd, q2 - q2d, q3 - q3d
         f0, f1, f2 = s_dot - sd_dot, q2_dot, q3_dot
-        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._Kp
+        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._Kp_rows
         w0 = sd_dot - (k00 * e0 + k01 * e1 + k02 * e2)
         w1 = -(k10 * e0 + k11 * e1 + k12 * e2)
         w2 = -(k20 * e0 + k21 * e1 + k22 * e2)

@@ -6,7 +6,7 @@ import numpy as np
 
 from .._linalg3 import difference
 from ..exceptions import InvalidParameter
-from ..gains import nonnegative_vector
+from ..gains import Gain, nonnegative_vector
 from .adaptive import AdaptiveController
 from .kinematic import KinematicReference
 
@@ -25,6 +25,9 @@ class RobustController(AdaptiveController):
             cost of an ultimate error bound of order phi instead of convergence to zero.
         Other arguments as :class:`AdaptiveController`.
     """
+
+    Ks = Gain("_Ks_list")
+    """The switching gain per joint [N m, N] (read-only; assign a new one)."""
 
     def __init__(
         self,
@@ -47,16 +50,6 @@ class RobustController(AdaptiveController):
                 f"controller.dynamic.boundary_layer: {boundary_layer!r} must be >= 0"
             )
         self.boundary_layer = phi
-
-    @property
-    def Ks(self) -> np.ndarray:
-        """The switching gain per joint [N m, N]."""
-        return self._Ks
-
-    @Ks.setter
-    def Ks(self, value: np.ndarray) -> None:
-        self._Ks = np.asarray(value, dtype=float)
-        self._Ks_list = self._Ks.tolist()
 
     def switching(self, e_dot) -> np.ndarray:
         """sign(e_dot), or sat(e_dot/phi) inside the boundary layer."""
