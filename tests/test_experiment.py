@@ -149,7 +149,8 @@ def test_saturation_is_recorded_and_reported(tmp_path):
     assert np.all(np.abs(rec.u[rec.saturated[:, 2], 2]) > 15)
 
 
-def test_continuous_joints_integrate_on_the_manifold():
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+def test_continuous_joints_integrate_on_the_manifold(integrator):
     """Kinova: joint 1 is continuous (nq = 2, nv = 1); q0 may be given as joint angles."""
     data = paper_config_dict()
     data["robot"] = {
@@ -164,7 +165,9 @@ def test_continuous_joints_integrate_on_the_manifold():
     data["path"] = {"kind": "helix", "radius": 0.35, "pitch": 0.2, "origin": [0, 0, 0.4]}
     data["timing"] = {"kind": "constant_speed", "speed": 0.05}
     data["controller"] = {"kinematic": {"Kp": 1.0}, "dynamic": {"kind": "non_adaptive", "Kd": 20}}
-    data["simulation"].update(duration=3.0, dt=0.002, q0=[-1.5443, 3.6355, 0.2538])
+    data["simulation"].update(
+        duration=3.0, dt=0.002, q0=[-1.5443, 3.6355, 0.2538], integrator=integrator
+    )
     exp = build_experiment(parse_config(data))
     assert exp.model.nq == 4 and exp.model.nv == 3
     assert exp.q0[:2] == pytest.approx([np.cos(-1.5443), np.sin(-1.5443)])
