@@ -55,7 +55,11 @@ class Plant:
         """:meth:`acceleration` for u as a list of floats; the result is Pinocchio's buffer,
         overwritten by the next call."""
         if self._limits is not None:
-            u = [max(-lim, min(lim, x)) for x, lim in zip(u, self._limits, strict=True)]
+            # clip(u, -lim, lim), written so that NaN passes through as np.clip lets it
+            u = [
+                lim if x > lim else -lim if x < -lim else x
+                for x, lim in zip(u, self._limits, strict=True)
+            ]
         tau = np.array(u, dtype=float)
         if self.disturbance is not None:
             tau -= self.disturbance(t, q, v)

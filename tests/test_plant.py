@@ -31,6 +31,10 @@ def test_torque_limits_clip_the_command(rtr):
     urdf = Plant(rtr, torque_limits="urdf")
     np.testing.assert_array_equal(urdf.torque_limits, [500.0, 1000.0, 500.0])  # rtr.urdf effort
     assert Plant(rtr, torque_limits="none").saturated(u) is None
+    # a NaN command is not clipped into a finite one: divergence stays visible
+    nan_u = np.array([np.nan, 0.0, 0.0])
+    assert np.isnan(plant.acceleration(0.0, q, v, nan_u)).any()
+    assert np.isnan(plant.applied_torque(nan_u)[0])
 
 
 def test_bad_torque_limits(rtr):
