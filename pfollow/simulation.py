@@ -103,7 +103,9 @@ class Simulator:
     The state is (q, v, a_hat); the foot point s is recomputed by projection at every
     controller evaluation, warm-started at the previous one, so the condition
     (T, p - r(s)) = 0 never drifts. Every step checks that the state and the torque are
-    finite; the controller checks that P J is invertible.
+    finite; the controller checks that P J is invertible. Between the stages joint vectors
+    travel as lists of floats, q and v as arrays (what Pinocchio takes): see
+    docs/performance.md.
 
     Args:
         plant: the true robot.
@@ -207,6 +209,7 @@ class Simulator:
                     q_rec[n_rec] = q
                     v_rec[n_rec] = v
                     u_rec[n_rec] = u
+                    # the reference's raw floats: no arrays built per sample
                     xi_rec[n_rec] = ref._state[0:3]
                     xid_rec[n_rec] = ref._state[3:6]
                     tdr_rec[n_rec] = ref.v_ref
