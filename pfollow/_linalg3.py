@@ -86,3 +86,14 @@ def axpy(a: float, x, y) -> list[float]:
     if len(x) == 3:
         return [a * x[0] + y[0], a * x[1] + y[1], a * x[2] + y[2]]
     return [a * xi + yi for xi, yi in zip(x, y, strict=True)]
+
+
+def rk4_weights(k1, k2, k3, k4) -> list[float]:
+    """k1 + 2 k2 + 2 k3 + k4, the classical Runge-Kutta combination of stage slopes."""
+    if len(k1) == 3:
+        return [
+            k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0],
+            k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1],
+            k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2],
+        ]
+    return [a + 2 * b + 2 * c + d for a, b, c, d in zip(k1, k2, k3, k4, strict=True)]

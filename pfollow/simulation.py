@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._linalg3 import axpy, finite
+from ._linalg3 import axpy, finite, rk4_weights
 from .controllers import PathFollowingController
 from .exceptions import InvalidParameter, NonFiniteState, PfollowError, SimulationError
 from .plant import Plant
@@ -273,34 +273,41 @@ class Simulator:
         return np.array(q_new), np.array(v_new), a_new
 
     def _step_rk4(self, t, q, v, a, u, rate, s_now, s_rate):
-        """Classical Runge-Kutta on arrays; under sampled control u and the rate are held."""
-        dt, robot, plant = self.dt, self.plant.robot, self.plant
-        a = np.array(a)
-        rate = np.array(rate)
-        if self.control == "sampled":
+        """Classical Runge-Kutta on lists of floats; under sampled control u and the estimate
+        rate are held over the step, under continuous control the controller is evaluated at
+        every stage (its foot point warm-started along the predicted s)."""
+        dt, robot, plant, controller = self.dt, self.plant.robot, self.plant, self.controller
+        sampled = self.control == "sampled"
+        q_list, v_list = q.tolist(), v.tolist()
 
-            def f(tt, qq, vv, aa):
-                return vv, plant._acceleration_array(tt, qq, vv, u).copy(), rate
-        else:
+        def advance(step: float, dq: list) -> list:  # q (+) step * dq
+            if robot.euclidean:
+                return axpy(step, dq, q_list)
+            return robot.integrate(q, step * np.array(dq)).tolist()
 
-            def f(tt, qq, vv, aa):
-                uu, rr, _ = self.controller._evaluate(
-                    tt, qq, vv, aa.tolist(), s_now + s_rate * (tt - t)
-                )
-                return vv, plant._acceleration_array(tt, qq, vv, uu).copy(), np.array(rr)
+        def slopes(tt, qq, vv, aa):  # (acceleration, estimate rate) at a stage
+            qa, va = np.array(qq), np.array(vv)
+            if sampled:
+                uu, rr = u, rate
+            else:
+                uu, rr, _ = controller._evaluate(tt, qa, va, aa, s_now + s_rate * (tt - t))
+            return plant._acceleration_array(tt, qa, va, uu).tolist(), rr
 
-        k1 = (v, plant._acceleration_array(t, q, v, u).copy(), rate)
         h = 0.5 * dt
-        k2 = f(t + h, robot.integrate(q, h * k1[0]), v + h * k1[1], a + h * k1[2])
-        k3 = f(t + h, robot.integrate(q, h * k2[0]), v + h * k2[1], a + h * k2[2])
-        k4 = f(t + dt, robot.integrate(q, dt * k3[0]), v + dt * k3[1], a + dt * k3[2])
+        acc1, r1 = plant._acceleration_array(t, q, v, u).tolist(), rate
+        v2 = axpy(h, acc1, v_list)
+        acc2, r2 = slopes(t + h, advance(h, v_list), v2, axpy(h, r1, a))
+        v3 = axpy(h, acc2, v_list)
+        acc3, r3 = slopes(t + h, advance(h, v2), v3, axpy(h, r2, a))
+        v4 = axpy(dt, acc3, v_list)
+        acc4, r4 = slopes(t + dt, advance(dt, v3), v4, axpy(dt, r3, a))
         c = dt / 6.0
-        q = robot.integrate(q, c * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]))
-        v = v + c * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        a = (a + c * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])).tolist()
-        if not finite(q.tolist(), v.tolist(), a):
+        q_new = advance(c, rk4_weights(v_list, v2, v3, v4))
+        v_new = axpy(c, rk4_weights(acc1, acc2, acc3, acc4), v_list)
+        a_new = axpy(c, rk4_weights(r1, r2, r3, r4), a)
+        if not finite(q_new, v_new, a_new):
             raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
-        return q, v, a
+        return np.array(q_new), np.array(v_new), a_new
 
 
 def _vector(value, n: int, name: str) -> np.ndarray:
