@@ -97,3 +97,10 @@ def rk4_weights(k1, k2, k3, k4) -> list[float]:
             k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2],
         ]
     return [a + 2 * b + 2 * c + d for a, b, c, d in zip(k1, k2, k3, k4, strict=True)]
+
+
+def cross(a, b) -> tuple[float, float, float]:
+    """a x b for 3-vectors (np.cross costs about 15 us a call here)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)

@@ -20,6 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._linalg3 import cross, dot
 from ..exceptions import InvalidParameter
 
 
@@ -114,21 +115,23 @@ class Curve(ABC):
         c = |r''|, N = r''/c, B = T x N, tau = (T x r'', r''')/c^2 (eq. 9),
         dc/ds = (r'', r''')/c, dtau/ds = (T x r'', r'''')/c^2 - 2 tau c'/c.
         """
-        r, d1, d2, d3, d4 = self._derivatives(s, 4)
-        c = float(np.linalg.norm(d2))
+        r, *ds = self._derivatives(s, 4)
+        d1, d2, d3, d4 = (d.tolist() for d in ds)  # 3-vector algebra on floats
+        c = math.sqrt(dot(d2, d2))
         if c <= FRENET_MIN_CURVATURE:
             raise InvalidParameter(
                 f"path.frame: the Serret-Frenet frame is undefined at s = {s:g} m, where the "
                 "curvature is zero (a straight piece or an inflection point); use "
                 "path.frame: parallel"
             )
-        n = d2 / c
-        b = np.cross(d1, n)
-        txd2 = np.cross(d1, d2)
-        tau = float(txd2 @ d3) / c**2
-        dc = float(d2 @ d3) / c
-        dtau = float(txd2 @ d4) / c**2 - 2.0 * tau * dc / c
-        return PathPoint(float(s), r, np.column_stack((d1, n, b)), (c, 0.0, tau), (dc, 0.0, dtau))
+        n = (d2[0] / c, d2[1] / c, d2[2] / c)
+        b = cross(d1, n)
+        txd2 = cross(d1, d2)
+        tau = dot(txd2, d3) / c**2
+        dc = dot(d2, d3) / c
+        dtau = dot(txd2, d4) / c**2 - 2.0 * tau * dc / c
+        rotation = np.array(list(zip(d1, n, b, strict=True)))
+        return PathPoint(float(s), r, rotation, (c, 0.0, tau), (dc, 0.0, dtau))
 
     def check_frame(self, samples: int = 400) -> None:
         """Raise :class:`InvalidParameter` if the frame is undefined somewhere on the curve

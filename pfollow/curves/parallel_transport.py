@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from .._linalg3 import cross
 from ..exceptions import InvalidParameter
 from .base import Curve, PathPoint
 
@@ -95,7 +96,7 @@ class ParallelTransport(Curve):
     def _frame(self, s: float) -> PathPoint:
         r, t, d2, d3 = self.curve._derivatives(s, 3)
         m1 = self.normal(s)
-        m2 = np.cross(t, m1)
+        m2 = np.array(cross(t.tolist(), m1.tolist()))
         k = (float(d2 @ m1), float(d2 @ m2), 0.0)
         dk = (float(d3 @ m1), float(d3 @ m2), 0.0)
         return PathPoint(float(s), r, np.column_stack((t, m1, m2)), k, dk)

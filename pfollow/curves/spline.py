@@ -52,6 +52,7 @@ class Spline(Curve):
         self._s_knots = np.concatenate(([0.0], np.cumsum(lengths)))
         self.s_min, self.s_max = 0.0, float(self._s_knots[-1])
         self._cache: dict[float, float] = {}
+        self._last: tuple | None = None  # (interval, s, u, |g'(u)|) of the last u(s)
         self.projection_window = max(self.s_max / 4, 1.0)
 
     @classmethod
@@ -108,41 +109,53 @@ class Spline(Curve):
         i = int(np.clip(np.searchsorted(self._s_knots, s) - 1, 0, len(self._knots) - 2))
         u0, u1 = self._knots[i], self._knots[i + 1]
         s0, s1 = self._s_knots[i], self._s_knots[i + 1]
-        u = u0 + (u1 - u0) * (s - s0) / (s1 - s0)
+        last = self._last
+        if last is not None and last[0] == i:  # first-order step from the last value found
+            u = last[2] + (s - last[1]) / last[3]
+        else:
+            u = u0 + (u1 - u0) * (s - s0) / (s1 - s0)
         for _ in range(30):
-            f = s0 + self._quad(u0, u) - s
-            step = f / float(self._speed(u))
+            speed = float(self._speed(u))
+            step = (s0 + self._quad(u0, u) - s) / speed
             u -= step
             if abs(step) < 1e-14 * max(1.0, abs(u)):
                 break
+        self._last = (i, s, u, speed)
         return u
 
     def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
         """Faa di Bruno with u_1 = h, u_2 = h_u h, u_3 = (h_uu h + h_u^2) h,
-        u_4 = h (h_uuu h^2 + 4 h h_u h_uu + h_u^3), h = P^(-1/2), P = g_u . g_u."""
+        u_4 = h (h_uuu h^2 + 4 h h_u h_uu + h_u^3), h = P^(-1/2), P = g_u . g_u; only the
+        orders asked for are evaluated."""
         u = self.parameter(s)
-        g = [self._g(u, k) if k <= self.degree else np.zeros(3) for k in range(5)]
+        g = [self._g(u, k) if k <= self.degree else np.zeros(3) for k in range(max(order, 1) + 1)]
         out = [g[0]]
         if order == 0:
             return out
         P = g[1] @ g[1]
-        Pu = 2 * g[1] @ g[2]
-        Puu = 2 * (g[2] @ g[2] + g[1] @ g[3])
-        Puuu = 2 * (3 * g[2] @ g[3] + g[1] @ g[4])
         h = P**-0.5
+        out.append(g[1] * h)
+        if order == 1:
+            return out
+        Pu = 2 * g[1] @ g[2]
         hu = -0.5 * P**-1.5 * Pu
-        huu = 0.75 * P**-2.5 * Pu**2 - 0.5 * P**-1.5 * Puu
-        huuu = -15 / 8 * P**-3.5 * Pu**3 + 9 / 4 * P**-2.5 * Pu * Puu - 0.5 * P**-1.5 * Puuu
         u1, u2 = h, hu * h
-        u3 = (huu * h + hu**2) * h
-        u4 = h * (huuu * h**2 + 4 * h * hu * huu + hu**3)
-        out.append(g[1] * u1)
         out.append(g[2] * u1**2 + g[1] * u2)
+        if order == 2:
+            return out
+        Puu = 2 * (g[2] @ g[2] + g[1] @ g[3])
+        huu = 0.75 * P**-2.5 * Pu**2 - 0.5 * P**-1.5 * Puu
+        u3 = (huu * h + hu**2) * h
         out.append(g[3] * u1**3 + 3 * g[2] * u1 * u2 + g[1] * u3)
+        if order == 3:
+            return out
+        Puuu = 2 * (3 * g[2] @ g[3] + g[1] @ g[4])
+        huuu = -15 / 8 * P**-3.5 * Pu**3 + 9 / 4 * P**-2.5 * Pu * Puu - 0.5 * P**-1.5 * Puuu
+        u4 = h * (huuu * h**2 + 4 * h * hu * huu + hu**3)
         out.append(
             g[4] * u1**4 + 6 * g[3] * u1**2 * u2 + g[2] * (3 * u2**2 + 4 * u1 * u3) + g[1] * u4
         )
-        return out[: order + 1]
+        return out
 
     def __repr__(self) -> str:
         return f"Spline({len(self.points)} points, degree {self.degree}, length {self.s_max:.4g} m)"
