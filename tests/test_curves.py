@@ -166,6 +166,25 @@ def test_spline_length_is_accurate_to_1e9():
 
 
 @pytest.mark.parametrize("name", ["spline5", "spline3"])
+def test_spline_taylor_pieces_are_the_bspline(name, rng):
+    """The float evaluator (Taylor coefficients per piece, Horner) against scipy's B-spline."""
+    curve = CURVES[name]
+    g, t = curve._g, curve._g.t
+    for u in rng.uniform(t[0], t[-1], 100):
+        ours = curve._taylor(float(u), 4)
+        for m in range(5):
+            ref = g(u, m) if m <= curve.degree else np.zeros(3)
+            np.testing.assert_allclose(ours[m], ref, rtol=1e-12, atol=1e-12 * (1 + abs(ref).max()))
+    # and the arc-length parameter inverts s(u) = int |g'| du (scipy's adaptive quadrature)
+    from scipy.integrate import quad
+
+    for s in _samples(curve):
+        u = curve.parameter(s)
+        length, _ = quad(lambda x: np.linalg.norm(g(x, 1)), t[0], u, epsabs=1e-14, epsrel=1e-14)
+        assert length == pytest.approx(s, abs=1e-11)
+
+
+@pytest.mark.parametrize("name", ["spline5", "spline3"])
 def test_spline_derivatives(name):
     curve = CURVES[name]
     for s in _samples(curve):

@@ -4,15 +4,57 @@ from __future__ import annotations
 
 import csv
 import itertools
+import math
+from bisect import bisect_left, bisect_right
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
+from .._linalg3 import dot
 from ..exceptions import InvalidParameter
 from .base import Curve
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+
+
+class _Taylor:
+    """g and its derivatives at one u on Python floats: each polynomial piece of a B-spline as
+    Taylor coefficients at its left knot, evaluated by Horner's scheme (a scipy BSpline call
+    costs about 4 us; the controller asks for several orders a step)."""
+
+    def __init__(self, bspline):
+        t, k = bspline.t, bspline.k
+        self.k = k
+        self.breaks: list[float] = []
+        self.pieces: list[list[list[tuple[float, ...]]]] = []  # [piece][order][coordinate]
+        for j in range(len(t) - 1):
+            if not t[j] < t[j + 1]:
+                continue
+            a = [bspline(t[j], m) / math.factorial(m) for m in range(k + 1)]  # Taylor at t_j
+            orders = []
+            for m in range(k + 1):
+                # d^m/dx^m of sum_i a_i x^i = sum_{i >= m} a_i i!/(i - m)! x^(i - m)
+                scaled = [a[i] * math.perm(i, m) for i in range(m, k + 1)]  # i!/(i - m)!
+                orders.append([tuple(float(c[d]) for c in reversed(scaled)) for d in range(3)])
+            self.breaks.append(float(t[j]))
+            self.pieces.append(orders)
+
+    def __call__(self, u: float, order: int) -> list[list[float]]:
+        """[g(u), g'(u), ..., g^(order)(u)] as 3-lists (zeros beyond the degree)."""
+        i = min(max(bisect_right(self.breaks, u) - 1, 0), len(self.breaks) - 1)
+        x = u - self.breaks[i]
+        out = []
+        for orders in self.pieces[i][: order + 1]:
+            vec = []
+            for coefs in orders:
+                acc = 0.0
+                for c in coefs:
+                    acc = acc * x + c
+                vec.append(acc)
+            out.append(vec)
+        out.extend([[0.0, 0.0, 0.0]] * (order + 1 - len(out)))
+        return out
 
 
 class Spline(Curve):
@@ -43,6 +85,7 @@ class Spline(Curve):
         u = np.concatenate(([0.0], np.cumsum(chords)))
         self.degree = 5 if len(pts) >= 6 else 3
         self._g = make_interp_spline(u, pts, k=self.degree)
+        self._taylor = _Taylor(self._g)
         # sub-intervals on which one Gauss-Legendre rule is exact to round-off: where the speed
         # |g'| nearly vanishes (the spline overshoots) its square root bends sharply
         knots, lengths = [u[0]], []
@@ -50,6 +93,7 @@ class Spline(Curve):
             self._subdivide(a, b, knots, lengths)
         self._knots = np.array(knots)
         self._s_knots = np.concatenate(([0.0], np.cumsum(lengths)))
+        self._knot_list, self._s_knot_list = self._knots.tolist(), self._s_knots.tolist()
         self.s_min, self.s_max = 0.0, float(self._s_knots[-1])
         self._cache: dict[float, float] = {}
         self._last: tuple | None = None  # (interval, s, u, |g'(u)|) of the last u(s)
@@ -106,16 +150,19 @@ class Spline(Curve):
         return u
 
     def _parameter(self, s: float) -> float:
-        i = int(np.clip(np.searchsorted(self._s_knots, s) - 1, 0, len(self._knots) - 2))
-        u0, u1 = self._knots[i], self._knots[i + 1]
-        s0, s1 = self._s_knots[i], self._s_knots[i + 1]
+        knots, s_knots = self._knot_list, self._s_knot_list
+        i = min(max(bisect_left(s_knots, s) - 1, 0), len(knots) - 2)
+        u0, u1 = knots[i], knots[i + 1]
+        s0, s1 = s_knots[i], s_knots[i + 1]
+        taylor = self._taylor
         last = self._last
         if last is not None and last[0] == i:  # first-order step from the last value found
             u = last[2] + (s - last[1]) / last[3]
         else:
             u = u0 + (u1 - u0) * (s - s0) / (s1 - s0)
         for _ in range(30):
-            speed = float(self._speed(u))
+            g1 = taylor(u, 1)[1]
+            speed = math.sqrt(dot(g1, g1))  # |g'(u)|
             step = (s0 + self._quad(u0, u) - s) / speed
             u -= step
             if abs(step) < 1e-14 * max(1.0, abs(u)):
@@ -124,36 +171,51 @@ class Spline(Curve):
         return u
 
     def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
-        """Faa di Bruno with u_1 = h, u_2 = h_u h, u_3 = (h_uu h + h_u^2) h,
-        u_4 = h (h_uuu h^2 + 4 h h_u h_uu + h_u^3), h = P^(-1/2), P = g_u . g_u; only the
-        orders asked for are evaluated."""
-        u = self.parameter(s)
-        g = [self._g(u, k) if k <= self.degree else np.zeros(3) for k in range(max(order, 1) + 1)]
-        out = [g[0]]
+        return [np.array(d) for d in self._derivative_lists(s, order)]
+
+    def projection_terms(self, s: float) -> tuple[tuple, tuple, tuple]:
+        end = self._end(s)
+        if end is not None:
+            return super().projection_terms(s)
+        return tuple(tuple(d) for d in self._derivative_lists(s, 2))
+
+    def _derivative_lists(self, s: float, order: int) -> list[list[float]]:
+        """[r, r', ..., r^(order)] by arc length as 3-lists of floats, by Faa di Bruno with
+        u_1 = h, u_2 = h_u h, u_3 = (h_uu h + h_u^2) h, u_4 = h (h_uuu h^2 + 4 h h_u h_uu +
+        h_u^3), h = P^(-1/2), P = g_u . g_u; only the orders asked for are evaluated."""
+        g0, g1, g2, g3, g4 = self._taylor(self.parameter(s), max(order, 1)) + [None] * (
+            4 - max(order, 1)
+        )
+        out = [g0]
         if order == 0:
             return out
-        P = g[1] @ g[1]
+        P = dot(g1, g1)
         h = P**-0.5
-        out.append(g[1] * h)
+        out.append([h * x for x in g1])
         if order == 1:
             return out
-        Pu = 2 * g[1] @ g[2]
+        Pu = 2 * dot(g1, g2)
         hu = -0.5 * P**-1.5 * Pu
         u1, u2 = h, hu * h
-        out.append(g[2] * u1**2 + g[1] * u2)
+        out.append([b * u1**2 + a * u2 for a, b in zip(g1, g2, strict=True)])
         if order == 2:
             return out
-        Puu = 2 * (g[2] @ g[2] + g[1] @ g[3])
+        Puu = 2 * (dot(g2, g2) + dot(g1, g3))
         huu = 0.75 * P**-2.5 * Pu**2 - 0.5 * P**-1.5 * Puu
         u3 = (huu * h + hu**2) * h
-        out.append(g[3] * u1**3 + 3 * g[2] * u1 * u2 + g[1] * u3)
+        out.append(
+            [c * u1**3 + 3 * b * u1 * u2 + a * u3 for a, b, c in zip(g1, g2, g3, strict=True)]
+        )
         if order == 3:
             return out
-        Puuu = 2 * (3 * g[2] @ g[3] + g[1] @ g[4])
+        Puuu = 2 * (3 * dot(g2, g3) + dot(g1, g4))
         huuu = -15 / 8 * P**-3.5 * Pu**3 + 9 / 4 * P**-2.5 * Pu * Puu - 0.5 * P**-1.5 * Puuu
         u4 = h * (huuu * h**2 + 4 * h * hu * huu + hu**3)
         out.append(
-            g[4] * u1**4 + 6 * g[3] * u1**2 * u2 + g[2] * (3 * u2**2 + 4 * u1 * u3) + g[1] * u4
+            [
+                e * u1**4 + 6 * c * u1**2 * u2 + b * (3 * u2**2 + 4 * u1 * u3) + a * u4
+                for a, b, c, e in zip(g1, g2, g3, g4, strict=True)
+            ]
         )
         return out
 
