@@ -1,5 +1,6 @@
 """Curves: the helix of eq. (60), its Serret-Frenet frame (eqs. 7-11) and the projection."""
 
+import itertools
 import math
 
 import numpy as np
@@ -180,7 +181,11 @@ def test_spline_taylor_pieces_are_the_bspline(name, rng):
 
     for s in _samples(curve):
         u = curve.parameter(s)
-        length, _ = quad(lambda x: np.linalg.norm(g(x, 1)), t[0], u, epsabs=1e-14, epsrel=1e-14)
+        edges = [x for x in np.unique(t) if x < u] + [u]  # one polynomial piece at a time
+        length = sum(
+            quad(lambda x: np.linalg.norm(g(x, 1)), a, b, epsabs=1e-14, epsrel=1e-12)[0]
+            for a, b in itertools.pairwise(edges)
+        )
         assert length == pytest.approx(s, abs=1e-11)
 
 
