@@ -59,15 +59,6 @@ def matvec(A, x) -> list[float]:
     return [sum(map(mul, row, x)) for row in A]
 
 
-def matvec_transposed(A, x) -> list[float]:
-    """A^T x, A as rows."""
-    if len(x) == 3 and len(A[0]) == 3:
-        (a, b, c), (d, e, f), (g, h, i) = A
-        x0, x1, x2 = x
-        return [a * x0 + d * x1 + g * x2, b * x0 + e * x1 + h * x2, c * x0 + f * x1 + i * x2]
-    return [sum(map(mul, col, x)) for col in zip(*A, strict=True)]
-
-
 def finite(*vectors) -> bool:
     """Whether every entry is finite: a sum is NaN or infinite if any term is (or when it
     overflows, which for a state is divergence too)."""

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .._linalg3 import inverse_hadamard
@@ -192,14 +190,11 @@ class KinematicController:
         self.kinematics = kinematics
         self.singular_tolerance = float(singular_tolerance)
         self._s_min, self._s_max = curve.s_min, curve.s_max
-        self._finite = math.isfinite(curve.s_min) or math.isfinite(curve.s_max)
         self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
 
     def desired_arc_length(self, t: float) -> TimingSample:
         """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
-        if self._finite:
-            return held_at_ends(self.timing(t), self._s_min, self._s_max)
-        return self.timing(t)
+        return held_at_ends(self.timing(t), self._s_min, self._s_max)
 
     def reference(
         self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float
