@@ -102,6 +102,25 @@ def test_gains_are_read_only_and_a_new_gain_takes_effect(rtr, rng):
     assert np.abs(faster.theta_dot_ref - ref.theta_dot_ref).max() > 1e-3
 
 
+@pytest.mark.parametrize("phi", [0.0, 0.1])
+def test_switching_is_sign_or_saturation(rtr, rng, phi):
+    """sign(e_dot) (eq. 49) or sat(e_dot / phi); a NaN stays NaN, as in numpy."""
+    robust = RobustController(PaperRTRParameters(rtr, ["a5"]), Ks=2.0, boundary_layer=phi)
+    e = np.r_[rng.normal(scale=0.2, size=20), 0.0, np.nan]
+    expected = np.clip(e / phi, -1.0, 1.0) if phi else np.sign(e)
+    np.testing.assert_array_equal(robust.switching(e), expected)
+    # and in the torque: u = (the adaptive law's u) - Ks switching(e_dot)
+    kin = _kin(rtr)
+    q, v = Q0 + 0.01, rng.normal(size=3)
+    ref = kin.reference(0.5, q, v, 0.0)
+    adaptive = AdaptiveController(PaperRTRParameters(rtr, ["a5"]))
+    u_adaptive, rate_adaptive = adaptive.torque(q, v, ref, [40.0])
+    u, rate = robust.torque(q, v, ref, [40.0])
+    switch = robust.switching(v - ref.theta_dot_ref)
+    np.testing.assert_allclose(u, u_adaptive - 2.0 * switch, atol=1e-12)
+    np.testing.assert_allclose(rate, rate_adaptive, rtol=1e-15)
+
+
 @pytest.mark.parametrize("unknown", [["a5"], ["a4", "a5"]])
 def test_adaptive_with_true_estimates_is_computed_torque(rtr, rng, unknown):
     par = PaperRTRParameters(rtr, unknown)

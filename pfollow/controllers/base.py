@@ -60,7 +60,7 @@ class DynamicController(ABC):
     def model_torque(
         self, state: ArmState, ref: KinematicReference, a_hat, e_dot
     ) -> tuple[list[float], list[float]]:
-        """(tau_model, d a_hat/dt) before damping and switching, as lists of floats; a_hat
+        """(tau_model, d a_hat/dt) before the damping -Kd e_dot, as lists of floats; a_hat
         and e_dot = v - theta_dot_ref are lists of floats too."""
 
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._linalg3 import difference
 from ..exceptions import InvalidParameter
 from ..gains import Gain, nonnegative_vector
 from .adaptive import AdaptiveController
@@ -57,11 +56,12 @@ class RobustController(AdaptiveController):
 
     def _switching_list(self, e_dot: list[float]) -> list[float]:
         phi = self.boundary_layer
-        if phi > 0.0:
-            return [max(-1.0, min(1.0, e / phi)) for e in e_dot]
-        return [float((e > 0.0) - (e < 0.0)) for e in e_dot]
+        if phi > 0.0:  # clip(e / phi, -1, 1), letting NaN through as np.clip does
+            return [1.0 if x > 1.0 else -1.0 if x < -1.0 else x for x in (e / phi for e in e_dot)]
+        return [float((e > 0.0) - (e < 0.0)) if e == e else e for e in e_dot]
 
-    def _torque_list(self, state, ref: KinematicReference, a_hat):
-        u, rate = super()._torque_list(state, ref, a_hat)
-        switch = self._switching_list(difference(state.v_list, ref.v_ref))
-        return [ui - k * w for ui, k, w in zip(u, self._Ks_list, switch, strict=True)], rate
+    def model_torque(self, state, ref: KinematicReference, a_hat, e_dot):
+        """The adaptive law's model torque minus Ks sign(e_dot) (eq. 49)."""
+        tau, rate = super().model_torque(state, ref, a_hat, e_dot)
+        switch = self._switching_list(e_dot)
+        return [t - k * w for t, k, w in zip(tau, self._Ks_list, switch, strict=True)], rate
