@@ -37,15 +37,26 @@ class Plant:
 
     def applied_torque(self, u: np.ndarray) -> np.ndarray:
         """The torque the actuators deliver: u clipped to the limits."""
-        if self.torque_limits is None:
+        if self._limits is None:
             return u
-        return np.clip(u, -self.torque_limits, self.torque_limits)
+        return np.array(self._applied_list(np.asarray(u, dtype=float).tolist()))
 
     def saturated(self, u: np.ndarray) -> np.ndarray | None:
         """Which joints' commands exceed their limits (None without limits)."""
-        if self.torque_limits is None:
+        if self._limits is None:
             return None
-        return np.abs(u) > self.torque_limits
+        return np.array(self._saturated_list(np.asarray(u, dtype=float).tolist()))
+
+    def _applied_list(self, u: list[float]) -> list[float]:
+        """clip(u, -limit, limit) on floats, letting NaN through as np.clip does."""
+        return [
+            lim if x > lim else -lim if x < -lim else x
+            for x, lim in zip(u, self._limits, strict=True)
+        ]
+
+    def _saturated_list(self, u: list[float]) -> list[bool]:
+        """|u| > limit per joint, on floats."""
+        return [abs(x) > lim for x, lim in zip(u, self._limits, strict=True)]
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The joint acceleration [rad/s^2, m/s^2] under the command u."""
@@ -54,13 +65,7 @@ class Plant:
     def _acceleration_array(self, t: float, q: np.ndarray, v: np.ndarray, u: list[float]):
         """:meth:`acceleration` for u as a list of floats; the result is Pinocchio's buffer,
         overwritten by the next call."""
-        if self._limits is not None:
-            # clip(u, -lim, lim), written so that NaN passes through as np.clip lets it
-            u = [
-                lim if x > lim else -lim if x < -lim else x
-                for x, lim in zip(u, self._limits, strict=True)
-            ]
-        tau = np.array(u, dtype=float)
+        tau = np.array(u if self._limits is None else self._applied_list(u), dtype=float)
         if self.disturbance is not None:
             tau -= self.disturbance(t, q, v)
         return pin.aba(self._model, self._data, q, v, tau)

@@ -192,7 +192,8 @@ class Simulator:
         xi_rec, xid_rec, tdr_rec, a_rec = rec["xi"], rec["xi_d"], rec["theta_dot_ref"], rec["a_hat"]
         p_rec, r_rec, rot_rec = rec["p"], rec["r"], rec["rotation"]
         ori_rec = rec["orientation_error"]
-        limits = self.plant._limits
+        limited = self.plant._limits is not None
+        saturated = self.plant._saturated_list
         sat_rec = np.zeros((rows, nv), dtype=bool)
         sat_steps = [0] * nv
         sat_start = [math.nan] * nv
@@ -204,6 +205,7 @@ class Simulator:
                 u, rate, ref = evaluate(t, q, v, a, s_hint)
                 if not finite(u, rate):
                     raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
+                sat = saturated(u) if limited else None
                 if i % record_every == 0:
                     t_rec[n_rec] = t
                     q_rec[n_rec] = q
@@ -219,16 +221,16 @@ class Simulator:
                     rot_rec[n_rec] = ref._frame[1]
                     if ref.orientation_error is not None:
                         ori_rec[n_rec] = ref.orientation_error
-                    if limits is not None:
-                        sat_rec[n_rec] = [abs(x) > lim for x, lim in zip(u, limits, strict=True)]
+                    if sat is not None:
+                        sat_rec[n_rec] = sat
                     n_rec += 1
                     if progress is not None:
                         progress(t)
                 if i == n_steps:
                     break
-                if limits is not None:
-                    for j, (x, lim) in enumerate(zip(u, limits, strict=True)):
-                        if abs(x) > lim:
+                if sat is not None:
+                    for j, flag in enumerate(sat):
+                        if flag:
                             sat_steps[j] += 1
                             if sat_start[j] != sat_start[j]:  # NaN: the first time
                                 sat_start[j] = t
@@ -252,7 +254,7 @@ class Simulator:
             error=error,
             wall_time=time.perf_counter() - wall0,
         )
-        if limits is not None:
+        if limited:
             result.saturated = sat_rec[:n_rec]
             result.saturation_time = np.array(sat_steps) * dt
             result.saturation_start = np.array(sat_start)
