@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ._linalg3 import axpy
 from .exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot
 from .inertia import (
     check_model_inertias,
@@ -287,6 +288,13 @@ class Robot:
     def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """q (+) dq on the configuration manifold (``pin.integrate``)."""
         return pin.integrate(self.model, q, dq)
+
+    def _integrate_list(self, q: np.ndarray, step: float, dq: list[float]) -> list[float]:
+        """q (+) step * dq as a list of floats: plain float arithmetic when q (+) dq = q + dq
+        (:attr:`euclidean`), ``pin.integrate`` otherwise. The simulator's integrators use it."""
+        if self.euclidean:
+            return axpy(step, dq, q.tolist())
+        return pin.integrate(self.model, q, step * np.array(dq)).tolist()
 
     def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """The tangent vector dq with q0 (+) dq = q1 (``pin.difference``)."""

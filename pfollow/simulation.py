@@ -6,6 +6,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -265,10 +266,7 @@ class Simulator:
         dt, robot = self.dt, self.plant.robot
         acc = self.plant._acceleration_array(t, q, v, u).tolist()
         v_new = axpy(dt, acc, v.tolist())
-        if robot.euclidean:
-            q_new = axpy(dt, v_new, q.tolist())
-        else:
-            q_new = robot.integrate(q, dt * np.array(v_new)).tolist()
+        q_new = robot._integrate_list(q, dt, v_new)
         a_new = axpy(dt, rate, a)
         if not finite(q_new, v_new, a_new):
             raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
@@ -280,12 +278,8 @@ class Simulator:
         every stage (its foot point warm-started along the predicted s)."""
         dt, robot, plant, controller = self.dt, self.plant.robot, self.plant, self.controller
         sampled = self.control == "sampled"
-        q_list, v_list = q.tolist(), v.tolist()
-
-        def advance(step: float, dq: list) -> list:  # q (+) step * dq
-            if robot.euclidean:
-                return axpy(step, dq, q_list)
-            return robot.integrate(q, step * np.array(dq)).tolist()
+        v_list = v.tolist()
+        advance = partial(robot._integrate_list, q)  # q (+) step * dq
 
         def slopes(tt, qq, vv, aa):  # (acceleration, estimate rate) at a stage
             qa, va = np.array(qq), np.array(vv)
