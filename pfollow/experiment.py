@@ -246,24 +246,16 @@ def _dynamic(
     if dc.kind == "non_adaptive":
         return ComputedTorque(model, Kd=dc.Kd, backstepping=dc.backstepping), None
     par = _parametrization(dc, model)
+    adaptive = dict(
+        Kd=dc.Kd,
+        Gamma=dc.Gamma,
+        initial_estimates=dc.initial_estimates,
+        backstepping=dc.backstepping,
+    )
     if dc.kind == "adaptive":
-        ctl = AdaptiveController(
-            par,
-            Kd=dc.Kd,
-            Gamma=dc.Gamma,
-            initial_estimates=dc.initial_estimates,
-            backstepping=dc.backstepping,
-        )
+        ctl = AdaptiveController(par, **adaptive)
     else:
-        ctl = RobustController(
-            par,
-            Kd=dc.Kd,
-            Ks=dc.Ks,
-            boundary_layer=dc.boundary_layer,
-            Gamma=dc.Gamma,
-            initial_estimates=dc.initial_estimates,
-            backstepping=dc.backstepping,
-        )
+        ctl = RobustController(par, Ks=dc.Ks, boundary_layer=dc.boundary_layer, **adaptive)
     return ctl, (par if par.size else None)
 
 

@@ -137,17 +137,23 @@ class StandardParameters(Parametrization):
     def values(self, robot: Robot) -> np.ndarray:
         return robot.standard_parameters[self.index] * self.scales
 
-    def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
-        Y = self.model.regressor(q, v, np.asarray(v_ref, float), np.asarray(a_ref, float))
+    def _full_regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
+        """The model's Slotine-Li regressor on all its standard parameters."""
+        return self.model.regressor(q, v, np.asarray(v_ref, float), np.asarray(a_ref, float))
+
+    def _columns(self, Y: np.ndarray) -> list[list[float]]:
+        """The unknowns' columns of the full regressor, scaled to the units of ``a``."""
         return (Y[:, self.index] / self.scales).T.tolist()
 
+    def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
+        return self._columns(self._full_regressor(q, v, v_ref, a_ref))
+
     def _torque_columns(self, state: ArmState, v_ref, a_ref, a_hat):
-        Y = self.model.regressor(
-            state.q, state.v, np.asarray(v_ref, float), np.asarray(a_ref, float)
-        )
+        # the full regressor gives the known part too: Y pi with the unknowns set to a_hat
+        Y = self._full_regressor(state.q, state.v, v_ref, a_ref)
         pi = self._pi_known.copy()
         pi[self.index] = np.asarray(a_hat, float) / self.scales
-        return Y.dot(pi).tolist(), (Y[:, self.index] / self.scales).T.tolist()
+        return Y.dot(pi).tolist(), self._columns(Y)
 
 
 class PaperRTRParameters(Parametrization):
