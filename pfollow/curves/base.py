@@ -57,6 +57,11 @@ class Curve(ABC):
     def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
         """[r, r', ..., r^(order)] at s in [s_min, s_max], by arc length (|r'| = 1)."""
 
+    def _derivative_lists(self, s: float, order: int) -> list[list[float]]:
+        """:meth:`_derivatives` as lists of floats; curves that compute on floats override it
+        (and build :meth:`_derivatives` from it)."""
+        return [d.tolist() for d in self._derivatives(s, order)]
+
     @property
     def length(self) -> float:
         """s_max - s_min [m] (inf for an unbounded curve)."""
@@ -83,6 +88,8 @@ class Curve(ABC):
 
         Curves with a closed form override this to avoid array allocations in the hot loop.
         """
+        if self._end(s) is None:
+            return tuple(tuple(d) for d in self._derivative_lists(s, 2))
         r, d1, d2 = self.derivatives(s, 2)
         return tuple(r.tolist()), tuple(d1.tolist()), tuple(d2.tolist())
 
@@ -115,8 +122,7 @@ class Curve(ABC):
         c = |r''|, N = r''/c, B = T x N, tau = (T x r'', r''')/c^2 (eq. 9),
         dc/ds = (r'', r''')/c, dtau/ds = (T x r'', r'''')/c^2 - 2 tau c'/c.
         """
-        r, *ds = self._derivatives(s, 4)
-        d1, d2, d3, d4 = (d.tolist() for d in ds)  # 3-vector algebra on floats
+        r, d1, d2, d3, d4 = self._derivative_lists(s, 4)  # 3-vector algebra on floats
         c = math.sqrt(dot(d2, d2))
         if c <= FRENET_MIN_CURVATURE:
             raise InvalidParameter(
@@ -131,7 +137,7 @@ class Curve(ABC):
         dc = dot(d2, d3) / c
         dtau = dot(txd2, d4) / c**2 - 2.0 * tau * dc / c
         rotation = np.array(list(zip(d1, n, b, strict=True)))
-        return PathPoint(float(s), r, rotation, (c, 0.0, tau), (dc, 0.0, dtau))
+        return PathPoint(float(s), np.array(r), rotation, (c, 0.0, tau), (dc, 0.0, dtau))
 
     def check_frame(self, samples: int = 400) -> None:
         """Raise :class:`InvalidParameter` if the frame is undefined somewhere on the curve

@@ -173,12 +173,6 @@ class Spline(Curve):
     def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
         return [np.array(d) for d in self._derivative_lists(s, order)]
 
-    def projection_terms(self, s: float) -> tuple[tuple, tuple, tuple]:
-        end = self._end(s)
-        if end is not None:
-            return super().projection_terms(s)
-        return tuple(tuple(d) for d in self._derivative_lists(s, 2))
-
     def _derivative_lists(self, s: float, order: int) -> list[list[float]]:
         """[r, r', ..., r^(order)] by arc length as 3-lists of floats, by Faa di Bruno with
         u_1 = h, u_2 = h_u h, u_3 = (h_uu h + h_u^2) h, u_4 = h (h_uuu h^2 + 4 h h_u h_uu +
