@@ -36,19 +36,11 @@ def _parser() -> argparse.ArgumentParser:
         "--set simulation.duration=20 -o runs/short.h5",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    run.add_argument("config", help="experiment configuration (YAML)")
+    _config_options(run)
     run.add_argument(
         "-o",
         "--output",
         help="recording to write (default: output.path, else runs/<config name>.h5)",
-    )
-    run.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a dotted key; VALUE is parsed as YAML "
-        "(e.g. simulation.q0=[0,-0.9,1.45]); repeatable",
     )
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     run.add_argument(
@@ -126,16 +118,22 @@ def _parser() -> argparse.ArgumentParser:
         "resolved configuration without running.",
         epilog="example: pfollow check configs/paper/linear_one_param.yaml",
     )
-    check.add_argument("config", help="experiment configuration (YAML)")
-    check.add_argument(
+    _config_options(check)
+    check.set_defaults(func=cmd_check)
+    return p
+
+
+def _config_options(parser) -> None:
+    """CONFIG and --set, for the commands that read an experiment configuration."""
+    parser.add_argument("config", help="experiment configuration (YAML)")
+    parser.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a dotted key (as for run)",
+        help="override a dotted key; VALUE is parsed as YAML "
+        "(e.g. simulation.q0=[0,-0.9,1.45]); repeatable",
     )
-    check.set_defaults(func=cmd_check)
-    return p
 
 
 def _playback_options(parser, fps: float) -> None:
