@@ -1,0 +1,365 @@
+"""A CasADi rigid-body model of an arm, derived from its Pinocchio model.
+
+pip's ``pin`` has no ``pinocchio.casadi``, so the symbolic model is built here from what the
+``pin.Model`` holds: the joint placements, each joint's motion subspace (read from Pinocchio's
+own ``JointModel.calc``), the frame placements and the inertias. Nothing is parsed twice: the
+model is the one the config loaded, with its locked joints and payloads.
+
+Conventions are Pinocchio's: spatial vectors (linear, angular), body-frame recursive Newton-
+Euler, standard parameters (m, mc_x, mc_y, mc_z, Ixx, Ixy, Iyy, Ixz, Iyz, Izz) about each joint
+frame. The dynamics take the stacked standard parameters ``pi`` as an argument, so the same
+expression gives the controller's model (pi = its estimate) and the plant (its true values).
+:func:`check_against_pinocchio` compares every quantity with Pinocchio on random states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import ModelError, UnsupportedRobot
+from ..robot import SUPPORTED_JOINTS, Robot
+
+
+@dataclass(frozen=True)
+class _Joint:
+    kind: str  # revolute, continuous, prismatic
+    parent: int  # 0 for the world
+    rotation: np.ndarray  # placement in the parent joint's frame
+    translation: np.ndarray
+    axis: np.ndarray  # unit axis in the joint frame
+    idx_q: int
+    idx_v: int
+
+
+def _skew(x) -> ca.SX:
+    return ca.vertcat(
+        ca.horzcat(0, -x[2], x[1]), ca.horzcat(x[2], 0, -x[0]), ca.horzcat(-x[1], x[0], 0)
+    )
+
+
+def _axis_rotation(axis: np.ndarray, cos, sin) -> ca.SX:
+    """Rodrigues' rotation about a unit ``axis`` by the angle with (cos, sin)."""
+    K = _skew(ca.DM(axis))
+    return ca.DM.eye(3) + sin * K + (1 - cos) * (K @ K)
+
+
+class SymbolicArm:
+    """Kinematics and dynamics of ``robot`` as CasADi SX expressions.
+
+    Args:
+        robot: a loaded :class:`~pfollow.Robot` (its model, tool frame and gravity).
+
+    Raises :class:`UnsupportedRobot` for a joint kind pfollow does not handle.
+    """
+
+    def __init__(self, robot: Robot):
+        model = robot.model
+        self.robot = robot
+        self.nq, self.nv = model.nq, model.nv
+        self.gravity = np.asarray(model.gravity.linear, dtype=float).copy()
+        self.joints: list[_Joint] = []
+        for j in range(1, model.njoints):
+            jm = model.joints[j]
+            kind = SUPPORTED_JOINTS.get(jm.shortname())
+            if kind is None:
+                raise UnsupportedRobot(
+                    f"{robot.name}: joint {model.names[j]!r} is a {jm.shortname()}"
+                )
+            jd = jm.createData()
+            jm.calc(jd, pin.neutral(model)[jm.idx_q : jm.idx_q + jm.nq])
+            S = np.asarray(jd.S, dtype=float).reshape(6)
+            axis = S[:3] if kind == "prismatic" else S[3:]
+            placement = model.jointPlacements[j]
+            self.joints.append(
+                _Joint(
+                    kind,
+                    int(model.parents[j]),
+                    np.asarray(placement.rotation, float).copy(),
+                    np.asarray(placement.translation, float).copy(),
+                    axis / np.linalg.norm(axis),
+                    jm.idx_q,
+                    jm.idx_v,
+                )
+            )
+        frame = model.frames[robot.frame_id]
+        self.tool_joint = int(frame.parentJoint)
+        self.tool_rotation = np.asarray(frame.placement.rotation, float).copy()
+        self.tool_translation = np.asarray(frame.placement.translation, float).copy()
+        self.parameters = np.asarray(robot.standard_parameters, float).copy()
+
+    # ------------------------------------------------------------- kinematics
+    def _joint_motion(self, joint: _Joint, q) -> tuple[ca.SX, ca.SX]:
+        """(R, p) of the joint's own motion at its configuration."""
+        if joint.kind == "prismatic":
+            return ca.DM.eye(3), ca.DM(joint.axis) * q[joint.idx_q]
+        if joint.kind == "revolute":
+            c, s = ca.cos(q[joint.idx_q]), ca.sin(q[joint.idx_q])
+        else:  # continuous: q holds (cos, sin)
+            c, s = q[joint.idx_q], q[joint.idx_q + 1]
+        return _axis_rotation(joint.axis, c, s), ca.DM.zeros(3)
+
+    def _local_placements(self, q) -> list[tuple[ca.SX, ca.SX]]:
+        """liMi: each joint frame in its parent's, (R, p) with x_parent = R x + p."""
+        out = []
+        for joint in self.joints:
+            Rj, pj = self._joint_motion(joint, q)
+            R0, p0 = ca.DM(joint.rotation), ca.DM(joint.translation)
+            out.append((R0 @ Rj, R0 @ pj + p0))
+        return out
+
+    def placements(self, q) -> list[tuple[ca.SX, ca.SX]]:
+        """oMi for every joint, (R, p) in the world frame."""
+        world: list[tuple[ca.SX, ca.SX]] = []
+        for joint, (R, p) in zip(self.joints, self._local_placements(q), strict=True):
+            if joint.parent == 0:
+                world.append((R, p))
+            else:
+                Rp, pp = world[joint.parent - 1]
+                world.append((Rp @ R, Rp @ p + pp))
+        return world
+
+    def tool_pose(self, q) -> tuple[ca.SX, ca.SX]:
+        """(R, p): the tool frame's rotation (tool to world) and position [m]."""
+        R, p = self.placements(q)[self.tool_joint - 1]
+        return R @ ca.DM(self.tool_rotation), R @ ca.DM(self.tool_translation) + p
+
+    def configuration_rate(self, q, v) -> ca.SX:
+        """dq/dt for joint velocities v: v itself but for continuous joints, whose (cos, sin)
+        move as (-sin, cos) omega."""
+        parts = []
+        for joint in self.joints:
+            w = v[joint.idx_v]
+            if joint.kind == "continuous":
+                parts += [-q[joint.idx_q + 1] * w, q[joint.idx_q] * w]
+            else:
+                parts.append(w)
+        return ca.vertcat(*parts)
+
+    def integrate(self, q, dq) -> ca.SX:
+        """q (+) dq: q + dq, a rotation of the (cos, sin) pair for continuous joints."""
+        parts = []
+        for joint in self.joints:
+            d = dq[joint.idx_v]
+            if joint.kind == "continuous":
+                c, s = q[joint.idx_q], q[joint.idx_q + 1]
+                cd, sd = ca.cos(d), ca.sin(d)
+                parts += [c * cd - s * sd, s * cd + c * sd]
+            else:
+                parts.append(q[joint.idx_q] + d)
+        return ca.vertcat(*parts)
+
+    def tool_jacobian(self, q, v) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """(p, J, dJ/dt v): the tool position, its 6 x nv LOCAL_WORLD_ALIGNED Jacobian
+        ((p_dot, omega) = J v) and the drift dJ/dt v, by automatic differentiation."""
+        R, p = self.tool_pose(q)
+        qdot = self.configuration_rate(q, v)
+        p_dot = ca.jtimes(p, q, qdot)
+        # omega from R_dot R^T; exact, since R_dot = d/dt R along q_dot
+        R_dot = ca.reshape(ca.jtimes(ca.reshape(R, 9, 1), q, qdot), 3, 3)
+        W = R_dot @ R.T
+        omega = ca.vertcat(W[2, 1], W[0, 2], W[1, 0])
+        twist = ca.vertcat(p_dot, omega)
+        J = ca.jacobian(twist, v)
+        drift = ca.jtimes(twist, q, qdot)  # d/dt (J v) at constant v
+        return p, J, drift
+
+    # --------------------------------------------------------------- dynamics
+    def rnea(self, q, v, a, pi, gravity: bool = True) -> ca.SX:
+        """M(q) a + C(q, v) v [+ D(q)] for standard parameters ``pi`` (10 per body)."""
+        local = self._local_placements(q)
+        n = len(self.joints)
+        vel, acc, force = [None] * n, [None] * n, [None] * n
+        a0 = -ca.DM(self.gravity) if gravity else ca.DM.zeros(3)
+        for i, joint in enumerate(self.joints):
+            R, p = local[i]
+            S_lin, S_ang = self._subspace(joint)
+            qd, qdd = v[joint.idx_v], a[joint.idx_v]
+            if joint.parent == 0:
+                vp_lin, vp_ang = ca.DM.zeros(3), ca.DM.zeros(3)
+                ap_lin, ap_ang = a0, ca.DM.zeros(3)
+            else:
+                (vp_lin, vp_ang), (ap_lin, ap_ang) = vel[joint.parent - 1], acc[joint.parent - 1]
+            # parent motion expressed in this joint's frame
+            v_lin = R.T @ (vp_lin + ca.cross(vp_ang, p))
+            v_ang = R.T @ vp_ang
+            a_lin = R.T @ (ap_lin + ca.cross(ap_ang, p))
+            a_ang = R.T @ ap_ang
+            vj_lin, vj_ang = S_lin * qd, S_ang * qd
+            # a += v x vj (motion cross product) + S qdd
+            a_lin = a_lin + ca.cross(v_ang, vj_lin) + ca.cross(v_lin, vj_ang) + S_lin * qdd
+            a_ang = a_ang + ca.cross(v_ang, vj_ang) + S_ang * qdd
+            v_lin, v_ang = v_lin + vj_lin, v_ang + vj_ang
+            vel[i], acc[i] = (v_lin, v_ang), (a_lin, a_ang)
+            m, mc, Ibar = _inertia(pi[10 * i : 10 * i + 10])
+            h_lin, h_ang = m * v_lin - ca.cross(mc, v_ang), ca.cross(mc, v_lin) + Ibar @ v_ang
+            f_lin = m * a_lin - ca.cross(mc, a_ang) + ca.cross(v_ang, h_lin)
+            f_ang = (
+                ca.cross(mc, a_lin) + Ibar @ a_ang + ca.cross(v_ang, h_ang) + ca.cross(v_lin, h_lin)
+            )
+            force[i] = [f_lin, f_ang]
+        tau = [None] * self.nv
+        for i in reversed(range(n)):
+            joint = self.joints[i]
+            S_lin, S_ang = self._subspace(joint)
+            f_lin, f_ang = force[i]
+            tau[joint.idx_v] = ca.dot(S_lin, f_lin) + ca.dot(S_ang, f_ang)
+            if joint.parent != 0:
+                R, p = local[i]
+                fp_lin = R @ f_lin
+                parent = force[joint.parent - 1]
+                parent[0] = parent[0] + fp_lin
+                parent[1] = parent[1] + R @ f_ang + ca.cross(p, fp_lin)
+        return ca.vertcat(*tau)
+
+    @staticmethod
+    def _subspace(joint: _Joint) -> tuple[ca.DM, ca.DM]:
+        axis = ca.DM(joint.axis)
+        if joint.kind == "prismatic":
+            return axis, ca.DM.zeros(3)
+        return ca.DM.zeros(3), axis
+
+    def slotine_li_torque(self, q, v, v_ref, a_ref, pi) -> ca.SX:
+        """M(q) a_ref + C(q, v) v_ref + D(q) with the Christoffel C (eqs. 32, 36).
+
+        C is symmetric bilinear in its velocity arguments, so C(x) x - C(y) y = C(x + y)(x - y):
+        with x = (v + v_ref)/2, y = (v - v_ref)/2 two Newton-Euler passes give the mixed term.
+        """
+        x, y = 0.5 * (v + v_ref), 0.5 * (v - v_ref)
+        zero = ca.DM.zeros(self.nv)
+        return self.rnea(q, x, a_ref, pi) - self.rnea(q, y, zero, pi, gravity=False)
+
+    def mass_matrix(self, q, pi) -> ca.SX:
+        """M(q), the Jacobian of M a + D in a (exact: the expression is linear in a)."""
+        a = ca.SX.sym("a", self.nv)
+        zero = ca.DM.zeros(self.nv)
+        M = ca.jacobian(self.rnea(q, zero, a, pi), a)
+        return ca.substitute(M, a, zero)
+
+    def coriolis_matrix(self, q, v, pi) -> ca.SX:
+        """C(q, v), the Christoffel Coriolis matrix: the Jacobian of C(q, v) w in w."""
+        w = ca.SX.sym("w", self.nv)
+        zero = ca.DM.zeros(self.nv)
+        Cw = self.slotine_li_torque(q, v, w, zero, pi) - self.rnea(q, zero, zero, pi)
+        return ca.substitute(ca.jacobian(Cw, w), w, zero)
+
+    def forward_dynamics(self, q, v, tau, pi) -> ca.SX:
+        """The acceleration with M a + C v + D = tau (a linear solve of the symbolic M)."""
+        zero = ca.DM.zeros(self.nv)
+        bias = self.rnea(q, v, zero, pi)
+        return _spd_solve(self.mass_matrix(q, pi), tau - bias)
+
+
+def _inertia(p) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(m, m c, I about the joint origin) from Pinocchio's dynamic parameters."""
+    m, mc = p[0], p[1:4]
+    Ixx, Ixy, Iyy, Ixz, Iyz, Izz = p[4], p[5], p[6], p[7], p[8], p[9]
+    Ibar = ca.vertcat(
+        ca.horzcat(Ixx, Ixy, Ixz), ca.horzcat(Ixy, Iyy, Iyz), ca.horzcat(Ixz, Iyz, Izz)
+    )
+    return m, mc, Ibar
+
+
+def _spd_solve(M, b):
+    """M^-1 b for a symmetric positive definite M, by an unpivoted LDL^T factorisation."""
+    n = M.shape[0]
+    L = [[None] * n for _ in range(n)]
+    d = [None] * n
+    for j in range(n):
+        dj = M[j, j]
+        for k in range(j):
+            dj = dj - L[j][k] * L[j][k] * d[k]
+        d[j] = dj
+        for i in range(j + 1, n):
+            lij = M[i, j]
+            for k in range(j):
+                lij = lij - L[i][k] * L[j][k] * d[k]
+            L[i][j] = lij / dj
+    y = [None] * n
+    for i in range(n):
+        yi = b[i]
+        for k in range(i):
+            yi = yi - L[i][k] * y[k]
+        y[i] = yi
+    x = [None] * n
+    for i in reversed(range(n)):
+        xi = y[i] / d[i]
+        for k in range(i + 1, n):
+            xi = xi - L[k][i] * x[k]
+        x[i] = xi
+    return ca.vertcat(*x)
+
+
+# ---------------------------------------------------------------------- verification
+CHECK_TOLERANCE = 1e-9
+"""Largest relative mismatch with Pinocchio the compiled engine accepts."""
+
+
+@dataclass(frozen=True)
+class ModelCheck:
+    """The largest relative mismatch of each quantity with Pinocchio."""
+
+    mismatches: dict[str, float]
+
+    @property
+    def worst(self) -> tuple[str, float]:
+        return max(self.mismatches.items(), key=lambda kv: kv[1])
+
+
+def check_against_pinocchio(
+    arm: SymbolicArm, samples: int = 8, seed: int = 0, tolerance: float = CHECK_TOLERANCE
+) -> ModelCheck:
+    """Compare p, J, dJ/dt v, M, C, g, forward dynamics and the regressor with Pinocchio on
+    random states; raise :class:`ModelError` naming the largest mismatch above ``tolerance``
+    (relative to the quantity's size, floored at 1)."""
+    robot = arm.robot
+    model, data = robot.model, robot.model.createData()
+    nq, nv = arm.nq, arm.nv
+    q, v, w, a = (ca.SX.sym(n, k) for n, k in (("q", nq), ("v", nv), ("w", nv), ("a", nv)))
+    pi = ca.DM(arm.parameters)
+    p, J, drift = arm.tool_jacobian(q, v)
+    M = arm.mass_matrix(q, pi)
+    zero = ca.DM.zeros(nv)
+    g = arm.rnea(q, zero, zero, pi)
+    pis = ca.SX.sym("pi", len(arm.parameters))
+    Y = ca.jacobian(arm.slotine_li_torque(q, v, w, a, pis), pis)
+    C = arm.coriolis_matrix(q, v, pi)
+    fd = arm.forward_dynamics(q, v, a, pi)
+    f = ca.Function("check", [q, v, w, a, pis], [p, J, drift, M, C, g, fd, Y])
+    rng = np.random.default_rng(seed)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    worst: dict[str, float] = {}
+    for _ in range(samples):
+        qs = pin.randomConfiguration(model, -np.pi * np.ones(nq), np.pi * np.ones(nq))
+        qs = np.where(np.isfinite(qs), qs, 0.0)
+        vs, ws, acc = (rng.uniform(-2, 2, nv) for _ in range(3))
+        out = [np.asarray(x, float) for x in f(qs, vs, ws, acc, arm.parameters)]
+        pin.computeJointJacobiansTimeVariation(model, data, qs, vs)
+        pin.updateFramePlacements(model, data)
+        ref = {
+            "p": data.oMf[robot.frame_id].translation,
+            "J": pin.getFrameJacobian(model, data, robot.frame_id, lwa),
+            "dJ/dt v": pin.getFrameJacobianTimeVariation(model, data, robot.frame_id, lwa) @ vs,
+            "M": pin.crba(model, data, qs),
+            "C": pin.computeCoriolisMatrix(model, data, qs, vs),
+            "g": pin.computeGeneralizedGravity(model, data, qs),
+            "forward dynamics": pin.aba(model, data, qs, vs, acc),
+            "regressor": robot.regressor(qs, vs, ws, acc),
+        }
+        for (name, expected), got in zip(ref.items(), out, strict=True):
+            expected = np.asarray(expected, float)
+            got = got.reshape(expected.shape)
+            err = float(np.max(np.abs(got - expected), initial=0.0))
+            err /= max(1.0, float(np.max(np.abs(expected), initial=0.0)))
+            worst[name] = max(worst.get(name, 0.0), err)
+    result = ModelCheck(worst)
+    name, err = result.worst
+    if not err <= tolerance:
+        raise ModelError(
+            f"{robot.name}: the symbolic model disagrees with Pinocchio on {name} "
+            f"(relative error {err:.3g} > {tolerance:g}); use simulation.engine: pinocchio"
+        )
+    return result
