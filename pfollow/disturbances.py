@@ -10,8 +10,10 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
+import casadi as ca
 import numpy as np
 
+from .exceptions import NoSymbolicForm
 from .gains import nonnegative_vector
 
 
@@ -27,6 +29,11 @@ class Disturbance(ABC):
     def bound(self) -> float:
         """A with ||delta|| <= A for all t, q, v (Assumption 1); inf if unbounded."""
 
+    def symbolic(self, t, q, v):
+        """delta(t, q, v) as a CasADi expression; disturbances without one raise
+        :class:`NoSymbolicForm` (the compiled engine cannot run them)."""
+        raise NoSymbolicForm(self)
+
 
 class ViscousFriction(Disturbance):
     """delta = b v, b >= 0 per joint [N m s/rad, N s/m]. Bounded only if |v_i| <= v_max_i."""
@@ -39,6 +46,9 @@ class ViscousFriction(Disturbance):
 
     def __call__(self, t, q, v):
         return self.coefficients * v
+
+    def symbolic(self, t, q, v):
+        return ca.DM(self.coefficients) * v
 
     @property
     def bound(self) -> float:
@@ -58,6 +68,11 @@ class CoulombFriction(Disturbance):
         if self.smoothing > 0.0:
             return self.levels * np.tanh(v / self.smoothing)
         return self.levels * np.sign(v)
+
+    def symbolic(self, t, q, v):
+        if self.smoothing > 0.0:
+            return ca.DM(self.levels) * ca.tanh(v / self.smoothing)
+        return ca.DM(self.levels) * ca.sign(v)
 
     @property
     def bound(self) -> float:
@@ -82,6 +97,10 @@ class SinusoidalTorque(Disturbance):
     def bound(self) -> float:
         return float(np.linalg.norm(np.abs(self.amplitude) + np.abs(self.offset)))
 
+    def symbolic(self, t, q, v):
+        wave = ca.sin(2 * math.pi * self.frequency * t + self.phase)
+        return ca.DM(self.amplitude) * wave + ca.DM(self.offset)
+
 
 class DisturbanceSum(Disturbance):
     """The sum of several disturbances; its bound is the sum of their bounds."""
@@ -91,6 +110,9 @@ class DisturbanceSum(Disturbance):
 
     def __call__(self, t, q, v):
         return sum(d(t, q, v) for d in self.terms)
+
+    def symbolic(self, t, q, v):
+        return sum((d.symbolic(t, q, v) for d in self.terms), ca.DM.zeros(v.shape[0]))
 
     @property
     def bound(self) -> float:

@@ -88,3 +88,19 @@ class NonFiniteState(SimulationError):
 
 class SingularConfiguration(SimulationError):
     """The map P J from joint velocities to path-coordinate rates is not invertible."""
+
+
+class NoSymbolicForm(PfollowError):
+    """A stage has no symbolic (CasADi) form, so the compiled engine cannot run it."""
+
+    def __init__(self, stage: object, what: str = ""):
+        self.stage = type(stage).__name__
+        detail = f" ({what})" if what else ""
+        super().__init__(
+            f"{self.stage} has no symbolic form{detail}; the compiled engine cannot run it: "
+            "use simulation.engine: pinocchio or auto"
+        )
+
+
+class EngineError(PfollowError):
+    """The compiled engine cannot be built or used here (no compiler, a model mismatch)."""

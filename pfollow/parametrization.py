@@ -15,10 +15,11 @@ from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from functools import cached_property
 
+import casadi as ca
 import numpy as np
 
 from ._linalg3 import axpy
-from .exceptions import InvalidParameter, ParameterNotFound
+from .exceptions import InvalidParameter, NoSymbolicForm, ParameterNotFound
 from .inertia import PARAMETER_SUFFIXES
 from .robot import Robot
 from .state import ArmState
@@ -48,6 +49,12 @@ class Parametrization(ABC):
     @abstractmethod
     def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
         """The k columns of Y1 as lists of floats, one per unknown (the hot loop's form)."""
+
+    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
+        """tau_known + Y1 a_hat (eq. 36) as a CasADi expression, affine in the symbol a_hat
+        (Y1 = d tau / d a_hat follows by automatic differentiation). ``arm`` is the
+        SymbolicArm of :attr:`model`."""
+        raise NoSymbolicForm(self)
 
     def evaluate(self, q, v, v_ref, a_ref) -> tuple[np.ndarray, np.ndarray]:
         """(tau_known, Y1): M0 a_ref + C0 v_ref + D0 and the regressor of eq. (36)."""
@@ -137,6 +144,13 @@ class StandardParameters(Parametrization):
     def values(self, robot: Robot) -> np.ndarray:
         return robot.standard_parameters[self.index] * self.scales
 
+    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
+        """Y(q, v, v_ref, a_ref) pi with the unknowns of pi set to a_hat / scales."""
+        pi = ca.SX(ca.DM(self._pi_known))
+        for j, (i, scale) in enumerate(zip(self.index, self.scales, strict=True)):
+            pi[int(i)] = a_hat[j] / scale
+        return arm.slotine_li_torque(q, v, v_ref, a_ref, pi)
+
     def _full_regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
         """The model's Slotine-Li regressor on all its standard parameters."""
         return self.model.regressor(q, v, np.asarray(v_ref, float), np.asarray(a_ref, float))
@@ -196,6 +210,18 @@ class PaperRTRParameters(Parametrization):
             "a5": g * pi[names.index("link3.mc_x")],
         }
         return np.array([table[n] for n in self.names])
+
+    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
+        """The model's M a_ref + C v_ref + D plus Y1 (a_hat - a_model), Y1 of eqs. 64, 70."""
+        tau = arm.slotine_li_torque(q, v, v_ref, a_ref, ca.DM(arm.parameters))
+        for j, (name, a0) in enumerate(zip(self.names, self._model_list, strict=True)):
+            col = (
+                ca.vertcat(0, 0, ca.cos(q[2]))
+                if name == "a5"
+                else ca.vertcat(0, a_ref[1] + self.g, 0)
+            )
+            tau = tau + col * (a_hat[j] - a0)
+        return tau
 
     def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
         cols = []

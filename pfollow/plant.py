@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 
@@ -57,6 +58,20 @@ class Plant:
     def _saturated_list(self, u: list[float]) -> list[bool]:
         """|u| > limit per joint, on floats."""
         return [abs(x) > lim for x, lim in zip(u, self._limits, strict=True)]
+
+    def symbolic(self, arm, t, q, v, u) -> tuple:
+        """(acceleration, saturated) as CasADi expressions: the forward dynamics of ``arm``
+        (the SymbolicArm of :attr:`robot`) under clip(u) - delta; ``saturated`` is 1 where
+        |u| > limit (zeros without limits)."""
+        tau = u
+        saturated = ca.DM.zeros(u.shape[0])
+        if self._limits is not None:
+            lim = ca.DM(self._limits)
+            tau = ca.fmin(ca.fmax(u, -lim), lim)
+            saturated = ca.fabs(u) > lim
+        if self.disturbance is not None:
+            tau = tau - self.disturbance.symbolic(t, q, v)
+        return arm.forward_dynamics(q, v, tau, ca.DM(arm.parameters)), saturated
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The joint acceleration [rad/s^2, m/s^2] under the command u."""

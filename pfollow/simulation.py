@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
@@ -17,6 +17,11 @@ from .plant import Plant
 
 INTEGRATORS = ("rk4", "euler")
 """``rk4``: classical fixed-step Runge-Kutta; ``euler``: semi-implicit (symplectic) Euler."""
+ENGINES = ("pinocchio", "compiled", "auto")
+"""``pinocchio``: step by step in Python on Pinocchio (the reference); ``compiled``: the whole
+loop as one CasADi function, generated as C where a compiler is found
+(:mod:`pfollow.engines.compiled`); ``auto``: compiled if every stage has a symbolic form,
+else pinocchio."""
 CONTROL_MODES = ("continuous", "sampled")
 """``continuous``: the controller is evaluated at every integrator stage (the paper's Simulink
 runs); ``sampled``: once per step, its torque and estimate rate held over the step."""
@@ -63,6 +68,10 @@ class SimulationResult:
     """Per joint, how long the command was saturated [s], counted at every step."""
     saturation_start: np.ndarray | None = None
     """Per joint, when it first saturated [s] (NaN if never)."""
+    engine: dict = field(default_factory=dict)
+    """How the run was computed: ``name`` (pinocchio or compiled) and, for the compiled
+    engine, ``backend`` (c or casadi-vm), ``compiler``, ``flags``, ``build_time`` [s],
+    ``symbolic_time`` [s], ``cached``, and ``fallback`` (why auto chose pinocchio)."""
 
     @property
     def ok(self) -> bool:
@@ -114,6 +123,9 @@ class Simulator:
         dt: time step [s].
         integrator: one of :data:`INTEGRATORS`.
         control: one of :data:`CONTROL_MODES`.
+        engine: one of :data:`ENGINES`.
+        use_compiler: for the compiled engine: True requires a C compiler, False runs
+            CasADi's virtual machine, None uses a compiler where found.
     """
 
     def __init__(
@@ -123,6 +135,8 @@ class Simulator:
         dt: float,
         integrator: str = "rk4",
         control: str = "continuous",
+        engine: str = "pinocchio",
+        use_compiler: bool | None = None,
     ):
         if not (np.isfinite(dt) and dt > 0):
             raise InvalidParameter(f"simulation.dt: {dt!r} must be a number > 0 [s]")
@@ -132,8 +146,14 @@ class Simulator:
             )
         if control not in CONTROL_MODES:
             raise InvalidParameter(f"simulation.control: {control!r} is not one of {CONTROL_MODES}")
+        if engine not in ENGINES:
+            raise InvalidParameter(f"simulation.engine: {engine!r} is not one of {ENGINES}")
         self.plant = plant
         self.controller = controller
+        self.engine = engine
+        self.use_compiler = use_compiler
+        self._compiled = None
+        self._fallback = ""
         self.dt = float(dt)
         self.integrator = integrator
         self.control = control
@@ -169,6 +189,9 @@ class Simulator:
         record_every = max(1, int(record_every))
         n_steps = round(duration / self.dt)
         rows = n_steps // record_every + 1
+        compiled = self.compiled_engine()
+        if compiled is not None:
+            return self._run_compiled(compiled, q, v, a, s0, n_steps, record_every, progress)
         rec = {
             "t": np.empty(rows),
             "q": np.empty((rows, nq)),
@@ -254,11 +277,70 @@ class Simulator:
             status=status,
             error=error,
             wall_time=time.perf_counter() - wall0,
+            engine={
+                "name": "pinocchio",
+                **({"fallback": self._fallback} if self._fallback else {}),
+            },
         )
         if limited:
             result.saturated = sat_rec[:n_rec]
             result.saturation_time = np.array(sat_steps) * dt
             result.saturation_start = np.array(sat_start)
+        return result
+
+    def compiled_engine(self):
+        """The :class:`~pfollow.engines.compiled.CompiledEngine` of this simulator (built on
+        first use), or None for the pinocchio engine. Under ``auto`` a stage without a
+        symbolic form, or an arm the symbolic model does not match, selects pinocchio and
+        the reason is kept in the result's ``engine["fallback"]``."""
+        if self.engine == "pinocchio" or self._fallback:
+            return None
+        if self._compiled is None:
+            from .engines.compiled import CompiledEngine
+            from .exceptions import ModelError, NoSymbolicForm
+
+            try:
+                self._compiled = CompiledEngine(self, use_compiler=self.use_compiler)
+            except (NoSymbolicForm, ModelError) as exc:
+                if self.engine == "compiled":
+                    raise
+                self._fallback = str(exc)
+                return None
+        return self._compiled
+
+    def _run_compiled(self, engine, q, v, a, s0, n_steps, record_every, progress):
+        from .curves import project
+        from .exceptions import ProjectionError
+
+        wall0 = time.perf_counter()
+        try:  # the first foot point as the pinocchio engine finds it (with its fallback)
+            s_hint = project(self.controller.kinematic.curve, self.plant.robot.tool_position(q), s0)
+        except ProjectionError:
+            s_hint = s0
+        samples, status, error, counts, start, build = engine.run(
+            q, v, np.asarray(a, float), s_hint, n_steps, record_every, progress
+        )
+        saturated = samples.pop("saturated")
+        result = SimulationResult(
+            **samples,
+            estimate_names=tuple(self.controller.estimate_names),
+            status=status,
+            error=error,
+            wall_time=time.perf_counter() - wall0 - build.build_time,
+            engine={
+                "name": "compiled",
+                "backend": build.backend,
+                "compiler": build.compiler,
+                "flags": build.flags,
+                "build_time": build.build_time,
+                "symbolic_time": engine.symbolic_time,
+                "cached": build.cached,
+            },
+        )
+        if self.plant._limits is not None:
+            result.saturated = saturated
+            result.saturation_time = counts * self.dt
+            result.saturation_start = start
         return result
 
     def _step_euler(self, t, q, v, a, u, rate, s_now, s_rate):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import casadi as ca
 import numpy as np
 
 from .._linalg3 import dot, matvec
@@ -65,6 +66,14 @@ class AdaptiveController(DynamicController):
 
     def initial_estimates(self) -> np.ndarray:
         return self._a0.copy()
+
+    def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
+        """Eq. (36) with Y1 = d tau / d a_hat, and eq. (37) as -Gamma Y1^T e_dot by reverse-
+        mode automatic differentiation."""
+        tau = self.parametrization.symbolic_torque(arm, q, v, ref.v_ref, ref.a_ref, a_hat)
+        if not self.parametrization.size:
+            return tau, ca.DM.zeros(0)
+        return tau, -ca.DM(self.Gamma) @ ca.jtimes(tau, a_hat, e_dot, True)
 
     def model_torque(self, state: ArmState, ref: KinematicReference, a_hat, e_dot):
         tau, cols = self.parametrization._torque_columns(state, ref.v_ref, ref.a_ref, a_hat)

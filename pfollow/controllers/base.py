@@ -5,13 +5,15 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
+import casadi as ca
 import numpy as np
 
 from .._linalg3 import difference, matvec
+from ..exceptions import NoSymbolicForm
 from ..gains import Gain, gain_matrix
 from ..robot import Robot
 from ..state import ArmState
-from .kinematic import KinematicReference
+from .kinematic import KinematicReference, ReferenceExpressions
 
 
 class ControlOutput(NamedTuple):
@@ -62,6 +64,21 @@ class DynamicController(ABC):
     ) -> tuple[list[float], list[float]]:
         """(tau_model, d a_hat/dt) before the damping -Kd e_dot, as lists of floats; a_hat
         and e_dot = v - theta_dot_ref are lists of floats too."""
+
+    def symbolic(self, arm, q, v, ref: ReferenceExpressions, a_hat) -> tuple:
+        """(u, d a_hat/dt) as CasADi expressions: :meth:`symbolic_model_torque` minus
+        Kd e_dot [minus (P J)^T e_xi]. ``arm`` is the SymbolicArm of :attr:`model`."""
+        e_dot = v - ref.v_ref
+        tau, rate = self.symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
+        u = tau - ca.DM(self.Kd) @ e_dot
+        if self.backstepping:
+            u = u - ref.task_jacobian.T @ ref.task_error
+        return u, rate
+
+    def symbolic_model_torque(self, arm, q, v, ref: ReferenceExpressions, a_hat, e_dot):
+        """:meth:`model_torque` as CasADi expressions; laws without one raise
+        :class:`NoSymbolicForm` (the compiled engine cannot run them)."""
+        raise NoSymbolicForm(self)
 
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(u, d a_hat/dt) at state (q, v) with estimate a_hat."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import casadi as ca
+
 from ..robot import Robot
 from ..state import ArmState
 from .base import DynamicController
@@ -18,6 +20,10 @@ class ComputedTorque(DynamicController):
 
     def __init__(self, model: Robot, Kd=100.0, backstepping: bool = False):
         super().__init__(model, Kd, backstepping)
+
+    def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
+        tau = arm.slotine_li_torque(q, v, ref.v_ref, ref.a_ref, ca.DM(arm.parameters))
+        return tau, ca.DM.zeros(0)
 
     def model_torque(self, state: ArmState, ref: KinematicReference, a_hat, e_dot):
         return state.reference_torque_list(ref.v_ref, ref.a_ref), []

@@ -2,16 +2,61 @@
 
 from __future__ import annotations
 
+from typing import Any, NamedTuple
+
+import casadi as ca
 import numpy as np
 
 from .._linalg3 import inverse_hadamard
 from ..curves import Curve, PathPoint, project
-from ..exceptions import InvalidParameter, SingularConfiguration
+from ..exceptions import InvalidParameter, NoSymbolicForm, SingularConfiguration
 from ..gains import Gain, gain_matrix
 from ..path_kinematics import KINEMATICS, OrthogonalKinematics, PathCoordinates, PathKinematics
 from ..robot import Robot
 from ..state import ArmState
 from ..timing import TimingLaw, TimingSample, held_at_ends
+from ..timing.base import held_at_ends_symbolic
+
+
+class ReferenceExpressions(NamedTuple):
+    """The kinematic stage's output as CasADi expressions (see ``symbolic``)."""
+
+    v_ref: Any
+    """theta_dot_ref (nv) [rad/s, m/s]."""
+    a_ref: Any
+    """theta_ddot_ref (nv), d theta_dot_ref / dt along the actual motion."""
+    xi: Any
+    """(s, q2, q3) [m]."""
+    xi_d: Any
+    """(s_d, q2d, q3d) [m]."""
+    s_dot: Any
+    """The foot point's actual rate [m/s]."""
+    position: Any
+    """The tool position p [m]."""
+    point: PathPoint
+    """The path and its frame at s."""
+    task_error: Any
+    """e_xi, followed by the orientation error for a 6-D task."""
+    task_jacobian: Any
+    """d(task)/dt = task_jacobian v (P J for the position task)."""
+    orientation_error: Any
+    """log3(R_d^T R) [rad] of a 6-D task, zeros for a position task."""
+    margins: dict
+    """Scale-free distances from each singularity, by name (0 at it); the controller
+    refuses a state where one is below ``singular_tolerance``."""
+
+
+def jacobian_ratio(A) -> Any:
+    """|det A| / prod_i |A e_i|: in [0, 1], 1 for orthogonal columns, 0 when singular."""
+    norms = 1.0
+    for i in range(A.shape[1]):
+        norms = norms * ca.norm_2(A[:, i])
+    return ca.fabs(ca.det(A)) / norms
+
+
+def time_derivative(expr, t, q, s, q_dot, s_dot):
+    """d expr / dt for expr(t, q, s) along q_dot and the foot point's rate s_dot."""
+    return ca.jtimes(expr, ca.vertcat(t, q, s), ca.vertcat(1.0, q_dot, s_dot))
 
 
 class KinematicReference:
@@ -195,6 +240,53 @@ class KinematicController:
     def desired_arc_length(self, t: float) -> TimingSample:
         """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
         return held_at_ends(self.timing(t), self._s_min, self._s_max)
+
+    def symbolic(self, arm, t, q, v, s) -> ReferenceExpressions:
+        """Eq. (27) as CasADi expressions of the symbols t, q, v and the foot point s.
+
+        theta_dot_ref = J^-1 Q G w (the orthogonal form, w = xi_dot_d - Kp e_xi) depends on
+        (t, q, s) only; theta_ddot_ref is its derivative along the motion (q_dot, and the
+        foot point's rate s_dot = (T, J v) / h that the projection implies), by automatic
+        differentiation. ``arm`` is the :class:`~pfollow.engines.arm.SymbolicArm` of
+        :attr:`robot`.
+        """
+        if not self._orthogonal:
+            raise NoSymbolicForm(self, f"the {self.kinematics.name!r} form")
+        p, J6, _ = arm.tool_jacobian(q, v)
+        J = J6[:3, :]
+        pt = self.curve.symbolic_frame(s)
+        Q = pt.rotation
+        ka, kb, kc = pt.curvatures
+        rho = Q.T @ (p - pt.position)
+        q2, q3 = rho[1], rho[2]
+        b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
+        h = 1.0 + b0
+        sd = held_at_ends_symbolic(self.timing.symbolic(t), self._s_min, self._s_max)
+        xi = ca.vertcat(s, q2, q3)
+        xi_d = ca.vertcat(sd.s, *self.offsets)
+        e = xi - xi_d
+        w = ca.vertcat(sd.s_dot, 0.0, 0.0) - ca.DM(self.Kp) @ e
+        g = ca.vertcat(h * w[0], b1 * w[0] + w[1], b2 * w[0] + w[2])
+        v_ref = ca.solve(J, Q @ g)
+        u = Q.T @ (J @ v)  # Q^T p_dot = G xi_dot
+        s_dot = u[0] / h
+        G_inv = ca.vertcat(
+            ca.horzcat(1.0 / h, 0, 0), ca.horzcat(-b1 / h, 1, 0), ca.horzcat(-b2 / h, 0, 1)
+        )
+        q_dot = arm.configuration_rate(q, v)
+        return ReferenceExpressions(
+            v_ref=v_ref,
+            a_ref=time_derivative(v_ref, t, q, s, q_dot, s_dot),
+            xi=xi,
+            xi_d=xi_d,
+            s_dot=s_dot,
+            position=p,
+            point=pt,
+            task_error=e,
+            task_jacobian=G_inv @ Q.T @ J,
+            orientation_error=ca.DM.zeros(3),
+            margins={"jacobian": jacobian_ratio(J), "path": h},
+        )
 
     def reference(
         self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float

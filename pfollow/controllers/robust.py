@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from ..exceptions import InvalidParameter
@@ -59,6 +60,12 @@ class RobustController(AdaptiveController):
         if phi > 0.0:  # clip(e / phi, -1, 1), letting NaN through as np.clip does
             return [1.0 if x > 1.0 else -1.0 if x < -1.0 else x for x in (e / phi for e in e_dot)]
         return [float((e > 0.0) - (e < 0.0)) if e == e else e for e in e_dot]
+
+    def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
+        tau, rate = super().symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
+        phi = self.boundary_layer
+        switch = ca.fmin(ca.fmax(e_dot / phi, -1.0), 1.0) if phi > 0.0 else ca.sign(e_dot)
+        return tau - ca.DM(self.Ks) * switch, rate
 
     def model_torque(self, state, ref: KinematicReference, a_hat, e_dot):
         """The adaptive law's model torque minus Ks sign(e_dot) (eq. 49)."""

@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
+import casadi as ca
 import numpy as np
 
 from .._linalg3 import cross, dot
-from ..exceptions import InvalidParameter
+from ..exceptions import InvalidParameter, NoSymbolicForm
 
 
 class PathPoint(NamedTuple):
@@ -138,6 +139,40 @@ class Curve(ABC):
         dtau = dot(txd2, d4) / c**2 - 2.0 * tau * dc / c
         rotation = np.array(list(zip(d1, n, b, strict=True)))
         return PathPoint(float(s), np.array(r), rotation, (c, 0.0, tau), (dc, 0.0, dtau))
+
+    # ------------------------------------------------------------ symbolic form
+    def expression(self, s: Any) -> Any:
+        """r(s) on [s_min, s_max] as a CasADi 3-vector of the SX symbol s, by arc length.
+        Curves without one raise :class:`NoSymbolicForm` (the compiled engine cannot run
+        them); the frame and its rates follow from it by automatic differentiation."""
+        raise NoSymbolicForm(self)
+
+    def symbolic_derivatives(self, s: Any, order: int) -> list:
+        """[r, dr/ds, ..., d^order r/ds^order] as CasADi expressions, by automatic
+        differentiation of :meth:`expression`, extended along the end tangents beyond a
+        finite end (as :meth:`derivatives`)."""
+        out = [self.expression(s)]
+        for _ in range(order):
+            out.append(ca.jacobian(out[-1], s))
+        for end, past in ((self.s_max, s > self.s_max), (self.s_min, s < self.s_min)):
+            if math.isfinite(end):
+                r_end, t_end = (ca.substitute(d, s, end) for d in out[:2])
+                ext = [r_end + (s - end) * t_end, t_end] + [ca.DM.zeros(3)] * (order - 1)
+                out = [ca.if_else(past, e, d) for e, d in zip(ext, out, strict=True)]
+        return out
+
+    def symbolic_frame(self, s: Any) -> PathPoint:
+        """:meth:`frame` as CasADi expressions of the SX symbol s: the Serret-Frenet frame
+        (eqs. 7-9) from the derivatives d1, d2, d3 of r(s): c = |d2|, N = d2/c, B = T x N,
+        tau = (T x d2, d3)/c^2. Curvature rates by automatic differentiation in s."""
+        r, d1, d2, d3 = self.symbolic_derivatives(s, 3)
+        c = ca.norm_2(d2)
+        n = d2 / c
+        tau = ca.dot(ca.cross(d1, d2), d3) / c**2
+        rotation = ca.horzcat(d1, n, ca.cross(d1, n))
+        k = (c, ca.SX(0.0), tau)
+        dk = tuple(ca.jacobian(x, s) for x in k)
+        return PathPoint(s, r, rotation, k, dk)
 
     def check_frame(self, samples: int = 400) -> None:
         """Raise :class:`InvalidParameter` if the frame is undefined somewhere on the curve

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 
 from ..exceptions import InvalidParameter
@@ -74,6 +75,10 @@ class Helix(Curve):
     def _frame(self, s: float) -> PathPoint:
         r, rows, k, dk = self.frame_rows(s)
         return PathPoint(float(s), np.array(r), np.array(rows), k, dk)
+
+    def expression(self, s):
+        phi = s * self._inv_L
+        return ca.vertcat(self.radius * ca.cos(phi), self.radius * ca.sin(phi), self._b * phi)
 
     def __repr__(self) -> str:
         return f"Helix(radius={self.radius:g}, pitch={self.pitch:g})"

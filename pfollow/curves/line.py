@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import casadi as ca
 import numpy as np
 
 from ..exceptions import InvalidParameter
@@ -38,6 +39,9 @@ class Line(Curve):
         return [self.start + s * self.direction, self.direction.copy()] + [np.zeros(3)] * (
             order - 1
         )
+
+    def expression(self, s):
+        return ca.DM(self.start) + s * ca.DM(self.direction)
 
     def __repr__(self) -> str:
         return f"Line({self.start.tolist()}, {self.end.tolist()})"

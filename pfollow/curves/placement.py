@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import casadi as ca
 import numpy as np
 
 from ..exceptions import InvalidParameter
@@ -82,6 +83,15 @@ class Placed(Curve):
 
     def _frame(self, s: float) -> PathPoint:
         return self._place(self.curve._frame(s))
+
+    def expression(self, s):
+        return ca.DM(self.R) @ self.curve.expression(s) + ca.DM(self.origin)
+
+    def symbolic_frame(self, s) -> PathPoint:
+        pt = self.curve.symbolic_frame(s)
+        R = ca.DM(self.R)
+        position = R @ pt.position + ca.DM(self.origin)
+        return PathPoint(s, position, R @ pt.rotation, pt.curvatures, pt.curvature_rates)
 
     def __repr__(self) -> str:
         return f"Placed({self.curve!r}, origin={self.origin.tolist()})"

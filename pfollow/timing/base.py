@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from typing import Any, NamedTuple
+
+import casadi as ca
+
+from ..exceptions import NoSymbolicForm
 
 
 class TimingSample(NamedTuple):
@@ -23,6 +27,31 @@ class TimingLaw(ABC):
     @abstractmethod
     def __call__(self, t: float) -> TimingSample:
         """s_d, its rate and its acceleration at time t [s]."""
+
+    def expression(self, t: Any) -> Any:
+        """s_d(t) as a CasADi expression of the symbol t [s]; its derivatives follow by
+        automatic differentiation (:meth:`symbolic`). Laws without one raise
+        :class:`NoSymbolicForm`, and the compiled engine cannot run them."""
+        raise NoSymbolicForm(self)
+
+    def symbolic(self, t: Any) -> TimingSample:
+        """s_d, ds_d/dt and d^2 s_d/dt^2 as CasADi expressions of the SX symbol t."""
+        s = self.expression(t)
+        s_dot = ca.jacobian(s, t)
+        return TimingSample(s, s_dot, ca.jacobian(s_dot, t))
+
+
+def held_at_ends_symbolic(sample: TimingSample, s_min: float, s_max: float) -> TimingSample:
+    """:func:`held_at_ends` on CasADi expressions (``if_else`` for the branches)."""
+    s, s_dot, s_ddot = sample
+    for end, past in ((s_max, s >= s_max), (s_min, s <= s_min)):
+        if abs(end) != float("inf"):
+            s, s_dot, s_ddot = (
+                ca.if_else(past, end, s),
+                ca.if_else(past, 0.0, s_dot),
+                ca.if_else(past, 0.0, s_ddot),
+            )
+    return TimingSample(s, s_dot, s_ddot)
 
 
 def held_at_ends(sample: TimingSample, s_min: float, s_max: float) -> TimingSample:

@@ -37,5 +37,11 @@ class Polynomial(TimingLaw):
             s = s * t + c
         return TimingSample(s, ds, 2.0 * e)
 
+    def expression(self, t):
+        s = 0.0
+        for c in self._reversed:
+            s = s * t + c
+        return s
+
     def __repr__(self) -> str:
         return f"Polynomial({list(self.coefficients)})"

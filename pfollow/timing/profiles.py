@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
+
 from ..exceptions import InvalidParameter
 from .base import TimingLaw, TimingSample
 
@@ -30,6 +32,9 @@ class ConstantSpeed(TimingLaw):
 
     def __call__(self, t: float) -> TimingSample:
         return TimingSample(self.s0 + self.speed * t, self.speed, 0.0)
+
+    def expression(self, t):
+        return self.s0 + self.speed * t
 
 
 class Trapezoidal(TimingLaw):
@@ -67,6 +72,14 @@ class Trapezoidal(TimingLaw):
             return TimingSample(self.s0 + self.distance - 0.5 * a * r * r, a * r, -a)
         return TimingSample(self.s0 + self.distance, 0.0, 0.0)
 
+    def expression(self, t):
+        a, v, ta, tc, T = self.a_max, self.v_peak, self.t_acc, self.t_cruise, self.duration
+        r = T - t
+        s = ca.if_else(t < T, self.s0 + self.distance - 0.5 * a * r * r, self.s0 + self.distance)
+        s = ca.if_else(t < ta + tc, self.s0 + 0.5 * v * ta + v * (t - ta), s)
+        s = ca.if_else(t < ta, self.s0 + 0.5 * a * t * t, s)
+        return ca.if_else(t <= 0.0, self.s0, s)
+
 
 class Quintic(TimingLaw):
     """Rest to rest from s0 to s1 in ``duration``: s = s0 + (s1 - s0)(10 x^3 - 15 x^4 + 6 x^5),
@@ -89,3 +102,7 @@ class Quintic(TimingLaw):
         v = d * 30 * x * x * (1 - x) ** 2 / T
         a = d * 60 * x * (1 - x) * (1 - 2 * x) / T**2
         return TimingSample(s, v, a)
+
+    def expression(self, t):
+        x = ca.fmin(ca.fmax(t / self.duration, 0.0), 1.0)
+        return self.s0 + (self.s1 - self.s0) * x**3 * (10 - 15 * x + 6 * x * x)

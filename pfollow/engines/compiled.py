@@ -1,0 +1,349 @@
+"""The compiled engine: the whole closed loop as one CasADi function, run in chunks.
+
+One *step* evaluates the controller (projection by a fixed number of Newton iterations,
+kinematic stage, dynamic stage) and the plant, and advances (q, v, a_hat) by the configured
+integrator, exactly as :class:`~pfollow.Simulator` does. A *block* records one sample and
+takes ``record_every`` steps; a *chunk* is a fixed number of blocks (``mapaccum``), one call of
+the generated code. Between chunks Python updates the progress bar and sees Ctrl-C, so an
+interrupted run keeps every sample up to its last chunk.
+
+No exception can rise inside native code, so the state carries its health: every step
+computes a status code (:data:`STATUS_BITS`) and the first unhealthy step freezes the state.
+The Python side then evaluates that step once more with the Pinocchio engine, which raises
+the same typed error the ``pinocchio`` engine would have raised at the same time.
+
+State layout: q (nq), v (nv), a_hat (k), s_hint, step index i, last step index n, status,
+per-joint saturated step counts (nv), per-joint first saturation time (nv, NaN if never).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..exceptions import NonFiniteState, PfollowError, SimulationError
+from .arm import SymbolicArm, check_against_pinocchio
+from .codegen import Build, build
+
+NEWTON_ITERATIONS = 6
+"""Newton steps of the projection per evaluation, from the predicted foot point."""
+PROJECTION_TOLERANCE = 1e-9
+"""Largest last Newton step [m, relative above 1 m] for a converged projection."""
+
+STATUS_BITS = {
+    1: "the projection onto the path did not converge",
+    2: "the position Jacobian J is singular",
+    4: "the path coordinates are singular (a centre of curvature)",
+    8: "the control torque or the estimate rate is not finite",
+    16: "the state diverged (NaN or infinite)",
+}
+"""The health of a step; a sum of these bits, 0 when healthy."""
+
+
+@dataclass
+class _Layout:
+    nq: int
+    nv: int
+    k: int
+
+    def slices(self) -> dict[str, slice]:
+        names = [("q", self.nq), ("v", self.nv), ("a", self.k), ("s", 1), ("i", 1), ("n", 1)]
+        names += [("status", 1), ("sat_count", self.nv), ("sat_start", self.nv)]
+        out, pos = {}, 0
+        for name, size in names:
+            out[name] = slice(pos, pos + size)
+            pos += size
+        return out
+
+    @property
+    def size(self) -> int:
+        return self.nq + 3 * self.nv + self.k + 4
+
+
+ROW_FIELDS = (
+    ("valid", 1),
+    ("t", 1),
+    ("q", "nq"),
+    ("v", "nv"),
+    ("u", "nv"),
+    ("xi", 3),
+    ("xi_d", 3),
+    ("theta_dot_ref", "nv"),
+    ("a_hat", "k"),
+    ("p", 3),
+    ("r", 3),
+    ("rotation", 9),
+    ("orientation_error", 3),
+    ("saturated", "nv"),
+)
+"""One recorded sample, in the order the generated code writes it."""
+
+
+@dataclass
+class CompiledRun:
+    """What the engine reports besides the samples."""
+
+    build: Build
+    symbolic_time: float
+    """Seconds spent building the symbolic step (tracing the stages)."""
+    check: dict = field(default_factory=dict)
+    """The largest relative mismatch with Pinocchio per quantity."""
+
+
+class CompiledEngine:
+    """The loop of ``simulator`` as generated code.
+
+    Args:
+        simulator: the configured :class:`~pfollow.Simulator` (plant, controller, dt,
+            integrator, control mode); its stages must have symbolic forms
+            (:class:`~pfollow.exceptions.NoSymbolicForm` otherwise).
+        use_compiler: True to require a C compiler, False for CasADi's virtual machine,
+            None (default) to use one where found.
+        chunk_steps: about how many steps one call computes.
+    """
+
+    def __init__(self, simulator, use_compiler: bool | None = None, chunk_steps: int = 20000):
+        self.simulator = simulator
+        self.use_compiler = use_compiler
+        self.chunk_steps = int(chunk_steps)
+        ctl = simulator.controller
+        t0 = time.perf_counter()
+        arms: dict[int, SymbolicArm] = {}
+        for robot in (ctl.kinematic.robot, ctl.dynamic.model, simulator.plant.robot):
+            arms.setdefault(id(robot), SymbolicArm(robot))
+        self.check = {}
+        for arm in arms.values():
+            for name, err in check_against_pinocchio(arm).mismatches.items():
+                self.check[name] = max(self.check.get(name, 0.0), err)
+        self._arm = lambda robot: arms[id(robot)]
+        robot = simulator.plant.robot
+        self.layout = _Layout(robot.nq, robot.nv, len(ctl.estimate_names))
+        self.step_function = self._step_function()
+        self.symbolic_time = time.perf_counter() - t0
+        self._blocks: dict[tuple[int, int], Build] = {}
+
+    # ------------------------------------------------------------ symbolic step
+    def _controller_function(self) -> ca.Function:
+        """(t, q, v, a_hat, s) -> u, rate, reference outputs, margins: the cascade at a
+        projected foot point s, from pure symbols (automatic differentiation needs them)."""
+        ctl = self.simulator.controller
+        lay = self.layout
+        t, s = ca.SX.sym("t"), ca.SX.sym("s")
+        q, v, a = ca.SX.sym("q", lay.nq), ca.SX.sym("v", lay.nv), ca.SX.sym("a", lay.k)
+        ref = ctl.kinematic.symbolic(self._arm(ctl.kinematic.robot), t, q, v, s)
+        u, rate = ctl.dynamic.symbolic(self._arm(ctl.dynamic.model), q, v, ref, a)
+        tol = ctl.kinematic.singular_tolerance
+        bad_jacobian = ref.margins["jacobian"] < tol
+        bad_path = ref.margins["path"] < tol
+        pt = ref.point
+        outs = [u, ca.reshape(rate, lay.k, 1), ref.xi, ref.xi_d, ref.v_ref, ref.s_dot]
+        outs += [ref.position, pt.position, ca.reshape(pt.rotation.T, 9, 1)]
+        outs += [ref.orientation_error, bad_jacobian, bad_path]
+        return ca.Function("pfollow_controller", [t, q, v, a, s], outs)
+
+    def _projection_function(self) -> ca.Function:
+        """(p, s_hint) -> (s, converged): Newton on (T(s), p - r(s)) = 0, fixed count."""
+        curve = self.simulator.controller.kinematic.curve
+        sym = ca.SX.sym("s")
+        terms = ca.Function("pfollow_terms", [sym], curve.symbolic_derivatives(sym, 2))
+        p, hint = ca.SX.sym("p", 3), ca.SX.sym("s_hint")
+        s, step, fp = hint, ca.SX(0.0), ca.SX(-1.0)
+        for _ in range(NEWTON_ITERATIONS):
+            r, d1, d2 = terms(s)
+            f = ca.dot(d1, p - r)
+            fp = ca.dot(d2, p - r) - 1.0
+            step = -f / fp
+            s = s + step
+        scale = ca.fmax(1.0, ca.fabs(s))
+        converged = ca.logic_and(fp < -1e-9, ca.fabs(step) <= PROJECTION_TOLERANCE * scale)
+        return ca.Function("pfollow_projection", [p, hint], [s, converged])
+
+    def _step_function(self) -> ca.Function:
+        sim = self.simulator
+        lay = self.layout
+        sl = lay.slices()
+        ctl_fn = self._controller_function()
+        project = self._projection_function()
+        kin_arm = self._arm(sim.controller.kinematic.robot)
+        plant_arm = self._arm(sim.plant.robot)
+        qs = ca.SX.sym("q", lay.nq)
+        position = ca.Function("pfollow_position", [qs], [kin_arm.tool_pose(qs)[1]])
+        X = ca.SX.sym("X", lay.size)
+        q, v, a, s_hint = X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]]
+        i, n, status = X[sl["i"]], X[sl["n"]], X[sl["status"]]
+        dt = sim.dt
+        t = i * dt
+
+        def evaluate(tt, qq, vv, aa, hint):
+            s, converged = project(position(qq), hint)
+            out = ctl_fn(tt, qq, vv, aa, s)
+            code = (1 - converged) + 2 * out[10] + 4 * out[11]
+            return s, out, code
+
+        s, out, code = evaluate(t, q, v, a, s_hint)
+        u, rate, s_dot = out[0], out[1], out[5]
+        code = code + 8 * (1 - _finite(ca.vertcat(u, rate)))
+        acc, saturated = sim.plant.symbolic(plant_arm, t, q, v, u)
+
+        if sim.integrator == "euler":
+            v_new = v + dt * acc
+            q_new = plant_arm.integrate(q, dt * v_new)
+            a_new = a + dt * rate
+        else:
+            sampled = sim.control == "sampled"
+
+            def slopes(tt, qq, vv, aa):
+                uu, rr = u, rate
+                if not sampled:
+                    _, o, c = evaluate(tt, qq, vv, aa, s + s_dot * (tt - t))
+                    uu, rr = o[0], o[1]
+                    slopes.codes.append(c)
+                return sim.plant.symbolic(plant_arm, tt, qq, vv, uu)[0], rr
+
+            slopes.codes = []
+            h = 0.5 * dt
+            acc2, r2 = slopes(t + h, plant_arm.integrate(q, h * v), v + h * acc, a + h * rate)
+            v2 = v + h * acc
+            v3 = v + h * acc2
+            acc3, r3 = slopes(t + h, plant_arm.integrate(q, h * v2), v3, a + h * r2)
+            v4 = v + dt * acc3
+            acc4, r4 = slopes(t + dt, plant_arm.integrate(q, dt * v3), v4, a + dt * r3)
+            c6 = dt / 6.0
+            q_new = plant_arm.integrate(q, c6 * (v + 2 * v2 + 2 * v3 + v4))
+            v_new = v + c6 * (acc + 2 * acc2 + 2 * acc3 + acc4)
+            a_new = a + c6 * (rate + 2 * r2 + 2 * r3 + r4)
+            for c in slopes.codes:  # a stage the controller refuses is a failed step
+                code = ca.if_else(code == 0, c, code)
+
+        active = ca.logic_and(status == 0, i <= n)
+        evaluated_ok = ca.logic_and(active, code == 0)
+        stepping = ca.logic_and(evaluated_ok, i < n)
+        step_bad = 1 - _finite(ca.vertcat(q_new, v_new, a_new))
+        advance = ca.logic_and(stepping, step_bad == 0)
+        sat_count, sat_start = X[sl["sat_count"]], X[sl["sat_start"]]
+        # -1: never saturated (times are >= 0; NaN tests could be simplified away)
+        new_start = ca.if_else(
+            ca.logic_and(sat_start < 0, saturated), t * ca.DM.ones(lay.nv), sat_start
+        )
+        X_new = ca.vertcat(
+            q_new, v_new, a_new, s + s_dot * dt, i + 1, n, status, sat_count + saturated, new_start
+        )
+        X_failed = ca.SX(X)
+        X_failed[sl["status"]] = ca.if_else(code != 0, code, 16)
+        X_done = ca.SX(X)
+        X_done[sl["i"]] = i + 1
+        X_next = ca.if_else(
+            advance,
+            X_new,
+            ca.if_else(
+                ca.logic_and(active, ca.logic_or(code != 0, stepping)),
+                X_failed,
+                ca.if_else(evaluated_ok, X_done, X),
+            ),
+        )
+        row = ca.vertcat(evaluated_ok, t, q, v, u, out[2], out[3], out[4], a, out[6], out[7])
+        row = ca.vertcat(row, out[8], out[9], saturated)
+        return ca.Function("pfollow_step", [X], [X_next, row], {"cse": True})
+
+    # ------------------------------------------------------------------ running
+    def _block_function(self, record_every: int, blocks: int) -> Build:
+        key = (record_every, blocks)
+        if key not in self._blocks:
+            X = ca.MX.sym("X", self.layout.size)
+            X1, row = self.step_function(X)
+            if record_every > 1:
+                state_only = ca.Function("pfollow_advance", [X], [self.step_function(X)[0]])
+                X1 = state_only.fold(record_every - 1)(X1)
+            block = ca.Function("pfollow_block", [X], [X1, row])
+            chunk = block.mapaccum("pfollow_chunk", blocks)
+            self._blocks[key] = build(chunk, self.use_compiler)
+        return self._blocks[key]
+
+    def run(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        a_hat: np.ndarray,
+        s_hint: float,
+        n_steps: int,
+        record_every: int,
+        progress: Callable[[float], None] | None = None,
+    ) -> tuple[dict[str, np.ndarray], str, PfollowError | None, np.ndarray, np.ndarray, Build]:
+        """Simulate ``n_steps`` steps; returns (samples by field, status, error, saturated
+        step counts, first saturation times, build)."""
+        lay = self.layout
+        sl = lay.slices()
+        blocks = max(1, self.chunk_steps // record_every)
+        chunk = self._block_function(record_every, blocks)
+        X = np.zeros(lay.size)
+        X[sl["q"]], X[sl["v"]], X[sl["a"]] = q, v, a_hat
+        X[sl["s"]], X[sl["i"]], X[sl["n"]] = s_hint, 0.0, n_steps
+        X[sl["sat_start"]] = -1.0
+        sizes = {"nq": lay.nq, "nv": lay.nv, "k": lay.k}
+        widths = [(name, w if isinstance(w, int) else sizes[w]) for name, w in ROW_FIELDS]
+        rows: list[np.ndarray] = []
+        status, error = "complete", None
+        try:
+            while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
+                X_out, out = chunk.function(X)
+                X = np.asarray(X_out, dtype=float)[:, -1]  # mapaccum returns every state
+                out = np.asarray(out, dtype=float).T
+                out = out[out[:, 0] == 1.0]
+                if len(out):
+                    rows.append(out)
+                    if progress is not None:
+                        progress(float(out[-1, 1]))
+        except KeyboardInterrupt:
+            status = "interrupted"
+        code = int(X[sl["status"]][0])
+        if code:
+            status, error = "failed", self._error(X, code)
+        table = np.concatenate(rows) if rows else np.zeros((0, sum(w for _, w in widths)))
+        samples, pos = {}, 0
+        for name, w in widths:
+            samples[name] = table[:, pos : pos + w]
+            pos += w
+        samples["t"] = samples["t"][:, 0]
+        samples["rotation"] = samples["rotation"].reshape(-1, 3, 3)
+        samples["saturated"] = samples["saturated"] > 0.5
+        del samples["valid"]
+        start = X[sl["sat_start"]].copy()
+        start[start < 0] = math.nan
+        return samples, status, error, X[sl["sat_count"]].copy(), start, chunk
+
+    def _error(self, X: np.ndarray, code: int) -> PfollowError:
+        """The typed error of the first unhealthy step: the Pinocchio engine's own, from
+        evaluating that step once more in Python."""
+        sl = self.layout.slices()
+        sim = self.simulator
+        t = X[sl["i"]][0] * sim.dt
+        if code == 16:
+            return NonFiniteState(t + sim.dt, STATUS_BITS[16])
+        if code == 8:
+            return NonFiniteState(t, STATUS_BITS[8])
+        q, v = X[sl["q"]].copy(), X[sl["v"]].copy()
+        try:
+            sim.controller._evaluate(t, q, v, X[sl["a"]].tolist(), float(X[sl["s"]][0]))
+        except PfollowError as exc:
+            return as_simulation_error(exc, t)
+        reasons = "; ".join(msg for bit, msg in STATUS_BITS.items() if code & bit)
+        return SimulationError(t, f"{reasons} (compiled engine; the Pinocchio engine disagrees)")
+
+
+def _finite(x) -> ca.SX:
+    """1 if every entry of x is finite: a sum is NaN or infinite if any term is."""
+    return ca.fabs(ca.sum1(x)) < ca.inf
+
+
+def as_simulation_error(exc: Exception, t: float) -> PfollowError:
+    """The error a simulation reports for ``exc`` raised at time t."""
+    if isinstance(exc, SimulationError):
+        return exc
+    err = SimulationError(t, f"{type(exc).__name__}: {exc}")
+    err.__cause__ = exc
+    return err
