@@ -50,21 +50,47 @@ def floor_step(steps: int) -> float:
     return (time.perf_counter() - t0) / steps
 
 
-def paper_experiment(integrator: str = "euler", control: str = "sampled", steps: int = 0):
+def paper_experiment(
+    integrator: str = "euler", control: str = "sampled", steps: int = 0, engine: str = "pinocchio"
+):
     overrides = [f"simulation.integrator={integrator}", f"simulation.control={control}"]
+    overrides += [f"simulation.engine={engine}"]
     if steps:
         overrides.append(f"simulation.duration={steps * 1e-3}")
     return build_experiment(load_config(CONFIG, overrides), CONFIG.parent)
 
 
-def pfollow_step(steps: int, integrator: str = "euler", control: str = "sampled") -> float:
-    experiment = paper_experiment(integrator, control, steps)
-    t0 = time.perf_counter()
+def pfollow_step(
+    steps: int, integrator: str = "euler", control: str = "sampled", engine: str = "pinocchio"
+) -> float:
+    """Wall time per step of one run; for the compiled engine the build (done once, cached)
+    is not counted: ``result.wall_time`` is the simulation alone."""
+    experiment = paper_experiment(integrator, control, steps, engine)
     result = experiment.run()
-    elapsed = time.perf_counter() - t0
     if not result.ok:
         raise RuntimeError(result.message)
-    return elapsed / steps
+    return result.wall_time / steps
+
+
+def compiled_step(steps: int, compiler: str, integrator="euler", control="sampled") -> float:
+    """The compiled engine per step: ``compiler`` ``auto`` (C) or ``none`` (CasADi's VM)."""
+    experiment = build_experiment(
+        load_config(
+            CONFIG,
+            [
+                f"simulation.integrator={integrator}",
+                f"simulation.control={control}",
+                f"simulation.duration={steps * 1e-3}",
+                "simulation.engine=compiled",
+                f"simulation.compiler={compiler}",
+            ],
+        ),
+        CONFIG.parent,
+    )
+    result = experiment.run()
+    if not result.ok:
+        raise RuntimeError(result.message)
+    return result.wall_time / steps
 
 
 def cpu_name() -> str:
@@ -90,28 +116,44 @@ def main() -> None:
     experiment = paper_experiment()
     print(f"fused loop reproduces pfollow's q to {check(experiment):.1e} after 2000 steps")
     floor_step(2000), pfollow_step(2000)  # warm-up
-    times: dict[str, list[float]] = {"floor": [], "pfollow": [], "fused": [], "pin": []}
+    compiled_step(args.steps, "auto"), compiled_step(args.steps, "none")  # builds, cached
+    times: dict[str, list[float]] = {
+        "floor": [], "pfollow": [], "fused": [], "pin": [], "c": [], "vm": []
+    }  # fmt: skip
     for _ in range(args.repeats):
         times["floor"].append(floor_step(args.steps))
         times["pfollow"].append(pfollow_step(args.steps))
+        times["c"].append(compiled_step(args.steps * 10, "auto"))
+        times["vm"].append(compiled_step(args.steps, "none"))
         times["fused"].append(run_fused(experiment, args.steps)[0])
         times["pin"].append(pinocchio_only(experiment, args.steps))
     med = {key: statistics.median(val) for key, val in times.items()}
     f = med["floor"]
     rows = [
         ("floor (rnea + aba + Euler)", "floor"),
-        ("pfollow adaptive, sampled, Euler", "pfollow"),
+        ("pinocchio engine, sampled, Euler", "pfollow"),
+        ("compiled engine (C), sampled, Euler", "c"),
+        ("compiled engine (CasADi VM), same", "vm"),
         ("bound: the same step hand-fused", "fused"),
         ("bound: its Pinocchio calls alone", "pin"),
     ]
     for label, key in rows:
         print(f"{label:38s}: {med[key] * 1e6:7.2f} us/step = {med[key] / f:5.2f} x floor")
-    print(f"(medians of {args.repeats}; goal for pfollow <= 4 x floor)")
-    rk4 = pfollow_step(args.steps // 2, "rk4", "continuous")
     print(
-        f"pfollow adaptive, continuous, RK4     : {rk4 * 1e6:7.2f} us/step = {rk4 / f:5.1f} x "
-        f"floor, real-time factor at dt = 1 ms: {1e-3 / rk4:.2f}"
+        f"(medians of {args.repeats}; goals: pinocchio <= 4, compiled C <= 0.1, "
+        "compiled VM <= 0.5 x floor)"
     )
+    for label, engine in (("pinocchio", "pinocchio"), ("compiled", "compiled")):
+        n = args.steps // 2 if engine == "pinocchio" else 100_000
+        rk4 = (
+            pfollow_step(n, "rk4", "continuous")
+            if engine == "pinocchio"
+            else compiled_step(n, "auto", "rk4", "continuous")
+        )
+        print(
+            f"{label:9s} engine, continuous, RK4 : {rk4 * 1e6:7.2f} us/step = {rk4 / f:5.2f} x "
+            f"floor, real-time factor at dt = 1 ms: {1e-3 / rk4:.1f}"
+        )
 
 
 if __name__ == "__main__":

@@ -247,6 +247,19 @@ def cmd_run(args) -> int:
     return 0 if result.ok else EXIT_FAILED
 
 
+def _engine_line(engine: dict) -> str:
+    """How the run was computed, e.g. ``compiled (C, built in 0.9 s)``."""
+    name = engine.get("name", "pinocchio")
+    if name != "compiled":
+        fallback = engine.get("fallback")
+        return f"{name}" + (f" (auto fell back: {fallback})" if fallback else "")
+    if engine.get("backend") == "c":
+        built = engine.get("build_time", 0.0)
+        how = f"built in {built:.2g} s" if built > 0 else "loaded from the cache"
+        return f"compiled (C, {how}; tracing {engine.get('symbolic_time', 0.0):.2g} s)"
+    return "compiled (CasADi virtual machine: no C compiler found; a compiler makes it faster)"
+
+
 def _summary(rec, out: Path) -> None:
     e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
     print(
@@ -254,6 +267,7 @@ def _summary(rec, out: Path) -> None:
         f"{rec.wall_time:.3g} s (real-time factor {rec.real_time_factor:.3g})"
     )
     print(f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m")
+    print(f"  engine: {_engine_line(rec.engine)}")
     if rec.saturation_time is not None:
         hits = [
             (name, rec.saturation_time[j], rec.saturation_start[j])

@@ -220,6 +220,8 @@ class SimulationConfig(_Section):
     dt: float = Field(1e-3, gt=0)
     integrator: Literal["rk4", "euler"] = "rk4"
     control: Literal["continuous", "sampled"] = "continuous"
+    engine: Literal["auto", "compiled", "pinocchio"] = "pinocchio"
+    compiler: Literal["auto", "required", "none"] = "auto"
     q0: list[float]
     v0: list[float] | None = None
     s0: float = 0.0

@@ -132,7 +132,16 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
         raise ConfigError(f"simulation.v0: expected {model.nv} values, got {len(sim.v0)}")
     controller = PathFollowingController(kinematic, dynamic)
     try:
-        simulator = Simulator(plant, controller, sim.dt, sim.integrator, sim.control)
+        use_compiler = {"auto": None, "required": True, "none": False}[sim.compiler]
+        simulator = Simulator(
+            plant,
+            controller,
+            sim.dt,
+            sim.integrator,
+            sim.control,
+            engine=sim.engine,
+            use_compiler=use_compiler,
+        )
     except PfollowError as exc:
         raise ConfigError(str(exc)) from exc
     return Experiment(

@@ -37,6 +37,18 @@ SERIES = (
 """Datasets with one row per recorded sample."""
 
 
+ENGINE_ATTRIBUTES = {
+    "name": "engine",
+    "backend": "engine_backend",
+    "compiler": "compiler",
+    "flags": "compiler_flags",
+    "build_time": "build_time",
+    "symbolic_time": "symbolic_time",
+    "fallback": "engine_fallback",
+}
+"""``Recording.engine`` keys and the HDF5 attributes that store them."""
+
+
 class RecordingError(PfollowError):
     """A recording file is missing, truncated or not a pfollow recording."""
 
@@ -84,6 +96,9 @@ class Recording:
     status: str = "complete"
     message: str = "complete"
     wall_time: float = 0.0
+    engine: dict = field(default_factory=dict)
+    """How the run was computed (:data:`ENGINE_ATTRIBUTES`): engine name, backend, compiler,
+    flags, build and tracing times [s], and why ``auto`` fell back to pinocchio."""
     pfollow_version: str = ""
     pinocchio_version: str = ""
     created: str = ""
@@ -172,6 +187,7 @@ def recording_from_result(result, experiment) -> Recording:
         status=result.status,
         message=result.message,
         wall_time=result.wall_time,
+        engine=dict(result.engine),
         pfollow_version=__version__,
         pinocchio_version=pin.__version__,
         created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -210,6 +226,10 @@ def save_recording(recording: Recording, path: str | Path) -> Path:
         attrs["status"] = recording.status
         attrs["message"] = recording.message
         attrs["wall_time"] = float(recording.wall_time)
+        for key, attr in ENGINE_ATTRIBUTES.items():
+            if key in recording.engine:
+                value = recording.engine[key]
+                attrs[attr] = float(value) if isinstance(value, float) else str(value)
         attrs["pfollow_version"] = recording.pfollow_version
         attrs["pinocchio_version"] = recording.pinocchio_version
         attrs["created"] = recording.created
@@ -259,6 +279,11 @@ def load_recording(path: str | Path) -> Recording:
         status=str(attrs.get("status", "")),
         message=str(attrs.get("message", "")),
         wall_time=float(attrs.get("wall_time", 0.0)),
+        engine={
+            key: (float(attrs[attr]) if key.endswith("_time") else str(attrs[attr]))
+            for key, attr in ENGINE_ATTRIBUTES.items()
+            if attr in attrs
+        },
         pfollow_version=str(attrs.get("pfollow_version", "")),
         pinocchio_version=str(attrs.get("pinocchio_version", "")),
         created=str(attrs.get("created", "")),

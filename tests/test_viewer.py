@@ -237,7 +237,9 @@ def test_run_then_view(tmp_path):
         text=True,
     )
     try:
-        lines = [proc.stdout.readline() for _ in range(5)]
+        lines = []
+        while len(lines) < 12 and not any("viewer at http://127.0.0.1:" in ln for ln in lines):
+            lines.append(proc.stdout.readline())  # the summary first, then the viewer's URL
         assert any("viewer at http://127.0.0.1:" in ln for ln in lines), lines
     finally:
         os.kill(proc.pid, signal.SIGINT)

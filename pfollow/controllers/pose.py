@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..curves import Curve, PathPoint, project, rotation_matrix
-from ..exceptions import InvalidParameter, SingularConfiguration
+from ..exceptions import InvalidParameter, NoSymbolicForm, SingularConfiguration
 from ..gains import gain_matrix
 from ..path_kinematics import PathCoordinates
 from ..robot import Robot
@@ -71,6 +71,11 @@ class PoseKinematicController:
         self.R_c = rotation_matrix(rotation)
         self.singular_tolerance = float(singular_tolerance)
         self.fd_step = float(fd_step)
+
+    def symbolic(self, arm, t, q, v, s):
+        """No symbolic form yet (log3 and its derivative need care near R_e = I): the
+        compiled engine refuses this task and ``auto`` runs it on Pinocchio."""
+        raise NoSymbolicForm(self, "the 6-D pose task")
 
     def desired_arc_length(self, t: float) -> TimingSample:
         """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""

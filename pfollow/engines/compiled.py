@@ -9,8 +9,10 @@ interrupted run keeps every sample up to its last chunk.
 
 No exception can rise inside native code, so the state carries its health: every step
 computes a status code (:data:`STATUS_BITS`) and the first unhealthy step freezes the state.
-The Python side then evaluates that step once more with the Pinocchio engine, which raises
-the same typed error the ``pinocchio`` engine would have raised at the same time.
+The Python side then evaluates that step once more with the Pinocchio engine: if it raises,
+that is the run's error, the same the ``pinocchio`` engine raises at the same time; if it does
+not (its projection falls back to a sampled search, which native code cannot do), Python
+takes the steps up to the next recorded sample and the compiled loop resumes from there.
 
 State layout: q (nq), v (nv), a_hat (k), s_hint, step index i, last step index n, status,
 per-joint saturated step counts (nv), per-joint first saturation time (nv, NaN if never).
@@ -30,7 +32,7 @@ from ..exceptions import NonFiniteState, PfollowError, SimulationError
 from .arm import SymbolicArm, check_against_pinocchio
 from .codegen import Build, build
 
-NEWTON_ITERATIONS = 6
+NEWTON_ITERATIONS = 3
 """Newton steps of the projection per evaluation, from the predicted foot point."""
 PROJECTION_TOLERANCE = 1e-9
 """Largest last Newton step [m, relative above 1 m] for a converged projection."""
@@ -152,15 +154,19 @@ class CompiledEngine:
         sym = ca.SX.sym("s")
         terms = ca.Function("pfollow_terms", [sym], curve.symbolic_derivatives(sym, 2))
         p, hint = ca.SX.sym("p", 3), ca.SX.sym("s_hint")
-        s, step, fp = hint, ca.SX(0.0), ca.SX(-1.0)
+        s, step, minimum = hint, ca.SX(0.0), ca.SX(1.0)
         for _ in range(NEWTON_ITERATIONS):
             r, d1, d2 = terms(s)
             f = ca.dot(d1, p - r)
             fp = ca.dot(d2, p - r) - 1.0
+            # as the Pinocchio engine's Newton: every iterate at a minimum of the distance
+            minimum = ca.logic_and(minimum, fp < -1e-9)
             step = -f / fp
             s = s + step
         scale = ca.fmax(1.0, ca.fabs(s))
-        converged = ca.logic_and(fp < -1e-9, ca.fabs(step) <= PROJECTION_TOLERANCE * scale)
+        converged = ca.logic_and(minimum, ca.fabs(step) <= PROJECTION_TOLERANCE * scale)
+        # the Pinocchio engine never looks further than the projection window from the hint
+        converged = ca.logic_and(converged, ca.fabs(s - hint) <= curve.projection_window)
         return ca.Function("pfollow_projection", [p, hint], [s, converged])
 
     def _step_function(self) -> ca.Function:
@@ -259,7 +265,13 @@ class CompiledEngine:
             if record_every > 1:
                 state_only = ca.Function("pfollow_advance", [X], [self.step_function(X)[0]])
                 X1 = state_only.fold(record_every - 1)(X1)
-            block = ca.Function("pfollow_block", [X], [X1, row])
+            busy = ca.Function("pfollow_busy", [X], [X1, row])
+            idle = ca.Function("pfollow_idle", [X], [X, ca.DM.zeros(row.shape)])
+            # a real branch in the generated code: blocks after the end or a failure are free
+            maybe = ca.Function.if_else("pfollow_maybe", busy, idle)
+            sl = self.layout.slices()
+            active = ca.logic_and(X[sl["status"]] == 0, X[sl["i"]] <= X[sl["n"]])
+            block = ca.Function("pfollow_block", [X], maybe(active, X))
             chunk = block.mapaccum("pfollow_chunk", blocks)
             self._blocks[key] = build(chunk, self.use_compiler)
         return self._blocks[key]
@@ -286,6 +298,7 @@ class CompiledEngine:
         X[sl["sat_start"]] = -1.0
         sizes = {"nq": lay.nq, "nv": lay.nv, "k": lay.k}
         widths = [(name, w if isinstance(w, int) else sizes[w]) for name, w in ROW_FIELDS]
+        self._row_width = sum(w for _, w in widths)
         rows: list[np.ndarray] = []
         status, error = "complete", None
         try:
@@ -294,14 +307,22 @@ class CompiledEngine:
                 X = np.asarray(X_out, dtype=float)[:, -1]  # mapaccum returns every state
                 out = np.asarray(out, dtype=float).T
                 out = out[out[:, 0] == 1.0]
+                code = int(X[sl["status"]][0])
+                if code and not code & (8 | 16):  # the controller refused: ask Pinocchio
+                    X, extra, error = self._handover(X, record_every)
+                    out = np.concatenate((out, extra)) if len(extra) else out
                 if len(out):
                     rows.append(out)
                     if progress is not None:
                         progress(float(out[-1, 1]))
+                if error is not None:
+                    break
         except KeyboardInterrupt:
             status = "interrupted"
         code = int(X[sl["status"]][0])
-        if code:
+        if error is not None:
+            status = "failed"
+        elif code:
             status, error = "failed", self._error(X, code)
         table = np.concatenate(rows) if rows else np.zeros((0, sum(w for _, w in widths)))
         samples, pos = {}, 0
@@ -315,6 +336,48 @@ class CompiledEngine:
         start = X[sl["sat_start"]].copy()
         start[start < 0] = math.nan
         return samples, status, error, X[sl["sat_count"]].copy(), start, chunk
+
+    def _handover(self, X: np.ndarray, record_every: int):
+        """Steps on the Pinocchio engine from the frozen state X up to the next recorded
+        sample: (state to resume from, rows recorded meanwhile, error or None)."""
+        sim, sl = self.simulator, self.layout.slices()
+        X = X.copy()
+        q, v, a = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["a"]].tolist()
+        s_hint, i, n = float(X[sl["s"]][0]), int(X[sl["i"]][0]), int(X[sl["n"]][0])
+        step = sim._step_euler if sim.integrator == "euler" else sim._step_rk4
+        limited = sim.plant._limits is not None
+        rows, error = [], None
+        while True:
+            t = i * sim.dt
+            try:
+                u, rate, ref = sim.controller._evaluate(t, q, v, a, s_hint)
+                if not np.all(np.isfinite(u)) or not np.all(np.isfinite(rate)):
+                    raise NonFiniteState(t, STATUS_BITS[8])
+                sat = sim.plant._saturated_list(u) if limited else [False] * len(u)
+                if i % record_every == 0:
+                    r, rot = ref._frame[0], np.ravel(ref._frame[1])
+                    st = ref._state
+                    rows.append(np.concatenate(([1.0, t], q, v, u, st[0:3], st[3:6], ref.v_ref,
+                                                a, st[9], r, rot, np.zeros(3), sat)))  # fmt: skip
+                if i == n:
+                    i += 1
+                    break
+                for j, flag in enumerate(sat):
+                    if flag:
+                        X[sl["sat_count"].start + j] += 1
+                        if X[sl["sat_start"].start + j] < 0:
+                            X[sl["sat_start"].start + j] = t
+                q, v, a = step(t, q, v, a, u, rate, ref.s, ref.s_dot)
+            except PfollowError as exc:
+                error = as_simulation_error(exc, t)
+                break
+            s_hint = ref.s + ref.s_dot * sim.dt
+            i += 1
+            if i % record_every == 0:
+                break
+        X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]] = q, v, a, s_hint
+        X[sl["i"]], X[sl["status"]] = i, 0.0
+        return X, np.array(rows) if rows else np.zeros((0, self._row_width)), error
 
     def _error(self, X: np.ndarray, code: int) -> PfollowError:
         """The typed error of the first unhealthy step: the Pinocchio engine's own, from

@@ -1,0 +1,184 @@
+"""The compiled engine against the Pinocchio engine: same samples, same failures."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import PAPER_CONFIGS, ROOT
+
+from pfollow import SimulationError, SingularConfiguration, load_recording
+from pfollow.config import load_config
+from pfollow.engines import codegen
+from pfollow.exceptions import ModelError, NoSymbolicForm
+from pfollow.experiment import build_experiment
+
+CONFIGS = sorted((ROOT / "configs").glob("*/*.yaml"))
+NO_SYMBOLIC_FORM = {"rtr_spline": "ParallelTransport", "ur5_pose_payload": "PoseKinematic"}
+SERIES = ("q", "v", "a_hat", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation")
+
+
+def both(path: Path, overrides=(), duration: float = 2.0):
+    """(pinocchio result, compiled result) of ``path`` with ``overrides``."""
+    results = []
+    for engine in ("pinocchio", "compiled"):
+        sets = [f"simulation.duration={duration}", f"simulation.engine={engine}", *overrides]
+        results.append(build_experiment(load_config(path, sets), path.parent).run())
+    return results
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
+def test_engines_agree_on_every_config(path):
+    """Every shipped config: q, v, a_hat (and every other series) to 1e-8 over 2 s (20 s on
+    the paper's helix; benchmarks/engine_agreement.py runs the full durations)."""
+    if path.stem in NO_SYMBOLIC_FORM:
+        with pytest.raises(NoSymbolicForm, match=NO_SYMBOLIC_FORM[path.stem]):
+            both(path)
+        auto = build_experiment(load_config(path, ["simulation.duration=0.01"]), path.parent)
+        auto.config.simulation.engine = "auto"
+        auto.simulator.engine = "auto"
+        result = auto.run()
+        assert result.engine["name"] == "pinocchio"
+        assert NO_SYMBOLIC_FORM[path.stem] in result.engine["fallback"]
+        return
+    ref, fast = both(path, duration=20.0 if path.parent.name == "paper" else 2.0)
+    assert fast.engine["name"] == "compiled" and ref.engine["name"] == "pinocchio"
+    assert (fast.status, len(fast.t)) == (ref.status, len(ref.t)) == ("complete", len(ref.t))
+    np.testing.assert_array_equal(fast.t, ref.t)
+    for key in SERIES:
+        np.testing.assert_allclose(getattr(fast, key), getattr(ref, key), rtol=0, atol=1e-8)
+    assert np.ptp(ref.q, axis=0).max() > 1e-3  # the arm moved
+    if ref.a_hat.size:
+        assert np.ptp(ref.a_hat, axis=0).max() > 1e-6  # the estimates moved
+    if ref.saturated is not None:
+        np.testing.assert_array_equal(fast.saturated, ref.saturated)
+        np.testing.assert_allclose(fast.saturation_time, ref.saturation_time)
+
+
+def test_virtual_machine_gives_the_same_run():
+    path = PAPER_CONFIGS / "linear_two_params.yaml"
+    sets = ["simulation.integrator=euler", "simulation.control=sampled"]
+    c = both(path, sets)[1]
+    vm = build_experiment(
+        load_config(
+            path,
+            [
+                *sets,
+                "simulation.duration=2",
+                "simulation.engine=compiled",
+                "simulation.compiler=none",
+            ],
+        ),
+        path.parent,
+    ).run()
+    assert c.engine["backend"] == "c" and vm.engine["backend"] == "casadi-vm"
+    np.testing.assert_allclose(vm.q, c.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(vm.a_hat, c.a_hat, rtol=0, atol=1e-10)
+
+
+def test_torque_limits_saturate_alike():
+    """UR5 with tight torque limits: the same saturated samples and times per joint."""
+    path = ROOT / "configs" / "examples" / "ur5_payload.yaml"
+    ref, fast = both(path, ["plant.torque_limits=[60, 60, 10]"], duration=1.0)
+    assert ref.saturated.any()
+    np.testing.assert_array_equal(fast.saturated, ref.saturated)
+    np.testing.assert_allclose(fast.saturation_time, ref.saturation_time)
+    np.testing.assert_allclose(fast.saturation_start, ref.saturation_start)
+
+
+NUMBER = re.compile(r"-?\d+(\.\d*)?(e[-+]?\d+)?")
+EULER = ["simulation.integrator=euler", "simulation.control=sampled"]
+FAILURES = {
+    # dt Kd far above the arm's inertia: the damping loop of semi-implicit Euler diverges
+    # and the foot point is lost at t = 9 ms (issue 10 will name the gains instead)
+    "diverging": (["controller.dynamic.Kd=50000", *EULER], SimulationError, 0.009),
+    # the tool starts where J is singular (sin q3 = 0)
+    "singular-J": (["simulation.q0=[0.0, -0.9, 0.0]"], SingularConfiguration, 0.0),
+}
+
+
+@pytest.mark.parametrize("case", FAILURES)
+def test_failures_are_the_same(case):
+    """The same typed error with the same message at the same time, and every sample up
+    to it."""
+    overrides, error, when = FAILURES[case]
+    ref, fast = both(PAPER_CONFIGS / "non_adaptive.yaml", overrides, duration=5.0)
+    assert ref.status == fast.status == "failed"
+    assert type(ref.error) is error and type(fast.error) is error
+    assert fast.error.time == ref.error.time == pytest.approx(when, abs=1e-9)
+    # the same message but for the digits of a diverged point (they differ at 1e-12)
+    assert NUMBER.sub("#", str(fast.error)) == NUMBER.sub("#", str(ref.error))
+    assert len(fast.t) == len(ref.t)
+    if len(ref.t):
+        np.testing.assert_allclose(fast.q, ref.q, rtol=0, atol=1e-8)
+
+
+def test_cache_and_concurrent_builds(tmp_path):
+    """Two processes building the same function at once both succeed, leave one library
+    and no temporary files; a third loads it from the cache."""
+    code = (
+        "import casadi as ca, sys; from pfollow.engines.codegen import build; "
+        "x = ca.SX.sym('x'); b = build(ca.Function('pfollow_t', [x], [ca.sin(x) * 2]), True); "
+        "print(b.cached, float(b.function(0.5)))"
+    )
+    env = {**os.environ, "PFOLLOW_CACHE_DIR": str(tmp_path)}
+    procs = [
+        subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True)
+        for _ in range(2)
+    ]
+    outs = [p.communicate(timeout=120)[0].split() for p in procs]
+    assert all(p.returncode == 0 for p in procs)
+    assert all(abs(float(o[1]) - 2 * np.sin(0.5)) < 1e-15 for o in outs)
+    assert [f.name for f in tmp_path.iterdir() if not f.name.endswith(".so")] == []
+    assert len(list(tmp_path.glob("pfollow_t-*.so"))) == 1
+    third = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert third.stdout.split()[0] == "True"
+
+
+def test_build_without_compiler(monkeypatch):
+    monkeypatch.setenv("PFOLLOW_CC", "none")
+    assert codegen.find_compiler() is None
+    with pytest.raises(Exception, match="no C compiler"):
+        codegen.build(__import__("casadi").Function(), use_compiler=True)
+
+
+def test_model_mismatch_is_refused(rtr, monkeypatch):
+    """A symbolic model that disagrees with Pinocchio: compiled refuses, auto falls back."""
+    from pfollow.engines import compiled
+
+    path = PAPER_CONFIGS / "non_adaptive.yaml"
+    real = compiled.check_against_pinocchio
+
+    def strict(arm, **kw):
+        return real(arm, tolerance=-1.0)  # every mismatch, even 0, is too large
+
+    monkeypatch.setattr(compiled, "check_against_pinocchio", strict)
+    exp = build_experiment(load_config(path, ["simulation.duration=0.01"]), path.parent)
+    exp.simulator.engine = "compiled"
+    with pytest.raises(ModelError, match="disagrees with Pinocchio"):
+        exp.run()
+    exp.simulator.engine, exp.simulator._compiled = "auto", None
+    assert exp.run().engine["name"] == "pinocchio"
+
+
+def test_ctrl_c_keeps_what_the_compiled_engine_simulated(tmp_path):
+    rec_path = tmp_path / "int.h5"
+    config = str(PAPER_CONFIGS / "non_adaptive.yaml")
+    sets = ["simulation.engine=compiled", "simulation.duration=20000", "output.record_every=1000"]
+    cmd = [sys.executable, "-m", "pfollow.cli", "run", config, "-o", str(rec_path)]
+    for item in [*sets, *EULER]:
+        cmd += ["--set", item]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert "running" in proc.stderr.readline()
+    time.sleep(4.0)  # tracing and building (about 1 s), then about 1000 s simulated a second
+    os.kill(proc.pid, signal.SIGINT)
+    proc.wait(timeout=60)
+    assert proc.returncode == 130
+    rec = load_recording(rec_path)
+    assert rec.status == "interrupted" and rec.engine["name"] == "compiled"
+    assert 1.0 < rec.t[-1] < 20000
