@@ -257,7 +257,7 @@ def _engine_line(engine: dict) -> str:
         built = engine.get("build_time", 0.0)
         how = f"built in {built:.2g} s" if built > 0 else "loaded from the cache"
         return f"compiled (C, {how}; tracing {engine.get('symbolic_time', 0.0):.2g} s)"
-    return "compiled (CasADi virtual machine: no C compiler found; a compiler makes it faster)"
+    return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
 
 
 def _summary(rec, out: Path) -> None:

@@ -103,4 +103,6 @@ class NoSymbolicForm(PfollowError):
 
 
 class EngineError(PfollowError):
-    """The compiled engine cannot be built or used here (no compiler, a model mismatch)."""
+    """The compiled engine cannot be built here: no C compiler where one is required, or
+    the compiler failed on the generated code. (A symbolic model that disagrees with
+    Pinocchio is a :class:`ModelError`.)"""

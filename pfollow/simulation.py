@@ -313,19 +313,20 @@ class Simulator:
         from .exceptions import ProjectionError
 
         wall0 = time.perf_counter()
-        try:  # the first foot point as the pinocchio engine finds it (with its fallback)
-            s_hint = project(self.controller.kinematic.curve, self.plant.robot.tool_position(q), s0)
+        kinematic = self.controller.kinematic  # the first foot point as the pinocchio engine
+        try:  # finds it, with its sampled fallback, on the controller's model
+            s_hint = project(kinematic.curve, kinematic.robot.tool_position(q), s0)
         except ProjectionError:
             s_hint = s0
-        samples, status, error, counts, start, build = engine.run(
-            q, v, np.asarray(a, float), s_hint, n_steps, record_every, progress
-        )
+        run = engine.run(q, v, np.asarray(a, float), s_hint, n_steps, record_every, progress)
+        build = run.build
+        samples = dict(run.samples)
         saturated = samples.pop("saturated")
         result = SimulationResult(
             **samples,
             estimate_names=tuple(self.controller.estimate_names),
-            status=status,
-            error=error,
+            status=run.status,
+            error=run.error,
             wall_time=time.perf_counter() - wall0 - build.build_time,
             engine={
                 "name": "compiled",
@@ -339,8 +340,8 @@ class Simulator:
         )
         if self.plant._limits is not None:
             result.saturated = saturated
-            result.saturation_time = counts * self.dt
-            result.saturation_start = start
+            result.saturation_time = run.saturation_steps * self.dt
+            result.saturation_start = run.saturation_start
         return result
 
     def _step_euler(self, t, q, v, a, u, rate, s_now, s_rate):

@@ -15,7 +15,7 @@ from conftest import PAPER_CONFIGS, ROOT
 from pfollow import SimulationError, SingularConfiguration, load_recording
 from pfollow.config import load_config
 from pfollow.engines import codegen
-from pfollow.exceptions import ModelError, NoSymbolicForm
+from pfollow.exceptions import EngineError, ModelError, NoSymbolicForm
 from pfollow.experiment import build_experiment
 
 CONFIGS = sorted((ROOT / "configs").glob("*/*.yaml"))
@@ -143,7 +143,7 @@ def test_cache_and_concurrent_builds(tmp_path):
 def test_build_without_compiler(monkeypatch):
     monkeypatch.setenv("PFOLLOW_CC", "none")
     assert codegen.find_compiler() is None
-    with pytest.raises(Exception, match="no C compiler"):
+    with pytest.raises(EngineError, match="no C compiler"):
         codegen.build(__import__("casadi").Function(), use_compiler=True)
 
 

@@ -23,7 +23,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -83,18 +84,46 @@ ROW_FIELDS = (
     ("orientation_error", 3),
     ("saturated", "nv"),
 )
-"""One recorded sample, in the order the generated code writes it."""
+"""One recorded sample, in the order the generated code writes it (``valid``: 1 for a
+sample the run recorded, 0 for an idle or failed step)."""
+
+CONTROLLER_OUTPUTS = (
+    "u",
+    "a_hat_rate",
+    "xi",
+    "xi_d",
+    "theta_dot_ref",
+    "s_dot",
+    "p",
+    "r",
+    "rotation",
+    "orientation_error",
+    "bad_jacobian",
+    "bad_path",
+)
+"""What the traced cascade returns at one foot point, by name."""
 
 
-@dataclass
-class CompiledRun:
-    """What the engine reports besides the samples."""
+def row(parts: dict, join: Callable):
+    """One recorded sample from its ``parts`` by name, in the order of :data:`ROW_FIELDS`:
+    ``join`` takes the list of parts (``np.concatenate`` in Python, a ``ca.vertcat`` of
+    them in the traced step)."""
+    return join([parts[name] for name, _ in ROW_FIELDS])
 
+
+class EngineRun(NamedTuple):
+    """What :meth:`CompiledEngine.run` simulated."""
+
+    samples: dict[str, np.ndarray]
+    """The recorded series by name (``ROW_FIELDS`` but ``valid``)."""
+    status: str
+    """``complete``, ``failed`` or ``interrupted``."""
+    error: PfollowError | None
+    saturation_steps: np.ndarray
+    """Per joint, the number of steps whose command exceeded the torque limit."""
+    saturation_start: np.ndarray
+    """Per joint, the first time it did [s] (NaN if never)."""
     build: Build
-    symbolic_time: float
-    """Seconds spent building the symbolic step (tracing the stages)."""
-    check: dict = field(default_factory=dict)
-    """The largest relative mismatch with Pinocchio per quantity."""
 
 
 class CompiledEngine:
@@ -143,10 +172,27 @@ class CompiledEngine:
         bad_jacobian = ref.margins["jacobian"] < tol
         bad_path = ref.margins["path"] < tol
         pt = ref.point
-        outs = [u, ca.reshape(rate, lay.k, 1), ref.xi, ref.xi_d, ref.v_ref, ref.s_dot]
-        outs += [ref.position, pt.position, ca.reshape(pt.rotation.T, 9, 1)]
-        outs += [ref.orientation_error, bad_jacobian, bad_path]
-        return ca.Function("pfollow_controller", [t, q, v, a, s], outs)
+        outs = {
+            "u": u,
+            "a_hat_rate": ca.reshape(rate, lay.k, 1),
+            "xi": ref.xi,
+            "xi_d": ref.xi_d,
+            "theta_dot_ref": ref.v_ref,
+            "s_dot": ref.s_dot,
+            "p": ref.position,
+            "r": pt.position,
+            "rotation": ca.reshape(pt.rotation.T, 9, 1),  # row by row
+            "orientation_error": ref.orientation_error,
+            "bad_jacobian": bad_jacobian,
+            "bad_path": bad_path,
+        }
+        return ca.Function(
+            "pfollow_controller",
+            [t, q, v, a, s],
+            [outs[name] for name in CONTROLLER_OUTPUTS],
+            ["t", "q", "v", "a", "s"],
+            list(CONTROLLER_OUTPUTS),
+        )
 
     def _projection_function(self) -> ca.Function:
         """(p, s_hint) -> (s, converged): Newton on (T(s), p - r(s)) = 0, fixed count."""
@@ -187,12 +233,12 @@ class CompiledEngine:
 
         def evaluate(tt, qq, vv, aa, hint):
             s, converged = project(position(qq), hint)
-            out = ctl_fn(tt, qq, vv, aa, s)
-            code = (1 - converged) + 2 * out[10] + 4 * out[11]
+            out = dict(zip(CONTROLLER_OUTPUTS, ctl_fn(tt, qq, vv, aa, s), strict=True))
+            code = (1 - converged) + 2 * out["bad_jacobian"] + 4 * out["bad_path"]
             return s, out, code
 
         s, out, code = evaluate(t, q, v, a, s_hint)
-        u, rate, s_dot = out[0], out[1], out[5]
+        u, rate, s_dot = out["u"], out["a_hat_rate"], out["s_dot"]
         code = code + 8 * (1 - _finite(ca.vertcat(u, rate)))
         acc, saturated = sim.plant.symbolic(plant_arm, t, q, v, u)
 
@@ -207,7 +253,7 @@ class CompiledEngine:
                 uu, rr = u, rate
                 if not sampled:
                     _, o, c = evaluate(tt, qq, vv, aa, s + s_dot * (tt - t))
-                    uu, rr = o[0], o[1]
+                    uu, rr = o["u"], o["a_hat_rate"]
                     slopes.codes.append(c)
                 return sim.plant.symbolic(plant_arm, tt, qq, vv, uu)[0], rr
 
@@ -252,9 +298,9 @@ class CompiledEngine:
                 ca.if_else(evaluated_ok, X_done, X),
             ),
         )
-        row = ca.vertcat(evaluated_ok, t, q, v, u, out[2], out[3], out[4], a, out[6], out[7])
-        row = ca.vertcat(row, out[8], out[9], saturated)
-        return ca.Function("pfollow_step", [X], [X_next, row], {"cse": True})
+        parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v, "a_hat": a}
+        sample = row({**parts, "saturated": saturated}, lambda xs: ca.vertcat(*xs))
+        return ca.Function("pfollow_step", [X], [X_next, sample], {"cse": True})
 
     # ------------------------------------------------------------------ running
     def _block_function(self, record_every: int, blocks: int) -> Build:
@@ -285,9 +331,9 @@ class CompiledEngine:
         n_steps: int,
         record_every: int,
         progress: Callable[[float], None] | None = None,
-    ) -> tuple[dict[str, np.ndarray], str, PfollowError | None, np.ndarray, np.ndarray, Build]:
-        """Simulate ``n_steps`` steps; returns (samples by field, status, error, saturated
-        step counts, first saturation times, build)."""
+    ) -> EngineRun:
+        """Simulate ``n_steps`` steps from (q, v, a_hat), the first foot point near
+        ``s_hint``, recording every ``record_every``-th step."""
         lay = self.layout
         sl = lay.slices()
         blocks = max(1, self.chunk_steps // record_every)
@@ -335,7 +381,7 @@ class CompiledEngine:
         del samples["valid"]
         start = X[sl["sat_start"]].copy()
         start[start < 0] = math.nan
-        return samples, status, error, X[sl["sat_count"]].copy(), start, chunk
+        return EngineRun(samples, status, error, X[sl["sat_count"]].copy(), start, chunk)
 
     def _handover(self, X: np.ndarray, record_every: int):
         """Steps on the Pinocchio engine from the frozen state X up to the next recorded
@@ -355,10 +401,14 @@ class CompiledEngine:
                     raise NonFiniteState(t, STATUS_BITS[8])
                 sat = sim.plant._saturated_list(u) if limited else [False] * len(u)
                 if i % record_every == 0:
-                    r, rot = ref._frame[0], np.ravel(ref._frame[1])
-                    st = ref._state
-                    rows.append(np.concatenate(([1.0, t], q, v, u, st[0:3], st[3:6], ref.v_ref,
-                                                a, st[9], r, rot, np.zeros(3), sat)))  # fmt: skip
+                    parts = {
+                        "valid": [1.0], "t": [t], "q": q, "v": v, "u": u, "xi": ref.xi,
+                        "xi_d": ref.xi_d, "theta_dot_ref": ref.v_ref, "a_hat": a,
+                        "p": ref.position, "r": ref.coordinates.point.position,
+                        "rotation": np.ravel(ref.coordinates.point.rotation),
+                        "orientation_error": np.zeros(3), "saturated": sat,
+                    }  # fmt: skip
+                    rows.append(row(parts, np.concatenate))
                 if i == n:
                     i += 1
                     break
