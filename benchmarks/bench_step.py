@@ -51,10 +51,14 @@ def floor_step(steps: int) -> float:
 
 
 def paper_experiment(
-    integrator: str = "euler", control: str = "sampled", steps: int = 0, engine: str = "pinocchio"
+    integrator: str = "euler",
+    control: str = "sampled",
+    steps: int = 0,
+    engine: str = "pinocchio",
+    compiler: str = "auto",
 ):
     overrides = [f"simulation.integrator={integrator}", f"simulation.control={control}"]
-    overrides += [f"simulation.engine={engine}"]
+    overrides += [f"simulation.engine={engine}", f"simulation.compiler={compiler}"]
     if steps:
         overrides.append(f"simulation.duration={steps * 1e-3}")
     return build_experiment(load_config(CONFIG, overrides), CONFIG.parent)
@@ -65,28 +69,15 @@ def pfollow_step(
 ) -> float:
     """Wall time per step of one run; for the compiled engine the build (done once, cached)
     is not counted: ``result.wall_time`` is the simulation alone."""
-    experiment = paper_experiment(integrator, control, steps, engine)
-    result = experiment.run()
-    if not result.ok:
-        raise RuntimeError(result.message)
-    return result.wall_time / steps
+    return _per_step(paper_experiment(integrator, control, steps, engine), steps)
 
 
 def compiled_step(steps: int, compiler: str, integrator="euler", control="sampled") -> float:
     """The compiled engine per step: ``compiler`` ``auto`` (C) or ``none`` (CasADi's VM)."""
-    experiment = build_experiment(
-        load_config(
-            CONFIG,
-            [
-                f"simulation.integrator={integrator}",
-                f"simulation.control={control}",
-                f"simulation.duration={steps * 1e-3}",
-                "simulation.engine=compiled",
-                f"simulation.compiler={compiler}",
-            ],
-        ),
-        CONFIG.parent,
-    )
+    return _per_step(paper_experiment(integrator, control, steps, "compiled", compiler), steps)
+
+
+def _per_step(experiment, steps: int) -> float:
     result = experiment.run()
     if not result.ok:
         raise RuntimeError(result.message)

@@ -214,20 +214,19 @@ class PaperRTRParameters(Parametrization):
     def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
         """The model's M a_ref + C v_ref + D plus Y1 (a_hat - a_model), Y1 of eqs. 64, 70."""
         tau = arm.slotine_li_torque(q, v, v_ref, a_ref, ca.DM(arm.parameters))
-        for j, (name, a0) in enumerate(zip(self.names, self._model_list, strict=True)):
-            col = (
-                ca.vertcat(0, 0, ca.cos(q[2]))
-                if name == "a5"
-                else ca.vertcat(0, a_ref[1] + self.g, 0)
-            )
-            tau = tau + col * (a_hat[j] - a0)
+        cols = self._columns(ca.cos(q[2]), a_ref[1])
+        for col, a, a0 in zip(cols, ca.vertsplit(a_hat), self._model_list, strict=True):
+            tau = tau + ca.vertcat(*col) * (a - a0)
         return tau
 
     def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
-        cols = []
-        for name in self.names:
-            if name == "a5":  # eq. (64)
-                cols.append([0.0, 0.0, math.cos(q[2])])
-            else:  # a4, eq. (69)
-                cols.append([0.0, float(a_ref[1]) + self.g, 0.0])
-        return cols
+        return [list(col) for col in self._columns(math.cos(q[2]), float(a_ref[1]))]
+
+    def _columns(self, cos_q3, a_ref_2) -> list[tuple]:
+        """The columns of Y1 for :attr:`names`, from cos(q3) and the second joint's
+        reference acceleration (floats, or CasADi expressions)."""
+        table = {
+            "a5": (0.0, 0.0, cos_q3),  # eq. (64)
+            "a4": (0.0, a_ref_2 + self.g, 0.0),  # eq. (70)
+        }
+        return [table[name] for name in self.names]
