@@ -255,7 +255,7 @@ def _engine_line(engine: dict) -> str:
         return f"{name}" + (f" (auto fell back: {fallback})" if fallback else "")
     if engine.get("backend") == "c":
         built = engine.get("build_time", 0.0)
-        how = f"built in {built:.2g} s" if built > 0 else "loaded from the cache"
+        how = f"{'loaded from the cache' if engine.get('cached') else 'built'} in {built:.2g} s"
         return f"compiled (C, {how}; tracing {engine.get('symbolic_time', 0.0):.2g} s)"
     return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
 

@@ -38,15 +38,16 @@ SERIES = (
 
 
 ENGINE_ATTRIBUTES = {
-    "name": "engine",
-    "backend": "engine_backend",
-    "compiler": "compiler",
-    "flags": "compiler_flags",
-    "build_time": "build_time",
-    "symbolic_time": "symbolic_time",
-    "fallback": "engine_fallback",
+    "name": ("engine", str),
+    "backend": ("engine_backend", str),
+    "compiler": ("compiler", str),
+    "flags": ("compiler_flags", str),
+    "build_time": ("build_time", float),
+    "cached": ("build_cached", bool),
+    "symbolic_time": ("symbolic_time", float),
+    "fallback": ("engine_fallback", str),
 }
-"""``Recording.engine`` keys and the HDF5 attributes that store them."""
+"""``Recording.engine`` keys: the HDF5 attribute that stores each, and its type."""
 
 
 class RecordingError(PfollowError):
@@ -226,10 +227,9 @@ def save_recording(recording: Recording, path: str | Path) -> Path:
         attrs["status"] = recording.status
         attrs["message"] = recording.message
         attrs["wall_time"] = float(recording.wall_time)
-        for key, attr in ENGINE_ATTRIBUTES.items():
+        for key, (attr, kind) in ENGINE_ATTRIBUTES.items():
             if key in recording.engine:
-                value = recording.engine[key]
-                attrs[attr] = float(value) if isinstance(value, float) else str(value)
+                attrs[attr] = kind(recording.engine[key])
         attrs["pfollow_version"] = recording.pfollow_version
         attrs["pinocchio_version"] = recording.pinocchio_version
         attrs["created"] = recording.created
@@ -280,8 +280,8 @@ def load_recording(path: str | Path) -> Recording:
         message=str(attrs.get("message", "")),
         wall_time=float(attrs.get("wall_time", 0.0)),
         engine={
-            key: (float(attrs[attr]) if key.endswith("_time") else str(attrs[attr]))
-            for key, attr in ENGINE_ATTRIBUTES.items()
+            key: kind(attrs[attr])
+            for key, (attr, kind) in ENGINE_ATTRIBUTES.items()
             if attr in attrs
         },
         pfollow_version=str(attrs.get("pfollow_version", "")),

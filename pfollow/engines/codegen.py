@@ -40,7 +40,8 @@ class Build:
     """The compiler's path and first line of ``--version``, or empty."""
     flags: str = ""
     build_time: float = 0.0
-    """Seconds spent generating and compiling (0 when loaded from the cache)."""
+    """Seconds spent generating, compiling and loading the code; on a cache hit only
+    generating (to hash it) and loading."""
     cached: bool = False
     library: str = ""
 
@@ -111,7 +112,7 @@ def build(function: ca.Function, use_compiler: bool | None = None) -> Build:
         "c",
         compiler=version,
         flags=" ".join(CFLAGS),
-        build_time=0.0 if cached else time.perf_counter() - t0,
+        build_time=time.perf_counter() - t0,
         cached=cached,
         library=str(library),
     )
