@@ -3,6 +3,7 @@
 import itertools
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 from finite_difference import derivative
@@ -263,3 +264,41 @@ def test_placement():
         )
     with pytest.raises(InvalidParameter, match="path.rotation"):
         rotation_matrix([[1, 0, 0], [0, 1, 0], [0, 0, -1]])
+
+
+SYMBOLIC_CURVES = {
+    "helix": Helix(0.45, 0.2),
+    "circle": Circle(2.0),
+    "placed helix": Placed(Helix(0.4, -0.2), [0.1, -0.2, 0.35], [0.3, -0.2, 1.1]),
+}
+
+
+@pytest.mark.parametrize("name", SYMBOLIC_CURVES)
+def test_symbolic_frame_is_the_frame(name):
+    """The compiled engine's frame (r(s) by expression, the rest by automatic
+    differentiation) equals the curve's own, curvatures and their rates included."""
+    curve = SYMBOLIC_CURVES[name]
+    s = ca.SX.sym("s")
+    pt = curve.symbolic_frame(s)
+    f = ca.Function(
+        "frame", [s], [pt.position, pt.rotation, ca.vertcat(*pt.curvatures),
+                       ca.vertcat(*pt.curvature_rates)]
+    )  # fmt: skip
+    for sv in np.linspace(-3.0, 7.0, 11):
+        ref = curve.frame(float(sv))
+        r, Q, k, dk = (np.asarray(x, float) for x in f(sv))
+        np.testing.assert_allclose(r.ravel(), ref.position, atol=1e-14)
+        np.testing.assert_allclose(Q, ref.rotation, atol=1e-14)
+        np.testing.assert_allclose(k.ravel(), ref.curvatures, atol=1e-14)
+        np.testing.assert_allclose(dk.ravel(), ref.curvature_rates, atol=1e-14)
+
+
+def test_symbolic_derivatives_extend_a_finite_curve():
+    """Beyond a line's ends, r continues along the end tangent and higher derivatives are
+    zero, as Curve.derivatives does."""
+    line = Line([0.2, -0.1, 0.3], [1.0, 0.5, 0.3])
+    s = ca.SX.sym("s")
+    f = ca.Function("d", [s], line.symbolic_derivatives(s, 3))
+    for sv in (-0.7, 0.0, 0.4, line.s_max, line.s_max + 1.3):
+        for got, ref in zip(f(sv), line.derivatives(sv, 3), strict=True):
+            np.testing.assert_allclose(np.asarray(got, float).ravel(), ref, atol=1e-15)

@@ -1,8 +1,11 @@
+import casadi as ca
 import numpy as np
 import pytest
 from finite_difference import derivative
 
 from pfollow import InvalidParameter, Polynomial
+from pfollow.timing import held_at_ends
+from pfollow.timing.base import held_at_ends_symbolic
 
 
 def test_paper_laws():
@@ -68,3 +71,32 @@ def test_profile_validation():
         Trapezoidal(1.0, v_max=0.0, a_max=1.0)
     with pytest.raises(InvalidParameter, match="timing.duration"):
         Quintic(0.0, 1.0, duration=-1.0)
+
+
+SYMBOLIC_LAWS = [
+    Polynomial([0.3, -0.2, 0.05, 0.01, -0.002]),
+    ConstantSpeed(-0.07, 1.5),
+    Trapezoidal(2.0, 0.5, 0.8, s0=0.25),
+    Trapezoidal(0.1, 0.5, 0.8),  # triangular: v_max is never reached
+    Quintic(0.5, 2.5, 4.0),
+]
+
+
+@pytest.mark.parametrize("law", SYMBOLIC_LAWS, ids=repr)
+def test_symbolic_form_is_the_law(law):
+    """s_d, s_d' and s_d'' of the compiled engine (expression + automatic differentiation)
+    equal the law's own, before the start, across every switching time and after the end."""
+    t = ca.SX.sym("t")
+    f = ca.Function("sd", [t], list(law.symbolic(t)))
+    for tt in np.linspace(-1.0, 9.0, 157):
+        got = [float(x) for x in f(tt)]
+        assert got == pytest.approx(tuple(law(float(tt))), abs=1e-12), tt
+
+
+def test_held_at_ends_symbolic():
+    law = ConstantSpeed(0.5)
+    t = ca.SX.sym("t")
+    f = ca.Function("sd", [t], list(held_at_ends_symbolic(law.symbolic(t), 0.0, 2.0)))
+    for tt in (-1.0, 0.5, 3.9, 4.0, 7.0):
+        got = [float(x) for x in f(tt)]
+        assert got == pytest.approx(tuple(held_at_ends(law(tt), 0.0, 2.0)), abs=1e-15)
