@@ -45,6 +45,7 @@ ENGINE_ATTRIBUTES = {
     "build_time": ("build_time", float),
     "cached": ("build_cached", bool),
     "symbolic_time": ("symbolic_time", float),
+    "model_mismatch": ("model_mismatch", float),
     "fallback": ("engine_fallback", str),
 }
 """``Recording.engine`` keys: the HDF5 attribute that stores each, and its type."""

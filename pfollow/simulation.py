@@ -71,7 +71,9 @@ class SimulationResult:
     engine: dict = field(default_factory=dict)
     """How the run was computed: ``name`` (pinocchio or compiled) and, for the compiled
     engine, ``backend`` (c or casadi-vm), ``compiler``, ``flags``, ``build_time`` [s],
-    ``symbolic_time`` [s], ``cached``, and ``fallback`` (why auto chose pinocchio)."""
+    ``symbolic_time`` [s], ``cached``, ``model_mismatch`` (the largest relative difference
+    of the symbolic model from Pinocchio in the check before the run), and ``fallback`` (why
+    auto chose pinocchio)."""
 
     @property
     def ok(self) -> bool:
@@ -335,6 +337,7 @@ class Simulator:
                 "flags": build.flags,
                 "build_time": build.build_time,
                 "symbolic_time": engine.symbolic_time,
+                "model_mismatch": max(engine.check.values()),
                 "cached": build.cached,
             },
         )

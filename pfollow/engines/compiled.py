@@ -147,7 +147,8 @@ class CompiledEngine:
         arms: dict[int, SymbolicArm] = {}
         for robot in (ctl.kinematic.robot, ctl.dynamic.model, simulator.plant.robot):
             arms.setdefault(id(robot), SymbolicArm(robot))
-        self.check = {}
+        self.check: dict[str, float] = {}
+        """The largest relative mismatch with Pinocchio per quantity, over every arm."""
         for arm in arms.values():
             for name, err in check_against_pinocchio(arm).mismatches.items():
                 self.check[name] = max(self.check.get(name, 0.0), err)

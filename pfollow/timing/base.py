@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import Any, NamedTuple
 
@@ -45,7 +46,7 @@ def held_at_ends_symbolic(sample: TimingSample, s_min: float, s_max: float) -> T
     """:func:`held_at_ends` on CasADi expressions (``if_else`` for the branches)."""
     s, s_dot, s_ddot = sample
     for end, past in ((s_max, s >= s_max), (s_min, s <= s_min)):
-        if abs(end) != float("inf"):
+        if math.isfinite(end):
             s, s_dot, s_ddot = (
                 ca.if_else(past, end, s),
                 ca.if_else(past, 0.0, s_dot),
