@@ -73,19 +73,20 @@ def test_profile_validation():
         Quintic(0.0, 1.0, duration=-1.0)
 
 
-SYMBOLIC_LAWS = [
-    Polynomial([0.3, -0.2, 0.05, 0.01, -0.002]),
-    ConstantSpeed(-0.07, 1.5),
-    Trapezoidal(2.0, 0.5, 0.8, s0=0.25),
-    Trapezoidal(0.1, 0.5, 0.8),  # triangular: v_max is never reached
-    Quintic(0.5, 2.5, 4.0),
-]
+SYMBOLIC_LAWS = {
+    "polynomial": Polynomial([0.3, -0.2, 0.05, 0.01, -0.002]),
+    "constant-speed": ConstantSpeed(-0.07, 1.5),
+    "trapezoidal": Trapezoidal(2.0, 0.5, 0.8, s0=0.25),
+    "triangular": Trapezoidal(0.1, 0.5, 0.8),  # v_max is never reached
+    "quintic": Quintic(0.5, 2.5, 4.0),
+}
 
 
-@pytest.mark.parametrize("law", SYMBOLIC_LAWS, ids=repr)
-def test_symbolic_form_is_the_law(law):
+@pytest.mark.parametrize("name", SYMBOLIC_LAWS)
+def test_symbolic_form_is_the_law(name):
     """s_d, s_d' and s_d'' of the compiled engine (expression + automatic differentiation)
     equal the law's own, before the start, across every switching time and after the end."""
+    law = SYMBOLIC_LAWS[name]
     t = ca.SX.sym("t")
     f = ca.Function("sd", [t], list(law.symbolic(t)))
     for tt in np.linspace(-1.0, 9.0, 157):
