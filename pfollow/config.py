@@ -220,7 +220,7 @@ class SimulationConfig(_Section):
     dt: float = Field(1e-3, gt=0)
     integrator: Literal["rk4", "euler"] = "rk4"
     control: Literal["continuous", "sampled"] = "continuous"
-    engine: Literal["auto", "compiled", "pinocchio"] = "pinocchio"
+    engine: Literal["auto", "compiled", "pinocchio"] = "auto"
     compiler: Literal["auto", "required", "none"] = "auto"
     q0: list[float]
     v0: list[float] | None = None

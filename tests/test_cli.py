@@ -103,9 +103,12 @@ def test_diverged_run_exits_1_and_keeps_the_file(tmp_path):
 
 
 def test_ctrl_c_keeps_what_was_simulated(tmp_path):
+    """On the Pinocchio engine (the compiled one finishes this run before the signal; its own
+    SIGINT test is in test_engines_compiled.py)."""
     rec_path = tmp_path / "int.h5"
+    cmd = ["run", str(CONFIG), "-o", str(rec_path), "--set", "simulation.engine=pinocchio"]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), "-o", str(rec_path)],
+        [sys.executable, "-m", "pfollow.cli", *cmd],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
