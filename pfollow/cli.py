@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from .config import ConfigError, dump_config, load_config
 from .exceptions import PfollowError
 
 EXIT_USAGE = 2
@@ -152,22 +150,35 @@ def _playback_options(parser, fps: float) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    """The command line. Heavy modules load inside, so Ctrl-C at any point, start-up
+    included, ends with one line and exit status 130."""
+    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     try:
+        args = _parser().parse_args(argv)
         return args.func(args)
     except PfollowError as exc:
-        if args.debug:
+        if debug:
             raise
         print(f"pfollow: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        if args.debug:
+        if debug:
             raise
         print("pfollow: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # e.g. piped into head: the reader left, end quietly
+        _silence_stdout()
+        return 0
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that flushing it at exit does not raise again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
 
 
 def _build(config_path: str, overrides: list[str]):
+    from .config import ConfigError, load_config
     from .experiment import build_experiment
 
     config = load_config(config_path, overrides)
@@ -178,6 +189,8 @@ def _build(config_path: str, overrides: list[str]):
 
 
 def cmd_check(args) -> int:
+    from .config import dump_config
+
     experiment = _build(args.config, args.set)
     print(dump_config(experiment.config), end="")
     m = experiment.model
@@ -193,11 +206,11 @@ def _raise_interrupt(signum, frame):
 
 
 def cmd_run(args) -> int:
-    from .recording import recording_from_result, save_recording
+    from .recording import check_output_path, recording_from_result
 
     experiment = _build(args.config, args.set)
     config = experiment.config
-    out = Path(args.output or config.output.path or f"runs/{experiment.name}.h5")
+    out = check_output_path(args.output or config.output.path or f"runs/{experiment.name}.h5")
     show = not args.quiet and sys.stderr.isatty()
     bar = None
     progress = None
@@ -233,11 +246,20 @@ def cmd_run(args) -> int:
     recording = recording_from_result(result, experiment)
     old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)  # do not tear the file
     try:
-        save_recording(recording, out)
+        saved, write_error = _save(recording, out)
     finally:
         signal.signal(signal.SIGINT, old_int)
     if not args.quiet:
-        _summary(recording, out)
+        try:
+            _summary(recording, saved)
+            sys.stdout.flush()
+        except BrokenPipeError:
+            _silence_stdout()
+    elif not result.ok:  # failures always reach stderr
+        print(f"pfollow: {experiment.name}: {recording.message}", file=sys.stderr)
+    if write_error is not None:
+        print(f"pfollow: error: {write_error}", file=sys.stderr)
+        return EXIT_USAGE
     if result.status == "interrupted":
         return EXIT_INTERRUPTED
     if args.view:
@@ -245,6 +267,22 @@ def cmd_run(args) -> int:
 
         serve(recording, announce=lambda msg: print(msg, flush=True))
     return 0 if result.ok else EXIT_FAILED
+
+
+def _save(recording, out: Path):
+    """Save to ``out``, else to the temp folder: (where it went or None, the error to report
+    or None)."""
+    from .recording import OutputError, fallback_path, save_recording
+
+    try:
+        return save_recording(recording, out), None
+    except OutputError as exc:
+        fallback = fallback_path(recording.name)
+        try:
+            save_recording(recording, fallback)
+        except OutputError as again:
+            return None, f"{exc}; nothing could be saved (the temp folder failed too: {again})"
+        return fallback, f"{exc}; the recording was saved to {fallback} instead"
 
 
 def _engine_line(engine: dict) -> str:
@@ -260,7 +298,9 @@ def _engine_line(engine: dict) -> str:
     return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
 
 
-def _summary(rec, out: Path) -> None:
+def _summary(rec, out: Path | None) -> None:
+    import numpy as np
+
     e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
     print(
         f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "
@@ -293,7 +333,7 @@ def _summary(rec, out: Path) -> None:
             f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
             f"error {rec.a_tilde[-1, j]:+.3e})"
         )
-    print(f"  recording: {out}")
+    print(f"  recording: {out if out is not None else 'not saved'}")
 
 
 def cmd_view(args) -> int:

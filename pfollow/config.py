@@ -12,7 +12,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from .exceptions import PfollowError
 
@@ -245,6 +252,21 @@ class ExperimentConfig(_Section):
     simulation: SimulationConfig
     output: OutputConfig = OutputConfig()
 
+    @field_validator("name")
+    @classmethod
+    def _file_name(cls, name: str | None) -> str | None:
+        """The name makes the default recording's file name (runs/<name>.h5)."""
+        if name is not None and (
+            not name.strip()
+            or len(name) > 200
+            or name in (".", "..")
+            or any(c in name for c in "/\\") or not name.isprintable()
+        ):  # fmt: skip
+            raise ValueError(
+                "cannot be a file name: give 1-200 printable characters, no '/' or '\\'"
+            )
+        return name
+
 
 # ----------------------------------------------------------------------------- loading
 def read_yaml(path: str | Path) -> dict[str, Any]:
@@ -333,7 +355,7 @@ def _describe(exc: ValidationError) -> str:
     parts, in_union = _clean(err["loc"])
     key = ".".join(parts) or "(top level)"
     value = err.get("input")
-    shown = "" if isinstance(value, dict) else f" (got {value!r})"
+    shown = "" if isinstance(value, dict) else f" (got {shown_value(value)})"
     if err["type"] == "extra_forbidden":
         valid = _fields_at(err["loc"][:-1])
         return f"unknown key {key!r}; valid keys here: {', '.join(valid)}"
@@ -343,7 +365,25 @@ def _describe(exc: ValidationError) -> str:
         return f"{key}: expected a number, a list of numbers or a list of lists of numbers{shown}"
     if err["type"] == "union_tag_invalid":
         return f"{key}: {err['msg']}"
-    return f"{key}: {err['msg']}{shown}"
+    return f"{key}: {err['msg'].removeprefix('Value error, ')}{shown}"
+
+
+def shown_value(value: Any, limit: int = 200) -> str:
+    """``repr(value)``, cut to about ``limit`` characters: messages never print a whole bad
+    value (a huge list, an alias bomb's expansion)."""
+    text = reprlib_repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
+def reprlib_repr(value: Any) -> str:
+    """A repr that stops early on big containers (so that a huge value costs no time)."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlist = r.maxtuple = r.maxdict = r.maxset = 12
+    r.maxstring = r.maxother = 200
+    r.maxlevel = 4
+    return r.repr(value)
 
 
 def _fields_at(loc) -> list[str]:

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
+import io
 import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,6 +56,62 @@ ENGINE_ATTRIBUTES = {
 
 class RecordingError(PfollowError):
     """A recording file is missing, truncated or not a pfollow recording."""
+
+
+class OutputError(RecordingError):
+    """A recording cannot be written where asked: a directory, a read-only or full file
+    system, a parent that is a file, or a name that cannot be a file name."""
+
+
+def check_output_path(path: str | Path) -> Path:
+    """Check, before simulating, that a recording can be written at ``path``: a file name
+    (not a directory, no NUL byte), in a folder that exists or can be created (it is created)
+    and that takes a small write. Raises :class:`OutputError` saying why not."""
+    text = str(path)
+    if "\0" in text:
+        raise OutputError(f"{_cut(text)}: a file name cannot contain a NUL byte")
+    path = Path(text)
+    if path.name in ("", ".", "..") or text.endswith(os.sep):
+        raise OutputError(f"{text}: expected a file name, e.g. {path / 'run.h5'}")
+    if len(os.fsencode(path.name)) > 255:
+        raise OutputError(f"{_cut(text)}: the file name is longer than 255 bytes")
+    if path.is_dir():
+        raise OutputError(f"{text}: is a directory; give a file name, e.g. {path / 'run.h5'}")
+    parent = path.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(f"{text}: its folder {parent} is a file") from None
+    except OSError as exc:
+        raise OutputError(f"{text}: cannot create the folder {parent} ({_why(exc)})") from None
+    try:  # root ignores file modes: only a real write tells
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=".pfollow-probe-")
+        try:
+            os.write(fd, b"\0" * 4096)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+            os.unlink(probe)
+    except OSError as exc:
+        raise OutputError(f"{text}: cannot write in {parent} ({_why(exc)})") from None
+    return path
+
+
+def fallback_path(name: str) -> Path:
+    """Where a recording goes when its own path fails after simulating: the temp folder."""
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name)[:100] or "run"
+    return Path(tempfile.gettempdir()) / f"pfollow-{safe}-{stamp}-{os.getpid()}.h5"
+
+
+def _why(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
+def _cut(text: str, limit: int = 200) -> str:
+    """``text`` (repr'd) cut to about ``limit`` characters for a one-line message."""
+    shown = repr(text)
+    return shown if len(shown) <= limit else shown[:limit] + f"... ({len(shown)} characters)"
 
 
 @dataclass
@@ -197,11 +256,32 @@ def recording_from_result(result, experiment) -> Recording:
 
 
 def save_recording(recording: Recording, path: str | Path) -> Path:
-    """Write ``recording`` to ``path`` (HDF5), atomically: a temporary file is renamed."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write ``recording`` to ``path`` (HDF5), atomically: the file is built in memory,
+    written to ``<path>.part`` and renamed, so a file that exists is never half-written. A
+    failed write (read-only or full file system, ...) removes the ``.part`` and raises
+    :class:`OutputError`."""
+    path = check_output_path(path)
+    data = _hdf5_bytes(recording)
     tmp = path.with_name(path.name + ".part")
-    with h5py.File(tmp, "w") as f:
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise OutputError(f"{path}: cannot write the recording ({_why(exc)})") from None
+    recording.path = path
+    return path
+
+
+def _hdf5_bytes(recording: Recording) -> bytes:
+    """The recording as the bytes of an HDF5 file (written in memory, so that a disk fault
+    reaches Python as an OSError and never the HDF5 library mid-write)."""
+    buffer = io.BytesIO()
+    with h5py.File(buffer, "w") as f:
         for key in (*SERIES, *OPTIONAL_SERIES):
             data = getattr(recording, key)
             if data is None:
@@ -234,9 +314,7 @@ def save_recording(recording: Recording, path: str | Path) -> Path:
         attrs["pfollow_version"] = recording.pfollow_version
         attrs["pinocchio_version"] = recording.pinocchio_version
         attrs["created"] = recording.created
-    os.replace(tmp, path)
-    recording.path = path
-    return path
+    return buffer.getvalue()
 
 
 def load_recording(path: str | Path) -> Recording:

@@ -1,0 +1,140 @@
+"""Faults a user meets, with the real mechanism: file systems that refuse (a read-only or a full
+tmpfs, which root cannot bypass), signals during start-up, a closed pipe. Each test runs the
+command line as a subprocess and checks what the user sees and what is kept."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import PAPER_CONFIGS
+from test_cli import pfollow
+
+from pfollow.recording import load_recording
+
+CONFIG = PAPER_CONFIGS / "non_adaptive.yaml"
+SHORT = ("--set", "simulation.duration=0.5")
+
+
+@pytest.fixture
+def mount(tmp_path):
+    """mount(options) -> a fresh tmpfs mounted with those options; skipped where this
+    machine does not let the tests mount (not root, no CAP_SYS_ADMIN)."""
+    mounted = []
+
+    def make(options: str) -> Path:
+        point = tmp_path / f"mnt{len(mounted)}"
+        point.mkdir()
+        done = subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(point)], capture_output=True
+        )
+        if done.returncode != 0:
+            pytest.skip(f"cannot mount a tmpfs here: {done.stderr.decode().strip()}")
+        mounted.append(point)
+        return point
+
+    yield make
+    for point in mounted:
+        subprocess.run(["umount", "-l", str(point)], capture_output=True)
+
+
+def _leftovers(folder: Path) -> list[str]:
+    return [p.name for p in folder.iterdir()] if folder.is_dir() else []
+
+
+@pytest.mark.parametrize(
+    "target, message",
+    [
+        ("dir", "is a directory; give a file name"),
+        ("file/x.h5", "is a file"),
+        ("/proc/pfollow-nope/x.h5", "cannot create the folder"),
+    ],
+)
+def test_bad_output_path_is_refused_before_simulating(tmp_path, target, message):
+    (tmp_path / "dir").mkdir()
+    (tmp_path / "file").write_text("")
+    out = pfollow("run", CONFIG, *SHORT, "-o", tmp_path / target if target[0] != "/" else target)
+    assert out.returncode == 2
+    assert message in out.stderr and "Traceback" not in out.stderr
+    assert "running" not in out.stderr  # refused before the simulation started
+    assert not list(tmp_path.rglob("*.part"))
+
+
+def test_read_only_file_system_is_refused_before_simulating(mount):
+    ro = mount("ro,size=64k")
+    out = pfollow("run", CONFIG, *SHORT, "-o", ro / "x.h5")
+    assert out.returncode == 2 and "Read-only file system" in out.stderr
+    assert "running" not in out.stderr and _leftovers(ro) == []
+
+
+def test_full_disk_after_simulating_saves_to_the_temp_folder(mount, tmp_path):
+    full = mount("size=12k")  # takes the probe's 4 KiB, not a recording of 2 s (~100 KB)
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    out = subprocess.run(
+        [sys.executable, "-m", "pfollow.cli", "run", CONFIG, "--set", "simulation.duration=2",
+         "-o", full / "x.h5"],
+        capture_output=True, text=True, env=env, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 2, out.stderr
+    assert "No space left on device" in out.stderr and "Traceback" not in out.stderr
+    saved = list(tmp.glob("pfollow-non_adaptive-*.h5"))
+    assert len(saved) == 1 and f"saved to {saved[0]} instead" in out.stderr
+    assert load_recording(saved[0]).t[-1] == pytest.approx(2.0)
+    assert _leftovers(full) == []  # no .part
+
+
+def test_nothing_writable_says_so_without_a_crash(mount):
+    full = mount("size=12k")
+    env = {**os.environ, "TMPDIR": str(full)}
+    out = subprocess.run(
+        [sys.executable, "-m", "pfollow.cli", "run", CONFIG, "--set", "simulation.duration=2",
+         "-o", full / "x.h5"],
+        capture_output=True, text=True, env=env, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 2 and "nothing could be saved" in out.stderr
+    assert "recording: not saved" in out.stdout
+    assert _leftovers(full) == []
+
+
+def test_a_name_that_cannot_be_a_file_name_is_refused(tmp_path):
+    out = pfollow("run", CONFIG, *SHORT, "--set", 'name="a\\0b"')
+    assert out.returncode == 2 and "name: cannot be a file name" in out.stderr
+    out = pfollow("run", CONFIG, *SHORT, "-o", tmp_path / "dir" / "..")
+    assert out.returncode == 2 and "expected a file name" in out.stderr
+
+
+def test_ctrl_c_during_start_up_is_one_line():
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    time.sleep(0.3)  # importing pinocchio and casadi, or loading the robot
+    os.kill(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "pfollow: interrupted" and "Traceback" not in err
+
+
+def test_a_closed_pipe_ends_quietly(tmp_path):
+    cmd = [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), *SHORT]
+    cmd += ["-o", str(tmp_path / "r.h5")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # as `| head -0` does
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert proc.returncode == 0 and "Traceback" not in err and "BrokenPipe" not in err
+    assert load_recording(tmp_path / "r.h5").status == "complete"
+
+
+def test_quiet_still_reports_a_failure(tmp_path):
+    out = pfollow(
+        "run", CONFIG, "--quiet", "-o", tmp_path / "f.h5",
+        "--set", "simulation.q0=[0, 0, 0]",  # q3 = 0: P J singular at the start
+    )  # fmt: skip
+    assert out.returncode == 1 and out.stdout == ""
+    assert "non_adaptive" in out.stderr and "singular" in out.stderr
