@@ -112,8 +112,10 @@ def _parser() -> argparse.ArgumentParser:
     check = sub.add_parser(
         "check",
         help="validate a configuration and print it resolved",
-        description="Validate CONFIG, build the robot, controller and plant, and print the "
-        "resolved configuration without running.",
+        description="Validate CONFIG, build everything 'run' builds (robot, path, timing, "
+        "controller, plant, engine), size the recording, evaluate the controller at t = 0, and "
+        "print the resolved configuration without running. What 'check' accepts, 'run' "
+        "neither rejects nor stops on at its first step.",
         epilog="example: pfollow check configs/paper/linear_one_param.yaml",
     )
     _config_options(check)
@@ -192,6 +194,7 @@ def cmd_check(args) -> int:
     from .config import dump_config
 
     experiment = _build(args.config, args.set)
+    experiment.preflight()
     print(dump_config(experiment.config), end="")
     m = experiment.model
     print(

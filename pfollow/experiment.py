@@ -11,6 +11,7 @@ from .config import ConfigError, ExperimentConfig
 from .controllers import (
     AdaptiveController,
     ComputedTorque,
+    ControlOutput,
     DynamicController,
     KinematicController,
     PathFollowingController,
@@ -73,6 +74,20 @@ class Experiment:
         if self.parametrization is None:
             return np.zeros(0)
         return self.parametrization.values(self.plant.robot)
+
+    def preflight(self) -> ControlOutput:
+        """The controller at the initial state (t = 0), as the run's first step evaluates it;
+        a failure there (no foot point, singular P J, a non-finite torque) is a
+        :class:`ConfigError`: the run would stop at once. ``pfollow check`` calls it."""
+        sim = self.config.simulation
+        v0 = np.zeros(self.model.nv) if sim.v0 is None else np.asarray(sim.v0, float)
+        try:
+            out = self.controller(0.0, self.q0, v0, self.controller.initial_estimates(), sim.s0)
+        except PfollowError as exc:
+            raise ConfigError(f"the run would fail at its first step: {exc}") from exc
+        if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.estimate_rate))):
+            raise ConfigError("the run would fail at its first step: the torque is not finite")
+        return out
 
     def run(self, progress=None) -> SimulationResult:
         """Simulate as configured; failures and Ctrl-C return what was simulated."""
@@ -142,6 +157,7 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
             engine=sim.engine,
             use_compiler=use_compiler,
         )
+        simulator.plan(sim.duration, config.output.record_every)
     except PfollowError as exc:
         raise ConfigError(str(exc)) from exc
     return Experiment(

@@ -24,7 +24,10 @@ def plot_path(rec: Recording, ax) -> None:
     """The desired path (foot points r(s)) and the tool's trajectory p (Fig. 4a)."""
     ax.plot(*rec.r.T, color="tab:blue", lw=1.5, label="path r(s)")
     ax.plot(*rec.p.T, color="tab:red", lw=1.0, ls="--", label="tool p(t)")
-    ax.scatter(*rec.p[0], color="tab:red", s=20, label="start")
+    if len(rec.p):
+        ax.scatter(*rec.p[0], color="tab:red", s=20, label="start")
+    else:
+        ax.text2D(0.5, 0.5, "no samples", ha="center", transform=ax.transAxes)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")

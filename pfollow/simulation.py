@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
+from typing import NamedTuple
 
 import numpy as np
 
@@ -22,9 +24,29 @@ ENGINES = ("pinocchio", "compiled", "auto")
 loop as one CasADi function, generated as C where a compiler is found
 (:mod:`pfollow.engines.compiled`); ``auto``: compiled if every stage has a symbolic form,
 else pinocchio."""
+MAX_STEPS = 10**10
+"""The most steps one run may take (about three hours at 1 us a step)."""
 CONTROL_MODES = ("continuous", "sampled")
 """``continuous``: the controller is evaluated at every integrator stage (the paper's Simulink
 runs); ``sampled``: once per step, its torque and estimate rate held over the step."""
+
+
+class RunPlan(NamedTuple):
+    """The size of a run, known before it starts."""
+
+    n_steps: int
+    samples: int
+    """Recorded samples (every ``record_every``-th step, the first included)."""
+    bytes: int
+    """Memory the recorded samples take [bytes]."""
+
+
+def memory_budget() -> int:
+    """The most memory a run's recording may take [bytes]: a quarter of this machine's."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4
+    except (ValueError, OSError, AttributeError):
+        return 4 * 2**30
 
 
 @dataclass
@@ -160,6 +182,39 @@ class Simulator:
         self.integrator = integrator
         self.control = control
 
+    def plan(self, duration: float, record_every: int = 1) -> RunPlan:
+        """The number of steps and recorded samples of a run of ``duration`` [s], and their
+        memory; refuses (:class:`InvalidParameter`) a run beyond :data:`MAX_STEPS` or whose
+        recording would not fit in :func:`memory_budget`."""
+        if not (isinstance(duration, int | float) and math.isfinite(duration) and duration >= 0):
+            raise InvalidParameter(
+                f"simulation.duration: {duration!r} must be a finite number >= 0 [s]"
+            )
+        if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
+            raise InvalidParameter(f"output.record_every: {record_every!r} must be an integer >= 1")
+        steps = duration / self.dt
+        if steps > MAX_STEPS:
+            raise InvalidParameter(
+                f"simulation.duration / simulation.dt: {duration:g} s / {self.dt:g} s is "
+                f"{steps:.3g} steps, more than one run takes ({MAX_STEPS:.0e}); shorten the "
+                "run or raise dt"
+            )
+        n_steps = round(steps)
+        samples = n_steps // record_every + 1
+        robot = self.plant.robot
+        k = len(self.controller.estimate_names)
+        row = 8 * (1 + robot.nq + 3 * robot.nv + k + 3 * 5 + 9) + robot.nv
+        size = samples * row
+        budget = memory_budget()
+        if size > budget:
+            raise InvalidParameter(
+                f"output.record_every: recording {samples:.3g} samples of {row} bytes needs "
+                f"{size / 2**30:.3g} GiB, more than {budget / 2**30:.3g} GiB (a quarter of this "
+                "machine's memory); raise output.record_every, shorten simulation.duration or "
+                "raise simulation.dt"
+            )
+        return RunPlan(n_steps, samples, size)
+
     def run(
         self,
         q0: Sequence[float],
@@ -186,11 +241,8 @@ class Simulator:
         if a.shape != (k,):
             raise InvalidParameter(f"a_hat0: expected {k} values, got {a.shape}")
         a = a.tolist()
-        if not (np.isfinite(duration) and duration >= 0):
-            raise InvalidParameter(f"simulation.duration: {duration!r} must be a number >= 0 [s]")
         record_every = max(1, int(record_every))
-        n_steps = round(duration / self.dt)
-        rows = n_steps // record_every + 1
+        n_steps, rows, _ = self.plan(duration, record_every)
         compiled = self.compiled_engine()
         if compiled is not None:
             return self._run_compiled(compiled, q, v, a, s0, n_steps, record_every, progress)

@@ -120,7 +120,10 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve]:
 
     source = rec.path or "recording"
     if len(rec.t) == 0:
-        raise ViewerError(f"{source}: the recording holds no samples")
+        raise ViewerError(
+            f"{source}: the recording holds no samples, nothing to show (the run stopped: "
+            f"{rec.message})"
+        )
     try:
         config = parse_config(rec.config, str(source))
         robot = load_robot(config, "/")

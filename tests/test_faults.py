@@ -138,3 +138,44 @@ def test_quiet_still_reports_a_failure(tmp_path):
     )  # fmt: skip
     assert out.returncode == 1 and out.stdout == ""
     assert "non_adaptive" in out.stderr and "singular" in out.stderr
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("simulation.duration=1e300", "1e+303 steps, more than one run takes"),
+        ("simulation.dt=1e-300", "1e+302 steps"),
+        ("simulation.duration=1e6", "raise output.record_every"),
+        ("simulation.duration=.inf", "simulation.duration: Input should be a finite number"),
+        ("simulation.s0=.nan", "simulation.s0: Input should be a finite number"),
+        ("controller.kinematic.offsets=[.nan,0]", "controller.kinematic.offsets.0: Input"),
+        ("path.rotation=[0,.nan,0]", "path.rotation.1"),
+        ("simulation.q0=[0,0,0]", "fail at its first step: at t = 0 s: the arm's position"),
+        ("path.radius=1e9", "fail at its first step: no orthogonal projection"),
+    ],
+)
+def test_check_refuses_what_run_would_reject_or_stop_on_at_once(override, message):
+    out = pfollow("check", CONFIG, "--set", override, timeout=30)
+    assert out.returncode == 2 and message in out.stderr, out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("samples", [0, 1])
+def test_a_run_with_0_or_1_samples_has_a_summary_figures_and_a_page(tmp_path, samples):
+    rec = tmp_path / "early.h5"
+    how = ("simulation.q0=[0,0,0]",) if samples == 0 else (
+        "simulation.duration=0.001", "output.record_every=10")  # fmt: skip
+    args = [x for item in how for x in ("--set", item)]
+    out = pfollow("run", CONFIG, *args, "-o", rec)
+    assert out.returncode == (1 if samples == 0 else 0), out.stderr
+    assert "Traceback" not in out.stderr and "recording:" in out.stdout
+    assert len(load_recording(rec).t) == samples
+    figures = pfollow("plot", rec, "-o", tmp_path / "fig")
+    assert figures.returncode == 0, figures.stderr
+    assert (tmp_path / "fig" / "summary.png").stat().st_size > 10_000
+    page = pfollow("export-html", rec, "-o", tmp_path / "p.html")
+    if samples == 0:  # nothing to animate: said in one line
+        assert page.returncode == 2 and "holds no samples" in page.stderr
+        assert "Jacobian J is singular" in page.stderr
+    else:
+        assert page.returncode == 0 and (tmp_path / "p.html").stat().st_size > 100_000
