@@ -23,9 +23,27 @@ from pydantic import (
 
 from .exceptions import PfollowError
 
-Gain = float | list[float] | list[list[float]]
+Gain = Annotated[
+    float | list[float] | list[list[float]],
+    Field(description="a number, a list of numbers (a diagonal) or a matrix (a list of rows)"),
+]
 """A positive scalar, a vector of positive numbers (diagonal) or a symmetric positive
 definite matrix."""
+Vector3 = tuple[float, float, float]
+Matrix3 = tuple[Vector3, Vector3, Vector3]
+Rotation = Annotated[
+    Vector3 | Matrix3,
+    Field(description="3 roll-pitch-yaw angles [rad] or a 3x3 rotation matrix (3 rows of 3)"),
+]
+PerJoint = Annotated[
+    float | Annotated[list[float], Field(min_length=1)],
+    Field(description="a number (every joint) or a list of numbers, one per joint"),
+]
+
+MAX_FILE_BYTES = 1_000_000
+"""The largest configuration file read [bytes]."""
+MAX_NODES = 100_000
+"""The most values a configuration may hold once its YAML aliases are expanded."""
 
 
 class ConfigError(PfollowError, ValueError):
@@ -54,7 +72,7 @@ class RobotConfig(_Section):
 
 class _PathBase(_Section):
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    rotation: list[float] | list[list[float]] = [0.0, 0.0, 0.0]
+    rotation: Rotation = (0.0, 0.0, 0.0)
     frame: Literal["frenet", "parallel"] = "frenet"
 
 
@@ -129,7 +147,7 @@ class OrientationConfig(_Section):
     """A tool orientation to hold along the path (a 6-D task, for 6-joint arms)."""
 
     mode: Literal["constant", "path_frame"] = "path_frame"
-    rotation: list[float] | list[list[float]] = [0.0, 0.0, 0.0]
+    rotation: Rotation = (0.0, 0.0, 0.0)
 
 
 class KinematicConfig(_Section):
@@ -168,7 +186,7 @@ class RobustConfig(_Section):
     kind: Literal["robust"]
     Kd: Gain = 100.0
     backstepping: bool = False
-    Ks: float | list[float] = 1.0
+    Ks: PerJoint = 1.0
     boundary_layer: float = Field(0.0, ge=0)
     parametrization: Literal["standard", "paper_rtr"] = "standard"
     unknown: list[str] = []
@@ -192,25 +210,25 @@ class PayloadConfig(_Section):
 
     mass: float = Field(ge=0)
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    inertia: list[list[float]] | None = None
+    inertia: Annotated[Matrix3 | None, Field(description="a 3x3 matrix (3 rows of 3)")] = None
     frame: str | None = None
 
 
 class FrictionConfig(_Section):
     """Joint friction delta = viscous * v + coulomb * sign(v) (per joint, or one number)."""
 
-    viscous: float | list[float] | None = None
-    coulomb: float | list[float] | None = None
+    viscous: PerJoint | None = None
+    coulomb: PerJoint | None = None
     smoothing: float = Field(0.0, ge=0)
 
 
 class ExternalTorqueConfig(_Section):
     """delta = amplitude sin(2 pi frequency t + phase) + offset (per joint)."""
 
-    amplitude: float | list[float] = 0.0
+    amplitude: PerJoint = 0.0
     frequency: float = Field(0.0, ge=0)
     phase: float = 0.0
-    offset: float | list[float] = 0.0
+    offset: PerJoint = 0.0
 
 
 class PlantConfig(_Section):
@@ -219,7 +237,10 @@ class PlantConfig(_Section):
     payload: PayloadConfig | None = None
     friction: FrictionConfig | None = None
     external_torque: ExternalTorqueConfig | None = None
-    torque_limits: Literal["urdf", "none"] | list[float] = "none"
+    torque_limits: Annotated[
+        Literal["urdf", "none"] | Annotated[list[float], Field(min_length=1)],
+        Field(description="'urdf', 'none' or a list of limits, one per joint [N m, N]"),
+    ] = "none"
 
 
 class SimulationConfig(_Section):
@@ -270,17 +291,67 @@ class ExperimentConfig(_Section):
 
 # ----------------------------------------------------------------------------- loading
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping with the safe loader (no object construction)."""
+    """Read a YAML mapping with the safe loader (no object construction): UTF-8 text of at
+    most :data:`MAX_FILE_BYTES`, holding at most :data:`MAX_NODES` values once its aliases are
+    expanded (a "billion laughs" is refused, not expanded)."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: configuration file not found")
+    raw = path.read_bytes()
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f"{path}: {len(raw)} bytes; a configuration is at most 1 MB")
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from exc
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: not UTF-8 text: byte {raw[exc.start]:#04x} at offset {exc.start} "
+            "(save the file as UTF-8)"
+        ) from None
+    data = safe_yaml(text, str(path))
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of keys at the top level")
     return data
+
+
+def safe_yaml(text: str, source: str) -> Any:
+    """``yaml.safe_load(text)``, refusing documents too big or too deep once expanded."""
+    try:
+        data = yaml.safe_load(text)
+        size = _expanded_size(data, MAX_NODES)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{source}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: the YAML is nested too deeply") from None
+    if size > MAX_NODES:
+        raise ConfigError(
+            f"{source}: the YAML expands to more than {MAX_NODES} values (nested aliases?) "
+            "or refers to itself; a configuration is far smaller"
+        )
+    return data
+
+
+def _expanded_size(data: Any, limit: int) -> int:
+    """The number of values in ``data`` with every alias expanded, counted without expanding
+    (a shared node is counted once per use); above ``limit`` the count stops at limit + 1,
+    and a node that contains itself counts as limit + 1."""
+    sizes: dict[int, int] = {}
+
+    def size(node: Any) -> int:
+        if not isinstance(node, dict | list):
+            return 1
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        sizes[key] = limit + 1  # seen again while counting it: it contains itself
+        total = 1
+        for child in node.items() if isinstance(node, dict) else node:
+            total += size(child[1]) + 1 if isinstance(node, dict) else size(child)
+            if total > limit:
+                break
+        sizes[key] = min(total, limit + 1)
+        return sizes[key]
+
+    return size(data)
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
@@ -288,11 +359,10 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     for item in overrides:
         key, sep, text = item.partition("=")
         if not sep or not key:
-            raise ConfigError(f"--set {item!r}: expected KEY=VALUE, e.g. simulation.duration=20")
-        try:
-            value = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"--set {item!r}: the value is not valid YAML") from exc
+            raise ConfigError(
+                f"--set {shown_value(item)}: expected KEY=VALUE, e.g. simulation.duration=20"
+            )
+        value = safe_yaml(text, f"--set {shown_value(item)}")
         node = data
         parts = key.split(".")
         for part in parts[:-1]:
@@ -310,7 +380,7 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> ExperimentCo
     try:
         return ExperimentConfig.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(f"{source}: {_describe(exc)}") from None
+        raise ConfigError(f"{source}: {_describe(exc, data)}") from None
 
 
 def load_config(path: str | Path, overrides: list[str] = ()) -> ExperimentConfig:
@@ -348,13 +418,22 @@ def _clean(loc) -> tuple[list[str], bool]:
     return parts, in_union
 
 
-def _describe(exc: ValidationError) -> str:
-    """The first validation error as 'key: problem', listing valid keys for unknown ones."""
+def _describe(exc: ValidationError, data: Any = None) -> str:
+    """The first validation error as 'key: problem', listing valid keys for unknown ones. A
+    value of the wrong shape is named by its key and shown whole (cut to 200 characters)."""
     errors = exc.errors()
     err = errors[0]
     parts, in_union = _clean(err["loc"])
-    key = ".".join(parts) or "(top level)"
     value = err.get("input")
+    expected = _field_description(err["loc"])
+    shape = err["type"] in {"missing", "too_short", "too_long"} and isinstance(err["loc"][-1], int)
+    if expected and (in_union or shape):  # the whole value, under its own key
+        while parts and parts[-1].isdigit():
+            parts.pop()
+        value = _value_at(data, parts, value)
+        key = ".".join(parts)
+        return f"{key}: expected {expected} (got {shown_value(value)})"
+    key = ".".join(parts) or "(top level)"
     shown = "" if isinstance(value, dict) else f" (got {shown_value(value)})"
     if err["type"] == "extra_forbidden":
         valid = _fields_at(err["loc"][:-1])
@@ -362,7 +441,7 @@ def _describe(exc: ValidationError) -> str:
     if err["type"] == "missing":
         return f"{key}: required key is missing"
     if in_union:
-        return f"{key}: expected a number, a list of numbers or a list of lists of numbers{shown}"
+        return f"{key}: expected {expected or 'a number or a list of numbers'}{shown}"
     if err["type"] == "union_tag_invalid":
         return f"{key}: {err['msg']}"
     return f"{key}: {err['msg'].removeprefix('Value error, ')}{shown}"
@@ -384,6 +463,39 @@ def reprlib_repr(value: Any) -> str:
     r.maxstring = r.maxother = 200
     r.maxlevel = 4
     return r.repr(value)
+
+
+def _value_at(data: Any, parts: list[str], default: Any) -> Any:
+    """The value at a dotted key of the raw config (``default`` if it is not there)."""
+    node = data
+    for part in parts:
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return default
+    return node
+
+
+def _field_description(loc) -> str | None:
+    """The ``description`` of the schema field at a pydantic location (what it expects)."""
+    model: Any = ExperimentConfig
+    found = None
+    for part in loc:
+        if isinstance(part, str) and part in _TAGS:
+            continue
+        fields = getattr(model, "model_fields", None)
+        if not isinstance(part, str) or fields is None or part not in fields:
+            break
+        found = fields[part]
+        model = _section_type(found.annotation, loc)
+    if found is None:
+        return None
+    if found.description:
+        return found.description
+    described = [m.description for m in found.metadata if getattr(m, "description", None)]
+    return described[0] if described else None
 
 
 def _fields_at(loc) -> list[str]:

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from .exceptions import NoSymbolicForm
-from .gains import nonnegative_vector
+from .gains import nonnegative_vector, per_joint_vector
 
 
 class Disturbance(ABC):
@@ -83,8 +83,8 @@ class SinusoidalTorque(Disturbance):
     """delta = amplitude sin(2 pi f t + phase) + offset per joint; bounded by construction."""
 
     def __init__(self, amplitude, nv: int, frequency: float = 0.0, phase: float = 0.0, offset=0.0):
-        self.amplitude = np.broadcast_to(np.asarray(amplitude, float), (nv,)).copy()
-        self.offset = np.broadcast_to(np.asarray(offset, float), (nv,)).copy()
+        self.amplitude = per_joint_vector(amplitude, nv, "plant.external_torque.amplitude")
+        self.offset = per_joint_vector(offset, nv, "plant.external_torque.offset")
         self.frequency = float(frequency)
         self.phase = float(phase)
 

@@ -44,11 +44,23 @@ def gain_matrix(value, n: int, name: str) -> np.ndarray:
 
 def nonnegative_vector(value, n: int, name: str) -> np.ndarray:
     """Return ``value`` (scalar or ``n`` values) as a vector of ``n`` numbers >= 0."""
-    arr = np.array(value, dtype=float)
+    arr = per_joint_vector(value, n, name, "a number >= 0")
+    if np.any(arr < 0.0):
+        raise InvalidParameter(f"{name}: expected a number >= 0 or {n} of them, got {value!r}")
+    return arr
+
+
+def per_joint_vector(value, n: int, name: str, what: str = "a number") -> np.ndarray:
+    """Return ``value`` (one number for every joint, or ``n`` values) as ``n`` finite numbers;
+    anything else raises :class:`InvalidParameter` naming ``name``."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.full(0, np.nan)
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
-        raise InvalidParameter(f"{name}: expected a number >= 0 or {n} of them, got {value!r}")
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise InvalidParameter(f"{name}: expected {what} or {n} of them, got {value!r}")
     return arr
 
 

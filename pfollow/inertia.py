@@ -46,6 +46,13 @@ def standard_parameters(model: pin.Model) -> np.ndarray:
     )
 
 
+MAX_MASS = 1e6
+"""The heaviest body pfollow simulates [kg] (a large industrial arm's link is about 1e3 kg);
+beyond it the mass matrix's round-off swamps the lighter links."""
+MAX_EXTENT = 1e3
+"""The farthest centre of mass from its joint [m]."""
+
+
 def check_inertia(name: str, inertia: pin.Inertia, rtol: float = 1e-9) -> None:
     """Raise :class:`InvalidInertia` unless ``inertia`` is physically realisable.
 
@@ -61,6 +68,17 @@ def check_inertia(name: str, inertia: pin.Inertia, rtol: float = 1e-9) -> None:
         raise InvalidInertia(f"body {name!r}: inertial values are not finite")
     if mass < 0.0:
         raise InvalidInertia(f"body {name!r}: mass {mass:g} kg is negative; it must be >= 0")
+    if mass > MAX_MASS or np.abs(rot).max() > MAX_MASS * MAX_EXTENT**2:
+        raise InvalidInertia(
+            f"body {name!r}: mass {mass:g} kg (rotational inertia up to {np.abs(rot).max():g} "
+            f"kg m^2) is beyond what pfollow simulates (at most {MAX_MASS:g} kg and "
+            f"{MAX_MASS * MAX_EXTENT**2:g} kg m^2): check the URDF's units"
+        )
+    if np.abs(com).max() > MAX_EXTENT:
+        raise InvalidInertia(
+            f"body {name!r}: centre of mass {com.tolist()} m is more than {MAX_EXTENT:g} m from "
+            "its joint: check the URDF's units"
+        )
     scale = max(np.abs(rot).max(), 1e-12)
     if mass == 0.0:
         if np.abs(rot).max() > 0.0:

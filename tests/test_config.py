@@ -142,3 +142,69 @@ def test_yaml_is_loaded_safely(tmp_path):
     path.write_text("robot: !!python/object/apply:os.system ['echo pwned']\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
         read_yaml(path)
+
+
+def _bomb(levels: int = 9) -> str:
+    """A "billion laughs": 10 ** levels values from a few hundred bytes of aliases."""
+    lines = ["l0: &l0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    for i in range(1, levels + 1):
+        lines.append(f"l{i}: &l{i} [" + ", ".join([f"*l{i - 1}"] * 10) + "]")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (b"# caf\xe9\nname: x\n", "not UTF-8 text: byte 0xe9 at offset 5"),
+        (_bomb().encode(), "expands to more than 100000 values"),
+        (b"a: &a [*a]\n", "refers to itself"),
+        (b"x: " + b"[" * 20000 + b"]" * 20000 + b"\n", "nested too deeply"),
+        (b"x: [1, 2\n", "not valid YAML"),
+        (b"- 1\n", "expected a mapping of keys"),
+    ],
+    ids=["latin-1", "alias-bomb", "self-reference", "deep", "syntax", "list"],
+)
+def test_unreadable_yaml_is_one_short_line(tmp_path, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(text)
+    with pytest.raises(ConfigError, match="bad.yaml") as err:
+        read_yaml(path)
+    assert message in str(err.value) and len(str(err.value)) < 300
+
+
+def test_an_alias_bomb_in_an_override_is_refused():
+    with pytest.raises(ConfigError, match="expands to more than"):
+        apply_overrides({}, ["x=" + _bomb().replace("\n", "\n")])
+
+
+def test_messages_cut_long_values():
+    data = paper_config_dict()
+    data["simulation"]["q0"] = [*range(10_000), "x"]
+    with pytest.raises(ConfigError) as err:
+        parse_config(data)
+    assert len(str(err.value)) < 400
+
+
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("path.rotation", [[1, 0], [0, 1, 0], [0, 0, 1]], "path.rotation: expected 3 roll-pitch"),
+        ("path.rotation", [1, 2], "path.rotation: expected 3 roll-pitch-yaw angles"),
+        ("plant.payload", {"mass": 1, "inertia": [[1, 0], [0, 1]]}, "inertia: expected a 3x3"),
+        ("plant.external_torque", {"amplitude": []}, "amplitude: expected a number (every"),
+        ("plant.external_torque", {"amplitude": [1, 2]}, "amplitude: expected a number or 3"),
+        ("plant.torque_limits", [], "torque_limits: expected 'urdf', 'none' or a list"),
+        ("controller.dynamic.Kd", [[1, 2], [3]], "Kd: [[1.0, 2.0], [3.0]] is not a number"),
+        ("simulation.s0", float("nan"), "simulation.s0: Input should be a finite number"),
+    ],
+)
+def test_wrong_shapes_name_their_key(tmp_path, key, value, message):
+    data = paper_config_dict()
+    *sections, name = key.split(".")
+    node = data
+    for section in sections:
+        node = node.setdefault(section, {})
+    node[name] = value
+    with pytest.raises(ConfigError) as err:
+        _build(data, tmp_path)
+    assert message in str(err.value)

@@ -130,6 +130,13 @@ def test_unknown_frame_lists_frames():
     assert "'tool'" in str(err.value) and "'link3'" in str(err.value)
 
 
+def test_an_absurd_mass_is_named_not_called_singular(tmp_path):
+    text = RTR_URDF.read_text().replace('<mass value="20"/>', '<mass value="1e300"/>', 1)
+    (tmp_path / "heavy.urdf").write_text(text)
+    with pytest.raises(InvalidInertia, match="mass 1e[+]300 kg .* beyond what pfollow simulates"):
+        Robot.from_urdf(tmp_path / "heavy.urdf", "tool")
+
+
 def test_negative_mass_is_rejected(tmp_path):
     text = RTR_URDF.read_text().replace('<mass value="20"/>', '<mass value="-20"/>', 1)
     (tmp_path / "neg.urdf").write_text(text)
