@@ -317,8 +317,39 @@ def _hdf5_bytes(recording: Recording) -> bytes:
     return buffer.getvalue()
 
 
+SHAPES = {
+    "t": ("N",),
+    "q": ("N", "nq"),
+    "v": ("N", "nv"),
+    "u": ("N", "nv"),
+    "s": ("N",),
+    "s_d": ("N",),
+    "xi": ("N", 3),
+    "xi_d": ("N", 3),
+    "theta_dot_ref": ("N", "nv"),
+    "a_hat": ("N", "k"),
+    "p": ("N", 3),
+    "r": ("N", 3),
+    "rotation": ("N", 3, 3),
+    "orientation_error": ("N", 3),
+    "a_true": ("k",),
+    "saturated": ("N", "nv"),
+    "saturation_time": ("nv",),
+    "saturation_start": ("nv",),
+}
+"""The shape of every numeric dataset: N samples, nq configuration values, nv joints (the
+length of ``joint_units``), k unknown parameters (the length of ``param_names``)."""
+
+NAMES = ("param_names", "joint_names", "joint_units")
+ATTRIBUTES = {"status": str, "message": str, "wall_time": float, "pfollow_version": str,
+              "pinocchio_version": str, "created": str}  # fmt: skip
+"""Scalar attributes and their types (besides ``config``, ``path_range`` and the engine's)."""
+
+
 def load_recording(path: str | Path) -> Recording:
-    """Read a recording written by :func:`save_recording` (or ``pfollow run``)."""
+    """Read a recording written by :func:`save_recording` (or ``pfollow run``). Everything
+    read is validated (:data:`SHAPES`, attribute types, the config a YAML mapping): a damaged
+    file raises :class:`RecordingError` naming the dataset or attribute that is wrong."""
     path = Path(path)
     if not path.is_file():
         raise RecordingError(f"{path}: recording not found")
@@ -329,42 +360,116 @@ def load_recording(path: str | Path) -> Recording:
             missing = [k for k in (*SERIES, "a_true", "param_names") if k not in f]
             if missing:
                 raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
-            data = {k: f[k][()] for k in (*SERIES, "a_true")}
-            sat = {
-                k: f[k][()]
-                for k in ("saturated", "saturation_time", "saturation_start", *OPTIONAL_SERIES)
-                if k in f
-            }
-            if "saturated" in sat:
-                sat["saturated"] = sat["saturated"].astype(bool)
-            names = {
-                k: [x.decode() if isinstance(x, bytes) else str(x) for x in f[k][()]]
-                for k in ("param_names", "joint_names", "joint_units")
-            }
-            attrs = dict(f.attrs)
+            names = {k: _names(f, k, path) for k in NAMES}
+            arrays = {k: _numbers(f, k, path) for k in SHAPES if k in f}
+            attrs = {k: f.attrs[k] for k in f.attrs}
     except RecordingError:
         raise
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, TypeError) as exc:
         raise RecordingError(f"{path}: cannot read the recording ({exc})") from exc
-    n = len(data["t"])
-    if any(len(data[k]) != n for k in SERIES):
-        raise RecordingError(f"{path}: truncated recording, datasets have different lengths")
+    sizes = {
+        "N": len(arrays["t"]) if arrays["t"].ndim == 1 else -1,
+        "nv": len(names["joint_units"]),
+        "k": len(names["param_names"]),
+        "nq": arrays["q"].shape[1] if arrays["q"].ndim == 2 else -1,
+    }
+    if sizes["nq"] < sizes["nv"]:
+        sizes["nq"] = -1  # q has at least one value per joint
+    for key, array in arrays.items():
+        expected = tuple(sizes[d] if isinstance(d, str) else d for d in SHAPES[key])
+        if array.shape != expected:
+            if array.ndim >= 1 and SHAPES[key][0] == "N" and len(array) != sizes["N"]:
+                detail = "truncated recording, datasets have different lengths"
+            else:
+                detail = "wrong shape"
+            want = "x".join(str(d) for d in SHAPES[key])
+            raise RecordingError(
+                f"{path}: {detail}: dataset {key!r} has shape {array.shape}, expected ({want}) "
+                f"with N = {sizes['N']}, nq = {sizes['nq']}, nv = {sizes['nv']}, k = {sizes['k']}"
+            )
+    bad_units = sorted(set(names["joint_units"]) - {"rad", "m"})
+    if bad_units:
+        raise RecordingError(f"{path}: dataset 'joint_units' holds {bad_units}; expected rad or m")
+    if "saturated" in arrays:
+        arrays["saturated"] = arrays["saturated"] > 0.5
+    scalars = {key: _attribute(attrs, key, kind, path) for key, kind in ATTRIBUTES.items()}
+    engine = {
+        key: _attribute(attrs, attr, kind, path)
+        for key, (attr, kind) in ENGINE_ATTRIBUTES.items()
+        if attr in attrs
+    }
     return Recording(
-        **data,
+        **arrays,
         **names,
-        **sat,
-        config=yaml.safe_load(str(attrs.get("config", "{}"))) or {},
-        path_range=tuple(float(x) for x in attrs.get("path_range", (-np.inf, np.inf))),
-        status=str(attrs.get("status", "")),
-        message=str(attrs.get("message", "")),
-        wall_time=float(attrs.get("wall_time", 0.0)),
-        engine={
-            key: kind(attrs[attr])
-            for key, (attr, kind) in ENGINE_ATTRIBUTES.items()
-            if attr in attrs
-        },
-        pfollow_version=str(attrs.get("pfollow_version", "")),
-        pinocchio_version=str(attrs.get("pinocchio_version", "")),
-        created=str(attrs.get("created", "")),
+        config=_config_attribute(attrs, path),
+        path_range=_path_range(attrs, path),
+        engine=engine,
+        **{key: value for key, value in scalars.items() if value is not None},
         path=path,
     )
+
+
+def _numbers(f, key: str, path: Path) -> np.ndarray:
+    node = f[key]
+    if not isinstance(node, h5py.Dataset) or node.dtype.kind not in "fiub":
+        raise RecordingError(f"{path}: dataset {key!r} does not hold numbers")
+    return np.asarray(node[()], dtype=float)
+
+
+def _names(f, key: str, path: Path) -> list[str]:
+    if key not in f:
+        raise RecordingError(f"{path}: truncated recording, missing datasets [{key!r}]")
+    node = f[key]
+    if not isinstance(node, h5py.Dataset) or node.ndim != 1 or node.dtype.kind not in "OSU":
+        raise RecordingError(f"{path}: dataset {key!r} is not a list of names")
+    return [x.decode(errors="replace") if isinstance(x, bytes) else str(x) for x in node[()]]
+
+
+def _attribute(attrs: dict, key: str, kind: type, path: Path):
+    """Attribute ``key`` as ``kind``; None when absent."""
+    if key not in attrs:
+        return None
+    value = attrs[key]
+    if isinstance(value, bytes):
+        value = value.decode(errors="replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value.item()
+    ok = (
+        isinstance(value, str)
+        if kind is str
+        else isinstance(value, int | float | np.number | np.bool_)
+    )
+    if not ok or isinstance(value, np.ndarray):
+        raise RecordingError(
+            f"{path}: attribute {key!r} is {_cut(str(value), 60)}; expected a {kind.__name__}"
+        )
+    return kind(value)
+
+
+def _config_attribute(attrs: dict, path: Path) -> dict:
+    from .config import ConfigError, safe_yaml
+
+    text = _attribute(attrs, "config", str, path)
+    if text is None:
+        return {}
+    try:
+        config = safe_yaml(text, f"{path}: attribute 'config'")
+    except ConfigError as exc:
+        raise RecordingError(str(exc)) from None
+    if config is None:
+        return {}
+    if not isinstance(config, dict):
+        raise RecordingError(
+            f"{path}: attribute 'config' is a YAML {type(config).__name__}, expected a mapping"
+        )
+    return config
+
+
+def _path_range(attrs: dict, path: Path) -> tuple[float, float]:
+    if "path_range" not in attrs:
+        return (-np.inf, np.inf)
+    try:
+        lo, hi = (float(x) for x in np.asarray(attrs["path_range"], dtype=float).ravel())
+    except (TypeError, ValueError):
+        raise RecordingError(f"{path}: attribute 'path_range' is not two numbers") from None
+    return (lo, hi)

@@ -130,6 +130,11 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve]:
         curve = build_curve(config, "/")
     except ConfigError as exc:
         raise ViewerError(f"{source}: cannot rebuild the robot it names: {exc}") from exc
+    if rec.q.shape[1] != robot.nq or len(rec.joint_units) != robot.nv:
+        raise ViewerError(
+            f"{source}: dataset 'q' has {rec.q.shape[1]} columns for {len(rec.joint_units)} "
+            f"joints, but the robot it names ({robot.name}) has nq = {robot.nq}, nv = {robot.nv}"
+        )
     return robot, curve
 
 

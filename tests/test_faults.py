@@ -179,3 +179,33 @@ def test_a_run_with_0_or_1_samples_has_a_summary_figures_and_a_page(tmp_path, sa
         assert "Jacobian J is singular" in page.stderr
     else:
         assert page.returncode == 0 and (tmp_path / "p.html").stat().st_size > 100_000
+
+
+def test_damaged_recordings_are_one_line_in_every_reader(tmp_path):
+    import h5py
+    import yaml
+
+    good = tmp_path / "good.h5"
+    assert pfollow("run", CONFIG, *SHORT, "-o", good).returncode == 0
+    cases = {}
+    for name, edit in {
+        "list-config": lambda f: f.attrs.__setitem__("config", "- 1\n"),
+        "other-robot": lambda f: f.attrs.__setitem__(
+            "config",
+            yaml.safe_dump(
+                {**yaml.safe_load(f.attrs["config"]), "robot": {"example": "ur5", "frame": "tool0"}}
+            ),
+        ),
+    }.items():
+        path = tmp_path / f"{name}.h5"
+        path.write_bytes(good.read_bytes())
+        with h5py.File(path, "a") as f:
+            edit(f)
+        cases[name] = path
+    for reader in (["plot"], ["export-html", "-o", str(tmp_path / "x.html")]):
+        out = pfollow(reader[0], cases["list-config"], *reader[1:])
+        assert out.returncode == 2 and "'config' is a YAML list" in out.stderr
+    # the viewer rebuilds the robot the config names: q must fit it
+    out = pfollow("export-html", cases["other-robot"], "-o", tmp_path / "x.html")
+    assert out.returncode == 2 and "dataset 'q' has 3 columns" in out.stderr
+    assert "nq = 6" in out.stderr and len(out.stderr.strip().splitlines()) == 1

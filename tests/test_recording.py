@@ -67,3 +67,55 @@ def test_truncated_and_foreign_files(tmp_path):
         load_recording(path)
     with pytest.raises(RecordingError, match="not found"):
         load_recording(tmp_path / "none.h5")
+
+
+@pytest.fixture(scope="module")
+def good_recording(tmp_path_factory):
+    exp = _experiment(duration=0.05)
+    path = tmp_path_factory.mktemp("rec") / "good.h5"
+    return save_recording(recording_from_result(exp.run(), exp), path)
+
+
+def _set_attr(name, value):
+    def damage(f):
+        f.attrs[name] = value
+
+    return damage
+
+
+def _replace(name, value):
+    def damage(f):
+        del f[name]
+        f[name] = value
+
+    return damage
+
+
+DAMAGES = {
+    "config not YAML": (_set_attr("config", "a: [1, 2"), "attribute 'config'.*not valid YAML"),
+    "config a list": (_set_attr("config", "- 1\n- 2\n"), "'config' is a YAML list, expected"),
+    "config a number": (_set_attr("config", 3.5), "attribute 'config' is '3.5'; expected a str"),
+    "wall_time text": (_set_attr("wall_time", "soon"), "attribute 'wall_time' is 'soon'; expected"),
+    "path_range short": (_set_attr("path_range", [1.0]), "'path_range' is not two numbers"),
+    "q too wide": (_replace("q", np.zeros((6, 1))), "dataset 'q' has shape"),
+    "q 1-D": (_replace("q", np.zeros(6)), "dataset 'q' has shape .6,., expected .Nxnq."),
+    "u wrong width": (_replace("u", np.zeros((6, 2))), "dataset 'u' has shape .6, 2."),
+    "t shorter": (_replace("t", np.zeros(4)), "datasets have different lengths"),
+    "rotation flat": (_replace("rotation", np.zeros((6, 9))), "dataset 'rotation'"),
+    "a_true long": (_replace("a_true", np.zeros(4)), "dataset 'a_true' has shape .4,."),
+    "q text": (_replace("q", np.array([b"x"] * 6)), "dataset 'q' does not hold numbers"),
+    "units unknown": (_replace("joint_units", np.array([b"deg"] * 3)), "holds .'deg'."),
+    "names numbers": (_replace("joint_names", np.zeros(3)), "'joint_names' is not a list"),
+    "engine flag text": (_set_attr("build_cached", "yes"), "'build_cached' is 'yes'; expected"),
+}
+
+
+@pytest.mark.parametrize("damage, message", DAMAGES.values(), ids=DAMAGES.keys())
+def test_damaged_recordings_name_what_is_wrong(good_recording, tmp_path, damage, message):
+    assert len(load_recording(good_recording).t) == 6
+    path = tmp_path / "bad.h5"
+    path.write_bytes(good_recording.read_bytes())
+    with h5py.File(path, "a") as f:
+        damage(f)
+    with pytest.raises(RecordingError, match=message):
+        load_recording(path)
