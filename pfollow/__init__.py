@@ -42,6 +42,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         ViscousFriction,
     )
     from .exceptions import (
+        Diverged,
         FrameNotFound,
         InvalidInertia,
         InvalidParameter,
@@ -111,6 +112,7 @@ _EXPORTS = {
     "InvalidInertia": ".exceptions",
     "InvalidParameter": ".exceptions",
     "ModelError": ".exceptions",
+    "Diverged": ".exceptions",
     "NonFiniteState": ".exceptions",
     "ParameterNotFound": ".exceptions",
     "PfollowError": ".exceptions",
@@ -181,6 +183,7 @@ __all__ = [
     "Curve",
     "Disturbance",
     "DisturbanceSum",
+    "Diverged",
     "DynamicController",
     "Experiment",
     "ExperimentConfig",

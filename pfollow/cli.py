@@ -119,6 +119,11 @@ def _parser() -> argparse.ArgumentParser:
         epilog="example: pfollow check configs/paper/linear_one_param.yaml",
     )
     _config_options(check)
+    check.add_argument(
+        "--strict",
+        action="store_true",
+        help="treat warnings (a damping gain beyond its stability bound) as errors",
+    )
     check.set_defaults(func=cmd_check)
     return p
 
@@ -195,13 +200,29 @@ def cmd_check(args) -> int:
 
     experiment = _build(args.config, args.set)
     experiment.preflight()
+    bound = _stability_warning(experiment, strict=args.strict)
     print(dump_config(experiment.config), end="")
+    print(f"# stability of the e_dot loop: {bound.describe()}")
     m = experiment.model
     print(
         f"# robot {m.name!r}: {m.nv} joints, frame {m.frame!r}; "
         f"unknown parameters: {list(experiment.param_names) or 'none'}"
     )
     return 0
+
+
+def _stability_warning(experiment, strict: bool = False):
+    """Warn on stderr (raise, if ``strict``) when Kd is beyond the e_dot loop's stability
+    bound for this arm and step; return the bound."""
+    from .config import ConfigError
+
+    bound = experiment.simulator.damping_bound()
+    if not bound.stable:
+        message = f"controller.dynamic.Kd: {bound.describe()}"
+        if strict:
+            raise ConfigError(message)
+        print(f"pfollow: warning: {message}", file=sys.stderr)
+    return bound
 
 
 def _raise_interrupt(signum, frame):
@@ -214,6 +235,7 @@ def cmd_run(args) -> int:
     experiment = _build(args.config, args.set)
     config = experiment.config
     out = check_output_path(args.output or config.output.path or f"runs/{experiment.name}.h5")
+    _stability_warning(experiment)
     show = not args.quiet and sys.stderr.isatty()
     bar = None
     progress = None

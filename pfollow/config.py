@@ -163,7 +163,7 @@ class NonAdaptiveConfig(_Section):
     """Eq. (32): fully known model."""
 
     kind: Literal["non_adaptive"]
-    Kd: Gain = 100.0
+    Kd: Gain | None = None
     backstepping: bool = False
 
 
@@ -171,12 +171,12 @@ class AdaptiveConfig(_Section):
     """Eqs. (36)-(37): unknown parameters estimated online."""
 
     kind: Literal["adaptive"]
-    Kd: Gain = 100.0
+    Kd: Gain | None = None
     backstepping: bool = False
     parametrization: Literal["standard", "paper_rtr"] = "standard"
     unknown: list[str] = Field(min_length=1)
     scales: list[float] | None = None
-    Gamma: Gain = 1.0
+    Gamma: Gain
     initial_estimates: list[float] | Literal["nominal"] | None = None
 
 
@@ -184,14 +184,14 @@ class RobustConfig(_Section):
     """Eq. (49): switching term Ks sign(e_dot), with or without unknown parameters."""
 
     kind: Literal["robust"]
-    Kd: Gain = 100.0
+    Kd: Gain | None = None
     backstepping: bool = False
     Ks: PerJoint = 1.0
     boundary_layer: float = Field(0.0, ge=0)
     parametrization: Literal["standard", "paper_rtr"] = "standard"
     unknown: list[str] = []
     scales: list[float] | None = None
-    Gamma: Gain = 1.0
+    Gamma: Gain | None = None
     initial_estimates: list[float] | Literal["nominal"] | None = None
 
 

@@ -82,7 +82,13 @@ class SimulationError(PfollowError):
         super().__init__(f"at t = {self.time:.6g} s: {cause}")
 
 
-class NonFiniteState(SimulationError):
+class Diverged(SimulationError):
+    """The state grows without bound: a joint speed beyond
+    :data:`pfollow.stability.MAX_JOINT_SPEED`, or not finite. The message gives the likely
+    cause (the damping gain against its stability bound, else Gamma, Kp or dt)."""
+
+
+class NonFiniteState(Diverged):
     """The simulated state or the control became NaN or infinite (the run diverged)."""
 
 

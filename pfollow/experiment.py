@@ -145,6 +145,8 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     q0 = initial_configuration(model, sim.q0)
     if sim.v0 is not None and len(sim.v0) != model.nv:
         raise ConfigError(f"simulation.v0: expected {model.nv} values, got {len(sim.v0)}")
+    if config.controller.dynamic.Kd is None:  # the resolved config names the value used
+        config.controller.dynamic.Kd = dynamic.Kd.tolist()
     controller = PathFollowingController(kinematic, dynamic)
     try:
         use_compiler = {"auto": None, "required": True, "none": False}[sim.compiler]

@@ -217,10 +217,7 @@ def recording_from_result(result, experiment) -> Recording:
 
     model = experiment.model.model
     joints = [model.names[j] for j in range(1, model.njoints)]
-    units = []
-    for j in range(1, model.njoints):
-        kind = model.joints[j].shortname()
-        units.extend(["m" if "JointModelP" in kind else "rad"] * model.joints[j].nv)
+    units = experiment.model.velocity_units
     return Recording(
         t=result.t,
         q=result.q,

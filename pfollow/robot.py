@@ -281,6 +281,22 @@ class Robot:
         """Stacked standard inertial parameters pi (Pinocchio's order, about joint frames)."""
         return standard_parameters(self.model)
 
+    @property
+    def velocity_names(self) -> list[str]:
+        """The joint of each velocity coordinate (nv names)."""
+        model = self.model
+        return [model.names[j] for j in range(1, model.njoints) for _ in range(model.joints[j].nv)]
+
+    @property
+    def velocity_units(self) -> list[str]:
+        """The unit of each joint coordinate's displacement: "m" (prismatic) or "rad" (nv)."""
+        model = self.model
+        return [
+            "m" if "JointModelP" in model.joints[j].shortname() else "rad"
+            for j in range(1, model.njoints)
+            for _ in range(model.joints[j].nv)
+        ]
+
     def neutral(self) -> np.ndarray:
         """The neutral configuration (zeros for revolute and prismatic joints)."""
         return pin.neutral(self.model)

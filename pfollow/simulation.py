@@ -14,8 +14,15 @@ import numpy as np
 
 from ._linalg3 import axpy, finite, rk4_weights
 from .controllers import PathFollowingController
-from .exceptions import InvalidParameter, NonFiniteState, PfollowError, SimulationError
+from .exceptions import (
+    Diverged,
+    InvalidParameter,
+    NonFiniteState,
+    PfollowError,
+    SimulationError,
+)
 from .plant import Plant
+from .stability import MAX_JOINT_SPEED, DampingBound, damping_bound
 
 INTEGRATORS = ("rk4", "euler")
 """``rk4``: classical fixed-step Runge-Kutta; ``euler``: semi-implicit (symplectic) Euler."""
@@ -178,6 +185,7 @@ class Simulator:
         self.use_compiler = use_compiler
         self._compiled = None
         self._fallback = ""
+        self._damping_bound: DampingBound | None = None
         self.dt = float(dt)
         self.integrator = integrator
         self.control = control
@@ -399,6 +407,45 @@ class Simulator:
             result.saturation_start = run.saturation_start
         return result
 
+    def _check_state(self, t: float, q, v, a) -> None:
+        """Raise :class:`Diverged` (:class:`NonFiniteState` for NaN or infinity) if the state
+        at time t [s] grows without bound: a joint faster than :data:`MAX_JOINT_SPEED`."""
+        if not finite(q, v, a):
+            raise NonFiniteState(t, f"the state diverged (NaN or infinite); {self.likely_cause()}")
+        speeds = [abs(x) for x in v]
+        fastest = max(speeds)
+        if fastest > MAX_JOINT_SPEED:
+            j = speeds.index(fastest)
+            robot = self.plant.robot
+            name, unit = robot.velocity_names[j], robot.velocity_units[j]
+            raise Diverged(
+                t,
+                f"the state grows without bound: joint {name!r} moves at {fastest:.3g} "
+                f"{unit}/s, beyond {MAX_JOINT_SPEED:g}; {self.likely_cause()}",
+            )
+
+    def damping_bound(self) -> DampingBound:
+        """The stability bound of the e_dot loop for this plant, Kd, dt and integrator
+        (:func:`pfollow.stability.damping_bound`), computed once."""
+        if self._damping_bound is None:
+            self._damping_bound = damping_bound(
+                self.plant.robot, self.controller.dynamic.Kd, self.dt, self.integrator,
+                self.control,
+            )  # fmt: skip
+        return self._damping_bound
+
+    def likely_cause(self) -> str:
+        """Why a run of this simulator would diverge: the damping beyond its bound, else the
+        other gains or the step."""
+        bound = self.damping_bound()
+        if not bound.stable:
+            return f"likely cause: the damping gain Kd: {bound.describe()}"
+        return (
+            f"the damping is within its stability bound (dt lambda_max(M^-1 Kd) = "
+            f"{bound.value:.3g} < {bound.limit:.3g}); likely cause: Gamma (adaptation) or Kp "
+            "too large for this arm, or dt too long (docs/config.md, choosing gains)"
+        )
+
     def _step_euler(self, t, q, v, a, u, rate, s_now, s_rate):
         """Semi-implicit Euler on lists of floats: v first, then q with the new v."""
         dt, robot = self.dt, self.plant.robot
@@ -406,8 +453,7 @@ class Simulator:
         v_new = axpy(dt, acc, v.tolist())
         q_new = robot._integrate_list(q, dt, v_new)
         a_new = axpy(dt, rate, a)
-        if not finite(q_new, v_new, a_new):
-            raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
+        self._check_state(t + dt, q_new, v_new, a_new)
         return np.array(q_new), np.array(v_new), a_new
 
     def _step_rk4(self, t, q, v, a, u, rate, s_now, s_rate):
@@ -439,8 +485,7 @@ class Simulator:
         q_new = advance(c, rk4_weights(v_list, v2, v3, v4))
         v_new = axpy(c, rk4_weights(acc1, acc2, acc3, acc4), v_list)
         a_new = axpy(c, rk4_weights(r1, r2, r3, r4), a)
-        if not finite(q_new, v_new, a_new):
-            raise NonFiniteState(t + dt, "the state diverged (NaN or infinite)")
+        self._check_state(t + dt, q_new, v_new, a_new)
         return np.array(q_new), np.array(v_new), a_new
 
 

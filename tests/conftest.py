@@ -1,3 +1,5 @@
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -50,3 +52,13 @@ def write_config(tmp_path, data: dict, name: str = "exp.yaml"):
     path = tmp_path / name
     path.write_text(yaml.safe_dump(data))
     return path
+
+
+def pfollow(*args, timeout=120) -> subprocess.CompletedProcess:
+    """The command line as a user runs it: a subprocess, its exit status and output."""
+    return subprocess.run(
+        [sys.executable, "-m", "pfollow.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )

@@ -7,20 +7,11 @@ import sys
 import time
 
 import pytest
-from conftest import PAPER_CONFIGS, paper_config_dict, write_config
+from conftest import PAPER_CONFIGS, paper_config_dict, pfollow, write_config
 
 from pfollow.recording import load_recording
 
 CONFIG = PAPER_CONFIGS / "linear_one_param.yaml"
-
-
-def pfollow(*args, timeout=120):
-    return subprocess.run(
-        [sys.executable, "-m", "pfollow.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
 
 
 def test_help_has_examples():

@@ -105,7 +105,9 @@ def test_gains_are_read_only_and_a_new_gain_takes_effect(rtr, rng):
 @pytest.mark.parametrize("phi", [0.0, 0.1])
 def test_switching_is_sign_or_saturation(rtr, rng, phi):
     """sign(e_dot) (eq. 49) or sat(e_dot / phi); a NaN stays NaN, as in numpy."""
-    robust = RobustController(PaperRTRParameters(rtr, ["a5"]), Ks=2.0, boundary_layer=phi)
+    robust = RobustController(
+        PaperRTRParameters(rtr, ["a5"]), Gamma=1.0, Ks=2.0, boundary_layer=phi
+    )
     e = np.r_[rng.normal(scale=0.2, size=20), 0.0, np.nan]
     expected = np.clip(e / phi, -1.0, 1.0) if phi else np.sign(e)
     np.testing.assert_array_equal(robust.switching(e), expected)
@@ -113,7 +115,7 @@ def test_switching_is_sign_or_saturation(rtr, rng, phi):
     kin = _kin(rtr)
     q, v = Q0 + 0.01, rng.normal(size=3)
     ref = kin.reference(0.5, q, v, 0.0)
-    adaptive = AdaptiveController(PaperRTRParameters(rtr, ["a5"]))
+    adaptive = AdaptiveController(PaperRTRParameters(rtr, ["a5"]), Gamma=1.0)
     u_adaptive, rate_adaptive = adaptive.torque(q, v, ref, [40.0])
     u, rate = robust.torque(q, v, ref, [40.0])
     switch = robust.switching(v - ref.theta_dot_ref)
@@ -145,10 +147,12 @@ def test_gain_validation(rtr):
         AdaptiveController(par, Gamma=[[1.0, 2.0], [0.0, 1.0]])
     with pytest.raises(InvalidParameter, match="controller.dynamic.Gamma.*positive definite"):
         AdaptiveController(par, Gamma=[[1.0, 2.0], [2.0, 1.0]])
+    with pytest.raises(InvalidParameter, match="Gamma: required for the unknown parameters"):
+        AdaptiveController(par)
     with pytest.raises(InvalidParameter, match="initial_estimates"):
-        AdaptiveController(par, initial_estimates=[1.0])
+        AdaptiveController(par, Gamma=1.0, initial_estimates=[1.0])
     with pytest.raises(InvalidParameter, match="controller.dynamic.Ks"):
-        RobustController(par, Ks=0.0)
+        RobustController(par, Gamma=1.0, Ks=0.0)
 
 
 def _simulate(rtr, dyn, kin=None, duration=4.0, v0=None, plant=None, dt=1e-3, **kw):

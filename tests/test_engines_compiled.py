@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import PAPER_CONFIGS, ROOT
 
-from pfollow import SimulationError, SingularConfiguration, load_recording
+from pfollow import Diverged, SingularConfiguration, load_recording
 from pfollow.config import load_config
 from pfollow.engines import codegen
 from pfollow.exceptions import EngineError, ModelError, NoSymbolicForm
@@ -94,9 +94,9 @@ def test_torque_limits_saturate_alike():
 NUMBER = re.compile(r"-?\d+(\.\d*)?(e[-+]?\d+)?")
 EULER = ["simulation.integrator=euler", "simulation.control=sampled"]
 FAILURES = {
-    # dt Kd far above the arm's inertia: the damping loop of semi-implicit Euler diverges
-    # and the foot point is lost at t = 9 ms (issue 10 will name the gains instead)
-    "diverging": (["controller.dynamic.Kd=50000", *EULER], SimulationError, 0.009),
+    # dt Kd far above the arm's inertia: the damping loop of semi-implicit Euler diverges;
+    # a joint passes 1e3 rad/s at 7 ms, before the foot point is lost (at 9 ms)
+    "diverging": (["controller.dynamic.Kd=50000", *EULER], Diverged, 0.007),
     # the tool starts where J is singular (sin q3 = 0)
     "singular-J": (["simulation.q0=[0.0, -0.9, 0.0]"], SingularConfiguration, 0.0),
 }

@@ -10,8 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import PAPER_CONFIGS
-from test_cli import pfollow
+from conftest import PAPER_CONFIGS, pfollow
 
 from pfollow.recording import load_recording
 

@@ -22,9 +22,10 @@ class AdaptiveController(DynamicController):
 
     Args:
         parametrization: which parameters are unknown and their regressor.
-        Kd: damping gain.
+        Kd: damping gain (default: see :class:`DynamicController`).
         Gamma: adaptation gain, symmetric positive definite k x k (scalar, vector or matrix),
-            in the units of the parametrisation's ``a``.
+            in the units of the parametrisation's ``a``; required when there are unknown
+            parameters: no default suits parameters in kg, kg m and kg m^2 alike.
         initial_estimates: a_hat(0): k values (default zeros), or ``"nominal"`` for the values
             in the controller's model (e.g. the arm without its unknown payload).
         backstepping: see :class:`DynamicController`.
@@ -36,8 +37,8 @@ class AdaptiveController(DynamicController):
     def __init__(
         self,
         parametrization: Parametrization,
-        Kd=100.0,
-        Gamma=1.0,
+        Kd=None,
+        Gamma=None,
         initial_estimates: Sequence[float] | None = None,
         backstepping: bool = False,
     ):
@@ -45,6 +46,12 @@ class AdaptiveController(DynamicController):
         self.parametrization = parametrization
         k = parametrization.size
         self.estimate_names = parametrization.names
+        if k and Gamma is None:
+            raise InvalidParameter(
+                f"controller.dynamic.Gamma: required for the unknown parameters "
+                f"{list(parametrization.names)} (no default suits parameters in kg, kg m and "
+                "kg m^2 alike; choosing it: docs/config.md)"
+            )
         self.Gamma = gain_matrix(Gamma, k, "controller.dynamic.Gamma") if k else np.zeros((0, 0))
         if isinstance(initial_estimates, str):
             if initial_estimates != "nominal":

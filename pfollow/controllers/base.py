@@ -27,6 +27,10 @@ class ControlOutput(NamedTuple):
     """The kinematic stage's output."""
 
 
+DAMPING_BANDWIDTH = 10.0
+"""The default Kd is this [1/s] times M at the neutral configuration."""
+
+
 class DynamicController(ABC):
     """u = tau_model(q, v, theta_dot_ref, theta_ddot_ref, a_hat) - Kd e_dot [- (P J)^T e_xi].
 
@@ -36,7 +40,10 @@ class DynamicController(ABC):
 
     Args:
         model: the controller's model of the arm.
-        Kd: positive definite damping gain (scalar, vector or matrix).
+        Kd: positive definite damping gain (scalar, vector or matrix) [N m s/rad, N s/m].
+            Default (None): :data:`DAMPING_BANDWIDTH` times the model's M at its neutral
+            configuration, so that e_dot decays at about 10 /s on any arm, light or heavy
+            (a fixed number suits one arm's inertia only: docs/config.md).
         backstepping: add -(P J)^T e_xi.
     """
 
@@ -44,8 +51,10 @@ class DynamicController(ABC):
     Kd = Gain("_Kd_rows")
     """The damping gain, nv x nv [N m s/rad, N s/m] (read-only; assign a new one)."""
 
-    def __init__(self, model: Robot, Kd=100.0, backstepping: bool = False):
+    def __init__(self, model: Robot, Kd=None, backstepping: bool = False):
         self.model = model
+        if Kd is None:
+            Kd = DAMPING_BANDWIDTH * model.mass_matrix(model.neutral())
         self.Kd = gain_matrix(Kd, model.nv, "controller.dynamic.Kd")
         self.backstepping = bool(backstepping)
 

@@ -18,7 +18,7 @@ class ComputedTorque(DynamicController):
         Kd: damping gain. backstepping: see :class:`DynamicController`.
     """
 
-    def __init__(self, model: Robot, Kd=100.0, backstepping: bool = False):
+    def __init__(self, model: Robot, Kd=None, backstepping: bool = False):
         super().__init__(model, Kd, backstepping)
 
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):

@@ -32,10 +32,10 @@ class RobustController(AdaptiveController):
     def __init__(
         self,
         parametrization,
-        Kd=100.0,
+        Kd=None,
         Ks=1.0,
         boundary_layer: float = 0.0,
-        Gamma=1.0,
+        Gamma=None,
         initial_estimates=None,
         backstepping: bool = False,
     ):

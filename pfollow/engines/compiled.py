@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import NonFiniteState, PfollowError, SimulationError
+from ..stability import MAX_JOINT_SPEED
 from .arm import SymbolicArm, check_against_pinocchio
 from .codegen import Build, build
 
@@ -43,7 +44,7 @@ STATUS_BITS = {
     2: "the position Jacobian J is singular",
     4: "the path coordinates are singular (a centre of curvature)",
     8: "the control torque or the estimate rate is not finite",
-    16: "the state diverged (NaN or infinite)",
+    16: "the state diverged (NaN or infinite, or a joint speed beyond MAX_JOINT_SPEED)",
 }
 """The health of a step; a sum of these bits, 0 when healthy."""
 
@@ -276,7 +277,9 @@ class CompiledEngine:
         active = ca.logic_and(status == 0, i <= n)
         evaluated_ok = ca.logic_and(active, code == 0)
         stepping = ca.logic_and(evaluated_ok, i < n)
-        step_bad = 1 - _finite(ca.vertcat(q_new, v_new, a_new))
+        step_bad = ca.logic_or(
+            1 - _finite(ca.vertcat(q_new, v_new, a_new)), ca.mmax(ca.fabs(v_new)) > MAX_JOINT_SPEED
+        )
         advance = ca.logic_and(stepping, step_bad == 0)
         sat_count, sat_start = X[sl["sat_count"]], X[sl["sat_start"]]
         # -1: never saturated (times are >= 0; NaN tests could be simplified away)
@@ -355,7 +358,7 @@ class CompiledEngine:
                 out = np.asarray(out, dtype=float).T
                 out = out[out[:, 0] == 1.0]
                 code = int(X[sl["status"]][0])
-                if code and not code & (8 | 16):  # the controller refused: ask Pinocchio
+                if code and not code & 8:  # refused or diverged: Pinocchio says why, when
                     X, extra, error = self._handover(X, record_every)
                     out = np.concatenate((out, extra)) if len(extra) else out
                 if len(out):
