@@ -6,6 +6,7 @@ import argparse
 import os
 import signal
 import sys
+import warnings
 from pathlib import Path
 
 from .exceptions import PfollowError
@@ -160,6 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     """The command line. Heavy modules load inside, so Ctrl-C at any point, start-up
     included, ends with one line and exit status 130."""
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    warnings.showwarning = _show_warning
     try:
         args = _parser().parse_args(argv)
         return args.func(args)
@@ -176,6 +178,16 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. piped into head: the reader left, end quietly
         _silence_stdout()
         return 0
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """pfollow's warnings as one line each (others as Python prints them)."""
+    from .exceptions import PfollowWarning
+
+    if issubclass(category, PfollowWarning):
+        print(f"pfollow: warning: {message}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
 
 def _silence_stdout() -> None:

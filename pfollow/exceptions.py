@@ -112,3 +112,12 @@ class EngineError(PfollowError):
     """The compiled engine cannot be built here: no C compiler where one is required, or
     the compiler failed on the generated code. (A symbolic model that disagrees with
     Pinocchio is a :class:`ModelError`.)"""
+
+
+class PfollowWarning(UserWarning):
+    """Base class of the warnings pfollow issues (the command line prints each as one line)."""
+
+
+class MeshNotFound(PfollowWarning):
+    """A URDF names a mesh file that does not resolve: simulation is unaffected, the viewer
+    draws that link without it."""

@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from .exceptions import InvalidInertia, ModelError
 from .inertia import body_names, check_inertia, check_urdf_inertials
-from .robot import locate_urdf
+from .robot import check_arm, locate_urdf
 
 
 @dataclass
@@ -81,7 +81,8 @@ class Inspection:
             lines.extend(f"    - {p}" for p in self.problems)
         else:
             lines.append(
-                "  checks: meshes resolvable, inertias physically valid, effort limits present"
+                "  checks: a controllable arm (fixed base, 3 or 6 joints), meshes resolvable, "
+                "inertias physically valid, effort limits present"
             )
         return "\n".join(lines)
 
@@ -104,6 +105,16 @@ def resolve_mesh(uri: str, urdf: Path, package_dirs: list[str]) -> str | None:
         if c.is_file():
             return str(c)
     return None
+
+
+def _remedy(model: pin.Model) -> str:
+    """Which joints to lock for a 3- or 6-joint arm (the last ones, as for a wrist)."""
+    movable = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nv]
+    n = 3 if len(movable) < 6 else 6
+    if len(movable) <= n:
+        return ""
+    extra = movable[n:]
+    return f": e.g. robot.locked_joints: {{{', '.join(f'{name}: 0.0' for name in extra)}}}"
 
 
 def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
@@ -178,4 +189,9 @@ def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
     frames = [
         f.name for f in model.frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
     ]
+    try:  # the verdict of Robot (and so of check and run) on the whole arm
+        check_arm(model, urdf.stem)
+    except ModelError as exc:
+        if str(exc) not in problems:  # a body's inertia is listed already
+            problems.append(f"{exc}{_remedy(model) if 'degrees of freedom' in str(exc) else ''}")
     return Inspection(urdf, model.nq, model.nv, joints, bodies, frames, meshes, problems)

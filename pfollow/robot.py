@@ -9,6 +9,7 @@ frame: the position Jacobian is the linear part of the frame Jacobian in
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -17,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ._linalg3 import axpy
-from .exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot
+from .exceptions import FrameNotFound, MeshNotFound, ModelError, RobotNotFound, UnsupportedRobot
 from .inertia import (
     check_model_inertias,
     check_urdf_inertials,
@@ -60,6 +61,60 @@ class ToolKinematics(NamedTuple):
     """dJ/dt along the velocity v, 3 x nv: p_ddot = J a + J_dot v."""
 
 
+def missing_meshes(urdf: Path, package_dirs: Sequence[str]) -> list[str]:
+    """The mesh URIs of ``urdf`` (visual and collision) that resolve to no file."""
+    import xml.etree.ElementTree as ET
+
+    from .inspection import resolve_mesh
+
+    try:
+        root = ET.parse(urdf).getroot()
+    except ET.ParseError:
+        return []
+    uris = {m.get("filename", "") for m in root.iter("mesh")}
+    return sorted(u for u in uris if resolve_mesh(u, urdf, list(package_dirs)) is None)
+
+
+def _warn_missing_meshes(urdf: Path, package_dirs: list[str]) -> None:
+    missing = missing_meshes(urdf, package_dirs)
+    if missing:
+        warnings.warn(
+            f"{urdf}: {len(missing)} mesh file(s) not found, e.g. {missing[0]!r} (package "
+            f"directories: {package_dirs or 'none'}); the simulation does not need them, the "
+            "viewer draws those links without them (robot.package_dirs)",
+            MeshNotFound,
+            stacklevel=3,
+        )
+
+
+def check_arm(model: pin.Model, name: str) -> None:
+    """Raise unless ``model`` is an arm pfollow can control: revolute, continuous and
+    prismatic joints only (a fixed base), as many degrees of freedom as a task (3 or 6),
+    physically valid inertias with some mass, finite gravity and a mass matrix that is
+    positive definite. :class:`Robot` and ``pfollow inspect`` give the same verdict."""
+    for j in range(1, model.njoints):
+        kind = model.joints[j].shortname()
+        if kind not in SUPPORTED_JOINTS:
+            raise UnsupportedRobot(
+                f"{name}: joint {model.names[j]!r} is a {kind}; pfollow supports "
+                "fixed-base arms with revolute, continuous and prismatic joints"
+            )
+    if model.nv not in TASK_DIMENSIONS:
+        raise UnsupportedRobot(
+            f"{name}: the arm has {model.nv} degrees of freedom; pfollow needs a "
+            "non-redundant arm: 3 joints for a position path, 6 for a path with a tool "
+            "orientation; lock the others (robot.locked_joints)"
+        )
+    check_model_inertias(model)
+    if not np.all(np.isfinite(model.gravity.linear)):
+        raise ModelError(f"{name}: gravity {model.gravity.linear} is not finite")
+    data = model.createData()
+    M = pin.crba(model, data, pin.neutral(model))
+    M = np.triu(M) + np.triu(M, 1).T
+    if np.linalg.eigvalsh(M)[0] <= 0.0:
+        raise ModelError(f"{name}: the mass matrix is singular (a joint moves no mass)")
+
+
 class Robot:
     """A fixed-base, non-redundant arm with a named end-effector (tool) frame.
 
@@ -92,10 +147,7 @@ class Robot:
         self.urdf_path = None if urdf_path is None else str(urdf_path)
         self.package_dirs = [str(d) for d in package_dirs]
         self.locked_joints = dict(locked_joints or {})
-        self._check_joints()
-        check_model_inertias(self.model)
-        if not np.all(np.isfinite(self.model.gravity.linear)):
-            raise ModelError(f"{self.name}: gravity {self.model.gravity.linear} is not finite")
+        check_arm(self.model, self.name)
         if not self.model.existFrame(frame):
             raise FrameNotFound(frame, [f.name for f in self.model.frames])
         self.frame = frame
@@ -108,9 +160,6 @@ class Robot:
         self._zero_v = np.zeros(self.model.nv)
         self.euclidean = self.model.nq == self.model.nv
         """Whether q (+) dq = q + dq: no continuous joint (whose q is a (cos, sin) pair)."""
-        M = self.mass_matrix(pin.neutral(self.model))
-        if np.linalg.eigvalsh(M)[0] <= 0.0:
-            raise ModelError(f"{self.name}: the mass matrix is singular (a joint moves no mass)")
 
     # ------------------------------------------------------------------ loading
     @classmethod
@@ -137,6 +186,7 @@ class Robot:
             model = pin.buildModelFromUrdf(str(path))
         except (ValueError, RuntimeError) as exc:
             raise ModelError(f"{path}: not a valid URDF ({exc})") from exc
+        _warn_missing_meshes(path, [str(d) for d in package_dirs])
         locked = dict(locked_joints or {})
         if locked:
             ids, q_ref = _lock(model, locked)
@@ -166,21 +216,6 @@ class Robot:
         if Path(robot).suffix.lower() == ".urdf" or Path(robot).is_file():
             return cls.from_urdf(robot, frame, package_dirs)
         return cls.from_example(str(robot), frame)
-
-    def _check_joints(self) -> None:
-        for j in range(1, self.model.njoints):
-            kind = self.model.joints[j].shortname()
-            if kind not in SUPPORTED_JOINTS:
-                raise UnsupportedRobot(
-                    f"{self.name}: joint {self.model.names[j]!r} is a {kind}; pfollow supports "
-                    "fixed-base arms with revolute, continuous and prismatic joints"
-                )
-        if self.model.nv not in TASK_DIMENSIONS:
-            raise UnsupportedRobot(
-                f"{self.name}: the arm has {self.model.nv} degrees of freedom; pfollow needs a "
-                "non-redundant arm: 3 joints for a position path, 6 for a path with a tool "
-                "orientation; lock the others (robot.locked_joints)"
-            )
 
     # ---------------------------------------------------------------- variants
     def with_parameters(self, parameters: np.ndarray) -> Robot:

@@ -98,3 +98,45 @@ def test_inspect_bad_input_exit_2(tmp_path):
             timeout=60,
         )
         assert out.returncode == 2 and out.stderr.startswith("pfollow: error: ")
+
+
+def _floating(tmp_path):
+    text = RTR_URDF.read_text()
+    first = text.index("<joint")
+    floating = (
+        '<link name="world"/><joint name="float" type="floating"><parent link="world"/>'
+        '<child link="base_link"/></joint>'
+    )
+    path = tmp_path / "floating.urdf"
+    path.write_text(text[:first] + floating + text[first:])
+    return path
+
+
+def _massless(tmp_path):
+    import re
+
+    path = tmp_path / "massless.urdf"
+    path.write_text(re.sub(r"<inertial>.*?</inertial>", "", RTR_URDF.read_text(), flags=re.S))
+    return path
+
+
+@pytest.mark.parametrize(
+    "make, verdict",
+    [
+        (lambda tmp: "double_pendulum", "2 degrees of freedom"),
+        (lambda tmp: "panda", "9 degrees of freedom"),
+        (_floating, "is a JointModelFreeFlyer"),
+        (_massless, "the model has no mass"),
+    ],
+    ids=["2-joints", "9-joints", "floating-base", "massless"],
+)
+def test_inspect_and_check_give_the_same_verdict(tmp_path, make, verdict):
+    from pfollow import ModelError, Robot
+
+    robot = make(tmp_path)
+    report = inspect_robot(str(robot))
+    assert any(verdict in p for p in report.problems), report.problems
+    with pytest.raises(ModelError, match=verdict):
+        Robot.load(robot, "base_link" if not isinstance(robot, str) else "universe")
+    if "9 degrees" in verdict:  # the remedy names the joints to lock
+        assert any("locked_joints: {panda_joint7: 0.0" in p for p in report.problems)

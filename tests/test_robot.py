@@ -223,3 +223,23 @@ def test_locked_joints_reduce_the_model():
 def test_unknown_locked_joint_lists_joints():
     with pytest.raises(ModelError, match="robot.locked_joints: no joint 'wrist_9'.*'elbow_joint'"):
         Robot.from_example("ur5", "tool0", locked_joints={"wrist_9": 0.0})
+
+
+def test_a_missing_mesh_warns_once_at_load(tmp_path):
+    import warnings
+
+    from pfollow.exceptions import MeshNotFound
+    from pfollow.robot import example_urdf
+
+    urdf, _ = example_urdf("ur5")
+    lonely = tmp_path / "ur5.urdf"  # its meshes stay behind
+    lonely.write_text(urdf.read_text())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        robot = Robot.from_urdf(lonely, "tool0")
+    found = [w for w in caught if issubclass(w.category, MeshNotFound)]
+    assert len(found) == 1 and "mesh file(s) not found" in str(found[0].message)
+    assert robot.nv == 6  # the simulation does not need them
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Robot.from_example("ur5", "tool0")  # resolved: no warning
