@@ -338,6 +338,8 @@ def _engine_line(engine: dict) -> str:
 def _summary(rec, out: Path | None) -> None:
     import numpy as np
 
+    from .events import JOINT_EVENTS
+
     e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
     print(
         f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "
@@ -345,20 +347,15 @@ def _summary(rec, out: Path | None) -> None:
     )
     print(f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m")
     print(f"  engine: {_engine_line(rec.engine)}")
-    if rec.saturation_time is not None:
-        hits = [
-            (name, rec.saturation_time[j], rec.saturation_start[j])
-            for j, name in enumerate(rec.joint_names)
-            if rec.saturation_time[j] > 0
-        ]
-        if hits:
-            for name, total, start in hits:
-                print(
-                    f"  torque saturated: {name} for {total:.4g} s in all, "
-                    f"first at t = {start:.4g} s"
-                )
-        else:
-            print("  torque limits: never reached")
+    for event in JOINT_EVENTS:
+        times, starts = getattr(rec, event.time), getattr(rec, event.start)
+        if times is None:
+            continue
+        hits = [(name, times[j], starts[j]) for j, name in enumerate(rec.joint_names) if times[j]]
+        for name, total, start in hits:
+            print(f"  {event.label}: {name} for {total:.4g} s in all, first at t = {start:.4g} s")
+        if not hits:
+            print(f"  {event.never}")
     t_end = rec.path_end_time
     if t_end is not None:
         print(

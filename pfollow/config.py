@@ -241,6 +241,7 @@ class PlantConfig(_Section):
         Literal["urdf", "none"] | Annotated[list[float], Field(min_length=1)],
         Field(description="'urdf', 'none' or a list of limits, one per joint [N m, N]"),
     ] = "none"
+    joint_limits: Literal["urdf", "none"] = "urdf"
 
 
 class SimulationConfig(_Section):

@@ -311,4 +311,4 @@ def _plant(config: ExperimentConfig, model: Robot) -> Plant:
             SinusoidalTorque(e.amplitude, nv, frequency=e.frequency, phase=e.phase, offset=e.offset)
         )
     disturbance = None if not terms else terms[0] if len(terms) == 1 else DisturbanceSum(terms)
-    return Plant(robot, disturbance, torque_limits=pc.torque_limits)
+    return Plant(robot, disturbance, torque_limits=pc.torque_limits, joint_limits=pc.joint_limits)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import casadi as ca
@@ -21,6 +22,8 @@ class Plant:
         disturbance: the structural disturbance delta, if any.
         torque_limits: None (no saturation), ``"urdf"`` (the URDF's ``effort`` limits) or one
             limit per joint [N m, N]; the applied torque is clip(u, -limit, limit).
+        joint_limits: ``"urdf"`` to watch the URDF's finite position limits (reported as
+            the ``beyond_limits`` event, not enforced), None or ``"none"`` not to.
     """
 
     def __init__(
@@ -28,6 +31,7 @@ class Plant:
         robot: Robot,
         disturbance: Disturbance | None = None,
         torque_limits: str | Sequence[float] | None = None,
+        joint_limits: str | None = None,
     ):
         self.robot = robot
         self.disturbance = disturbance
@@ -35,6 +39,44 @@ class Plant:
         self._data = robot.model.createData()
         self.torque_limits = _limits(robot, torque_limits)
         self._limits = None if self.torque_limits is None else self.torque_limits.tolist()
+        self.position_limits = _position_limits(robot, joint_limits)
+        """(joint's q index, lower, upper) per velocity coordinate with finite limits in the
+        URDF, else None; None when not watched."""
+
+    @property
+    def events(self) -> tuple[str, ...]:
+        """The per-joint events this plant watches (:data:`pfollow.events.JOINT_EVENTS`)."""
+        watched = []
+        if self._limits is not None:
+            watched.append("saturated")
+        if self.position_limits is not None:
+            watched.append("beyond_limits")
+        return tuple(watched)
+
+    def event_flags(self, q: np.ndarray, u: list[float]) -> dict[str, list[bool]]:
+        """Each watched event's flag per joint at configuration q and command u."""
+        flags = {}
+        if self._limits is not None:
+            flags["saturated"] = self._saturated_list(u)
+        if self.position_limits is not None:
+            flags["beyond_limits"] = [
+                lim is not None and not (lim[1] <= q[lim[0]] <= lim[2])
+                for lim in self.position_limits
+            ]
+        return flags
+
+    def symbolic_event_flags(self, q, u) -> dict:
+        """:meth:`event_flags` as CasADi expressions (every event; zeros when unwatched)."""
+        nv = u.shape[0]
+        flags = {"saturated": ca.DM.zeros(nv), "beyond_limits": ca.DM.zeros(nv)}
+        if self._limits is not None:
+            flags["saturated"] = ca.fabs(u) > ca.DM(self._limits)
+        if self.position_limits is not None:
+            flags["beyond_limits"] = ca.vertcat(*[
+                0 if lim is None else ca.logic_or(q[lim[0]] < lim[1], q[lim[0]] > lim[2])
+                for lim in self.position_limits
+            ])  # fmt: skip
+        return flags
 
     def applied_torque(self, u: np.ndarray) -> np.ndarray:
         """The torque the actuators deliver: u clipped to the limits."""
@@ -59,19 +101,16 @@ class Plant:
         """|u| > limit per joint, on floats."""
         return [abs(x) > lim for x, lim in zip(u, self._limits, strict=True)]
 
-    def symbolic(self, arm, t, q, v, u) -> tuple:
-        """(acceleration, saturated) as CasADi expressions: the forward dynamics of ``arm``
-        (the SymbolicArm of :attr:`robot`) under clip(u) - delta; ``saturated`` is 1 where
-        |u| > limit (zeros without limits)."""
+    def symbolic(self, arm, t, q, v, u) -> ca.SX:
+        """The acceleration as a CasADi expression: the forward dynamics of ``arm`` (the
+        SymbolicArm of :attr:`robot`) under clip(u) - delta."""
         tau = u
-        saturated = ca.DM.zeros(u.shape[0])
         if self._limits is not None:
             lim = ca.DM(self._limits)
             tau = ca.fmin(ca.fmax(u, -lim), lim)
-            saturated = ca.fabs(u) > lim
         if self.disturbance is not None:
             tau = tau - self.disturbance.symbolic(t, q, v)
-        return arm.forward_dynamics(q, v, tau, ca.DM(arm.parameters)), saturated
+        return arm.forward_dynamics(q, v, tau, ca.DM(arm.parameters))
 
     def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The joint acceleration [rad/s^2, m/s^2] under the command u."""
@@ -84,6 +123,24 @@ class Plant:
         if self.disturbance is not None:
             tau -= self.disturbance(t, q, v)
         return pin.aba(self._model, self._data, q, v, tau)
+
+
+def _position_limits(robot: Robot, spec) -> list | None:
+    if spec is None or spec == "none":
+        return None
+    if spec != "urdf":
+        raise InvalidParameter(f"plant.joint_limits: {spec!r} is not 'urdf' or 'none'")
+    model = robot.model
+    limits = []
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.nv == 0:
+            continue
+        lower = float(model.lowerPositionLimit[joint.idx_q])
+        upper = float(model.upperPositionLimit[joint.idx_q])
+        bounded = joint.nq == 1 and math.isfinite(lower) and math.isfinite(upper) and lower < upper
+        limits.append((joint.idx_q, lower, upper) if bounded and upper - lower < 1e6 else None)
+    return limits
 
 
 def _limits(robot: Robot, spec) -> np.ndarray | None:

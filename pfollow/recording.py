@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from .events import JOINT_EVENTS
 from .exceptions import PfollowError
 
 FORMAT_VERSION = 1
@@ -152,6 +153,12 @@ class Recording:
     """Per joint, total time the command was saturated [s] (counted every step)."""
     saturation_start: np.ndarray | None = None
     """Per joint, first time it saturated [s], NaN if never."""
+    beyond_limits: np.ndarray | None = None
+    """(N, n) whether each joint was outside its URDF position limits; None if not watched."""
+    limit_time: np.ndarray | None = None
+    """Per joint, total time outside its position limits [s] (counted every step)."""
+    limit_start: np.ndarray | None = None
+    """Per joint, first time it left its position limits [s], NaN if never."""
     path_range: tuple[float, float] = (-np.inf, np.inf)
     """(s_min, s_max) of the path [m]; infinite for an unbounded curve."""
     status: str = "complete"
@@ -239,9 +246,11 @@ def recording_from_result(result, experiment) -> Recording:
         joint_units=units,
         config=yaml.safe_load(dump_config(experiment.config)),
         path_range=(float(experiment.curve.s_min), float(experiment.curve.s_max)),
-        saturated=result.saturated,
-        saturation_time=result.saturation_time,
-        saturation_start=result.saturation_start,
+        **{
+            key: getattr(result, key)
+            for event in JOINT_EVENTS
+            for key in (event.flags, event.time, event.start)
+        },
         status=result.status,
         message=result.message,
         wall_time=result.wall_time,
@@ -296,12 +305,12 @@ def _hdf5_bytes(recording: Recording) -> bytes:
         attrs["format_version"] = FORMAT_VERSION
         attrs["config"] = yaml.safe_dump(recording.config, sort_keys=False)
         attrs["path_range"] = np.asarray(recording.path_range, dtype=float)
-        if recording.saturated is not None:
-            f.create_dataset(
-                "saturated", data=recording.saturated.astype(np.uint8), compression="gzip"
-            )
-            f.create_dataset("saturation_time", data=recording.saturation_time)
-            f.create_dataset("saturation_start", data=recording.saturation_start)
+        for event in JOINT_EVENTS:
+            flags = getattr(recording, event.flags)
+            if flags is not None:
+                f.create_dataset(event.flags, data=flags.astype(np.uint8), compression="gzip")
+                f.create_dataset(event.time, data=getattr(recording, event.time))
+                f.create_dataset(event.start, data=getattr(recording, event.start))
         attrs["status"] = recording.status
         attrs["message"] = recording.message
         attrs["wall_time"] = float(recording.wall_time)
@@ -330,9 +339,9 @@ SHAPES = {
     "rotation": ("N", 3, 3),
     "orientation_error": ("N", 3),
     "a_true": ("k",),
-    "saturated": ("N", "nv"),
-    "saturation_time": ("nv",),
-    "saturation_start": ("nv",),
+    **{event.flags: ("N", "nv") for event in JOINT_EVENTS},
+    **{event.time: ("nv",) for event in JOINT_EVENTS},
+    **{event.start: ("nv",) for event in JOINT_EVENTS},
 }
 """The shape of every numeric dataset: N samples, nq configuration values, nv joints (the
 length of ``joint_units``), k unknown parameters (the length of ``param_names``)."""
@@ -387,8 +396,13 @@ def load_recording(path: str | Path) -> Recording:
     bad_units = sorted(set(names["joint_units"]) - {"rad", "m"})
     if bad_units:
         raise RecordingError(f"{path}: dataset 'joint_units' holds {bad_units}; expected rad or m")
-    if "saturated" in arrays:
-        arrays["saturated"] = arrays["saturated"] > 0.5
+    for event in JOINT_EVENTS:
+        if event.flags in arrays:
+            arrays[event.flags] = arrays[event.flags] > 0.5
+            if event.time not in arrays or event.start not in arrays:
+                raise RecordingError(
+                    f"{path}: dataset {event.flags!r} without {event.time!r} and {event.start!r}"
+                )
     scalars = {key: _attribute(attrs, key, kind, path) for key, kind in ATTRIBUTES.items()}
     engine = {
         key: _attribute(attrs, attr, kind, path)

@@ -14,6 +14,7 @@ import numpy as np
 
 from ._linalg3 import axpy, finite, rk4_weights
 from .controllers import PathFollowingController
+from .events import JOINT_EVENTS
 from .exceptions import (
     Diverged,
     InvalidParameter,
@@ -97,6 +98,13 @@ class SimulationResult:
     """Per joint, how long the command was saturated [s], counted at every step."""
     saturation_start: np.ndarray | None = None
     """Per joint, when it first saturated [s] (NaN if never)."""
+    beyond_limits: np.ndarray | None = None
+    """Per sample and joint, whether q was outside the URDF's position limits (N, nv), or
+    None when not watched (``plant.joint_limits: none``); the limits are not enforced."""
+    limit_time: np.ndarray | None = None
+    """Per joint, how long q was outside its limits [s], counted at every step."""
+    limit_start: np.ndarray | None = None
+    """Per joint, when it first left its limits [s] (NaN if never)."""
     engine: dict = field(default_factory=dict)
     """How the run was computed: ``name`` (pinocchio or compiled) and, for the compiled
     engine, ``backend`` (c or casadi-vm), ``compiler``, ``flags``, ``build_time`` [s],
@@ -278,11 +286,11 @@ class Simulator:
         xi_rec, xid_rec, tdr_rec, a_rec = rec["xi"], rec["xi_d"], rec["theta_dot_ref"], rec["a_hat"]
         p_rec, r_rec, rot_rec = rec["p"], rec["r"], rec["rotation"]
         ori_rec = rec["orientation_error"]
-        limited = self.plant._limits is not None
-        saturated = self.plant._saturated_list
-        sat_rec = np.zeros((rows, nv), dtype=bool)
-        sat_steps = [0] * nv
-        sat_start = [math.nan] * nv
+        watched = self.plant.events
+        event_flags = self.plant.event_flags
+        flag_rec = {name: np.zeros((rows, nv), dtype=bool) for name in watched}
+        flag_steps = {name: [0] * nv for name in watched}
+        flag_start = {name: [math.nan] * nv for name in watched}
         wall0 = time.perf_counter()
         t = 0.0
         try:
@@ -291,7 +299,7 @@ class Simulator:
                 u, rate, ref = evaluate(t, q, v, a, s_hint)
                 if not finite(u, rate):
                     raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
-                sat = saturated(u) if limited else None
+                flags = event_flags(q, u) if watched else None
                 if i % record_every == 0:
                     t_rec[n_rec] = t
                     q_rec[n_rec] = q
@@ -307,19 +315,19 @@ class Simulator:
                     rot_rec[n_rec] = ref._frame[1]
                     if ref.orientation_error is not None:
                         ori_rec[n_rec] = ref.orientation_error
-                    if sat is not None:
-                        sat_rec[n_rec] = sat
+                    for name in watched:
+                        flag_rec[name][n_rec] = flags[name]
                     n_rec += 1
                     if progress is not None:
                         progress(t)
                 if i == n_steps:
                     break
-                if sat is not None:
-                    for j, flag in enumerate(sat):
+                for name in watched:
+                    for j, flag in enumerate(flags[name]):
                         if flag:
-                            sat_steps[j] += 1
-                            if sat_start[j] != sat_start[j]:  # NaN: the first time
-                                sat_start[j] = t
+                            flag_steps[name][j] += 1
+                            if flag_start[name][j] != flag_start[name][j]:  # NaN: the first
+                                flag_start[name][j] = t
                 s_now, s_rate = ref.s, ref.s_dot
                 q, v, a = step(t, q, v, a, u, rate, s_now, s_rate)
                 # warm start of the next projection: the foot point predicted one step ahead
@@ -344,10 +352,11 @@ class Simulator:
                 **({"fallback": self._fallback} if self._fallback else {}),
             },
         )
-        if limited:
-            result.saturated = sat_rec[:n_rec]
-            result.saturation_time = np.array(sat_steps) * dt
-            result.saturation_start = np.array(sat_start)
+        for event in JOINT_EVENTS:
+            if event.flags in watched:
+                setattr(result, event.flags, flag_rec[event.flags][:n_rec])
+                setattr(result, event.time, np.array(flag_steps[event.flags]) * dt)
+                setattr(result, event.start, np.array(flag_start[event.flags]))
         return result
 
     def compiled_engine(self):
@@ -383,7 +392,7 @@ class Simulator:
         run = engine.run(q, v, np.asarray(a, float), s_hint, n_steps, record_every, progress)
         build = run.build
         samples = dict(run.samples)
-        saturated = samples.pop("saturated")
+        flags = {event.flags: samples.pop(event.flags) for event in JOINT_EVENTS}
         result = SimulationResult(
             **samples,
             estimate_names=tuple(self.controller.estimate_names),
@@ -401,10 +410,11 @@ class Simulator:
                 "cached": build.cached,
             },
         )
-        if self.plant._limits is not None:
-            result.saturated = saturated
-            result.saturation_time = run.saturation_steps * self.dt
-            result.saturation_start = run.saturation_start
+        for event in JOINT_EVENTS:
+            if event.flags in self.plant.events:
+                setattr(result, event.flags, flags[event.flags])
+                setattr(result, event.time, run.event_steps[event.flags] * self.dt)
+                setattr(result, event.start, run.event_start[event.flags])
         return result
 
     def _check_state(self, t: float, q, v, a) -> None:

@@ -106,3 +106,35 @@ def test_bad_arguments(rtr):
         _sim(rtr, -1.0)
     with pytest.raises(InvalidParameter, match="simulation.q0"):
         _sim(rtr, 1e-3).run([0.0, 1.0], 1.0)
+
+
+@pytest.mark.parametrize("engine", ["pinocchio", "compiled"])
+def test_position_limits_are_watched_not_enforced(tmp_path, engine):
+    """The RTR with joint 1 limited to [-0.2, 0.2] rad follows the helix anyway (q1 turns with
+    the path): the limit is reported per sample, per joint in time and first time."""
+    from conftest import RTR_URDF, paper_config_dict
+
+    from pfollow.config import parse_config
+    from pfollow.experiment import build_experiment
+
+    tight = tmp_path / "rtr_tight.urdf"
+    tight.write_text(
+        RTR_URDF.read_text().replace('lower="-6.2832" upper="6.2832"', 'lower="-0.2" upper="0.2"')
+    )
+    data = paper_config_dict("non_adaptive")
+    data["robot"]["urdf"] = str(tight)
+    data["simulation"].update(duration=4.0, engine=engine)
+    data["output"] = {"record_every": 1}
+    result = build_experiment(parse_config(data)).run()
+    assert result.ok
+    q1 = result.q[:, 0]
+    outside = np.abs(q1) > 0.2
+    assert outside.any() and not outside.all()
+    np.testing.assert_array_equal(result.beyond_limits[:, 0], outside)
+    assert not result.beyond_limits[:, 1:].any()
+    # counted at every step (dt = 1 ms; every step is a sample here), first time exact
+    assert result.limit_time[0] == pytest.approx(1e-3 * outside[:-1].sum(), abs=1e-12)
+    assert result.limit_start[0] == pytest.approx(result.t[np.argmax(outside)], abs=1e-12)
+    assert np.isnan(result.limit_start[1:]).all() and not result.limit_time[1:].any()
+    data["plant"] = {"joint_limits": "none"}
+    assert build_experiment(parse_config(data)).run().beyond_limits is None

@@ -15,7 +15,8 @@ not (its projection falls back to a sampled search, which native code cannot do)
 takes the steps up to the next recorded sample and the compiled loop resumes from there.
 
 State layout: q (nq), v (nv), a_hat (k), s_hint, step index i, last step index n, status,
-per-joint saturated step counts (nv), per-joint first saturation time (nv, NaN if never).
+then per joint event (:data:`pfollow.events.JOINT_EVENTS`) the per-joint flagged step counts
+(nv) and first flagged times (nv, -1 if never).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
+from ..events import JOINT_EVENTS
 from ..exceptions import NonFiniteState, PfollowError, SimulationError
 from ..stability import MAX_JOINT_SPEED
 from .arm import SymbolicArm, check_against_pinocchio
@@ -57,7 +59,9 @@ class _Layout:
 
     def slices(self) -> dict[str, slice]:
         names = [("q", self.nq), ("v", self.nv), ("a", self.k), ("s", 1), ("i", 1), ("n", 1)]
-        names += [("status", 1), ("sat_count", self.nv), ("sat_start", self.nv)]
+        names += [("status", 1)]
+        for event in JOINT_EVENTS:
+            names += [(f"{event.flags}_count", self.nv), (f"{event.flags}_start", self.nv)]
         out, pos = {}, 0
         for name, size in names:
             out[name] = slice(pos, pos + size)
@@ -66,7 +70,7 @@ class _Layout:
 
     @property
     def size(self) -> int:
-        return self.nq + 3 * self.nv + self.k + 4
+        return max(sl.stop for sl in self.slices().values())
 
 
 ROW_FIELDS = (
@@ -83,7 +87,7 @@ ROW_FIELDS = (
     ("r", 3),
     ("rotation", 9),
     ("orientation_error", 3),
-    ("saturated", "nv"),
+    *((event.flags, "nv") for event in JOINT_EVENTS),
 )
 """One recorded sample, in the order the generated code writes it (``valid``: 1 for a
 sample the run recorded, 0 for an idle or failed step)."""
@@ -120,10 +124,10 @@ class EngineRun(NamedTuple):
     status: str
     """``complete``, ``failed`` or ``interrupted``."""
     error: PfollowError | None
-    saturation_steps: np.ndarray
-    """Per joint, the number of steps whose command exceeded the torque limit."""
-    saturation_start: np.ndarray
-    """Per joint, the first time it did [s] (NaN if never)."""
+    event_steps: dict[str, np.ndarray]
+    """Per joint event and joint, the number of steps it was flagged."""
+    event_start: dict[str, np.ndarray]
+    """Per joint event and joint, the first time it was flagged [s] (NaN if never)."""
     build: Build
 
 
@@ -242,7 +246,8 @@ class CompiledEngine:
         s, out, code = evaluate(t, q, v, a, s_hint)
         u, rate, s_dot = out["u"], out["a_hat_rate"], out["s_dot"]
         code = code + 8 * (1 - _finite(ca.vertcat(u, rate)))
-        acc, saturated = sim.plant.symbolic(plant_arm, t, q, v, u)
+        acc = sim.plant.symbolic(plant_arm, t, q, v, u)
+        flags = sim.plant.symbolic_event_flags(q, u)
 
         if sim.integrator == "euler":
             v_new = v + dt * acc
@@ -257,7 +262,7 @@ class CompiledEngine:
                     _, o, c = evaluate(tt, qq, vv, aa, s + s_dot * (tt - t))
                     uu, rr = o["u"], o["a_hat_rate"]
                     slopes.codes.append(c)
-                return sim.plant.symbolic(plant_arm, tt, qq, vv, uu)[0], rr
+                return sim.plant.symbolic(plant_arm, tt, qq, vv, uu), rr
 
             slopes.codes = []
             h = 0.5 * dt
@@ -281,14 +286,14 @@ class CompiledEngine:
             1 - _finite(ca.vertcat(q_new, v_new, a_new)), ca.mmax(ca.fabs(v_new)) > MAX_JOINT_SPEED
         )
         advance = ca.logic_and(stepping, step_bad == 0)
-        sat_count, sat_start = X[sl["sat_count"]], X[sl["sat_start"]]
-        # -1: never saturated (times are >= 0; NaN tests could be simplified away)
-        new_start = ca.if_else(
-            ca.logic_and(sat_start < 0, saturated), t * ca.DM.ones(lay.nv), sat_start
-        )
-        X_new = ca.vertcat(
-            q_new, v_new, a_new, s + s_dot * dt, i + 1, n, status, sat_count + saturated, new_start
-        )
+        counters = []
+        for event in JOINT_EVENTS:
+            flag = flags[event.flags]
+            count, start = X[sl[f"{event.flags}_count"]], X[sl[f"{event.flags}_start"]]
+            # -1: never flagged (times are >= 0; NaN tests could be simplified away)
+            first = ca.if_else(ca.logic_and(start < 0, flag), t * ca.DM.ones(lay.nv), start)
+            counters += [count + flag, first]
+        X_new = ca.vertcat(q_new, v_new, a_new, s + s_dot * dt, i + 1, n, status, *counters)
         X_failed = ca.SX(X)
         X_failed[sl["status"]] = ca.if_else(code != 0, code, 16)
         X_done = ca.SX(X)
@@ -303,7 +308,7 @@ class CompiledEngine:
             ),
         )
         parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v, "a_hat": a}
-        sample = row({**parts, "saturated": saturated}, lambda xs: ca.vertcat(*xs))
+        sample = row({**parts, **flags}, lambda xs: ca.vertcat(*xs))
         return ca.Function("pfollow_step", [X], [X_next, sample], {"cse": True})
 
     # ------------------------------------------------------------------ running
@@ -345,7 +350,8 @@ class CompiledEngine:
         X = np.zeros(lay.size)
         X[sl["q"]], X[sl["v"]], X[sl["a"]] = q, v, a_hat
         X[sl["s"]], X[sl["i"]], X[sl["n"]] = s_hint, 0.0, n_steps
-        X[sl["sat_start"]] = -1.0
+        for event in JOINT_EVENTS:
+            X[sl[f"{event.flags}_start"]] = -1.0
         sizes = {"nq": lay.nq, "nv": lay.nv, "k": lay.k}
         widths = [(name, w if isinstance(w, int) else sizes[w]) for name, w in ROW_FIELDS]
         self._row_width = sum(w for _, w in widths)
@@ -381,11 +387,15 @@ class CompiledEngine:
             pos += w
         samples["t"] = samples["t"][:, 0]
         samples["rotation"] = samples["rotation"].reshape(-1, 3, 3)
-        samples["saturated"] = samples["saturated"] > 0.5
         del samples["valid"]
-        start = X[sl["sat_start"]].copy()
-        start[start < 0] = math.nan
-        return EngineRun(samples, status, error, X[sl["sat_count"]].copy(), start, chunk)
+        steps, starts = {}, {}
+        for event in JOINT_EVENTS:
+            samples[event.flags] = samples[event.flags] > 0.5
+            steps[event.flags] = X[sl[f"{event.flags}_count"]].copy()
+            start = X[sl[f"{event.flags}_start"]].copy()
+            start[start < 0] = math.nan
+            starts[event.flags] = start
+        return EngineRun(samples, status, error, steps, starts, chunk)
 
     def _handover(self, X: np.ndarray, record_every: int):
         """Steps on the Pinocchio engine from the frozen state X up to the next recorded
@@ -395,32 +405,35 @@ class CompiledEngine:
         q, v, a = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["a"]].tolist()
         s_hint, i, n = float(X[sl["s"]][0]), int(X[sl["i"]][0]), int(X[sl["n"]][0])
         step = sim._step_euler if sim.integrator == "euler" else sim._step_rk4
-        limited = sim.plant._limits is not None
         rows, error = [], None
+        nv = self.layout.nv
         while True:
             t = i * sim.dt
             try:
                 u, rate, ref = sim.controller._evaluate(t, q, v, a, s_hint)
                 if not np.all(np.isfinite(u)) or not np.all(np.isfinite(rate)):
                     raise NonFiniteState(t, STATUS_BITS[8])
-                sat = sim.plant._saturated_list(u) if limited else [False] * len(u)
+                flags = {event.flags: [False] * nv for event in JOINT_EVENTS}
+                flags.update(sim.plant.event_flags(q, u))
                 if i % record_every == 0:
                     parts = {
                         "valid": [1.0], "t": [t], "q": q, "v": v, "u": u, "xi": ref.xi,
                         "xi_d": ref.xi_d, "theta_dot_ref": ref.v_ref, "a_hat": a,
                         "p": ref.position, "r": ref.coordinates.point.position,
                         "rotation": np.ravel(ref.coordinates.point.rotation),
-                        "orientation_error": np.zeros(3), "saturated": sat,
+                        "orientation_error": np.zeros(3), **flags,
                     }  # fmt: skip
                     rows.append(row(parts, np.concatenate))
                 if i == n:
                     i += 1
                     break
-                for j, flag in enumerate(sat):
-                    if flag:
-                        X[sl["sat_count"].start + j] += 1
-                        if X[sl["sat_start"].start + j] < 0:
-                            X[sl["sat_start"].start + j] = t
+                for name, per_joint in flags.items():
+                    count, start = sl[f"{name}_count"].start, sl[f"{name}_start"].start
+                    for j, flag in enumerate(per_joint):
+                        if flag:
+                            X[count + j] += 1
+                            if X[start + j] < 0:
+                                X[start + j] = t
                 q, v, a = step(t, q, v, a, u, rate, ref.s, ref.s_dot)
             except PfollowError as exc:
                 error = as_simulation_error(exc, t)
