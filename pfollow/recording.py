@@ -393,6 +393,12 @@ def load_recording(path: str | Path) -> Recording:
                 f"{path}: {detail}: dataset {key!r} has shape {array.shape}, expected ({want}) "
                 f"with N = {sizes['N']}, nq = {sizes['nq']}, nv = {sizes['nv']}, k = {sizes['k']}"
             )
+    may_be_nan = {event.start for event in JOINT_EVENTS}  # NaN: never flagged
+    for key, array in arrays.items():
+        if key not in may_be_nan and not np.all(np.isfinite(array)):
+            raise RecordingError(f"{path}: dataset {key!r} holds NaN or infinite values")
+    if np.any(np.diff(arrays["t"]) <= 0):
+        raise RecordingError(f"{path}: dataset 't' is not increasing")
     bad_units = sorted(set(names["joint_units"]) - {"rad", "m"})
     if bad_units:
         raise RecordingError(f"{path}: dataset 'joint_units' holds {bad_units}; expected rad or m")
