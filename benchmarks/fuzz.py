@@ -34,6 +34,9 @@ from fuzz_cases import (
 )
 from hypothesis import HealthCheck, given, settings
 
+SAVE: Path | None = None
+"""Where failing config cases are written (--save)."""
+
 
 class Tally:
     def __init__(self, name: str):
@@ -43,7 +46,7 @@ class Tally:
         self.statuses: collections.Counter = collections.Counter()
         self.slowest = (0.0, "")
 
-    def add(self, outcome, label: str) -> None:
+    def add(self, outcome, label: str, case: bytes | None = None) -> None:
         self.cases += 1
         self.statuses[outcome.status] += 1
         if outcome.seconds > self.slowest[0]:
@@ -51,6 +54,9 @@ class Tally:
         for problem in problems(outcome):
             self.failures.append(f"{label}: {problem}")
             print(f"FAIL {self.name} {label}: {problem}", flush=True)
+            if case is not None and SAVE is not None:  # to reproduce: pfollow check FILE
+                SAVE.mkdir(parents=True, exist_ok=True)
+                (SAVE / f"{self.name}-{self.cases}.yaml").write_bytes(case)
 
     def report(self) -> str:
         uncaught = sum(1 for f in self.failures if "uncaught" in f)
@@ -79,7 +85,7 @@ def fuzz_configs(cases: int, seed: int, tally: Tally, ran: Tally) -> None:
     @given(text=config_texts())
     def case(text):
         outcome = check_config_case(text, folder)
-        tally.add(outcome, f"check #{tally.cases}")
+        tally.add(outcome, f"check #{tally.cases}", text)
         if outcome.status == 0:  # accepted: run must not reject it or crash
             run = run_cli(
                 ["run", str(folder / "fuzzed.yaml"), "--quiet", "-o", str(folder / "r.h5"),
@@ -124,7 +130,10 @@ def main() -> int:
     parser.add_argument("--configs", type=int, default=2000)
     parser.add_argument("--recordings", type=int, default=500)
     parser.add_argument("--seed", type=int, default=0, help="0: hypothesis's fixed sequence")
+    parser.add_argument("--save", type=Path, help="folder for the failing config cases")
     args = parser.parse_args()
+    global SAVE
+    SAVE = args.save
     start = time.perf_counter()
     configs, runs, recordings = Tally("check"), Tally("run"), Tally("recordings")
     fuzz_configs(args.configs, args.seed, configs, runs)

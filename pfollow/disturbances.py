@@ -39,10 +39,8 @@ class ViscousFriction(Disturbance):
     """delta = b v, b >= 0 per joint [N m s/rad, N s/m]. Bounded only if |v_i| <= v_max_i."""
 
     def __init__(self, coefficients, nv: int, v_max: Sequence[float] | float | None = None):
-        self.coefficients = nonnegative_vector(coefficients, nv, "plant.friction.viscous")
-        self.v_max = (
-            None if v_max is None else nonnegative_vector(v_max, nv, "plant.friction.v_max")
-        )
+        self.coefficients = nonnegative_vector(coefficients, nv, "coefficients")
+        self.v_max = None if v_max is None else nonnegative_vector(v_max, nv, "v_max")
 
     def __call__(self, t, q, v):
         return self.coefficients * v
@@ -61,8 +59,8 @@ class CoulombFriction(Disturbance):
     """delta = f_c sign(v) per joint [N m, N]; ``smoothing`` eps > 0 uses tanh(v/eps)."""
 
     def __init__(self, levels, nv: int, smoothing: float = 0.0):
-        self.levels = nonnegative_vector(levels, nv, "plant.friction.coulomb")
-        self.smoothing = float(nonnegative_vector(smoothing, 1, "plant.friction.smoothing")[0])
+        self.levels = nonnegative_vector(levels, nv, "levels")
+        self.smoothing = float(nonnegative_vector(smoothing, 1, "smoothing")[0])
 
     def __call__(self, t, q, v):
         if self.smoothing > 0.0:
@@ -83,8 +81,8 @@ class SinusoidalTorque(Disturbance):
     """delta = amplitude sin(2 pi f t + phase) + offset per joint; bounded by construction."""
 
     def __init__(self, amplitude, nv: int, frequency: float = 0.0, phase: float = 0.0, offset=0.0):
-        self.amplitude = per_joint_vector(amplitude, nv, "plant.external_torque.amplitude")
-        self.offset = per_joint_vector(offset, nv, "plant.external_torque.offset")
+        self.amplitude = per_joint_vector(amplitude, nv, "amplitude")
+        self.offset = per_joint_vector(offset, nv, "offset")
         self.frequency = float(frequency)
         self.phase = float(phase)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -109,17 +110,13 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     model = load_robot(config, base_dir)
     curve = build_curve(config, base_dir)
     timing = _timing(config)
-    try:
-        kin_cfg = config.controller.kinematic
+    kin_cfg = config.controller.kinematic
+    with config_keys("controller.kinematic", kinematics="controller.kinematic.form"):
         if kin_cfg.orientation is None:
             kinematic = KinematicController(
-                model,
-                curve,
-                timing,
-                Kp=kin_cfg.Kp,
-                offsets=kin_cfg.offsets,
+                model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
                 kinematics=kin_cfg.form,
-            )
+            )  # fmt: skip
         else:
             if kin_cfg.form != "orthogonal":
                 raise ConfigError(
@@ -127,20 +124,12 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
                     "uses the orthogonal form only"
                 )
             kinematic = PoseKinematicController(
-                model,
-                curve,
-                timing,
-                Kp=kin_cfg.Kp,
-                offsets=kin_cfg.offsets,
-                orientation=kin_cfg.orientation.mode,
-                rotation=kin_cfg.orientation.rotation,
-            )
+                model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
+                orientation=kin_cfg.orientation.mode, rotation=kin_cfg.orientation.rotation,
+            )  # fmt: skip
+    with config_keys("controller.dynamic", names="controller.dynamic.unknown"):
         dynamic, parametrization = _dynamic(config, model)
-        plant = _plant(config, model)
-    except ConfigError:
-        raise
-    except PfollowError as exc:
-        raise ConfigError(str(exc)) from exc
+    plant = _plant(config, model)
     sim = config.simulation
     q0 = initial_configuration(model, sim.q0)
     if sim.v0 is not None and len(sim.v0) != model.nv:
@@ -148,23 +137,35 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     if config.controller.dynamic.Kd is None:  # the resolved config names the value used
         config.controller.dynamic.Kd = dynamic.Kd.tolist()
     controller = PathFollowingController(kinematic, dynamic)
-    try:
+    with config_keys("simulation", record_every="output.record_every"):
         use_compiler = {"auto": None, "required": True, "none": False}[sim.compiler]
         simulator = Simulator(
-            plant,
-            controller,
-            sim.dt,
-            sim.integrator,
-            sim.control,
-            engine=sim.engine,
+            plant, controller, sim.dt, sim.integrator, sim.control, engine=sim.engine,
             use_compiler=use_compiler,
-        )
+        )  # fmt: skip
         simulator.plan(sim.duration, config.output.record_every)
-    except PfollowError as exc:
-        raise ConfigError(str(exc)) from exc
     return Experiment(
         config, model, plant, curve, timing, controller, simulator, parametrization, q0
     )
+
+
+@contextmanager
+def config_keys(section: str, **renames: str):
+    """Inside, an error of the library, which names its own parameters (``Helix(radius=-1)``
+    says ``radius: ...``), is re-raised as a :class:`ConfigError` naming the config's keys
+    (``path.radius: ...``): ``section.parameter``, or ``renames[parameter]`` where the key is
+    named otherwise."""
+    try:
+        yield
+    except ConfigError:
+        raise
+    except PfollowError as exc:
+        text = str(exc)
+        head, sep, rest = text.partition(": ")
+        names = head.split(", ")
+        if sep and all(name.isidentifier() for name in names):
+            text = ", ".join(renames.get(n, f"{section}.{n}") for n in names) + sep + rest
+        raise ConfigError(text) from exc
 
 
 def initial_configuration(robot: Robot, values) -> np.ndarray:
@@ -217,7 +218,7 @@ def load_robot(config: ExperimentConfig, base_dir: str | Path = ".") -> Robot:
 def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
     """The path of ``config``, placed and with its frame (``path.frame``)."""
     pc = config.path
-    try:
+    with config_keys("path"):
         if pc.kind == "helix":
             curve: Curve = Helix(radius=pc.radius, pitch=pc.pitch)
         elif pc.kind == "circle":
@@ -237,8 +238,6 @@ def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
             return ParallelTransport(curve)
         curve.check_frame()
         return curve
-    except PfollowError as exc:
-        raise ConfigError(str(exc)) from exc
 
 
 def _is_identity(origin, rotation) -> bool:
@@ -248,7 +247,7 @@ def _is_identity(origin, rotation) -> bool:
 
 def _timing(config: ExperimentConfig) -> TimingLaw:
     tc = config.timing
-    try:
+    with config_keys("timing"):
         if tc.kind == "polynomial":
             return Polynomial(tc.coefficients)
         if tc.kind == "constant_speed":
@@ -256,8 +255,6 @@ def _timing(config: ExperimentConfig) -> TimingLaw:
         if tc.kind == "trapezoidal":
             return Trapezoidal(tc.distance, tc.v_max, tc.a_max, tc.s0)
         return Quintic(tc.s0, tc.s1, tc.duration)
-    except PfollowError as exc:
-        raise ConfigError(str(exc)) from exc
 
 
 def _parametrization(dc, model: Robot) -> Parametrization:
@@ -301,14 +298,22 @@ def _plant(config: ExperimentConfig, model: Robot) -> Plant:
     nv = model.nv
     if pc.friction is not None:
         f = pc.friction
-        if f.viscous is not None:
-            terms.append(ViscousFriction(f.viscous, nv))
-        if f.coulomb is not None:
-            terms.append(CoulombFriction(f.coulomb, nv, smoothing=f.smoothing))
+        friction = {"coefficients": "plant.friction.viscous", "levels": "plant.friction.coulomb"}
+        with config_keys("plant.friction", **friction):
+            if f.viscous is not None:
+                terms.append(ViscousFriction(f.viscous, nv))
+            if f.coulomb is not None:
+                terms.append(CoulombFriction(f.coulomb, nv, smoothing=f.smoothing))
     if pc.external_torque is not None:
         e = pc.external_torque
-        terms.append(
-            SinusoidalTorque(e.amplitude, nv, frequency=e.frequency, phase=e.phase, offset=e.offset)
-        )
+        with config_keys("plant.external_torque"):
+            terms.append(
+                SinusoidalTorque(
+                    e.amplitude, nv, frequency=e.frequency, phase=e.phase, offset=e.offset
+                )
+            )
     disturbance = None if not terms else terms[0] if len(terms) == 1 else DisturbanceSum(terms)
-    return Plant(robot, disturbance, torque_limits=pc.torque_limits, joint_limits=pc.joint_limits)
+    with config_keys("plant"):
+        return Plant(
+            robot, disturbance, torque_limits=pc.torque_limits, joint_limits=pc.joint_limits
+        )

@@ -122,9 +122,7 @@ class StandardParameters(Parametrization):
             else:
                 raise ParameterNotFound(name, ["all", *sorted(links), *all_names])
         if len(set(expanded)) != len(expanded):
-            raise InvalidParameter(
-                f"controller.dynamic.unknown: parameters listed twice in {list(names)}"
-            )
+            raise InvalidParameter(f"names: parameters listed twice in {list(names)}")
         super().__init__(model, expanded)
         self.index = np.array([all_names.index(n) for n in expanded], dtype=int)
         scales = np.ones(len(expanded)) if scales is None else np.asarray(scales, dtype=float)
@@ -133,9 +131,7 @@ class StandardParameters(Parametrization):
             or np.any(scales == 0)
             or not np.all(np.isfinite(scales))
         ):
-            raise InvalidParameter(
-                f"controller.dynamic.scales: {scales!r} must be {len(expanded)} non-zero numbers"
-            )
+            raise InvalidParameter(f"scales: {scales!r} must be {len(expanded)} non-zero numbers")
         self.scales = scales
         pi = model.standard_parameters.copy()
         pi[self.index] = 0.0
@@ -188,9 +184,7 @@ class PaperRTRParameters(Parametrization):
             if n not in self.CHOICES:
                 raise ParameterNotFound(n, self.CHOICES)
         if len(set(names)) != len(names):
-            raise InvalidParameter(
-                f"controller.dynamic.unknown: parameters listed twice in {names}"
-            )
+            raise InvalidParameter(f"names: parameters listed twice in {names}")
         for link in ("link2", "link3"):
             if f"{link}.m" not in model.parameter_names:
                 links = sorted({n.split(".")[0] for n in model.parameter_names})

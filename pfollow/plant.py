@@ -129,7 +129,7 @@ def _position_limits(robot: Robot, spec) -> list | None:
     if spec is None or spec == "none":
         return None
     if spec != "urdf":
-        raise InvalidParameter(f"plant.joint_limits: {spec!r} is not 'urdf' or 'none'")
+        raise InvalidParameter(f"joint_limits: {spec!r} is not 'urdf' or 'none'")
     model = robot.model
     limits = []
     for j in range(1, model.njoints):
@@ -150,8 +150,7 @@ def _limits(robot: Robot, spec) -> np.ndarray | None:
     if isinstance(spec, str):
         if spec != "urdf":
             raise InvalidParameter(
-                f"plant.torque_limits: {spec!r} is not 'urdf', 'none' or a list of "
-                f"{robot.nv} numbers"
+                f"torque_limits: {spec!r} is not 'urdf', 'none' or a list of {robot.nv} numbers"
             )
         limits = np.asarray(robot.model.effortLimit, dtype=float).copy()
         bad = [
@@ -159,13 +158,13 @@ def _limits(robot: Robot, spec) -> np.ndarray | None:
         ]
         if bad:
             raise InvalidParameter(
-                f"plant.torque_limits: 'urdf' but the URDF has no usable effort limit for {bad}; "
+                f"torque_limits: 'urdf' but the URDF has no usable effort limit for {bad}; "
                 "give the limits as a list"
             )
         return limits
     limits = np.asarray(spec, dtype=float)
     if limits.shape != (robot.nv,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
         raise InvalidParameter(
-            f"plant.torque_limits: expected {robot.nv} numbers > 0 (joints {names}), got {spec!r}"
+            f"torque_limits: expected {robot.nv} numbers > 0 (joints {names}), got {spec!r}"
         )
     return limits

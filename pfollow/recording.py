@@ -399,6 +399,11 @@ def load_recording(path: str | Path) -> Recording:
             raise RecordingError(f"{path}: dataset {key!r} holds NaN or infinite values")
     if np.any(np.diff(arrays["t"]) <= 0):
         raise RecordingError(f"{path}: dataset 't' is not increasing")
+    if len(names["joint_names"]) != sizes["nv"]:
+        raise RecordingError(
+            f"{path}: dataset 'joint_names' holds {len(names['joint_names'])} names for "
+            f"{sizes['nv']} joints (the length of 'joint_units')"
+        )
     bad_units = sorted(set(names["joint_units"]) - {"rad", "m"})
     if bad_units:
         raise RecordingError(f"{path}: dataset 'joint_units' holds {bad_units}; expected rad or m")

@@ -178,15 +178,13 @@ class Simulator:
         use_compiler: bool | None = None,
     ):
         if not (np.isfinite(dt) and dt > 0):
-            raise InvalidParameter(f"simulation.dt: {dt!r} must be a number > 0 [s]")
+            raise InvalidParameter(f"dt: {dt!r} must be a number > 0 [s]")
         if integrator not in INTEGRATORS:
-            raise InvalidParameter(
-                f"simulation.integrator: {integrator!r} is not one of {INTEGRATORS}"
-            )
+            raise InvalidParameter(f"integrator: {integrator!r} is not one of {INTEGRATORS}")
         if control not in CONTROL_MODES:
-            raise InvalidParameter(f"simulation.control: {control!r} is not one of {CONTROL_MODES}")
+            raise InvalidParameter(f"control: {control!r} is not one of {CONTROL_MODES}")
         if engine not in ENGINES:
-            raise InvalidParameter(f"simulation.engine: {engine!r} is not one of {ENGINES}")
+            raise InvalidParameter(f"engine: {engine!r} is not one of {ENGINES}")
         self.plant = plant
         self.controller = controller
         self.engine = engine
@@ -203,15 +201,13 @@ class Simulator:
         memory; refuses (:class:`InvalidParameter`) a run beyond :data:`MAX_STEPS` or whose
         recording would not fit in :func:`memory_budget`."""
         if not (isinstance(duration, int | float) and math.isfinite(duration) and duration >= 0):
-            raise InvalidParameter(
-                f"simulation.duration: {duration!r} must be a finite number >= 0 [s]"
-            )
+            raise InvalidParameter(f"duration: {duration!r} must be a finite number >= 0 [s]")
         if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-            raise InvalidParameter(f"output.record_every: {record_every!r} must be an integer >= 1")
+            raise InvalidParameter(f"record_every: {record_every!r} must be an integer >= 1")
         steps = duration / self.dt
         if steps > MAX_STEPS:
             raise InvalidParameter(
-                f"simulation.duration / simulation.dt: {duration:g} s / {self.dt:g} s is "
+                f"duration, dt: {duration:g} s / {self.dt:g} s is "
                 f"{steps:.3g} steps, more than one run takes ({MAX_STEPS:.0e}); shorten the "
                 "run or raise dt"
             )
@@ -224,10 +220,10 @@ class Simulator:
         budget = memory_budget()
         if size > budget:
             raise InvalidParameter(
-                f"output.record_every: recording {samples:.3g} samples of {row} bytes needs "
+                f"record_every: recording {samples:.3g} samples of {row} bytes needs "
                 f"{size / 2**30:.3g} GiB, more than {budget / 2**30:.3g} GiB (a quarter of this "
-                "machine's memory); raise output.record_every, shorten simulation.duration or "
-                "raise simulation.dt"
+                "machine's memory); raise record_every, shorten duration or "
+                "raise dt"
             )
         return RunPlan(n_steps, samples, size)
 
@@ -250,8 +246,8 @@ class Simulator:
         """
         robot = self.plant.robot
         nq, nv = robot.nq, robot.nv
-        q = _vector(q0, nq, "simulation.q0")
-        v = np.zeros(nv) if v0 is None else _vector(v0, nv, "simulation.v0")
+        q = _vector(q0, nq, "q0")
+        v = np.zeros(nv) if v0 is None else _vector(v0, nv, "v0")
         a = self.controller.initial_estimates() if a_hat0 is None else np.asarray(a_hat0, float)
         k = len(self.controller.estimate_names)
         if a.shape != (k,):

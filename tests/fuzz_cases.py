@@ -132,12 +132,12 @@ def config_texts(draw) -> bytes:
         action = draw(st.sampled_from(["delete", "value", "shape", "unknown", "scale"]))
         if action == "delete":
             del parent[key]
-        elif action == "value":
-            parent[key] = draw(values)
+        elif action == "value":  # copies: later mutations must not reach the strategies
+            parent[key] = copy.deepcopy(draw(values))
         elif action == "shape":
-            parent[key] = draw(shapes)
+            parent[key] = copy.deepcopy(draw(shapes))
         elif action == "unknown" and isinstance(parent, dict):
-            parent[draw(st.text(min_size=1, max_size=10))] = draw(values)
+            parent[draw(st.text(min_size=1, max_size=10))] = copy.deepcopy(draw(values))
         elif isinstance(parent[key], int | float) and not isinstance(parent[key], bool):
             parent[key] = parent[key] * draw(st.sampled_from([-1, 0, 1e-12, 1e12, 1e300]))
     text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True).encode()

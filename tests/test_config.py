@@ -208,3 +208,27 @@ def test_wrong_shapes_name_their_key(tmp_path, key, value, message):
     with pytest.raises(ConfigError) as err:
         _build(data, tmp_path)
     assert message in str(err.value)
+
+
+def test_the_library_names_its_parameters_and_the_config_its_keys(tmp_path):
+    """Helix(radius=-1) says radius; the same value from a config says path.radius."""
+    from pfollow import Helix, InvalidParameter
+    from pfollow.disturbances import ViscousFriction
+
+    with pytest.raises(InvalidParameter, match="^radius: -1 must be"):
+        Helix(radius=-1)
+    with pytest.raises(InvalidParameter, match="^v_max: "):  # no such config key: its name
+        ViscousFriction(1.0, 3, v_max=-1.0)
+    cases = {
+        ("timing", "coefficients"): ([], "timing.coefficients: "),
+        ("plant", "friction"): ({"viscous": [1, 2]}, "plant.friction.viscous: expected"),
+        ("plant", "torque_limits"): ([1.0, 2.0], "plant.torque_limits: expected 3 numbers"),
+        ("controller", "kinematic"): ({"form": "paper", "Kp": -1}, "controller.kinematic.Kp: "),
+        ("simulation", "dt"): (1e-300, "simulation.duration, simulation.dt: 100 s / 1e-300"),
+    }
+    for (section, key), (value, message) in cases.items():
+        data = paper_config_dict()
+        data.setdefault(section, {})[key] = value
+        with pytest.raises(ConfigError) as err:
+            _build(data, tmp_path)
+        assert message in str(err.value), str(err.value)

@@ -141,17 +141,17 @@ def test_adaptive_with_true_estimates_is_computed_torque(rtr, rng, unknown):
 
 def test_gain_validation(rtr):
     par = PaperRTRParameters(rtr, ["a4", "a5"])
-    with pytest.raises(InvalidParameter, match="controller.dynamic.Kd"):
+    with pytest.raises(InvalidParameter, match="^Kd: "):
         ComputedTorque(rtr, Kd=0.0)
-    with pytest.raises(InvalidParameter, match="controller.dynamic.Gamma.*symmetric"):
+    with pytest.raises(InvalidParameter, match="^Gamma: .*symmetric"):
         AdaptiveController(par, Gamma=[[1.0, 2.0], [0.0, 1.0]])
-    with pytest.raises(InvalidParameter, match="controller.dynamic.Gamma.*positive definite"):
+    with pytest.raises(InvalidParameter, match="^Gamma: .*positive definite"):
         AdaptiveController(par, Gamma=[[1.0, 2.0], [2.0, 1.0]])
     with pytest.raises(InvalidParameter, match="Gamma: required for the unknown parameters"):
         AdaptiveController(par)
     with pytest.raises(InvalidParameter, match="initial_estimates"):
         AdaptiveController(par, Gamma=1.0, initial_estimates=[1.0])
-    with pytest.raises(InvalidParameter, match="controller.dynamic.Ks"):
+    with pytest.raises(InvalidParameter, match="^Ks: "):
         RobustController(par, Gamma=1.0, Ks=0.0)
 
 

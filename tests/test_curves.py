@@ -77,7 +77,7 @@ def test_helix_derivatives_against_fd():
 
 
 def test_invalid_helix():
-    with pytest.raises(InvalidParameter, match="path.radius"):
+    with pytest.raises(InvalidParameter, match="^radius: "):
         Helix(radius=-1.0)
 
 
@@ -262,7 +262,7 @@ def test_placement():
         np.testing.assert_allclose(
             placed.frame(s).rotation, R @ inner.frame(s).rotation, atol=1e-14
         )
-    with pytest.raises(InvalidParameter, match="path.rotation"):
+    with pytest.raises(InvalidParameter, match="^rotation: "):
         rotation_matrix([[1, 0, 0], [0, 1, 0], [0, 0, -1]])
 
 

@@ -142,9 +142,9 @@ def test_quiet_still_reports_a_failure(tmp_path):
 @pytest.mark.parametrize(
     "override, message",
     [
-        ("simulation.duration=1e300", "1e+303 steps, more than one run takes"),
+        ("simulation.duration=1e300", "simulation.duration, simulation.dt: 1e+300 s"),
         ("simulation.dt=1e-300", "1e+302 steps"),
-        ("simulation.duration=1e6", "raise output.record_every"),
+        ("simulation.duration=1e6", "output.record_every: recording 1e+08 samples"),
         ("simulation.duration=.inf", "simulation.duration: Input should be a finite number"),
         ("simulation.s0=.nan", "simulation.s0: Input should be a finite number"),
         ("controller.kinematic.offsets=[.nan,0]", "controller.kinematic.offsets.0: Input"),

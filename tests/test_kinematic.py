@@ -87,7 +87,7 @@ def test_paper_form_is_singular_on_the_path(rtr):
 
 
 def test_bad_gain_and_form(rtr):
-    with pytest.raises(InvalidParameter, match="controller.kinematic.Kp"):
+    with pytest.raises(InvalidParameter, match="^Kp: "):
         _controller(rtr, Kp=-1.0)
     with pytest.raises(InvalidParameter, match="orthogonal"):
         _controller(rtr, kinematics="frenet")

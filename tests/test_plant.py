@@ -38,9 +38,9 @@ def test_torque_limits_clip_the_command(rtr):
 
 
 def test_bad_torque_limits(rtr):
-    with pytest.raises(InvalidParameter, match=r"plant.torque_limits: expected 3 numbers"):
+    with pytest.raises(InvalidParameter, match=r"^torque_limits: expected 3 numbers"):
         Plant(rtr, torque_limits=[1.0, 2.0])
-    with pytest.raises(InvalidParameter, match="plant.torque_limits"):
+    with pytest.raises(InvalidParameter, match="^torque_limits: "):
         Plant(rtr, torque_limits=[1.0, -2.0, 3.0])
     with pytest.raises(InvalidParameter, match="'urdf', 'none'"):
         Plant(rtr, torque_limits="max")

@@ -80,13 +80,11 @@ def test_theta_ddot_ref_along_a_simulated_trajectory(ur5):
 
 
 def test_joint_count_must_match_the_task(ur5):
-    with pytest.raises(
-        InvalidParameter, match=r"controller.kinematic.orientation.*robot.locked_joints"
-    ):
+    with pytest.raises(InvalidParameter, match=r"controller.kinematic.orientation.*locked_joints"):
         KinematicController(ur5, HELIX, ConstantSpeed(0.05))
     lock = {"wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0}
     reduced = Robot.from_example("ur5", "tool0", locked_joints=lock)
     with pytest.raises(InvalidParameter, match="needs 6 joints"):
         PoseKinematicController(reduced, HELIX, ConstantSpeed(0.05))
-    with pytest.raises(InvalidParameter, match="orientation.mode"):
+    with pytest.raises(InvalidParameter, match="^orientation: "):
         PoseKinematicController(ur5, HELIX, ConstantSpeed(0.05), orientation="free")

@@ -98,13 +98,13 @@ def test_record_every(rtr):
 
 
 def test_bad_arguments(rtr):
-    with pytest.raises(InvalidParameter, match="simulation.integrator"):
+    with pytest.raises(InvalidParameter, match="^integrator: "):
         _sim(rtr, 1e-3, integrator="rk45")
-    with pytest.raises(InvalidParameter, match="simulation.control"):
+    with pytest.raises(InvalidParameter, match="^control: "):
         _sim(rtr, 1e-3, control="hybrid")
-    with pytest.raises(InvalidParameter, match="simulation.dt"):
+    with pytest.raises(InvalidParameter, match="^dt: "):
         _sim(rtr, -1.0)
-    with pytest.raises(InvalidParameter, match="simulation.q0"):
+    with pytest.raises(InvalidParameter, match="^q0: "):
         _sim(rtr, 1e-3).run([0.0, 1.0], 1.0)
 
 

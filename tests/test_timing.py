@@ -22,7 +22,7 @@ def test_derivatives_against_fd():
 
 
 def test_bad_coefficients():
-    with pytest.raises(InvalidParameter, match="timing.coefficients"):
+    with pytest.raises(InvalidParameter, match="^coefficients: "):
         Polynomial([])
     with pytest.raises(InvalidParameter):
         Polynomial([0.0, float("nan")])
@@ -67,9 +67,9 @@ def test_quintic_is_rest_to_rest():
 
 
 def test_profile_validation():
-    with pytest.raises(InvalidParameter, match="timing.v_max"):
+    with pytest.raises(InvalidParameter, match="^v_max: "):
         Trapezoidal(1.0, v_max=0.0, a_max=1.0)
-    with pytest.raises(InvalidParameter, match="timing.duration"):
+    with pytest.raises(InvalidParameter, match="^duration: "):
         Quintic(0.0, 1.0, duration=-1.0)
 
 

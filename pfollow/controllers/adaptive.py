@@ -48,15 +48,15 @@ class AdaptiveController(DynamicController):
         self.estimate_names = parametrization.names
         if k and Gamma is None:
             raise InvalidParameter(
-                f"controller.dynamic.Gamma: required for the unknown parameters "
+                f"Gamma: required for the unknown parameters "
                 f"{list(parametrization.names)} (no default suits parameters in kg, kg m and "
                 "kg m^2 alike; choosing it: docs/config.md)"
             )
-        self.Gamma = gain_matrix(Gamma, k, "controller.dynamic.Gamma") if k else np.zeros((0, 0))
+        self.Gamma = gain_matrix(Gamma, k, "Gamma") if k else np.zeros((0, 0))
         if isinstance(initial_estimates, str):
             if initial_estimates != "nominal":
                 raise InvalidParameter(
-                    f"controller.dynamic.initial_estimates: {initial_estimates!r} is not "
+                    f"initial_estimates: {initial_estimates!r} is not "
                     f"'nominal' or a list of {k} numbers"
                 )
             a0 = parametrization.model_values.copy()
@@ -66,7 +66,7 @@ class AdaptiveController(DynamicController):
             a0 = np.asarray(initial_estimates, float)
         if a0.shape != (k,) or not np.all(np.isfinite(a0)):
             raise InvalidParameter(
-                f"controller.dynamic.initial_estimates: expected {k} finite values for "
+                f"initial_estimates: expected {k} finite values for "
                 f"{list(self.estimate_names)}, got {initial_estimates!r}"
             )
         self._a0 = a0

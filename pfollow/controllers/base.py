@@ -55,7 +55,7 @@ class DynamicController(ABC):
         self.model = model
         if Kd is None:
             Kd = DAMPING_BANDWIDTH * model.mass_matrix(model.neutral())
-        self.Kd = gain_matrix(Kd, model.nv, "controller.dynamic.Kd")
+        self.Kd = gain_matrix(Kd, model.nv, "Kd")
         self.backstepping = bool(backstepping)
 
     @property

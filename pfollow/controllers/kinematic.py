@@ -224,12 +224,12 @@ class KinematicController:
         self.robot = robot
         self.curve = curve
         self.timing = timing
-        self.Kp = gain_matrix(Kp, 3, "controller.kinematic.Kp")
+        self.Kp = gain_matrix(Kp, 3, "Kp")
         self.offsets = (float(offsets[0]), float(offsets[1]))
         if isinstance(kinematics, str):
             if kinematics not in KINEMATICS:
                 raise InvalidParameter(
-                    f"controller.kinematic.form: {kinematics!r} is not one of {sorted(KINEMATICS)}"
+                    f"kinematics: {kinematics!r} is not one of {sorted(KINEMATICS)}"
                 )
             kinematics = KINEMATICS[kinematics]()
         self.kinematics = kinematics

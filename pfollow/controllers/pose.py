@@ -56,16 +56,15 @@ class PoseKinematicController:
     ):
         if robot.nv != 6:
             raise InvalidParameter(
-                f"controller.kinematic.orientation: a path with a tool orientation is a 6-D task "
+                f"orientation: a path with a tool orientation is a 6-D task "
                 f"and needs 6 joints; {robot.name} has {robot.nv}"
             )
         if orientation not in ORIENTATION_MODES:
             raise InvalidParameter(
-                f"controller.kinematic.orientation.mode: {orientation!r} is not one of "
-                f"{ORIENTATION_MODES}"
+                f"orientation: {orientation!r} is not one of {ORIENTATION_MODES}"
             )
         self.robot, self.curve, self.timing = robot, curve, timing
-        self.Kp = gain_matrix(Kp, 6, "controller.kinematic.Kp")
+        self.Kp = gain_matrix(Kp, 6, "Kp")
         self.offsets = (float(offsets[0]), float(offsets[1]))
         self.orientation = orientation
         self.R_c = rotation_matrix(rotation)

@@ -41,14 +41,12 @@ class RobustController(AdaptiveController):
     ):
         super().__init__(parametrization, Kd, Gamma, initial_estimates, backstepping)
         nv = parametrization.model.nv
-        self.Ks = nonnegative_vector(Ks, nv, "controller.dynamic.Ks")
+        self.Ks = nonnegative_vector(Ks, nv, "Ks")
         if np.any(self.Ks <= 0.0):
-            raise InvalidParameter(f"controller.dynamic.Ks: {Ks!r} must be > 0")
+            raise InvalidParameter(f"Ks: {Ks!r} must be > 0")
         phi = float(boundary_layer)
         if not (np.isfinite(phi) and phi >= 0.0):
-            raise InvalidParameter(
-                f"controller.dynamic.boundary_layer: {boundary_layer!r} must be >= 0"
-            )
+            raise InvalidParameter(f"boundary_layer: {boundary_layer!r} must be >= 0")
         self.boundary_layer = phi
 
     def switching(self, e_dot) -> np.ndarray:

@@ -127,7 +127,7 @@ class Curve(ABC):
         c = math.sqrt(dot(d2, d2))
         if c <= FRENET_MIN_CURVATURE:
             raise InvalidParameter(
-                f"path.frame: the Serret-Frenet frame is undefined at s = {s:g} m, where the "
+                f"frame: the Serret-Frenet frame is undefined at s = {s:g} m, where the "
                 "curvature is zero (a straight piece or an inflection point); use "
                 "path.frame: parallel"
             )

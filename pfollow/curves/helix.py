@@ -28,9 +28,9 @@ class Helix(Curve):
     def __init__(self, radius: float = 1.0, pitch: float = 2.0 * math.pi):
         radius, pitch = float(radius), float(pitch)
         if not (math.isfinite(radius) and radius > 0.0):
-            raise InvalidParameter(f"path.radius: {radius:g} must be a finite number > 0")
+            raise InvalidParameter(f"radius: {radius:g} must be a finite number > 0")
         if not math.isfinite(pitch):
-            raise InvalidParameter(f"path.pitch: {pitch:g} must be finite")
+            raise InvalidParameter(f"pitch: {pitch:g} must be finite")
         self.radius = radius
         self.pitch = pitch
         self._b = pitch / (2.0 * math.pi)

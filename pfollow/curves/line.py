@@ -25,12 +25,12 @@ class Line(Curve):
         self.start = np.asarray(start, dtype=float)
         self.end = np.asarray(end, dtype=float)
         if self.start.shape != (3,) or self.end.shape != (3,):
-            raise InvalidParameter("path.start, path.end: expected three coordinates each")
+            raise InvalidParameter("start, end: expected three coordinates each")
         if not (np.all(np.isfinite(self.start)) and np.all(np.isfinite(self.end))):
-            raise InvalidParameter("path.start, path.end: coordinates must be finite")
+            raise InvalidParameter("start, end: coordinates must be finite")
         length = float(np.linalg.norm(self.end - self.start))
         if length <= 0.0:
-            raise InvalidParameter("path.start, path.end: the two points must differ")
+            raise InvalidParameter("start, end: the two points must differ")
         self.direction = (self.end - self.start) / length
         self.s_min, self.s_max = 0.0, length
         self.projection_window = length

@@ -38,7 +38,7 @@ class ParallelTransport(Curve):
         length = curve.length if math.isfinite(curve.length) else 10.0
         self.step = float(step) if step is not None else min(length / 2000.0, 0.005)
         if not self.step > 0:
-            raise InvalidParameter(f"path.frame_step: {step!r} must be > 0")
+            raise InvalidParameter(f"step: {step!r} must be > 0")
         _, t0, k0 = curve.derivatives(self.s_ref, 2)
         if initial_normal is None:
             m = k0 if np.linalg.norm(k0) > 1e-9 else np.eye(3)[int(np.argmin(np.abs(t0)))]
@@ -46,7 +46,7 @@ class ParallelTransport(Curve):
             m = np.asarray(initial_normal, dtype=float)
         m = m - (m @ t0) * t0
         if np.linalg.norm(m) < 1e-9:
-            raise InvalidParameter("path.initial_normal: must not be parallel to the tangent")
+            raise InvalidParameter("initial_normal: must not be parallel to the tangent")
         self._nodes = {0: m / np.linalg.norm(m)}
 
     # geometry is the curve's

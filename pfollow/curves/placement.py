@@ -25,10 +25,10 @@ def rotation_matrix(rotation) -> np.ndarray:
         return Rz @ Ry @ Rx
     if R.shape != (3, 3) or not np.all(np.isfinite(R)):
         raise InvalidParameter(
-            f"path.rotation: expected [roll, pitch, yaw] in rad or a 3x3 matrix, got {rotation!r}"
+            f"rotation: expected [roll, pitch, yaw] in rad or a 3x3 matrix, got {rotation!r}"
         )
     if not (np.allclose(R.T @ R, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0):
-        raise InvalidParameter("path.rotation: the matrix is not a rotation (R^T R = I, det R = 1)")
+        raise InvalidParameter("rotation: the matrix is not a rotation (R^T R = I, det R = 1)")
     return R
 
 
@@ -45,9 +45,7 @@ class Placed(Curve):
         self.curve = curve
         self.origin = np.asarray(origin, dtype=float)
         if self.origin.shape != (3,) or not np.all(np.isfinite(self.origin)):
-            raise InvalidParameter(
-                f"path.origin: expected three finite coordinates, got {origin!r}"
-            )
+            raise InvalidParameter(f"origin: expected three finite coordinates, got {origin!r}")
         self.R = rotation_matrix(rotation)
         self._Rl = self.R.tolist()
         self.s_min, self.s_max = curve.s_min, curve.s_max

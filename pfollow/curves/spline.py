@@ -75,12 +75,11 @@ class Spline(Curve):
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4 or not np.all(np.isfinite(pts)):
             raise InvalidParameter(
-                "path.points: expected at least 4 points of 3 finite coordinates, "
-                f"got shape {pts.shape}"
+                f"points: expected at least 4 points of 3 finite coordinates, got shape {pts.shape}"
             )
         chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         if np.any(chords <= 1e-12):
-            raise InvalidParameter("path.points: consecutive points must differ")
+            raise InvalidParameter("points: consecutive points must differ")
         self.points = pts
         u = np.concatenate(([0.0], np.cumsum(chords)))
         self.degree = 5 if len(pts) >= 6 else 3
@@ -104,7 +103,7 @@ class Spline(Curve):
         """Points from a CSV file of x, y, z rows [m] (a header row is skipped)."""
         path = Path(path)
         if not path.is_file():
-            raise InvalidParameter(f"path.points: CSV file {str(path)!r} not found")
+            raise InvalidParameter(f"points: CSV file {str(path)!r} not found")
         rows = []
         with path.open(newline="") as f:
             for i, row in enumerate(csv.reader(f)):

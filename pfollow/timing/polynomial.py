@@ -23,7 +23,7 @@ class Polynomial(TimingLaw):
         coeffs = [float(c) for c in coefficients]
         if not coeffs or not all(math.isfinite(c) for c in coeffs):
             raise InvalidParameter(
-                f"timing.coefficients: {list(coefficients)!r} must be a non-empty list of numbers"
+                f"coefficients: {list(coefficients)!r} must be a non-empty list of numbers"
             )
         self.coefficients = tuple(coeffs)
         self._reversed = tuple(reversed(coeffs))

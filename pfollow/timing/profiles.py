@@ -13,7 +13,7 @@ from .base import TimingLaw, TimingSample
 def _positive(name: str, value: float) -> float:
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise InvalidParameter(f"timing.{name}: {value!r} must be a finite number > 0")
+        raise InvalidParameter(f"{name}: {value!r} must be a finite number > 0")
     return value
 
 
@@ -28,7 +28,7 @@ class ConstantSpeed(TimingLaw):
     def __init__(self, speed: float, s0: float = 0.0):
         self.speed, self.s0 = float(speed), float(s0)
         if not (math.isfinite(self.speed) and math.isfinite(self.s0)):
-            raise InvalidParameter("timing.speed, timing.s0: must be finite numbers")
+            raise InvalidParameter("speed, s0: must be finite numbers")
 
     def __call__(self, t: float) -> TimingSample:
         return TimingSample(self.s0 + self.speed * t, self.speed, 0.0)
