@@ -183,5 +183,25 @@ class Curve(ABC):
             self._frame(float(s))
 
 
+MAX_LENGTH = 1e6
+"""The largest coordinate or size of a path [m]: a thousand kilometres, far beyond any arm,
+and far below where squares of lengths overflow."""
+
+
+def check_lengths(name: str, values, positive: bool = False) -> np.ndarray:
+    """``values`` [m] as an array; refused (:class:`InvalidParameter` naming ``name``) unless
+    finite, at most :data:`MAX_LENGTH` in magnitude (and > 0 if ``positive``)."""
+    arr = np.asarray(values, dtype=float)
+    bad = ~np.isfinite(arr) | (np.abs(arr) > MAX_LENGTH) | ((arr <= 0.0) if positive else False)
+    if np.any(bad):
+        worst = float(arr[bad].flat[0])
+        shown = f"{worst:g}" if arr.ndim == 0 else f"a coordinate of {worst:g}"
+        rule = "> 0, " if positive else ""
+        raise InvalidParameter(
+            f"{name}: {shown} must be {rule}finite and at most {MAX_LENGTH:g} m in magnitude"
+        )
+    return arr
+
+
 FRENET_MIN_CURVATURE = 1e-9
 """Below this curvature [1/m] the Serret-Frenet frame is treated as undefined."""

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import InvalidParameter
-from .base import Curve, PathPoint
+from .base import Curve, PathPoint, check_lengths
 
 
 class Helix(Curve):
@@ -29,8 +29,8 @@ class Helix(Curve):
         radius, pitch = float(radius), float(pitch)
         if not (math.isfinite(radius) and radius > 0.0):
             raise InvalidParameter(f"radius: {radius:g} must be a finite number > 0")
-        if not math.isfinite(pitch):
-            raise InvalidParameter(f"pitch: {pitch:g} must be finite")
+        check_lengths("radius", radius)
+        check_lengths("pitch", pitch)
         self.radius = radius
         self.pitch = pitch
         self._b = pitch / (2.0 * math.pi)

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import InvalidParameter
-from .base import Curve
+from .base import Curve, check_lengths
 
 
 class Line(Curve):
@@ -26,8 +26,8 @@ class Line(Curve):
         self.end = np.asarray(end, dtype=float)
         if self.start.shape != (3,) or self.end.shape != (3,):
             raise InvalidParameter("start, end: expected three coordinates each")
-        if not (np.all(np.isfinite(self.start)) and np.all(np.isfinite(self.end))):
-            raise InvalidParameter("start, end: coordinates must be finite")
+        check_lengths("start", self.start)
+        check_lengths("end", self.end)
         length = float(np.linalg.norm(self.end - self.start))
         if length <= 0.0:
             raise InvalidParameter("start, end: the two points must differ")

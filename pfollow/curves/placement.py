@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import InvalidParameter
-from .base import Curve, PathPoint
+from .base import Curve, PathPoint, check_lengths
 
 
 def rotation_matrix(rotation) -> np.ndarray:
@@ -44,8 +44,9 @@ class Placed(Curve):
     def __init__(self, curve: Curve, origin: Sequence[float] = (0.0, 0.0, 0.0), rotation=(0, 0, 0)):
         self.curve = curve
         self.origin = np.asarray(origin, dtype=float)
-        if self.origin.shape != (3,) or not np.all(np.isfinite(self.origin)):
-            raise InvalidParameter(f"origin: expected three finite coordinates, got {origin!r}")
+        if self.origin.shape != (3,):
+            raise InvalidParameter(f"origin: expected three coordinates, got {origin!r}")
+        check_lengths("origin", self.origin)
         self.R = rotation_matrix(rotation)
         self._Rl = self.R.tolist()
         self.s_min, self.s_max = curve.s_min, curve.s_max

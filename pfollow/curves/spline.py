@@ -13,7 +13,7 @@ from scipy.interpolate import make_interp_spline
 
 from .._linalg3 import dot
 from ..exceptions import InvalidParameter
-from .base import Curve
+from .base import Curve, check_lengths
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 
@@ -77,6 +77,7 @@ class Spline(Curve):
             raise InvalidParameter(
                 f"points: expected at least 4 points of 3 finite coordinates, got shape {pts.shape}"
             )
+        check_lengths("points", pts)
         chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         if np.any(chords <= 1e-12):
             raise InvalidParameter("points: consecutive points must differ")
