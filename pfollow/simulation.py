@@ -394,7 +394,7 @@ class Simulator:
             estimate_names=tuple(self.controller.estimate_names),
             status=run.status,
             error=run.error,
-            wall_time=time.perf_counter() - wall0 - build.build_time,
+            wall_time=time.perf_counter() - wall0 - run.build_seconds,
             engine={
                 "name": "compiled",
                 "backend": build.backend,

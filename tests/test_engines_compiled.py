@@ -185,3 +185,12 @@ def test_ctrl_c_keeps_what_the_compiled_engine_simulated(tmp_path):
     assert rec.engine["build_time"] > 0.0 and rec.engine["symbolic_time"] > 0.0
     assert 0.0 <= rec.engine["model_mismatch"] < 1e-12
     assert 1.0 < rec.t[-1] < 20000
+
+
+def test_a_second_run_does_not_subtract_the_first_runs_build():
+    config = load_config(PAPER_CONFIGS / "non_adaptive.yaml", ["simulation.duration=0.5"])
+    config.simulation.engine = "compiled"
+    exp = build_experiment(config, PAPER_CONFIGS)
+    first, second = exp.run(), exp.run()
+    assert first.wall_time > 0 and second.wall_time > 0
+    np.testing.assert_array_equal(first.q, second.q)

@@ -129,6 +129,8 @@ class EngineRun(NamedTuple):
     event_start: dict[str, np.ndarray]
     """Per joint event and joint, the first time it was flagged [s] (NaN if never)."""
     build: Build
+    build_seconds: float
+    """Time this call spent building or loading the code [s] (0 when built before)."""
 
 
 class CompiledEngine:
@@ -346,7 +348,9 @@ class CompiledEngine:
         lay = self.layout
         sl = lay.slices()
         blocks = max(1, self.chunk_steps // record_every)
+        started = time.perf_counter()
         chunk = self._block_function(record_every, blocks)
+        build_seconds = time.perf_counter() - started
         X = np.zeros(lay.size)
         X[sl["q"]], X[sl["v"]], X[sl["a"]] = q, v, a_hat
         X[sl["s"]], X[sl["i"]], X[sl["n"]] = s_hint, 0.0, n_steps
@@ -395,7 +399,7 @@ class CompiledEngine:
             start = X[sl[f"{event.flags}_start"]].copy()
             start[start < 0] = math.nan
             starts[event.flags] = start
-        return EngineRun(samples, status, error, steps, starts, chunk)
+        return EngineRun(samples, status, error, steps, starts, chunk, build_seconds)
 
     def _handover(self, X: np.ndarray, record_every: int):
         """Steps on the Pinocchio engine from the frozen state X up to the next recorded
