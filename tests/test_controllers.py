@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 from conftest import random_rtr_state
+from test_extending import PDGravity
 
 from pfollow import (
     AdaptiveController,
     ComputedTorque,
     CoulombFriction,
-    DynamicController,
     Helix,
     InvalidParameter,
     KinematicController,
@@ -55,14 +55,6 @@ def test_backstepping_term(rtr, rng):
     u0, _ = ComputedTorque(rtr, 5.0).torque(q, v, ref, np.zeros(0))
     u1, _ = ComputedTorque(rtr, 5.0, backstepping=True).torque(q, v, ref, np.zeros(0))
     np.testing.assert_allclose(u1 - u0, -ref.task_jacobian.T @ ref.e_xi, atol=1e-12)
-
-
-class PDGravity(DynamicController):
-    """The README's example of a new dynamic law: u = D(q) - Kd e_dot."""
-
-    def model_torque(self, state, ref, a_hat, e_dot):
-        zero = [0.0] * self.model.nv
-        return state.reference_torque_list(zero, zero), []
 
 
 def test_a_new_dynamic_law_from_the_readme(rtr, rng):

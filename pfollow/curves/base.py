@@ -15,7 +15,7 @@ acting on the stacked rows T, N, B; with Q's columns the matrix is K^T = Omega.)
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
+from abc import ABC
 from typing import Any, NamedTuple
 
 import casadi as ca
@@ -40,10 +40,12 @@ class PathPoint(NamedTuple):
     """d/ds of ``curvatures`` [1/m^2]."""
 
 
-class Curve(ABC):
+class Curve(ABC):  # noqa: B024 - a subclass gives expression() or _derivatives()
     """A smooth curve r(s) by arc length s on [s_min, s_max] (either end may be infinite).
 
-    Subclasses implement :meth:`_derivatives` on [s_min, s_max]. Beyond a finite end the curve
+    Subclasses give r(s) as a CasADi expression (:meth:`expression`): both engines then
+    follow it, its derivatives, frame and frame rates by automatic differentiation; they may
+    also override :meth:`_derivatives` with a closed form for speed. Beyond a finite end the curve
     is extended along its end tangent (a straight line, frame held, curvatures zero), so that
     the orthogonal projection of a tool that overshoots the end still exists and the path
     coordinates stay exact there.
@@ -51,12 +53,31 @@ class Curve(ABC):
 
     s_min: float = -math.inf
     s_max: float = math.inf
+    _ad_derivatives: ca.Function | None = None
+    """The derivatives of :meth:`expression`, built on first use by :meth:`_derivatives`."""
     projection_window: float = 10.0
     """Half-width [m] of arc length searched around a hint when Newton's method fails."""
 
-    @abstractmethod
     def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
-        """[r, r', ..., r^(order)] at s in [s_min, s_max], by arc length (|r'| = 1)."""
+        """[r, r', ..., r^(order)] at s in [s_min, s_max], by arc length (|r'| = 1).
+
+        By default, from :meth:`expression` by automatic differentiation (one CasADi
+        function, evaluated numerically): a curve given only by r(s) runs on both engines.
+        Curves with a closed form override it for speed."""
+        if self._ad_derivatives is None:
+            if type(self).expression is Curve.expression:
+                raise TypeError(
+                    f"{type(self).__name__} defines neither expression(s) (r(s) as a CasADi "
+                    "expression) nor _derivatives(s, order): a curve needs one of them"
+                )
+            sym = ca.SX.sym("s")
+            out = [self.expression(sym)]
+            for _ in range(AD_ORDER):
+                out.append(ca.jacobian(out[-1], sym))
+            self._ad_derivatives = ca.Function("pfollow_curve_derivatives", [sym], out)
+        values = self._ad_derivatives(float(s))
+        out = [np.asarray(values[k], dtype=float).ravel() for k in range(min(order, AD_ORDER) + 1)]
+        return out + [np.zeros(3)] * (order - AD_ORDER)
 
     def _derivative_lists(self, s: float, order: int) -> list[list[float]]:
         """:meth:`_derivatives` as lists of floats; curves that compute on floats override it
@@ -165,12 +186,24 @@ class Curve(ABC):
         """:meth:`frame` as CasADi expressions of the SX symbol s: the Serret-Frenet frame
         (eqs. 7-9) from the derivatives d1, d2, d3 of r(s): c = |d2|, N = d2/c, B = T x N,
         tau = (T x d2, d3)/c^2. Curvature rates by automatic differentiation in s."""
-        r, d1, d2, d3 = self.symbolic_derivatives(s, 3)
+        # beyond a finite end, as frame(): the end's frame, moved along its tangent, with
+        # zero curvatures (the extension's own d2 = 0 has no normal)
+        inside = s
+        if math.isfinite(self.s_min):
+            inside = ca.fmax(inside, self.s_min)
+        if math.isfinite(self.s_max):
+            inside = ca.fmin(inside, self.s_max)
+        r = self.symbolic_derivatives(s, 1)[0]
+        d = [self.expression(s)]
+        for _ in range(3):
+            d.append(ca.jacobian(d[-1], s))
+        d1, d2, d3 = (ca.substitute(x, s, inside) for x in d[1:])
         c = ca.norm_2(d2)
         n = d2 / c
         tau = ca.dot(ca.cross(d1, d2), d3) / c**2
         rotation = ca.horzcat(d1, n, ca.cross(d1, n))
-        k = (c, ca.SX(0.0), tau)
+        beyond = ca.logic_or(s < self.s_min, s > self.s_max)
+        k = (ca.if_else(beyond, 0.0, c), ca.SX(0.0), ca.if_else(beyond, 0.0, tau))
         dk = tuple(ca.jacobian(x, s) for x in k)
         return PathPoint(s, r, rotation, k, dk)
 
@@ -202,6 +235,9 @@ def check_lengths(name: str, values, positive: bool = False) -> np.ndarray:
         )
     return arr
 
+
+AD_ORDER = 4
+"""The highest derivative of r(s) the frame needs (the rate of the torsion)."""
 
 FRENET_MIN_CURVATURE = 1e-9
 """Below this curvature [1/m] the Serret-Frenet frame is treated as undefined."""

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
+from abc import ABC
 from typing import Any, NamedTuple
 
 import casadi as ca
@@ -22,12 +22,25 @@ class TimingSample(NamedTuple):
     """d^2 s_d/dt^2 [m/s^2]."""
 
 
-class TimingLaw(ABC):
-    """A twice-differentiable s_d(t)."""
+class TimingLaw(ABC):  # noqa: B024 - a subclass gives expression() or __call__()
+    """A twice-differentiable s_d(t). Subclasses give s_d(t) as a CasADi expression
+    (:meth:`expression`); its rate and acceleration follow by automatic differentiation on
+    both engines. They may override :meth:`__call__` with a closed form for speed."""
 
-    @abstractmethod
+    _ad_sample: ca.Function | None = None
+
     def __call__(self, t: float) -> TimingSample:
-        """s_d, its rate and its acceleration at time t [s]."""
+        """s_d, its rate and its acceleration at time t [s]: by default :meth:`symbolic`
+        evaluated numerically (one CasADi function, built on first use)."""
+        if self._ad_sample is None:
+            if type(self).expression is TimingLaw.expression:
+                raise TypeError(
+                    f"{type(self).__name__} defines neither expression(t) nor __call__(t): "
+                    "a timing law needs one of them"
+                )
+            sym = ca.SX.sym("t")
+            self._ad_sample = ca.Function("pfollow_timing", [sym], list(self.symbolic(sym)))
+        return TimingSample(*(float(x) for x in self._ad_sample(float(t))))
 
     def expression(self, t: Any) -> Any:
         """s_d(t) as a CasADi expression of the symbol t [s]; its derivatives follow by
