@@ -16,6 +16,10 @@ from ..exceptions import InvalidParameter
 from .base import Curve, check_lengths
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+MAX_DEPTH = 16
+"""Halvings of one knot interval for the arc length (a piece of 1/65536 of it)."""
+MAX_PIECES = 20_000
+"""The most quadrature pieces a spline may need (a bound on the time to build it)."""
 
 
 class _Taylor:
@@ -131,9 +135,15 @@ class Spline(Curve):
         whole = self._quad(a, b)
         m = 0.5 * (a + b)
         left, right = self._quad(a, m), self._quad(m, b)
-        if abs(left + right - whole) <= 1e-14 * max(whole, 1e-300) or depth > 30:
+        if abs(left + right - whole) <= 1e-14 * max(whole, 1e-300) or depth >= MAX_DEPTH:
             knots.append(b)
             lengths.append(whole)
+            if len(knots) > MAX_PIECES:
+                raise InvalidParameter(
+                    f"points: the arc length needs more than {MAX_PIECES} pieces of quadrature "
+                    "(points very uneven in spacing, where the spline overshoots); space the "
+                    "points more evenly"
+                )
             return
         self._subdivide(a, m, knots, lengths, depth + 1)
         self._subdivide(m, b, knots, lengths, depth + 1)
