@@ -15,12 +15,14 @@ from conftest import PAPER_CONFIGS, ROOT
 from pfollow import Diverged, SingularConfiguration, load_recording
 from pfollow.config import load_config
 from pfollow.engines import codegen
+from pfollow.events import JOINT_EVENTS
 from pfollow.exceptions import EngineError, ModelError, NoSymbolicForm
 from pfollow.experiment import build_experiment
 
 CONFIGS = sorted((ROOT / "configs").glob("*/*.yaml"))
-NO_SYMBOLIC_FORM = {"rtr_spline": "ParallelTransport", "ur5_pose_payload": "PoseKinematic"}
-SERIES = ("q", "v", "a_hat", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation")
+NO_SYMBOLIC_FORM = {"rtr_spline": "ParallelTransport"}
+SERIES = ("q", "v", "a_hat", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation",
+          "orientation_error")  # fmt: skip
 
 
 def both(path: Path, overrides=(), duration: float = 2.0):
@@ -55,9 +57,10 @@ def test_engines_agree_on_every_config(path):
     assert np.ptp(ref.q, axis=0).max() > 1e-3  # the arm moved
     if ref.a_hat.size:
         assert np.ptp(ref.a_hat, axis=0).max() > 1e-6  # the estimates moved
-    if ref.saturated is not None:
-        np.testing.assert_array_equal(fast.saturated, ref.saturated)
-        np.testing.assert_allclose(fast.saturation_time, ref.saturation_time)
+    for event in JOINT_EVENTS:
+        if getattr(ref, event.flags) is not None:
+            np.testing.assert_array_equal(getattr(fast, event.flags), getattr(ref, event.flags))
+            np.testing.assert_allclose(getattr(fast, event.time), getattr(ref, event.time))
 
 
 def test_virtual_machine_gives_the_same_run():

@@ -150,7 +150,7 @@ def test_quiet_still_reports_a_failure(tmp_path):
         ("controller.kinematic.offsets=[.nan,0]", "controller.kinematic.offsets.0: Input"),
         ("path.rotation=[0,.nan,0]", "path.rotation: expected 3 roll-pitch-yaw"),
         ("simulation.q0=[0,0,0]", "fail at its first step: at t = 0 s: the arm's position"),
-        ("path.radius=1e9", "fail at its first step: no orthogonal projection"),
+        ("path.radius=1e9", "path.radius: 1e+09 must be finite and at most 1e+06 m"),
     ],
 )
 def test_check_refuses_what_run_would_reject_or_stop_on_at_once(override, message):

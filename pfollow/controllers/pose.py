@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 
 from ..curves import Curve, PathPoint, project, rotation_matrix
-from ..exceptions import InvalidParameter, NoSymbolicForm, SingularConfiguration
+from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import gain_matrix
 from ..path_kinematics import PathCoordinates
 from ..robot import Robot
 from ..state import ArmState
 from ..timing import TimingLaw, TimingSample, held_at_ends
-from .kinematic import KinematicReference
+from ..timing.base import held_at_ends_symbolic
+from .kinematic import KinematicReference, ReferenceExpressions, jacobian_ratio, time_derivative
 
 ORIENTATION_MODES = ("constant", "path_frame")
 
@@ -71,10 +73,54 @@ class PoseKinematicController:
         self.singular_tolerance = float(singular_tolerance)
         self.fd_step = float(fd_step)
 
-    def symbolic(self, arm, t, q, v, s):
-        """No symbolic form yet (log3 and its derivative need care near R_e = I): the
-        compiled engine refuses this task and ``auto`` runs it on Pinocchio."""
-        raise NoSymbolicForm(self, "the 6-D pose task")
+    def symbolic(self, arm, t, q, v, s) -> ReferenceExpressions:
+        """The 6-D task as CasADi expressions of t, q, v and the foot point s (as
+        :meth:`KinematicController.symbolic`). e_R = log3(R_d^T R) (:func:`log3`); the task
+        Jacobian A = d chi / dt / v by automatic differentiation (the orientation rows are
+        d e_R/dq q_dot + d e_R/ds s_dot, the closed form Jlog3(R_e) R^T (omega - omega_d) of
+        the numeric form), and theta_ddot_ref exactly, by automatic differentiation along the
+        motion (the numeric form's central difference is O(h^2))."""
+        p, J6, _ = arm.tool_jacobian(q, v)
+        R = arm.tool_pose(q)[0]
+        J = J6[:3, :]
+        pt = self.curve.symbolic_frame(s)
+        Q = pt.rotation
+        ka, kb, kc = pt.curvatures
+        rho = Q.T @ (p - pt.position)
+        q2, q3 = rho[1], rho[2]
+        b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
+        h = 1.0 + b0
+        G_inv = ca.vertcat(
+            ca.horzcat(1.0 / h, 0, 0), ca.horzcat(-b1 / h, 1, 0), ca.horzcat(-b2 / h, 0, 1)
+        )
+        A_pos = G_inv @ Q.T @ J
+        R_c = ca.DM(self.R_c)
+        R_d = R_c if self.orientation == "constant" else Q @ R_c
+        e_R = log3(R_d.T @ R)
+        q_dot_of_v = ca.jacobian(arm.configuration_rate(q, v), v)  # dq/dt = this v
+        A_ori = ca.jacobian(e_R, q) @ q_dot_of_v + ca.jacobian(e_R, s) @ A_pos[0, :]
+        A = ca.vertcat(A_pos, A_ori)
+        sd = held_at_ends_symbolic(self.timing.symbolic(t), self.curve.s_min, self.curve.s_max)
+        xi = ca.vertcat(s, q2, q3)
+        xi_d = ca.vertcat(sd.s, *self.offsets)
+        e = ca.vertcat(xi - xi_d, e_R)
+        w = ca.vertcat(sd.s_dot, ca.DM.zeros(5)) - ca.DM(self.Kp) @ e
+        v_ref = ca.solve(A, w)
+        s_dot = A_pos[0, :] @ v
+        q_dot = arm.configuration_rate(q, v)
+        return ReferenceExpressions(
+            v_ref=v_ref,
+            a_ref=time_derivative(v_ref, t, q, s, q_dot, s_dot),
+            xi=xi,
+            xi_d=xi_d,
+            s_dot=s_dot,
+            position=p,
+            point=pt,
+            task_error=e,
+            task_jacobian=A,
+            orientation_error=e_R,
+            margins={"jacobian": jacobian_ratio(A), "path": h},
+        )
 
     def desired_arc_length(self, t: float) -> TimingSample:
         """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
@@ -159,3 +205,21 @@ class PoseKinematicController:
         )
         ref.orientation_error = e[3:].copy()
         return ref
+
+
+def log3(R) -> ca.SX:
+    """log3 of a rotation matrix as a CasADi expression: theta n, the rotation vector [rad].
+
+    theta / sin(theta) times the axial vector of (R - R^T) / 2; near the identity, where
+    theta / sin(theta) is 0 / 0, its series 1 + x/3 + 2 x^2/15 in x = 1 - cos(theta) (error
+    O(x^3), below 1e-13 for x < 1e-4), so that the value and its derivatives are exact there
+    too. (At theta = pi the axis is undefined, as for any log3; the task does not go there.)
+    """
+    c = ca.fmin(ca.fmax(0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0), -1.0), 1.0)
+    x = 1.0 - c
+    theta = ca.acos(c)
+    small = x < 1e-4
+    safe = ca.if_else(small, 1.0, theta / ca.sin(ca.if_else(small, 1.0, theta)))
+    factor = ca.if_else(small, 1.0 + x / 3.0 + 2.0 * x**2 / 15.0, safe)
+    axial = 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
+    return factor * axial
