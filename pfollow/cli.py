@@ -162,9 +162,12 @@ def main(argv: list[str] | None = None) -> int:
     included, ends with one line and exit status 130."""
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     warnings.showwarning = _show_warning
+    previous = signal.signal(signal.SIGINT, _defer_interrupt)
     try:
         args = _parser().parse_args(argv)
-        return args.func(args)
+        status = args.func(args)
+        interrupts_now()  # a Ctrl-C during a short command ends it as one during a long one
+        return status
     except PfollowError as exc:
         if debug:
             raise
@@ -178,6 +181,29 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. piped into head: the reader left, end quietly
         _silence_stdout()
         return 0
+    finally:
+        _INTERRUPTED.clear()
+        signal.signal(signal.SIGINT, previous)
+
+
+_INTERRUPTED: list[int] = []
+"""Signals received while start-up deferred them (:func:`_defer_interrupt`)."""
+
+
+def _defer_interrupt(signum, frame) -> None:
+    """SIGINT during start-up: remembered, acted on at :func:`interrupts_now`. CPython can
+    swallow a KeyboardInterrupt raised inside an import, or turn it into an ImportError, so
+    start-up (imports, loading the robot, building) is never interrupted mid-way."""
+    _INTERRUPTED.append(signum)
+
+
+def interrupts_now() -> None:
+    """From here on Ctrl-C raises KeyboardInterrupt at once (long phases: simulating,
+    serving); a Ctrl-C deferred until now raises it here."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    if _INTERRUPTED:
+        _INTERRUPTED.clear()
+        raise KeyboardInterrupt
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
@@ -275,6 +301,7 @@ def cmd_run(args) -> int:
         )
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
+        interrupts_now()
         result = experiment.run(progress=progress)
     finally:
         signal.signal(signal.SIGTERM, previous)
@@ -302,6 +329,7 @@ def cmd_run(args) -> int:
     if args.view:
         from .viewer import serve
 
+        interrupts_now()
         serve(recording, announce=lambda msg: print(msg, flush=True))
     return 0 if result.ok else EXIT_FAILED
 
@@ -375,6 +403,7 @@ def cmd_view(args) -> int:
     from .viewer import serve
 
     rec = load_recording(args.recording)
+    interrupts_now()
     serve(
         rec,
         port=args.port,

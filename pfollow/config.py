@@ -7,38 +7,23 @@ size of Kd, frame names) are checked when the experiment is built
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
 import yaml
 from pydantic import (
     BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
     field_validator,
     model_validator,
 )
 
+from . import controllers, curves, schema, timing  # noqa: F401 - they register their kinds
 from .exceptions import PfollowError
+from .schema import GainValue, Matrix3, PerJoint, Rotation, Section
 
-Gain = Annotated[
-    float | list[float] | list[list[float]],
-    Field(description="a number, a list of numbers (a diagonal) or a matrix (a list of rows)"),
-]
-"""A positive scalar, a vector of positive numbers (diagonal) or a symmetric positive
-definite matrix."""
-Vector3 = tuple[float, float, float]
-Matrix3 = tuple[Vector3, Vector3, Vector3]
-Rotation = Annotated[
-    Vector3 | Matrix3,
-    Field(description="3 roll-pitch-yaw angles [rad] or a 3x3 rotation matrix (3 rows of 3)"),
-]
-PerJoint = Annotated[
-    float | Annotated[list[float], Field(min_length=1)],
-    Field(description="a number (every joint) or a list of numbers, one per joint"),
-]
+Gain = GainValue
 
 MAX_FILE_BYTES = 1_000_000
 """The largest configuration file read [bytes]."""
@@ -50,18 +35,14 @@ class ConfigError(PfollowError, ValueError):
     """A configuration file or value is invalid. The message names the file and the key."""
 
 
-class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-
-
-class RobotConfig(_Section):
+class RobotConfig(Section):
     """The arm: a URDF file or an example-robot-data name, and its end-effector frame."""
 
     urdf: str | None = None
     example: str | None = None
     frame: str
-    package_dirs: list[str] = []
-    locked_joints: dict[str, float] = {}
+    package_dirs: list[str] = Field(default_factory=list)
+    locked_joints: dict[str, float] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _one_source(self):
@@ -70,87 +51,25 @@ class RobotConfig(_Section):
         return self
 
 
-class _PathBase(_Section):
-    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    rotation: Rotation = (0.0, 0.0, 0.0)
-    frame: Literal["frenet", "parallel"] = "frenet"
+def _union(family: str):
+    """The discriminated union of the registered kinds of ``family`` (:mod:`pfollow.schema`)."""
+    members = tuple(kind.schema for kind in schema.kinds(family).values())
+    return Annotated[Union[members], Field(discriminator="kind")]  # noqa: UP007 - a runtime tuple
 
 
-class HelixPath(_PathBase):
-    """Circular helix about the z axis of its placement (eq. 60: radius 1, pitch 2 pi)."""
-
-    kind: Literal["helix"]
-    radius: float = Field(1.0, gt=0)
-    pitch: float = 2.0 * math.pi
+PathConfig = _union("path")
+TimingConfig = _union("timing")
+DynamicConfig = _union("controller.dynamic")
 
 
-class CirclePath(_PathBase):
-    """Circle about the z axis of its placement."""
-
-    kind: Literal["circle"]
-    radius: float = Field(1.0, gt=0)
-
-
-class LinePath(_PathBase):
-    """Straight segment; needs frame: parallel (its curvature is zero)."""
-
-    kind: Literal["line"]
-    start: tuple[float, float, float]
-    end: tuple[float, float, float]
-
-
-class SplinePath(_PathBase):
-    """Interpolating spline through points (a list, or a CSV file of x, y, z rows)."""
-
-    kind: Literal["spline"]
-    points: list[tuple[float, float, float]] | str
-
-
-PathConfig = Annotated[HelixPath | CirclePath | LinePath | SplinePath, Field(discriminator="kind")]
-
-
-class PolynomialTiming(_Section):
-    """s_d(t) = sum_i c_i t^i."""
-
-    kind: Literal["polynomial"]
-    coefficients: list[float] = Field(min_length=1)
-
-
-class ConstantSpeedTiming(_Section):
-    kind: Literal["constant_speed"]
-    speed: float
-    s0: float = 0.0
-
-
-class TrapezoidalTiming(_Section):
-    kind: Literal["trapezoidal"]
-    distance: float = Field(gt=0)
-    v_max: float = Field(gt=0)
-    a_max: float = Field(gt=0)
-    s0: float = 0.0
-
-
-class QuinticTiming(_Section):
-    kind: Literal["quintic"]
-    s0: float = 0.0
-    s1: float
-    duration: float = Field(gt=0)
-
-
-TimingConfig = Annotated[
-    PolynomialTiming | ConstantSpeedTiming | TrapezoidalTiming | QuinticTiming,
-    Field(discriminator="kind"),
-]
-
-
-class OrientationConfig(_Section):
+class OrientationConfig(Section):
     """A tool orientation to hold along the path (a 6-D task, for 6-joint arms)."""
 
     mode: Literal["constant", "path_frame"] = "path_frame"
     rotation: Rotation = (0.0, 0.0, 0.0)
 
 
-class KinematicConfig(_Section):
+class KinematicConfig(Section):
     """The kinematic controller (eq. 27)."""
 
     Kp: Gain = 1.0
@@ -159,53 +78,12 @@ class KinematicConfig(_Section):
     orientation: OrientationConfig | None = None
 
 
-class NonAdaptiveConfig(_Section):
-    """Eq. (32): fully known model."""
-
-    kind: Literal["non_adaptive"]
-    Kd: Gain | None = None
-    backstepping: bool = False
-
-
-class AdaptiveConfig(_Section):
-    """Eqs. (36)-(37): unknown parameters estimated online."""
-
-    kind: Literal["adaptive"]
-    Kd: Gain | None = None
-    backstepping: bool = False
-    parametrization: Literal["standard", "paper_rtr"] = "standard"
-    unknown: list[str] = Field(min_length=1)
-    scales: list[float] | None = None
-    Gamma: Gain
-    initial_estimates: list[float] | Literal["nominal"] | None = None
-
-
-class RobustConfig(_Section):
-    """Eq. (49): switching term Ks sign(e_dot), with or without unknown parameters."""
-
-    kind: Literal["robust"]
-    Kd: Gain | None = None
-    backstepping: bool = False
-    Ks: PerJoint = 1.0
-    boundary_layer: float = Field(0.0, ge=0)
-    parametrization: Literal["standard", "paper_rtr"] = "standard"
-    unknown: list[str] = []
-    scales: list[float] | None = None
-    Gamma: Gain | None = None
-    initial_estimates: list[float] | Literal["nominal"] | None = None
-
-
-DynamicConfig = Annotated[
-    NonAdaptiveConfig | AdaptiveConfig | RobustConfig, Field(discriminator="kind")
-]
-
-
-class ControllerConfig(_Section):
+class ControllerConfig(Section):
     kinematic: KinematicConfig = KinematicConfig()
     dynamic: DynamicConfig
 
 
-class PayloadConfig(_Section):
+class PayloadConfig(Section):
     """A rigid payload on the true robot, unknown to the controller's model."""
 
     mass: float = Field(ge=0)
@@ -214,7 +92,7 @@ class PayloadConfig(_Section):
     frame: str | None = None
 
 
-class FrictionConfig(_Section):
+class FrictionConfig(Section):
     """Joint friction delta = viscous * v + coulomb * sign(v) (per joint, or one number)."""
 
     viscous: PerJoint | None = None
@@ -222,7 +100,7 @@ class FrictionConfig(_Section):
     smoothing: float = Field(0.0, ge=0)
 
 
-class ExternalTorqueConfig(_Section):
+class ExternalTorqueConfig(Section):
     """delta = amplitude sin(2 pi frequency t + phase) + offset (per joint)."""
 
     amplitude: PerJoint = 0.0
@@ -231,7 +109,7 @@ class ExternalTorqueConfig(_Section):
     offset: PerJoint = 0.0
 
 
-class PlantConfig(_Section):
+class PlantConfig(Section):
     """The true robot: the controller's model plus a payload and a structural disturbance."""
 
     payload: PayloadConfig | None = None
@@ -244,7 +122,7 @@ class PlantConfig(_Section):
     joint_limits: Literal["urdf", "none"] = "urdf"
 
 
-class SimulationConfig(_Section):
+class SimulationConfig(Section):
     duration: float = Field(gt=0)
     dt: float = Field(1e-3, gt=0)
     integrator: Literal["rk4", "euler"] = "rk4"
@@ -256,12 +134,12 @@ class SimulationConfig(_Section):
     s0: float = 0.0
 
 
-class OutputConfig(_Section):
+class OutputConfig(Section):
     path: str | None = None
     record_every: int = Field(1, ge=1)
 
 
-class ExperimentConfig(_Section):
+class ExperimentConfig(Section):
     """A whole experiment, as read from one YAML file."""
 
     name: str | None = None
@@ -393,27 +271,13 @@ def load_config(path: str | Path, overrides: list[str] = ()) -> ExperimentConfig
     return config
 
 
-_TAGS = {
-    "helix",
-    "circle",
-    "line",
-    "spline",
-    "polynomial",
-    "constant_speed",
-    "trapezoidal",
-    "quintic",
-    "non_adaptive",
-    "adaptive",
-    "robust",
-}
-
-
 def _clean(loc) -> tuple[list[str], bool]:
     """Dotted-key parts of a pydantic location, without union tags and member types."""
     parts, in_union = [], False
     for p in loc:
-        if isinstance(p, str) and (p in _TAGS or "[" in p or p in {"float", "int", "str", "bool"}):
-            in_union = in_union or p not in _TAGS
+        tags = schema.all_kind_names()
+        if isinstance(p, str) and (p in tags or "[" in p or p in {"float", "int", "str", "bool"}):
+            in_union = in_union or p not in tags
             continue
         parts.append(str(p))
     return parts, in_union
@@ -484,7 +348,7 @@ def _field_description(loc) -> str | None:
     model: Any = ExperimentConfig
     found = None
     for part in loc:
-        if isinstance(part, str) and part in _TAGS:
+        if isinstance(part, str) and part in schema.all_kind_names():
             continue
         fields = getattr(model, "model_fields", None)
         if not isinstance(part, str) or fields is None or part not in fields:
@@ -502,7 +366,7 @@ def _field_description(loc) -> str | None:
 def _fields_at(loc) -> list[str]:
     model: Any = ExperimentConfig
     for part in loc:
-        if isinstance(part, str) and part in _TAGS:
+        if isinstance(part, str) and part in schema.all_kind_names():
             continue
         field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
         if field is None:

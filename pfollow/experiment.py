@@ -8,25 +8,19 @@ from pathlib import Path
 
 import numpy as np
 
+from . import schema
 from .config import ConfigError, ExperimentConfig
 from .controllers import (
-    AdaptiveController,
-    ComputedTorque,
     ControlOutput,
     DynamicController,
     KinematicController,
     PathFollowingController,
-    RobustController,
 )
 from .controllers.pose import PoseKinematicController
 from .curves import (
-    Circle,
     Curve,
-    Helix,
-    Line,
     ParallelTransport,
     Placed,
-    Spline,
     rotation_matrix,
 )
 from .disturbances import (
@@ -37,11 +31,12 @@ from .disturbances import (
     ViscousFriction,
 )
 from .exceptions import FrameNotFound, PfollowError, RobotNotFound
-from .parametrization import PaperRTRParameters, Parametrization, StandardParameters
+from .parametrization import Parametrization
 from .plant import Plant
 from .robot import Robot
+from .schema import BuildContext
 from .simulation import SimulationResult, Simulator
-from .timing import ConstantSpeed, Polynomial, Quintic, TimingLaw, Trapezoidal
+from .timing import TimingLaw
 
 
 @dataclass
@@ -219,19 +214,7 @@ def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
     """The path of ``config``, placed and with its frame (``path.frame``)."""
     pc = config.path
     with config_keys("path"):
-        if pc.kind == "helix":
-            curve: Curve = Helix(radius=pc.radius, pitch=pc.pitch)
-        elif pc.kind == "circle":
-            curve = Circle(radius=pc.radius)
-        elif pc.kind == "line":
-            curve = Line(pc.start, pc.end)
-        elif isinstance(pc.points, str):
-            path = Path(pc.points)
-            path = path if path.is_absolute() else Path(base_dir) / path
-            curve = Spline.from_csv(path.resolve())
-            pc.points = str(path.resolve())
-        else:
-            curve = Spline(pc.points)
+        curve = schema.kinds("path")[pc.kind].build(pc, BuildContext(Path(base_dir)))
         if not _is_identity(pc.origin, pc.rotation):
             curve = Placed(curve, pc.origin, pc.rotation)
         if pc.frame == "parallel":
@@ -248,39 +231,18 @@ def _is_identity(origin, rotation) -> bool:
 def _timing(config: ExperimentConfig) -> TimingLaw:
     tc = config.timing
     with config_keys("timing"):
-        if tc.kind == "polynomial":
-            return Polynomial(tc.coefficients)
-        if tc.kind == "constant_speed":
-            return ConstantSpeed(tc.speed, tc.s0)
-        if tc.kind == "trapezoidal":
-            return Trapezoidal(tc.distance, tc.v_max, tc.a_max, tc.s0)
-        return Quintic(tc.s0, tc.s1, tc.duration)
-
-
-def _parametrization(dc, model: Robot) -> Parametrization:
-    if dc.parametrization == "paper_rtr":
-        return PaperRTRParameters(model, dc.unknown)
-    return StandardParameters(model, dc.unknown, scales=dc.scales)
+        return schema.kinds("timing")[tc.kind].build(tc, BuildContext(Path(".")))
 
 
 def _dynamic(
     config: ExperimentConfig, model: Robot
 ) -> tuple[DynamicController, Parametrization | None]:
+    """The dynamic law and, for an adaptive one with unknowns, its parametrisation."""
     dc = config.controller.dynamic
-    if dc.kind == "non_adaptive":
-        return ComputedTorque(model, Kd=dc.Kd, backstepping=dc.backstepping), None
-    par = _parametrization(dc, model)
-    adaptive = dict(
-        Kd=dc.Kd,
-        Gamma=dc.Gamma,
-        initial_estimates=dc.initial_estimates,
-        backstepping=dc.backstepping,
-    )
-    if dc.kind == "adaptive":
-        ctl = AdaptiveController(par, **adaptive)
-    else:
-        ctl = RobustController(par, Ks=dc.Ks, boundary_layer=dc.boundary_layer, **adaptive)
-    return ctl, (par if par.size else None)
+    kind = schema.kinds("controller.dynamic")[dc.kind]
+    controller = kind.build(dc, BuildContext(Path("."), model))
+    parametrization = getattr(controller, "parametrization", None)
+    return controller, (parametrization if parametrization and parametrization.size else None)
 
 
 def _plant(config: ExperimentConfig, model: Robot) -> Plant:

@@ -224,3 +224,20 @@ class PaperRTRParameters(Parametrization):
             "a4": (0.0, a_ref_2 + self.g, 0.0),  # eq. (70)
         }
         return [table[name] for name in self.names]
+
+
+PARAMETRIZATIONS = {"standard": StandardParameters, "paper_rtr": PaperRTRParameters}
+"""``controller.dynamic.parametrization``: the class of each choice."""
+
+
+def make_parametrization(
+    kind: str, model: Robot, unknown: Sequence[str], scales: Sequence[float] | None = None
+) -> Parametrization:
+    """The parametrisation ``kind`` (:data:`PARAMETRIZATIONS`) of ``unknown`` on ``model``."""
+    if kind not in PARAMETRIZATIONS:
+        raise InvalidParameter(f"parametrization: {kind!r} is not one of {list(PARAMETRIZATIONS)}")
+    if kind == "paper_rtr":
+        if scales is not None:
+            raise InvalidParameter("scales: only for the standard parametrization")
+        return PaperRTRParameters(model, unknown)
+    return StandardParameters(model, unknown, scales=scales)

@@ -107,16 +107,21 @@ def test_a_name_that_cannot_be_a_file_name_is_refused(tmp_path):
     assert out.returncode == 2 and "expected a file name" in out.stderr
 
 
-def test_ctrl_c_during_start_up_is_one_line():
+@pytest.mark.parametrize("delay", [0.1, 0.2, 0.3, 0.45, 0.6])
+def test_ctrl_c_during_start_up_is_one_line(delay, tmp_path):
+    """At any moment of start-up (imports, loading the robot, building): CPython can swallow
+    a KeyboardInterrupt raised inside an import or turn it into an ImportError, so the
+    command line defers SIGINT until start-up is done."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG)],
+        [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), "-o", tmp_path / "r.h5"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    time.sleep(0.3)  # importing pinocchio and casadi, or loading the robot
+    time.sleep(delay)
     os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "pfollow: interrupted" and "Traceback" not in err
+    assert "Exception ignored" not in err
 
 
 def test_a_closed_pipe_ends_quietly(tmp_path):

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Literal
 
 import casadi as ca
 import numpy as np
+from pydantic import Field
 
 from .._linalg3 import dot, matvec
 from ..exceptions import InvalidParameter
 from ..gains import Gain, gain_matrix
-from ..parametrization import Parametrization
+from ..parametrization import Parametrization, make_parametrization
+from ..schema import DynamicSection, GainValue, register
 from ..state import ArmState
 from .base import DynamicController
 from .kinematic import KinematicReference
@@ -88,3 +91,33 @@ class AdaptiveController(DynamicController):
             return tau, []
         # eq. (37): -Gamma Y1^T e_dot, with Y1^T e_dot one dot product per column
         return tau, matvec(self._minus_Gamma_rows, [dot(col, e_dot) for col in cols])
+
+
+class AdaptiveConfig(DynamicSection):
+    """``controller.dynamic.kind: adaptive``: eqs. (36)-(37), unknown parameters estimated
+    online."""
+
+    kind: Literal["adaptive"]
+    parametrization: Literal["standard", "paper_rtr"] = "standard"
+    unknown: list[str] = Field(min_length=1)
+    scales: list[float] | None = None
+    Gamma: GainValue
+    initial_estimates: list[float] | Literal["nominal"] | None = None
+
+
+def adaptive_arguments(c, model) -> dict:
+    """The arguments of :class:`AdaptiveController` (and its subclasses) from a section."""
+    return dict(
+        parametrization=make_parametrization(c.parametrization, model, c.unknown, c.scales),
+        Kd=c.Kd,
+        Gamma=c.Gamma,
+        initial_estimates=c.initial_estimates,
+        backstepping=c.backstepping,
+    )
+
+
+register(
+    "controller.dynamic",
+    AdaptiveConfig,
+    lambda c, ctx: AdaptiveController(**adaptive_arguments(c, ctx.model)),
+)

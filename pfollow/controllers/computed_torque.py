@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
 
 from ..robot import Robot
+from ..schema import DynamicSection, register
 from ..state import ArmState
 from .base import DynamicController
 from .kinematic import KinematicReference
@@ -27,3 +30,16 @@ class ComputedTorque(DynamicController):
 
     def model_torque(self, state: ArmState, ref: KinematicReference, a_hat, e_dot):
         return state.reference_torque_list(ref.v_ref, ref.a_ref), []
+
+
+class NonAdaptiveConfig(DynamicSection):
+    """``controller.dynamic.kind: non_adaptive``: eq. (32), the model fully known."""
+
+    kind: Literal["non_adaptive"]
+
+
+register(
+    "controller.dynamic",
+    NonAdaptiveConfig,
+    lambda c, ctx: ComputedTorque(ctx.model, Kd=c.Kd, backstepping=c.backstepping),
+)

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import casadi as ca
 import numpy as np
+from pydantic import Field
 
 from ..exceptions import InvalidParameter
 from ..gains import Gain, nonnegative_vector
-from .adaptive import AdaptiveController
+from ..schema import DynamicSection, GainValue, PerJoint, register
+from .adaptive import AdaptiveController, adaptive_arguments
 from .kinematic import KinematicReference
 
 
@@ -70,3 +74,26 @@ class RobustController(AdaptiveController):
         tau, rate = super().model_torque(state, ref, a_hat, e_dot)
         switch = self._switching_list(e_dot)
         return [t - k * w for t, k, w in zip(tau, self._Ks_list, switch, strict=True)], rate
+
+
+class RobustConfig(DynamicSection):
+    """``controller.dynamic.kind: robust``: eq. (49), the switching term Ks sign(e_dot) (or
+    sat(e_dot / phi)), with or without unknown parameters."""
+
+    kind: Literal["robust"]
+    Ks: PerJoint = 1.0
+    boundary_layer: float = Field(0.0, ge=0)
+    parametrization: Literal["standard", "paper_rtr"] = "standard"
+    unknown: list[str] = Field(default_factory=list)
+    scales: list[float] | None = None
+    Gamma: GainValue | None = None
+    initial_estimates: list[float] | Literal["nominal"] | None = None
+
+
+register(
+    "controller.dynamic",
+    RobustConfig,
+    lambda c, ctx: RobustController(
+        Ks=c.Ks, boundary_layer=c.boundary_layer, **adaptive_arguments(c, ctx.model)
+    ),
+)

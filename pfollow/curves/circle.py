@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
+from pydantic import Field
+
+from ..schema import PathSection, register
 from .helix import Helix
 
 
@@ -17,3 +22,13 @@ class Circle(Helix):
 
     def __repr__(self) -> str:
         return f"Circle(radius={self.radius:g})"
+
+
+class CirclePath(PathSection):
+    """``path.kind: circle``: a circle about the z axis of its placement."""
+
+    kind: Literal["circle"]
+    radius: float = Field(1.0, gt=0)
+
+
+register("path", CirclePath, lambda c, ctx: Circle(radius=c.radius))

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import casadi as ca
 import numpy as np
+from pydantic import Field
 
 from ..exceptions import InvalidParameter
+from ..schema import PathSection, register
 from .base import Curve, PathPoint, check_lengths
 
 
@@ -82,3 +85,15 @@ class Helix(Curve):
 
     def __repr__(self) -> str:
         return f"Helix(radius={self.radius:g}, pitch={self.pitch:g})"
+
+
+class HelixPath(PathSection):
+    """``path.kind: helix``: a circular helix about the z axis of its placement (eq. 60:
+    radius 1, pitch 2 pi)."""
+
+    kind: Literal["helix"]
+    radius: float = Field(1.0, gt=0)
+    pitch: float = 2.0 * math.pi
+
+
+register("path", HelixPath, lambda c, ctx: Helix(radius=c.radius, pitch=c.pitch))

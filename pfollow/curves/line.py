@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Literal
 
 import casadi as ca
 import numpy as np
 
 from ..exceptions import InvalidParameter
+from ..schema import PathSection, Vector3, register
 from .base import Curve, check_lengths
 
 
@@ -45,3 +47,14 @@ class Line(Curve):
 
     def __repr__(self) -> str:
         return f"Line({self.start.tolist()}, {self.end.tolist()})"
+
+
+class LinePath(PathSection):
+    """``path.kind: line``: a straight segment; needs ``frame: parallel`` (no curvature)."""
+
+    kind: Literal["line"]
+    start: Vector3
+    end: Vector3
+
+
+register("path", LinePath, lambda c, ctx: Line(c.start, c.end))

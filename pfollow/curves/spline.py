@@ -7,12 +7,14 @@ import itertools
 import math
 from bisect import bisect_left, bisect_right
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from .._linalg3 import dot
 from ..exceptions import InvalidParameter
+from ..schema import PathSection, Vector3, register
 from .base import Curve, check_lengths
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
@@ -225,3 +227,23 @@ class Spline(Curve):
 
     def __repr__(self) -> str:
         return f"Spline({len(self.points)} points, degree {self.degree}, length {self.s_max:.4g} m)"
+
+
+class SplinePath(PathSection):
+    """``path.kind: spline``: an interpolating spline through points (a list, or a CSV file of
+    x, y, z rows, relative to the config's folder)."""
+
+    kind: Literal["spline"]
+    points: list[Vector3] | str
+
+
+def _build_spline(c: SplinePath, ctx) -> Spline:
+    if not isinstance(c.points, str):
+        return Spline(c.points)
+    path = Path(c.points)
+    path = (path if path.is_absolute() else ctx.base_dir / path).resolve()
+    c.points = str(path)  # the resolved config names the file read
+    return Spline.from_csv(path)
+
+
+register("path", SplinePath, _build_spline)

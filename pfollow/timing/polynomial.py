@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Literal
+
+from pydantic import Field
 
 from ..exceptions import InvalidParameter
+from ..schema import Section, register
 from .base import TimingLaw, TimingSample
 
 
@@ -45,3 +49,13 @@ class Polynomial(TimingLaw):
 
     def __repr__(self) -> str:
         return f"Polynomial({list(self.coefficients)})"
+
+
+class PolynomialTiming(Section):
+    """``timing.kind: polynomial``: s_d(t) = sum_i c_i t^i."""
+
+    kind: Literal["polynomial"]
+    coefficients: list[float] = Field(min_length=1)
+
+
+register("timing", PolynomialTiming, lambda c, ctx: Polynomial(c.coefficients))

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import casadi as ca
+from pydantic import Field
 
 from ..exceptions import InvalidParameter
+from ..schema import Section, register
 from .base import TimingLaw, TimingSample
 
 
@@ -106,3 +109,39 @@ class Quintic(TimingLaw):
     def expression(self, t):
         x = ca.fmin(ca.fmax(t / self.duration, 0.0), 1.0)
         return self.s0 + (self.s1 - self.s0) * x**3 * (10 - 15 * x + 6 * x * x)
+
+
+class ConstantSpeedTiming(Section):
+    """``timing.kind: constant_speed``: s_d = s0 + speed t."""
+
+    kind: Literal["constant_speed"]
+    speed: float
+    s0: float = 0.0
+
+
+class TrapezoidalTiming(Section):
+    """``timing.kind: trapezoidal``: accelerate, cruise, decelerate over ``distance``."""
+
+    kind: Literal["trapezoidal"]
+    distance: float = Field(gt=0)
+    v_max: float = Field(gt=0)
+    a_max: float = Field(gt=0)
+    s0: float = 0.0
+
+
+class QuinticTiming(Section):
+    """``timing.kind: quintic``: from s0 to s1 in ``duration``, at rest at both ends."""
+
+    kind: Literal["quintic"]
+    s0: float = 0.0
+    s1: float
+    duration: float = Field(gt=0)
+
+
+register("timing", ConstantSpeedTiming, lambda c, ctx: ConstantSpeed(c.speed, c.s0))
+register(
+    "timing",
+    TrapezoidalTiming,
+    lambda c, ctx: Trapezoidal(c.distance, c.v_max, c.a_max, c.s0),
+)
+register("timing", QuinticTiming, lambda c, ctx: Quintic(c.s0, c.s1, c.duration))
