@@ -319,6 +319,8 @@ class Simulator:
                 if i == n_steps:
                     break
                 for name in watched:
+                    if not any(flags[name]):
+                        continue
                     for j, flag in enumerate(flags[name]):
                         if flag:
                             flag_steps[name][j] += 1
@@ -418,10 +420,9 @@ class Simulator:
         at time t [s] grows without bound: a joint faster than :data:`MAX_JOINT_SPEED`."""
         if not finite(q, v, a):
             raise NonFiniteState(t, f"the state diverged (NaN or infinite); {self.likely_cause()}")
-        speeds = [abs(x) for x in v]
-        fastest = max(speeds)
+        fastest = max(map(abs, v))
         if fastest > MAX_JOINT_SPEED:
-            j = speeds.index(fastest)
+            j = [abs(x) for x in v].index(fastest)
             robot = self.plant.robot
             name, unit = robot.velocity_names[j], robot.velocity_units[j]
             raise Diverged(
