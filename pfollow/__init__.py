@@ -21,6 +21,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         KinematicController,
         KinematicReference,
         PathFollowingController,
+        PoseKinematicController,
         RobustController,
     )
     from .curves import (
@@ -95,6 +96,7 @@ _EXPORTS = {
     "KinematicController": ".controllers",
     "KinematicReference": ".controllers",
     "PathFollowingController": ".controllers",
+    "PoseKinematicController": ".controllers",
     "RobustController": ".controllers",
     "Circle": ".curves",
     "Curve": ".curves",
@@ -217,6 +219,7 @@ __all__ = [
     "Placed",
     "Plant",
     "Polynomial",
+    "PoseKinematicController",
     "ProjectionError",
     "Quintic",
     "Recording",

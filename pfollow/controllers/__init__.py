@@ -5,6 +5,7 @@ from .base import ControlOutput, DynamicController
 from .computed_torque import ComputedTorque
 from .kinematic import KinematicController, KinematicReference
 from .path_following import PathFollowingController
+from .pose import PoseKinematicController
 from .robust import RobustController
 
 __all__ = [
@@ -15,5 +16,6 @@ __all__ = [
     "KinematicController",
     "KinematicReference",
     "PathFollowingController",
+    "PoseKinematicController",
     "RobustController",
 ]
