@@ -119,7 +119,7 @@ def test_position_limits_are_watched_not_enforced(tmp_path, engine):
 
     tight = tmp_path / "rtr_tight.urdf"
     tight.write_text(
-        RTR_URDF.read_text().replace('lower="-6.2832" upper="6.2832"', 'lower="-0.2" upper="0.2"')
+        RTR_URDF.read_text().replace('lower="-12.5664" upper="12.5664"', 'lower="-0.2" upper="0.2"')
     )
     data = paper_config_dict("non_adaptive")
     data["robot"]["urdf"] = str(tight)

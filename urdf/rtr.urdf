@@ -13,6 +13,8 @@
   The end-effector frame `tool` is the tip of link 3, so that
     p = (cos t1 (l3 cos t3 + l2), sin t1 (l3 cos t3 + l2), l3 sin t3 + t2)
   as in the paper's eq. (59).
+  The paper gives no joint limits. These admit its experiments, whose helix takes joint 1
+  to 7.1 rad and joint 2 to 6.1 m in 100 s (pfollow reports a run leaving them).
 -->
 <robot name="rtr">
   <link name="base_link">
@@ -28,14 +30,14 @@
     <child link="link1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-6.2832" upper="6.2832" effort="500" velocity="3"/>
+    <limit lower="-12.5664" upper="12.5664" effort="500" velocity="3"/>
   </joint>
 
-  <!-- Link 1 is the massless rotating column. -->
+  <!-- Link 1 is the massless rotating column, as long as joint 2's travel. -->
   <link name="link1">
     <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="4.0"/></geometry>
+      <origin xyz="0 0 3" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="10.0"/></geometry>
       <material name="steel"><color rgba="0.7 0.7 0.75 1"/></material>
     </visual>
   </link>
@@ -45,7 +47,7 @@
     <child link="link2"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.0" upper="2.0" effort="1000" velocity="1"/>
+    <limit lower="-2.0" upper="8.0" effort="1000" velocity="1"/>
   </joint>
 
   <link name="link2">
