@@ -176,7 +176,78 @@ class KinematicReference:
         return self._get("task_jacobian", build)
 
 
-class KinematicController:
+class SymbolicCoordinates(NamedTuple):
+    """The path coordinates of a tool position p at the foot point s, as CasADi expressions
+    (the orthogonal form of :mod:`pfollow.path_kinematics`)."""
+
+    point: PathPoint
+    rho: Any
+    """Q^T (p - r(s)) = (0, q2, q3) at the foot point [m]."""
+    beta: tuple
+    """(beta_1, beta_2, beta_3) = Omega rho: p_dot = Q G xi_dot with G = I + beta e1^T."""
+    h: Any
+    """1 + beta_1: zero at a centre of curvature."""
+    G_inv: Any
+    """G^-1, so that xi_dot = G^-1 Q^T p_dot."""
+
+
+class KinematicStage:
+    """What the position task (:class:`KinematicController`) and the pose task
+    (:class:`~pfollow.controllers.pose.PoseKinematicController`) share: the arm, the path,
+    the timing law, the gain, the offsets, s_d(t) held at the path's ends, and the path
+    coordinates as expressions.
+
+    Args:
+        robot: the controller's model of the arm.
+        curve: the path; timing: s_d(t).
+        Kp: positive definite gain, ``task_dimension`` square [1/s].
+        offsets: (q2d, q3d), the desired offsets in the normal plane [m].
+        singular_tolerance: smallest allowed scale-free singularity margin.
+    """
+
+    task_dimension = 3
+    Kp = Gain("_Kp_rows")
+    """The task-error gain [1/s] (read-only; assign a new one)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        curve: Curve,
+        timing: TimingLaw,
+        Kp=1.0,
+        offsets: tuple[float, float] = (0.0, 0.0),
+        singular_tolerance: float = 1e-6,
+    ):
+        self.robot = robot
+        self.curve = curve
+        self.timing = timing
+        self.Kp = gain_matrix(Kp, self.task_dimension, "Kp")
+        self.offsets = (float(offsets[0]), float(offsets[1]))
+        self.singular_tolerance = float(singular_tolerance)
+
+    def desired_arc_length(self, t: float) -> TimingSample:
+        """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
+        return held_at_ends(self.timing(t), self.curve.s_min, self.curve.s_max)
+
+    def symbolic_desired_arc_length(self, t) -> TimingSample:
+        """:meth:`desired_arc_length` as CasADi expressions of the symbol t."""
+        return held_at_ends_symbolic(self.timing.symbolic(t), self.curve.s_min, self.curve.s_max)
+
+    def symbolic_coordinates(self, p, s) -> SymbolicCoordinates:
+        """The path coordinates of p at the foot point s (eqs. 12-16, orthogonal form)."""
+        pt = self.curve.symbolic_frame(s)
+        ka, kb, kc = pt.curvatures
+        rho = pt.rotation.T @ (p - pt.position)
+        q2, q3 = rho[1], rho[2]
+        b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
+        h = 1.0 + b0
+        G_inv = ca.vertcat(
+            ca.horzcat(1.0 / h, 0, 0), ca.horzcat(-b1 / h, 1, 0), ca.horzcat(-b2 / h, 0, 1)
+        )
+        return SymbolicCoordinates(pt, rho, (b0, b1, b2), h, G_inv)
+
+
+class KinematicController(KinematicStage):
     """theta_dot_ref = J^-1 P^-1 (xi_dot_d - Kp e_xi - R), e_xi = xi - xi_d (eq. 27).
 
     theta_ddot_ref is its exact time derivative along the actual motion (q, v). With
@@ -202,9 +273,6 @@ class KinematicController:
             the kinematics form; below it :class:`SingularConfiguration` is raised.
     """
 
-    Kp = Gain("_Kp_rows")
-    """The path-error gain, 3 x 3 [1/s] (read-only; assign a new one)."""
-
     def __init__(
         self,
         robot: Robot,
@@ -221,11 +289,7 @@ class KinematicController:
                 "tool orientation (controller.kinematic.orientation) for a 6-D task, or lock "
                 f"{robot.nv - 3} joints (robot.locked_joints)"
             )
-        self.robot = robot
-        self.curve = curve
-        self.timing = timing
-        self.Kp = gain_matrix(Kp, 3, "Kp")
-        self.offsets = (float(offsets[0]), float(offsets[1]))
+        super().__init__(robot, curve, timing, Kp, offsets, singular_tolerance)
         if isinstance(kinematics, str):
             if kinematics not in KINEMATICS:
                 raise InvalidParameter(
@@ -233,13 +297,7 @@ class KinematicController:
                 )
             kinematics = KINEMATICS[kinematics]()
         self.kinematics = kinematics
-        self.singular_tolerance = float(singular_tolerance)
-        self._s_min, self._s_max = curve.s_min, curve.s_max
         self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
-
-    def desired_arc_length(self, t: float) -> TimingSample:
-        """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
-        return held_at_ends(self.timing(t), self._s_min, self._s_max)
 
     def symbolic(self, arm, t, q, v, s) -> ReferenceExpressions:
         """Eq. (27) as CasADi expressions of the symbols t, q, v and the foot point s.
@@ -254,14 +312,10 @@ class KinematicController:
             raise NoSymbolicForm(self, f"the {self.kinematics.name!r} form")
         p, J6, _ = arm.tool_jacobian(q, v)
         J = J6[:3, :]
-        pt = self.curve.symbolic_frame(s)
+        pt, rho, (_, b1, b2), h, G_inv = self.symbolic_coordinates(p, s)
         Q = pt.rotation
-        ka, kb, kc = pt.curvatures
-        rho = Q.T @ (p - pt.position)
         q2, q3 = rho[1], rho[2]
-        b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
-        h = 1.0 + b0
-        sd = held_at_ends_symbolic(self.timing.symbolic(t), self._s_min, self._s_max)
+        sd = self.symbolic_desired_arc_length(t)
         xi = ca.vertcat(s, q2, q3)
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = xi - xi_d
@@ -270,9 +324,6 @@ class KinematicController:
         v_ref = ca.solve(J, Q @ g)
         u = Q.T @ (J @ v)  # Q^T p_dot = G xi_dot
         s_dot = u[0] / h
-        G_inv = ca.vertcat(
-            ca.horzcat(1.0 / h, 0, 0), ca.horzcat(-b1 / h, 1, 0), ca.horzcat(-b2 / h, 0, 1)
-        )
         q_dot = arm.configuration_rate(q, v)
         return ReferenceExpressions(
             v_ref=v_ref,

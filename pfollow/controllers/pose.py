@@ -8,18 +8,22 @@ import pinocchio as pin
 
 from ..curves import Curve, PathPoint, project, rotation_matrix
 from ..exceptions import InvalidParameter, SingularConfiguration
-from ..gains import gain_matrix
 from ..path_kinematics import PathCoordinates
 from ..robot import Robot
 from ..state import ArmState
-from ..timing import TimingLaw, TimingSample, held_at_ends
-from ..timing.base import held_at_ends_symbolic
-from .kinematic import KinematicReference, ReferenceExpressions, jacobian_ratio, time_derivative
+from ..timing import TimingLaw
+from .kinematic import (
+    KinematicReference,
+    KinematicStage,
+    ReferenceExpressions,
+    jacobian_ratio,
+    time_derivative,
+)
 
 ORIENTATION_MODES = ("constant", "path_frame")
 
 
-class PoseKinematicController:
+class PoseKinematicController(KinematicStage):
     """Eq. (27) extended to the task chi = (s, q2, q3, e_R), e_R = log3(R_d^T R) [rad].
 
     R is the tool's rotation; the desired one is R_d = R_c (``"constant"``) or R_d = Q(s) R_c
@@ -44,6 +48,8 @@ class PoseKinematicController:
         fd_step: h [s] of the derivative along the flow.
     """
 
+    task_dimension = 6
+
     def __init__(
         self,
         robot: Robot,
@@ -65,12 +71,9 @@ class PoseKinematicController:
             raise InvalidParameter(
                 f"orientation: {orientation!r} is not one of {ORIENTATION_MODES}"
             )
-        self.robot, self.curve, self.timing = robot, curve, timing
-        self.Kp = gain_matrix(Kp, 6, "Kp")
-        self.offsets = (float(offsets[0]), float(offsets[1]))
+        super().__init__(robot, curve, timing, Kp, offsets, singular_tolerance)
         self.orientation = orientation
         self.R_c = rotation_matrix(rotation)
-        self.singular_tolerance = float(singular_tolerance)
         self.fd_step = float(fd_step)
 
     def symbolic(self, arm, t, q, v, s) -> ReferenceExpressions:
@@ -83,16 +86,9 @@ class PoseKinematicController:
         p, J6, _ = arm.tool_jacobian(q, v)
         R = arm.tool_pose(q)[0]
         J = J6[:3, :]
-        pt = self.curve.symbolic_frame(s)
+        pt, rho, _, h, G_inv = self.symbolic_coordinates(p, s)
         Q = pt.rotation
-        ka, kb, kc = pt.curvatures
-        rho = Q.T @ (p - pt.position)
         q2, q3 = rho[1], rho[2]
-        b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
-        h = 1.0 + b0
-        G_inv = ca.vertcat(
-            ca.horzcat(1.0 / h, 0, 0), ca.horzcat(-b1 / h, 1, 0), ca.horzcat(-b2 / h, 0, 1)
-        )
         A_pos = G_inv @ Q.T @ J
         R_c = ca.DM(self.R_c)
         R_d = R_c if self.orientation == "constant" else Q @ R_c
@@ -100,7 +96,7 @@ class PoseKinematicController:
         q_dot_of_v = ca.jacobian(arm.configuration_rate(q, v), v)  # dq/dt = this v
         A_ori = ca.jacobian(e_R, q) @ q_dot_of_v + ca.jacobian(e_R, s) @ A_pos[0, :]
         A = ca.vertcat(A_pos, A_ori)
-        sd = held_at_ends_symbolic(self.timing.symbolic(t), self.curve.s_min, self.curve.s_max)
+        sd = self.symbolic_desired_arc_length(t)
         xi = ca.vertcat(s, q2, q3)
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = ca.vertcat(xi - xi_d, e_R)
@@ -121,10 +117,6 @@ class PoseKinematicController:
             orientation_error=e_R,
             margins={"jacobian": jacobian_ratio(A), "path": h},
         )
-
-    def desired_arc_length(self, t: float) -> TimingSample:
-        """s_d(t) and its derivatives, held at an end of a finite path once it is reached."""
-        return held_at_ends(self.timing(t), self.curve.s_min, self.curve.s_max)
 
     def _task(self, t: float, q: np.ndarray, s_hint: float):
         """(theta_dot_ref, A, e_chi, coordinates, frame, p, s_d sample)."""
