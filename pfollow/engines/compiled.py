@@ -361,12 +361,12 @@ class CompiledEngine:
         self._row_width = sum(w for _, w in widths)
         rows: list[np.ndarray] = []
         status, error = "complete", None
+        call = _BufferedCall(chunk.function)
         try:
             while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
-                X_out, out = chunk.function(X)
-                X = np.asarray(X_out, dtype=float)[:, -1]  # mapaccum returns every state
-                out = np.asarray(out, dtype=float).T
-                out = out[out[:, 0] == 1.0]
+                states, out = call(X)
+                X = states[-1].copy()  # mapaccum returns every block's state
+                out = out[out[:, 0] == 1.0].copy()
                 code = int(X[sl["status"]][0])
                 if code and not code & 8:  # refused or diverged: Pinocchio says why, when
                     X, extra, error = self._handover(X, record_every)
@@ -467,6 +467,29 @@ class CompiledEngine:
             return as_simulation_error(exc, t)
         reasons = "; ".join(msg for bit, msg in STATUS_BITS.items() if code & bit)
         return SimulationError(t, f"{reasons} (compiled engine; the Pinocchio engine disagrees)")
+
+
+class _BufferedCall:
+    """A CasADi function called on numpy buffers, without copies: its input and outputs are
+    preallocated arrays that the native code reads and writes in place (converting a DM
+    output to numpy goes through a Python list of floats, which cost more than the chunk's
+    computation). Outputs come transposed: CasADi's (n, m) column-major is numpy's (m, n)."""
+
+    def __init__(self, function: ca.Function):
+        self.input = np.zeros(function.nnz_in(0))
+        self.outputs = [
+            np.zeros((function.size2_out(k), function.size1_out(k)))
+            for k in range(function.n_out())
+        ]
+        self._buffer, self._trigger = function.buffer()
+        self._buffer.set_arg(0, memoryview(self.input))
+        for k, out in enumerate(self.outputs):
+            self._buffer.set_res(k, memoryview(out))
+
+    def __call__(self, x: np.ndarray) -> list[np.ndarray]:
+        self.input[:] = x
+        self._trigger()
+        return self.outputs
 
 
 def _finite(x) -> ca.SX:
