@@ -17,6 +17,7 @@ import yaml
 
 from .events import JOINT_EVENTS
 from .exceptions import PfollowError
+from .series import RECORDED
 
 FORMAT_VERSION = 1
 
@@ -24,21 +25,12 @@ OPTIONAL_SERIES = ("orientation_error",)
 """Datasets with one row per sample that older recordings may lack."""
 
 SERIES = (
-    "t",
-    "q",
-    "v",
-    "u",
+    *(sr.name for sr in RECORDED if sr.name not in OPTIONAL_SERIES),
     "s",
     "s_d",
-    "xi",
-    "xi_d",
-    "theta_dot_ref",
-    "a_hat",
-    "p",
-    "r",
-    "rotation",
 )
-"""Datasets with one row per recorded sample."""
+"""Datasets with one row per recorded sample: the simulation's (:data:`pfollow.series.
+RECORDED`) and the arc lengths s = xi_1, s_d = xi_d,1 written for convenience."""
 
 
 ENGINE_ATTRIBUTES = {
@@ -226,20 +218,7 @@ def recording_from_result(result, experiment) -> Recording:
     joints = [model.names[j] for j in range(1, model.njoints)]
     units = experiment.model.velocity_units
     return Recording(
-        t=result.t,
-        q=result.q,
-        v=result.v,
-        u=result.u,
-        s=result.s,
-        s_d=result.s_d,
-        xi=result.xi,
-        xi_d=result.xi_d,
-        theta_dot_ref=result.theta_dot_ref,
-        a_hat=result.a_hat,
-        p=result.p,
-        r=result.r,
-        rotation=result.rotation,
-        orientation_error=result.orientation_error,
+        **{key: getattr(result, key) for key in (*SERIES, *OPTIONAL_SERIES)},
         a_true=experiment.a_true,
         param_names=list(experiment.param_names),
         joint_names=joints,
@@ -324,20 +303,9 @@ def _hdf5_bytes(recording: Recording) -> bytes:
 
 
 SHAPES = {
-    "t": ("N",),
-    "q": ("N", "nq"),
-    "v": ("N", "nv"),
-    "u": ("N", "nv"),
+    **{sr.name: ("N", *sr.shape) for sr in RECORDED},
     "s": ("N",),
     "s_d": ("N",),
-    "xi": ("N", 3),
-    "xi_d": ("N", 3),
-    "theta_dot_ref": ("N", "nv"),
-    "a_hat": ("N", "k"),
-    "p": ("N", 3),
-    "r": ("N", 3),
-    "rotation": ("N", 3, 3),
-    "orientation_error": ("N", 3),
     "a_true": ("k",),
     **{event.flags: ("N", "nv") for event in JOINT_EVENTS},
     **{event.time: ("nv",) for event in JOINT_EVENTS},

@@ -23,6 +23,7 @@ from .exceptions import (
     SimulationError,
 )
 from .plant import Plant
+from .series import RECORDED, sample_shape
 from .stability import MAX_JOINT_SPEED, DampingBound, damping_bound
 
 INTEGRATORS = ("rk4", "euler")
@@ -258,20 +259,8 @@ class Simulator:
         compiled = self.compiled_engine()
         if compiled is not None:
             return self._run_compiled(compiled, q, v, a, s0, n_steps, record_every, progress)
-        rec = {
-            "t": np.empty(rows),
-            "q": np.empty((rows, nq)),
-            "v": np.empty((rows, nv)),
-            "u": np.empty((rows, nv)),
-            "xi": np.empty((rows, 3)),
-            "xi_d": np.empty((rows, 3)),
-            "theta_dot_ref": np.empty((rows, nv)),
-            "a_hat": np.empty((rows, k)),
-            "p": np.empty((rows, 3)),
-            "r": np.empty((rows, 3)),
-            "rotation": np.empty((rows, 3, 3)),
-            "orientation_error": np.zeros((rows, 3)),
-        }
+        sizes = {"nq": nq, "nv": nv, "k": k}
+        rec = {sr.name: np.zeros((rows, *sample_shape(sr, sizes))) for sr in RECORDED}
         n_rec = 0
         status, error = "complete", None
         s_hint = float(s0)

@@ -119,3 +119,27 @@ def test_damaged_recordings_name_what_is_wrong(good_recording, tmp_path, damage,
         damage(f)
     with pytest.raises(RecordingError, match=message):
         load_recording(path)
+
+
+def test_one_declaration_of_the_series():
+    """Every declared series is a field of SimulationResult and of Recording, with a row in
+    docs/recording.md, and nothing else is recorded per sample."""
+    import dataclasses
+
+    from conftest import ROOT
+
+    from pfollow import Recording, SimulationResult
+    from pfollow.events import JOINT_EVENTS
+    from pfollow.series import RECORDED
+
+    names = {sr.name for sr in RECORDED}
+    result_fields = {f.name for f in dataclasses.fields(SimulationResult)}
+    recording_fields = {f.name for f in dataclasses.fields(Recording)}
+    assert names <= result_fields and names <= recording_fields
+    per_sample = {
+        f.name for f in dataclasses.fields(SimulationResult) if f.type.startswith("np.ndarray")
+    }
+    events = {key for e in JOINT_EVENTS for key in (e.flags, e.time, e.start)}
+    assert per_sample - names - events == set()
+    doc = (ROOT / "docs" / "recording.md").read_text()
+    assert all(f"`{name}`" in doc for name in names)

@@ -32,6 +32,7 @@ import numpy as np
 
 from ..events import JOINT_EVENTS
 from ..exceptions import NonFiniteState, PfollowError, SimulationError
+from ..series import RECORDED, sample_shape
 from ..stability import MAX_JOINT_SPEED
 from .arm import SymbolicArm, check_against_pinocchio
 from .codegen import Build, build
@@ -75,20 +76,10 @@ class _Layout:
 
 ROW_FIELDS = (
     ("valid", 1),
-    ("t", 1),
-    ("q", "nq"),
-    ("v", "nv"),
-    ("u", "nv"),
-    ("xi", 3),
-    ("xi_d", 3),
-    ("theta_dot_ref", "nv"),
-    ("a_hat", "k"),
-    ("p", 3),
-    ("r", 3),
-    ("rotation", 9),
-    ("orientation_error", 3),
+    *((sr.name, sr.shape[0] if len(sr.shape) == 1 else math.prod(sr.shape) or 1)
+      for sr in RECORDED),
     *((event.flags, "nv") for event in JOINT_EVENTS),
-)
+)  # fmt: skip
 """One recorded sample, in the order the generated code writes it (``valid``: 1 for a
 sample the run recorded, 0 for an idle or failed step)."""
 
@@ -389,8 +380,8 @@ class CompiledEngine:
         for name, w in widths:
             samples[name] = table[:, pos : pos + w]
             pos += w
-        samples["t"] = samples["t"][:, 0]
-        samples["rotation"] = samples["rotation"].reshape(-1, 3, 3)
+        for sr in RECORDED:  # the declared shapes (a scalar's column, the 3x3 frame)
+            samples[sr.name] = samples[sr.name].reshape(len(table), *sample_shape(sr, sizes))
         del samples["valid"]
         steps, starts = {}, {}
         for event in JOINT_EVENTS:
