@@ -77,6 +77,13 @@ def test_paper_form_fails_at_the_goal_and_ours_does_not(rtr):
     assert paper.status == "failed" and isinstance(paper.error, SingularConfiguration)
     q2_0 = paper.xi[0, 1]
     assert paper.error.time == pytest.approx(np.log(0.5 * q2_0 / 1e-6) / 5.0, abs=0.01)
+    # the compiled engine (the paper's form has its symbolic form too): the same run, the
+    # same typed error at the same step
+    compiled = _sim(rtr, 2e-3, Kp=5.0, kinematics="paper", engine="compiled").run(Q0, 4.0, v0=v0)
+    assert compiled.engine["name"] == "compiled"
+    assert isinstance(compiled.error, SingularConfiguration)
+    assert compiled.error.time == paper.error.time and str(compiled.error) == str(paper.error)
+    np.testing.assert_allclose(compiled.q, paper.q, atol=1e-10)
     ortho = _sim(rtr, 2e-3, Kp=5.0).run(Q0, 4.0, v0=v0)
     assert ortho.ok and np.abs(ortho.e_xi[-1, 1:]).max() < 1e-6
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from .._linalg3 import inverse_hadamard
 from ..curves import Curve, PathPoint, project
-from ..exceptions import InvalidParameter, NoSymbolicForm, SingularConfiguration
+from ..exceptions import InvalidParameter, SingularConfiguration
 from ..gains import Gain, gain_matrix
 from ..path_kinematics import KINEMATICS, OrthogonalKinematics, PathCoordinates, PathKinematics
 from ..robot import Robot
@@ -308,8 +308,6 @@ class KinematicController(KinematicStage):
         differentiation. ``arm`` is the :class:`~pfollow.engines.arm.SymbolicArm` of
         :attr:`robot`.
         """
-        if not self._orthogonal:
-            raise NoSymbolicForm(self, f"the {self.kinematics.name!r} form")
         p, J6, _ = arm.tool_jacobian(q, v)
         J = J6[:3, :]
         pt, rho, (_, b1, b2), h, G_inv = self.symbolic_coordinates(p, s)
@@ -321,7 +319,16 @@ class KinematicController(KinematicStage):
         e = xi - xi_d
         w = ca.vertcat(sd.s_dot, 0.0, 0.0) - ca.DM(self.Kp) @ e
         g = ca.vertcat(h * w[0], b1 * w[0] + w[1], b2 * w[0] + w[2])
-        v_ref = ca.solve(J, Q @ g)
+        margin = h
+        if self._orthogonal:
+            p_dot_ref = Q @ g
+        else:  # the paper's eqs. (19)-(21): P p_dot + R = w, R = -P T s_dot at s_dot = w_1
+            c, tau = pt.curvatures[0], pt.curvatures[2]
+            T, N, B = Q[:, 0], Q[:, 1], Q[:, 2]
+            P = ca.horzcat(-T / (c * q2), N - (tau / c) * (q3 / q2) * T, B + (tau / c) * T).T
+            p_dot_ref = ca.solve(P, w + P @ (T * w[0]))
+            margin = ca.fabs(c * q2)  # eq. (26): det P = -1/(c q2)
+        v_ref = ca.solve(J, p_dot_ref)
         u = Q.T @ (J @ v)  # Q^T p_dot = G xi_dot
         s_dot = u[0] / h
         q_dot = arm.configuration_rate(q, v)
@@ -336,7 +343,7 @@ class KinematicController(KinematicStage):
             task_error=e,
             task_jacobian=G_inv @ Q.T @ J,
             orientation_error=ca.DM.zeros(3),
-            margins={"jacobian": jacobian_ratio(J), "path": h},
+            margins={"jacobian": jacobian_ratio(J), "path": margin},
         )
 
     def reference(
