@@ -60,6 +60,8 @@ def _union(family: str):
 PathConfig = _union("path")
 TimingConfig = _union("timing")
 DynamicConfig = _union("controller.dynamic")
+KIND_NAMES = frozenset(schema.all_kind_names())
+"""Every registered ``kind``: pydantic puts them in error locations, which skip them."""
 
 
 class OrientationConfig(Section):
@@ -275,9 +277,10 @@ def _clean(loc) -> tuple[list[str], bool]:
     """Dotted-key parts of a pydantic location, without union tags and member types."""
     parts, in_union = [], False
     for p in loc:
-        tags = schema.all_kind_names()
-        if isinstance(p, str) and (p in tags or "[" in p or p in {"float", "int", "str", "bool"}):
-            in_union = in_union or p not in tags
+        if isinstance(p, str) and (
+            p in KIND_NAMES or "[" in p or p in {"float", "int", "str", "bool"}
+        ):
+            in_union = in_union or p not in KIND_NAMES
             continue
         parts.append(str(p))
     return parts, in_union
@@ -348,7 +351,7 @@ def _field_description(loc) -> str | None:
     model: Any = ExperimentConfig
     found = None
     for part in loc:
-        if isinstance(part, str) and part in schema.all_kind_names():
+        if isinstance(part, str) and part in KIND_NAMES:
             continue
         fields = getattr(model, "model_fields", None)
         if not isinstance(part, str) or fields is None or part not in fields:
@@ -366,7 +369,7 @@ def _field_description(loc) -> str | None:
 def _fields_at(loc) -> list[str]:
     model: Any = ExperimentConfig
     for part in loc:
-        if isinstance(part, str) and part in schema.all_kind_names():
+        if isinstance(part, str) and part in KIND_NAMES:
             continue
         field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
         if field is None:

@@ -35,11 +35,12 @@ RECORDED = (
 """What a simulation records at every recorded sample, in this order."""
 
 
-def sample_shape(series: Series, sizes: dict[str, int]) -> tuple[int, ...]:
-    """The per-sample shape of ``series`` for the sizes {"nq": .., "nv": .., "k": ..}."""
-    return tuple(sizes[d] if isinstance(d, str) else d for d in series.shape)
+def resolve(shape: tuple, sizes: dict[str, int]) -> tuple[int, ...]:
+    """A per-sample shape (:attr:`Series.shape`) in numbers, for the sizes {"nq": ..,
+    "nv": .., "k": ..}."""
+    return tuple(sizes[d] if isinstance(d, str) else d for d in shape)
 
 
-def width(series: Series, sizes: dict[str, int]) -> int:
-    """Numbers per sample."""
-    return math.prod(sample_shape(series, sizes))
+def width(shape: tuple, sizes: dict[str, int]) -> int:
+    """Numbers per sample of a per-sample shape."""
+    return math.prod(resolve(shape, sizes))

@@ -23,7 +23,7 @@ from .exceptions import (
     SimulationError,
 )
 from .plant import Plant
-from .series import RECORDED, sample_shape
+from .series import RECORDED, resolve, width
 from .stability import MAX_JOINT_SPEED, DampingBound, damping_bound
 
 INTEGRATORS = ("rk4", "euler")
@@ -215,8 +215,9 @@ class Simulator:
         n_steps = round(steps)
         samples = n_steps // record_every + 1
         robot = self.plant.robot
-        k = len(self.controller.estimate_names)
-        row = 8 * (1 + robot.nq + 3 * robot.nv + k + 3 * 5 + 9) + robot.nv
+        sizes = {"nq": robot.nq, "nv": robot.nv, "k": len(self.controller.estimate_names)}
+        flags = len(self.plant.events) * robot.nv  # one byte each
+        row = 8 * sum(width(sr.shape, sizes) for sr in RECORDED) + flags
         size = samples * row
         budget = memory_budget()
         if size > budget:
@@ -260,7 +261,7 @@ class Simulator:
         if compiled is not None:
             return self._run_compiled(compiled, q, v, a, s0, n_steps, record_every, progress)
         sizes = {"nq": nq, "nv": nv, "k": k}
-        rec = {sr.name: np.zeros((rows, *sample_shape(sr, sizes))) for sr in RECORDED}
+        rec = {sr.name: np.zeros((rows, *resolve(sr.shape, sizes))) for sr in RECORDED}
         n_rec = 0
         status, error = "complete", None
         s_hint = float(s0)
@@ -339,11 +340,12 @@ class Simulator:
                 **({"fallback": self._fallback} if self._fallback else {}),
             },
         )
-        for event in JOINT_EVENTS:
-            if event.flags in watched:
-                setattr(result, event.flags, flag_rec[event.flags][:n_rec])
-                setattr(result, event.time, np.array(flag_steps[event.flags]) * dt)
-                setattr(result, event.start, np.array(flag_start[event.flags]))
+        self._attach_events(
+            result,
+            {name: flag_rec[name][:n_rec] for name in watched},
+            {name: np.array(flag_steps[name]) for name in watched},
+            {name: np.array(flag_start[name]) for name in watched},
+        )
         return result
 
     def compiled_engine(self):
@@ -397,12 +399,17 @@ class Simulator:
                 "cached": build.cached,
             },
         )
+        self._attach_events(result, flags, run.event_steps, run.event_start)
+        return result
+
+    def _attach_events(self, result, flags: dict, steps: dict, starts: dict) -> None:
+        """Set the result's per-joint events that the plant watches: per-sample flags, time
+        flagged [s] from the step counts, first time [s] (:data:`pfollow.events.JOINT_EVENTS`)."""
         for event in JOINT_EVENTS:
             if event.flags in self.plant.events:
                 setattr(result, event.flags, flags[event.flags])
-                setattr(result, event.time, run.event_steps[event.flags] * self.dt)
-                setattr(result, event.start, run.event_start[event.flags])
-        return result
+                setattr(result, event.time, steps[event.flags] * self.dt)
+                setattr(result, event.start, starts[event.flags])
 
     def _check_state(self, t: float, q, v, a) -> None:
         """Raise :class:`Diverged` (:class:`NonFiniteState` for NaN or infinity) if the state

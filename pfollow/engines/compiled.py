@@ -32,7 +32,7 @@ import numpy as np
 
 from ..events import JOINT_EVENTS
 from ..exceptions import NonFiniteState, PfollowError, SimulationError
-from ..series import RECORDED, sample_shape
+from ..series import RECORDED, resolve
 from ..stability import MAX_JOINT_SPEED
 from .arm import SymbolicArm, check_against_pinocchio
 from .codegen import Build, build
@@ -75,13 +75,12 @@ class _Layout:
 
 
 ROW_FIELDS = (
-    ("valid", 1),
-    *((sr.name, sr.shape[0] if len(sr.shape) == 1 else math.prod(sr.shape) or 1)
-      for sr in RECORDED),
-    *((event.flags, "nv") for event in JOINT_EVENTS),
-)  # fmt: skip
-"""One recorded sample, in the order the generated code writes it (``valid``: 1 for a
-sample the run recorded, 0 for an idle or failed step)."""
+    ("valid", ()),
+    *((sr.name, sr.shape) for sr in RECORDED),
+    *((event.flags, ("nv",)) for event in JOINT_EVENTS),
+)
+"""One recorded sample, (name, per-sample shape) in the order the generated code writes it
+(``valid``: 1 for a sample the run recorded, 0 for an idle or failed step)."""
 
 CONTROLLER_OUTPUTS = (
     "u",
@@ -153,6 +152,10 @@ class CompiledEngine:
         self._arm = lambda robot: arms[id(robot)]
         robot = simulator.plant.robot
         self.layout = _Layout(robot.nq, robot.nv, len(ctl.estimate_names))
+        sizes = {"nq": robot.nq, "nv": robot.nv, "k": self.layout.k}
+        self.row_shapes = {name: resolve(shape, sizes) for name, shape in ROW_FIELDS}
+        """Each recorded field's per-sample shape, in row order."""
+        self.row_width = sum(math.prod(shape) for shape in self.row_shapes.values())
         self.step_function = self._step_function()
         self.symbolic_time = time.perf_counter() - t0
         self._blocks: dict[tuple[int, int], Build] = {}
@@ -347,9 +350,6 @@ class CompiledEngine:
         X[sl["s"]], X[sl["i"]], X[sl["n"]] = s_hint, 0.0, n_steps
         for event in JOINT_EVENTS:
             X[sl[f"{event.flags}_start"]] = -1.0
-        sizes = {"nq": lay.nq, "nv": lay.nv, "k": lay.k}
-        widths = [(name, w if isinstance(w, int) else sizes[w]) for name, w in ROW_FIELDS]
-        self._row_width = sum(w for _, w in widths)
         rows: list[np.ndarray] = []
         status, error = "complete", None
         call = _BufferedCall(chunk.function)
@@ -375,13 +375,12 @@ class CompiledEngine:
             status = "failed"
         elif code:
             status, error = "failed", self._error(X, code)
-        table = np.concatenate(rows) if rows else np.zeros((0, sum(w for _, w in widths)))
+        table = np.concatenate(rows) if rows else np.zeros((0, self.row_width))
         samples, pos = {}, 0
-        for name, w in widths:
-            samples[name] = table[:, pos : pos + w]
+        for name, shape in self.row_shapes.items():  # the declared per-sample shapes
+            w = math.prod(shape)
+            samples[name] = table[:, pos : pos + w].reshape(len(table), *shape)
             pos += w
-        for sr in RECORDED:  # the declared shapes (a scalar's column, the 3x3 frame)
-            samples[sr.name] = samples[sr.name].reshape(len(table), *sample_shape(sr, sizes))
         del samples["valid"]
         steps, starts = {}, {}
         for event in JOINT_EVENTS:
@@ -439,7 +438,7 @@ class CompiledEngine:
                 break
         X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]] = q, v, a, s_hint
         X[sl["i"]], X[sl["status"]] = i, 0.0
-        return X, np.array(rows) if rows else np.zeros((0, self._row_width)), error
+        return X, np.array(rows) if rows else np.zeros((0, self.row_width)), error
 
     def _error(self, X: np.ndarray, code: int) -> PfollowError:
         """The typed error of the first unhealthy step: the Pinocchio engine's own, from
