@@ -1,3 +1,4 @@
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -54,11 +55,13 @@ def write_config(tmp_path, data: dict, name: str = "exp.yaml"):
     return path
 
 
-def pfollow(*args, timeout=120) -> subprocess.CompletedProcess:
-    """The command line as a user runs it: a subprocess, its exit status and output."""
+def pfollow(*args, timeout=120, env: dict | None = None) -> subprocess.CompletedProcess:
+    """The command line as a user runs it: a subprocess, its exit status and output;
+    ``env`` adds to (or overrides) the environment."""
     return subprocess.run(
         [sys.executable, "-m", "pfollow.cli", *map(str, args)],
         capture_output=True,
         text=True,
         timeout=timeout,
+        env={**os.environ, **(env or {})},
     )

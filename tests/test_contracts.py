@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from conftest import ROOT, random_rtr_state
-from finite_difference import derivative
+from finite_difference import derivative, frame_equation_errors
 
 from pfollow import Helix, KinematicController, ParallelTransport, Polynomial
 from pfollow.engines.arm import SymbolicArm
@@ -53,15 +53,6 @@ def test_every_registered_kind_has_a_contract_example(family):
     assert set(kinds(family)) == set(EXAMPLES[family])
 
 
-def _frame_errors(curve, s):
-    pt = curve.frame(s)
-    ka, kb, kc = pt.curvatures
-    omega = np.array([[0, -ka, -kb], [ka, 0, -kc], [kb, kc, 0]])
-    dQ = derivative(lambda x: curve.frame(x).rotation, s, 1e-4)
-    dk = derivative(lambda x: np.array(curve.frame(x).curvatures), s, 1e-4)
-    return np.abs(dQ - pt.rotation @ omega).max(), np.abs(dk - pt.curvature_rates).max()
-
-
 @pytest.mark.parametrize("name", sorted(EXAMPLES["path"]))
 def test_path_contract(name):
     curve = _build("path", name)
@@ -72,7 +63,7 @@ def test_path_contract(name):
     samples = np.linspace(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo), 5)
     for s in samples:
         assert np.linalg.norm(curve.derivatives(s, 1)[1]) == pytest.approx(1.0, abs=1e-9)
-        frame_error, rate_error = _frame_errors(curve, s)
+        frame_error, rate_error = frame_equation_errors(curve, s)
         assert frame_error < 1e-7 and rate_error < 1e-6, (s, frame_error, rate_error)
     try:
         sym = ca.SX.sym("s")

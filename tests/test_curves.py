@@ -6,7 +6,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-from finite_difference import derivative
+from finite_difference import derivative, frame_equation_errors
 
 from pfollow import InvalidParameter, ProjectionError
 from pfollow.curves import (
@@ -199,19 +199,10 @@ def test_spline_derivatives(name):
             np.testing.assert_allclose(curve.derivatives(s, k)[k], fd, atol=1e-7)
 
 
-def _frame_equation_error(curve, s):
-    pt = curve.frame(s)
-    ka, kb, kc = pt.curvatures
-    Omega = np.array([[0, -ka, -kb], [ka, 0, -kc], [kb, kc, 0]])
-    dQ = derivative(lambda x: curve.frame(x).rotation, s, 1e-4)
-    dk = derivative(lambda x: np.array(curve.frame(x).curvatures), s, 1e-4)
-    return np.abs(dQ - pt.rotation @ Omega).max(), np.abs(dk - np.array(pt.curvature_rates)).max()
-
-
 @pytest.mark.parametrize("name", ["helix", "circle", "spline5", "placed_helix"])
 def test_frenet_frame_equations(name):
     for s in _samples(CURVES[name]):
-        frame_err, rate_err = _frame_equation_error(CURVES[name], s)
+        frame_err, rate_err = frame_equation_errors(CURVES[name], s)
         assert frame_err < 1e-8 and rate_err < 1e-6
 
 
@@ -222,7 +213,7 @@ def test_parallel_transport_frame_equations(name):
     for s in _samples(curve):
         Q = curve.frame(s).rotation
         np.testing.assert_allclose(Q.T @ Q, np.eye(3), atol=1e-12)
-        frame_err, rate_err = _frame_equation_error(curve, s)
+        frame_err, rate_err = frame_equation_errors(curve, s)
         assert frame_err < 1e-7 and rate_err < 1e-6
 
 

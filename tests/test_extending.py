@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from conftest import RTR_URDF
-from finite_difference import derivative
+from finite_difference import derivative, frame_equation_errors
 
 import pfollow as pf
 
@@ -42,13 +42,9 @@ def test_a_curve_given_by_r_s_has_its_frame_by_ad():
     for s in np.linspace(0.7, 1.5, 5):
         d = curve.derivatives(s, 1)[1]
         assert np.linalg.norm(d) == pytest.approx(1.0, abs=1e-14)  # by arc length
-        pt = curve.frame(s)
-        ka, kb, kc = pt.curvatures
-        Omega = np.array([[0, -ka, -kb], [ka, 0, -kc], [kb, kc, 0]])
-        dQ = derivative(lambda x: curve.frame(x).rotation, s, 1e-4)
-        np.testing.assert_allclose(dQ, pt.rotation @ Omega, atol=1e-8)
-        dk = derivative(lambda x: np.array(curve.frame(x).curvatures), s, 1e-4)
-        np.testing.assert_allclose(dk, pt.curvature_rates, atol=1e-7)
+        frame_error, rate_error = frame_equation_errors(curve, s)
+        assert frame_error <= 1e-8 and rate_error <= 1e-7
+        ka = curve.frame(s).curvatures[0]
         # the involute's closed form: c = 1 / (a th (1 + k^2))
         th = np.sqrt(2 * s / np.sqrt(1 + curve.k**2) / curve.a)
         assert ka == pytest.approx(1 / (curve.a * th * (1 + curve.k**2)), rel=1e-12)

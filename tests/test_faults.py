@@ -16,6 +16,8 @@ from pfollow.recording import load_recording
 
 CONFIG = PAPER_CONFIGS / "non_adaptive.yaml"
 SHORT = ("--set", "simulation.duration=0.5")
+TWO_SECONDS = ("run", CONFIG, "--set", "simulation.duration=2")
+"""A run whose recording (about 100 KB) does not fit a 12 KiB tmpfs."""
 
 
 @pytest.fixture
@@ -73,12 +75,7 @@ def test_full_disk_after_simulating_saves_to_the_temp_folder(mount, tmp_path):
     full = mount("size=12k")  # takes the probe's 4 KiB, not a recording of 2 s (~100 KB)
     tmp = tmp_path / "tmp"
     tmp.mkdir()
-    env = {**os.environ, "TMPDIR": str(tmp)}
-    out = subprocess.run(
-        [sys.executable, "-m", "pfollow.cli", "run", CONFIG, "--set", "simulation.duration=2",
-         "-o", full / "x.h5"],
-        capture_output=True, text=True, env=env, timeout=120,
-    )  # fmt: skip
+    out = pfollow(*TWO_SECONDS, "-o", full / "x.h5", env={"TMPDIR": str(tmp)})
     assert out.returncode == 2, out.stderr
     assert "No space left on device" in out.stderr and "Traceback" not in out.stderr
     saved = list(tmp.glob("pfollow-non_adaptive-*.h5"))
@@ -89,12 +86,7 @@ def test_full_disk_after_simulating_saves_to_the_temp_folder(mount, tmp_path):
 
 def test_nothing_writable_says_so_without_a_crash(mount):
     full = mount("size=12k")
-    env = {**os.environ, "TMPDIR": str(full)}
-    out = subprocess.run(
-        [sys.executable, "-m", "pfollow.cli", "run", CONFIG, "--set", "simulation.duration=2",
-         "-o", full / "x.h5"],
-        capture_output=True, text=True, env=env, timeout=120,
-    )  # fmt: skip
+    out = pfollow(*TWO_SECONDS, "-o", full / "x.h5", env={"TMPDIR": str(full)})
     assert out.returncode == 2 and "nothing could be saved" in out.stderr
     assert "recording: not saved" in out.stdout
     assert _leftovers(full) == []
