@@ -1,12 +1,14 @@
 """The paper's adaptive step hand-fused into one pure-Python loop: a bound, not a product.
 
 Everything pfollow's stages do for the first paper experiment (sampled control, semi-implicit
-Euler), written as one loop body on Python floats with no stage objects: one Pinocchio pass
-for C, p, J, dJ/dt, the projection, eq. (27) and its time derivative, the adaptive law
-(36)-(37) with the paper's a5, the plant's aba and the Euler update. It reads its gains, path,
-timing law and regressor from the built experiment, and :func:`check` asserts that it
-reproduces pfollow's own trajectory, so it cannot drift from the library it measures.
-``bench_step.py`` times it beside pfollow's modular step and the floor.
+Euler), written as one loop body on Python floats with no stage objects and no CasADi: one
+Pinocchio pass for C, p, J, dJ/dt, the projection by Newton's method on the helix's closed
+form, its Serret-Frenet frame in closed form, eq. (27) and its time derivative by hand, the
+adaptive law (36)-(37) with the paper's a5 (regressor column (0, 0, cos q3)), the plant's aba
+and the Euler update. It reads its gains, helix and timing law from the built experiment,
+and :func:`check` asserts that it reproduces pfollow's own trajectory: an implementation
+independent of the stage expressions, and the least a pure-Python loop of this step costs.
+``bench_step.py`` times it beside pfollow's engines and the floor.
 """
 
 from __future__ import annotations
@@ -17,9 +19,35 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from pfollow.curves import project
-
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def helix_frame(helix):
+    """(project, frame_rows) of a :class:`pfollow.Helix` in closed form: r = (a cos, a sin,
+    b phi), phi = s/L; T = (-a sin, a cos, b)/L, N = (-cos, -sin, 0), B = (b sin, -b cos, a)/L,
+    c = a/L^2, tau = b/L^2."""
+    a, b = helix.radius, helix.pitch / (2 * math.pi)
+    L = math.hypot(a, b)
+    k, dk = (a / L**2, 0.0, b / L**2), (0.0, 0.0, 0.0)
+
+    def project(p, s):
+        for _ in range(25):
+            cs, sn = math.cos(s / L), math.sin(s / L)
+            dx, dy, dz = p[0] - a * cs, p[1] - a * sn, p[2] - b * s / L
+            f = (-a * sn * dx + a * cs * dy + b * dz) / L
+            fp = (-a * cs * dx - a * sn * dy) / L**2 - 1.0
+            step = -f / fp
+            s += step
+            if abs(step) < 1e-7 * max(1.0, abs(s)):
+                return s
+        raise RuntimeError("no foot point")
+
+    def frame_rows(s):
+        cs, sn = math.cos(s / L), math.sin(s / L)
+        rows = ((-a * sn / L, -cs, b * sn / L), (a * cs / L, -sn, -b * cs / L), (b / L, 0.0, a / L))
+        return (a * cs, a * sn, b * s / L), rows, k, dk
+
+    return project, frame_rows
 
 
 def run_fused(experiment, steps: int, dt: float = 1e-3, record_every: int = 10):
@@ -27,18 +55,17 @@ def run_fused(experiment, steps: int, dt: float = 1e-3, record_every: int = 10):
     ctl = experiment.controller
     kin, dyn = ctl.kinematic, ctl.dynamic
     robot = kin.robot
-    model, data, fid = robot.model, robot.data, robot.frame_id
-    plant = experiment.plant
-    pmodel, pdata = plant._model, plant._data
-    curve, timing = kin.curve, kin.timing
-    frame_rows = curve.frame_rows
+    model, data, fid = robot.model, robot.model.createData(), robot.frame_id
+    pmodel = experiment.plant.robot.model
+    pdata = pmodel.createData()
+    coefficients = kin.timing.coefficients[::-1]  # the paper's polynomial s_d(t), by Horner
+    project, frame_rows = helix_frame(kin.curve)
     (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = kin.Kp.tolist()
     q2d, q3d = kin.offsets
     (K00, K01, K02), (K10, K11, K12), (K20, K21, K22) = dyn.Kd.tolist()
     minus_gamma = (-dyn.Gamma).tolist()
-    columns = dyn.parametrization._regressor_columns
     a_model = dyn.parametrization.model_values.tolist()
-    zero, tol = robot._zero_v, kin.singular_tolerance
+    zero, tol = np.zeros(3), kin.singular_tolerance
     q, v = experiment.q0.copy(), np.zeros(3)
     a = dyn.initial_estimates().tolist()
     s_hint = 0.0
@@ -69,7 +96,7 @@ def run_fused(experiment, steps: int, dt: float = 1e-3, record_every: int = 10):
         i00, i01, i02 = c00 * kk, (j02 * j21 - j01 * j22) * kk, (j01 * j12 - j02 * j11) * kk
         i10, i11, i12 = c01 * kk, (j00 * j22 - j02 * j20) * kk, (j02 * j10 - j00 * j12) * kk
         i20, i21, i22 = c02 * kk, (j01 * j20 - j00 * j21) * kk, (j00 * j11 - j01 * j10) * kk
-        s = project(curve, p, s_hint)
+        s = project(p, s_hint)
         (rx, ry, rz), rows, (ka, kb, kc), (dka, dkb, dkc) = frame_rows(s)
         (T0, U0, V0), (T1, U1, V1), (T2, U2, V2) = rows
         dx, dy, dz = p[0] - rx, p[1] - ry, p[2] - rz
@@ -84,7 +111,12 @@ def run_fused(experiment, steps: int, dt: float = 1e-3, record_every: int = 10):
         s_dot = (T0 * pd0 + T1 * pd1 + T2 * pd2) / h
         q2_dot = U0 * pd0 + U1 * pd1 + U2 * pd2 - b1 * s_dot
         q3_dot = V0 * pd0 + V1 * pd1 + V2 * pd2 - b2 * s_dot
-        sd, sd_dot, sd_ddot = timing(t)
+        sd = sd_dot = sd_ddot = 0.0
+        for c in coefficients:
+            sd_ddot = sd_ddot * t + sd_dot
+            sd_dot = sd_dot * t + sd
+            sd = sd * t + c
+        sd_ddot *= 2.0
         e0, e1, e2 = s - sd, q2 - q2d, q3 - q3d
         f0 = s_dot - sd_dot
         w0 = sd_dot - (k00 * e0 + k01 * e1 + k02 * e2)
@@ -114,14 +146,14 @@ def run_fused(experiment, steps: int, dt: float = 1e-3, record_every: int = 10):
             i10 * c0 + i11 * c1 + i12 * c2,
             i20 * c0 + i21 * c1 + i22 * c2,
         ]
-        vr = [tr0, tr1, tr2]
         ed0, ed1, ed2 = v0 - tr0, v1 - tr1, v2 - tr2
         t0_, t1_, t2_ = rnea(model, data, q, zero, array(ar)).tolist()
         u0 = t0_ + C00 * tr0 + C01 * tr1 + C02 * tr2 - (K00 * ed0 + K01 * ed1 + K02 * ed2)
         u1 = t1_ + C10 * tr0 + C11 * tr1 + C12 * tr2 - (K10 * ed0 + K11 * ed1 + K12 * ed2)
         u2 = t2_ + C20 * tr0 + C21 * tr1 + C22 * tr2 - (K20 * ed0 + K21 * ed1 + K22 * ed2)
         y = []
-        for col, aj, a0j in zip(columns(q, v, vr, ar), a, a_model, strict=True):
+        columns = [(0.0, 0.0, math.cos(q[2]))]  # the paper's a5 (eq. 64)
+        for col, aj, a0j in zip(columns, a, a_model, strict=True):
             da = aj - a0j
             u0, u1, u2 = u0 + da * col[0], u1 + da * col[1], u2 + da * col[2]
             y.append(col[0] * ed0 + col[1] * ed1 + col[2] * ed2)
@@ -145,9 +177,10 @@ def pinocchio_only(experiment, steps: int, dt: float = 1e-3) -> float:
     the algebra between them left out: the bound of any loop that drives these calls from
     Python."""
     robot = experiment.controller.kinematic.robot
-    model, data, fid = robot.model, robot.data, robot.frame_id
-    pmodel, pdata = experiment.plant._model, experiment.plant._data
-    q, v, zero = experiment.q0.copy(), np.zeros(3), robot._zero_v
+    model, data, fid = robot.model, robot.model.createData(), robot.frame_id
+    pmodel = experiment.plant.robot.model
+    pdata = pmodel.createData()
+    q, v, zero = experiment.q0.copy(), np.zeros(3), np.zeros(3)
     cori, place = pin.computeCoriolisMatrix, pin.updateFramePlacement
     jac, jac_dot = pin.getFrameJacobian, pin.getFrameJacobianTimeVariation
     rnea, aba, array = pin.rnea, pin.aba, np.array

@@ -80,7 +80,6 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
     )
     from .robot import Robot, ToolKinematics
     from .simulation import SimulationResult, Simulator
-    from .state import ArmState
     from .timing import ConstantSpeed, Polynomial, Quintic, TimingLaw, TimingSample, Trapezoidal
 
 __version__ = "0.1.0"
@@ -151,7 +150,6 @@ _EXPORTS = {
     "ToolKinematics": ".robot",
     "SimulationResult": ".simulation",
     "Simulator": ".simulation",
-    "ArmState": ".state",
     "ConstantSpeed": ".timing",
     "Polynomial": ".timing",
     "Quintic": ".timing",
@@ -179,7 +177,6 @@ def __dir__() -> list[str]:
 
 __all__ = [
     "AdaptiveController",
-    "ArmState",
     "Circle",
     "ComputedTorque",
     "ConfigError",

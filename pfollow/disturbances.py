@@ -13,26 +13,32 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-from .exceptions import NoSymbolicForm
 from .gains import nonnegative_vector, per_joint_vector
 
 
 class Disturbance(ABC):
-    """delta(t, q, v) [N m, N]."""
+    """delta(t, q, v) [N m, N], given by its expression (:meth:`symbolic`); the numbers
+    (:meth:`__call__`) are that expression evaluated."""
+
+    _function: ca.Function | None = None
 
     @abstractmethod
-    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The disturbance torque at time t [s] and state (q, v)."""
+    def symbolic(self, t, q, v):
+        """delta(t, q, v) as a CasADi expression of the symbols t [s], q and v."""
 
     @property
     @abstractmethod
     def bound(self) -> float:
         """A with ||delta|| <= A for all t, q, v (Assumption 1); inf if unbounded."""
 
-    def symbolic(self, t, q, v):
-        """delta(t, q, v) as a CasADi expression; disturbances without one raise
-        :class:`NoSymbolicForm` (the compiled engine cannot run them)."""
-        raise NoSymbolicForm(self)
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The disturbance torque at time t [s] and state (q, v)."""
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        if self._function is None or self._function.size1_in(1) != len(q):
+            ts, qs, vs = ca.SX.sym("t"), ca.SX.sym("q", len(q)), ca.SX.sym("v", len(v))
+            expr = ca.SX(self.symbolic(ts, qs, vs))
+            self._function = ca.Function("pfollow_disturbance", [ts, qs, vs], [expr])
+        return np.asarray(self._function(float(t), q, v), dtype=float).ravel()
 
 
 class ViscousFriction(Disturbance):
@@ -41,9 +47,6 @@ class ViscousFriction(Disturbance):
     def __init__(self, coefficients, nv: int, v_max: Sequence[float] | float | None = None):
         self.coefficients = nonnegative_vector(coefficients, nv, "coefficients")
         self.v_max = None if v_max is None else nonnegative_vector(v_max, nv, "v_max")
-
-    def __call__(self, t, q, v):
-        return self.coefficients * v
 
     def symbolic(self, t, q, v):
         return ca.DM(self.coefficients) * v
@@ -61,11 +64,6 @@ class CoulombFriction(Disturbance):
     def __init__(self, levels, nv: int, smoothing: float = 0.0):
         self.levels = nonnegative_vector(levels, nv, "levels")
         self.smoothing = float(nonnegative_vector(smoothing, 1, "smoothing")[0])
-
-    def __call__(self, t, q, v):
-        if self.smoothing > 0.0:
-            return self.levels * np.tanh(v / self.smoothing)
-        return self.levels * np.sign(v)
 
     def symbolic(self, t, q, v):
         if self.smoothing > 0.0:
@@ -86,11 +84,6 @@ class SinusoidalTorque(Disturbance):
         self.frequency = float(frequency)
         self.phase = float(phase)
 
-    def __call__(self, t, q, v):
-        return (
-            self.amplitude * math.sin(2 * math.pi * self.frequency * t + self.phase) + self.offset
-        )
-
     @property
     def bound(self) -> float:
         return float(np.linalg.norm(np.abs(self.amplitude) + np.abs(self.offset)))
@@ -105,9 +98,6 @@ class DisturbanceSum(Disturbance):
 
     def __init__(self, terms: Sequence[Disturbance]):
         self.terms = list(terms)
-
-    def __call__(self, t, q, v):
-        return sum(d(t, q, v) for d in self.terms)
 
     def symbolic(self, t, q, v):
         return sum((d.symbolic(t, q, v) for d in self.terms), ca.DM.zeros(v.shape[0]))

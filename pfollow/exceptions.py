@@ -82,6 +82,16 @@ class SimulationError(PfollowError):
         super().__init__(f"at t = {self.time:.6g} s: {cause}")
 
 
+def as_simulation_error(exc: Exception, t: float) -> SimulationError:
+    """The error a simulation reports for ``exc`` raised at time t [s]: ``exc`` itself if it
+    is a :class:`SimulationError`, else one that names it (``exc`` as its cause)."""
+    if isinstance(exc, SimulationError):
+        return exc
+    err = SimulationError(t, f"{type(exc).__name__}: {exc}")
+    err.__cause__ = exc
+    return err
+
+
 class Diverged(SimulationError):
     """The state grows without bound: a joint speed beyond
     :data:`pfollow.stability.MAX_JOINT_SPEED`, or not finite. The message gives the likely

@@ -65,21 +65,14 @@ def per_joint_vector(value, n: int, name: str, what: str = "a number") -> np.nda
 
 
 class Gain:
-    """A controller's gain attribute, stored read-only with a nested-list copy for the hot loop.
+    """A controller's gain attribute, stored read-only.
 
     Reading the attribute gives the array; assigning it (``ctl.Kd = 2 * ctl.Kd``) stores a
-    read-only float copy and refreshes the list copy ``scale * value`` at ``copy``. The array is
-    read-only because an in-place change (``ctl.Kd[0, 0] = 5``, ``ctl.Kd *= 2``) would leave
-    that copy stale: it raises instead. Validation stays in the constructors.
-
-    Args:
-        copy: the attribute name of the list copy.
-        scale: factor of the copy (-1 for the adaptation law's -Gamma).
+    read-only float copy and advances the owner's :func:`revision`, so that functions built
+    from the old value are built again. The array is read-only because an in-place change
+    (``ctl.Kd[0, 0] = 5``, ``ctl.Kd *= 2``) would go unseen: it raises instead. Validation
+    stays in the constructors.
     """
-
-    def __init__(self, copy: str, scale: float = 1.0):
-        self.copy = copy
-        self.scale = float(scale)
 
     def __set_name__(self, owner, name: str) -> None:
         self.name = "_" + name
@@ -93,4 +86,12 @@ class Gain:
         arr = np.array(value, dtype=float)
         arr.flags.writeable = False
         obj.__dict__[self.name] = arr
-        obj.__dict__[self.copy] = (self.scale * arr).tolist()
+        obj.__dict__[_REVISION] = revision(obj) + 1
+
+
+_REVISION = "_gain_revision"
+
+
+def revision(obj) -> int:
+    """How many times a :class:`Gain` of ``obj`` has been assigned."""
+    return obj.__dict__.get(_REVISION, 0)

@@ -10,7 +10,6 @@ control law.
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from functools import cached_property
@@ -18,11 +17,9 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ._linalg3 import axpy
 from .exceptions import InvalidParameter, NoSymbolicForm, ParameterNotFound
 from .inertia import PARAMETER_SUFFIXES
 from .robot import Robot
-from .state import ArmState
 
 
 class Parametrization(ABC):
@@ -41,55 +38,36 @@ class Parametrization(ABC):
     def values(self, robot: Robot) -> np.ndarray:
         """The parameters ``a`` of ``robot`` (e.g. the plant's true values)."""
 
-    def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
-        """Y1(q, v, v_ref, a_ref), nv x k."""
-        cols = self._regressor_columns(q, v, v_ref, a_ref)
-        return np.array(cols).T if cols else np.zeros((self.model.nv, 0))
-
-    @abstractmethod
-    def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
-        """The k columns of Y1 as lists of floats, one per unknown (the hot loop's form)."""
-
     def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
         """tau_known + Y1 a_hat (eq. 36) as a CasADi expression, affine in the symbol a_hat
-        (Y1 = d tau / d a_hat follows by automatic differentiation). ``arm`` is the
-        SymbolicArm of :attr:`model`."""
+        (Y1 = d tau / d a_hat follows by automatic differentiation), on the arm ``arm`` of
+        :attr:`model` (see :meth:`DynamicController.symbolic_model_torque`)."""
         raise NoSymbolicForm(self)
+
+    def torque(self, q, v, v_ref, a_ref, a_hat) -> tuple[np.ndarray, np.ndarray]:
+        """(tau_known + Y1 a_hat, Y1): :meth:`symbolic_torque` and its Jacobian in a_hat on
+        Pinocchio's numbers at (q, v, v_ref, a_ref)."""
+        from .engines.pinocchio import evaluate_measured
+
+        def expressions(arm, qs, vs, vr, ar, a):
+            tau = self.symbolic_torque(arm, qs, vs, vr, ar, a)
+            return tau, ca.jacobian(tau, a)
+
+        tau, Y1 = evaluate_measured(self.model, expressions, q, v, v_ref, a_ref, a_hat)
+        return tau.ravel(), Y1.reshape(self.model.nv, self.size)
 
     def evaluate(self, q, v, v_ref, a_ref) -> tuple[np.ndarray, np.ndarray]:
         """(tau_known, Y1): M0 a_ref + C0 v_ref + D0 and the regressor of eq. (36)."""
         return self.torque(q, v, v_ref, a_ref, np.zeros(self.size))
 
-    def torque(self, q, v, v_ref, a_ref, a_hat) -> tuple[np.ndarray, np.ndarray]:
-        """(tau_known + Y1 a_hat, Y1): the model part of eq. (36) with estimates a_hat.
-
-        Computed as model.reference_torque + Y1 (a_hat - a_model).
-        """
-        state = ArmState(self.model, q, v)
-        tau, cols = self._torque_columns(state, v_ref, a_ref, np.asarray(a_hat, float).tolist())
-        Y1 = np.array(cols).T if cols else np.zeros((self.model.nv, 0))
-        return np.array(tau), Y1
-
-    def _torque_columns(
-        self, state: ArmState, v_ref, a_ref, a_hat
-    ) -> tuple[list[float], list[list[float]]]:
-        """:meth:`torque` at ``state`` on lists of floats: (tau, columns of Y1)."""
-        tau = state.reference_torque_list(v_ref, a_ref)
-        if not self.size:
-            return tau, []
-        cols = self._regressor_columns(state.q, state.v, v_ref, a_ref)
-        for col, a, a0 in zip(cols, a_hat, self._model_list, strict=True):
-            tau = axpy(a - a0, col, tau)
-        return tau, cols
+    def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
+        """Y1(q, v, v_ref, a_ref), nv x k."""
+        return self.evaluate(q, v, v_ref, a_ref)[1]
 
     @cached_property
     def model_values(self) -> np.ndarray:
         """The parameters ``a`` in the controller's model (they cancel out of the law)."""
         return self.values(self.model)
-
-    @cached_property
-    def _model_list(self) -> list[float]:
-        return self.model_values.tolist()
 
 
 class StandardParameters(Parametrization):
@@ -147,24 +125,6 @@ class StandardParameters(Parametrization):
             pi[int(i)] = a_hat[j] / scale
         return arm.slotine_li_torque(q, v, v_ref, a_ref, pi)
 
-    def _full_regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
-        """The model's Slotine-Li regressor on all its standard parameters."""
-        return self.model.regressor(q, v, np.asarray(v_ref, float), np.asarray(a_ref, float))
-
-    def _columns(self, Y: np.ndarray) -> list[list[float]]:
-        """The unknowns' columns of the full regressor, scaled to the units of ``a``."""
-        return (Y[:, self.index] / self.scales).T.tolist()
-
-    def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
-        return self._columns(self._full_regressor(q, v, v_ref, a_ref))
-
-    def _torque_columns(self, state: ArmState, v_ref, a_ref, a_hat):
-        # the full regressor gives the known part too: Y pi with the unknowns set to a_hat
-        Y = self._full_regressor(state.q, state.v, v_ref, a_ref)
-        pi = self._pi_known.copy()
-        pi[self.index] = np.asarray(a_hat, float) / self.scales
-        return Y.dot(pi).tolist(), self._columns(Y)
-
 
 class PaperRTRParameters(Parametrization):
     """The paper's own parametrisation of the RTR (section 9), in the paper's units.
@@ -209,12 +169,9 @@ class PaperRTRParameters(Parametrization):
         """The model's M a_ref + C v_ref + D plus Y1 (a_hat - a_model), Y1 of eqs. 64, 70."""
         tau = arm.slotine_li_torque(q, v, v_ref, a_ref, ca.DM(arm.parameters))
         cols = self._columns(ca.cos(q[2]), a_ref[1])
-        for col, a, a0 in zip(cols, ca.vertsplit(a_hat), self._model_list, strict=True):
+        for col, a, a0 in zip(cols, ca.vertsplit(a_hat), self.model_values, strict=True):
             tau = tau + ca.vertcat(*col) * (a - a0)
         return tau
-
-    def _regressor_columns(self, q, v, v_ref, a_ref) -> list[list[float]]:
-        return [list(col) for col in self._columns(math.cos(q[2]), float(a_ref[1]))]
 
     def _columns(self, cos_q3, a_ref_2) -> list[tuple]:
         """The columns of Y1 for :attr:`names`, from cos(q3) and the second joint's

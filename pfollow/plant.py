@@ -38,8 +38,8 @@ class Plant:
         self._model = robot.model
         self._data = robot.model.createData()
         self.torque_limits = _limits(robot, torque_limits)
-        self._limits = None if self.torque_limits is None else self.torque_limits.tolist()
         self.position_limits = _position_limits(robot, joint_limits)
+        self._function = None
         """(joint's q index, lower, upper) per velocity coordinate with finite limits in the
         URDF, else None; None when not watched."""
 
@@ -47,30 +47,18 @@ class Plant:
     def events(self) -> tuple[str, ...]:
         """The per-joint events this plant watches (:data:`pfollow.events.JOINT_EVENTS`)."""
         watched = []
-        if self._limits is not None:
+        if self.torque_limits is not None:
             watched.append("saturated")
         if self.position_limits is not None:
             watched.append("beyond_limits")
         return tuple(watched)
 
-    def event_flags(self, q: np.ndarray, u: list[float]) -> dict[str, list[bool]]:
-        """Each watched event's flag per joint at configuration q and command u."""
-        flags = {}
-        if self._limits is not None:
-            flags["saturated"] = self._saturated_list(u)
-        if self.position_limits is not None:
-            flags["beyond_limits"] = [
-                lim is not None and not (lim[1] <= q[lim[0]] <= lim[2])
-                for lim in self.position_limits
-            ]
-        return flags
-
     def symbolic_event_flags(self, q, u) -> dict:
         """:meth:`event_flags` as CasADi expressions (every event; zeros when unwatched)."""
         nv = u.shape[0]
         flags = {"saturated": ca.DM.zeros(nv), "beyond_limits": ca.DM.zeros(nv)}
-        if self._limits is not None:
-            flags["saturated"] = ca.fabs(u) > ca.DM(self._limits)
+        if self.torque_limits is not None:
+            flags["saturated"] = ca.fabs(u) > ca.DM(self.torque_limits)
         if self.position_limits is not None:
             flags["beyond_limits"] = ca.vertcat(*[
                 0 if lim is None else ca.logic_or(q[lim[0]] < lim[1], q[lim[0]] > lim[2])
@@ -78,51 +66,57 @@ class Plant:
             ])  # fmt: skip
         return flags
 
-    def applied_torque(self, u: np.ndarray) -> np.ndarray:
-        """The torque the actuators deliver: u clipped to the limits."""
-        if self._limits is None:
-            return u
-        return np.array(self._applied_list(np.asarray(u, dtype=float).tolist()))
-
-    def saturated(self, u: np.ndarray) -> np.ndarray | None:
-        """Which joints' commands exceed their limits (None without limits)."""
-        if self._limits is None:
-            return None
-        return np.array(self._saturated_list(np.asarray(u, dtype=float).tolist()))
-
-    def _applied_list(self, u: list[float]) -> list[float]:
-        """clip(u, -limit, limit) on floats, letting NaN through as np.clip does."""
-        return [
-            lim if x > lim else -lim if x < -lim else x
-            for x, lim in zip(u, self._limits, strict=True)
-        ]
-
-    def _saturated_list(self, u: list[float]) -> list[bool]:
-        """|u| > limit per joint, on floats."""
-        return [abs(x) > lim for x, lim in zip(u, self._limits, strict=True)]
+    def symbolic_applied_torque(self, t, q, v, u) -> ca.SX:
+        """clip(u, -limit, limit) - delta(t, q, v) [N m, N] as a CasADi expression: what
+        drives the arm's rigid-body dynamics under the command u."""
+        tau = self.symbolic_limited_torque(u)
+        if self.disturbance is not None:
+            tau = tau - self.disturbance.symbolic(t, q, v)
+        return tau
 
     def symbolic(self, arm, t, q, v, u) -> ca.SX:
         """The acceleration as a CasADi expression: the forward dynamics of ``arm`` (the
-        SymbolicArm of :attr:`robot`) under clip(u) - delta."""
-        tau = u
-        if self._limits is not None:
-            lim = ca.DM(self._limits)
-            tau = ca.fmin(ca.fmax(u, -lim), lim)
-        if self.disturbance is not None:
-            tau = tau - self.disturbance.symbolic(t, q, v)
+        SymbolicArm of :attr:`robot`) under :meth:`symbolic_applied_torque`."""
+        tau = self.symbolic_applied_torque(t, q, v, u)
         return arm.forward_dynamics(q, v, tau, ca.DM(arm.parameters))
 
-    def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The joint acceleration [rad/s^2, m/s^2] under the command u."""
-        return self._acceleration_array(t, q, v, np.asarray(u, dtype=float).tolist()).copy()
+    def symbolic_limited_torque(self, u) -> ca.SX:
+        """clip(u, -limit, limit) [N m, N] as a CasADi expression (u itself without limits)."""
+        if self.torque_limits is None:
+            return u
+        lim = ca.DM(self.torque_limits)  # comparisons, not fmin/fmax: NaN stays NaN
+        return ca.if_else(u > lim, lim, ca.if_else(u < -lim, -lim, u))
 
-    def _acceleration_array(self, t: float, q: np.ndarray, v: np.ndarray, u: list[float]):
-        """:meth:`acceleration` for u as a list of floats; the result is Pinocchio's buffer,
-        overwritten by the next call."""
-        tau = np.array(u if self._limits is None else self._applied_list(u), dtype=float)
-        if self.disturbance is not None:
-            tau -= self.disturbance(t, q, v)
-        return pin.aba(self._model, self._data, q, v, tau)
+    # numbers: the expressions above, evaluated
+    def _numeric(self) -> ca.Function:
+        if self._function is None:
+            nv, nq = self.robot.nv, self.robot.nq
+            t, q, v, u = ca.SX.sym("t"), ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("u", nv)
+            flags = self.symbolic_event_flags(q, u)
+            outs = [self.symbolic_limited_torque(u), self.symbolic_applied_torque(t, q, v, u)]
+            self._function = ca.Function("pfollow_plant", [t, q, v, u], [*outs, flags["saturated"]])
+        return self._function
+
+    def applied_torque(self, u: np.ndarray) -> np.ndarray:
+        """The torque the actuators deliver: u clipped to the limits [N m, N]."""
+        u = np.asarray(u, dtype=float)
+        zeros_q, zeros_v = np.zeros(self.robot.nq), np.zeros(self.robot.nv)
+        return np.asarray(self._numeric()(0.0, zeros_q, zeros_v, u)[0], dtype=float).ravel()
+
+    def saturated(self, u: np.ndarray) -> np.ndarray | None:
+        """Which joints' commands exceed their limits (None without limits)."""
+        if self.torque_limits is None:
+            return None
+        u = np.asarray(u, dtype=float)
+        zeros_q, zeros_v = np.zeros(self.robot.nq), np.zeros(self.robot.nv)
+        return np.asarray(self._numeric()(0.0, zeros_q, zeros_v, u)[2]).ravel() > 0.5
+
+    def acceleration(self, t: float, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The joint acceleration [rad/s^2, m/s^2] under the command u: Pinocchio's forward
+        dynamics under :meth:`symbolic_applied_torque`."""
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        tau = np.asarray(self._numeric()(t, q, v, np.asarray(u, float))[1], dtype=float).ravel()
+        return pin.aba(self._model, self._data, q, v, tau).copy()
 
 
 def _position_limits(robot: Robot, spec) -> list | None:

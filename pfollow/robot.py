@@ -17,7 +17,6 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ._linalg3 import axpy
 from .exceptions import FrameNotFound, MeshNotFound, ModelError, RobotNotFound, UnsupportedRobot
 from .inertia import (
     check_model_inertias,
@@ -25,7 +24,6 @@ from .inertia import (
     parameter_names,
     standard_parameters,
 )
-from .state import ArmState
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -157,7 +155,6 @@ class Robot:
         self._model_no_gravity = pin.Model(self.model)
         self._model_no_gravity.gravity = pin.Motion.Zero()
         self._data_no_gravity = self._model_no_gravity.createData()
-        self._zero_v = np.zeros(self.model.nv)
         self.euclidean = self.model.nq == self.model.nv
         """Whether q (+) dq = q + dq: no continuous joint (whose q is a (cos, sin) pair)."""
 
@@ -340,13 +337,6 @@ class Robot:
         """q (+) dq on the configuration manifold (``pin.integrate``)."""
         return pin.integrate(self.model, q, dq)
 
-    def _integrate_list(self, q: np.ndarray, step: float, dq: list[float]) -> list[float]:
-        """q (+) step * dq as a list of floats: plain float arithmetic when q (+) dq = q + dq
-        (:attr:`euclidean`), ``pin.integrate`` otherwise. The simulator's integrators use it."""
-        if self.euclidean:
-            return axpy(step, dq, q.tolist())
-        return pin.integrate(self.model, q, step * np.array(dq)).tolist()
-
     def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """The tangent vector dq with q0 (+) dq = q1 (``pin.difference``)."""
         return pin.difference(self.model, q0, q1)
@@ -363,8 +353,12 @@ class Robot:
 
     def tool_kinematics(self, q: np.ndarray, v: np.ndarray) -> ToolKinematics:
         """p, J and dJ/dt at (q, v) from one kinematic pass."""
-        p, J, Jdot = ArmState(self, q, v).tool_kinematics_rows()
-        return ToolKinematics(np.array(p), np.array(J), np.array(Jdot))
+        model, data, fid = self.model, self.data, self.frame_id
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        p = pin.updateFramePlacement(model, data, fid).translation.copy()
+        J = pin.getFrameJacobian(model, data, fid, LWA)[:3].copy()
+        Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)[:3].copy()
+        return ToolKinematics(p, J, Jdot)
 
     def tool_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p, R, J): tool position [m], rotation (tool to world) and the 6 x nv Jacobian in
@@ -403,7 +397,9 @@ class Robot:
         ``rnea(q, 0, a_ref)`` gives M a_ref + D; Pinocchio's Christoffel-consistent
         ``computeCoriolisMatrix`` gives C(q, v).
         """
-        return np.array(ArmState(self, q, v).reference_torque_list(v_ref, a_ref))
+        zero = np.zeros(self.model.nv)
+        tau = pin.rnea(self.model, self.data, q, zero, np.asarray(a_ref, float)).copy()
+        return tau + self.coriolis_matrix(q, v) @ np.asarray(v_ref, float)
 
     def regressor(
         self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray
@@ -419,7 +415,7 @@ class Robot:
         return pin.computeJointTorqueRegressor(
             self.model, self.data, q, wp, a_ref
         ) - pin.computeJointTorqueRegressor(
-            self._model_no_gravity, self._data_no_gravity, q, wm, self._zero_v
+            self._model_no_gravity, self._data_no_gravity, q, wm, np.zeros(self.model.nv)
         )
 
     def __repr__(self) -> str:

@@ -7,23 +7,21 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import partial
 from typing import NamedTuple
 
 import numpy as np
 
-from ._linalg3 import axpy, finite, rk4_weights
 from .controllers import PathFollowingController
+from .engines.rows import split_rows
 from .events import JOINT_EVENTS
 from .exceptions import (
     Diverged,
     InvalidParameter,
     NonFiniteState,
     PfollowError,
-    SimulationError,
 )
 from .plant import Plant
-from .series import RECORDED, resolve, width
+from .series import RECORDED, width
 from .stability import MAX_JOINT_SPEED, DampingBound, damping_bound
 
 INTEGRATORS = ("rk4", "euler")
@@ -191,6 +189,7 @@ class Simulator:
         self.engine = engine
         self.use_compiler = use_compiler
         self._compiled = None
+        self._pinocchio = None
         self._fallback = ""
         self._damping_bound: DampingBound | None = None
         self.dt = float(dt)
@@ -254,98 +253,41 @@ class Simulator:
         k = len(self.controller.estimate_names)
         if a.shape != (k,):
             raise InvalidParameter(f"a_hat0: expected {k} values, got {a.shape}")
-        a = a.tolist()
         record_every = max(1, int(record_every))
-        n_steps, rows, _ = self.plan(duration, record_every)
+        n_steps, _, _ = self.plan(duration, record_every)
         compiled = self.compiled_engine()
         if compiled is not None:
             return self._run_compiled(compiled, q, v, a, s0, n_steps, record_every, progress)
-        sizes = {"nq": nq, "nv": nv, "k": k}
-        rec = {sr.name: np.zeros((rows, *resolve(sr.shape, sizes))) for sr in RECORDED}
-        n_rec = 0
-        status, error = "complete", None
-        s_hint = float(s0)
-        dt = self.dt
-        evaluate = self.controller._evaluate
-        step = self._step_euler if self.integrator == "euler" else self._step_rk4
-        t_rec, q_rec, v_rec, u_rec = rec["t"], rec["q"], rec["v"], rec["u"]
-        xi_rec, xid_rec, tdr_rec, a_rec = rec["xi"], rec["xi_d"], rec["theta_dot_ref"], rec["a_hat"]
-        p_rec, r_rec, rot_rec = rec["p"], rec["r"], rec["rotation"]
-        ori_rec = rec["orientation_error"]
-        watched = self.plant.events
-        event_flags = self.plant.event_flags
-        flag_rec = {name: np.zeros((rows, nv), dtype=bool) for name in watched}
-        flag_steps = {name: [0] * nv for name in watched}
-        flag_start = {name: [math.nan] * nv for name in watched}
         wall0 = time.perf_counter()
-        t = 0.0
-        try:
-            for i in range(n_steps + 1):
-                t = i * dt
-                u, rate, ref = evaluate(t, q, v, a, s_hint)
-                if not finite(u, rate):
-                    raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
-                flags = event_flags(q, u) if watched else None
-                if i % record_every == 0:
-                    t_rec[n_rec] = t
-                    q_rec[n_rec] = q
-                    v_rec[n_rec] = v
-                    u_rec[n_rec] = u
-                    # the reference's raw floats: no arrays built per sample
-                    xi_rec[n_rec] = ref._state[0:3]
-                    xid_rec[n_rec] = ref._state[3:6]
-                    tdr_rec[n_rec] = ref.v_ref
-                    a_rec[n_rec] = a
-                    p_rec[n_rec] = ref._state[9]
-                    r_rec[n_rec] = ref._frame[0]
-                    rot_rec[n_rec] = ref._frame[1]
-                    if ref.orientation_error is not None:
-                        ori_rec[n_rec] = ref.orientation_error
-                    for name in watched:
-                        flag_rec[name][n_rec] = flags[name]
-                    n_rec += 1
-                    if progress is not None:
-                        progress(t)
-                if i == n_steps:
-                    break
-                for name in watched:
-                    if not any(flags[name]):
-                        continue
-                    for j, flag in enumerate(flags[name]):
-                        if flag:
-                            flag_steps[name][j] += 1
-                            if flag_start[name][j] != flag_start[name][j]:  # NaN: the first
-                                flag_start[name][j] = t
-                s_now, s_rate = ref.s, ref.s_dot
-                q, v, a = step(t, q, v, a, u, rate, s_now, s_rate)
-                # warm start of the next projection: the foot point predicted one step ahead
-                s_hint = s_now + s_rate * dt
-        except SimulationError as exc:
-            status, error = "failed", exc
-        except PfollowError as exc:
-            status, error = "failed", SimulationError(t, f"{type(exc).__name__}: {exc}")
-            error.__cause__ = exc
-        except (FloatingPointError, np.linalg.LinAlgError) as exc:
-            status, error = "failed", NonFiniteState(t, f"numerical failure ({exc})")
-        except KeyboardInterrupt:
-            status = "interrupted"
+        engine = self.pinocchio_engine()
+        run = engine.run(q, v, a, float(s0), n_steps, record_every, progress)
+        samples = split_rows(run.rows, engine.shapes)
+        info = {"name": "pinocchio", **({"fallback": self._fallback} if self._fallback else {})}
+        return self._result(
+            samples, run, time.perf_counter() - wall0, info, run.event_steps, run.event_start
+        )
+
+    def pinocchio_engine(self):
+        """The :class:`~pfollow.engines.pinocchio.PinocchioEngine` of this simulator, built
+        on first use (the compiled engine hands over to it where native code cannot say
+        why a step failed)."""
+        if self._pinocchio is None:
+            from .engines.pinocchio import PinocchioEngine
+
+            self._pinocchio = PinocchioEngine(self)
+        return self._pinocchio
+
+    def _result(self, samples, run, wall_time, engine, steps, starts) -> SimulationResult:
+        flags = {event.flags: samples.pop(event.flags) for event in JOINT_EVENTS}
         result = SimulationResult(
-            **{key: val[:n_rec] for key, val in rec.items()},
+            **samples,
             estimate_names=tuple(self.controller.estimate_names),
-            status=status,
-            error=error,
-            wall_time=time.perf_counter() - wall0,
-            engine={
-                "name": "pinocchio",
-                **({"fallback": self._fallback} if self._fallback else {}),
-            },
+            status=run.status,
+            error=run.error,
+            wall_time=wall_time,
+            engine=engine,
         )
-        self._attach_events(
-            result,
-            {name: flag_rec[name][:n_rec] for name in watched},
-            {name: np.array(flag_steps[name]) for name in watched},
-            {name: np.array(flag_start[name]) for name in watched},
-        )
+        self._attach_events(result, flags, steps, starts)
         return result
 
     def compiled_engine(self):
@@ -380,27 +322,18 @@ class Simulator:
             s_hint = s0
         run = engine.run(q, v, np.asarray(a, float), s_hint, n_steps, record_every, progress)
         build = run.build
-        samples = dict(run.samples)
-        flags = {event.flags: samples.pop(event.flags) for event in JOINT_EVENTS}
-        result = SimulationResult(
-            **samples,
-            estimate_names=tuple(self.controller.estimate_names),
-            status=run.status,
-            error=run.error,
-            wall_time=time.perf_counter() - wall0 - run.build_seconds,
-            engine={
-                "name": "compiled",
-                "backend": build.backend,
-                "compiler": build.compiler,
-                "flags": build.flags,
-                "build_time": build.build_time,
-                "symbolic_time": engine.symbolic_time,
-                "model_mismatch": max(engine.check.values()),
-                "cached": build.cached,
-            },
-        )
-        self._attach_events(result, flags, run.event_steps, run.event_start)
-        return result
+        info = {
+            "name": "compiled",
+            "backend": build.backend,
+            "compiler": build.compiler,
+            "flags": build.flags,
+            "build_time": build.build_time,
+            "symbolic_time": engine.symbolic_time,
+            "model_mismatch": max(engine.check.values()),
+            "cached": build.cached,
+        }
+        wall = time.perf_counter() - wall0 - run.build_seconds
+        return self._result(dict(run.samples), run, wall, info, run.event_steps, run.event_start)
 
     def _attach_events(self, result, flags: dict, steps: dict, starts: dict) -> None:
         """Set the result's per-joint events that the plant watches: per-sample flags, time
@@ -411,14 +344,21 @@ class Simulator:
                 setattr(result, event.time, steps[event.flags] * self.dt)
                 setattr(result, event.start, starts[event.flags])
 
-    def _check_state(self, t: float, q, v, a) -> None:
+    def check_state(self, t: float, q, v, a) -> None:
         """Raise :class:`Diverged` (:class:`NonFiniteState` for NaN or infinity) if the state
         at time t [s] grows without bound: a joint faster than :data:`MAX_JOINT_SPEED`."""
-        if not finite(q, v, a):
+        if not isinstance(v, np.ndarray):
+            q, v, a = np.asarray(q, float), np.asarray(v, float), np.asarray(a, float)
+        speed2 = v.dot(v)  # NaN or infinite if any entry is; at least the largest squared
+        if not math.isfinite(speed2 + q.dot(q) + a.dot(a)) and not (
+            np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(a).all()
+        ):
             raise NonFiniteState(t, f"the state diverged (NaN or infinite); {self.likely_cause()}")
-        fastest = max(map(abs, v))
-        if fastest > MAX_JOINT_SPEED:
-            j = [abs(x) for x in v].index(fastest)
+        if speed2 > MAX_JOINT_SPEED**2 or not math.isfinite(speed2):
+            fastest = float(np.max(np.abs(v)))
+            if fastest <= MAX_JOINT_SPEED:
+                return
+            j = int(np.argmax(np.abs(v)))
             robot = self.plant.robot
             name, unit = robot.velocity_names[j], robot.velocity_units[j]
             raise Diverged(
@@ -448,48 +388,6 @@ class Simulator:
             f"{bound.value:.3g} < {bound.limit:.3g}); likely cause: Gamma (adaptation) or Kp "
             "too large for this arm, or dt too long (docs/config.md, choosing gains)"
         )
-
-    def _step_euler(self, t, q, v, a, u, rate, s_now, s_rate):
-        """Semi-implicit Euler on lists of floats: v first, then q with the new v."""
-        dt, robot = self.dt, self.plant.robot
-        acc = self.plant._acceleration_array(t, q, v, u).tolist()
-        v_new = axpy(dt, acc, v.tolist())
-        q_new = robot._integrate_list(q, dt, v_new)
-        a_new = axpy(dt, rate, a)
-        self._check_state(t + dt, q_new, v_new, a_new)
-        return np.array(q_new), np.array(v_new), a_new
-
-    def _step_rk4(self, t, q, v, a, u, rate, s_now, s_rate):
-        """Classical Runge-Kutta on lists of floats; under sampled control u and the estimate
-        rate are held over the step, under continuous control the controller is evaluated at
-        every stage (its foot point warm-started along the predicted s)."""
-        dt, robot, plant, controller = self.dt, self.plant.robot, self.plant, self.controller
-        sampled = self.control == "sampled"
-        v_list = v.tolist()
-        advance = partial(robot._integrate_list, q)  # q (+) step * dq
-
-        def slopes(tt, qq, vv, aa):  # (acceleration, estimate rate) at a stage
-            qa, va = np.array(qq), np.array(vv)
-            if sampled:
-                uu, rr = u, rate
-            else:
-                uu, rr, _ = controller._evaluate(tt, qa, va, aa, s_now + s_rate * (tt - t))
-            return plant._acceleration_array(tt, qa, va, uu).tolist(), rr
-
-        h = 0.5 * dt
-        acc1, r1 = plant._acceleration_array(t, q, v, u).tolist(), rate
-        v2 = axpy(h, acc1, v_list)
-        acc2, r2 = slopes(t + h, advance(h, v_list), v2, axpy(h, r1, a))
-        v3 = axpy(h, acc2, v_list)
-        acc3, r3 = slopes(t + h, advance(h, v2), v3, axpy(h, r2, a))
-        v4 = axpy(dt, acc3, v_list)
-        acc4, r4 = slopes(t + dt, advance(dt, v3), v4, axpy(dt, r3, a))
-        c = dt / 6.0
-        q_new = advance(c, rk4_weights(v_list, v2, v3, v4))
-        v_new = axpy(c, rk4_weights(acc1, acc2, acc3, acc4), v_list)
-        a_new = axpy(c, rk4_weights(r1, r2, r3, r4), a)
-        self._check_state(t + dt, q_new, v_new, a_new)
-        return np.array(q_new), np.array(v_new), a_new
 
 
 def _vector(value, n: int, name: str) -> np.ndarray:

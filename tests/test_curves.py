@@ -19,7 +19,6 @@ from pfollow.curves import (
     project,
     rotation_matrix,
 )
-from pfollow.curves.base import Curve
 
 PAPER = Helix(radius=1.0, pitch=2 * math.pi)
 
@@ -59,13 +58,24 @@ def test_serret_frenet_equations(helix):
         np.testing.assert_allclose(dQ, pt.rotation @ Omega, atol=1e-9)
 
 
-def test_generic_frenet_matches_analytic_helix():
-    helix = Helix(0.7, 1.3)
+def test_frenet_frame_from_ad_is_the_helix_closed_form():
+    """T = (-a sin, a cos, b)/L, N = (-cos, -sin, 0), B = (b sin, -b cos, a)/L, c = a/L^2,
+    tau = b/L^2, constant: the frame by automatic differentiation of r(s) against it."""
+    a, pitch = 0.7, 1.3
+    b = pitch / (2 * math.pi)
+    L = math.hypot(a, b)
+    helix = Helix(a, pitch)
     for s in np.linspace(-2, 2, 5):
-        generic, analytic = Curve._frame(helix, s), helix.frame(s)
-        np.testing.assert_allclose(generic.rotation, analytic.rotation, atol=1e-14)
-        np.testing.assert_allclose(generic.curvatures, analytic.curvatures, atol=1e-14)
-        np.testing.assert_allclose(generic.curvature_rates, 0.0, atol=1e-14)
+        sn, cs = math.sin(s / L), math.cos(s / L)
+        T, N, B = (
+            np.array([-a * sn, a * cs, b]) / L,
+            [-cs, -sn, 0],
+            np.array([b * sn, -b * cs, a]) / L,
+        )
+        pt = helix.frame(s)
+        np.testing.assert_allclose(pt.rotation, np.column_stack((T, N, B)), atol=1e-14)
+        np.testing.assert_allclose(pt.curvatures, (a / L**2, 0.0, b / L**2), atol=1e-14)
+        np.testing.assert_allclose(pt.curvature_rates, 0.0, atol=1e-14)
 
 
 def test_helix_derivatives_against_fd():
@@ -168,26 +178,23 @@ def test_spline_length_is_accurate_to_1e9():
 
 
 @pytest.mark.parametrize("name", ["spline5", "spline3"])
-def test_spline_taylor_pieces_are_the_bspline(name, rng):
-    """The float evaluator (Taylor coefficients per piece, Horner) against scipy's B-spline."""
-    curve = CURVES[name]
-    g, t = curve._g, curve._g.t
-    for u in rng.uniform(t[0], t[-1], 100):
-        ours = curve._taylor(float(u), 4)
-        for m in range(5):
-            ref = g(u, m) if m <= curve.degree else np.zeros(3)
-            np.testing.assert_allclose(ours[m], ref, rtol=1e-12, atol=1e-12 * (1 + abs(ref).max()))
-    # and the arc-length parameter inverts s(u) = int |g'| du (scipy's adaptive quadrature)
+def test_spline_table_is_the_chord_spline_by_arc_length(name, rng):
+    """r(s) (the quintic table in s) against g(u(s)), u(s) inverting the arc length by
+    scipy's adaptive quadrature, between the table's samples; and |r'(s)| = 1."""
     from scipy.integrate import quad
 
-    for s in _samples(curve):
-        u = curve.parameter(s)
+    curve = CURVES[name]
+    g, t = curve._g, curve._g.t
+    for s in rng.uniform(0.0, curve.s_max, 20):
+        u = float(curve.parameter(s))
         edges = [x for x in np.unique(t) if x < u] + [u]  # one polynomial piece at a time
         length = sum(
             quad(lambda x: np.linalg.norm(g(x, 1)), a, b, epsabs=1e-14, epsrel=1e-12)[0]
             for a, b in itertools.pairwise(edges)
         )
         assert length == pytest.approx(s, abs=1e-11)
+        np.testing.assert_allclose(curve.position(s), g(u), atol=1e-10)
+        assert np.linalg.norm(curve.derivatives(s, 1)[1]) == pytest.approx(1.0, abs=1e-7)
 
 
 @pytest.mark.parametrize("name", ["spline5", "spline3"])

@@ -16,11 +16,10 @@ from pfollow import Diverged, SingularConfiguration, load_recording
 from pfollow.config import load_config
 from pfollow.engines import codegen
 from pfollow.events import JOINT_EVENTS
-from pfollow.exceptions import EngineError, ModelError, NoSymbolicForm
+from pfollow.exceptions import EngineError, ModelError
 from pfollow.experiment import build_experiment
 
 CONFIGS = sorted((ROOT / "configs").glob("*/*.yaml"))
-NO_SYMBOLIC_FORM = {"rtr_spline": "ParallelTransport"}
 SERIES = ("q", "v", "a_hat", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation",
           "orientation_error")  # fmt: skip
 
@@ -38,16 +37,6 @@ def both(path: Path, overrides=(), duration: float = 2.0):
 def test_engines_agree_on_every_config(path):
     """Every shipped config: q, v, a_hat (and every other series) to 1e-8 over 2 s (20 s on
     the paper's helix; benchmarks/engine_agreement.py runs the full durations)."""
-    if path.stem in NO_SYMBOLIC_FORM:
-        with pytest.raises(NoSymbolicForm, match=NO_SYMBOLIC_FORM[path.stem]):
-            both(path)
-        auto = build_experiment(load_config(path, ["simulation.duration=0.01"]), path.parent)
-        auto.config.simulation.engine = "auto"
-        auto.simulator.engine = "auto"
-        result = auto.run()
-        assert result.engine["name"] == "pinocchio"
-        assert NO_SYMBOLIC_FORM[path.stem] in result.engine["fallback"]
-        return
     ref, fast = both(path, duration=20.0 if path.parent.name == "paper" else 2.0)
     assert fast.engine["name"] == "compiled" and ref.engine["name"] == "pinocchio"
     assert (fast.status, len(fast.t)) == (ref.status, len(ref.t)) == ("complete", len(ref.t))

@@ -58,12 +58,17 @@ def test_a_timing_law_given_by_s_d_t_has_its_rates_by_ad():
         assert sample.s_ddot == pytest.approx(derivative(lambda x: law(x).s_dot, t, 1e-4), abs=1e-8)
 
 
-def test_a_subclass_needs_one_of_the_two_forms():
+def test_a_subclass_needs_its_expression():
     class Empty(pf.Curve):
         pass
 
-    with pytest.raises(TypeError, match="neither expression"):
-        Empty().position(0.0)
+    class Lawless(pf.DynamicController):
+        pass
+
+    with pytest.raises(TypeError, match="expression"):
+        Empty()
+    with pytest.raises(TypeError, match="symbolic_model_torque"):
+        Lawless(pf.Robot.from_urdf(RTR_URDF, "tool"))
 
 
 def test_both_engines_run_the_new_curve_and_timing_law():
@@ -85,10 +90,6 @@ def test_both_engines_run_the_new_curve_and_timing_law():
 
 class PDGravity(pf.DynamicController):
     """The README's new dynamic law: u = D(q) - Kd e_dot (gravity compensation, damping)."""
-
-    def model_torque(self, state, ref, a_hat, e_dot):
-        zero = [0.0] * self.model.nv
-        return state.reference_torque_list(zero, zero), []  # (torque, d a_hat/dt)
 
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
         zero = ca.DM.zeros(self.model.nv)

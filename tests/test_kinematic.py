@@ -78,7 +78,7 @@ def test_paper_form_is_singular_on_the_path(rtr):
     q = Q0.copy()
     for _ in range(30):
         ref = ortho.reference(0.0, q, np.zeros(3), 0.0)
-        pt = ref.coordinates.point
+        pt = ref.point
         err = rtr.tool_position(q) - pt.position
         q = q - np.linalg.solve(rtr.jacobian_position_world_aligned(q), err)
     with pytest.raises(SingularConfiguration, match="paper"):

@@ -5,7 +5,6 @@ from finite_difference import derivative
 
 from pfollow import InvalidParameter, Polynomial
 from pfollow.timing import held_at_ends
-from pfollow.timing.base import held_at_ends_symbolic
 
 
 def test_paper_laws():
@@ -94,10 +93,12 @@ def test_symbolic_form_is_the_law(name):
         assert got == pytest.approx(tuple(law(float(tt))), abs=1e-12), tt
 
 
-def test_held_at_ends_symbolic():
+def test_held_at_ends():
+    """s_d = 0.5 t on [0, 2] m: held at 0 before t = 0 and at 2 from t = 4 s."""
     law = ConstantSpeed(0.5)
     t = ca.SX.sym("t")
-    f = ca.Function("sd", [t], list(held_at_ends_symbolic(law.symbolic(t), 0.0, 2.0)))
-    for tt in (-1.0, 0.5, 3.9, 4.0, 7.0):
-        got = [float(x) for x in f(tt)]
-        assert got == pytest.approx(tuple(held_at_ends(law(tt), 0.0, 2.0)), abs=1e-15)
+    f = ca.Function("sd", [t], list(held_at_ends(law.symbolic(t), 0.0, 2.0)))
+    expected = {-1.0: (0.0, 0.0, 0.0), 0.5: (0.25, 0.5, 0.0), 3.9: (1.95, 0.5, 0.0),
+                4.0: (2.0, 0.0, 0.0), 7.0: (2.0, 0.0, 0.0)}  # fmt: skip
+    for tt, sample in expected.items():
+        assert [float(x) for x in f(tt)] == pytest.approx(sample, abs=1e-15)

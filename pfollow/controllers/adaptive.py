@@ -9,14 +9,11 @@ import casadi as ca
 import numpy as np
 from pydantic import Field
 
-from .._linalg3 import dot, matvec
 from ..exceptions import InvalidParameter
 from ..gains import Gain, gain_matrix
 from ..parametrization import Parametrization, make_parametrization
 from ..schema import DynamicSection, GainValue, register
-from ..state import ArmState
 from .base import DynamicController
-from .kinematic import KinematicReference
 
 
 class AdaptiveController(DynamicController):
@@ -34,7 +31,7 @@ class AdaptiveController(DynamicController):
         backstepping: see :class:`DynamicController`.
     """
 
-    Gamma = Gain("_minus_Gamma_rows", scale=-1.0)
+    Gamma = Gain()
     """The adaptation gain, k x k, in the units of the parametrisation's ``a`` (read-only)."""
 
     def __init__(
@@ -84,13 +81,6 @@ class AdaptiveController(DynamicController):
         if not self.parametrization.size:
             return tau, ca.DM.zeros(0)
         return tau, -ca.DM(self.Gamma) @ ca.jtimes(tau, a_hat, e_dot, True)
-
-    def model_torque(self, state: ArmState, ref: KinematicReference, a_hat, e_dot):
-        tau, cols = self.parametrization._torque_columns(state, ref.v_ref, ref.a_ref, a_hat)
-        if not cols:
-            return tau, []
-        # eq. (37): -Gamma Y1^T e_dot, with Y1^T e_dot one dot product per column
-        return tau, matvec(self._minus_Gamma_rows, [dot(col, e_dot) for col in cols])
 
 
 class AdaptiveConfig(DynamicSection):

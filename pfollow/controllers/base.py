@@ -8,11 +8,8 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
-from .._linalg3 import difference, matvec
-from ..exceptions import NoSymbolicForm
-from ..gains import Gain, gain_matrix
+from ..gains import Gain, gain_matrix, revision
 from ..robot import Robot
-from ..state import ArmState
 from .kinematic import KinematicReference, ReferenceExpressions
 
 
@@ -48,7 +45,7 @@ class DynamicController(ABC):
     """
 
     estimate_names: tuple[str, ...] = ()
-    Kd = Gain("_Kd_rows")
+    Kd = Gain()
     """The damping gain, nv x nv [N m s/rad, N s/m] (read-only; assign a new one)."""
 
     def __init__(self, model: Robot, Kd=None, backstepping: bool = False):
@@ -57,6 +54,7 @@ class DynamicController(ABC):
             Kd = DAMPING_BANDWIDTH * model.mass_matrix(model.neutral())
         self.Kd = gain_matrix(Kd, model.nv, "Kd")
         self.backstepping = bool(backstepping)
+        self._evaluators: dict = {}
 
     @property
     def n_estimates(self) -> int:
@@ -66,13 +64,6 @@ class DynamicController(ABC):
     def initial_estimates(self) -> np.ndarray:
         """a_hat(0)."""
         return np.zeros(0)
-
-    @abstractmethod
-    def model_torque(
-        self, state: ArmState, ref: KinematicReference, a_hat, e_dot
-    ) -> tuple[list[float], list[float]]:
-        """(tau_model, d a_hat/dt) before the damping -Kd e_dot, as lists of floats; a_hat
-        and e_dot = v - theta_dot_ref are lists of floats too."""
 
     def symbolic(self, arm, q, v, ref: ReferenceExpressions, a_hat) -> tuple:
         """(u, d a_hat/dt) as CasADi expressions: :meth:`symbolic_model_torque` minus
@@ -84,23 +75,24 @@ class DynamicController(ABC):
             u = u - ref.task_jacobian.T @ ref.task_error
         return u, rate
 
+    @abstractmethod
     def symbolic_model_torque(self, arm, q, v, ref: ReferenceExpressions, a_hat, e_dot):
-        """:meth:`model_torque` as CasADi expressions; laws without one raise
-        :class:`NoSymbolicForm` (the compiled engine cannot run them)."""
-        raise NoSymbolicForm(self)
+        """(tau_model, d a_hat/dt) before the damping -Kd e_dot, as CasADi expressions:
+        the law itself, on the arm ``arm`` (:class:`~pfollow.engines.arm.SymbolicArm` on
+        the compiled engine, :class:`~pfollow.engines.measured.MeasuredArm` on the pinocchio
+        engine) at the reference ``ref``; e_dot = v - theta_dot_ref."""
 
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
-        """(u, d a_hat/dt) at state (q, v) with estimate a_hat."""
-        state = ArmState(self.model, q, v)
-        u, rate = self._torque_list(state, ref, np.asarray(a_hat, dtype=float).tolist())
-        return np.array(u), np.array(rate)
+        """(u, d a_hat/dt) at state (q, v) with estimate a_hat, evaluated on Pinocchio's
+        numbers (:class:`~pfollow.engines.pinocchio.DynamicFunction`)."""
+        return self.evaluator(len(ref.task_error)).torque(q, v, ref, a_hat)
 
-    def _torque_list(self, state: ArmState, ref: KinematicReference, a_hat) -> tuple[list, list]:
-        """:meth:`torque` at ``state`` (of :attr:`model`) with a_hat and the results as lists
-        of floats: the hot loop's form."""
-        e_dot = difference(state.v_list, ref.v_ref)
-        tau, rate = self.model_torque(state, ref, a_hat, e_dot)
-        u = difference(tau, matvec(self._Kd_rows, e_dot))
-        if self.backstepping:
-            u = difference(u, ref.task_jacobian.T.dot(ref.task_error).tolist())
-        return u, rate
+    def evaluator(self, task_dimension: int):
+        """This law's :class:`~pfollow.engines.pinocchio.DynamicFunction` for a task of
+        ``task_dimension``, built on first use and again after a gain changes."""
+        from ..engines.pinocchio import DynamicFunction
+
+        key = (task_dimension, revision(self))
+        if key not in self._evaluators:
+            self._evaluators[key] = DynamicFunction(self, task_dimension, {})
+        return self._evaluators[key]

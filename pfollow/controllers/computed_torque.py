@@ -8,9 +8,7 @@ import casadi as ca
 
 from ..robot import Robot
 from ..schema import DynamicSection, register
-from ..state import ArmState
 from .base import DynamicController
-from .kinematic import KinematicReference
 
 
 class ComputedTorque(DynamicController):
@@ -27,9 +25,6 @@ class ComputedTorque(DynamicController):
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
         tau = arm.slotine_li_torque(q, v, ref.v_ref, ref.a_ref, ca.DM(arm.parameters))
         return tau, ca.DM.zeros(0)
-
-    def model_torque(self, state: ArmState, ref: KinematicReference, a_hat, e_dot):
-        return state.reference_torque_list(ref.v_ref, ref.a_ref), []
 
 
 class NonAdaptiveConfig(DynamicSection):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..state import ArmState
+from ..gains import revision
 from .base import ControlOutput, DynamicController
 from .kinematic import KinematicController
 
@@ -20,6 +20,7 @@ class PathFollowingController:
     def __init__(self, kinematic: KinematicController, dynamic: DynamicController):
         self.kinematic = kinematic
         self.dynamic = dynamic
+        self._evaluator = None
 
     @property
     def estimate_names(self) -> tuple[str, ...]:
@@ -31,16 +32,20 @@ class PathFollowingController:
     def __call__(
         self, t: float, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray, s_hint: float
     ) -> ControlOutput:
-        """The torque and the estimate rate at time t [s], state (q, v) and estimate a_hat."""
-        u, rate, ref = self._evaluate(t, q, v, np.asarray(a_hat, dtype=float).tolist(), s_hint)
-        return ControlOutput(np.array(u), np.array(rate), ref)
+        """The torque and the estimate rate at time t [s], state (q, v) and estimate a_hat,
+        evaluated on Pinocchio's numbers."""
+        functions = self.evaluator()
+        B = functions.buffers
+        functions.evaluate(t, np.asarray(q, float), np.asarray(v, float), a_hat, s_hint)
+        reference = functions.kinematic.record(t)
+        return ControlOutput(B["u"].copy(), B["a_hat_rate"].copy(), reference)
 
-    def _evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat: list[float], s_hint):
-        """(u, d a_hat/dt, reference) with a_hat, u and the rate as lists of floats: the
-        simulator's hot loop."""
-        state = ArmState(self.kinematic.robot, q, v)
-        ref = self.kinematic._reference(t, state, s_hint)
-        if self.dynamic.model is not state.robot:  # stages on different models share nothing
-            state = ArmState(self.dynamic.model, q, v)
-        u, rate = self.dynamic._torque_list(state, ref, a_hat)
-        return u, rate, ref
+    def evaluator(self):
+        """Both stages' :class:`~pfollow.engines.pinocchio.ControllerFunctions`, built on
+        first use and again after a gain of either stage changes."""
+        from ..engines.pinocchio import ControllerFunctions
+
+        key = (revision(self.kinematic), revision(self.dynamic))
+        if self._evaluator is None or self._evaluator[0] != key:
+            self._evaluator = (key, ControllerFunctions(self))
+        return self._evaluator[1]

@@ -12,7 +12,6 @@ from ..exceptions import InvalidParameter
 from ..gains import Gain, nonnegative_vector
 from ..schema import DynamicSection, GainValue, PerJoint, register
 from .adaptive import AdaptiveController, adaptive_arguments
-from .kinematic import KinematicReference
 
 
 class RobustController(AdaptiveController):
@@ -30,7 +29,7 @@ class RobustController(AdaptiveController):
         Other arguments as :class:`AdaptiveController`.
     """
 
-    Ks = Gain("_Ks_list")
+    Ks = Gain()
     """The switching gain per joint [N m, N] (read-only; assign a new one)."""
 
     def __init__(
@@ -53,27 +52,26 @@ class RobustController(AdaptiveController):
             raise InvalidParameter(f"boundary_layer: {boundary_layer!r} must be >= 0")
         self.boundary_layer = phi
 
-    def switching(self, e_dot) -> np.ndarray:
-        """sign(e_dot), or sat(e_dot/phi) inside the boundary layer."""
-        return np.array(self._switching_list(np.asarray(e_dot, dtype=float).tolist()))
-
-    def _switching_list(self, e_dot: list[float]) -> list[float]:
+    def symbolic_switching(self, e_dot):
+        """sign(e_dot), or sat(e_dot / phi) = clip(e_dot / phi, -1, 1) inside the boundary
+        layer phi, as a CasADi expression."""
         phi = self.boundary_layer
-        if phi > 0.0:  # clip(e / phi, -1, 1), letting NaN through as np.clip does
-            return [1.0 if x > 1.0 else -1.0 if x < -1.0 else x for x in (e / phi for e in e_dot)]
-        return [float((e > 0.0) - (e < 0.0)) if e == e else e for e in e_dot]
+        if phi == 0.0:
+            return ca.sign(e_dot)
+        x = e_dot / phi  # comparisons, not fmin/fmax, so that NaN stays NaN
+        return ca.if_else(x > 1.0, 1.0, ca.if_else(x < -1.0, -1.0, x))
+
+    def switching(self, e_dot) -> np.ndarray:
+        """:meth:`symbolic_switching` at the numbers e_dot."""
+        e = np.asarray(e_dot, dtype=float)
+        x = ca.SX.sym("e_dot", len(e))
+        f = ca.Function("pfollow_switching", [x], [self.symbolic_switching(x)])
+        return np.asarray(f(e), dtype=float).ravel()
 
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
-        tau, rate = super().symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
-        phi = self.boundary_layer
-        switch = ca.fmin(ca.fmax(e_dot / phi, -1.0), 1.0) if phi > 0.0 else ca.sign(e_dot)
-        return tau - ca.DM(self.Ks) * switch, rate
-
-    def model_torque(self, state, ref: KinematicReference, a_hat, e_dot):
         """The adaptive law's model torque minus Ks sign(e_dot) (eq. 49)."""
-        tau, rate = super().model_torque(state, ref, a_hat, e_dot)
-        switch = self._switching_list(e_dot)
-        return [t - k * w for t, k, w in zip(tau, self._Ks_list, switch, strict=True)], rate
+        tau, rate = super().symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
+        return tau - ca.DM(self.Ks) * self.symbolic_switching(e_dot), rate
 
 
 class RobustConfig(DynamicSection):

@@ -15,14 +15,13 @@ acting on the stacked rows T, N, B; with Q's columns the matrix is K^T = Omega.)
 from __future__ import annotations
 
 import math
-from abc import ABC
+from abc import ABC, abstractmethod
 from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
 
-from .._linalg3 import cross, dot
-from ..exceptions import InvalidParameter, NoSymbolicForm
+from ..exceptions import InvalidParameter
 
 
 class PathPoint(NamedTuple):
@@ -40,138 +39,89 @@ class PathPoint(NamedTuple):
     """d/ds of ``curvatures`` [1/m^2]."""
 
 
-class Curve(ABC):  # noqa: B024 - a subclass gives expression() or _derivatives()
+class Curve(ABC):
     """A smooth curve r(s) by arc length s on [s_min, s_max] (either end may be infinite).
 
-    Subclasses give r(s) as a CasADi expression (:meth:`expression`): both engines then
-    follow it, its derivatives, frame and frame rates by automatic differentiation; they may
-    also override :meth:`_derivatives` with a closed form for speed. Beyond a finite end the curve
-    is extended along its end tangent (a straight line, frame held, curvatures zero), so that
-    the orthogonal projection of a tool that overshoots the end still exists and the path
+    A subclass gives r(s) as a CasADi expression (:meth:`expression`), and nothing else:
+    its derivatives, its frame and the frame's rates follow by automatic differentiation,
+    and the numbers (:meth:`derivatives`, :meth:`frame`) are those expressions evaluated.
+    Both engines follow the same expressions. Beyond a finite end the curve is extended
+    along its end tangent (a straight line, frame held, curvatures zero), so that the
+    orthogonal projection of a tool that overshoots the end still exists and the path
     coordinates stay exact there.
     """
 
     s_min: float = -math.inf
     s_max: float = math.inf
-    _ad_derivatives: ca.Function | None = None
-    """The derivatives of :meth:`expression`, built on first use by :meth:`_derivatives`."""
     projection_window: float = 10.0
     """Half-width [m] of arc length searched around a hint when Newton's method fails."""
+    frenet: bool = True
+    """Whether :meth:`frame` is the Serret-Frenet frame (undefined where r'' = 0)."""
+    _numeric: dict | None = None
+    """The evaluated expressions (CasADi functions), built on first use."""
 
-    def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
-        """[r, r', ..., r^(order)] at s in [s_min, s_max], by arc length (|r'| = 1).
-
-        By default, from :meth:`expression` by automatic differentiation (one CasADi
-        function, evaluated numerically): a curve given only by r(s) runs on both engines.
-        Curves with a closed form override it for speed."""
-        if self._ad_derivatives is None:
-            if type(self).expression is Curve.expression:
-                raise TypeError(
-                    f"{type(self).__name__} defines neither expression(s) (r(s) as a CasADi "
-                    "expression) nor _derivatives(s, order): a curve needs one of them"
-                )
-            sym = ca.SX.sym("s")
-            out = [self.expression(sym)]
-            for _ in range(AD_ORDER):
-                out.append(ca.jacobian(out[-1], sym))
-            self._ad_derivatives = ca.Function("pfollow_curve_derivatives", [sym], out)
-        values = self._ad_derivatives(float(s))
-        out = [np.asarray(values[k], dtype=float).ravel() for k in range(min(order, AD_ORDER) + 1)]
-        return out + [np.zeros(3)] * (order - AD_ORDER)
-
-    def _derivative_lists(self, s: float, order: int) -> list[list[float]]:
-        """:meth:`_derivatives` as lists of floats; curves that compute on floats override it
-        (and build :meth:`_derivatives` from it)."""
-        return [d.tolist() for d in self._derivatives(s, order)]
+    @abstractmethod
+    def expression(self, s: Any) -> Any:
+        """r(s) [m] on [s_min, s_max] as a CasADi 3-vector of the SX symbol s, by arc length
+        (|dr/ds| = 1)."""
 
     @property
     def length(self) -> float:
         """s_max - s_min [m] (inf for an unbounded curve)."""
         return self.s_max - self.s_min
 
-    def _end(self, s: float) -> float | None:
-        """The end s is beyond, or None inside the curve."""
-        if s > self.s_max:
-            return self.s_max
-        if s < self.s_min:
-            return self.s_min
-        return None
+    def _function(self, name: str) -> ca.Function:
+        if self._numeric is None:
+            self._numeric = {}
+        if name not in self._numeric:
+            sym = ca.SX.sym("s")
+            if name == "derivatives":
+                outs = self.symbolic_derivatives(sym, AD_ORDER)
+            else:
+                pt = self.symbolic_frame(sym)
+                outs = [
+                    pt.position, pt.rotation, ca.vertcat(*pt.curvatures),
+                    ca.vertcat(*pt.curvature_rates),
+                ]  # fmt: skip
+            self._numeric[name] = ca.Function(f"pfollow_curve_{name}", [sym], outs)
+        return self._numeric[name]
 
     def derivatives(self, s: float, order: int) -> list[np.ndarray]:
-        """[r, r', ..., r^(order)] at s, derivatives by arc length (so |r'| = 1)."""
-        end = self._end(s)
-        if end is None:
-            return self._derivatives(s, order)
-        r, t = self._derivatives(end, 1)
-        return [r + (s - end) * t, t] + [np.zeros(3)] * (order - 1)
+        """[r, r', ..., r^(order)] at s [m, 1, 1/m, ...], derivatives by arc length."""
+        values = self._function("derivatives")(float(s))
+        out = [np.asarray(values[k], dtype=float).ravel() for k in range(min(order, AD_ORDER) + 1)]
+        return out + [np.zeros(3)] * (order - AD_ORDER)
 
-    def projection_terms(self, s: float) -> tuple[tuple, tuple, tuple]:
-        """(r, r', r'') at s as tuples of floats, for the projection's Newton iterations.
-
-        Curves with a closed form override this to avoid array allocations in the hot loop.
-        """
-        if self._end(s) is None:
-            return tuple(tuple(d) for d in self._derivative_lists(s, 2))
-        r, d1, d2 = self.derivatives(s, 2)
-        return tuple(r.tolist()), tuple(d1.tolist()), tuple(d2.tolist())
-
-    def frame_rows(self, s: float) -> tuple[tuple, tuple, tuple, tuple]:
-        """(r, rows of Q, curvatures, curvature rates) at s, as floats: :meth:`frame` without
-        arrays, for the controller's hot loop. Curves with a closed form override it."""
-        pt = self.frame(s)
-        rows = tuple(tuple(row) for row in pt.rotation.tolist())
-        return tuple(pt.position.tolist()), rows, pt.curvatures, pt.curvature_rates
+    def derivatives_at(self, s: np.ndarray, order: int) -> list[np.ndarray]:
+        """[r, ..., r^(order)] at every arc length of the array s, as (len(s), 3) arrays
+        (one vectorised evaluation)."""
+        s = np.asarray(s, dtype=float).ravel()
+        if not len(s):
+            return [np.zeros((0, 3)) for _ in range(order + 1)]
+        values = self._function("derivatives").map(len(s))(s[None, :])
+        return [np.asarray(values[k], dtype=float).T for k in range(order + 1)]
 
     def position(self, s: float) -> np.ndarray:
         """r(s) [m]."""
         return self.derivatives(s, 0)[0]
 
     def frame(self, s: float) -> PathPoint:
-        """The path frame at s: Serret-Frenet here; frame wrappers override :meth:`_frame`.
-
-        Beyond a finite end: the end frame, moved along the tangent, with zero curvatures.
-        """
-        end = self._end(s)
-        if end is not None:
-            pt = self._frame(end)
-            zero = (0.0, 0.0, 0.0)
-            return PathPoint(float(s), self.position(s), pt.rotation, zero, zero)
-        return self._frame(s)
-
-    def _frame(self, s: float) -> PathPoint:
-        """The Serret-Frenet frame at s in the domain (eqs. 7-9), from r' ... r''''.
-
-        c = |r''|, N = r''/c, B = T x N, tau = (T x r'', r''')/c^2 (eq. 9),
-        dc/ds = (r'', r''')/c, dtau/ds = (T x r'', r'''')/c^2 - 2 tau c'/c.
-        """
-        r, d1, d2, d3, d4 = self._derivative_lists(s, 4)  # 3-vector algebra on floats
-        c = math.sqrt(dot(d2, d2))
-        if c <= FRENET_MIN_CURVATURE:
+        """The path frame at s (:meth:`symbolic_frame`, evaluated). Raises
+        :class:`InvalidParameter` where the Serret-Frenet frame is undefined."""
+        r, Q, k, dk = (np.asarray(x, dtype=float) for x in self._function("frame")(float(s)))
+        inside = self.s_min <= s <= self.s_max
+        if self.frenet and inside and not k[0] > FRENET_MIN_CURVATURE:
             raise InvalidParameter(
                 f"frame: the Serret-Frenet frame is undefined at s = {s:g} m, where the "
                 "curvature is zero (a straight piece or an inflection point); use "
                 "path.frame: parallel"
             )
-        n = (d2[0] / c, d2[1] / c, d2[2] / c)
-        b = cross(d1, n)
-        txd2 = cross(d1, d2)
-        tau = dot(txd2, d3) / c**2
-        dc = dot(d2, d3) / c
-        dtau = dot(txd2, d4) / c**2 - 2.0 * tau * dc / c
-        rotation = np.array(list(zip(d1, n, b, strict=True)))
-        return PathPoint(float(s), np.array(r), rotation, (c, 0.0, tau), (dc, 0.0, dtau))
-
-    # ------------------------------------------------------------ symbolic form
-    def expression(self, s: Any) -> Any:
-        """r(s) on [s_min, s_max] as a CasADi 3-vector of the SX symbol s, by arc length.
-        Curves without one raise :class:`NoSymbolicForm` (the compiled engine cannot run
-        them); the frame and its rates follow from it by automatic differentiation."""
-        raise NoSymbolicForm(self)
+        return PathPoint(float(s), r.ravel(), Q, tuple(k.ravel()), tuple(dk.ravel()))
 
     def symbolic_derivatives(self, s: Any, order: int) -> list:
         """[r, dr/ds, ..., d^order r/ds^order] as CasADi expressions, by automatic
         differentiation of :meth:`expression`, extended along the end tangents beyond a
-        finite end (as :meth:`derivatives`)."""
+        finite end."""
         out = [self.expression(s)]
         for _ in range(order):
             out.append(ca.jacobian(out[-1], s))
@@ -182,26 +132,37 @@ class Curve(ABC):  # noqa: B024 - a subclass gives expression() or _derivatives(
                 out = [ca.if_else(past, e, d) for e, d in zip(ext, out, strict=True)]
         return out
 
-    def symbolic_frame(self, s: Any) -> PathPoint:
-        """:meth:`frame` as CasADi expressions of the SX symbol s: the Serret-Frenet frame
-        (eqs. 7-9) from the derivatives d1, d2, d3 of r(s): c = |d2|, N = d2/c, B = T x N,
-        tau = (T x d2, d3)/c^2. Curvature rates by automatic differentiation in s."""
-        # beyond a finite end, as frame(): the end's frame, moved along its tangent, with
-        # zero curvatures (the extension's own d2 = 0 has no normal)
-        inside = s
+    def inside(self, s: Any) -> Any:
+        """s clamped to [s_min, s_max] (a CasADi expression)."""
         if math.isfinite(self.s_min):
-            inside = ca.fmax(inside, self.s_min)
+            s = ca.fmax(s, self.s_min)
         if math.isfinite(self.s_max):
-            inside = ca.fmin(inside, self.s_max)
+            s = ca.fmin(s, self.s_max)
+        return s
+
+    def symbolic_frame(self, s: Any) -> PathPoint:
+        """The path frame at s as CasADi expressions of the SX symbol s: here the
+        Serret-Frenet frame (eqs. 7-9) from the derivatives d1, d2, d3 of r(s), in the form
+        that holds for any speed |d1| (exact for arc length, and robust to a tabulated
+        curve's |d1| = 1 +- 1e-8): T = d1/|d1|, B = d1 x d2 / |d1 x d2|, N = B x T,
+        c = |d1 x d2| / |d1|^3, tau = (d1 x d2, d3) / |d1 x d2|^2; the curvature rates by
+        automatic differentiation in s. Frame wrappers override it. Beyond a finite end: the
+        end's frame, moved along its tangent, with zero curvatures (the extension's own
+        d2 = 0 has no normal)."""
         r = self.symbolic_derivatives(s, 1)[0]
         d = [self.expression(s)]
         for _ in range(3):
             d.append(ca.jacobian(d[-1], s))
+        inside = self.inside(s)
         d1, d2, d3 = (ca.substitute(x, s, inside) for x in d[1:])
-        c = ca.norm_2(d2)
-        n = d2 / c
-        tau = ca.dot(ca.cross(d1, d2), d3) / c**2
-        rotation = ca.horzcat(d1, n, ca.cross(d1, n))
+        speed = ca.norm_2(d1)
+        cross = ca.cross(d1, d2)
+        area = ca.norm_2(cross)
+        T = d1 / speed
+        B = cross / area
+        c = area / speed**3
+        tau = ca.dot(cross, d3) / area**2
+        rotation = ca.horzcat(T, ca.cross(B, T), B)
         beyond = ca.logic_or(s < self.s_min, s > self.s_max)
         k = (ca.if_else(beyond, 0.0, c), ca.SX(0.0), ca.if_else(beyond, 0.0, tau))
         dk = tuple(ca.jacobian(x, s) for x in k)
@@ -213,7 +174,7 @@ class Curve(ABC):  # noqa: B024 - a subclass gives expression() or _derivatives(
         lo = self.s_min if math.isfinite(self.s_min) else -self.projection_window
         hi = self.s_max if math.isfinite(self.s_max) else self.projection_window
         for s in np.linspace(lo, hi, samples):
-            self._frame(float(s))
+            self.frame(float(s))
 
 
 MAX_LENGTH = 1e6

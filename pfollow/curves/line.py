@@ -37,11 +37,6 @@ class Line(Curve):
         self.s_min, self.s_max = 0.0, length
         self.projection_window = length
 
-    def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
-        return [self.start + s * self.direction, self.direction.copy()] + [np.zeros(3)] * (
-            order - 1
-        )
-
     def expression(self, s):
         return ca.DM(self.start) + s * ca.DM(self.direction)
 

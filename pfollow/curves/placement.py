@@ -48,40 +48,9 @@ class Placed(Curve):
             raise InvalidParameter(f"origin: expected three coordinates, got {origin!r}")
         check_lengths("origin", self.origin)
         self.R = rotation_matrix(rotation)
-        self._Rl = self.R.tolist()
         self.s_min, self.s_max = curve.s_min, curve.s_max
         self.projection_window = curve.projection_window
-
-    def _derivatives(self, s: float, order: int) -> list[np.ndarray]:
-        ds = self.curve.derivatives(s, order)
-        return [self.R @ ds[0] + self.origin] + [self.R @ d for d in ds[1:]]
-
-    def derivatives(self, s: float, order: int) -> list[np.ndarray]:
-        return self._derivatives(s, order)  # the inner curve already extends its ends
-
-    def projection_terms(self, s: float):
-        (r, d1, d2) = self.curve.projection_terms(s)
-        R, o = self._Rl, self.origin.tolist()
-        rot = [
-            tuple(R[i][0] * x[0] + R[i][1] * x[1] + R[i][2] * x[2] for i in range(3))
-            for x in (r, d1, d2)
-        ]
-        return tuple(a + b for a, b in zip(rot[0], o, strict=True)), rot[1], rot[2]
-
-    def _place(self, pt: PathPoint) -> PathPoint:
-        return PathPoint(
-            pt.s,
-            self.R @ pt.position + self.origin,
-            self.R @ pt.rotation,
-            pt.curvatures,
-            pt.curvature_rates,
-        )
-
-    def frame(self, s: float) -> PathPoint:
-        return self._place(self.curve.frame(s))
-
-    def _frame(self, s: float) -> PathPoint:
-        return self._place(self.curve._frame(s))
+        self.frenet = curve.frenet
 
     def expression(self, s):
         return ca.DM(self.R) @ self.curve.expression(s) + ca.DM(self.origin)

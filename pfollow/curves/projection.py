@@ -52,9 +52,8 @@ def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> floa
     sqrt(tol) the error left after it, of order c * step^2, is below tol: accept then."""
     px, py, pz = p
     accept = math.sqrt(tol)
-    terms = curve.projection_terms
     for _ in range(max_iter):
-        (rx, ry, rz), (tx, ty, tz), (nx, ny, nz) = terms(s)
+        (rx, ry, rz), (tx, ty, tz), (nx, ny, nz) = (d.tolist() for d in curve.derivatives(s, 2))
         dx, dy, dz = px - rx, py - ry, pz - rz
         f = tx * dx + ty * dy + tz * dz
         fp = nx * dx + ny * dy + nz * dz - 1.0

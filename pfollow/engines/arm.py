@@ -139,6 +139,12 @@ class SymbolicArm:
                 parts.append(w)
         return ca.vertcat(*parts)
 
+    def time_derivative(self, expr, t, q, v, s, s_dot) -> ca.SX:
+        """d expr / dt for expr of (t, q, s) along the motion: q_dot from v and the foot
+        point's rate s_dot (automatic differentiation)."""
+        dx = ca.vertcat(1.0, self.configuration_rate(q, v), s_dot)
+        return ca.jtimes(expr, ca.vertcat(t, q, s), dx)
+
     def integrate(self, q, dq) -> ca.SX:
         """q (+) dq: q + dq, a rotation of the (cos, sin) pair for continuous joints."""
         parts = []

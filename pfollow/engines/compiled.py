@@ -31,16 +31,12 @@ import casadi as ca
 import numpy as np
 
 from ..events import JOINT_EVENTS
-from ..exceptions import NonFiniteState, PfollowError, SimulationError
-from ..series import RECORDED, resolve
+from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
 from ..stability import MAX_JOINT_SPEED
 from .arm import SymbolicArm, check_against_pinocchio
+from .cascade import kinematic_outputs
 from .codegen import Build, build
-
-NEWTON_ITERATIONS = 3
-"""Newton steps of the projection per evaluation, from the predicted foot point."""
-PROJECTION_TOLERANCE = 1e-9
-"""Largest last Newton step [m, relative above 1 m] for a converged projection."""
+from .rows import BufferedFunction, row, row_shapes, split_rows
 
 STATUS_BITS = {
     1: "the projection onto the path did not converge",
@@ -72,38 +68,6 @@ class _Layout:
     @property
     def size(self) -> int:
         return max(sl.stop for sl in self.slices().values())
-
-
-ROW_FIELDS = (
-    ("valid", ()),
-    *((sr.name, sr.shape) for sr in RECORDED),
-    *((event.flags, ("nv",)) for event in JOINT_EVENTS),
-)
-"""One recorded sample, (name, per-sample shape) in the order the generated code writes it
-(``valid``: 1 for a sample the run recorded, 0 for an idle or failed step)."""
-
-CONTROLLER_OUTPUTS = (
-    "u",
-    "a_hat_rate",
-    "xi",
-    "xi_d",
-    "theta_dot_ref",
-    "s_dot",
-    "p",
-    "r",
-    "rotation",
-    "orientation_error",
-    "bad_jacobian",
-    "bad_path",
-)
-"""What the traced cascade returns at one foot point, by name."""
-
-
-def row(parts: dict, join: Callable):
-    """One recorded sample from its ``parts`` by name, in the order of :data:`ROW_FIELDS`:
-    ``join`` takes the list of parts (``np.concatenate`` in Python, a ``ca.vertcat`` of
-    them in the traced step)."""
-    return join([parts[name] for name, _ in ROW_FIELDS])
 
 
 class EngineRun(NamedTuple):
@@ -152,8 +116,7 @@ class CompiledEngine:
         self._arm = lambda robot: arms[id(robot)]
         robot = simulator.plant.robot
         self.layout = _Layout(robot.nq, robot.nv, len(ctl.estimate_names))
-        sizes = {"nq": robot.nq, "nv": robot.nv, "k": self.layout.k}
-        self.row_shapes = {name: resolve(shape, sizes) for name, shape in ROW_FIELDS}
+        self.row_shapes = row_shapes(robot.nq, robot.nv, self.layout.k)
         """Each recorded field's per-sample shape, in row order."""
         self.row_width = sum(math.prod(shape) for shape in self.row_shapes.values())
         self.step_function = self._step_function()
@@ -162,71 +125,27 @@ class CompiledEngine:
 
     # ------------------------------------------------------------ symbolic step
     def _controller_function(self) -> ca.Function:
-        """(t, q, v, a_hat, s) -> u, rate, reference outputs, margins: the cascade at a
-        projected foot point s, from pure symbols (automatic differentiation needs them)."""
+        """(t, q, v, a_hat, s_hint) -> the cascade's outputs by name (the kinematic stage's
+        :data:`~pfollow.engines.cascade.KINEMATIC_OUTPUTS`, ``u``, ``a_hat_rate``)."""
         ctl = self.simulator.controller
         lay = self.layout
-        t, s = ca.SX.sym("t"), ca.SX.sym("s")
+        t, hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
         q, v, a = ca.SX.sym("q", lay.nq), ca.SX.sym("v", lay.nv), ca.SX.sym("a", lay.k)
-        ref = ctl.kinematic.symbolic(self._arm(ctl.kinematic.robot), t, q, v, s)
+        outs, ref = kinematic_outputs(ctl.kinematic, self._arm(ctl.kinematic.robot), t, q, v, hint)
         u, rate = ctl.dynamic.symbolic(self._arm(ctl.dynamic.model), q, v, ref, a)
-        tol = ctl.kinematic.singular_tolerance
-        bad_jacobian = ref.margins["jacobian"] < tol
-        bad_path = ref.margins["path"] < tol
-        pt = ref.point
-        outs = {
-            "u": u,
-            "a_hat_rate": ca.reshape(rate, lay.k, 1),
-            "xi": ref.xi,
-            "xi_d": ref.xi_d,
-            "theta_dot_ref": ref.v_ref,
-            "s_dot": ref.s_dot,
-            "p": ref.position,
-            "r": pt.position,
-            "rotation": ca.reshape(pt.rotation.T, 9, 1),  # row by row
-            "orientation_error": ref.orientation_error,
-            "bad_jacobian": bad_jacobian,
-            "bad_path": bad_path,
-        }
+        outs.update(u=u, a_hat_rate=ca.reshape(rate, lay.k, 1))
         return ca.Function(
-            "pfollow_controller",
-            [t, q, v, a, s],
-            [outs[name] for name in CONTROLLER_OUTPUTS],
-            ["t", "q", "v", "a", "s"],
-            list(CONTROLLER_OUTPUTS),
-        )
-
-    def _projection_function(self) -> ca.Function:
-        """(p, s_hint) -> (s, converged): Newton on (T(s), p - r(s)) = 0, fixed count."""
-        curve = self.simulator.controller.kinematic.curve
-        sym = ca.SX.sym("s")
-        terms = ca.Function("pfollow_terms", [sym], curve.symbolic_derivatives(sym, 2))
-        p, hint = ca.SX.sym("p", 3), ca.SX.sym("s_hint")
-        s, step, minimum = hint, ca.SX(0.0), ca.SX(1.0)
-        for _ in range(NEWTON_ITERATIONS):
-            r, d1, d2 = terms(s)
-            f = ca.dot(d1, p - r)
-            fp = ca.dot(d2, p - r) - 1.0
-            # as the Pinocchio engine's Newton: every iterate at a minimum of the distance
-            minimum = ca.logic_and(minimum, fp < -1e-9)
-            step = -f / fp
-            s = s + step
-        scale = ca.fmax(1.0, ca.fabs(s))
-        converged = ca.logic_and(minimum, ca.fabs(step) <= PROJECTION_TOLERANCE * scale)
-        # the Pinocchio engine never looks further than the projection window from the hint
-        converged = ca.logic_and(converged, ca.fabs(s - hint) <= curve.projection_window)
-        return ca.Function("pfollow_projection", [p, hint], [s, converged])
+            "pfollow_controller", [t, q, v, a, hint], list(outs.values()),
+            ["t", "q", "v", "a", "s_hint"], list(outs),
+        )  # fmt: skip
 
     def _step_function(self) -> ca.Function:
         sim = self.simulator
         lay = self.layout
         sl = lay.slices()
-        ctl_fn = self._controller_function()
-        project = self._projection_function()
-        kin_arm = self._arm(sim.controller.kinematic.robot)
+        controller = self._controller_function()
         plant_arm = self._arm(sim.plant.robot)
-        qs = ca.SX.sym("q", lay.nq)
-        position = ca.Function("pfollow_position", [qs], [kin_arm.tool_pose(qs)[1]])
+        tol = sim.controller.kinematic.singular_tolerance
         X = ca.SX.sym("X", lay.size)
         q, v, a, s_hint = X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]]
         i, n, status = X[sl["i"]], X[sl["n"]], X[sl["status"]]
@@ -234,10 +153,10 @@ class CompiledEngine:
         t = i * dt
 
         def evaluate(tt, qq, vv, aa, hint):
-            s, converged = project(position(qq), hint)
-            out = dict(zip(CONTROLLER_OUTPUTS, ctl_fn(tt, qq, vv, aa, s), strict=True))
-            code = (1 - converged) + 2 * out["bad_jacobian"] + 4 * out["bad_path"]
-            return s, out, code
+            out = controller.call({"t": tt, "q": qq, "v": vv, "a": aa, "s_hint": hint}, True, False)
+            bad_jacobian = out["margin_jacobian"] < tol
+            code = (1 - out["converged"]) + 2 * bad_jacobian + 4 * (out["margin_path"] < tol)
+            return out["s"], out, code
 
         s, out, code = evaluate(t, q, v, a, s_hint)
         u, rate, s_dot = out["u"], out["a_hat_rate"], out["s_dot"]
@@ -304,6 +223,7 @@ class CompiledEngine:
             ),
         )
         parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v, "a_hat": a}
+        parts["rotation"] = ca.reshape(out["rotation"].T, 9, 1)  # row by row
         sample = row({**parts, **flags}, lambda xs: ca.vertcat(*xs))
         return ca.Function("pfollow_step", [X], [X_next, sample], {"cse": True})
 
@@ -352,10 +272,18 @@ class CompiledEngine:
             X[sl[f"{event.flags}_start"]] = -1.0
         rows: list[np.ndarray] = []
         status, error = "complete", None
-        call = _BufferedCall(chunk.function)
+        fn = chunk.function
+        buffers: dict[str, np.ndarray] = {}
+        call = BufferedFunction(fn, buffers)
+        state_in, (states, table_out) = (
+            buffers[fn.name_in(0)],
+            (buffers[fn.name_out(k)] for k in range(2)),
+        )
         try:
             while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
-                states, out = call(X)
+                state_in[:] = X
+                call()
+                out = table_out
                 X = states[-1].copy()  # mapaccum returns every block's state
                 out = out[out[:, 0] == 1.0].copy()
                 code = int(X[sl["status"]][0])
@@ -376,15 +304,9 @@ class CompiledEngine:
         elif code:
             status, error = "failed", self._error(X, code)
         table = np.concatenate(rows) if rows else np.zeros((0, self.row_width))
-        samples, pos = {}, 0
-        for name, shape in self.row_shapes.items():  # the declared per-sample shapes
-            w = math.prod(shape)
-            samples[name] = table[:, pos : pos + w].reshape(len(table), *shape)
-            pos += w
-        del samples["valid"]
+        samples = split_rows(table, self.row_shapes)
         steps, starts = {}, {}
         for event in JOINT_EVENTS:
-            samples[event.flags] = samples[event.flags] > 0.5
             steps[event.flags] = X[sl[f"{event.flags}_count"]].copy()
             start = X[sl[f"{event.flags}_start"]].copy()
             start[start < 0] = math.nan
@@ -394,51 +316,27 @@ class CompiledEngine:
     def _handover(self, X: np.ndarray, record_every: int):
         """Steps on the Pinocchio engine from the frozen state X up to the next recorded
         sample: (state to resume from, rows recorded meanwhile, error or None)."""
-        sim, sl = self.simulator, self.layout.slices()
+        sl = self.layout.slices()
         X = X.copy()
-        q, v, a = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["a"]].tolist()
-        s_hint, i, n = float(X[sl["s"]][0]), int(X[sl["i"]][0]), int(X[sl["n"]][0])
-        step = sim._step_euler if sim.integrator == "euler" else sim._step_rk4
-        rows, error = [], None
-        nv = self.layout.nv
-        while True:
-            t = i * sim.dt
-            try:
-                u, rate, ref = sim.controller._evaluate(t, q, v, a, s_hint)
-                if not np.all(np.isfinite(u)) or not np.all(np.isfinite(rate)):
-                    raise NonFiniteState(t, STATUS_BITS[8])
-                flags = {event.flags: [False] * nv for event in JOINT_EVENTS}
-                flags.update(sim.plant.event_flags(q, u))
-                if i % record_every == 0:
-                    parts = {
-                        "valid": [1.0], "t": [t], "q": q, "v": v, "u": u, "xi": ref.xi,
-                        "xi_d": ref.xi_d, "theta_dot_ref": ref.v_ref, "a_hat": a,
-                        "p": ref.position, "r": ref.coordinates.point.position,
-                        "rotation": np.ravel(ref.coordinates.point.rotation),
-                        "orientation_error": np.zeros(3), **flags,
-                    }  # fmt: skip
-                    rows.append(row(parts, np.concatenate))
-                if i == n:
-                    i += 1
-                    break
-                for name, per_joint in flags.items():
-                    count, start = sl[f"{name}_count"].start, sl[f"{name}_start"].start
-                    for j, flag in enumerate(per_joint):
-                        if flag:
-                            X[count + j] += 1
-                            if X[start + j] < 0:
-                                X[start + j] = t
-                q, v, a = step(t, q, v, a, u, rate, ref.s, ref.s_dot)
-            except PfollowError as exc:
-                error = as_simulation_error(exc, t)
-                break
-            s_hint = ref.s + ref.s_dot * sim.dt
-            i += 1
-            if i % record_every == 0:
-                break
+        i, n = int(X[sl["i"]][0]), int(X[sl["n"]][0])
+        counts = {e.flags: X[sl[f"{e.flags}_count"]].copy() for e in JOINT_EVENTS}
+        starts = {e.flags: X[sl[f"{e.flags}_start"]].copy() for e in JOINT_EVENTS}
+        for start in starts.values():
+            start[start < 0] = math.nan
+        until = (i // record_every + 1) * record_every
+        out = self.simulator.pinocchio_engine().run(
+            X[sl["q"]], X[sl["v"]], X[sl["a"]], float(X[sl["s"]][0]), n, record_every,
+            first=i, until=until, counters=(counts, starts),
+        )  # fmt: skip
+        if out.status == "interrupted":
+            raise KeyboardInterrupt
+        q, v, a, s_hint, i = out.state
         X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]] = q, v, a, s_hint
         X[sl["i"]], X[sl["status"]] = i, 0.0
-        return X, np.array(rows) if rows else np.zeros((0, self.row_width)), error
+        for e in JOINT_EVENTS:
+            X[sl[f"{e.flags}_count"]] = out.event_steps[e.flags]
+            X[sl[f"{e.flags}_start"]] = np.nan_to_num(out.event_start[e.flags], nan=-1.0)
+        return X, out.rows, out.error
 
     def _error(self, X: np.ndarray, code: int) -> PfollowError:
         """The typed error of the first unhealthy step: the Pinocchio engine's own, from
@@ -450,47 +348,15 @@ class CompiledEngine:
             return NonFiniteState(t + sim.dt, STATUS_BITS[16])
         if code == 8:
             return NonFiniteState(t, STATUS_BITS[8])
-        q, v = X[sl["q"]].copy(), X[sl["v"]].copy()
+        q, v, a = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["a"]].copy()
         try:
-            sim.controller._evaluate(t, q, v, X[sl["a"]].tolist(), float(X[sl["s"]][0]))
+            sim.pinocchio_engine().evaluate(t, q, v, a, float(X[sl["s"]][0]))
         except PfollowError as exc:
             return as_simulation_error(exc, t)
         reasons = "; ".join(msg for bit, msg in STATUS_BITS.items() if code & bit)
         return SimulationError(t, f"{reasons} (compiled engine; the Pinocchio engine disagrees)")
 
 
-class _BufferedCall:
-    """A CasADi function called on numpy buffers, without copies: its input and outputs are
-    preallocated arrays that the native code reads and writes in place (converting a DM
-    output to numpy goes through a Python list of floats, which cost more than the chunk's
-    computation). Outputs come transposed: CasADi's (n, m) column-major is numpy's (m, n)."""
-
-    def __init__(self, function: ca.Function):
-        self.input = np.zeros(function.nnz_in(0))
-        self.outputs = [
-            np.zeros((function.size2_out(k), function.size1_out(k)))
-            for k in range(function.n_out())
-        ]
-        self._buffer, self._trigger = function.buffer()
-        self._buffer.set_arg(0, memoryview(self.input))
-        for k, out in enumerate(self.outputs):
-            self._buffer.set_res(k, memoryview(out))
-
-    def __call__(self, x: np.ndarray) -> list[np.ndarray]:
-        self.input[:] = x
-        self._trigger()
-        return self.outputs
-
-
 def _finite(x) -> ca.SX:
     """1 if every entry of x is finite: a sum is NaN or infinite if any term is."""
     return ca.fabs(ca.sum1(x)) < ca.inf
-
-
-def as_simulation_error(exc: Exception, t: float) -> PfollowError:
-    """The error a simulation reports for ``exc`` raised at time t."""
-    if isinstance(exc, SimulationError):
-        return exc
-    err = SimulationError(t, f"{type(exc).__name__}: {exc}")
-    err.__cause__ = exc
-    return err

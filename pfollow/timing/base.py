@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import math
-from abc import ABC
+from abc import ABC, abstractmethod
 from typing import Any, NamedTuple
 
 import casadi as ca
-
-from ..exceptions import NoSymbolicForm
 
 
 class TimingSample(NamedTuple):
@@ -22,31 +20,16 @@ class TimingSample(NamedTuple):
     """d^2 s_d/dt^2 [m/s^2]."""
 
 
-class TimingLaw(ABC):  # noqa: B024 - a subclass gives expression() or __call__()
-    """A twice-differentiable s_d(t). Subclasses give s_d(t) as a CasADi expression
-    (:meth:`expression`); its rate and acceleration follow by automatic differentiation on
-    both engines. They may override :meth:`__call__` with a closed form for speed."""
+class TimingLaw(ABC):
+    """A twice-differentiable s_d(t), given by its expression (:meth:`expression`): the rate
+    and acceleration follow by automatic differentiation, and the numbers (:meth:`__call__`)
+    are those expressions evaluated, on both engines alike."""
 
-    _ad_sample: ca.Function | None = None
+    _sample: ca.Function | None = None
 
-    def __call__(self, t: float) -> TimingSample:
-        """s_d, its rate and its acceleration at time t [s]: by default :meth:`symbolic`
-        evaluated numerically (one CasADi function, built on first use)."""
-        if self._ad_sample is None:
-            if type(self).expression is TimingLaw.expression:
-                raise TypeError(
-                    f"{type(self).__name__} defines neither expression(t) nor __call__(t): "
-                    "a timing law needs one of them"
-                )
-            sym = ca.SX.sym("t")
-            self._ad_sample = ca.Function("pfollow_timing", [sym], list(self.symbolic(sym)))
-        return TimingSample(*(float(x) for x in self._ad_sample(float(t))))
-
+    @abstractmethod
     def expression(self, t: Any) -> Any:
-        """s_d(t) as a CasADi expression of the symbol t [s]; its derivatives follow by
-        automatic differentiation (:meth:`symbolic`). Laws without one raise
-        :class:`NoSymbolicForm`, and the compiled engine cannot run them."""
-        raise NoSymbolicForm(self)
+        """s_d(t) [m] as a CasADi expression of the SX symbol t [s]."""
 
     def symbolic(self, t: Any) -> TimingSample:
         """s_d, ds_d/dt and d^2 s_d/dt^2 as CasADi expressions of the SX symbol t."""
@@ -54,9 +37,18 @@ class TimingLaw(ABC):  # noqa: B024 - a subclass gives expression() or __call__(
         s_dot = ca.jacobian(s, t)
         return TimingSample(s, s_dot, ca.jacobian(s_dot, t))
 
+    def __call__(self, t: float) -> TimingSample:
+        """s_d [m], its rate [m/s] and its acceleration [m/s^2] at time t [s]: :meth:`symbolic`
+        evaluated (one CasADi function, built on first use)."""
+        if self._sample is None:
+            sym = ca.SX.sym("t")
+            self._sample = ca.Function("pfollow_timing", [sym], list(self.symbolic(sym)))
+        return TimingSample(*(float(x) for x in self._sample(float(t))))
 
-def held_at_ends_symbolic(sample: TimingSample, s_min: float, s_max: float) -> TimingSample:
-    """:func:`held_at_ends` on CasADi expressions (``if_else`` for the branches)."""
+
+def held_at_ends(sample: TimingSample, s_min: float, s_max: float) -> TimingSample:
+    """``sample`` (CasADi expressions) held at an end of a finite path [s_min, s_max] once it
+    is reached: s_d at the end, its speed and acceleration zero there."""
     s, s_dot, s_ddot = sample
     for end, past in ((s_max, s >= s_max), (s_min, s <= s_min)):
         if math.isfinite(end):
@@ -66,13 +58,3 @@ def held_at_ends_symbolic(sample: TimingSample, s_min: float, s_max: float) -> T
                 ca.if_else(past, 0.0, s_ddot),
             )
     return TimingSample(s, s_dot, s_ddot)
-
-
-def held_at_ends(sample: TimingSample, s_min: float, s_max: float) -> TimingSample:
-    """``sample`` held at an end of a finite path [s_min, s_max] once it is reached (speed and
-    acceleration zero there)."""
-    if sample.s >= s_max:
-        return TimingSample(s_max, 0.0, 0.0)
-    if sample.s <= s_min:
-        return TimingSample(s_min, 0.0, 0.0)
-    return sample

@@ -10,7 +10,7 @@ from pydantic import Field
 
 from ..exceptions import InvalidParameter
 from ..schema import Section, register
-from .base import TimingLaw, TimingSample
+from .base import TimingLaw
 
 
 class Polynomial(TimingLaw):
@@ -31,15 +31,6 @@ class Polynomial(TimingLaw):
             )
         self.coefficients = tuple(coeffs)
         self._reversed = tuple(reversed(coeffs))
-
-    def __call__(self, t: float) -> TimingSample:
-        # Horner's scheme for the value and, alongside, the first and second derivatives
-        s = ds = e = 0.0
-        for c in self._reversed:
-            e = e * t + ds
-            ds = ds * t + s
-            s = s * t + c
-        return TimingSample(s, ds, 2.0 * e)
 
     def expression(self, t):
         s = 0.0

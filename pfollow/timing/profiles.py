@@ -10,7 +10,7 @@ from pydantic import Field
 
 from ..exceptions import InvalidParameter
 from ..schema import Section, register
-from .base import TimingLaw, TimingSample
+from .base import TimingLaw
 
 
 def _positive(name: str, value: float) -> float:
@@ -32,9 +32,6 @@ class ConstantSpeed(TimingLaw):
         self.speed, self.s0 = float(speed), float(s0)
         if not (math.isfinite(self.speed) and math.isfinite(self.s0)):
             raise InvalidParameter("speed, s0: must be finite numbers")
-
-    def __call__(self, t: float) -> TimingSample:
-        return TimingSample(self.s0 + self.speed * t, self.speed, 0.0)
 
     def expression(self, t):
         return self.s0 + self.speed * t
@@ -62,19 +59,6 @@ class Trapezoidal(TimingLaw):
         self.t_cruise = (self.distance - v_peak * self.t_acc) / v_peak
         self.duration = 2 * self.t_acc + self.t_cruise
 
-    def __call__(self, t: float) -> TimingSample:
-        a, v, ta, tc = self.a_max, self.v_peak, self.t_acc, self.t_cruise
-        if t <= 0.0:
-            return TimingSample(self.s0, 0.0, 0.0)
-        if t < ta:
-            return TimingSample(self.s0 + 0.5 * a * t * t, a * t, a)
-        if t < ta + tc:
-            return TimingSample(self.s0 + 0.5 * v * ta + v * (t - ta), v, 0.0)
-        if t < self.duration:
-            r = self.duration - t
-            return TimingSample(self.s0 + self.distance - 0.5 * a * r * r, a * r, -a)
-        return TimingSample(self.s0 + self.distance, 0.0, 0.0)
-
     def expression(self, t):
         a, v, ta, tc, T = self.a_max, self.v_peak, self.t_acc, self.t_cruise, self.duration
         r = T - t
@@ -95,16 +79,6 @@ class Quintic(TimingLaw):
     def __init__(self, s0: float, s1: float, duration: float):
         self.s0, self.s1 = float(s0), float(s1)
         self.duration = _positive("duration", duration)
-
-    def __call__(self, t: float) -> TimingSample:
-        T, d = self.duration, self.s1 - self.s0
-        x = min(max(t / T, 0.0), 1.0)
-        if x <= 0.0 or x >= 1.0:
-            return TimingSample(self.s0 if x <= 0.0 else self.s1, 0.0, 0.0)
-        s = self.s0 + d * x**3 * (10 - 15 * x + 6 * x * x)
-        v = d * 30 * x * x * (1 - x) ** 2 / T
-        a = d * 60 * x * (1 - x) * (1 - 2 * x) / T**2
-        return TimingSample(s, v, a)
 
     def expression(self, t):
         x = ca.fmin(ca.fmax(t / self.duration, 0.0), 1.0)

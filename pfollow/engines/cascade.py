@@ -1,0 +1,127 @@
+"""The cascade as expressions on an arm: what both engines evaluate.
+
+Each engine builds its functions from these pieces with its own arm: the compiled engine with
+:class:`~pfollow.engines.arm.SymbolicArm` (everything a function of q), the pinocchio engine
+with :class:`~pfollow.engines.measured.MeasuredArm` (the arm's quantities filled in by
+Pinocchio). The stages' mathematics is written once, in their ``symbolic`` methods.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..curves import Curve, PathPoint
+
+NEWTON_ITERATIONS = 3
+"""Newton steps of the projection per evaluation, from the predicted foot point."""
+PROJECTION_TOLERANCE = 1e-9
+"""Largest last Newton step [m, relative above 1 m] for a converged projection."""
+
+KINEMATIC_OUTPUTS = (
+    "s", "converged", "xi_dot_d", "theta_dot_ref", "theta_ddot_ref", "s_dot", "task_error",
+    "task_jacobian", "margin_jacobian", "margin_path", "xi", "xi_d", "p", "r", "rotation",
+    "orientation_error", "curvatures", "curvature_rates",
+)  # fmt: skip
+"""What :func:`kinematic_outputs` gives, by name."""
+
+
+def foot_point(curve: Curve, p, s_hint) -> tuple:
+    """(s, converged): Newton on (T(s), p - r(s)) = 0 from ``s_hint``, a fixed number of
+    steps (:data:`NEWTON_ITERATIONS`), so that it traces. Converged: every iterate at a
+    minimum of the distance, the last step below :data:`PROJECTION_TOLERANCE`, and s within
+    the curve's projection window of the hint (as :func:`pfollow.curves.project`, which an
+    engine calls when this has not converged)."""
+    sym = ca.SX.sym("s")
+    terms = ca.Function("pfollow_terms", [sym], curve.symbolic_derivatives(sym, 2))
+    s, step, minimum = s_hint, ca.SX(0.0), ca.SX(1.0)
+    for _ in range(NEWTON_ITERATIONS):
+        r, d1, d2 = terms(s)
+        f = ca.dot(d1, p - r)
+        fp = ca.dot(d2, p - r) - 1.0
+        minimum = ca.logic_and(minimum, fp < -1e-9)
+        step = -f / fp
+        s = s + step
+    scale = ca.fmax(1.0, ca.fabs(s))
+    converged = ca.logic_and(minimum, ca.fabs(step) <= PROJECTION_TOLERANCE * scale)
+    converged = ca.logic_and(converged, ca.fabs(s - s_hint) <= curve.projection_window)
+    return s, converged
+
+
+def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, object]:
+    """(outputs, ref): the kinematic stage at the foot point found from ``s_hint``
+    (:func:`foot_point`), as a dict of :data:`KINEMATIC_OUTPUTS` and as the
+    :class:`~pfollow.controllers.kinematic.ReferenceExpressions` the dynamic stage reads.
+    The foot point is a pure symbol while the stage is traced (automatic differentiation by
+    s needs one) and substituted afterwards."""
+    s_sym = ca.SX.sym("s")
+    traced = kinematic.symbolic(arm, t, q, v, s_sym)
+    s, converged = foot_point(kinematic.curve, traced.position, s_hint)
+
+    def at_foot(x):
+        return ca.substitute(ca.SX(x), s_sym, s)
+
+    pt = traced.point
+    point = PathPoint(
+        s, at_foot(pt.position), at_foot(pt.rotation), tuple(map(at_foot, pt.curvatures)),
+        tuple(map(at_foot, pt.curvature_rates)),
+    )  # fmt: skip
+    fields = {
+        name: at_foot(x) for name, x in traced._asdict().items() if name not in ("point", "margins")
+    }
+    ref = type(traced)(
+        point=point, margins={k: at_foot(x) for k, x in traced.margins.items()}, **fields
+    )
+    outs = {
+        "s": s,
+        "converged": converged,
+        "xi_dot_d": ca.vertcat(kinematic.symbolic_desired_arc_length(t).s_dot, 0.0, 0.0),
+        "theta_dot_ref": ref.v_ref,
+        "theta_ddot_ref": ref.a_ref,
+        "s_dot": ref.s_dot,
+        "task_error": ref.task_error,
+        "task_jacobian": ref.task_jacobian,
+        "margin_jacobian": ref.margins["jacobian"],
+        "margin_path": ref.margins["path"],
+        "xi": ref.xi,
+        "xi_d": ref.xi_d,
+        "p": ref.position,
+        "r": point.position,
+        "rotation": point.rotation,
+        "orientation_error": ref.orientation_error,
+        "curvatures": ca.vertcat(*point.curvatures),
+        "curvature_rates": ca.vertcat(*point.curvature_rates),
+    }
+    return outs, ref
+
+
+def reference_symbols(nv: int, task: int) -> tuple:
+    """(ref, symbols): the kinematic stage's output as the dynamic stage reads it, a
+    :class:`~pfollow.controllers.kinematic.ReferenceExpressions` of fresh symbols, and those
+    symbols by their names in :data:`KINEMATIC_OUTPUTS` (``task``: the task's dimension)."""
+    from ..controllers.kinematic import ReferenceExpressions
+
+    shapes = {
+        "s": (1,), "theta_dot_ref": (nv,), "theta_ddot_ref": (nv,), "s_dot": (1,),
+        "task_error": (task,), "task_jacobian": (task, nv), "xi": (3,), "xi_d": (3,),
+        "p": (3,), "r": (3,), "rotation": (3, 3), "orientation_error": (3,),
+        "curvatures": (3,), "curvature_rates": (3,),
+    }  # fmt: skip
+    sym = {name: ca.SX.sym(name, *shape) for name, shape in shapes.items()}
+    point = PathPoint(
+        sym["s"], sym["r"], sym["rotation"], tuple(ca.vertsplit(sym["curvatures"])),
+        tuple(ca.vertsplit(sym["curvature_rates"])),
+    )  # fmt: skip
+    ref = ReferenceExpressions(
+        v_ref=sym["theta_dot_ref"],
+        a_ref=sym["theta_ddot_ref"],
+        xi=sym["xi"],
+        xi_d=sym["xi_d"],
+        s_dot=sym["s_dot"],
+        position=sym["p"],
+        point=point,
+        task_error=sym["task_error"],
+        task_jacobian=sym["task_jacobian"],
+        orientation_error=sym["orientation_error"],
+        margins={},
+    )
+    return ref, sym

@@ -1,0 +1,179 @@
+"""The arm as Pinocchio measures it: the quantities the stages ask of an arm as CasADi
+symbols, filled at every evaluation with Pinocchio's numbers (the ``pinocchio`` engine).
+
+The stages are written once, against an arm with ``tool_pose``, ``tool_jacobian``,
+``configuration_rate``, ``time_derivative``, ``rnea``, ``slotine_li_torque``,
+``mass_matrix`` and ``coriolis_matrix``. :class:`~pfollow.engines.arm.SymbolicArm` answers
+with expressions of q derived from the model (the compiled engine). :class:`MeasuredArm`
+answers with symbols for what Pinocchio computes at the state (q, v):
+
+- for the kinematic stage, the tool position p, its rotation R (tool to world), the
+  LOCAL_WORLD_ALIGNED Jacobian J (6 x nv, (p_dot, omega) = J v) and dJ/dt;
+- for the dynamic stage, M(q), C(q, v) (Christoffel), g(q) and the Slotine-Li regressor
+  Y(q, v, v_ref, a_ref) at the kinematic stage's output, as Y_plus - Y_minus: Pinocchio's
+  ``computeJointTorqueRegressor`` at (q, (v + v_ref)/2, a_ref) and, without gravity, at
+  (q, (v - v_ref)/2, 0) (C is symmetric bilinear: C(x) x - C(y) y = C(x + y)(x - y)).
+
+Derivatives along the motion follow by the chain rule through these symbols with the rates
+p_dot = J_p v, R_dot = [J_w v]x R and dJ/dt, which Pinocchio gives too: theta_ddot_ref is the
+same exact derivative on both engines, not a difference quotient.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..exceptions import NoSymbolicForm
+from ..robot import Robot
+
+KINEMATIC_QUANTITIES = ("p", "R", "J", "J_dot")
+"""What the kinematic stage may ask of the arm, in this order."""
+DYNAMIC_QUANTITIES = ("M", "C", "g", "Y_plus", "Y_minus")
+"""What the dynamic stage may ask of the arm, in this order."""
+
+
+SYMBOL_NAMES = {
+    "p": "tool_position", "R": "tool_rotation", "J": "tool_jacobian",
+    "J_dot": "tool_jacobian_dot", "M": "mass_matrix", "C": "coriolis_matrix",
+    "g": "gravity_torque", "Y_plus": "regressor_plus", "Y_minus": "regressor_minus",
+}  # fmt: skip
+"""The name of each quantity's symbol (a function input of the pinocchio engine)."""
+
+
+def _skew(x) -> ca.SX:
+    return ca.vertcat(
+        ca.horzcat(0, -x[2], x[1]), ca.horzcat(x[2], 0, -x[0]), ca.horzcat(-x[1], x[0], 0)
+    )
+
+
+def _constant(x) -> np.ndarray | None:
+    """x as numbers if it is a constant (a DM, an array or a constant SX), else None."""
+    if isinstance(x, ca.SX):
+        return np.asarray(ca.evalf(x), float).ravel() if x.is_constant() else None
+    return np.asarray(x, float).ravel()
+
+
+class MeasuredArm:
+    """``robot``'s quantities at the state (q, v) as symbols (see the module's text).
+
+    Args:
+        robot: the arm Pinocchio evaluates.
+        q, v: the state's symbols; the arm answers only at this state (anything else raises
+            :class:`~pfollow.exceptions.NoSymbolicForm`).
+        v_ref, a_ref: the reference the regressor Y is measured at (the dynamic stage's
+            inputs), or None for the kinematic stage.
+    """
+
+    def __init__(self, robot: Robot, q, v, v_ref=None, a_ref=None):
+        model = robot.model
+        self.robot = robot
+        self.nq, self.nv = model.nq, model.nv
+        self.parameters = np.asarray(robot.standard_parameters, float).copy()
+        self.q, self.v, self.v_ref, self.a_ref = q, v, v_ref, a_ref
+        nv = self.nv
+        self.shapes: dict[str, tuple[int, ...]] = {
+            "p": (3,), "R": (3, 3), "J": (6, nv), "J_dot": (6, nv),
+            "M": (nv, nv), "C": (nv, nv), "g": (nv,), "Y_plus": (nv, len(self.parameters)),
+            "Y_minus": (nv, len(self.parameters)),
+        }  # fmt: skip
+        """Each quantity's shape, as Pinocchio gives it."""
+        self.symbols = {
+            name: ca.SX.sym(SYMBOL_NAMES[name], *shape) for name, shape in self.shapes.items()
+        }
+        """Each quantity's symbol (a column for a vector), named by :data:`SYMBOL_NAMES`."""
+        # (index in q, index in v, continuous: q holds (cos, sin)) per joint
+        self._joints = [(jm.idx_q, jm.idx_v, jm.nq == 2) for jm in list(model.joints)[1:] if jm.nv]
+
+    def _refuse(self, what: str):
+        raise NoSymbolicForm(
+            f"the pinocchio engine measures {self.robot.name} at the state (q, v) only; "
+            f"{what} is not that"
+        )
+
+    def _at_state(self, q, v=None) -> None:
+        if not ca.is_equal(q, self.q, 1):
+            self._refuse("a configuration other than q")
+        if v is not None and not ca.is_equal(v, self.v, 1):
+            self._refuse("a velocity other than v")
+
+    def _model_parameters(self, pi) -> bool:
+        """True if ``pi`` are the measured model's parameters (M, C, g apply)."""
+        values = _constant(pi)
+        return values is not None and np.array_equal(values, self.parameters)
+
+    # ------------------------------------------------------------- kinematics
+    def tool_pose(self, q) -> tuple[ca.SX, ca.SX]:
+        """(R, p): the tool frame's rotation (tool to world) and position [m]."""
+        self._at_state(q)
+        return self.symbols["R"], self.symbols["p"]
+
+    def tool_jacobian(self, q, v) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """(p, J, dJ/dt v) as :meth:`SymbolicArm.tool_jacobian`."""
+        self._at_state(q, v)
+        return self.symbols["p"], self.symbols["J"], self.symbols["J_dot"] @ v
+
+    def configuration_rate(self, q, v) -> ca.SX:
+        """dq/dt for joint velocities v (continuous joints' (cos, sin) move as (-sin, cos))."""
+        parts = []
+        for iq, iv, continuous in self._joints:
+            parts += [-q[iq + 1] * v[iv], q[iq] * v[iv]] if continuous else [v[iv]]
+        return ca.vertcat(*parts)
+
+    def time_derivative(self, expr, t, q, v, s, s_dot) -> ca.SX:
+        """d expr / dt for expr of (t, q, s) and the measured p, R, J, along the motion:
+        q_dot from v, the foot point's rate s_dot, p_dot = J_p v, R_dot = [J_w v]x R and
+        Pinocchio's dJ/dt."""
+        self._at_state(q, v)
+        sym = self.symbols
+        J = sym["J"]
+        R_dot = _skew(J[3:, :] @ v) @ sym["R"]
+        x = ca.vertcat(t, q, s, sym["p"], ca.vec(sym["R"]), ca.vec(J))
+        dx = ca.vertcat(
+            1.0, self.configuration_rate(q, v), s_dot, J[:3, :] @ v, ca.vec(R_dot),
+            ca.vec(sym["J_dot"]),
+        )  # fmt: skip
+        return ca.jtimes(expr, x, dx)
+
+    # --------------------------------------------------------------- dynamics
+    def mass_matrix(self, q, pi) -> ca.SX:
+        """M(q) of the model's parameters."""
+        self._at_state(q)
+        if not self._model_parameters(pi):
+            self._refuse("M for parameters other than the model's")
+        return self.symbols["M"]
+
+    def coriolis_matrix(self, q, v, pi) -> ca.SX:
+        """C(q, v) of the model's parameters."""
+        self._at_state(q, v)
+        if not self._model_parameters(pi):
+            self._refuse("C for parameters other than the model's")
+        return self.symbols["C"]
+
+    def rnea(self, q, v, a, pi, gravity: bool = True) -> ca.SX:
+        """M a + C(q, v) v [+ g] of the model's parameters, at the state's v or at rest."""
+        M = self.mass_matrix(q, pi)
+        tau = M @ a
+        rest = _constant(v)
+        if rest is None or np.any(rest):
+            tau = tau + self.coriolis_matrix(q, v, pi) @ v
+        return tau + self.symbols["g"] if gravity else tau
+
+    def slotine_li_torque(self, q, v, v_ref, a_ref, pi) -> ca.SX:
+        """M(q) a_ref + C(q, v) v_ref + g(q): from M, C, g for the model's parameters; for
+        others (the estimates), Y pi with Pinocchio's regressor at (q, v, v_ref, a_ref),
+        which must then be the dynamic stage's reference."""
+        self._at_state(q, v)
+        if self._model_parameters(pi):
+            sym = self.symbols
+            return sym["M"] @ a_ref + sym["C"] @ v_ref + sym["g"]
+        if self.v_ref is None or not (
+            ca.is_equal(v_ref, self.v_ref, 1) and ca.is_equal(a_ref, self.a_ref, 1)
+        ):
+            self._refuse("a regressor at other than the kinematic stage's reference")
+        return (self.symbols["Y_plus"] - self.symbols["Y_minus"]) @ pi
+
+    def used(self, expressions, names) -> tuple[str, ...]:
+        """Which of the quantities ``names`` the ``expressions`` depend on."""
+        expr = ca.vertcat(*[ca.vec(ca.SX(e)) for e in expressions])
+        return tuple(n for n in names if ca.depends_on(expr, ca.vec(self.symbols[n])))

@@ -1,0 +1,464 @@
+"""The pinocchio engine: step by step in Python, the arm's quantities from Pinocchio, the
+stages' algebra from their expressions.
+
+Each controller evaluation measures the controller's model with Pinocchio (p, R, J, dJ/dt;
+then M, C, g or the Slotine-Li regressor at the reference), and evaluates the stages'
+expressions on those numbers: the kinematic stage (with a fixed-count Newton projection, and
+:func:`pfollow.curves.project` when it has not converged), then the dynamic stage, then the
+plant's applied torque (limits, disturbance); ``pin.aba`` gives the acceleration. The
+functions read and write shared numpy buffers (:class:`~pfollow.engines.rows.BufferedFunction`),
+so no value is converted between the stages.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import NamedTuple
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from ..controllers.kinematic import KinematicReference
+from ..curves import PathPoint, project
+from ..events import JOINT_EVENTS
+from ..exceptions import (
+    NonFiniteState,
+    PfollowError,
+    SingularConfiguration,
+    as_simulation_error,
+)
+from .cascade import kinematic_outputs, reference_symbols
+from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, SYMBOL_NAMES, MeasuredArm
+from .rows import BufferedFunction, row_shapes
+
+LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def _finite(x) -> ca.SX:
+    """1 if every entry of x is finite: a sum is NaN or infinite if any term is."""
+    return ca.fabs(ca.sum1(x)) < ca.inf
+
+
+def _function(name: str, inputs: dict, outputs: dict) -> ca.Function:
+    return ca.Function(
+        name,
+        list(inputs.values()),
+        [ca.densify(ca.SX(x)) for x in outputs.values()],
+        list(inputs),
+        list(outputs),
+    )
+
+
+def _put(buffers: dict, name: str, value) -> None:
+    """Write ``value`` into the buffer ``name`` in place (a bound buffer must stay the same
+    array), creating it if no function has."""
+    if name in buffers:
+        buffers[name][:] = value
+    else:
+        buffers[name] = np.array(value, dtype=float)
+
+
+class _Measurement:
+    """Pinocchio's numbers for the quantities a :class:`MeasuredArm` was asked for, written
+    into the shared buffers."""
+
+    def __init__(self, arm: MeasuredArm, used: tuple[str, ...], buffers: dict):
+        robot = arm.robot
+        self.model, self.data, self.frame = robot.model, robot.model.createData(), robot.frame_id
+        self.views = {}
+        for name in used:
+            arr = buffers.setdefault(
+                SYMBOL_NAMES[name], np.zeros(tuple(reversed(arm.shapes[name])))
+            )
+            self.views[name] = arr.T if arr.ndim == 2 else arr  # the quantity itself
+        if "Y_minus" in used:
+            self.model_no_gravity = pin.Model(robot.model)
+            self.model_no_gravity.gravity = pin.Motion.Zero()
+            self.data_no_gravity = self.model_no_gravity.createData()
+            self.zero = np.zeros(robot.nv)
+        self.buffers = buffers
+
+    def kinematics(self, q: np.ndarray, v: np.ndarray) -> None:
+        """p, R, J, dJ/dt at (q, v), those asked for."""
+        views = self.views
+        if not views:
+            return
+        model, data, fid = self.model, self.data, self.frame
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        if "p" in views or "R" in views:
+            placement = pin.updateFramePlacement(model, data, fid)
+            if "p" in views:
+                views["p"][:] = placement.translation
+            if "R" in views:
+                views["R"][:] = placement.rotation
+        if "J" in views:
+            views["J"][:] = pin.getFrameJacobian(model, data, fid, LOCAL_WORLD_ALIGNED)
+        if "J_dot" in views:
+            views["J_dot"][:] = pin.getFrameJacobianTimeVariation(
+                model, data, fid, LOCAL_WORLD_ALIGNED
+            )
+
+    def dynamics(self, q: np.ndarray, v: np.ndarray) -> None:
+        """M, C, g at (q, v) and the regressor's two parts at the reference, those asked
+        for (the kinematic function leaves (v +- v_ref)/2 and a_ref in the buffers)."""
+        model, data, views, B = self.model, self.data, self.views, self.buffers
+        if "M" in views:
+            views["M"][:] = pin.crba(model, data, q)
+        if "C" in views:
+            views["C"][:] = pin.computeCoriolisMatrix(model, data, q, v)
+        if "g" in views:
+            views["g"][:] = pin.computeGeneralizedGravity(model, data, q)
+        if "Y_plus" in views:
+            views["Y_plus"][:] = pin.computeJointTorqueRegressor(
+                model, data, q, B["velocity_plus"], B["theta_ddot_ref"]
+            )
+        if "Y_minus" in views:
+            views["Y_minus"][:] = pin.computeJointTorqueRegressor(
+                self.model_no_gravity, self.data_no_gravity, q, B["velocity_minus"], self.zero
+            )
+
+
+class KinematicFunction:
+    """The kinematic stage ``stage`` on Pinocchio's numbers: :meth:`evaluate` leaves
+    :data:`KINEMATIC_OUTPUTS` in ``buffers`` (``regressor_velocities``: also (v +- v_ref)/2,
+    for a dynamic stage that asks for the regressor)."""
+
+    def __init__(self, stage, buffers: dict, regressor_velocities: bool = False):
+        self.stage = stage
+        robot = stage.robot
+        t, s_hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
+        q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+        arm = MeasuredArm(robot, q, v)
+        outs, _ = kinematic_outputs(stage, arm, t, q, v, s_hint)
+        if regressor_velocities:
+            outs["velocity_plus"] = 0.5 * (v + outs["theta_dot_ref"])
+            outs["velocity_minus"] = 0.5 * (v - outs["theta_dot_ref"])
+        used = arm.used(outs.values(), KINEMATIC_QUANTITIES)
+        inputs = {"t": t, "q": q, "v": v, "s_hint": s_hint}
+        inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
+        self.buffers = buffers
+        self._function = BufferedFunction(_function("pfollow_kinematic", inputs, outs), buffers)
+        self._measure = _Measurement(arm, used, buffers)
+
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float) -> None:
+        """The stage at time t [s] and state (q, v), the foot point found from ``s_hint``.
+        Raises :class:`ProjectionError` or :class:`SingularConfiguration`."""
+        B, stage = self.buffers, self.stage
+        B["t"][0] = t
+        B["q"][:] = q
+        B["v"][:] = v
+        B["s_hint"][0] = s_hint
+        self._measure.kinematics(q, v)
+        self._function()
+        if not B["converged"][0]:  # Newton from the hint failed: search, then once more
+            B["s_hint"][0] = project(stage.curve, B["p"], s_hint)
+            self._function()
+        for margin in stage.margin_order:
+            value = float(B[f"margin_{margin}"][0])
+            if not value >= stage.singular_tolerance:
+                raise SingularConfiguration(t, stage.singularity_message(margin, value, B["xi"]))
+
+    def reference(self, t: float, q, v, s_hint: float) -> KinematicReference:
+        """:meth:`evaluate`, as a record."""
+        self.evaluate(t, np.asarray(q, float), np.asarray(v, float), float(s_hint))
+        return self.record(t)
+
+    def record(self, t: float) -> KinematicReference:
+        """The last evaluation (at time t [s]) as a record of copies."""
+        B, stage = self.buffers, self.stage
+        point = PathPoint(
+            float(B["s"][0]), B["r"].copy(), B["rotation"].T.copy(),
+            tuple(B["curvatures"].tolist()), tuple(B["curvature_rates"].tolist()),
+        )  # fmt: skip
+        return KinematicReference(
+            s=float(B["s"][0]),
+            s_dot=float(B["s_dot"][0]),
+            xi=B["xi"].copy(),
+            xi_d=B["xi_d"].copy(),
+            xi_dot_d=B["xi_dot_d"].copy(),
+            theta_dot_ref=B["theta_dot_ref"].copy(),
+            theta_ddot_ref=B["theta_ddot_ref"].copy(),
+            position=B["p"].copy(),
+            point=point,
+            task_error=B["task_error"].copy(),
+            task_jacobian=B["task_jacobian"].T.copy(),
+            orientation_error=B["orientation_error"].copy() if stage.task_dimension > 3 else None,
+            margins={m: float(B[f"margin_{m}"][0]) for m in stage.margin_order},
+        )
+
+
+class DynamicFunction:
+    """The dynamic stage ``dynamic`` on Pinocchio's numbers, reading the kinematic stage's
+    output from ``buffers``: :meth:`evaluate` leaves ``u``, ``a_hat_rate`` and, with a
+    ``plant``, its ``applied_torque`` and event flags there."""
+
+    def __init__(self, dynamic, task_dimension: int, buffers: dict, plant=None):
+        robot = dynamic.model
+        nv, k = robot.nv, dynamic.n_estimates
+        t = ca.SX.sym("t")
+        q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
+        ref, ref_symbols = reference_symbols(nv, task_dimension)
+        arm = MeasuredArm(robot, q, v, ref.v_ref, ref.a_ref)
+        u, rate = dynamic.symbolic(arm, q, v, ref, a)
+        used = arm.used([u, rate], DYNAMIC_QUANTITIES)
+        inputs = {"t": t, "q": q, "v": v, "a_hat": a, **ref_symbols}
+        inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
+        outputs = {
+            "u": u,
+            "a_hat_rate": ca.reshape(rate, k, 1),
+            "command_finite": _finite(ca.vertcat(u, rate)),
+        }
+        if plant is not None:
+            outputs["applied_torque"] = plant.symbolic_applied_torque(t, q, v, u)
+            outputs.update(plant.symbolic_event_flags(q, u))
+        self.uses_regressor = "Y_plus" in used or "Y_minus" in used
+        """Whether the kinematic function must leave (v +- v_ref)/2 for the regressor."""
+        self.buffers = buffers
+        self._function = BufferedFunction(_function("pfollow_dynamic", inputs, outputs), buffers)
+        self._measure = _Measurement(arm, used, buffers)
+
+    def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
+        """(u, d a_hat/dt) at (q, v, a_hat) and the kinematic stage's output ``ref``."""
+        B = self.buffers
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        B["q"][:], B["v"][:] = q, v
+        fields = {
+            "s": ref.s, "s_dot": ref.s_dot, "theta_dot_ref": ref.theta_dot_ref,
+            "theta_ddot_ref": ref.theta_ddot_ref, "task_error": ref.task_error, "xi": ref.xi,
+            "xi_d": ref.xi_d, "p": ref.position, "r": ref.point.position,
+            "curvatures": ref.point.curvatures, "curvature_rates": ref.point.curvature_rates,
+            "orientation_error": 0.0 if ref.orientation_error is None else ref.orientation_error,
+        }  # fmt: skip
+        for name, value in fields.items():
+            B[name][:] = value
+        B["rotation"].T[:] = ref.point.rotation
+        B["task_jacobian"].T[:] = ref.task_jacobian
+        if self.uses_regressor:
+            _put(B, "velocity_plus", 0.5 * (v + ref.theta_dot_ref))
+            _put(B, "velocity_minus", 0.5 * (v - ref.theta_dot_ref))
+        self.evaluate(0.0, q, v, a_hat)
+        return B["u"].copy(), B["a_hat_rate"].copy()
+
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat) -> None:
+        """The stage at (t, q, v, a_hat) after the kinematic stage's evaluation at (t, q, v).
+        Raises :class:`NonFiniteState` if the torque or the estimate rate is not finite."""
+        B = self.buffers
+        B["a_hat"][:] = a_hat
+        self._measure.dynamics(q, v)
+        self._function()
+        if not B["command_finite"][0]:
+            raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
+
+
+class ControllerFunctions:
+    """Both stages of ``controller`` on Pinocchio's numbers, sharing their buffers."""
+
+    def __init__(self, controller, plant=None):
+        self.buffers: dict[str, np.ndarray] = {}
+        self.dynamic = DynamicFunction(
+            controller.dynamic, controller.kinematic.task_dimension, self.buffers, plant
+        )
+        self.kinematic = KinematicFunction(
+            controller.kinematic, self.buffers, self.dynamic.uses_regressor
+        )
+
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
+        """Both stages at (t, q, v, a_hat), the foot point found from ``s_hint``."""
+        self.kinematic.evaluate(t, q, v, s_hint)
+        self.dynamic.evaluate(t, q, v, a_hat)
+
+
+def evaluate_measured(robot, expressions: Callable, q, v, v_ref, a_ref, a_hat) -> list:
+    """``expressions(arm, q, v, v_ref, a_ref, a_hat)`` (CasADi expressions on the
+    :class:`MeasuredArm` of ``robot``) at these numbers, as arrays."""
+    nq, nv, k = robot.nq, robot.nv, len(a_hat)
+    shapes = {"q": nq, "v": nv, "theta_dot_ref": nv, "theta_ddot_ref": nv, "a_hat": k}
+    sym = {name: ca.SX.sym(name, n) for name, n in shapes.items()}  # in the argument order
+    arm = MeasuredArm(robot, sym["q"], sym["v"], sym["theta_dot_ref"], sym["theta_ddot_ref"])
+    outs = expressions(arm, *sym.values())
+    used = arm.used(outs, DYNAMIC_QUANTITIES)
+    inputs = {**sym, **{SYMBOL_NAMES[n]: arm.symbols[n] for n in used}}
+    fn = _function("pfollow_measured", inputs, {f"out{i}": x for i, x in enumerate(outs)})
+    B: dict[str, np.ndarray] = {}
+    call = BufferedFunction(fn, B)
+    q, v = np.asarray(q, float), np.asarray(v, float)
+    B["q"][:], B["v"][:], B["a_hat"][:] = q, v, a_hat
+    B["theta_dot_ref"][:], B["theta_ddot_ref"][:] = v_ref, a_ref
+    _put(B, "velocity_plus", 0.5 * (v + v_ref))
+    _put(B, "velocity_minus", 0.5 * (v - v_ref))
+    _Measurement(arm, used, B).dynamics(q, v)
+    call()
+    return [B[f"out{i}"].T.copy() for i in range(len(outs))]
+
+
+class StepOutcome(NamedTuple):
+    """What :meth:`PinocchioEngine.run` simulated."""
+
+    rows: np.ndarray
+    """The recorded samples, one row each (:data:`pfollow.engines.rows.ROW_FIELDS`)."""
+    status: str
+    error: PfollowError | None
+    event_steps: dict[str, np.ndarray]
+    event_start: dict[str, np.ndarray]
+    state: tuple
+    """(q, v, a_hat, s_hint, next step index) where the run stopped."""
+
+
+class PinocchioEngine:
+    """The loop of ``simulator``, stepped in Python on Pinocchio.
+
+    Args:
+        simulator: the configured :class:`~pfollow.Simulator`.
+    """
+
+    def __init__(self, simulator):
+        self.simulator = simulator
+        ctl, plant = simulator.controller, simulator.plant
+        robot = plant.robot
+        self.controller = ControllerFunctions(ctl, plant)
+        self.buffers = self.controller.buffers
+        t, u = ca.SX.sym("t"), ca.SX.sym("u", robot.nv)
+        q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+        inputs = {"t": t, "q": q, "v": v, "u": u}
+        outputs = {"applied_torque": plant.symbolic_applied_torque(t, q, v, u)}
+        self._plant = BufferedFunction(_function("pfollow_plant", inputs, outputs), self.buffers)
+        self._plant_model, self._plant_data = robot.model, robot.model.createData()
+        self.shapes = row_shapes(robot.nq, robot.nv, len(ctl.estimate_names))
+        self.row_width = sum(math.prod(s) for s in self.shapes.values())
+
+    # ------------------------------------------------------------- evaluation
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
+        """The controller and the plant's applied torque at (t, q, v, a_hat), the foot point
+        found from ``s_hint``; the results are in :attr:`buffers` (``u``, ``a_hat_rate``,
+        ``applied_torque``, the event flags and :data:`KINEMATIC_OUTPUTS`). Raises the typed
+        error of a lost projection, a singular configuration or a non-finite command."""
+        self.controller.evaluate(t, q, v, a_hat, s_hint)
+
+    def _acceleration(self, t, q, v) -> np.ndarray:
+        """The plant's acceleration under the command in the ``u`` buffer."""
+        B = self.buffers
+        B["t"][0] = t
+        B["q"][:] = q
+        B["v"][:] = v
+        self._plant()
+        return pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
+
+    def step(self, t: float, q, v, a, s_hint: float) -> tuple:
+        """One step from the evaluated state (t, q, v, a): (q, v, a) after it."""
+        sim, B = self.simulator, self.buffers
+        dt = sim.dt
+        integrate = sim.plant.robot.integrate
+        u, rate = B["u"].copy(), B["a_hat_rate"].copy()
+        acc = pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
+        if sim.integrator == "euler":
+            v_new = v + dt * acc
+            q_new = integrate(q, dt * v_new)
+            a_new = a + dt * rate
+        else:
+            sampled = sim.control == "sampled"
+            s, s_dot = float(B["s"][0]), float(B["s_dot"][0])
+
+            def slopes(tt, qq, vv, aa):
+                if sampled:
+                    B["u"][:] = u
+                    return self._acceleration(tt, qq, vv), rate
+                self.evaluate(tt, qq, vv, aa, s + s_dot * (tt - t))
+                acc_ = pin.aba(self._plant_model, self._plant_data, qq, vv, B["applied_torque"])
+                return acc_.copy(), B["a_hat_rate"].copy()
+
+            h = 0.5 * dt
+            v2 = v + h * acc
+            acc2, r2 = slopes(t + h, integrate(q, h * v), v2, a + h * rate)
+            v3 = v + h * acc2
+            acc3, r3 = slopes(t + h, integrate(q, h * v2), v3, a + h * r2)
+            v4 = v + dt * acc3
+            acc4, r4 = slopes(t + dt, integrate(q, dt * v3), v4, a + dt * r3)
+            c = dt / 6.0
+            q_new = integrate(q, c * (v + 2 * v2 + 2 * v3 + v4))
+            v_new = v + c * (acc + 2 * acc2 + 2 * acc3 + acc4)
+            a_new = a + c * (rate + 2 * r2 + 2 * r3 + r4)
+        sim.check_state(t + dt, q_new, v_new, a_new)
+        return q_new, v_new, a_new
+
+    # ------------------------------------------------------------------ running
+    def run(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        a_hat: np.ndarray,
+        s_hint: float,
+        n_steps: int,
+        record_every: int,
+        progress: Callable[[float], None] | None = None,
+        first: int = 0,
+        until: int | None = None,
+        counters: tuple[dict, dict] | None = None,
+    ) -> StepOutcome:
+        """Steps ``first`` ... ``n_steps`` (the last evaluated, not advanced) from (q, v,
+        a_hat), the first foot point near ``s_hint``, recording every ``record_every``-th
+        step; stop before step ``until`` if given. ``counters``: the event step counts and
+        first times so far (per event, per joint), continued."""
+        sim, B = self.simulator, self.buffers
+        dt = sim.dt
+        plant_events = sim.plant.events
+        if counters is None:
+            nv = len(v)
+            counters = (
+                {e.flags: np.zeros(nv) for e in JOINT_EVENTS},
+                {e.flags: np.full(nv, math.nan) for e in JOINT_EVENTS},
+            )
+        counts, starts = counters
+        last = n_steps if until is None else min(n_steps, until - 1)
+        capacity = max(0, last // record_every - (first - 1) // record_every) + 1
+        table = np.zeros((capacity, self.row_width))
+        cols, pos = {}, 0
+        for name, shape in self.shapes.items():
+            cols[name] = slice(pos, pos + math.prod(shape))
+            pos += math.prod(shape)
+        n_rec = 0
+        status, error = "complete", None
+        q, v, a = np.array(q, float), np.array(v, float), np.array(a_hat, float)
+        i = first
+        t = i * dt
+        try:
+            while i <= last:
+                t = i * dt
+                self.evaluate(t, q, v, a, s_hint)
+                if i % record_every == 0:
+                    out = table[n_rec]
+                    out[0] = 1.0
+                    out[cols["t"]] = t
+                    out[cols["q"]] = q
+                    out[cols["v"]] = v
+                    out[cols["a_hat"]] = a
+                    for name in ("u", "xi", "xi_d", "theta_dot_ref", "p", "r"):
+                        out[cols[name]] = B[name]
+                    out[cols["rotation"]] = B["rotation"].T.ravel()  # row by row
+                    out[cols["orientation_error"]] = B["orientation_error"]
+                    for event in JOINT_EVENTS:
+                        out[cols[event.flags]] = B[event.flags]
+                    n_rec += 1
+                    if progress is not None:
+                        progress(t)
+                if i == n_steps:
+                    i += 1
+                    break
+                for name in plant_events:
+                    flags = B[name]
+                    if flags.any():
+                        counts[name] += flags
+                        new = np.isnan(starts[name]) & (flags > 0.5)
+                        starts[name][new] = t
+                s_now, s_dot = float(B["s"][0]), float(B["s_dot"][0])
+                q, v, a = self.step(t, q, v, a, s_hint)
+                s_hint = s_now + s_dot * dt
+                i += 1
+        except PfollowError as exc:
+            status, error = "failed", as_simulation_error(exc, t)
+        except (FloatingPointError, np.linalg.LinAlgError) as exc:
+            status, error = "failed", NonFiniteState(t, f"numerical failure ({exc})")
+        except KeyboardInterrupt:
+            status = "interrupted"
+        return StepOutcome(table[:n_rec], status, error, counts, starts, (q, v, a, s_hint, i))

@@ -1,0 +1,87 @@
+"""One recorded sample as a flat row, the same for both engines, and numpy buffers that
+CasADi functions read and write in place."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+
+from ..events import JOINT_EVENTS
+from ..series import RECORDED, resolve
+
+ROW_FIELDS = (
+    ("valid", ()),
+    *((sr.name, sr.shape) for sr in RECORDED),
+    *((event.flags, ("nv",)) for event in JOINT_EVENTS),
+)
+"""One recorded sample, (name, per-sample shape) in row order (``valid``: 1 for a sample
+the run recorded, 0 for an idle or failed step of the compiled engine)."""
+
+
+def row(parts: dict, join: Callable):
+    """One recorded sample from its ``parts`` by name, in the order of :data:`ROW_FIELDS`:
+    ``join`` takes the list of parts (``np.concatenate`` in Python, a ``ca.vertcat`` of
+    them in the traced step)."""
+    return join([parts[name] for name, _ in ROW_FIELDS])
+
+
+def row_shapes(nq: int, nv: int, k: int) -> dict[str, tuple[int, ...]]:
+    """Each field's per-sample shape, in row order."""
+    sizes = {"nq": nq, "nv": nv, "k": k}
+    return {name: resolve(shape, sizes) for name, shape in ROW_FIELDS}
+
+
+def split_rows(table: np.ndarray, shapes: dict[str, tuple[int, ...]]) -> dict[str, np.ndarray]:
+    """The recorded series by name from a table of rows (``valid`` left out, the event
+    flags as booleans)."""
+    samples, pos = {}, 0
+    for name, shape in shapes.items():
+        w = math.prod(shape)
+        samples[name] = table[:, pos : pos + w].reshape(len(table), *shape)
+        pos += w
+    del samples["valid"]
+    for event in JOINT_EVENTS:
+        samples[event.flags] = samples[event.flags] > 0.5
+    return samples
+
+
+class BufferedFunction:
+    """A CasADi function whose inputs and outputs are numpy arrays, read and written in
+    place by the native code (no conversion through DM or lists).
+
+    Arrays are shared by name through ``buffers``: an output and a later function's input
+    of the same name are one array, so one stage's result feeds the next without a copy.
+    CasADi stores matrices column by column, so an (r, c) quantity is an array of shape
+    (c, r) (its ``.T`` is the matrix), a column an array of shape (r,).
+
+    Args:
+        function: every input and output dense (``ca.densify``).
+        buffers: name -> array; missing arrays are created.
+    """
+
+    def __init__(self, function: ca.Function, buffers: dict[str, np.ndarray]):
+        self.function = function
+        self._buffer, self._trigger = function.buffer()
+        for k in range(function.n_in()):
+            arr = _array(buffers, function.name_in(k), function.size_in(k))
+            self._buffer.set_arg(k, memoryview(arr))
+        for k in range(function.n_out()):
+            arr = _array(buffers, function.name_out(k), function.size_out(k))
+            self._buffer.set_res(k, memoryview(arr))
+
+    def __call__(self) -> None:
+        self._trigger()
+
+
+def _array(buffers: dict, name: str, size: tuple[int, int]) -> np.ndarray:
+    rows, cols = size
+    shape = (rows,) if cols == 1 else (cols, rows)
+    arr = buffers.get(name)
+    if arr is None:
+        arr = buffers[name] = np.zeros(shape)
+    elif arr.shape != shape:
+        raise ValueError(f"buffer {name!r} has shape {arr.shape}, the function needs {shape}")
+    return arr
