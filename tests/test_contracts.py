@@ -3,10 +3,14 @@
 no shipped implementation skips its contract.
 
 - paths: unit speed, the frame equations dQ/ds = Q Omega and the curvature rates by finite
-  differences, and the symbolic frame equal to the numeric one;
+  differences, the symbolic frame equal to the numeric one, and theta_ddot_ref = d
+  theta_dot_ref / dt along the motion on that path;
 - timing laws: s_dot and s_ddot by finite differences, the symbolic form equal;
-- dynamic laws: the symbolic torque and estimate rate (the compiled engine's) equal to the
-  numeric ones (the Pinocchio engine's) at random states.
+- kinematic stages (position, pose): theta_ddot_ref by finite differences along the motion;
+- dynamic laws: with the model's own parameters, u + Kd e_dot = M a_r + C v_r + g (Y pi, by
+  Pinocchio's rnea and C), less the law's own terms; the law on the compiled engine's arm
+  (SymbolicArm) equal to the law on Pinocchio's numbers at random states;
+- parametrisations: tau_0 + Y1 a = M a_r + C v_r + g at the true parameters a.
 """
 
 import casadi as ca
@@ -92,9 +96,9 @@ def test_timing_contract(name):
 
 
 @pytest.mark.parametrize("name", sorted(EXAMPLES["controller.dynamic"]))
-def test_dynamic_law_contract(name, rtr, rng):
-    """The two forms of a dynamic law (numeric for the Pinocchio engine, symbolic for the
-    compiled one) give the same torque and estimate rate."""
+def test_dynamic_law_on_both_arms(name, rtr, rng):
+    """A law traced on SymbolicArm (the compiled engine's) and evaluated on Pinocchio's
+    numbers (the pinocchio engine's) gives the same torque and estimate rate."""
     law = _build("controller.dynamic", name, rtr)
     kinematic = KinematicController(rtr, Helix(), Polynomial([0, 0.1]), Kp=0.5)
     arm = SymbolicArm(rtr)
@@ -112,3 +116,89 @@ def test_dynamic_law_contract(name, rtr, rng):
         u_sym, rate_sym = (np.asarray(x, float).ravel() for x in f(0.5, qn, vn, a_hat, numeric.s))
         np.testing.assert_allclose(u_sym, u_num, rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(rate_sym, rate_num, rtol=1e-9, atol=1e-9)
+
+
+def _near_the_path(rtr, curve, s0, offset=(0.02, -0.03)):
+    """A configuration whose tool is ``offset`` [m] off the path at s0, by Newton's method."""
+    pt = curve.frame(s0)
+    target = pt.position + pt.rotation[:, 1:] @ np.asarray(offset)
+    q = np.array([np.arctan2(target[1], target[0]), target[2] - 0.5, 0.8])
+    for _ in range(50):
+        q = q - np.linalg.solve(
+            rtr.jacobian_position_world_aligned(q), rtr.tool_position(q) - target
+        )
+    assert np.linalg.norm(rtr.tool_position(q) - target) < 1e-10
+    return q
+
+
+@pytest.mark.parametrize("name", sorted(EXAMPLES["path"]))
+def test_theta_ddot_ref_on_every_path(name, rtr, rng):
+    """theta_ddot_ref (automatic differentiation through the path's frame and its rates) is
+    the derivative of theta_dot_ref along the motion (t + h, q + h v), by finite differences."""
+    curve = _build("path", name)
+    if name == "line":
+        curve = ParallelTransport(curve)
+    lo = curve.s_min if np.isfinite(curve.s_min) else 0.0
+    hi = curve.s_max if np.isfinite(curve.s_max) else 2.0
+    s0 = lo + 0.4 * (hi - lo)
+    ctl = KinematicController(rtr, curve, Polynomial([s0, 0.1, 0.02]), Kp=[0.5, 1.0, 2.0])
+    q = _near_the_path(rtr, curve, s0)
+    for _ in range(3):
+        v, t = rng.normal(scale=0.3, size=3), rng.uniform(0, 2)
+        ref = ctl.reference(t, q, v, s0)
+        fd = derivative(lambda h: ctl.reference(t + h, q + h * v, v, s0).theta_dot_ref, 0.0)
+        np.testing.assert_allclose(ref.theta_ddot_ref, fd, atol=1e-7 * (1 + np.abs(fd).max()))
+
+
+def test_theta_ddot_ref_of_the_pose_task(ur5, rng):
+    from pfollow.controllers.pose import PoseKinematicController
+    from pfollow.timing import ConstantSpeed
+
+    ctl = PoseKinematicController(
+        ur5, Helix(0.45, 0.2), ConstantSpeed(0.05), Kp=1.0, rotation=[2.35, -0.05, 2.9]
+    )
+    q0 = np.array([-0.2294, -1.0603, 1.9097, -1.5708, -1.5708, 0.0])
+    for _ in range(3):
+        q, v = q0 + rng.normal(scale=0.05, size=6), rng.normal(scale=0.3, size=6)
+        ref = ctl.reference(0.3, q, v, 0.07)
+        fd = derivative(
+            lambda h: ctl.reference(0.3 + h, ur5.integrate(q, h * v), v, 0.07).theta_dot_ref, 0.0
+        )
+        np.testing.assert_allclose(ref.theta_ddot_ref, fd, atol=1e-7 * (1 + np.abs(fd).max()))
+
+
+@pytest.mark.parametrize("name", sorted(EXAMPLES["controller.dynamic"]))
+def test_dynamic_law_realises_the_model_torque(name, rtr, rng):
+    """With the estimates at the model's values, u = Y pi - Kd e_dot [- (P J)^T e_xi] [- Ks
+    sat(e_dot)], with Y pi = M a_r + C v_r + g from Pinocchio's rnea and C."""
+    law = _build("controller.dynamic", name, rtr)
+    kinematic = KinematicController(rtr, Helix(), Polynomial([0, 0.1]), Kp=0.5)
+    a_model = law.parametrization.model_values if law.n_estimates else np.zeros(0)
+    for _ in range(4):
+        q, v = random_rtr_state(rng)
+        ref = kinematic.reference(0.5, q, v, 0.0)
+        u, _ = law.torque(q, v, ref, a_model)
+        e_dot = v - ref.theta_dot_ref
+        expected = rtr.reference_torque(q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
+        expected -= law.Kd @ e_dot
+        if law.backstepping:
+            expected -= ref.task_jacobian.T @ ref.task_error
+        if hasattr(law, "switching"):
+            expected -= law.Ks * law.switching(e_dot)
+        np.testing.assert_allclose(u, expected, rtol=1e-10, atol=1e-9)
+
+
+@pytest.mark.parametrize("kind", ["standard", "paper_rtr"])
+def test_parametrisation_split_is_y_pi(kind, rtr, rng):
+    from pfollow.parametrization import make_parametrization
+
+    unknown = {"standard": ["link2", "link3.mc_x"], "paper_rtr": ["a4", "a5"]}[kind]
+    par = make_parametrization(kind, rtr, unknown)
+    a_true = par.values(rtr)
+    for _ in range(4):
+        q, v = random_rtr_state(rng)
+        vr, ar = rng.normal(size=3), rng.normal(size=3)
+        tau0, Y1 = par.evaluate(q, v, vr, ar)
+        np.testing.assert_allclose(
+            tau0 + Y1 @ a_true, rtr.reference_torque(q, v, vr, ar), atol=1e-10
+        )
