@@ -36,17 +36,19 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper" / "linear_one_param.yaml"
 
 
-def floor_step(steps: int) -> float:
-    model = pin.buildModelFromUrdf(str(ROOT / "urdf" / "rtr.urdf"))
+def floor_step(steps: int, model: pin.Model | None = None) -> float:
+    """The floor on ``model`` (default: the RTR of urdf/rtr.urdf)."""
+    if model is None:
+        model = pin.buildModelFromUrdf(str(ROOT / "urdf" / "rtr.urdf"))
     data = model.createData()
-    q, v, zero = np.array([0.0, -0.9, 1.5]), np.zeros(3), np.zeros(3)
+    q, v, zero = pin.neutral(model) + 0.1, np.zeros(model.nv), np.zeros(model.nv)
     dt = 1e-3
     t0 = time.perf_counter()
     for _ in range(steps):
         tau = pin.rnea(model, data, q, v, zero)
         a = pin.aba(model, data, q, v, tau)
         v = v + dt * a
-        q = q + dt * v
+        q = pin.integrate(model, q, dt * v)
     return (time.perf_counter() - t0) / steps
 
 
@@ -82,6 +84,44 @@ def _per_step(experiment, steps: int) -> float:
     if not result.ok:
         raise RuntimeError(result.message)
     return result.wall_time / steps
+
+
+UR5_CONFIG = ROOT / "configs" / "examples" / "ur5_pose_payload.yaml"
+
+
+def ur5_pose(steps: int, engine: str = "compiled"):
+    """(seconds per step, experiment) of the UR5 6-D example (sampled, as configured)."""
+    config = load_config(UR5_CONFIG, [f"simulation.engine={engine}"])
+    steps = min(steps, round(config.simulation.duration / config.simulation.dt))  # its run
+    config.simulation.duration = steps * config.simulation.dt
+    experiment = build_experiment(config, UR5_CONFIG.parent)
+    return _per_step(experiment, steps), experiment
+
+
+def first_builds() -> None:
+    """Build and run times of the README's first run (the paper's 100-s continuous RK4
+    run) and of the UR5 6-D example, from an empty cache, then from the cache."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["PFOLLOW_CACHE_DIR"] = cache
+        try:
+            for label, path in (("paper, 100 s, RK4", CONFIG), ("UR5 6-D, 20 s", UR5_CONFIG)):
+                for attempt in ("first build", "from the cache"):
+                    config = load_config(path, ["simulation.engine=compiled"])
+                    t0 = time.perf_counter()
+                    experiment = build_experiment(config, path.parent)
+                    result = experiment.run()
+                    total = time.perf_counter() - t0
+                    info = result.engine
+                    print(
+                        f"{label:18s} {attempt:15s}: trace {info['symbolic_time']:5.2f} s, "
+                        f"build {info['build_time']:5.2f} s, run {result.wall_time:5.3f} s "
+                        f"({result.status}; {total:5.2f} s in all)"
+                    )
+        finally:
+            del os.environ["PFOLLOW_CACHE_DIR"]
 
 
 def cpu_name() -> str:
@@ -145,6 +185,23 @@ def main() -> None:
             f"{label:9s} engine, continuous, RK4 : {rk4 * 1e6:7.2f} us/step = {rk4 / f:5.2f} x "
             f"floor, real-time factor at dt = 1 ms: {1e-3 / rk4:.1f}"
         )
+
+    _, ur5_experiment = ur5_pose(1000)  # builds, cached
+    ur5_model = ur5_experiment.plant.robot.model
+    ur5: dict[str, list[float]] = {"floor": [], "compiled": [], "pinocchio": []}
+    for _ in range(args.repeats):
+        ur5["floor"].append(floor_step(args.steps, ur5_model))
+        ur5["compiled"].append(ur5_pose(args.steps)[0])
+        ur5["pinocchio"].append(ur5_pose(args.steps // 4, "pinocchio")[0])
+    med = {key: statistics.median(val) for key, val in ur5.items()}
+    for label, key in (("UR5 floor (rnea + aba + Euler)", "floor"),
+                       ("UR5 6-D, compiled engine (C)", "compiled"),
+                       ("UR5 6-D, pinocchio engine", "pinocchio")):  # fmt: skip
+        print(
+            f"{label:38s}: {med[key] * 1e6:7.2f} us/step = {med[key] / med['floor']:5.2f} x floor"
+        )
+    print("(goal: UR5 6-D compiled <= 0.5 x its floor)")
+    first_builds()
 
 
 if __name__ == "__main__":

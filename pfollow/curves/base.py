@@ -57,6 +57,10 @@ class Curve(ABC):
     """Half-width [m] of arc length searched around a hint when Newton's method fails."""
     frenet: bool = True
     """Whether :meth:`frame` is the Serret-Frenet frame (undefined where r'' = 0)."""
+    unit_speed: bool = True
+    """Whether :meth:`expression` has |dr/ds| = 1 to round-off. A tabulated curve
+    (:class:`~pfollow.curves.Spline`, 1 +- 1e-8) sets it False, and its frame is computed
+    in the form that holds for any speed (a few more operations per evaluation)."""
     _numeric: dict | None = None
     """The evaluated expressions (CasADi functions), built on first use."""
 
@@ -142,10 +146,11 @@ class Curve(ABC):
 
     def symbolic_frame(self, s: Any) -> PathPoint:
         """The path frame at s as CasADi expressions of the SX symbol s: here the
-        Serret-Frenet frame (eqs. 7-9) from the derivatives d1, d2, d3 of r(s), in the form
-        that holds for any speed |d1| (exact for arc length, and robust to a tabulated
-        curve's |d1| = 1 +- 1e-8): T = d1/|d1|, B = d1 x d2 / |d1 x d2|, N = B x T,
-        c = |d1 x d2| / |d1|^3, tau = (d1 x d2, d3) / |d1 x d2|^2; the curvature rates by
+        Serret-Frenet frame (eqs. 7-9) from the derivatives d1, d2, d3 of r(s): T = d1,
+        c = |d2|, N = d2 / c, B = T x N, tau = (d1 x d2, d3) / c^2 by arc length; without
+        :attr:`unit_speed`, the form that holds for any speed: T = d1/|d1|,
+        B = d1 x d2 / |d1 x d2|, N = B x T, c = |d1 x d2| / |d1|^3,
+        tau = (d1 x d2, d3) / |d1 x d2|^2. The curvature rates by
         automatic differentiation in s. Frame wrappers override it. Beyond a finite end: the
         end's frame, moved along its tangent, with zero curvatures (the extension's own
         d2 = 0 has no normal)."""
@@ -155,14 +160,19 @@ class Curve(ABC):
             d.append(ca.jacobian(d[-1], s))
         inside = self.inside(s)
         d1, d2, d3 = (ca.substitute(x, s, inside) for x in d[1:])
-        speed = ca.norm_2(d1)
         cross = ca.cross(d1, d2)
-        area = ca.norm_2(cross)
-        T = d1 / speed
-        B = cross / area
-        c = area / speed**3
-        tau = ca.dot(cross, d3) / area**2
-        rotation = ca.horzcat(T, ca.cross(B, T), B)
+        if self.unit_speed:  # T = d1, c = |d2|, N = d2 / c, B = T x N
+            c = ca.norm_2(d2)
+            T, N = d1, d2 / c
+            B = ca.cross(T, N)
+            tau = ca.dot(cross, d3) / c**2
+        else:
+            speed, area = ca.norm_2(d1), ca.norm_2(cross)
+            T, B = d1 / speed, cross / area
+            N = ca.cross(B, T)
+            c = area / speed**3
+            tau = ca.dot(cross, d3) / area**2
+        rotation = ca.horzcat(T, N, B)
         beyond = ca.logic_or(s < self.s_min, s > self.s_max)
         k = (ca.if_else(beyond, 0.0, c), ca.SX(0.0), ca.if_else(beyond, 0.0, tau))
         dk = tuple(ca.jacobian(x, s) for x in k)

@@ -110,7 +110,7 @@ class ParallelTransport(Curve):
             d.append(ca.jacobian(d[-1], s))
         inside = self.inside(s)
         d1, d2, d3 = (ca.substitute(x, s, inside) for x in d[1:])
-        T = d1 / ca.norm_2(d1)  # |d1| = 1 but for a tabulated curve's 1e-8
+        T = d1 if curve.unit_speed else d1 / ca.norm_2(d1)
         lo, hi = self.table_range
         m = self._normal(ca.fmin(ca.fmax(inside, lo), hi))
         m = m - ca.dot(m, T) * T

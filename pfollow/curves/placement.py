@@ -50,7 +50,7 @@ class Placed(Curve):
         self.R = rotation_matrix(rotation)
         self.s_min, self.s_max = curve.s_min, curve.s_max
         self.projection_window = curve.projection_window
-        self.frenet = curve.frenet
+        self.frenet, self.unit_speed = curve.frenet, curve.unit_speed
 
     def expression(self, s):
         return ca.DM(self.R) @ self.curve.expression(s) + ca.DM(self.origin)

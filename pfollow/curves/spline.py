@@ -45,6 +45,8 @@ class Spline(Curve):
         points: N x 3 points [m], N >= 4, consecutive points distinct.
     """
 
+    unit_speed = False  # tabulated: |r'| = 1 +- 1e-8
+
     def __init__(self, points):
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4 or not np.all(np.isfinite(pts)):

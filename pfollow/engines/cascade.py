@@ -12,7 +12,7 @@ import casadi as ca
 
 from ..curves import Curve, PathPoint
 
-NEWTON_ITERATIONS = 3
+NEWTON_ITERATIONS = 2
 """Newton steps of the projection per evaluation, from the predicted foot point."""
 PROJECTION_TOLERANCE = 1e-9
 """Largest last Newton step [m, relative above 1 m] for a converged projection."""

@@ -207,24 +207,27 @@ class CompiledEngine:
             count, start = X[sl[f"{event.flags}_count"]], X[sl[f"{event.flags}_start"]]
             # -1: never flagged (times are >= 0; NaN tests could be simplified away)
             first = ca.if_else(ca.logic_and(start < 0, flag), t * ca.DM.ones(lay.nv), start)
-            counters += [count + flag, first]
-        X_new = ca.vertcat(q_new, v_new, a_new, s + s_dot * dt, i + 1, n, status, *counters)
-        X_failed = ca.SX(X)
-        X_failed[sl["status"]] = ca.if_else(code != 0, code, 16)
-        X_done = ca.SX(X)
-        X_done[sl["i"]] = i + 1
-        X_next = ca.if_else(
-            advance,
-            X_new,
-            ca.if_else(
-                ca.logic_and(active, ca.logic_or(code != 0, stepping)),
-                X_failed,
-                ca.if_else(evaluated_ok, X_done, X),
-            ),
+            counters += [(f"{event.flags}_count", count + flag), (f"{event.flags}_start", first)]
+        # the next state: advanced; or, at a failure, frozen with its status; or, after the
+        # last evaluation, the same with the step index past the end; or (idle) unchanged
+        failed = ca.logic_and(ca.logic_not(advance), ca.logic_and(active, code != 0))
+        failed = ca.logic_or(failed, ca.logic_and(stepping, step_bad))
+        done = ca.logic_and(evaluated_ok, ca.logic_not(stepping))
+        moved = [ca.if_else(advance, new, old) for new, old in (
+            (q_new, q), (v_new, v), (a_new, a), (s + s_dot * dt, s_hint),
+        )]  # fmt: skip
+        X_next = ca.vertcat(
+            *moved,
+            i + ca.logic_or(advance, done),
+            n,
+            ca.if_else(failed, ca.if_else(code != 0, code, 16), status),
+            *[ca.if_else(advance, new, X[sl[name]]) for name, new in counters],
         )
         parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v, "a_hat": a}
         parts["rotation"] = ca.reshape(out["rotation"].T, 9, 1)  # row by row
         sample = row({**parts, **flags}, lambda xs: ca.vertcat(*xs))
+        self.advance_function = ca.Function("pfollow_advance", [X], [X_next], {"cse": True})
+        """The step without its recorded sample (the steps between samples)."""
         return ca.Function("pfollow_step", [X], [X_next, sample], {"cse": True})
 
     # ------------------------------------------------------------------ running
@@ -234,8 +237,7 @@ class CompiledEngine:
             X = ca.MX.sym("X", self.layout.size)
             X1, row = self.step_function(X)
             if record_every > 1:
-                state_only = ca.Function("pfollow_advance", [X], [self.step_function(X)[0]])
-                X1 = state_only.fold(record_every - 1)(X1)
+                X1 = self.advance_function.fold(record_every - 1)(X1)
             busy = ca.Function("pfollow_busy", [X], [X1, row])
             idle = ca.Function("pfollow_idle", [X], [X, ca.DM.zeros(row.shape)])
             # a real branch in the generated code: blocks after the end or a failure are free
