@@ -353,12 +353,14 @@ def _save(recording, out: Path):
 def _engine_line(engine: dict) -> str:
     """How the run was computed, e.g. ``compiled (C, built in 0.9 s)``."""
     name = engine.get("name", "pinocchio")
+    built = engine.get("build_time", 0.0)
+    how = f"{'loaded from the cache' if engine.get('cached') else 'built'} in {built:.2g} s"
     if name != "compiled":
         fallback = engine.get("fallback")
-        return f"{name}" + (f" (auto fell back: {fallback})" if fallback else "")
+        backend = "stages as C" if engine.get("backend") == "c" else "stages on CasADi's VM"
+        line = f"{name} ({backend}{f', {how}' if engine.get('backend') == 'c' else ''})"
+        return line + (f"; auto fell back: {fallback}" if fallback else "")
     if engine.get("backend") == "c":
-        built = engine.get("build_time", 0.0)
-        how = f"{'loaded from the cache' if engine.get('cached') else 'built'} in {built:.2g} s"
         return f"compiled (C, {how}; tracing {engine.get('symbolic_time', 0.0):.2g} s)"
     return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
 

@@ -105,11 +105,12 @@ class SimulationResult:
     limit_start: np.ndarray | None = None
     """Per joint, when it first left its limits [s] (NaN if never)."""
     engine: dict = field(default_factory=dict)
-    """How the run was computed: ``name`` (pinocchio or compiled) and, for the compiled
-    engine, ``backend`` (c or casadi-vm), ``compiler``, ``flags``, ``build_time`` [s],
-    ``symbolic_time`` [s], ``cached``, ``model_mismatch`` (the largest relative difference
-    of the symbolic model from Pinocchio in the check before the run), and ``fallback`` (why
-    auto chose pinocchio)."""
+    """How the run was computed: ``name`` (pinocchio or compiled), ``backend`` (c or
+    casadi-vm: how the stage functions, or the compiled engine's whole loop, were run),
+    ``compiler``, ``flags``, ``build_time`` [s], ``cached``; for the compiled engine also
+    ``symbolic_time`` [s] and ``model_mismatch`` (the largest relative difference of the
+    symbolic model from Pinocchio in the check before the run); and ``fallback`` (why auto
+    chose pinocchio)."""
 
     @property
     def ok(self) -> bool:
@@ -258,14 +259,22 @@ class Simulator:
         compiled = self.compiled_engine()
         if compiled is not None:
             return self._run_compiled(compiled, q, v, a, s0, n_steps, record_every, progress)
-        wall0 = time.perf_counter()
         engine = self.pinocchio_engine()
+        wall0 = time.perf_counter()
         run = engine.run(q, v, a, float(s0), n_steps, record_every, progress)
+        wall = time.perf_counter() - wall0
         samples = split_rows(run.rows, engine.shapes)
-        info = {"name": "pinocchio", **({"fallback": self._fallback} if self._fallback else {})}
-        return self._result(
-            samples, run, time.perf_counter() - wall0, info, run.event_steps, run.event_start
-        )
+        builds = engine.builds
+        info = {
+            "name": "pinocchio",
+            "backend": builds[0].backend,
+            "compiler": builds[0].compiler,
+            "flags": builds[0].flags,
+            "build_time": sum(b.build_time for b in builds),
+            "cached": all(b.cached for b in builds),
+            **({"fallback": self._fallback} if self._fallback else {}),
+        }
+        return self._result(samples, run, wall, info, run.event_steps, run.event_start)
 
     def pinocchio_engine(self):
         """The :class:`~pfollow.engines.pinocchio.PinocchioEngine` of this simulator, built

@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from ..exceptions import ModelError, UnsupportedRobot
 from ..robot import SUPPORTED_JOINTS, Robot
+from .joints import configuration_rate, integrate, joint_slots
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,7 @@ class SymbolicArm:
         self.tool_rotation = np.asarray(frame.placement.rotation, float).copy()
         self.tool_translation = np.asarray(frame.placement.translation, float).copy()
         self.parameters = np.asarray(robot.standard_parameters, float).copy()
+        self.slots = joint_slots(model)
 
     # ------------------------------------------------------------- kinematics
     def _joint_motion(self, joint: _Joint, q) -> tuple[ca.SX, ca.SX]:
@@ -128,16 +130,8 @@ class SymbolicArm:
         return R @ ca.DM(self.tool_rotation), R @ ca.DM(self.tool_translation) + p
 
     def configuration_rate(self, q, v) -> ca.SX:
-        """dq/dt for joint velocities v: v itself but for continuous joints, whose (cos, sin)
-        move as (-sin, cos) omega."""
-        parts = []
-        for joint in self.joints:
-            w = v[joint.idx_v]
-            if joint.kind == "continuous":
-                parts += [-q[joint.idx_q + 1] * w, q[joint.idx_q] * w]
-            else:
-                parts.append(w)
-        return ca.vertcat(*parts)
+        """dq/dt for joint velocities v (:func:`.joints.configuration_rate`)."""
+        return configuration_rate(self.slots, q, v)
 
     def time_derivative(self, expr, t, q, v, s, s_dot) -> ca.SX:
         """d expr / dt for expr of (t, q, s) along the motion: q_dot from v and the foot
@@ -146,17 +140,8 @@ class SymbolicArm:
         return ca.jtimes(expr, ca.vertcat(t, q, s), dx)
 
     def integrate(self, q, dq) -> ca.SX:
-        """q (+) dq: q + dq, a rotation of the (cos, sin) pair for continuous joints."""
-        parts = []
-        for joint in self.joints:
-            d = dq[joint.idx_v]
-            if joint.kind == "continuous":
-                c, s = q[joint.idx_q], q[joint.idx_q + 1]
-                cd, sd = ca.cos(d), ca.sin(d)
-                parts += [c * cd - s * sd, s * cd + c * sd]
-            else:
-                parts.append(q[joint.idx_q] + d)
-        return ca.vertcat(*parts)
+        """q (+) dq (:func:`.joints.integrate`)."""
+        return integrate(self.slots, q, dq)
 
     def tool_jacobian(self, q, v) -> tuple[ca.SX, ca.SX, ca.SX]:
         """(p, J, dJ/dt v): the tool position, its 6 x nv LOCAL_WORLD_ALIGNED Jacobian

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..exceptions import NoSymbolicForm
 from ..robot import Robot
+from .joints import configuration_rate, joint_slots
 
 KINEMATIC_QUANTITIES = ("p", "R", "J", "J_dot")
 """What the kinematic stage may ask of the arm, in this order."""
@@ -82,8 +83,7 @@ class MeasuredArm:
             name: ca.SX.sym(SYMBOL_NAMES[name], *shape) for name, shape in self.shapes.items()
         }
         """Each quantity's symbol (a column for a vector), named by :data:`SYMBOL_NAMES`."""
-        # (index in q, index in v, continuous: q holds (cos, sin)) per joint
-        self._joints = [(jm.idx_q, jm.idx_v, jm.nq == 2) for jm in list(model.joints)[1:] if jm.nv]
+        self.slots = joint_slots(model)
 
     def _refuse(self, what: str):
         raise NoSymbolicForm(
@@ -114,11 +114,8 @@ class MeasuredArm:
         return self.symbols["p"], self.symbols["J"], self.symbols["J_dot"] @ v
 
     def configuration_rate(self, q, v) -> ca.SX:
-        """dq/dt for joint velocities v (continuous joints' (cos, sin) move as (-sin, cos))."""
-        parts = []
-        for iq, iv, continuous in self._joints:
-            parts += [-q[iq + 1] * v[iv], q[iq] * v[iv]] if continuous else [v[iv]]
-        return ca.vertcat(*parts)
+        """dq/dt for joint velocities v (:func:`.joints.configuration_rate`)."""
+        return configuration_rate(self.slots, q, v)
 
     def time_derivative(self, expr, t, q, v, s, s_dot) -> ca.SX:
         """d expr / dt for expr of (t, q, s) and the measured p, R, J, along the motion:

@@ -29,7 +29,10 @@ from ..exceptions import (
     SingularConfiguration,
     as_simulation_error,
 )
+from ..stability import MAX_JOINT_SPEED
 from .cascade import kinematic_outputs, reference_symbols
+from .codegen import build
+from .joints import integrate, joint_slots
 from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, SYMBOL_NAMES, MeasuredArm
 from .rows import BufferedFunction, row_shapes
 
@@ -48,7 +51,15 @@ def _function(name: str, inputs: dict, outputs: dict) -> ca.Function:
         [ca.densify(ca.SX(x)) for x in outputs.values()],
         list(inputs),
         list(outputs),
+        {"cse": True},
     )
+
+
+def _buffered(function: ca.Function, buffers: dict, use_compiler: bool | None) -> BufferedFunction:
+    """``function`` on ``buffers``, generated as C and compiled where ``use_compiler``
+    allows (:func:`pfollow.engines.codegen.build`), else on CasADi's virtual machine."""
+    built = build(function, use_compiler)
+    return BufferedFunction(built.function, buffers, built)
 
 
 def _put(buffers: dict, name: str, value) -> None:
@@ -125,7 +136,13 @@ class KinematicFunction:
     :data:`KINEMATIC_OUTPUTS` in ``buffers`` (``regressor_velocities``: also (v +- v_ref)/2,
     for a dynamic stage that asks for the regressor)."""
 
-    def __init__(self, stage, buffers: dict, regressor_velocities: bool = False):
+    def __init__(
+        self,
+        stage,
+        buffers: dict,
+        regressor_velocities: bool = False,
+        use_compiler: bool | None = False,
+    ):
         self.stage = stage
         robot = stage.robot
         t, s_hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
@@ -135,11 +152,15 @@ class KinematicFunction:
         if regressor_velocities:
             outs["velocity_plus"] = 0.5 * (v + outs["theta_dot_ref"])
             outs["velocity_minus"] = 0.5 * (v - outs["theta_dot_ref"])
+        tol = stage.singular_tolerance
+        healthy = ca.logic_and(outs["converged"], outs["margin_jacobian"] >= tol)
+        outs["kinematic_healthy"] = ca.logic_and(healthy, outs["margin_path"] >= tol)
         used = arm.used(outs.values(), KINEMATIC_QUANTITIES)
         inputs = {"t": t, "q": q, "v": v, "s_hint": s_hint}
         inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
         self.buffers = buffers
-        self._function = BufferedFunction(_function("pfollow_kinematic", inputs, outs), buffers)
+        fn = _function("pfollow_kinematic", inputs, outs)
+        self._function = _buffered(fn, buffers, use_compiler)
         self._measure = _Measurement(arm, used, buffers)
 
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float) -> None:
@@ -152,6 +173,8 @@ class KinematicFunction:
         B["s_hint"][0] = s_hint
         self._measure.kinematics(q, v)
         self._function()
+        if B["kinematic_healthy"][0]:
+            return
         if not B["converged"][0]:  # Newton from the hint failed: search, then once more
             B["s_hint"][0] = project(stage.curve, B["p"], s_hint)
             self._function()
@@ -194,7 +217,14 @@ class DynamicFunction:
     output from ``buffers``: :meth:`evaluate` leaves ``u``, ``a_hat_rate`` and, with a
     ``plant``, its ``applied_torque`` and event flags there."""
 
-    def __init__(self, dynamic, task_dimension: int, buffers: dict, plant=None):
+    def __init__(
+        self,
+        dynamic,
+        task_dimension: int,
+        buffers: dict,
+        plant=None,
+        use_compiler: bool | None = False,
+    ):
         robot = dynamic.model
         nv, k = robot.nv, dynamic.n_estimates
         t = ca.SX.sym("t")
@@ -212,11 +242,14 @@ class DynamicFunction:
         }
         if plant is not None:
             outputs["applied_torque"] = plant.symbolic_applied_torque(t, q, v, u)
-            outputs.update(plant.symbolic_event_flags(q, u))
+            flags = plant.symbolic_event_flags(q, u)
+            outputs.update(flags)
+            outputs["any_event"] = ca.sum1(ca.vertcat(*flags.values()))
         self.uses_regressor = "Y_plus" in used or "Y_minus" in used
         """Whether the kinematic function must leave (v +- v_ref)/2 for the regressor."""
         self.buffers = buffers
-        self._function = BufferedFunction(_function("pfollow_dynamic", inputs, outputs), buffers)
+        fn = _function("pfollow_dynamic", inputs, outputs)
+        self._function = _buffered(fn, buffers, use_compiler)
         self._measure = _Measurement(arm, used, buffers)
 
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
@@ -255,14 +288,18 @@ class DynamicFunction:
 class ControllerFunctions:
     """Both stages of ``controller`` on Pinocchio's numbers, sharing their buffers."""
 
-    def __init__(self, controller, plant=None):
+    def __init__(self, controller, plant=None, use_compiler: bool | None = False):
         self.buffers: dict[str, np.ndarray] = {}
-        self.dynamic = DynamicFunction(
-            controller.dynamic, controller.kinematic.task_dimension, self.buffers, plant
-        )
+        task = controller.kinematic.task_dimension
+        self.dynamic = DynamicFunction(controller.dynamic, task, self.buffers, plant, use_compiler)
         self.kinematic = KinematicFunction(
-            controller.kinematic, self.buffers, self.dynamic.uses_regressor
+            controller.kinematic, self.buffers, self.dynamic.uses_regressor, use_compiler
         )
+
+    @property
+    def builds(self) -> list:
+        """How each function came to run (:class:`pfollow.engines.codegen.Build`)."""
+        return [self.kinematic._function.build, self.dynamic._function.build]
 
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
         """Both stages at (t, q, v, a_hat), the foot point found from ``s_hint``."""
@@ -317,16 +354,40 @@ class PinocchioEngine:
         self.simulator = simulator
         ctl, plant = simulator.controller, simulator.plant
         robot = plant.robot
-        self.controller = ControllerFunctions(ctl, plant)
+        self.controller = ControllerFunctions(ctl, plant, simulator.use_compiler)
         self.buffers = self.controller.buffers
         t, u = ca.SX.sym("t"), ca.SX.sym("u", robot.nv)
         q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
         inputs = {"t": t, "q": q, "v": v, "u": u}
         outputs = {"applied_torque": plant.symbolic_applied_torque(t, q, v, u)}
-        self._plant = BufferedFunction(_function("pfollow_plant", inputs, outputs), self.buffers)
+        fn = _function("pfollow_plant", inputs, outputs)
+        self._plant = _buffered(fn, self.buffers, simulator.use_compiler)
+        self.builds = [*self.controller.builds, self._plant.build]
+        """How each function came to run."""
+        if simulator.integrator == "euler":
+            self._euler = self._euler_function(robot, len(ctl.estimate_names))
+            self.builds.append(self._euler.build)
+        """How each function came to run."""
         self._plant_model, self._plant_data = robot.model, robot.model.createData()
         self.shapes = row_shapes(robot.nq, robot.nv, len(ctl.estimate_names))
         self.row_width = sum(math.prod(s) for s in self.shapes.values())
+
+    def _euler_function(self, robot, k: int) -> BufferedFunction:
+        """Semi-implicit Euler from the acceleration and the estimate rate, with the new
+        state's health (finite, no joint faster than MAX_JOINT_SPEED), as one function."""
+        q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+        acc, rate = ca.SX.sym("acceleration", robot.nv), ca.SX.sym("a_hat_rate", k)
+        a = ca.SX.sym("a_hat", k)
+        dt = self.simulator.dt
+        v_next = v + dt * acc
+        q_next = integrate(joint_slots(robot.model), q, dt * v_next)
+        a_next = a + dt * rate
+        speed_ok = ca.mmax(ca.fabs(v_next)) <= MAX_JOINT_SPEED
+        healthy = ca.logic_and(_finite(ca.vertcat(q_next, v_next, a_next)), speed_ok)
+        inputs = {"q": q, "v": v, "a_hat": a, "acceleration": acc, "a_hat_rate": rate}
+        outputs = {"q_next": q_next, "v_next": v_next, "a_hat_next": a_next, "healthy": healthy}
+        fn = _function("pfollow_euler", inputs, outputs)
+        return _buffered(fn, self.buffers, self.simulator.use_compiler)
 
     # ------------------------------------------------------------- evaluation
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
@@ -349,36 +410,48 @@ class PinocchioEngine:
         """One step from the evaluated state (t, q, v, a): (q, v, a) after it."""
         sim, B = self.simulator, self.buffers
         dt = sim.dt
+        if sim.integrator == "euler":  # q, v, a_hat and the rate are in the buffers
+            B["acceleration"][:] = pin.aba(
+                self._plant_model, self._plant_data, q, v, B["applied_torque"]
+            )
+            self._euler()
+            q_new, v_new, a_new = B["q_next"].copy(), B["v_next"].copy(), B["a_hat_next"].copy()
+            if not B["healthy"][0]:
+                sim.check_state(t + dt, q_new, v_new, a_new)
+            return q_new, v_new, a_new
+        return self._step_rk4(t, q, v, a)
+
+    def _step_rk4(self, t: float, q, v, a) -> tuple:
+        """Classical Runge-Kutta; under sampled control u and the estimate rate are held over
+        the step, under continuous control the controller is evaluated at every stage (its
+        foot point warm-started along the predicted s)."""
+        sim, B = self.simulator, self.buffers
+        dt = sim.dt
         integrate = sim.plant.robot.integrate
         u, rate = B["u"].copy(), B["a_hat_rate"].copy()
         acc = pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
-        if sim.integrator == "euler":
-            v_new = v + dt * acc
-            q_new = integrate(q, dt * v_new)
-            a_new = a + dt * rate
-        else:
-            sampled = sim.control == "sampled"
-            s, s_dot = float(B["s"][0]), float(B["s_dot"][0])
+        sampled = sim.control == "sampled"
+        s, s_dot = float(B["s"][0]), float(B["s_dot"][0])
 
-            def slopes(tt, qq, vv, aa):
-                if sampled:
-                    B["u"][:] = u
-                    return self._acceleration(tt, qq, vv), rate
-                self.evaluate(tt, qq, vv, aa, s + s_dot * (tt - t))
-                acc_ = pin.aba(self._plant_model, self._plant_data, qq, vv, B["applied_torque"])
-                return acc_.copy(), B["a_hat_rate"].copy()
+        def slopes(tt, qq, vv, aa):
+            if sampled:
+                B["u"][:] = u
+                return self._acceleration(tt, qq, vv), rate
+            self.evaluate(tt, qq, vv, aa, s + s_dot * (tt - t))
+            acc_ = pin.aba(self._plant_model, self._plant_data, qq, vv, B["applied_torque"])
+            return acc_.copy(), B["a_hat_rate"].copy()
 
-            h = 0.5 * dt
-            v2 = v + h * acc
-            acc2, r2 = slopes(t + h, integrate(q, h * v), v2, a + h * rate)
-            v3 = v + h * acc2
-            acc3, r3 = slopes(t + h, integrate(q, h * v2), v3, a + h * r2)
-            v4 = v + dt * acc3
-            acc4, r4 = slopes(t + dt, integrate(q, dt * v3), v4, a + dt * r3)
-            c = dt / 6.0
-            q_new = integrate(q, c * (v + 2 * v2 + 2 * v3 + v4))
-            v_new = v + c * (acc + 2 * acc2 + 2 * acc3 + acc4)
-            a_new = a + c * (rate + 2 * r2 + 2 * r3 + r4)
+        h = 0.5 * dt
+        v2 = v + h * acc
+        acc2, r2 = slopes(t + h, integrate(q, h * v), v2, a + h * rate)
+        v3 = v + h * acc2
+        acc3, r3 = slopes(t + h, integrate(q, h * v2), v3, a + h * r2)
+        v4 = v + dt * acc3
+        acc4, r4 = slopes(t + dt, integrate(q, dt * v3), v4, a + dt * r3)
+        c = dt / 6.0
+        q_new = integrate(q, c * (v + 2 * v2 + 2 * v3 + v4))
+        v_new = v + c * (acc + 2 * acc2 + 2 * acc3 + acc4)
+        a_new = a + c * (rate + 2 * r2 + 2 * r3 + r4)
         sim.check_state(t + dt, q_new, v_new, a_new)
         return q_new, v_new, a_new
 
@@ -445,9 +518,9 @@ class PinocchioEngine:
                 if i == n_steps:
                     i += 1
                     break
-                for name in plant_events:
-                    flags = B[name]
-                    if flags.any():
+                if B["any_event"][0]:
+                    for name in plant_events:
+                        flags = B[name]
                         counts[name] += flags
                         new = np.isnan(starts[name]) & (flags > 0.5)
                         starts[name][new] = t

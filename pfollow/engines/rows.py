@@ -60,10 +60,12 @@ class BufferedFunction:
     Args:
         function: every input and output dense (``ca.densify``).
         buffers: name -> array; missing arrays are created.
+        build: how ``function`` came to run (:class:`pfollow.engines.codegen.Build`).
     """
 
-    def __init__(self, function: ca.Function, buffers: dict[str, np.ndarray]):
+    def __init__(self, function: ca.Function, buffers: dict[str, np.ndarray], build=None):
         self.function = function
+        self.build = build
         self._buffer, self._trigger = function.buffer()
         for k in range(function.n_in()):
             arr = _array(buffers, function.name_in(k), function.size_in(k))
