@@ -244,7 +244,7 @@ def cmd_check(args) -> int:
     m = experiment.model
     print(
         f"# robot {m.name!r}: {m.nv} joints, frame {m.frame!r}; "
-        f"unknown parameters: {list(experiment.param_names) or 'none'}"
+        f"unknown parameters: {list(experiment.estimate_names) or 'none'}"
     )
     return 0
 
@@ -392,7 +392,7 @@ def _summary(rec, out: Path | None) -> None:
             f"  the path ended: s_d reached its end (s = {rec.s_d[-1]:.4g} m) at t = {t_end:.4g} s "
             "and was held there"
         )
-    for j, name in enumerate(rec.param_names):
+    for j, name in enumerate(rec.estimate_names):
         print(
             f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
             f"error {rec.a_tilde[-1, j]:+.3e})"

@@ -61,8 +61,9 @@ class Experiment:
         return self.config.name or "experiment"
 
     @property
-    def param_names(self) -> tuple[str, ...]:
-        return () if self.parametrization is None else self.parametrization.names
+    def estimate_names(self) -> tuple[str, ...]:
+        """The unknown parameters' names (empty without adaptation)."""
+        return () if self.parametrization is None else self.parametrization.estimate_names
 
     @property
     def a_true(self) -> np.ndarray:

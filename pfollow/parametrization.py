@@ -27,12 +27,13 @@ class Parametrization(ABC):
 
     def __init__(self, model: Robot, names: Sequence[str]):
         self.model = model
-        self.names = tuple(names)
+        self.estimate_names = tuple(names)
+        """The unknown parameters' names, in the order of a (and of the estimates a_hat)."""
 
     @property
     def size(self) -> int:
         """Number k of unknown parameters."""
-        return len(self.names)
+        return len(self.estimate_names)
 
     @abstractmethod
     def values(self, robot: Robot) -> np.ndarray:
@@ -163,7 +164,7 @@ class PaperRTRParameters(Parametrization):
             "a4": pi[names.index("link2.m")] + pi[names.index("link3.m")],
             "a5": g * pi[names.index("link3.mc_x")],
         }
-        return np.array([table[n] for n in self.names])
+        return np.array([table[n] for n in self.estimate_names])
 
     def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
         """The model's M a_ref + C v_ref + D plus Y1 (a_hat - a_model), Y1 of eqs. 64, 70."""
@@ -180,7 +181,7 @@ class PaperRTRParameters(Parametrization):
             "a5": (0.0, 0.0, cos_q3),  # eq. (64)
             "a4": (0.0, a_ref_2 + self.g, 0.0),  # eq. (70)
         }
-        return [table[name] for name in self.names]
+        return [table[name] for name in self.estimate_names]
 
 
 PARAMETRIZATIONS = {"standard": StandardParameters, "paper_rtr": PaperRTRParameters}

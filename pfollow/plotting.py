@@ -45,12 +45,12 @@ def plot_error(rec: Recording, ax, i: int) -> None:
 
 def plot_estimate_errors(rec: Recording, ax) -> None:
     """a_hat - a for each unknown parameter (Figs. 5, 7, 10)."""
-    for j, name in enumerate(rec.param_names):
+    for j, name in enumerate(rec.estimate_names):
         ax.plot(rec.t, rec.a_tilde[:, j], lw=1.2, label=f"{name}")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$\hat a - a$ [parameter units]")
-    if rec.param_names:
+    if rec.estimate_names:
         ax.legend(fontsize=8)
     else:
         ax.text(0.5, 0.5, "no unknown parameters", ha="center", va="center", transform=ax.transAxes)

@@ -114,7 +114,7 @@ class Recording:
     Time series have one row per sample: ``t`` [s] (N), ``q``, ``v``, ``u`` (N x n),
     ``s``, ``s_d`` (N) [m], ``xi``, ``xi_d`` (N x 3) [m], ``theta_dot_ref`` (N x n),
     ``a_hat`` (N x k), ``p`` tool position and ``r`` foot point (N x 3) [m], ``rotation`` the
-    path frame at the foot point (N x 3 x 3). ``a_true`` (k) and ``param_names`` (k) describe
+    path frame at the foot point (N x 3 x 3). ``a_true`` (k) and ``estimate_names`` (k) describe
     the unknown parameters.
     """
 
@@ -132,7 +132,8 @@ class Recording:
     r: np.ndarray
     rotation: np.ndarray
     a_true: np.ndarray
-    param_names: list[str]
+    estimate_names: list[str]
+    """The unknown parameters' names (the dataset ``param_names``)."""
     joint_names: list[str]
     joint_units: list[str]
     """Units of each joint's coordinate: "rad" or "m"."""
@@ -220,7 +221,7 @@ def recording_from_result(result, experiment) -> Recording:
     return Recording(
         **{key: getattr(result, key) for key in (*SERIES, *OPTIONAL_SERIES)},
         a_true=experiment.a_true,
-        param_names=list(experiment.param_names),
+        estimate_names=list(experiment.estimate_names),
         joint_names=joints,
         joint_units=units,
         config=yaml.safe_load(dump_config(experiment.config)),
@@ -275,9 +276,9 @@ def _hdf5_bytes(recording: Recording) -> bytes:
             f.create_dataset(key, data=data, compression="gzip", compression_opts=4, shuffle=True)
         f.create_dataset("a_true", data=np.asarray(recording.a_true, dtype=float))
         strings = h5py.string_dtype()
-        for key in ("param_names", "joint_names", "joint_units"):
+        for key, dataset in NAMES.items():
             f.create_dataset(
-                key, data=np.array(getattr(recording, key), dtype=object), dtype=strings
+                dataset, data=np.array(getattr(recording, key), dtype=object), dtype=strings
             )
         attrs = f.attrs
         attrs["format"] = "pfollow-recording"
@@ -314,7 +315,12 @@ SHAPES = {
 """The shape of every numeric dataset: N samples, nq configuration values, nv joints (the
 length of ``joint_units``), k unknown parameters (the length of ``param_names``)."""
 
-NAMES = ("param_names", "joint_names", "joint_units")
+NAMES = {
+    "estimate_names": "param_names",
+    "joint_names": "joint_names",
+    "joint_units": "joint_units",
+}
+"""The recording's name lists: field -> dataset (the dataset keeps the format's first name)."""
 ATTRIBUTES = {"status": str, "message": str, "wall_time": float, "pfollow_version": str,
               "pinocchio_version": str, "created": str}  # fmt: skip
 """Scalar attributes and their types (besides ``config``, ``path_range`` and the engine's)."""
@@ -331,10 +337,10 @@ def load_recording(path: str | Path) -> Recording:
         with h5py.File(path, "r") as f:
             if f.attrs.get("format") != "pfollow-recording":
                 raise RecordingError(f"{path}: not a pfollow recording (no 'format' attribute)")
-            missing = [k for k in (*SERIES, "a_true", "param_names") if k not in f]
+            missing = [k for k in (*SERIES, "a_true", NAMES["estimate_names"]) if k not in f]
             if missing:
                 raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
-            names = {k: _names(f, k, path) for k in NAMES}
+            names = {k: _names(f, dataset, path) for k, dataset in NAMES.items()}
             arrays = {k: _numbers(f, k, path) for k in SHAPES if k in f}
             attrs = {k: f.attrs[k] for k in f.attrs}
     except RecordingError:
@@ -344,7 +350,7 @@ def load_recording(path: str | Path) -> Recording:
     sizes = {
         "N": len(arrays["t"]) if arrays["t"].ndim == 1 else -1,
         "nv": len(names["joint_units"]),
-        "k": len(names["param_names"]),
+        "k": len(names["estimate_names"]),
         "nq": arrays["q"].shape[1] if arrays["q"].ndim == 2 else -1,
     }
     if sizes["nq"] < sizes["nv"]:

@@ -21,7 +21,7 @@ def test_shipped_configs_build(path):
 
 def test_paper_values(tmp_path):
     exp = _build(paper_config_dict("linear_two_params"), tmp_path)
-    assert exp.param_names == ("a4", "a5")
+    assert exp.estimate_names == ("a4", "a5")
     assert exp.a_true == pytest.approx([40.0, 98.1])
     assert exp.controller.kinematic.Kp[0, 0] == 0.05
     assert exp.controller.dynamic.Gamma[1, 1] == 800.0

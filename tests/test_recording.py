@@ -28,7 +28,7 @@ def test_round_trip(tmp_path):
     np.testing.assert_array_equal(rec.xi_d, result.xi_d)
     assert rec.s.shape == rec.s_d.shape == (len(result),)
     assert rec.a_hat.shape == (len(result), 1)
-    assert rec.param_names == ["a5"] and rec.a_true == pytest.approx([98.1])
+    assert rec.estimate_names == ["a5"] and rec.a_true == pytest.approx([98.1])
     assert rec.joint_units == ["rad", "m", "rad"]
     assert rec.status == "complete" and rec.config["controller"]["kinematic"]["Kp"] == 0.05
     assert rec.pinocchio_version.startswith(("3", "4"))

@@ -45,12 +45,12 @@ class AdaptiveController(DynamicController):
         super().__init__(parametrization.model, Kd, backstepping)
         self.parametrization = parametrization
         k = parametrization.size
-        self.estimate_names = parametrization.names
+        self.estimate_names = parametrization.estimate_names
         if k and Gamma is None:
             raise InvalidParameter(
                 f"Gamma: required for the unknown parameters "
-                f"{list(parametrization.names)} (no default suits parameters in kg, kg m and "
-                "kg m^2 alike; choosing it: docs/config.md)"
+                f"{list(parametrization.estimate_names)} (no default suits parameters in kg, "
+                "kg m and kg m^2 alike; choosing it: docs/config.md)"
             )
         self.Gamma = gain_matrix(Gamma, k, "Gamma") if k else np.zeros((0, 0))
         if isinstance(initial_estimates, str):
