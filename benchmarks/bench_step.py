@@ -26,8 +26,8 @@ import numpy as np
 import pinocchio as pin
 
 import pfollow
-from pfollow.config import load_config
-from pfollow.experiment import build_experiment
+from pfollow.io.config import load_config
+from pfollow.io.experiment import build_experiment
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fused_step import check, pinocchio_only, run_fused

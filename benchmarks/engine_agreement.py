@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pfollow.config import load_config
 from pfollow.exceptions import NoSymbolicForm
-from pfollow.experiment import build_experiment
-from pfollow.simulation import Simulator
+from pfollow.io.config import load_config
+from pfollow.io.experiment import build_experiment
+from pfollow.simulation.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parents[1]
 TOLERANCE = 1e-8

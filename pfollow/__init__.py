@@ -4,6 +4,13 @@ The method of "Adaptive and robust following of 3D paths by a holonomic manipula
 the tool's position relative to a path by the orthogonal projection xi = (s, q2, q3), a
 kinematic controller (eq. 27) and dynamic controllers: non-adaptive (eq. 32), adaptive
 (eqs. 36-37) and robust (eq. 49).
+
+Layers, each a subpackage: ``model`` (the arm on Pinocchio, the plant, disturbances,
+parametrisations), ``path`` (curves and their frames, timing laws, path coordinates),
+``control`` (the kinematic and dynamic stages), ``engines`` (how the stages' expressions
+run: on Pinocchio's numbers or as one compiled loop), ``simulation`` (the simulator, its
+recorded series, events and stability bound) and ``io`` (configuration, recordings, figures,
+the viewer, the command line). The names below are re-exported from them.
 """
 
 from __future__ import annotations
@@ -12,8 +19,7 @@ import importlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the names below, for type checkers and IDEs
-    from .config import ConfigError, ExperimentConfig, load_config
-    from .controllers import (
+    from .control import (
         AdaptiveController,
         ComputedTorque,
         ControlOutput,
@@ -24,24 +30,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         PoseKinematicController,
         RobustController,
     )
-    from .curves import (
-        Circle,
-        Curve,
-        Helix,
-        Line,
-        ParallelTransport,
-        PathPoint,
-        Placed,
-        Spline,
-        project,
-    )
-    from .disturbances import (
-        CoulombFriction,
-        Disturbance,
-        DisturbanceSum,
-        SinusoidalTorque,
-        ViscousFriction,
-    )
+    from .control.lyapunov import lyapunov_v1, lyapunov_v2, lyapunov_v3
     from .exceptions import (
         Diverged,
         FrameNotFound,
@@ -59,18 +48,9 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         SingularConfiguration,
         UnsupportedRobot,
     )
-    from .experiment import Experiment, build_experiment
-    from .lyapunov import lyapunov_v1, lyapunov_v2, lyapunov_v3
-    from .parametrization import PaperRTRParameters, Parametrization, StandardParameters
-    from .path_kinematics import (
-        OrthogonalKinematics,
-        PaperKinematics,
-        PathCoordinates,
-        PathKinematics,
-        path_coordinates,
-    )
-    from .plant import Plant
-    from .recording import (
+    from .io.config import ConfigError, ExperimentConfig, load_config
+    from .io.experiment import Experiment, build_experiment
+    from .io.recording import (
         OutputError,
         Recording,
         RecordingError,
@@ -78,39 +58,73 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         load_recording,
         save_recording,
     )
-    from .robot import Robot, ToolKinematics
-    from .simulation import SimulationResult, Simulator
-    from .timing import ConstantSpeed, Polynomial, Quintic, TimingLaw, TimingSample, Trapezoidal
+    from .model.disturbances import (
+        CoulombFriction,
+        Disturbance,
+        DisturbanceSum,
+        SinusoidalTorque,
+        ViscousFriction,
+    )
+    from .model.parametrization import PaperRTRParameters, Parametrization, StandardParameters
+    from .model.plant import Plant
+    from .model.robot import Robot, ToolKinematics
+    from .path.curves import (
+        Circle,
+        Curve,
+        Helix,
+        Line,
+        ParallelTransport,
+        PathPoint,
+        Placed,
+        Spline,
+        project,
+    )
+    from .path.kinematics import (
+        OrthogonalKinematics,
+        PaperKinematics,
+        PathCoordinates,
+        PathKinematics,
+        path_coordinates,
+    )
+    from .path.timing import (
+        ConstantSpeed,
+        Polynomial,
+        Quintic,
+        TimingLaw,
+        TimingSample,
+        Trapezoidal,
+    )
+    from .simulation.simulator import SimulationResult, Simulator
 
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "ConfigError": ".config",
-    "ExperimentConfig": ".config",
-    "load_config": ".config",
-    "AdaptiveController": ".controllers",
-    "ComputedTorque": ".controllers",
-    "ControlOutput": ".controllers",
-    "DynamicController": ".controllers",
-    "KinematicController": ".controllers",
-    "KinematicReference": ".controllers",
-    "PathFollowingController": ".controllers",
-    "PoseKinematicController": ".controllers",
-    "RobustController": ".controllers",
-    "Circle": ".curves",
-    "Curve": ".curves",
-    "Helix": ".curves",
-    "Line": ".curves",
-    "ParallelTransport": ".curves",
-    "PathPoint": ".curves",
-    "Placed": ".curves",
-    "Spline": ".curves",
-    "project": ".curves",
-    "CoulombFriction": ".disturbances",
-    "Disturbance": ".disturbances",
-    "DisturbanceSum": ".disturbances",
-    "SinusoidalTorque": ".disturbances",
-    "ViscousFriction": ".disturbances",
+    "ConfigError": ".io.config",
+    "ExperimentConfig": ".io.config",
+    "load_config": ".io.config",
+    "AdaptiveController": ".control",
+    "ComputedTorque": ".control",
+    "ControlOutput": ".control",
+    "DynamicController": ".control",
+    "KinematicController": ".control",
+    "KinematicReference": ".control",
+    "PathFollowingController": ".control",
+    "PoseKinematicController": ".control",
+    "RobustController": ".control",
+    "Circle": ".path.curves",
+    "Curve": ".path.curves",
+    "Helix": ".path.curves",
+    "Line": ".path.curves",
+    "ParallelTransport": ".path.curves",
+    "PathPoint": ".path.curves",
+    "Placed": ".path.curves",
+    "Spline": ".path.curves",
+    "project": ".path.curves",
+    "CoulombFriction": ".model.disturbances",
+    "Disturbance": ".model.disturbances",
+    "DisturbanceSum": ".model.disturbances",
+    "SinusoidalTorque": ".model.disturbances",
+    "ViscousFriction": ".model.disturbances",
     "FrameNotFound": ".exceptions",
     "InvalidInertia": ".exceptions",
     "InvalidParameter": ".exceptions",
@@ -126,36 +140,36 @@ _EXPORTS = {
     "SimulationError": ".exceptions",
     "SingularConfiguration": ".exceptions",
     "UnsupportedRobot": ".exceptions",
-    "Experiment": ".experiment",
-    "build_experiment": ".experiment",
-    "lyapunov_v1": ".lyapunov",
-    "lyapunov_v2": ".lyapunov",
-    "lyapunov_v3": ".lyapunov",
-    "PaperRTRParameters": ".parametrization",
-    "Parametrization": ".parametrization",
-    "StandardParameters": ".parametrization",
-    "OrthogonalKinematics": ".path_kinematics",
-    "PaperKinematics": ".path_kinematics",
-    "PathCoordinates": ".path_kinematics",
-    "PathKinematics": ".path_kinematics",
-    "path_coordinates": ".path_kinematics",
-    "Plant": ".plant",
-    "OutputError": ".recording",
-    "Recording": ".recording",
-    "check_output_path": ".recording",
-    "RecordingError": ".recording",
-    "load_recording": ".recording",
-    "save_recording": ".recording",
-    "Robot": ".robot",
-    "ToolKinematics": ".robot",
+    "Experiment": ".io.experiment",
+    "build_experiment": ".io.experiment",
+    "lyapunov_v1": ".control.lyapunov",
+    "lyapunov_v2": ".control.lyapunov",
+    "lyapunov_v3": ".control.lyapunov",
+    "PaperRTRParameters": ".model.parametrization",
+    "Parametrization": ".model.parametrization",
+    "StandardParameters": ".model.parametrization",
+    "OrthogonalKinematics": ".path.kinematics",
+    "PaperKinematics": ".path.kinematics",
+    "PathCoordinates": ".path.kinematics",
+    "PathKinematics": ".path.kinematics",
+    "path_coordinates": ".path.kinematics",
+    "Plant": ".model.plant",
+    "OutputError": ".io.recording",
+    "Recording": ".io.recording",
+    "check_output_path": ".io.recording",
+    "RecordingError": ".io.recording",
+    "load_recording": ".io.recording",
+    "save_recording": ".io.recording",
+    "Robot": ".model.robot",
+    "ToolKinematics": ".model.robot",
     "SimulationResult": ".simulation",
     "Simulator": ".simulation",
-    "ConstantSpeed": ".timing",
-    "Polynomial": ".timing",
-    "Quintic": ".timing",
-    "TimingLaw": ".timing",
-    "TimingSample": ".timing",
-    "Trapezoidal": ".timing",
+    "ConstantSpeed": ".path.timing",
+    "Polynomial": ".path.timing",
+    "Quintic": ".path.timing",
+    "TimingLaw": ".path.timing",
+    "TimingSample": ".path.timing",
+    "Trapezoidal": ".path.timing",
 }
 """Each public name and the module that defines it. They are imported on first use, so that
 ``import pfollow`` (and the command line's start-up, which Ctrl-C may interrupt) loads

@@ -94,8 +94,8 @@ def as_simulation_error(exc: Exception, t: float) -> SimulationError:
 
 class Diverged(SimulationError):
     """The state grows without bound: a joint speed beyond
-    :data:`pfollow.stability.MAX_JOINT_SPEED`, or not finite. The message gives the likely
-    cause (the damping gain against its stability bound, else Gamma, Kp or dt)."""
+    :data:`pfollow.simulation.stability.MAX_JOINT_SPEED`, or not finite. The message gives the
+    likely cause (the damping gain against its stability bound, else Gamma, Kp or dt)."""
 
 
 class NonFiniteState(Diverged):

@@ -18,7 +18,7 @@ def derivative(f: Callable[[float], np.ndarray], x: float, h: float = 1e-5) -> n
 def frame_equation_errors(curve, s: float, h: float = 1e-4) -> tuple[float, float]:
     """The largest errors of a path frame's equations at s, by :func:`derivative`:
     |dQ/ds - Q Omega| and |d(k_a, k_b, k_c)/ds - curvature_rates|, with Omega the skew matrix
-    of the curvatures (pfollow.curves.base)."""
+    of the curvatures (pfollow.path.curves.base)."""
     pt = curve.frame(s)
     ka, kb, kc = pt.curvatures
     omega = np.array([[0, -ka, -kb], [ka, 0, -kc], [kb, kc, 0]])

@@ -4,8 +4,8 @@ import importlib.util
 
 from conftest import ROOT
 
-from pfollow.config import load_config
-from pfollow.experiment import build_experiment
+from pfollow.io.config import load_config
+from pfollow.io.experiment import build_experiment
 
 
 def _fused_step():

@@ -9,7 +9,7 @@ import time
 import pytest
 from conftest import PAPER_CONFIGS, paper_config_dict, pfollow, write_config
 
-from pfollow.recording import load_recording
+from pfollow.io.recording import load_recording
 
 CONFIG = PAPER_CONFIGS / "linear_one_param.yaml"
 
@@ -99,7 +99,7 @@ def test_ctrl_c_keeps_what_was_simulated(tmp_path):
     rec_path = tmp_path / "int.h5"
     cmd = ["run", str(CONFIG), "-o", str(rec_path), "--set", "simulation.engine=pinocchio"]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pfollow.cli", *cmd],
+        [sys.executable, "-m", "pfollow.io.cli", *cmd],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

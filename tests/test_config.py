@@ -3,8 +3,8 @@
 import pytest
 from conftest import PAPER_CONFIGS, paper_config_dict, write_config
 
-from pfollow.config import ConfigError, apply_overrides, load_config, parse_config, read_yaml
-from pfollow.experiment import build_experiment
+from pfollow.io.config import ConfigError, apply_overrides, load_config, parse_config, read_yaml
+from pfollow.io.experiment import build_experiment
 
 
 def _build(data, tmp_path):
@@ -213,7 +213,7 @@ def test_wrong_shapes_name_their_key(tmp_path, key, value, message):
 def test_the_library_names_its_parameters_and_the_config_its_keys(tmp_path):
     """Helix(radius=-1) says radius; the same value from a config says path.radius."""
     from pfollow import Helix, InvalidParameter
-    from pfollow.disturbances import ViscousFriction
+    from pfollow.model.disturbances import ViscousFriction
 
     with pytest.raises(InvalidParameter, match="^radius: -1 must be"):
         Helix(radius=-1)

@@ -1,5 +1,5 @@
 """One contract test per extension point, run over every kind the registry holds
-(:mod:`pfollow.schema`): a kind registered without an example here fails the first test, so
+(:mod:`pfollow.io.schema`): a kind registered without an example here fails the first test, so
 no shipped implementation skips its contract.
 
 - paths: unit speed, the frame equations dQ/ds = Q Omega and the curvature rates by finite
@@ -22,7 +22,7 @@ from finite_difference import derivative, frame_equation_errors
 from pfollow import Helix, KinematicController, ParallelTransport, Polynomial
 from pfollow.engines.arm import SymbolicArm
 from pfollow.exceptions import NoSymbolicForm
-from pfollow.schema import BuildContext, kinds
+from pfollow.io.schema import BuildContext, kinds
 
 EXAMPLES = {
     "path": {
@@ -151,8 +151,8 @@ def test_theta_ddot_ref_on_every_path(name, rtr, rng):
 
 
 def test_theta_ddot_ref_of_the_pose_task(ur5, rng):
-    from pfollow.controllers.pose import PoseKinematicController
-    from pfollow.timing import ConstantSpeed
+    from pfollow.control.pose import PoseKinematicController
+    from pfollow.path.timing import ConstantSpeed
 
     ctl = PoseKinematicController(
         ur5, Helix(0.45, 0.2), ConstantSpeed(0.05), Kp=1.0, rotation=[2.35, -0.05, 2.9]
@@ -190,7 +190,7 @@ def test_dynamic_law_realises_the_model_torque(name, rtr, rng):
 
 @pytest.mark.parametrize("kind", ["standard", "paper_rtr"])
 def test_parametrisation_split_is_y_pi(kind, rtr, rng):
-    from pfollow.parametrization import make_parametrization
+    from pfollow.model.parametrization import make_parametrization
 
     unknown = {"standard": ["link2", "link3.mc_x"], "paper_rtr": ["a4", "a5"]}[kind]
     par = make_parametrization(kind, rtr, unknown)

@@ -9,7 +9,7 @@ import pytest
 from finite_difference import derivative, frame_equation_errors
 
 from pfollow import InvalidParameter, ProjectionError
-from pfollow.curves import (
+from pfollow.path.curves import (
     Circle,
     Helix,
     Line,

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from conftest import RTR_URDF, paper_config_dict
 
-from pfollow.config import ConfigError, load_config, parse_config
-from pfollow.curves import ParallelTransport, Placed
-from pfollow.experiment import build_experiment
-from pfollow.recording import recording_from_result
+from pfollow.io.config import ConfigError, load_config, parse_config
+from pfollow.io.experiment import build_experiment
+from pfollow.io.recording import recording_from_result
+from pfollow.path.curves import ParallelTransport, Placed
 
 ROOT = RTR_URDF.parents[1]
 
@@ -120,13 +120,13 @@ def test_saturation_is_recorded_and_reported(tmp_path):
     import subprocess
     import sys
 
-    from pfollow.recording import load_recording
+    from pfollow.io.recording import load_recording
 
     out = subprocess.run(
         [
             sys.executable,
             "-m",
-            "pfollow.cli",
+            "pfollow.io.cli",
             "run",
             str(ROOT / "configs" / "paper" / "linear_one_param.yaml"),
             "--set",

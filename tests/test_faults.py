@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from conftest import PAPER_CONFIGS, pfollow
 
-from pfollow.recording import load_recording
+from pfollow.io.recording import load_recording
 
 CONFIG = PAPER_CONFIGS / "non_adaptive.yaml"
 SHORT = ("--set", "simulation.duration=0.5")
@@ -105,7 +105,7 @@ def test_ctrl_c_during_start_up_is_one_line(delay, tmp_path):
     a KeyboardInterrupt raised inside an import or turn it into an ImportError, so the
     command line defers SIGINT until start-up is done."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), "-o", tmp_path / "r.h5"],
+        [sys.executable, "-m", "pfollow.io.cli", "run", str(CONFIG), "-o", tmp_path / "r.h5"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     time.sleep(delay)
@@ -117,7 +117,7 @@ def test_ctrl_c_during_start_up_is_one_line(delay, tmp_path):
 
 
 def test_a_closed_pipe_ends_quietly(tmp_path):
-    cmd = [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), *SHORT]
+    cmd = [sys.executable, "-m", "pfollow.io.cli", "run", str(CONFIG), *SHORT]
     cmd += ["-o", str(tmp_path / "r.h5")]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.close()  # as `| head -0` does

@@ -8,8 +8,8 @@ import pinocchio as pin
 import pytest
 from conftest import RTR_URDF
 
-from pfollow.inspection import inspect_robot
-from pfollow.robot import locate_urdf
+from pfollow.io.inspection import inspect_robot
+from pfollow.model.robot import locate_urdf
 
 ROBOTS = ["ur5", "finger_edu", "kinova", "panda", str(RTR_URDF)]
 
@@ -78,7 +78,7 @@ def test_inspect_finds_problems(tmp_path):
     assert "no effort limit" in kinds and "nowhere/tool.stl" in kinds
     assert "Pinocchio cannot build a model" in kinds  # urdfdom requires the effort attribute
     out = subprocess.run(
-        [sys.executable, "-m", "pfollow.cli", "inspect", str(bad)],
+        [sys.executable, "-m", "pfollow.io.cli", "inspect", str(bad)],
         capture_output=True,
         text=True,
         timeout=60,
@@ -92,7 +92,7 @@ def test_inspect_finds_problems(tmp_path):
 def test_inspect_bad_input_exit_2(tmp_path):
     for arg in ("no_such_robot", str(tmp_path / "missing.urdf")):
         out = subprocess.run(
-            [sys.executable, "-m", "pfollow.cli", "inspect", arg],
+            [sys.executable, "-m", "pfollow.io.cli", "inspect", arg],
             capture_output=True,
             text=True,
             timeout=60,

@@ -96,8 +96,8 @@ def test_bad_gain_and_form(rtr):
 @pytest.mark.parametrize("kind", ["spline", "line", "placed_helix"])
 def test_theta_ddot_ref_with_parallel_transport(rtr, rng, kind):
     """The analytic derivative holds for the Bishop frame on general curves (k_a, k_b != 0)."""
-    from pfollow.curves import Line, ParallelTransport, Placed, Spline
-    from pfollow.timing import ConstantSpeed
+    from pfollow.path.curves import Line, ParallelTransport, Placed, Spline
+    from pfollow.path.timing import ConstantSpeed
 
     phi = np.linspace(0, 1.2, 8)
     curves = {

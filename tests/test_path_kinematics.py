@@ -5,7 +5,7 @@ import pytest
 from finite_difference import derivative
 
 from pfollow import Helix, OrthogonalKinematics, PaperKinematics, path_coordinates
-from pfollow.path_kinematics import xi_rate
+from pfollow.path.kinematics import xi_rate
 
 HELIX = Helix()
 

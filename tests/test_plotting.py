@@ -2,9 +2,9 @@ import numpy as np
 from conftest import paper_config_dict
 from PIL import Image
 
-from pfollow.config import parse_config
-from pfollow.experiment import build_experiment
-from pfollow.recording import recording_from_result
+from pfollow.io.config import parse_config
+from pfollow.io.experiment import build_experiment
+from pfollow.io.recording import recording_from_result
 
 
 def test_figures_are_drawn(tmp_path):

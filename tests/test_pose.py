@@ -16,8 +16,8 @@ from pfollow import (
     Simulator,
     project,
 )
-from pfollow.controllers.pose import PoseKinematicController
-from pfollow.timing import ConstantSpeed
+from pfollow.control.pose import PoseKinematicController
+from pfollow.path.timing import ConstantSpeed
 
 Q0 = np.array([-0.2294, -1.0603, 1.9097, -1.5708, -1.5708, 0.0])
 HELIX = Helix(0.45, 0.2)
@@ -96,7 +96,7 @@ def test_symbolic_log3_and_its_derivative_are_pinocchios(angle, rng):
     theta / sin(theta) is 0 / 0 and the symbolic form uses its series)."""
     import casadi as ca
 
-    from pfollow.controllers.pose import log3
+    from pfollow.control.pose import log3
 
     R = ca.SX.sym("R", 3, 3)
     f = ca.Function("f", [R], [log3(R), ca.jacobian(log3(R), ca.vec(R))])

@@ -5,9 +5,14 @@ import numpy as np
 import pytest
 from conftest import paper_config_dict
 
-from pfollow.config import parse_config
-from pfollow.experiment import build_experiment
-from pfollow.recording import RecordingError, load_recording, recording_from_result, save_recording
+from pfollow.io.config import parse_config
+from pfollow.io.experiment import build_experiment
+from pfollow.io.recording import (
+    RecordingError,
+    load_recording,
+    recording_from_result,
+    save_recording,
+)
 
 
 def _experiment(**sim):
@@ -129,8 +134,8 @@ def test_one_declaration_of_the_series():
     from conftest import ROOT
 
     from pfollow import Recording, SimulationResult
-    from pfollow.events import JOINT_EVENTS
-    from pfollow.series import RECORDED
+    from pfollow.simulation.events import JOINT_EVENTS
+    from pfollow.simulation.series import RECORDED
 
     names = {sr.name for sr in RECORDED}
     result_fields = {f.name for f in dataclasses.fields(SimulationResult)}

@@ -229,7 +229,7 @@ def test_a_missing_mesh_warns_once_at_load(tmp_path):
     import warnings
 
     from pfollow.exceptions import MeshNotFound
-    from pfollow.robot import example_urdf
+    from pfollow.model.robot import example_urdf
 
     urdf, _ = example_urdf("ur5")
     lonely = tmp_path / "ur5.urdf"  # its meshes stay behind

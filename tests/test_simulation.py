@@ -121,8 +121,8 @@ def test_position_limits_are_watched_not_enforced(tmp_path, engine):
     the path): the limit is reported per sample, per joint in time and first time."""
     from conftest import RTR_URDF, paper_config_dict
 
-    from pfollow.config import parse_config
-    from pfollow.experiment import build_experiment
+    from pfollow.io.config import parse_config
+    from pfollow.io.experiment import build_experiment
 
     tight = tmp_path / "rtr_tight.urdf"
     tight.write_text(

@@ -6,10 +6,10 @@ import pytest
 from conftest import ROOT, paper_config_dict, pfollow
 
 from pfollow import Diverged, Robot
-from pfollow.config import load_config, parse_config
-from pfollow.controllers import ComputedTorque
-from pfollow.experiment import build_experiment
-from pfollow.stability import RK4_REAL_AXIS, damping_bound
+from pfollow.control import ComputedTorque
+from pfollow.io.config import load_config, parse_config
+from pfollow.io.experiment import build_experiment
+from pfollow.simulation.stability import RK4_REAL_AXIS, damping_bound
 
 EXAMPLES = sorted((ROOT / "configs" / "examples").glob("*.yaml"))
 

@@ -4,7 +4,7 @@ import pytest
 from finite_difference import derivative
 
 from pfollow import InvalidParameter, Polynomial
-from pfollow.timing import held_at_ends
+from pfollow.path.timing import held_at_ends
 
 
 def test_paper_laws():
@@ -27,7 +27,7 @@ def test_bad_coefficients():
         Polynomial([0.0, float("nan")])
 
 
-from pfollow.timing import ConstantSpeed, Quintic, Trapezoidal  # noqa: E402
+from pfollow.path.timing import ConstantSpeed, Quintic, Trapezoidal  # noqa: E402
 
 LAWS = [
     Polynomial([0.3, -0.2, 0.05]),

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from pfollow.config import load_config
-from pfollow.experiment import build_experiment
-from pfollow.recording import load_recording, recording_from_result, save_recording
-from pfollow.viewer import export_html
+from pfollow.io.config import load_config
+from pfollow.io.experiment import build_experiment
+from pfollow.io.recording import load_recording, recording_from_result, save_recording
+from pfollow.io.viewer import export_html
 
 needs_chromium = pytest.mark.skipif(
     browser.chromium() is None,
@@ -59,7 +59,7 @@ def ur5_recording(tmp_path_factory):
 
 
 def pfollow(*args):
-    return [sys.executable, "-m", "pfollow.cli", *map(str, args)]
+    return [sys.executable, "-m", "pfollow.io.cli", *map(str, args)]
 
 
 def free_port() -> int:

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import ModelError, UnsupportedRobot
-from ..robot import SUPPORTED_JOINTS, Robot
+from ..model.robot import SUPPORTED_JOINTS, Robot
 from .joints import configuration_rate, integrate, joint_slots
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..curves import Curve, PathPoint
+from ..path.curves import Curve, PathPoint
 
 NEWTON_ITERATIONS = 2
 """Newton steps of the projection per evaluation, from the predicted foot point."""
@@ -29,7 +29,7 @@ def foot_point(curve: Curve, p, s_hint) -> tuple:
     """(s, converged): Newton on (T(s), p - r(s)) = 0 from ``s_hint``, a fixed number of
     steps (:data:`NEWTON_ITERATIONS`), so that it traces. Converged: every iterate at a
     minimum of the distance, the last step below :data:`PROJECTION_TOLERANCE`, and s within
-    the curve's projection window of the hint (as :func:`pfollow.curves.project`, which an
+    the curve's projection window of the hint (as :func:`pfollow.path.curves.project`, which an
     engine calls when this has not converged)."""
     sym = ca.SX.sym("s")
     terms = ca.Function("pfollow_terms", [sym], curve.symbolic_derivatives(sym, 2))
@@ -50,7 +50,7 @@ def foot_point(curve: Curve, p, s_hint) -> tuple:
 def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, object]:
     """(outputs, ref): the kinematic stage at the foot point found from ``s_hint``
     (:func:`foot_point`), as a dict of :data:`KINEMATIC_OUTPUTS` and as the
-    :class:`~pfollow.controllers.kinematic.ReferenceExpressions` the dynamic stage reads.
+    :class:`~pfollow.control.kinematic.ReferenceExpressions` the dynamic stage reads.
     The foot point is a pure symbol while the stage is traced (automatic differentiation by
     s needs one) and substituted afterwards."""
     s_sym = ca.SX.sym("s")
@@ -96,9 +96,9 @@ def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, object]:
 
 def reference_symbols(nv: int, task: int) -> tuple:
     """(ref, symbols): the kinematic stage's output as the dynamic stage reads it, a
-    :class:`~pfollow.controllers.kinematic.ReferenceExpressions` of fresh symbols, and those
+    :class:`~pfollow.control.kinematic.ReferenceExpressions` of fresh symbols, and those
     symbols by their names in :data:`KINEMATIC_OUTPUTS` (``task``: the task's dimension)."""
-    from ..controllers.kinematic import ReferenceExpressions
+    from ..control.kinematic import ReferenceExpressions
 
     shapes = {
         "s": (1,), "theta_dot_ref": (nv,), "theta_ddot_ref": (nv,), "s_dot": (1,),

@@ -15,8 +15,8 @@ not (its projection falls back to a sampled search, which native code cannot do)
 takes the steps up to the next recorded sample and the compiled loop resumes from there.
 
 State layout: q (nq), v (nv), a_hat (k), s_hint, step index i, last step index n, status,
-then per joint event (:data:`pfollow.events.JOINT_EVENTS`) the per-joint flagged step counts
-(nv) and first flagged times (nv, -1 if never).
+then per joint event (:data:`pfollow.simulation.events.JOINT_EVENTS`) the per-joint flagged
+step counts (nv) and first flagged times (nv, -1 if never).
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
-from ..events import JOINT_EVENTS
 from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
-from ..stability import MAX_JOINT_SPEED
+from ..simulation.events import JOINT_EVENTS
+from ..simulation.stability import MAX_JOINT_SPEED
 from .arm import SymbolicArm, check_against_pinocchio
 from .cascade import kinematic_outputs
 from .codegen import Build, build

@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import NoSymbolicForm
-from ..robot import Robot
+from ..model.robot import Robot
 from .joints import configuration_rate, joint_slots
 
 KINEMATIC_QUANTITIES = ("p", "R", "J", "J_dot")

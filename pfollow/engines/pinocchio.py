@@ -4,7 +4,7 @@ stages' algebra from their expressions.
 Each controller evaluation measures the controller's model with Pinocchio (p, R, J, dJ/dt;
 then M, C, g or the Slotine-Li regressor at the reference), and evaluates the stages'
 expressions on those numbers: the kinematic stage (with a fixed-count Newton projection, and
-:func:`pfollow.curves.project` when it has not converged), then the dynamic stage, then the
+:func:`pfollow.path.curves.project` when it has not converged), then the dynamic stage, then the
 plant's applied torque (limits, disturbance); ``pin.aba`` gives the acceleration. The
 functions read and write shared numpy buffers (:class:`~pfollow.engines.rows.BufferedFunction`),
 so no value is converted between the stages.
@@ -20,16 +20,16 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ..controllers.kinematic import KinematicReference
-from ..curves import PathPoint, project
-from ..events import JOINT_EVENTS
+from ..control.kinematic import KinematicReference
 from ..exceptions import (
     NonFiniteState,
     PfollowError,
     SingularConfiguration,
     as_simulation_error,
 )
-from ..stability import MAX_JOINT_SPEED
+from ..path.curves import PathPoint, project
+from ..simulation.events import JOINT_EVENTS
+from ..simulation.stability import MAX_JOINT_SPEED
 from .cascade import kinematic_outputs, reference_symbols
 from .codegen import build
 from .joints import integrate, joint_slots

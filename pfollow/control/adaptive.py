@@ -1,0 +1,113 @@
+"""Adaptive dynamic controller, eqs. (36)-(37)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+from pydantic import Field
+
+from ..exceptions import InvalidParameter
+from ..io.schema import DynamicSection, GainValue, register
+from ..model.parametrization import Parametrization, make_parametrization
+from .base import DynamicController
+from .gains import Gain, gain_matrix
+
+
+class AdaptiveController(DynamicController):
+    """u = M0 theta_ddot_ref + C0 theta_dot_ref + D0 + Y1 a_hat - Kd e_dot (eq. 36),
+    d a_hat/dt = -Gamma Y1^T e_dot (eq. 37), Y1 = Y1(q, v, theta_dot_ref, theta_ddot_ref).
+
+    Args:
+        parametrization: which parameters are unknown and their regressor.
+        Kd: damping gain (default: see :class:`DynamicController`).
+        Gamma: adaptation gain, symmetric positive definite k x k (scalar, vector or matrix),
+            in the units of the parametrisation's ``a``; required when there are unknown
+            parameters: no default suits parameters in kg, kg m and kg m^2 alike.
+        initial_estimates: a_hat(0): k values (default zeros), or ``"nominal"`` for the values
+            in the controller's model (e.g. the arm without its unknown payload).
+        backstepping: see :class:`DynamicController`.
+    """
+
+    Gamma = Gain()
+    """The adaptation gain, k x k, in the units of the parametrisation's ``a`` (read-only)."""
+
+    def __init__(
+        self,
+        parametrization: Parametrization,
+        Kd=None,
+        Gamma=None,
+        initial_estimates: Sequence[float] | None = None,
+        backstepping: bool = False,
+    ):
+        super().__init__(parametrization.model, Kd, backstepping)
+        self.parametrization = parametrization
+        k = parametrization.size
+        self.estimate_names = parametrization.estimate_names
+        if k and Gamma is None:
+            raise InvalidParameter(
+                f"Gamma: required for the unknown parameters "
+                f"{list(parametrization.estimate_names)} (no default suits parameters in kg, "
+                "kg m and kg m^2 alike; choosing it: docs/config.md)"
+            )
+        self.Gamma = gain_matrix(Gamma, k, "Gamma") if k else np.zeros((0, 0))
+        if isinstance(initial_estimates, str):
+            if initial_estimates != "nominal":
+                raise InvalidParameter(
+                    f"initial_estimates: {initial_estimates!r} is not "
+                    f"'nominal' or a list of {k} numbers"
+                )
+            a0 = parametrization.model_values.copy()
+        elif initial_estimates is None:
+            a0 = np.zeros(k)
+        else:
+            a0 = np.asarray(initial_estimates, float)
+        if a0.shape != (k,) or not np.all(np.isfinite(a0)):
+            raise InvalidParameter(
+                f"initial_estimates: expected {k} finite values for "
+                f"{list(self.estimate_names)}, got {initial_estimates!r}"
+            )
+        self._a0 = a0
+
+    def initial_estimates(self) -> np.ndarray:
+        return self._a0.copy()
+
+    def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
+        """Eq. (36) with Y1 = d tau / d a_hat, and eq. (37) as -Gamma Y1^T e_dot by reverse-
+        mode automatic differentiation."""
+        tau = self.parametrization.symbolic_torque(arm, q, v, ref.v_ref, ref.a_ref, a_hat)
+        if not self.parametrization.size:
+            return tau, ca.DM.zeros(0)
+        return tau, -ca.DM(self.Gamma) @ ca.jtimes(tau, a_hat, e_dot, True)
+
+
+class AdaptiveConfig(DynamicSection):
+    """``controller.dynamic.kind: adaptive``: eqs. (36)-(37), unknown parameters estimated
+    online."""
+
+    kind: Literal["adaptive"]
+    parametrization: Literal["standard", "paper_rtr"] = "standard"
+    unknown: list[str] = Field(min_length=1)
+    scales: list[float] | None = None
+    Gamma: GainValue
+    initial_estimates: list[float] | Literal["nominal"] | None = None
+
+
+def adaptive_arguments(c, model) -> dict:
+    """The arguments of :class:`AdaptiveController` (and its subclasses) from a section."""
+    return dict(
+        parametrization=make_parametrization(c.parametrization, model, c.unknown, c.scales),
+        Kd=c.Kd,
+        Gamma=c.Gamma,
+        initial_estimates=c.initial_estimates,
+        backstepping=c.backstepping,
+    )
+
+
+register(
+    "controller.dynamic",
+    AdaptiveConfig,
+    lambda c, ctx: AdaptiveController(**adaptive_arguments(c, ctx.model)),
+)

@@ -1,0 +1,98 @@
+"""The dynamic stage of the cascade: torques that realise theta_dot_ref."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+import casadi as ca
+import numpy as np
+
+from ..model.robot import Robot
+from .gains import Gain, gain_matrix, revision
+from .kinematic import KinematicReference, ReferenceExpressions
+
+
+class ControlOutput(NamedTuple):
+    """One evaluation of a path-following controller."""
+
+    torque: np.ndarray
+    """u, the joint torques/forces [N m, N]."""
+    estimate_rate: np.ndarray
+    """d a_hat / dt (empty for non-adaptive controllers)."""
+    reference: KinematicReference
+    """The kinematic stage's output."""
+
+
+DAMPING_BANDWIDTH = 10.0
+"""The default Kd is this [1/s] times M at the neutral configuration."""
+
+
+class DynamicController(ABC):
+    """u = tau_model(q, v, theta_dot_ref, theta_ddot_ref, a_hat) - Kd e_dot [- (P J)^T e_xi].
+
+    e_dot = v - theta_dot_ref. The optional backstepping term -(P J)^T e_xi (off by default, as
+    in the paper) cancels the cross term e_xi^T P J e_dot that the paper's derivations of
+    V2_dot and V3_dot drop: with it, V2_dot = -e_xi^T Kp e_xi - e_dot^T Kd e_dot holds exactly.
+
+    Args:
+        model: the controller's model of the arm.
+        Kd: positive definite damping gain (scalar, vector or matrix) [N m s/rad, N s/m].
+            Default (None): :data:`DAMPING_BANDWIDTH` times the model's M at its neutral
+            configuration, so that e_dot decays at about 10 /s on any arm, light or heavy
+            (a fixed number suits one arm's inertia only: docs/config.md).
+        backstepping: add -(P J)^T e_xi.
+    """
+
+    estimate_names: tuple[str, ...] = ()
+    Kd = Gain()
+    """The damping gain, nv x nv [N m s/rad, N s/m] (read-only; assign a new one)."""
+
+    def __init__(self, model: Robot, Kd=None, backstepping: bool = False):
+        self.model = model
+        if Kd is None:
+            Kd = DAMPING_BANDWIDTH * model.mass_matrix(model.neutral())
+        self.Kd = gain_matrix(Kd, model.nv, "Kd")
+        self.backstepping = bool(backstepping)
+        self._evaluators: dict = {}
+
+    @property
+    def n_estimates(self) -> int:
+        """Size k of the parameter estimate a_hat."""
+        return len(self.estimate_names)
+
+    def initial_estimates(self) -> np.ndarray:
+        """a_hat(0)."""
+        return np.zeros(0)
+
+    def symbolic(self, arm, q, v, ref: ReferenceExpressions, a_hat) -> tuple:
+        """(u, d a_hat/dt) as CasADi expressions: :meth:`symbolic_model_torque` minus
+        Kd e_dot [minus (P J)^T e_xi]. ``arm`` is the SymbolicArm of :attr:`model`."""
+        e_dot = v - ref.v_ref
+        tau, rate = self.symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
+        u = tau - ca.DM(self.Kd) @ e_dot
+        if self.backstepping:
+            u = u - ref.task_jacobian.T @ ref.task_error
+        return u, rate
+
+    @abstractmethod
+    def symbolic_model_torque(self, arm, q, v, ref: ReferenceExpressions, a_hat, e_dot):
+        """(tau_model, d a_hat/dt) before the damping -Kd e_dot, as CasADi expressions:
+        the law itself, on the arm ``arm`` (:class:`~pfollow.engines.arm.SymbolicArm` on
+        the compiled engine, :class:`~pfollow.engines.measured.MeasuredArm` on the pinocchio
+        engine) at the reference ``ref``; e_dot = v - theta_dot_ref."""
+
+    def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
+        """(u, d a_hat/dt) at state (q, v) with estimate a_hat, evaluated on Pinocchio's
+        numbers (:class:`~pfollow.engines.pinocchio.DynamicFunction`)."""
+        return self.evaluator(len(ref.task_error)).torque(q, v, ref, a_hat)
+
+    def evaluator(self, task_dimension: int):
+        """This law's :class:`~pfollow.engines.pinocchio.DynamicFunction` for a task of
+        ``task_dimension``, built on first use and again after a gain changes."""
+        from ..engines.pinocchio import DynamicFunction
+
+        key = (task_dimension, revision(self))
+        if key not in self._evaluators:
+            self._evaluators[key] = DynamicFunction(self, task_dimension, {})
+        return self._evaluators[key]

@@ -1,0 +1,97 @@
+"""Validation of controller gains (scalars, per-axis vectors or symmetric matrices)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..exceptions import InvalidParameter
+
+
+def gain_matrix(value, n: int, name: str) -> np.ndarray:
+    """Return ``value`` as an ``n x n`` symmetric positive definite matrix.
+
+    ``value`` may be a positive scalar (times identity), a vector of ``n`` positive numbers
+    (a diagonal) or an ``n x n`` symmetric positive definite matrix. Anything else raises
+    :class:`InvalidParameter` naming ``name``.
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameter(f"{name}: {value!r} is not a number, a vector or a matrix") from exc
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameter(f"{name}: {value!r} has non-finite entries")
+    if arr.ndim == 0:
+        if arr <= 0.0:
+            raise InvalidParameter(f"{name}: {float(arr):g} must be > 0")
+        return float(arr) * np.eye(n)
+    if arr.ndim == 1:
+        if arr.shape != (n,):
+            raise InvalidParameter(f"{name}: expected {n} values, got {arr.shape[0]}")
+        if np.any(arr <= 0.0):
+            raise InvalidParameter(f"{name}: all entries of {arr.tolist()} must be > 0")
+        return np.diag(arr)
+    if arr.shape != (n, n):
+        raise InvalidParameter(f"{name}: expected a {n}x{n} matrix, got shape {arr.shape}")
+    if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-12 * np.abs(arr).max()):
+        raise InvalidParameter(f"{name}: the matrix is not symmetric")
+    eig = np.linalg.eigvalsh(arr)
+    if eig[0] <= 0.0:
+        raise InvalidParameter(
+            f"{name}: the matrix is not positive definite (eigenvalues {eig.tolist()})"
+        )
+    return arr.copy()
+
+
+def nonnegative_vector(value, n: int, name: str) -> np.ndarray:
+    """Return ``value`` (scalar or ``n`` values) as a vector of ``n`` numbers >= 0."""
+    arr = per_joint_vector(value, n, name, "a number >= 0")
+    if np.any(arr < 0.0):
+        raise InvalidParameter(f"{name}: expected a number >= 0 or {n} of them, got {value!r}")
+    return arr
+
+
+def per_joint_vector(value, n: int, name: str, what: str = "a number") -> np.ndarray:
+    """Return ``value`` (one number for every joint, or ``n`` values) as ``n`` finite numbers;
+    anything else raises :class:`InvalidParameter` naming ``name``."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.full(0, np.nan)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise InvalidParameter(f"{name}: expected {what} or {n} of them, got {value!r}")
+    return arr
+
+
+class Gain:
+    """A controller's gain attribute, stored read-only.
+
+    Reading the attribute gives the array; assigning it (``ctl.Kd = 2 * ctl.Kd``) stores a
+    read-only float copy and advances the owner's :func:`revision`, so that functions built
+    from the old value are built again. The array is read-only because an in-place change
+    (``ctl.Kd[0, 0] = 5``, ``ctl.Kd *= 2``) would go unseen: it raises instead. Validation
+    stays in the constructors.
+    """
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = "_" + name
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        return obj.__dict__[self.name]
+
+    def __set__(self, obj, value) -> None:
+        arr = np.array(value, dtype=float)
+        arr.flags.writeable = False
+        obj.__dict__[self.name] = arr
+        obj.__dict__[_REVISION] = revision(obj) + 1
+
+
+_REVISION = "_gain_revision"
+
+
+def revision(obj) -> int:
+    """How many times a :class:`Gain` of ``obj`` has been assigned."""
+    return obj.__dict__.get(_REVISION, 0)

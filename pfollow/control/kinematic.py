@@ -1,0 +1,288 @@
+"""The kinematic stage of the cascade: the velocity profile theta_dot_ref of eq. (27)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import casadi as ca
+import numpy as np
+
+from ..exceptions import InvalidParameter
+from ..model.robot import Robot
+from ..path.curves import Curve, PathPoint
+from ..path.kinematics import KINEMATICS, OrthogonalKinematics, PathKinematics
+from ..path.timing import TimingLaw, TimingSample, held_at_ends
+from .gains import Gain, gain_matrix, revision
+
+
+class ReferenceExpressions(NamedTuple):
+    """The kinematic stage's output as CasADi expressions (see ``symbolic``)."""
+
+    v_ref: Any
+    """theta_dot_ref (nv) [rad/s, m/s]."""
+    a_ref: Any
+    """theta_ddot_ref (nv), d theta_dot_ref / dt along the actual motion."""
+    xi: Any
+    """(s, q2, q3) [m]."""
+    xi_d: Any
+    """(s_d, q2d, q3d) [m]."""
+    s_dot: Any
+    """The foot point's actual rate [m/s]."""
+    position: Any
+    """The tool position p [m]."""
+    point: PathPoint
+    """The path and its frame at s."""
+    task_error: Any
+    """e_xi, followed by the orientation error for a 6-D task."""
+    task_jacobian: Any
+    """d(task)/dt = task_jacobian v (P J for the position task)."""
+    orientation_error: Any
+    """log3(R_d^T R) [rad] of a 6-D task, zeros for a position task."""
+    margins: dict
+    """Scale-free distances from each singularity, by name (0 at it); the controller
+    refuses a state where one is below ``singular_tolerance``."""
+
+
+def jacobian_ratio(A) -> Any:
+    """|det A| / prod_i |A e_i|: in [0, 1], 1 for orthogonal columns, 0 when singular."""
+    norms = 1.0
+    for i in range(A.shape[1]):
+        norms = norms * ca.norm_2(A[:, i])
+    return ca.fabs(ca.det(A)) / norms
+
+
+@dataclass(frozen=True)
+class KinematicReference:
+    """The kinematic stage's output at one instant (:meth:`KinematicStage.reference`)."""
+
+    s: float
+    """The foot point's arc length [m]."""
+    s_dot: float
+    """Its actual rate [m/s]."""
+    xi: np.ndarray
+    """(s, q2, q3) [m]."""
+    xi_d: np.ndarray
+    """(s_d(t), q2d, q3d) [m]."""
+    xi_dot_d: np.ndarray
+    """d xi_d / dt = (s_d', 0, 0) [m/s]."""
+    theta_dot_ref: np.ndarray
+    """theta_dot_ref, eq. (27) [rad/s, m/s]."""
+    theta_ddot_ref: np.ndarray
+    """d theta_dot_ref / dt along the actual motion [rad/s^2, m/s^2]."""
+    position: np.ndarray
+    """The tool position p [m]."""
+    point: PathPoint
+    """The path and its frame at the foot point."""
+    task_error: np.ndarray
+    """e_xi, followed by the orientation error log3(R_d^T R) [rad] for a 6-D task."""
+    task_jacobian: np.ndarray
+    """d(task)/dt = task_jacobian v: P J = G^-1 Q^T J (eq. 25), 6 x nv for a 6-D task."""
+    orientation_error: np.ndarray | None
+    """log3(R_d^T R) [rad] of a 6-D task, None for a position task."""
+    margins: dict[str, float]
+    """The scale-free singularity margins, by name (0 at a singularity)."""
+
+    @property
+    def e_xi(self) -> np.ndarray:
+        """xi - xi_d [m]."""
+        return self.xi - self.xi_d
+
+
+class SymbolicCoordinates(NamedTuple):
+    """The path coordinates of a tool position p at the foot point s, as CasADi expressions
+    (the orthogonal form of :mod:`pfollow.path.kinematics`)."""
+
+    point: PathPoint
+    rho: Any
+    """Q^T (p - r(s)) = (0, q2, q3) at the foot point [m]."""
+    beta: tuple
+    """(beta_1, beta_2, beta_3) = Omega rho: p_dot = Q G xi_dot with G = I + beta e1^T."""
+    h: Any
+    """1 + beta_1: zero at a centre of curvature."""
+    G_inv: Any
+    """G^-1, so that xi_dot = G^-1 Q^T p_dot."""
+
+
+class KinematicStage:
+    """What the position task (:class:`KinematicController`) and the pose task
+    (:class:`~pfollow.control.pose.PoseKinematicController`) share: the arm, the path,
+    the timing law, the gain, the offsets, s_d(t) held at the path's ends, and the path
+    coordinates as expressions.
+
+    Args:
+        robot: the controller's model of the arm.
+        curve: the path; timing: s_d(t).
+        Kp: positive definite gain, ``task_dimension`` square [1/s].
+        offsets: (q2d, q3d), the desired offsets in the normal plane [m].
+        singular_tolerance: smallest allowed scale-free singularity margin.
+    """
+
+    task_dimension = 3
+    margin_order: tuple[str, ...] = ("jacobian", "path")
+    """The singularity margins (``ReferenceExpressions.margins``), in the order they are
+    checked."""
+    Kp = Gain()
+    """The task-error gain [1/s] (read-only; assign a new one)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        curve: Curve,
+        timing: TimingLaw,
+        Kp=1.0,
+        offsets: tuple[float, float] = (0.0, 0.0),
+        singular_tolerance: float = 1e-6,
+    ):
+        self.robot = robot
+        self.curve = curve
+        self.timing = timing
+        self.Kp = gain_matrix(Kp, self.task_dimension, "Kp")
+        self.offsets = (float(offsets[0]), float(offsets[1]))
+        self.singular_tolerance = float(singular_tolerance)
+        self._evaluator = None
+
+    def symbolic_desired_arc_length(self, t) -> TimingSample:
+        """s_d(t) and its derivatives as CasADi expressions of the symbol t, held at an end
+        of a finite path once it is reached."""
+        return held_at_ends(self.timing.symbolic(t), self.curve.s_min, self.curve.s_max)
+
+    def reference(self, t: float, q, v, s_hint: float) -> KinematicReference:
+        """theta_dot_ref and theta_ddot_ref at time t [s] and state (q, v), evaluated on
+        Pinocchio's numbers (:class:`~pfollow.engines.pinocchio.KinematicFunction`).
+
+        ``s_hint`` warm-starts the projection (the previous foot point). Raises
+        :class:`SingularConfiguration` where a singularity margin is below
+        ``singular_tolerance``, :class:`ProjectionError` without a foot point.
+        """
+        return self.evaluator().reference(t, q, v, s_hint)
+
+    def evaluator(self):
+        """This stage's :class:`~pfollow.engines.pinocchio.KinematicFunction`, built on
+        first use and again after a gain changes."""
+        from ..engines.pinocchio import KinematicFunction
+
+        if self._evaluator is None or self._evaluator[0] != revision(self):
+            self._evaluator = (revision(self), KinematicFunction(self, {}))
+        return self._evaluator[1]
+
+    def symbolic_coordinates(self, p, s) -> SymbolicCoordinates:
+        """The path coordinates of p at the foot point s (eqs. 12-16, orthogonal form)."""
+        pt = self.curve.symbolic_frame(s)
+        ka, kb, kc = pt.curvatures
+        rho = pt.rotation.T @ (p - pt.position)
+        q2, q3 = rho[1], rho[2]
+        b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
+        h = 1.0 + b0
+        G_inv = ca.vertcat(
+            ca.horzcat(1.0 / h, 0, 0), ca.horzcat(-b1 / h, 1, 0), ca.horzcat(-b2 / h, 0, 1)
+        )
+        return SymbolicCoordinates(pt, rho, (b0, b1, b2), h, G_inv)
+
+
+class KinematicController(KinematicStage):
+    """theta_dot_ref = J^-1 P^-1 (xi_dot_d - Kp e_xi - R), e_xi = xi - xi_d (eq. 27).
+
+    theta_ddot_ref is its exact time derivative along the actual motion (q, v). With
+    p_dot_ref = Q g, g = G w, w = xi_dot_d - Kp e_xi (the orthogonal form):
+
+        p_ddot_ref = Q (s_dot Omega g + g_dot),
+        J theta_ddot_ref = p_ddot_ref - J_dot theta_dot_ref,
+        g_dot = w_dot_1 (e1 + beta) + w_1 beta_dot + (0, w_dot_2, w_dot_3),
+        beta_dot = Omega' s_dot rho + Omega rho_dot,  w_dot = xi_ddot_d - Kp (xi_dot - xi_dot_d),
+
+    with xi_dot the actual rate. Both forms of :mod:`pfollow.path.kinematics` give the same
+    theta_dot_ref, so the same theta_ddot_ref.
+
+    Args:
+        robot: the controller's model of the arm (kinematics only).
+        curve: the path.
+        timing: s_d(t).
+        Kp: positive definite 3x3 gain (scalar, 3-vector or matrix) [1/s].
+        offsets: (q2d, q3d), the desired offsets in the normal plane [m] (usually 0).
+        kinematics: ``"orthogonal"`` (default, non-singular on the path) or ``"paper"``
+            (eqs. 19-21, singular on the path).
+        singular_tolerance: smallest allowed |det J| / prod |J_i| and singularity margin of
+            the kinematics form; below it :class:`SingularConfiguration` is raised.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        curve: Curve,
+        timing: TimingLaw,
+        Kp=1.0,
+        offsets: tuple[float, float] = (0.0, 0.0),
+        kinematics: str | PathKinematics = "orthogonal",
+        singular_tolerance: float = 1e-6,
+    ):
+        if robot.nv != 3:
+            raise InvalidParameter(
+                f"{robot.name} has {robot.nv} joints but a position path is a 3-D task: add a "
+                "tool orientation (controller.kinematic.orientation) for a 6-D task, or lock "
+                f"{robot.nv - 3} joints (robot.locked_joints)"
+            )
+        super().__init__(robot, curve, timing, Kp, offsets, singular_tolerance)
+        if isinstance(kinematics, str):
+            if kinematics not in KINEMATICS:
+                raise InvalidParameter(
+                    f"kinematics: {kinematics!r} is not one of {sorted(KINEMATICS)}"
+                )
+            kinematics = KINEMATICS[kinematics]()
+        self.kinematics = kinematics
+        self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
+
+    def singularity_message(self, margin: str, value: float, xi) -> str:
+        """What :class:`SingularConfiguration` says when ``margin`` is ``value`` at xi."""
+        if margin == "jacobian":
+            return f"the arm's position Jacobian J is singular (|det J|/prod|J_i| = {value:.3g})"
+        return (
+            f"P is singular in the {self.kinematics.name!r} form (margin {value:.3g}; "
+            f"q2 = {xi[1]:.3g} m)"
+        )
+
+    def symbolic(self, arm, t, q, v, s) -> ReferenceExpressions:
+        """Eq. (27) as CasADi expressions of the symbols t, q, v and the foot point s.
+
+        theta_dot_ref = J^-1 Q G w (the orthogonal form, w = xi_dot_d - Kp e_xi) depends on
+        (t, q, s) only; theta_ddot_ref is its derivative along the motion (q_dot, and the
+        foot point's rate s_dot = (T, J v) / h that the projection implies), by automatic
+        differentiation. ``arm`` is the :class:`~pfollow.engines.arm.SymbolicArm` of
+        :attr:`robot`.
+        """
+        p, J6, _ = arm.tool_jacobian(q, v)
+        J = J6[:3, :]
+        pt, rho, (_, b1, b2), h, G_inv = self.symbolic_coordinates(p, s)
+        Q = pt.rotation
+        q2, q3 = rho[1], rho[2]
+        sd = self.symbolic_desired_arc_length(t)
+        xi = ca.vertcat(s, q2, q3)
+        xi_d = ca.vertcat(sd.s, *self.offsets)
+        e = xi - xi_d
+        w = ca.vertcat(sd.s_dot, 0.0, 0.0) - ca.DM(self.Kp) @ e
+        g = ca.vertcat(h * w[0], b1 * w[0] + w[1], b2 * w[0] + w[2])
+        margin = h
+        if self._orthogonal:
+            p_dot_ref = Q @ g
+        else:  # the paper's eqs. (19)-(21): P p_dot + R = w, R = -P T s_dot at s_dot = w_1
+            c, tau = pt.curvatures[0], pt.curvatures[2]
+            T, N, B = Q[:, 0], Q[:, 1], Q[:, 2]
+            P = ca.horzcat(-T / (c * q2), N - (tau / c) * (q3 / q2) * T, B + (tau / c) * T).T
+            p_dot_ref = ca.solve(P, w + P @ (T * w[0]))
+            margin = ca.fabs(c * q2)  # eq. (26): det P = -1/(c q2)
+        v_ref = ca.solve(J, p_dot_ref)
+        u = Q.T @ (J @ v)  # Q^T p_dot = G xi_dot
+        s_dot = u[0] / h
+        return ReferenceExpressions(
+            v_ref=v_ref,
+            a_ref=arm.time_derivative(v_ref, t, q, v, s, s_dot),
+            xi=xi,
+            xi_d=xi_d,
+            s_dot=s_dot,
+            position=p,
+            point=pt,
+            task_error=e,
+            task_jacobian=G_inv @ Q.T @ J,
+            orientation_error=ca.DM.zeros(3),
+            margins={"jacobian": jacobian_ratio(J), "path": margin},
+        )

@@ -1,0 +1,35 @@
+"""The paper's Lyapunov-like functions, evaluated along a recorded run.
+
+V1 = e_xi^T e_xi / 2 (eq. 30); V2 = V1 + e_dot^T M e_dot / 2 (eq. 34);
+V3 = V2 + a_tilde^T Gamma^-1 a_tilde / 2 (eq. 44), e_dot = v - theta_dot_ref,
+a_tilde = a_hat - a.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.robot import Robot
+from ..simulation.simulator import SimulationResult
+
+
+def lyapunov_v1(result: SimulationResult) -> np.ndarray:
+    """V1 along the run [m^2]."""
+    e = result.e_xi
+    return 0.5 * np.einsum("ij,ij->i", e, e)
+
+
+def lyapunov_v2(result: SimulationResult, robot: Robot) -> np.ndarray:
+    """V2 along the run, with M of ``robot`` (the true arm)."""
+    e_dot = result.e_dot
+    kinetic = np.array(
+        [ed @ robot.mass_matrix(q) @ ed for q, ed in zip(result.q, e_dot, strict=True)]
+    )
+    return lyapunov_v1(result) + 0.5 * kinetic
+
+
+def lyapunov_v3(result: SimulationResult, robot: Robot, a_true, Gamma) -> np.ndarray:
+    """V3 along the run; ``a_true`` are the true unknown parameters, ``Gamma`` eq. (37)'s gain."""
+    a_tilde = result.a_hat - np.asarray(a_true, float)
+    Ginv = np.linalg.inv(np.atleast_2d(Gamma))
+    return lyapunov_v2(result, robot) + 0.5 * np.einsum("ij,jk,ik->i", a_tilde, Ginv, a_tilde)

@@ -1,0 +1,130 @@
+"""The kinematic stage for a 6-joint arm: the path plus a tool orientation (a 6-D task)."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..exceptions import InvalidParameter
+from ..model.robot import Robot
+from ..path.curves import Curve, rotation_matrix
+from ..path.timing import TimingLaw
+from .kinematic import KinematicStage, ReferenceExpressions, jacobian_ratio
+
+ORIENTATION_MODES = ("constant", "path_frame")
+
+
+class PoseKinematicController(KinematicStage):
+    """Eq. (27) extended to the task chi = (s, q2, q3, e_R), e_R = log3(R_d^T R) [rad].
+
+    R is the tool's rotation; the desired one is R_d = R_c (``"constant"``) or R_d = Q(s) R_c
+    (``"path_frame"``: the tool axes a fixed rotation R_c of the path frame [T, U1, U2]). With
+    the tool's world angular velocity omega = J_w v and the frame's, omega_d = Q w s_dot, where
+    w = (k_c, -k_b, k_a) is the axial vector of Omega, the error rate is
+
+        d e_R / dt = Jlog3(R_e) R^T (omega - omega_d),   R_e = R_d^T R,
+
+    so chi_dot = A v with A = [P J_p ; Jlog3(R_e) R^T (J_w - Q w (P J_p)_1)], P the orthogonal
+    form of :mod:`pfollow.path.kinematics`. The reference is theta_dot_ref = A^-1 (chi_dot_d -
+    Kp e_chi), e_chi = (xi - xi_d, e_R), chi_dot_d = (s_d', 0, 0, 0, 0, 0): the closed loop
+    e_chi' = -Kp e_chi holds for position and orientation. theta_ddot_ref is its exact derivative
+    along the actual motion, by automatic differentiation.
+
+    Args:
+        robot: a 6-joint arm.
+        curve, timing, offsets: as :class:`KinematicController`.
+        Kp: positive definite 6x6 gain (scalar, 6 values or a matrix).
+        orientation: ``"constant"`` or ``"path_frame"``.
+        rotation: R_c, roll-pitch-yaw [rad] or a 3x3 matrix.
+    """
+
+    task_dimension = 6
+    margin_order = ("path", "jacobian")
+
+    def __init__(
+        self,
+        robot: Robot,
+        curve: Curve,
+        timing: TimingLaw,
+        Kp=1.0,
+        offsets=(0.0, 0.0),
+        orientation: str = "path_frame",
+        rotation=(0.0, 0.0, 0.0),
+        singular_tolerance: float = 1e-6,
+    ):
+        if robot.nv != 6:
+            raise InvalidParameter(
+                f"orientation: a path with a tool orientation is a 6-D task "
+                f"and needs 6 joints; {robot.name} has {robot.nv}"
+            )
+        if orientation not in ORIENTATION_MODES:
+            raise InvalidParameter(
+                f"orientation: {orientation!r} is not one of {ORIENTATION_MODES}"
+            )
+        super().__init__(robot, curve, timing, Kp, offsets, singular_tolerance)
+        self.orientation = orientation
+        self.R_c = rotation_matrix(rotation)
+
+    def singularity_message(self, margin: str, value: float, xi) -> str:
+        """What :class:`SingularConfiguration` says when ``margin`` is ``value`` at xi."""
+        if margin == "jacobian":
+            return f"the 6-D task Jacobian is singular (|det A|/prod|A_i| = {value:.3g})"
+        return f"the tool is at a centre of curvature of the path (h = {value:.3g})"
+
+    def symbolic(self, arm, t, q, v, s) -> ReferenceExpressions:
+        """The 6-D task as CasADi expressions of t, q, v and the foot point s (as
+        :meth:`KinematicController.symbolic`). e_R = log3(R_d^T R) (:func:`log3`); the task
+        Jacobian A = d chi / dt / v by automatic differentiation (the orientation rows are the
+        Jacobian in v of d e_R / dt = ``arm.time_derivative(e_R)``, which equals the closed form
+        Jlog3(R_e) R^T (omega - omega_d)), and theta_ddot_ref exactly, by automatic
+        differentiation along the motion."""
+        p, J6, _ = arm.tool_jacobian(q, v)
+        R = arm.tool_pose(q)[0]
+        J = J6[:3, :]
+        pt, rho, _, h, G_inv = self.symbolic_coordinates(p, s)
+        Q = pt.rotation
+        q2, q3 = rho[1], rho[2]
+        A_pos = G_inv @ Q.T @ J
+        R_c = ca.DM(self.R_c)
+        R_d = R_c if self.orientation == "constant" else Q @ R_c
+        e_R = log3(R_d.T @ R)
+        s_dot = A_pos[0, :] @ v
+        # d e_R / dt is linear in v: its Jacobian in v is the orientation rows of A
+        A_ori = ca.jacobian(arm.time_derivative(e_R, t, q, v, s, s_dot), v)
+        A = ca.vertcat(A_pos, A_ori)
+        sd = self.symbolic_desired_arc_length(t)
+        xi = ca.vertcat(s, q2, q3)
+        xi_d = ca.vertcat(sd.s, *self.offsets)
+        e = ca.vertcat(xi - xi_d, e_R)
+        w = ca.vertcat(sd.s_dot, ca.DM.zeros(5)) - ca.DM(self.Kp) @ e
+        v_ref = ca.solve(A, w)
+        return ReferenceExpressions(
+            v_ref=v_ref,
+            a_ref=arm.time_derivative(v_ref, t, q, v, s, s_dot),
+            xi=xi,
+            xi_d=xi_d,
+            s_dot=s_dot,
+            position=p,
+            point=pt,
+            task_error=e,
+            task_jacobian=A,
+            orientation_error=e_R,
+            margins={"jacobian": jacobian_ratio(A), "path": h},
+        )
+
+
+def log3(R) -> ca.SX:
+    """log3 of a rotation matrix as a CasADi expression: theta n, the rotation vector [rad].
+
+    theta / sin(theta) times the axial vector of (R - R^T) / 2; near the identity, where
+    theta / sin(theta) is 0 / 0, its series 1 + x/3 + 2 x^2/15 in x = 1 - cos(theta) (error
+    O(x^3), below 1e-13 for x < 1e-4), so that the value and its derivatives are exact there
+    too. (At theta = pi the axis is undefined, as for any log3; the task does not go there.)
+    """
+    c = ca.fmin(ca.fmax(0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0), -1.0), 1.0)
+    x = 1.0 - c
+    theta = ca.acos(c)
+    small = x < 1e-4
+    safe = ca.if_else(small, 1.0, theta / ca.sin(ca.if_else(small, 1.0, theta)))
+    factor = ca.if_else(small, 1.0 + x / 3.0 + 2.0 * x**2 / 15.0, safe)
+    axial = 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
+    return factor * axial

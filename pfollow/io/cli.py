@@ -1,0 +1,452 @@
+"""The ``pfollow`` command line: run, plot and check experiments."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import warnings
+from pathlib import Path
+
+from ..exceptions import PfollowError
+
+EXIT_USAGE = 2
+"""Exit status for bad input: a config, file or value that is invalid."""
+EXIT_FAILED = 1
+"""Exit status of a run whose simulation failed (its recording is still written)."""
+EXIT_INTERRUPTED = 130
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="pfollow",
+        description="Adaptive and robust 3-D path following for URDF manipulators.",
+        epilog="example: pfollow run configs/paper/linear_one_param.yaml",
+    )
+    p.add_argument("--debug", action="store_true", help="show tracebacks instead of one line")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser(
+        "run",
+        help="run one experiment and write its recording",
+        description="Run the experiment CONFIG (YAML) and write an HDF5 recording.",
+        epilog="example: pfollow run configs/paper/linear_one_param.yaml "
+        "--set simulation.duration=20 -o runs/short.h5",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _config_options(run)
+    run.add_argument(
+        "-o",
+        "--output",
+        help="recording to write (default: output.path, else runs/<config name>.h5)",
+    )
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument(
+        "--view",
+        action="store_true",
+        help="open the Meshcat viewer on the finished run (until Ctrl-C)",
+    )
+    run.set_defaults(func=cmd_run)
+
+    view = sub.add_parser(
+        "view",
+        help="show a recording in the browser (Meshcat, localhost)",
+        description="Start a Meshcat server on 127.0.0.1, print its URL and play the recording "
+        "as an animation (pause and scrub with Meshcat's controls) until Ctrl-C.",
+        epilog="example: pfollow view runs/linear_one_param.h5 --open --speed 5",
+    )
+    view.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    view.add_argument(
+        "--port",
+        type=int,
+        default=None,
+        help="web port on 127.0.0.1 (default: the first free from 7000)",
+    )
+    view.add_argument("--open", action="store_true", help="open the page in the default browser")
+    _playback_options(view, fps=30.0)
+    view.set_defaults(func=cmd_view)
+
+    export = sub.add_parser(
+        "export-html",
+        help="write the Meshcat scene and animation as one HTML file",
+        description="Write the viewer's scene and animation as one self-contained HTML file "
+        "that plays offline, without a server.",
+        epilog="example: pfollow export-html runs/linear_one_param.h5 -o linear_one_param.html",
+    )
+    export.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    export.add_argument("-o", "--output", required=True, help="HTML file to write")
+    _playback_options(export, fps=25.0)
+    export.set_defaults(func=cmd_export_html)
+
+    plot = sub.add_parser(
+        "plot",
+        help="write PNG figures of a recording",
+        description="Write path.png, errors.png, estimates.png, torques.png and summary.png.",
+        epilog="example: pfollow plot runs/linear_one_param.h5 -o figures/linear_one_param",
+    )
+    plot.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    plot.add_argument(
+        "-o",
+        "--output",
+        help="folder for the figures (default: next to the recording, <name>_figures)",
+    )
+    plot.set_defaults(func=cmd_plot)
+
+    inspect = sub.add_parser(
+        "inspect",
+        help="show a robot's joints, limits, frames and inertias, and check it",
+        description="Show ROBOT's joints (kinds, limits), bodies (masses, inertias) and frames, "
+        "and check that its meshes resolve, its inertias are physically valid and its joints "
+        "have effort limits. Exit status 1 if a check fails.",
+        epilog="example: pfollow inspect ur5   |   pfollow inspect urdf/rtr.urdf",
+    )
+    inspect.add_argument("robot", help="a URDF file or an example-robot-data name")
+    inspect.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        help="where package:// mesh URIs resolve (repeatable)",
+    )
+    inspect.set_defaults(func=cmd_inspect)
+
+    check = sub.add_parser(
+        "check",
+        help="validate a configuration and print it resolved",
+        description="Validate CONFIG, build everything 'run' builds (robot, path, timing, "
+        "controller, plant, engine), size the recording, evaluate the controller at t = 0, and "
+        "print the resolved configuration without running. What 'check' accepts, 'run' "
+        "neither rejects nor stops on at its first step.",
+        epilog="example: pfollow check configs/paper/linear_one_param.yaml",
+    )
+    _config_options(check)
+    check.add_argument(
+        "--strict",
+        action="store_true",
+        help="treat warnings (a damping gain beyond its stability bound) as errors",
+    )
+    check.set_defaults(func=cmd_check)
+    return p
+
+
+def _config_options(parser) -> None:
+    """CONFIG and --set, for the commands that read an experiment configuration."""
+    parser.add_argument("config", help="experiment configuration (YAML)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a dotted key; VALUE is parsed as YAML "
+        "(e.g. simulation.q0=[0,-0.9,1.45]); repeatable",
+    )
+
+
+def _playback_options(parser, fps: float) -> None:
+    parser.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="simulated seconds per second of playback (default 1: real time)",
+    )
+    parser.add_argument(
+        "--fps",
+        type=float,
+        default=fps,
+        help=f"animation frames per second of playback (default {fps:g})",
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line. Heavy modules load inside, so Ctrl-C at any point, start-up
+    included, ends with one line and exit status 130."""
+    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    warnings.showwarning = _show_warning
+    previous = signal.signal(signal.SIGINT, _defer_interrupt)
+    try:
+        args = _parser().parse_args(argv)
+        status = args.func(args)
+        interrupts_now()  # a Ctrl-C during a short command ends it as one during a long one
+        return status
+    except PfollowError as exc:
+        if debug:
+            raise
+        print(f"pfollow: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print("pfollow: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # e.g. piped into head: the reader left, end quietly
+        _silence_stdout()
+        return 0
+    finally:
+        _INTERRUPTED.clear()
+        signal.signal(signal.SIGINT, previous)
+
+
+_INTERRUPTED: list[int] = []
+"""Signals received while start-up deferred them (:func:`_defer_interrupt`)."""
+
+
+def _defer_interrupt(signum, frame) -> None:
+    """SIGINT during start-up: remembered, acted on at :func:`interrupts_now`. CPython can
+    swallow a KeyboardInterrupt raised inside an import, or turn it into an ImportError, so
+    start-up (imports, loading the robot, building) is never interrupted mid-way."""
+    _INTERRUPTED.append(signum)
+
+
+def interrupts_now() -> None:
+    """From here on Ctrl-C raises KeyboardInterrupt at once (long phases: simulating,
+    serving); a Ctrl-C deferred until now raises it here."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    if _INTERRUPTED:
+        _INTERRUPTED.clear()
+        raise KeyboardInterrupt
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """pfollow's warnings as one line each (others as Python prints them)."""
+    from ..exceptions import PfollowWarning
+
+    if issubclass(category, PfollowWarning):
+        print(f"pfollow: warning: {message}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that flushing it at exit does not raise again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
+def _build(config_path: str, overrides: list[str]):
+    from .config import ConfigError, load_config
+    from .experiment import build_experiment
+
+    config = load_config(config_path, overrides)
+    try:
+        return build_experiment(config, Path(config_path).parent)
+    except ConfigError as exc:
+        raise ConfigError(f"{config_path}: {exc}") from exc
+
+
+def cmd_check(args) -> int:
+    from .config import dump_config
+
+    experiment = _build(args.config, args.set)
+    experiment.preflight()
+    bound = _stability_warning(experiment, strict=args.strict)
+    print(dump_config(experiment.config), end="")
+    print(f"# stability of the e_dot loop: {bound.describe()}")
+    m = experiment.model
+    print(
+        f"# robot {m.name!r}: {m.nv} joints, frame {m.frame!r}; "
+        f"unknown parameters: {list(experiment.estimate_names) or 'none'}"
+    )
+    return 0
+
+
+def _stability_warning(experiment, strict: bool = False):
+    """Warn on stderr (raise, if ``strict``) when Kd is beyond the e_dot loop's stability
+    bound for this arm and step; return the bound."""
+    from .config import ConfigError
+
+    bound = experiment.simulator.damping_bound()
+    if not bound.stable:
+        message = f"controller.dynamic.Kd: {bound.describe()}"
+        if strict:
+            raise ConfigError(message)
+        print(f"pfollow: warning: {message}", file=sys.stderr)
+    return bound
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def cmd_run(args) -> int:
+    from .recording import check_output_path, recording_from_result
+
+    experiment = _build(args.config, args.set)
+    config = experiment.config
+    out = check_output_path(args.output or config.output.path or f"runs/{experiment.name}.h5")
+    _stability_warning(experiment)
+    show = not args.quiet and sys.stderr.isatty()
+    bar = None
+    progress = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=config.simulation.duration,
+            unit="s",
+            unit_scale=False,
+            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]",
+            desc=experiment.name,
+            file=sys.stderr,
+        )
+
+        def progress(t: float) -> None:
+            bar.update(t - bar.n)
+
+    if not args.quiet:
+        print(
+            f"pfollow: running {experiment.name} ({config.simulation.duration:g} s simulated, "
+            f"dt = {config.simulation.dt:g} s) -> {out}",
+            file=sys.stderr,
+            flush=True,
+        )
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        interrupts_now()
+        result = experiment.run(progress=progress)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if bar is not None:
+            bar.close()
+    recording = recording_from_result(result, experiment)
+    old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)  # do not tear the file
+    try:
+        saved, write_error = _save(recording, out)
+    finally:
+        signal.signal(signal.SIGINT, old_int)
+    if not args.quiet:
+        try:
+            _summary(recording, saved)
+            sys.stdout.flush()
+        except BrokenPipeError:
+            _silence_stdout()
+    elif not result.ok:  # failures always reach stderr
+        print(f"pfollow: {experiment.name}: {recording.message}", file=sys.stderr)
+    if write_error is not None:
+        print(f"pfollow: error: {write_error}", file=sys.stderr)
+        return EXIT_USAGE
+    if result.status == "interrupted":
+        return EXIT_INTERRUPTED
+    if args.view:
+        from .viewer import serve
+
+        interrupts_now()
+        serve(recording, announce=lambda msg: print(msg, flush=True))
+    return 0 if result.ok else EXIT_FAILED
+
+
+def _save(recording, out: Path):
+    """Save to ``out``, else to the temp folder: (where it went or None, the error to report
+    or None)."""
+    from .recording import OutputError, fallback_path, save_recording
+
+    try:
+        return save_recording(recording, out), None
+    except OutputError as exc:
+        fallback = fallback_path(recording.name)
+        try:
+            save_recording(recording, fallback)
+        except OutputError as again:
+            return None, f"{exc}; nothing could be saved (the temp folder failed too: {again})"
+        return fallback, f"{exc}; the recording was saved to {fallback} instead"
+
+
+def _engine_line(engine: dict) -> str:
+    """How the run was computed, e.g. ``compiled (C, built in 0.9 s)``."""
+    name = engine.get("name", "pinocchio")
+    built = engine.get("build_time", 0.0)
+    how = f"{'loaded from the cache' if engine.get('cached') else 'built'} in {built:.2g} s"
+    if name != "compiled":
+        fallback = engine.get("fallback")
+        backend = "stages as C" if engine.get("backend") == "c" else "stages on CasADi's VM"
+        line = f"{name} ({backend}{f', {how}' if engine.get('backend') == 'c' else ''})"
+        return line + (f"; auto fell back: {fallback}" if fallback else "")
+    if engine.get("backend") == "c":
+        return f"compiled (C, {how}; tracing {engine.get('symbolic_time', 0.0):.2g} s)"
+    return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
+
+
+def _summary(rec, out: Path | None) -> None:
+    import numpy as np
+
+    from ..simulation.events import JOINT_EVENTS
+
+    e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
+    print(
+        f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "
+        f"{rec.wall_time:.3g} s (real-time factor {rec.real_time_factor:.3g})"
+    )
+    print(f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m")
+    print(f"  engine: {_engine_line(rec.engine)}")
+    for event in JOINT_EVENTS:
+        times, starts = getattr(rec, event.time), getattr(rec, event.start)
+        if times is None:
+            continue
+        hits = [(name, times[j], starts[j]) for j, name in enumerate(rec.joint_names) if times[j]]
+        for name, total, start in hits:
+            print(f"  {event.label}: {name} for {total:.4g} s in all, first at t = {start:.4g} s")
+        if not hits:
+            print(f"  {event.never}")
+    t_end = rec.path_end_time
+    if t_end is not None:
+        print(
+            f"  the path ended: s_d reached its end (s = {rec.s_d[-1]:.4g} m) at t = {t_end:.4g} s "
+            "and was held there"
+        )
+    for j, name in enumerate(rec.estimate_names):
+        print(
+            f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
+            f"error {rec.a_tilde[-1, j]:+.3e})"
+        )
+    print(f"  recording: {out if out is not None else 'not saved'}")
+
+
+def cmd_view(args) -> int:
+    from .recording import load_recording
+    from .viewer import serve
+
+    rec = load_recording(args.recording)
+    interrupts_now()
+    serve(
+        rec,
+        port=args.port,
+        open_browser=args.open,
+        fps=args.fps,
+        speed=args.speed,
+        announce=lambda msg: print(msg, flush=True),
+    )
+    return 0
+
+
+def cmd_export_html(args) -> int:
+    from .recording import load_recording
+    from .viewer import export_html
+
+    out = export_html(load_recording(args.recording), args.output, fps=args.fps, speed=args.speed)
+    print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+def cmd_inspect(args) -> int:
+    from .inspection import inspect_robot
+
+    report = inspect_robot(args.robot, args.package_dir)
+    print(report.format())
+    return 1 if report.problems else 0
+
+
+def cmd_plot(args) -> int:
+    from .recording import load_recording
+
+    rec = load_recording(args.recording)
+    out = (
+        Path(args.output)
+        if args.output
+        else Path(args.recording).with_name(Path(args.recording).stem + "_figures")
+    )
+    for path in rec.plot(out):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

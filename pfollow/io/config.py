@@ -1,0 +1,410 @@
+"""The experiment configuration: a YAML file validated against a pydantic schema.
+
+Every section forbids unknown keys. Values that depend on the robot (the length of q0, the
+size of Kd, frame names) are checked when the experiment is built
+(:func:`pfollow.io.experiment.build_experiment`). See docs/config.md for the keys.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import (
+    BaseModel,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from .. import control  # noqa: F401 - importing a family registers its kinds
+from ..exceptions import PfollowError
+from ..path import curves, timing  # noqa: F401 - importing a family registers its kinds
+from . import schema
+from .schema import GainValue, Matrix3, PerJoint, Rotation, Section
+
+Gain = GainValue
+
+MAX_FILE_BYTES = 1_000_000
+"""The largest configuration file read [bytes]."""
+MAX_NODES = 100_000
+"""The most values a configuration may hold once its YAML aliases are expanded."""
+
+
+class ConfigError(PfollowError, ValueError):
+    """A configuration file or value is invalid. The message names the file and the key."""
+
+
+class RobotConfig(Section):
+    """The arm: a URDF file or an example-robot-data name, and its end-effector frame."""
+
+    urdf: str | None = None
+    example: str | None = None
+    frame: str
+    package_dirs: list[str] = Field(default_factory=list)
+    locked_joints: dict[str, float] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.urdf is None) == (self.example is None):
+            raise ValueError("give exactly one of 'urdf' (a file) or 'example' (a robot name)")
+        return self
+
+
+def _union(family: str):
+    """The discriminated union of the registered kinds of ``family`` (:mod:`pfollow.io.schema`)."""
+    members = tuple(kind.schema for kind in schema.kinds(family).values())
+    return Annotated[Union[members], Field(discriminator="kind")]  # noqa: UP007 - a runtime tuple
+
+
+PathConfig = _union("path")
+TimingConfig = _union("timing")
+DynamicConfig = _union("controller.dynamic")
+KIND_NAMES = frozenset(schema.all_kind_names())
+"""Every registered ``kind``: pydantic puts them in error locations, which skip them."""
+
+
+class OrientationConfig(Section):
+    """A tool orientation to hold along the path (a 6-D task, for 6-joint arms)."""
+
+    mode: Literal["constant", "path_frame"] = "path_frame"
+    rotation: Rotation = (0.0, 0.0, 0.0)
+
+
+class KinematicConfig(Section):
+    """The kinematic controller (eq. 27)."""
+
+    Kp: Gain = 1.0
+    form: Literal["orthogonal", "paper"] = "orthogonal"
+    offsets: tuple[float, float] = (0.0, 0.0)
+    orientation: OrientationConfig | None = None
+
+
+class ControllerConfig(Section):
+    kinematic: KinematicConfig = KinematicConfig()
+    dynamic: DynamicConfig
+
+
+class PayloadConfig(Section):
+    """A rigid payload on the true robot, unknown to the controller's model."""
+
+    mass: float = Field(ge=0)
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia: Annotated[Matrix3 | None, Field(description="a 3x3 matrix (3 rows of 3)")] = None
+    frame: str | None = None
+
+
+class FrictionConfig(Section):
+    """Joint friction delta = viscous * v + coulomb * sign(v) (per joint, or one number)."""
+
+    viscous: PerJoint | None = None
+    coulomb: PerJoint | None = None
+    smoothing: float = Field(0.0, ge=0)
+
+
+class ExternalTorqueConfig(Section):
+    """delta = amplitude sin(2 pi frequency t + phase) + offset (per joint)."""
+
+    amplitude: PerJoint = 0.0
+    frequency: float = Field(0.0, ge=0)
+    phase: float = 0.0
+    offset: PerJoint = 0.0
+
+
+class PlantConfig(Section):
+    """The true robot: the controller's model plus a payload and a structural disturbance."""
+
+    payload: PayloadConfig | None = None
+    friction: FrictionConfig | None = None
+    external_torque: ExternalTorqueConfig | None = None
+    torque_limits: Annotated[
+        Literal["urdf", "none"] | Annotated[list[float], Field(min_length=1)],
+        Field(description="'urdf', 'none' or a list of limits, one per joint [N m, N]"),
+    ] = "none"
+    joint_limits: Literal["urdf", "none"] = "urdf"
+
+
+class SimulationConfig(Section):
+    duration: float = Field(gt=0)
+    dt: float = Field(1e-3, gt=0)
+    integrator: Literal["rk4", "euler"] = "rk4"
+    control: Literal["continuous", "sampled"] = "continuous"
+    engine: Literal["auto", "compiled", "pinocchio"] = "auto"
+    compiler: Literal["auto", "required", "none"] = "auto"
+    q0: list[float]
+    v0: list[float] | None = None
+    s0: float = 0.0
+
+
+class OutputConfig(Section):
+    path: str | None = None
+    record_every: int = Field(1, ge=1)
+
+
+class ExperimentConfig(Section):
+    """A whole experiment, as read from one YAML file."""
+
+    name: str | None = None
+    description: str = ""
+    robot: RobotConfig
+    path: PathConfig
+    timing: TimingConfig
+    controller: ControllerConfig
+    plant: PlantConfig = PlantConfig()
+    simulation: SimulationConfig
+    output: OutputConfig = OutputConfig()
+
+    @field_validator("name")
+    @classmethod
+    def _file_name(cls, name: str | None) -> str | None:
+        """The name makes the default recording's file name (runs/<name>.h5)."""
+        if name is not None and (
+            not name.strip()
+            or len(name) > 200
+            or name in (".", "..")
+            or any(c in name for c in "/\\") or not name.isprintable()
+        ):  # fmt: skip
+            raise ValueError(
+                "cannot be a file name: give 1-200 printable characters, no '/' or '\\'"
+            )
+        return name
+
+
+# ----------------------------------------------------------------------------- loading
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping with the safe loader (no object construction): UTF-8 text of at
+    most :data:`MAX_FILE_BYTES`, holding at most :data:`MAX_NODES` values once its aliases are
+    expanded (a "billion laughs" is refused, not expanded)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: configuration file not found")
+    raw = path.read_bytes()
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f"{path}: {len(raw)} bytes; a configuration is at most 1 MB")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: not UTF-8 text: byte {raw[exc.start]:#04x} at offset {exc.start} "
+            "(save the file as UTF-8)"
+        ) from None
+    data = safe_yaml(text, str(path))
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of keys at the top level")
+    return data
+
+
+def safe_yaml(text: str, source: str) -> Any:
+    """``yaml.safe_load(text)``, refusing documents too big or too deep once expanded."""
+    try:
+        data = yaml.safe_load(text)
+        size = _expanded_size(data, MAX_NODES)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{source}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    except RecursionError:
+        raise ConfigError(f"{source}: the YAML is nested too deeply") from None
+    if size > MAX_NODES:
+        raise ConfigError(
+            f"{source}: the YAML expands to more than {MAX_NODES} values (nested aliases?) "
+            "or refers to itself; a configuration is far smaller"
+        )
+    return data
+
+
+def _expanded_size(data: Any, limit: int) -> int:
+    """The number of values in ``data`` with every alias expanded, counted without expanding
+    (a shared node is counted once per use); above ``limit`` the count stops at limit + 1,
+    and a node that contains itself counts as limit + 1."""
+    sizes: dict[int, int] = {}
+
+    def size(node: Any) -> int:
+        if not isinstance(node, dict | list):
+            return 1
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        sizes[key] = limit + 1  # seen again while counting it: it contains itself
+        total = 1
+        for child in node.items() if isinstance(node, dict) else node:
+            total += size(child[1]) + 1 if isinstance(node, dict) else size(child)
+            if total > limit:
+                break
+        sizes[key] = min(total, limit + 1)
+        return sizes[key]
+
+    return size(data)
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """Apply ``KEY=VALUE`` overrides; KEY is dotted, VALUE is parsed as YAML."""
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(
+                f"--set {shown_value(item)}: expected KEY=VALUE, e.g. simulation.duration=20"
+            )
+        value = safe_yaml(text, f"--set {shown_value(item)}")
+        node = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            child = node.get(part)
+            if not isinstance(child, dict):
+                child = {}
+                node[part] = child
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
+def parse_config(data: dict[str, Any], source: str = "<config>") -> ExperimentConfig:
+    """Validate a mapping; errors become one :class:`ConfigError` naming the key."""
+    try:
+        return ExperimentConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{source}: {_describe(exc, data)}") from None
+
+
+def load_config(path: str | Path, overrides: list[str] = ()) -> ExperimentConfig:
+    """Read, override and validate the YAML configuration at ``path``."""
+    data = apply_overrides(read_yaml(path), list(overrides))
+    config = parse_config(data, str(path))
+    if config.name is None:
+        config.name = Path(path).stem
+    return config
+
+
+def _clean(loc) -> tuple[list[str], bool]:
+    """Dotted-key parts of a pydantic location, without union tags and member types."""
+    parts, in_union = [], False
+    for p in loc:
+        if isinstance(p, str) and (
+            p in KIND_NAMES or "[" in p or p in {"float", "int", "str", "bool"}
+        ):
+            in_union = in_union or p not in KIND_NAMES
+            continue
+        parts.append(str(p))
+    return parts, in_union
+
+
+def _describe(exc: ValidationError, data: Any = None) -> str:
+    """The first validation error as 'key: problem', listing valid keys for unknown ones. A
+    value of the wrong shape is named by its key and shown whole (cut to 200 characters)."""
+    errors = exc.errors()
+    err = errors[0]
+    parts, in_union = _clean(err["loc"])
+    value = err.get("input")
+    expected = _field_description(err["loc"])
+    shape = err["type"] in {"missing", "too_short", "too_long"} and isinstance(err["loc"][-1], int)
+    if expected and (in_union or shape):  # the whole value, under its own key
+        while parts and parts[-1].isdigit():
+            parts.pop()
+        value = _value_at(data, parts, value)
+        key = ".".join(parts)
+        return f"{key}: expected {expected} (got {shown_value(value)})"
+    key = ".".join(parts) or "(top level)"
+    shown = "" if isinstance(value, dict) else f" (got {shown_value(value)})"
+    if err["type"] == "extra_forbidden":
+        valid = _fields_at(err["loc"][:-1])
+        return f"unknown key {key!r}; valid keys here: {', '.join(valid)}"
+    if err["type"] == "missing":
+        return f"{key}: required key is missing"
+    if in_union:
+        return f"{key}: expected {expected or 'a number or a list of numbers'}{shown}"
+    if err["type"] == "union_tag_invalid":
+        return f"{key}: {err['msg']}"
+    return f"{key}: {err['msg'].removeprefix('Value error, ')}{shown}"
+
+
+def shown_value(value: Any, limit: int = 200) -> str:
+    """``repr(value)``, cut to about ``limit`` characters: messages never print a whole bad
+    value (a huge list, an alias bomb's expansion)."""
+    text = reprlib_repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
+def reprlib_repr(value: Any) -> str:
+    """A repr that stops early on big containers (so that a huge value costs no time)."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlist = r.maxtuple = r.maxdict = r.maxset = 12
+    r.maxstring = r.maxother = 200
+    r.maxlevel = 4
+    return r.repr(value)
+
+
+def _value_at(data: Any, parts: list[str], default: Any) -> Any:
+    """The value at a dotted key of the raw config (``default`` if it is not there)."""
+    node = data
+    for part in parts:
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return default
+    return node
+
+
+def _field_description(loc) -> str | None:
+    """The ``description`` of the schema field at a pydantic location (what it expects)."""
+    model: Any = ExperimentConfig
+    found = None
+    for part in loc:
+        if isinstance(part, str) and part in KIND_NAMES:
+            continue
+        fields = getattr(model, "model_fields", None)
+        if not isinstance(part, str) or fields is None or part not in fields:
+            break
+        found = fields[part]
+        model = _section_type(found.annotation, loc)
+    if found is None:
+        return None
+    if found.description:
+        return found.description
+    described = [m.description for m in found.metadata if getattr(m, "description", None)]
+    return described[0] if described else None
+
+
+def _fields_at(loc) -> list[str]:
+    model: Any = ExperimentConfig
+    for part in loc:
+        if isinstance(part, str) and part in KIND_NAMES:
+            continue
+        field = model.model_fields.get(part) if hasattr(model, "model_fields") else None
+        if field is None:
+            break
+        model = _section_type(field.annotation, loc)
+    return sorted(model.model_fields) if hasattr(model, "model_fields") else []
+
+
+def _section_type(annotation, loc):
+    from typing import get_args
+
+    candidates = [
+        a for a in _flatten(annotation) if isinstance(a, type) and issubclass(a, BaseModel)
+    ]
+    for cand in candidates:
+        kind = cand.model_fields.get("kind")
+        if kind is not None and any(t in loc for t in get_args(kind.annotation)):
+            return cand
+    return candidates[0] if candidates else annotation
+
+
+def _flatten(annotation):
+    from typing import get_args
+
+    args = get_args(annotation)
+    if not args:
+        return [annotation]
+    out = []
+    for a in args:
+        out.extend(_flatten(a))
+    return out
+
+
+def dump_config(config: ExperimentConfig) -> str:
+    """The resolved configuration as YAML text."""
+    return yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False)

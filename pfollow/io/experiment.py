@@ -1,0 +1,282 @@
+"""Build an experiment (robot, path, timing, controller, plant, simulator) from a config."""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..control import (
+    ControlOutput,
+    DynamicController,
+    KinematicController,
+    PathFollowingController,
+)
+from ..control.pose import PoseKinematicController
+from ..exceptions import FrameNotFound, PfollowError, RobotNotFound
+from ..model.disturbances import (
+    CoulombFriction,
+    Disturbance,
+    DisturbanceSum,
+    SinusoidalTorque,
+    ViscousFriction,
+)
+from ..model.parametrization import Parametrization
+from ..model.plant import Plant
+from ..model.robot import Robot
+from ..path.curves import (
+    Curve,
+    ParallelTransport,
+    Placed,
+    rotation_matrix,
+)
+from ..path.timing import TimingLaw
+from ..simulation.simulator import SimulationResult, Simulator
+from . import schema
+from .config import ConfigError, ExperimentConfig
+from .schema import BuildContext
+
+
+@dataclass
+class Experiment:
+    """Everything a configured run needs, built and validated."""
+
+    config: ExperimentConfig
+    model: Robot
+    """The controller's model of the arm."""
+    plant: Plant
+    """The true arm (the model plus payload and disturbance)."""
+    curve: Curve
+    timing: TimingLaw
+    controller: PathFollowingController
+    simulator: Simulator
+    parametrization: Parametrization | None
+    q0: np.ndarray
+    """The initial configuration (size nq)."""
+
+    @property
+    def name(self) -> str:
+        return self.config.name or "experiment"
+
+    @property
+    def estimate_names(self) -> tuple[str, ...]:
+        """The unknown parameters' names (empty without adaptation)."""
+        return () if self.parametrization is None else self.parametrization.estimate_names
+
+    @property
+    def a_true(self) -> np.ndarray:
+        """The unknown parameters' true values: those of the plant's robot."""
+        if self.parametrization is None:
+            return np.zeros(0)
+        return self.parametrization.values(self.plant.robot)
+
+    def preflight(self) -> ControlOutput:
+        """The controller at the initial state (t = 0), as the run's first step evaluates it;
+        a failure there (no foot point, singular P J, a non-finite torque) is a
+        :class:`ConfigError`: the run would stop at once. ``pfollow check`` calls it."""
+        sim = self.config.simulation
+        v0 = np.zeros(self.model.nv) if sim.v0 is None else np.asarray(sim.v0, float)
+        try:
+            out = self.controller(0.0, self.q0, v0, self.controller.initial_estimates(), sim.s0)
+        except PfollowError as exc:
+            raise ConfigError(f"the run would fail at its first step: {exc}") from exc
+        if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.estimate_rate))):
+            raise ConfigError("the run would fail at its first step: the torque is not finite")
+        return out
+
+    def run(self, progress=None) -> SimulationResult:
+        """Simulate as configured; failures and Ctrl-C return what was simulated."""
+        sim = self.config.simulation
+        return self.simulator.run(
+            self.q0,
+            sim.duration,
+            v0=sim.v0,
+            s0=sim.s0,
+            record_every=self.config.output.record_every,
+            progress=progress,
+        )
+
+
+def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Experiment:
+    """Build an :class:`Experiment`. Relative file names resolve against ``base_dir`` (the
+    config file's folder). Invalid values raise :class:`ConfigError` naming the key."""
+    base_dir = Path(base_dir)
+    model = load_robot(config, base_dir)
+    curve = build_curve(config, base_dir)
+    timing = _timing(config)
+    kin_cfg = config.controller.kinematic
+    with config_keys("controller.kinematic", kinematics="controller.kinematic.form"):
+        if kin_cfg.orientation is None:
+            kinematic = KinematicController(
+                model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
+                kinematics=kin_cfg.form,
+            )  # fmt: skip
+        else:
+            if kin_cfg.form != "orthogonal":
+                raise ConfigError(
+                    "controller.kinematic.form: the 6-D task (with an orientation) "
+                    "uses the orthogonal form only"
+                )
+            kinematic = PoseKinematicController(
+                model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
+                orientation=kin_cfg.orientation.mode, rotation=kin_cfg.orientation.rotation,
+            )  # fmt: skip
+    with config_keys("controller.dynamic", names="controller.dynamic.unknown"):
+        dynamic, parametrization = _dynamic(config, model)
+    plant = _plant(config, model)
+    sim = config.simulation
+    q0 = initial_configuration(model, sim.q0)
+    if sim.v0 is not None and len(sim.v0) != model.nv:
+        raise ConfigError(f"simulation.v0: expected {model.nv} values, got {len(sim.v0)}")
+    if config.controller.dynamic.Kd is None:  # the resolved config names the value used
+        config.controller.dynamic.Kd = dynamic.Kd.tolist()
+    controller = PathFollowingController(kinematic, dynamic)
+    with config_keys("simulation", record_every="output.record_every"):
+        use_compiler = {"auto": None, "required": True, "none": False}[sim.compiler]
+        simulator = Simulator(
+            plant, controller, sim.dt, sim.integrator, sim.control, engine=sim.engine,
+            use_compiler=use_compiler,
+        )  # fmt: skip
+        simulator.plan(sim.duration, config.output.record_every)
+    return Experiment(
+        config, model, plant, curve, timing, controller, simulator, parametrization, q0
+    )
+
+
+@contextmanager
+def config_keys(section: str, **renames: str):
+    """Inside, an error of the library, which names its own parameters (``Helix(radius=-1)``
+    says ``radius: ...``), is re-raised as a :class:`ConfigError` naming the config's keys
+    (``path.radius: ...``): ``section.parameter``, or ``renames[parameter]`` where the key is
+    named otherwise."""
+    try:
+        yield
+    except ConfigError:
+        raise
+    except PfollowError as exc:
+        text = str(exc)
+        head, sep, rest = text.partition(": ")
+        names = head.split(", ")
+        if sep and all(name.isidentifier() for name in names):
+            text = ", ".join(renames.get(n, f"{section}.{n}") for n in names) + sep + rest
+        raise ConfigError(text) from exc
+
+
+def initial_configuration(robot: Robot, values) -> np.ndarray:
+    """``simulation.q0`` as a configuration: nq values as they are, or (for arms with continuous
+    joints, whose configuration is (cos, sin) per joint) nv joint angles, mapped by
+    ``pin.integrate`` from the neutral configuration."""
+    values = np.asarray(values, dtype=float)
+    names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
+    if values.shape == (robot.nq,):
+        return values
+    if values.shape == (robot.nv,):
+        return robot.integrate(robot.neutral(), values)
+    expected = f"{robot.nv} joint values" + (
+        f" (or the {robot.nq} configuration values)" if robot.nq != robot.nv else ""
+    )
+    raise ConfigError(f"simulation.q0: expected {expected} for joints {names}, got {len(values)}")
+
+
+def load_robot(config: ExperimentConfig, base_dir: str | Path = ".") -> Robot:
+    """The robot of ``config``. Relative paths resolve against ``base_dir``; on success the
+    config is updated with the absolute paths, so the resolved config names its files."""
+    rc = config.robot
+    base_dir = Path(base_dir)
+    try:
+        if rc.urdf is not None:
+            path = Path(rc.urdf)
+            if not path.is_absolute():
+                path = base_dir / path
+            path = path.resolve()
+            dirs = [
+                str((Path(d) if Path(d).is_absolute() else base_dir / d).resolve())
+                for d in rc.package_dirs
+            ]
+            robot = Robot.from_urdf(
+                path, rc.frame, package_dirs=dirs, locked_joints=rc.locked_joints
+            )
+            rc.urdf, rc.package_dirs = str(path), dirs
+            return robot
+        return Robot.from_example(rc.example, rc.frame, locked_joints=rc.locked_joints)
+    except RobotNotFound as exc:
+        key = "robot.urdf" if rc.urdf is not None else "robot.example"
+        what = f"file {str(path)!r} not found" if rc.urdf is not None else str(exc)
+        raise ConfigError(f"{key}: {what}") from exc
+    except FrameNotFound as exc:
+        raise ConfigError(f"robot.frame: {exc}") from exc
+    except PfollowError as exc:
+        raise ConfigError(f"robot: {exc}") from exc
+
+
+def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
+    """The path of ``config``, placed and with its frame (``path.frame``)."""
+    pc = config.path
+    with config_keys("path"):
+        curve = schema.kinds("path")[pc.kind].build(pc, BuildContext(Path(base_dir)))
+        if not _is_identity(pc.origin, pc.rotation):
+            curve = Placed(curve, pc.origin, pc.rotation)
+        if pc.frame == "parallel":
+            return ParallelTransport(curve)
+        curve.check_frame()
+        return curve
+
+
+def _is_identity(origin, rotation) -> bool:
+    """Whether a placement (origin, roll-pitch-yaw or matrix) leaves the curve where it is."""
+    return not any(origin) and bool(np.allclose(rotation_matrix(rotation), np.eye(3), atol=0.0))
+
+
+def _timing(config: ExperimentConfig) -> TimingLaw:
+    tc = config.timing
+    with config_keys("timing"):
+        return schema.kinds("timing")[tc.kind].build(tc, BuildContext(Path(".")))
+
+
+def _dynamic(
+    config: ExperimentConfig, model: Robot
+) -> tuple[DynamicController, Parametrization | None]:
+    """The dynamic law and, for an adaptive one with unknowns, its parametrisation."""
+    dc = config.controller.dynamic
+    kind = schema.kinds("controller.dynamic")[dc.kind]
+    controller = kind.build(dc, BuildContext(Path("."), model))
+    parametrization = getattr(controller, "parametrization", None)
+    return controller, (parametrization if parametrization and parametrization.size else None)
+
+
+def _plant(config: ExperimentConfig, model: Robot) -> Plant:
+    pc = config.plant
+    robot = model
+    if pc.payload is not None:
+        p = pc.payload
+        try:
+            robot = model.with_payload(
+                p.mass, p.com, None if p.inertia is None else np.array(p.inertia), frame=p.frame
+            )
+        except FrameNotFound as exc:
+            raise ConfigError(f"plant.payload.frame: {exc}") from exc
+    terms: list[Disturbance] = []
+    nv = model.nv
+    if pc.friction is not None:
+        f = pc.friction
+        friction = {"coefficients": "plant.friction.viscous", "levels": "plant.friction.coulomb"}
+        with config_keys("plant.friction", **friction):
+            if f.viscous is not None:
+                terms.append(ViscousFriction(f.viscous, nv))
+            if f.coulomb is not None:
+                terms.append(CoulombFriction(f.coulomb, nv, smoothing=f.smoothing))
+    if pc.external_torque is not None:
+        e = pc.external_torque
+        with config_keys("plant.external_torque"):
+            terms.append(
+                SinusoidalTorque(
+                    e.amplitude, nv, frequency=e.frequency, phase=e.phase, offset=e.offset
+                )
+            )
+    disturbance = None if not terms else terms[0] if len(terms) == 1 else DisturbanceSum(terms)
+    with config_keys("plant"):
+        return Plant(
+            robot, disturbance, torque_limits=pc.torque_limits, joint_limits=pc.joint_limits
+        )

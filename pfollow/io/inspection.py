@@ -1,0 +1,197 @@
+"""``pfollow inspect``: what a URDF arm is made of, and whether it is fit to simulate.
+
+yourdfpy gives the URDF-level view (joints, limits, mesh files); Pinocchio gives the model
+(masses, inertias, degrees of freedom). The two are independent parsers, and the tests use
+yourdfpy's forward kinematics to check Pinocchio's on every example robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import InvalidInertia, ModelError
+from ..model.inertia import body_names, check_inertia, check_urdf_inertials
+from ..model.robot import check_arm, locate_urdf
+
+
+@dataclass
+class JointInfo:
+    name: str
+    kind: str
+    parent: str
+    child: str
+    axis: tuple[float, float, float] | None
+    lower: float | None
+    upper: float | None
+    effort: float | None
+    velocity: float | None
+
+
+@dataclass
+class BodyInfo:
+    name: str
+    mass: float
+    com: tuple[float, float, float]
+    principal_moments: tuple[float, float, float]
+
+
+@dataclass
+class Inspection:
+    """What :func:`inspect_robot` found; ``problems`` is empty for a sound file."""
+
+    urdf: Path
+    nq: int
+    nv: int
+    joints: list[JointInfo]
+    bodies: list[BodyInfo]
+    frames: list[str]
+    meshes: list[tuple[str, str | None]]
+    """(URI in the URDF, resolved file or None)."""
+    problems: list[str] = field(default_factory=list)
+
+    def format(self) -> str:
+        lines = [
+            f"{self.urdf}",
+            f"  degrees of freedom: nv = {self.nv} (nq = {self.nq})",
+            "  joints:",
+        ]
+        for j in self.joints:
+            lim = ""
+            if j.kind in ("revolute", "prismatic", "continuous"):
+                rng = "" if j.lower is None else f"[{j.lower:g}, {j.upper:g}]"
+                lim = f" limits {rng or '(none)'} effort {j.effort} velocity {j.velocity}"
+            axis = "" if j.axis is None else f" axis {list(j.axis)}"
+            lines.append(f"    {j.name}: {j.kind} {j.parent} -> {j.child}{axis}{lim}")
+        lines.append(
+            "  bodies (mass [kg], centre of mass [m] in the joint frame, principal moments "
+            "[kg m^2]):"
+        )
+        for b in self.bodies:
+            lines.append(f"    {b.name}: {b.mass:g}, {_vec(b.com)}, {_vec(b.principal_moments)}")
+        lines.append(f"  total mass: {sum(b.mass for b in self.bodies):g} kg")
+        lines.append(f"  frames: {', '.join(self.frames)}")
+        found = sum(1 for _, f in self.meshes if f)
+        lines.append(f"  meshes: {found} of {len(self.meshes)} resolved")
+        if self.problems:
+            lines.append(f"  {len(self.problems)} problem(s):")
+            lines.extend(f"    - {p}" for p in self.problems)
+        else:
+            lines.append(
+                "  checks: a controllable arm (fixed base, 3 or 6 joints), meshes resolvable, "
+                "inertias physically valid, effort limits present"
+            )
+        return "\n".join(lines)
+
+
+def _vec(x) -> str:
+    return "[" + ", ".join(f"{float(v):.4g}" for v in x) + "]"
+
+
+def resolve_mesh(uri: str, urdf: Path, package_dirs: list[str]) -> str | None:
+    """The file a mesh URI names (``package://``, ``file://`` or relative), or None."""
+    if uri.startswith("package://"):
+        rest = uri[len("package://") :]
+        candidates = [Path(d) / rest for d in package_dirs]
+        candidates += [Path(d) / rest.split("/", 1)[-1] for d in package_dirs]
+    elif uri.startswith("file://"):
+        candidates = [Path(uri[len("file://") :])]
+    else:
+        candidates = [urdf.parent / uri]
+    for c in candidates:
+        if c.is_file():
+            return str(c)
+    return None
+
+
+def _remedy(model: pin.Model) -> str:
+    """Which joints to lock for a 3- or 6-joint arm (the last ones, as for a wrist)."""
+    movable = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nv]
+    n = 3 if len(movable) < 6 else 6
+    if len(movable) <= n:
+        return ""
+    extra = movable[n:]
+    return f": e.g. robot.locked_joints: {{{', '.join(f'{name}: 0.0' for name in extra)}}}"
+
+
+def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
+    """Inspect the URDF file or example-robot-data robot ``robot``."""
+    import yourdfpy
+
+    urdf, dirs = locate_urdf(robot)
+    dirs = [*package_dirs, *dirs]
+    problems: list[str] = []
+    try:
+        check_urdf_inertials(urdf)
+    except InvalidInertia as exc:
+        problems.append(str(exc))
+    try:
+        desc = yourdfpy.URDF.load(str(urdf), build_scene_graph=False, load_meshes=False)
+    except Exception as exc:  # yourdfpy raises several kinds on malformed files
+        raise ModelError(f"{urdf}: not a valid URDF ({exc})") from exc
+    joints = []
+    for j in desc.robot.joints:
+        lim = j.limit
+        joints.append(
+            JointInfo(
+                j.name,
+                j.type,
+                j.parent,
+                j.child,
+                None if j.axis is None or j.type == "fixed" else tuple(float(x) for x in j.axis),
+                None if lim is None or lim.lower is None else float(lim.lower),
+                None if lim is None or lim.upper is None else float(lim.upper),
+                None if lim is None or lim.effort is None else float(lim.effort),
+                None if lim is None or lim.velocity is None else float(lim.velocity),
+            )
+        )
+        if (
+            j.type in ("revolute", "prismatic", "continuous")
+            and j.mimic is None
+            and (lim is None or lim.effort is None or not lim.effort > 0)
+        ):
+            problems.append(
+                f"joint {j.name!r} has no effort limit (plant.torque_limits: urdf needs one)"
+            )
+    meshes = []
+    for link in desc.robot.links:
+        for item in [*link.visuals, *link.collisions]:
+            mesh = item.geometry.mesh if item.geometry is not None else None
+            if mesh is not None:
+                found = resolve_mesh(mesh.filename, urdf, dirs)
+                meshes.append((mesh.filename, found))
+                if found is None:
+                    problems.append(
+                        f"link {link.name!r}: mesh {mesh.filename!r} not found "
+                        f"(package directories: {dirs})"
+                    )
+    try:
+        model = pin.buildModelFromUrdf(str(urdf))
+    except (ValueError, RuntimeError) as exc:
+        problems.append(f"Pinocchio cannot build a model from it ({exc})")
+        return Inspection(urdf, 0, 0, joints, [], [], meshes, problems)
+    bodies = []
+    for j, name in zip(range(1, model.njoints), body_names(model), strict=True):
+        inertia = model.inertias[j]
+        try:
+            check_inertia(name, inertia)
+        except InvalidInertia as exc:
+            problems.append(str(exc))
+        moments = np.linalg.eigvalsh(0.5 * (inertia.inertia + inertia.inertia.T))
+        bodies.append(
+            BodyInfo(
+                name, float(inertia.mass), tuple(inertia.lever.tolist()), tuple(moments.tolist())
+            )
+        )
+    frames = [
+        f.name for f in model.frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+    ]
+    try:  # the verdict of Robot (and so of check and run) on the whole arm
+        check_arm(model, urdf.stem)
+    except ModelError as exc:
+        if str(exc) not in problems:  # a body's inertia is listed already
+            problems.append(f"{exc}{_remedy(model) if 'degrees of freedom' in str(exc) else ''}")
+    return Inspection(urdf, model.nq, model.nv, joints, bodies, frames, meshes, problems)

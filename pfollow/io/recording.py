@@ -1,0 +1,471 @@
+"""Recordings: a run's time series and metadata in one HDF5 file (format in docs/recording.md)."""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import io
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from ..exceptions import PfollowError
+from ..simulation.events import JOINT_EVENTS
+from ..simulation.series import RECORDED
+
+FORMAT_VERSION = 1
+
+OPTIONAL_SERIES = ("orientation_error",)
+"""Datasets with one row per sample that older recordings may lack."""
+
+SERIES = (
+    *(sr.name for sr in RECORDED if sr.name not in OPTIONAL_SERIES),
+    "s",
+    "s_d",
+)
+"""Datasets with one row per recorded sample: the simulation's (:data:`pfollow.simulation.series.
+RECORDED`) and the arc lengths s = xi_1, s_d = xi_d,1 written for convenience."""
+
+
+ENGINE_ATTRIBUTES = {
+    "name": ("engine", str),
+    "backend": ("engine_backend", str),
+    "compiler": ("compiler", str),
+    "flags": ("compiler_flags", str),
+    "build_time": ("build_time", float),
+    "cached": ("build_cached", bool),
+    "symbolic_time": ("symbolic_time", float),
+    "model_mismatch": ("model_mismatch", float),
+    "fallback": ("engine_fallback", str),
+}
+"""``Recording.engine`` keys: the HDF5 attribute that stores each, and its type."""
+
+
+class RecordingError(PfollowError):
+    """A recording file is missing, truncated or not a pfollow recording."""
+
+
+class OutputError(RecordingError):
+    """A recording cannot be written where asked: a directory, a read-only or full file
+    system, a parent that is a file, or a name that cannot be a file name."""
+
+
+def check_output_path(path: str | Path) -> Path:
+    """Check, before simulating, that a recording can be written at ``path``: a file name
+    (not a directory, no NUL byte), in a folder that exists or can be created (it is created)
+    and that takes a small write. Raises :class:`OutputError` saying why not."""
+    text = str(path)
+    if "\0" in text:
+        raise OutputError(f"{_cut(text)}: a file name cannot contain a NUL byte")
+    path = Path(text)
+    if path.name in ("", ".", "..") or text.endswith(os.sep):
+        raise OutputError(f"{text}: expected a file name, e.g. {path / 'run.h5'}")
+    if len(os.fsencode(path.name)) > 255:
+        raise OutputError(f"{_cut(text)}: the file name is longer than 255 bytes")
+    if path.is_dir():
+        raise OutputError(f"{text}: is a directory; give a file name, e.g. {path / 'run.h5'}")
+    parent = path.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(f"{text}: its folder {parent} is a file") from None
+    except OSError as exc:
+        raise OutputError(f"{text}: cannot create the folder {parent} ({_why(exc)})") from None
+    try:  # root ignores file modes: only a real write tells
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=".pfollow-probe-")
+        try:
+            os.write(fd, b"\0" * 4096)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+            os.unlink(probe)
+    except OSError as exc:
+        raise OutputError(f"{text}: cannot write in {parent} ({_why(exc)})") from None
+    return path
+
+
+def fallback_path(name: str) -> Path:
+    """Where a recording goes when its own path fails after simulating: the temp folder."""
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name)[:100] or "run"
+    return Path(tempfile.gettempdir()) / f"pfollow-{safe}-{stamp}-{os.getpid()}.h5"
+
+
+def _why(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
+def _cut(text: str, limit: int = 200) -> str:
+    """``text`` (repr'd) cut to about ``limit`` characters for a one-line message."""
+    shown = repr(text)
+    return shown if len(shown) <= limit else shown[:limit] + f"... ({len(shown)} characters)"
+
+
+@dataclass
+class Recording:
+    """A run read back from (or about to be written to) an HDF5 file.
+
+    Time series have one row per sample: ``t`` [s] (N), ``q``, ``v``, ``u`` (N x n),
+    ``s``, ``s_d`` (N) [m], ``xi``, ``xi_d`` (N x 3) [m], ``theta_dot_ref`` (N x n),
+    ``a_hat`` (N x k), ``p`` tool position and ``r`` foot point (N x 3) [m], ``rotation`` the
+    path frame at the foot point (N x 3 x 3). ``a_true`` (k) and ``estimate_names`` (k) describe
+    the unknown parameters.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    u: np.ndarray
+    s: np.ndarray
+    s_d: np.ndarray
+    xi: np.ndarray
+    xi_d: np.ndarray
+    theta_dot_ref: np.ndarray
+    a_hat: np.ndarray
+    p: np.ndarray
+    r: np.ndarray
+    rotation: np.ndarray
+    a_true: np.ndarray
+    estimate_names: list[str]
+    """The unknown parameters' names (the dataset ``param_names``)."""
+    joint_names: list[str]
+    joint_units: list[str]
+    """Units of each joint's coordinate: "rad" or "m"."""
+    orientation_error: np.ndarray | None = None
+    """log3(R_d^T R) [rad], (N, 3), for a 6-D task (path plus tool orientation)."""
+    config: dict = field(default_factory=dict)
+    saturated: np.ndarray | None = None
+    """(N, n) whether each joint's command exceeded its torque limit; None without limits."""
+    saturation_time: np.ndarray | None = None
+    """Per joint, total time the command was saturated [s] (counted every step)."""
+    saturation_start: np.ndarray | None = None
+    """Per joint, first time it saturated [s], NaN if never."""
+    beyond_limits: np.ndarray | None = None
+    """(N, n) whether each joint was outside its URDF position limits; None if not watched."""
+    limit_time: np.ndarray | None = None
+    """Per joint, total time outside its position limits [s] (counted every step)."""
+    limit_start: np.ndarray | None = None
+    """Per joint, first time it left its position limits [s], NaN if never."""
+    path_range: tuple[float, float] = (-np.inf, np.inf)
+    """(s_min, s_max) of the path [m]; infinite for an unbounded curve."""
+    status: str = "complete"
+    message: str = "complete"
+    wall_time: float = 0.0
+    engine: dict = field(default_factory=dict)
+    """How the run was computed (:data:`ENGINE_ATTRIBUTES`): engine name, backend, compiler,
+    flags, build and tracing times [s], and why ``auto`` fell back to pinocchio."""
+    pfollow_version: str = ""
+    pinocchio_version: str = ""
+    created: str = ""
+    path: Path | None = None
+
+    @property
+    def name(self) -> str:
+        return str(self.config.get("name") or (self.path.stem if self.path else "run"))
+
+    @property
+    def e_xi(self) -> np.ndarray:
+        """(e_s, e2, e3) = xi - xi_d [m]."""
+        return self.xi - self.xi_d
+
+    @property
+    def a_tilde(self) -> np.ndarray:
+        """Estimate errors a_hat - a (N x k)."""
+        return self.a_hat - self.a_true
+
+    @property
+    def simulated_time(self) -> float:
+        return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time per wall-clock second."""
+        return self.simulated_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+    @property
+    def path_end_time(self) -> float | None:
+        """When s_d reached an end of a finite path (and was held there) [s], or None."""
+        lo, hi = self.path_range
+        s_d = self.s_d
+        # an end counts once s_d arrives at it, not where it starts
+        arrived_hi = (s_d >= hi) & (np.minimum.accumulate(s_d) < hi)
+        arrived_lo = (s_d <= lo) & (np.maximum.accumulate(s_d) > lo)
+        at_end = arrived_hi | arrived_lo
+        return float(self.t[np.argmax(at_end)]) if at_end.any() else None
+
+    @property
+    def torque_units(self) -> list[str]:
+        return ["N m" if u == "rad" else "N" for u in self.joint_units]
+
+    def plot(self, out_dir: str | Path) -> list[Path]:
+        """Write the standard figures to ``out_dir`` (see :mod:`pfollow.io.plotting`)."""
+        from .plotting import plot_recording
+
+        return plot_recording(self, out_dir)
+
+
+def recording_from_result(result, experiment) -> Recording:
+    """Pack a :class:`SimulationResult` of an :class:`Experiment` as a :class:`Recording`."""
+    from .. import __version__
+    from .config import dump_config
+
+    model = experiment.model.model
+    joints = [model.names[j] for j in range(1, model.njoints)]
+    units = experiment.model.velocity_units
+    return Recording(
+        **{key: getattr(result, key) for key in (*SERIES, *OPTIONAL_SERIES)},
+        a_true=experiment.a_true,
+        estimate_names=list(experiment.estimate_names),
+        joint_names=joints,
+        joint_units=units,
+        config=yaml.safe_load(dump_config(experiment.config)),
+        path_range=(float(experiment.curve.s_min), float(experiment.curve.s_max)),
+        **{
+            key: getattr(result, key)
+            for event in JOINT_EVENTS
+            for key in (event.flags, event.time, event.start)
+        },
+        status=result.status,
+        message=result.message,
+        wall_time=result.wall_time,
+        engine=dict(result.engine),
+        pfollow_version=__version__,
+        pinocchio_version=pin.__version__,
+        created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    )
+
+
+def save_recording(recording: Recording, path: str | Path) -> Path:
+    """Write ``recording`` to ``path`` (HDF5), atomically: the file is built in memory,
+    written to ``<path>.part`` and renamed, so a file that exists is never half-written. A
+    failed write (read-only or full file system, ...) removes the ``.part`` and raises
+    :class:`OutputError`."""
+    path = check_output_path(path)
+    data = _hdf5_bytes(recording)
+    tmp = path.with_name(path.name + ".part")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise OutputError(f"{path}: cannot write the recording ({_why(exc)})") from None
+    recording.path = path
+    return path
+
+
+def _hdf5_bytes(recording: Recording) -> bytes:
+    """The recording as the bytes of an HDF5 file (written in memory, so that a disk fault
+    reaches Python as an OSError and never the HDF5 library mid-write)."""
+    buffer = io.BytesIO()
+    with h5py.File(buffer, "w") as f:
+        for key in (*SERIES, *OPTIONAL_SERIES):
+            data = getattr(recording, key)
+            if data is None:
+                continue
+            data = np.asarray(data, dtype=float)
+            f.create_dataset(key, data=data, compression="gzip", compression_opts=4, shuffle=True)
+        f.create_dataset("a_true", data=np.asarray(recording.a_true, dtype=float))
+        strings = h5py.string_dtype()
+        for key, dataset in NAMES.items():
+            f.create_dataset(
+                dataset, data=np.array(getattr(recording, key), dtype=object), dtype=strings
+            )
+        attrs = f.attrs
+        attrs["format"] = "pfollow-recording"
+        attrs["format_version"] = FORMAT_VERSION
+        attrs["config"] = yaml.safe_dump(recording.config, sort_keys=False)
+        attrs["path_range"] = np.asarray(recording.path_range, dtype=float)
+        for event in JOINT_EVENTS:
+            flags = getattr(recording, event.flags)
+            if flags is not None:
+                f.create_dataset(event.flags, data=flags.astype(np.uint8), compression="gzip")
+                f.create_dataset(event.time, data=getattr(recording, event.time))
+                f.create_dataset(event.start, data=getattr(recording, event.start))
+        attrs["status"] = recording.status
+        attrs["message"] = recording.message
+        attrs["wall_time"] = float(recording.wall_time)
+        for key, (attr, kind) in ENGINE_ATTRIBUTES.items():
+            if key in recording.engine:
+                attrs[attr] = kind(recording.engine[key])
+        attrs["pfollow_version"] = recording.pfollow_version
+        attrs["pinocchio_version"] = recording.pinocchio_version
+        attrs["created"] = recording.created
+    return buffer.getvalue()
+
+
+SHAPES = {
+    **{sr.name: ("N", *sr.shape) for sr in RECORDED},
+    "s": ("N",),
+    "s_d": ("N",),
+    "a_true": ("k",),
+    **{event.flags: ("N", "nv") for event in JOINT_EVENTS},
+    **{event.time: ("nv",) for event in JOINT_EVENTS},
+    **{event.start: ("nv",) for event in JOINT_EVENTS},
+}
+"""The shape of every numeric dataset: N samples, nq configuration values, nv joints (the
+length of ``joint_units``), k unknown parameters (the length of ``param_names``)."""
+
+NAMES = {
+    "estimate_names": "param_names",
+    "joint_names": "joint_names",
+    "joint_units": "joint_units",
+}
+"""The recording's name lists: field -> dataset (the dataset keeps the format's first name)."""
+ATTRIBUTES = {"status": str, "message": str, "wall_time": float, "pfollow_version": str,
+              "pinocchio_version": str, "created": str}  # fmt: skip
+"""Scalar attributes and their types (besides ``config``, ``path_range`` and the engine's)."""
+
+
+def load_recording(path: str | Path) -> Recording:
+    """Read a recording written by :func:`save_recording` (or ``pfollow run``). Everything
+    read is validated (:data:`SHAPES`, attribute types, the config a YAML mapping): a damaged
+    file raises :class:`RecordingError` naming the dataset or attribute that is wrong."""
+    path = Path(path)
+    if not path.is_file():
+        raise RecordingError(f"{path}: recording not found")
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("format") != "pfollow-recording":
+                raise RecordingError(f"{path}: not a pfollow recording (no 'format' attribute)")
+            missing = [k for k in (*SERIES, "a_true", NAMES["estimate_names"]) if k not in f]
+            if missing:
+                raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
+            names = {k: _names(f, dataset, path) for k, dataset in NAMES.items()}
+            arrays = {k: _numbers(f, k, path) for k in SHAPES if k in f}
+            attrs = {k: f.attrs[k] for k in f.attrs}
+    except RecordingError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError) as exc:
+        raise RecordingError(f"{path}: cannot read the recording ({exc})") from exc
+    sizes = {
+        "N": len(arrays["t"]) if arrays["t"].ndim == 1 else -1,
+        "nv": len(names["joint_units"]),
+        "k": len(names["estimate_names"]),
+        "nq": arrays["q"].shape[1] if arrays["q"].ndim == 2 else -1,
+    }
+    if sizes["nq"] < sizes["nv"]:
+        sizes["nq"] = -1  # q has at least one value per joint
+    for key, array in arrays.items():
+        expected = tuple(sizes[d] if isinstance(d, str) else d for d in SHAPES[key])
+        if array.shape != expected:
+            if array.ndim >= 1 and SHAPES[key][0] == "N" and len(array) != sizes["N"]:
+                detail = "truncated recording, datasets have different lengths"
+            else:
+                detail = "wrong shape"
+            want = "x".join(str(d) for d in SHAPES[key])
+            raise RecordingError(
+                f"{path}: {detail}: dataset {key!r} has shape {array.shape}, expected ({want}) "
+                f"with N = {sizes['N']}, nq = {sizes['nq']}, nv = {sizes['nv']}, k = {sizes['k']}"
+            )
+    may_be_nan = {event.start for event in JOINT_EVENTS}  # NaN: never flagged
+    for key, array in arrays.items():
+        if key not in may_be_nan and not np.all(np.isfinite(array)):
+            raise RecordingError(f"{path}: dataset {key!r} holds NaN or infinite values")
+    if np.any(np.diff(arrays["t"]) <= 0):
+        raise RecordingError(f"{path}: dataset 't' is not increasing")
+    if len(names["joint_names"]) != sizes["nv"]:
+        raise RecordingError(
+            f"{path}: dataset 'joint_names' holds {len(names['joint_names'])} names for "
+            f"{sizes['nv']} joints (the length of 'joint_units')"
+        )
+    bad_units = sorted(set(names["joint_units"]) - {"rad", "m"})
+    if bad_units:
+        raise RecordingError(f"{path}: dataset 'joint_units' holds {bad_units}; expected rad or m")
+    for event in JOINT_EVENTS:
+        if event.flags in arrays:
+            arrays[event.flags] = arrays[event.flags] > 0.5
+            if event.time not in arrays or event.start not in arrays:
+                raise RecordingError(
+                    f"{path}: dataset {event.flags!r} without {event.time!r} and {event.start!r}"
+                )
+    scalars = {key: _attribute(attrs, key, kind, path) for key, kind in ATTRIBUTES.items()}
+    engine = {
+        key: _attribute(attrs, attr, kind, path)
+        for key, (attr, kind) in ENGINE_ATTRIBUTES.items()
+        if attr in attrs
+    }
+    return Recording(
+        **arrays,
+        **names,
+        config=_config_attribute(attrs, path),
+        path_range=_path_range(attrs, path),
+        engine=engine,
+        **{key: value for key, value in scalars.items() if value is not None},
+        path=path,
+    )
+
+
+def _numbers(f, key: str, path: Path) -> np.ndarray:
+    node = f[key]
+    if not isinstance(node, h5py.Dataset) or node.dtype.kind not in "fiub":
+        raise RecordingError(f"{path}: dataset {key!r} does not hold numbers")
+    return np.asarray(node[()], dtype=float)
+
+
+def _names(f, key: str, path: Path) -> list[str]:
+    if key not in f:
+        raise RecordingError(f"{path}: truncated recording, missing datasets [{key!r}]")
+    node = f[key]
+    if not isinstance(node, h5py.Dataset) or node.ndim != 1 or node.dtype.kind not in "OSU":
+        raise RecordingError(f"{path}: dataset {key!r} is not a list of names")
+    return [x.decode(errors="replace") if isinstance(x, bytes) else str(x) for x in node[()]]
+
+
+def _attribute(attrs: dict, key: str, kind: type, path: Path):
+    """Attribute ``key`` as ``kind``; None when absent."""
+    if key not in attrs:
+        return None
+    value = attrs[key]
+    if isinstance(value, bytes):
+        value = value.decode(errors="replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value.item()
+    ok = (
+        isinstance(value, str)
+        if kind is str
+        else isinstance(value, int | float | np.number | np.bool_)
+    )
+    if not ok or isinstance(value, np.ndarray):
+        raise RecordingError(
+            f"{path}: attribute {key!r} is {_cut(str(value), 60)}; expected a {kind.__name__}"
+        )
+    return kind(value)
+
+
+def _config_attribute(attrs: dict, path: Path) -> dict:
+    from .config import ConfigError, safe_yaml
+
+    text = _attribute(attrs, "config", str, path)
+    if text is None:
+        return {}
+    try:
+        config = safe_yaml(text, f"{path}: attribute 'config'")
+    except ConfigError as exc:
+        raise RecordingError(str(exc)) from None
+    if config is None:
+        return {}
+    if not isinstance(config, dict):
+        raise RecordingError(
+            f"{path}: attribute 'config' is a YAML {type(config).__name__}, expected a mapping"
+        )
+    return config
+
+
+def _path_range(attrs: dict, path: Path) -> tuple[float, float]:
+    if "path_range" not in attrs:
+        return (-np.inf, np.inf)
+    try:
+        lo, hi = (float(x) for x in np.asarray(attrs["path_range"], dtype=float).ravel())
+    except (TypeError, ValueError):
+        raise RecordingError(f"{path}: attribute 'path_range' is not two numbers") from None
+    return (lo, hi)

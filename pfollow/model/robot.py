@@ -1,0 +1,471 @@
+"""A fixed-base arm over Pinocchio: kinematics of a tool frame and the dynamic model.
+
+Conventions: joint coordinates ``q`` (size ``nq``), velocities ``v`` (size ``nv``) as in
+Pinocchio; the paper's theta is ``q`` and theta_dot is ``v``. Tool quantities are in the world
+frame: the position Jacobian is the linear part of the frame Jacobian in
+``LOCAL_WORLD_ALIGNED`` (origin at the tool, axes of the world), so ``p_dot = J v``.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import FrameNotFound, MeshNotFound, ModelError, RobotNotFound, UnsupportedRobot
+from .inertia import (
+    check_model_inertias,
+    check_urdf_inertials,
+    parameter_names,
+    standard_parameters,
+)
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+SUPPORTED_JOINTS = {
+    "JointModelRX": "revolute",
+    "JointModelRY": "revolute",
+    "JointModelRZ": "revolute",
+    "JointModelRevoluteUnaligned": "revolute",
+    "JointModelRUBX": "continuous",
+    "JointModelRUBY": "continuous",
+    "JointModelRUBZ": "continuous",
+    "JointModelRevoluteUnboundedUnaligned": "continuous",
+    "JointModelPX": "prismatic",
+    "JointModelPY": "prismatic",
+    "JointModelPZ": "prismatic",
+    "JointModelPrismaticUnaligned": "prismatic",
+}
+"""Pinocchio joint models pfollow handles, with the URDF kind each comes from."""
+
+TASK_DIMENSIONS = (3, 6)
+"""Dimensions of the path-following tasks: the tool's position (3), or position and tool
+orientation (6). A non-redundant arm has as many joints as its task."""
+
+
+class ToolKinematics(NamedTuple):
+    """Position of the tool and its Jacobian, from one pass of Pinocchio."""
+
+    position: np.ndarray
+    """p = k(q), the tool position in the world frame [m] (eq. 23)."""
+    jacobian: np.ndarray
+    """J(q), 3 x nv, world-aligned: p_dot = J v (eq. 24)."""
+    jacobian_dot: np.ndarray
+    """dJ/dt along the velocity v, 3 x nv: p_ddot = J a + J_dot v."""
+
+
+def missing_meshes(urdf: Path, package_dirs: Sequence[str]) -> list[str]:
+    """The mesh URIs of ``urdf`` (visual and collision) that resolve to no file."""
+    import xml.etree.ElementTree as ET
+
+    from ..io.inspection import resolve_mesh
+
+    try:
+        root = ET.parse(urdf).getroot()
+    except ET.ParseError:
+        return []
+    uris = {m.get("filename", "") for m in root.iter("mesh")}
+    return sorted(u for u in uris if resolve_mesh(u, urdf, list(package_dirs)) is None)
+
+
+def _warn_missing_meshes(urdf: Path, package_dirs: list[str]) -> None:
+    missing = missing_meshes(urdf, package_dirs)
+    if missing:
+        warnings.warn(
+            f"{urdf}: {len(missing)} mesh file(s) not found, e.g. {missing[0]!r} (package "
+            f"directories: {package_dirs or 'none'}); the simulation does not need them, the "
+            "viewer draws those links without them (robot.package_dirs)",
+            MeshNotFound,
+            stacklevel=3,
+        )
+
+
+def check_arm(model: pin.Model, name: str) -> None:
+    """Raise unless ``model`` is an arm pfollow can control: revolute, continuous and
+    prismatic joints only (a fixed base), as many degrees of freedom as a task (3 or 6),
+    physically valid inertias with some mass, finite gravity and a mass matrix that is
+    positive definite. :class:`Robot` and ``pfollow inspect`` give the same verdict."""
+    for j in range(1, model.njoints):
+        kind = model.joints[j].shortname()
+        if kind not in SUPPORTED_JOINTS:
+            raise UnsupportedRobot(
+                f"{name}: joint {model.names[j]!r} is a {kind}; pfollow supports "
+                "fixed-base arms with revolute, continuous and prismatic joints"
+            )
+    if model.nv not in TASK_DIMENSIONS:
+        raise UnsupportedRobot(
+            f"{name}: the arm has {model.nv} degrees of freedom; pfollow needs a "
+            "non-redundant arm: 3 joints for a position path, 6 for a path with a tool "
+            "orientation; lock the others (robot.locked_joints)"
+        )
+    check_model_inertias(model)
+    if not np.all(np.isfinite(model.gravity.linear)):
+        raise ModelError(f"{name}: gravity {model.gravity.linear} is not finite")
+    data = model.createData()
+    M = pin.crba(model, data, pin.neutral(model))
+    M = np.triu(M) + np.triu(M, 1).T
+    if np.linalg.eigvalsh(M)[0] <= 0.0:
+        raise ModelError(f"{name}: the mass matrix is singular (a joint moves no mass)")
+
+
+class Robot:
+    """A fixed-base, non-redundant arm with a named end-effector (tool) frame.
+
+    The model is validated at construction: finite and physically valid inertias
+    (:func:`pfollow.model.inertia.check_inertia`), supported joint kinds, the frame exists, and the
+    arm has exactly as many degrees of freedom as the 3-D position task.
+
+    Args:
+        model: a Pinocchio model (it is copied).
+        frame: name of the end-effector frame.
+        name: a label for messages and recordings.
+        urdf_path: the URDF the model came from, if any (used by the viewer).
+        package_dirs: directories where the URDF's ``package://`` meshes resolve.
+        locked_joints: joints of the URDF fixed at a value to obtain ``model`` (see
+            :meth:`from_urdf`); kept so the viewer can reduce the visual geometry alike.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        frame: str,
+        *,
+        name: str | None = None,
+        urdf_path: str | os.PathLike | None = None,
+        package_dirs: Sequence[str | os.PathLike] = (),
+        locked_joints: Mapping[str, float] | None = None,
+    ):
+        self.model = pin.Model(model)
+        self.name = name or model.name
+        self.urdf_path = None if urdf_path is None else str(urdf_path)
+        self.package_dirs = [str(d) for d in package_dirs]
+        self.locked_joints = dict(locked_joints or {})
+        check_arm(self.model, self.name)
+        if not self.model.existFrame(frame):
+            raise FrameNotFound(frame, [f.name for f in self.model.frames])
+        self.frame = frame
+        self.frame_id = self.model.getFrameId(frame)
+        self.data = self.model.createData()
+        # Zero-gravity twin: rnea/regressor on it give only the velocity-quadratic terms.
+        self._model_no_gravity = pin.Model(self.model)
+        self._model_no_gravity.gravity = pin.Motion.Zero()
+        self._data_no_gravity = self._model_no_gravity.createData()
+        self.euclidean = self.model.nq == self.model.nv
+        """Whether q (+) dq = q + dq: no continuous joint (whose q is a (cos, sin) pair)."""
+
+    # ------------------------------------------------------------------ loading
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike,
+        frame: str,
+        package_dirs: Sequence[str | os.PathLike] = (),
+        name: str | None = None,
+        locked_joints: Mapping[str, float] | None = None,
+    ) -> Robot:
+        """Load a fixed-base arm from a URDF file.
+
+        Args:
+            locked_joints: joint name -> value [rad or m]: those joints are fixed
+                (``pin.buildReducedModel``), e.g. the wrist of a 6-joint arm, so that the
+                remaining joints match the 3-D position task.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise RobotNotFound(str(path))
+        check_urdf_inertials(path)
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (ValueError, RuntimeError) as exc:
+            raise ModelError(f"{path}: not a valid URDF ({exc})") from exc
+        _warn_missing_meshes(path, [str(d) for d in package_dirs])
+        locked = dict(locked_joints or {})
+        if locked:
+            ids, q_ref = _lock(model, locked)
+            model = pin.buildReducedModel(model, ids, q_ref)
+        return cls(
+            model,
+            frame,
+            name=name or path.stem,
+            urdf_path=path,
+            package_dirs=package_dirs,
+            locked_joints=locked,
+        )
+
+    @classmethod
+    def from_example(
+        cls, name: str, frame: str, locked_joints: Mapping[str, float] | None = None
+    ) -> Robot:
+        """Load an arm shipped by example-robot-data (e.g. ``"ur5"``), with a fixed base."""
+        path, package_dirs = example_urdf(name)
+        return cls.from_urdf(
+            path, frame, package_dirs=package_dirs, name=name, locked_joints=locked_joints
+        )
+
+    @classmethod
+    def load(cls, robot: str | os.PathLike, frame: str, package_dirs=()) -> Robot:
+        """Load ``robot``: a URDF path if such a file exists, else an example-robot-data name."""
+        if Path(robot).suffix.lower() == ".urdf" or Path(robot).is_file():
+            return cls.from_urdf(robot, frame, package_dirs)
+        return cls.from_example(str(robot), frame)
+
+    # ---------------------------------------------------------------- variants
+    def with_parameters(self, parameters: np.ndarray) -> Robot:
+        """A copy whose bodies have the standard parameters ``parameters`` (10 per body)."""
+        parameters = np.asarray(parameters, dtype=float)
+        if parameters.shape != (self.n_parameters,):
+            raise ModelError(f"expected {self.n_parameters} parameters, got {parameters.shape}")
+        model = pin.Model(self.model)
+        for j in range(1, model.njoints):
+            body = parameters[10 * (j - 1) : 10 * j]
+            # FromDynamicParameters divides by the mass: a massless body is Inertia.Zero()
+            model.inertias[j] = (
+                pin.Inertia.Zero() if not np.any(body) else pin.Inertia.FromDynamicParameters(body)
+            )
+        return self._variant(model)
+
+    def with_payload(
+        self,
+        mass: float,
+        com: Sequence[float] = (0.0, 0.0, 0.0),
+        inertia: np.ndarray | None = None,
+        frame: str | None = None,
+    ) -> Robot:
+        """A copy carrying a rigid payload fixed to ``frame`` (default: the tool frame).
+
+        Args:
+            mass: payload mass [kg], >= 0.
+            com: payload centre of mass in ``frame`` [m].
+            inertia: 3x3 rotational inertia about the payload's centre of mass [kg m^2]
+                (default zero: a point mass).
+            frame: frame the payload is attached to.
+        """
+        frame = frame or self.frame
+        if not self.model.existFrame(frame):
+            raise FrameNotFound(frame, [f.name for f in self.model.frames])
+        f = self.model.frames[self.model.getFrameId(frame)]
+        rot = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
+        payload = pin.Inertia(float(mass), np.asarray(com, dtype=float), rot)
+        model = pin.Model(self.model)
+        model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + f.placement.act(payload)
+        return self._variant(model)
+
+    def _variant(self, model: pin.Model) -> Robot:
+        return Robot(
+            model,
+            self.frame,
+            name=self.name,
+            urdf_path=self.urdf_path,
+            package_dirs=self.package_dirs,
+            locked_joints=self.locked_joints,
+        )
+
+    def visual_model(self) -> pin.GeometryModel:
+        """The URDF's visual geometry, reduced like the model (meshes resolved through
+        ``package_dirs``). Raises :class:`ModelError` if the model has no URDF."""
+        if self.urdf_path is None:
+            raise ModelError(f"{self.name}: no URDF file to read the visual geometry from")
+        full = pin.buildModelFromUrdf(self.urdf_path)
+        try:
+            geom = pin.buildGeomFromUrdf(
+                full, self.urdf_path, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
+            )
+        except (ValueError, RuntimeError) as exc:
+            raise ModelError(f"{self.urdf_path}: cannot load the visual geometry ({exc})") from exc
+        if self.locked_joints:
+            ids, q_ref = _lock(full, self.locked_joints)
+            _, geom = pin.buildReducedModel(full, geom, ids, q_ref)
+        return geom
+
+    # ------------------------------------------------------------- properties
+    @property
+    def nq(self) -> int:
+        """Size of the configuration vector q."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Number of degrees of freedom (size of v and of the torque u)."""
+        return self.model.nv
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """Gravity acceleration in the world frame [m/s^2]."""
+        return self.model.gravity.linear.copy()
+
+    @property
+    def n_parameters(self) -> int:
+        """Number of standard inertial parameters, 10 per body."""
+        return 10 * (self.model.njoints - 1)
+
+    @property
+    def parameter_names(self) -> list[str]:
+        """``"<link>.<name>"`` for each standard parameter, e.g. ``"link3.mc_x"``."""
+        return parameter_names(self.model)
+
+    @property
+    def standard_parameters(self) -> np.ndarray:
+        """Stacked standard inertial parameters pi (Pinocchio's order, about joint frames)."""
+        return standard_parameters(self.model)
+
+    @property
+    def velocity_names(self) -> list[str]:
+        """The joint of each velocity coordinate (nv names)."""
+        model = self.model
+        return [model.names[j] for j in range(1, model.njoints) for _ in range(model.joints[j].nv)]
+
+    @property
+    def velocity_units(self) -> list[str]:
+        """The unit of each joint coordinate's displacement: "m" (prismatic) or "rad" (nv)."""
+        model = self.model
+        return [
+            "m" if "JointModelP" in model.joints[j].shortname() else "rad"
+            for j in range(1, model.njoints)
+            for _ in range(model.joints[j].nv)
+        ]
+
+    def neutral(self) -> np.ndarray:
+        """The neutral configuration (zeros for revolute and prismatic joints)."""
+        return pin.neutral(self.model)
+
+    def integrate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """q (+) dq on the configuration manifold (``pin.integrate``)."""
+        return pin.integrate(self.model, q, dq)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """The tangent vector dq with q0 (+) dq = q1 (``pin.difference``)."""
+        return pin.difference(self.model, q0, q1)
+
+    # --------------------------------------------------------------- kinematics
+    def tool_position(self, q: np.ndarray) -> np.ndarray:
+        """p = k(q), position of the tool in the world frame [m] (eq. 23)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self.frame_id).translation.copy()
+
+    def jacobian_position_world_aligned(self, q: np.ndarray) -> np.ndarray:
+        """J(q) with p_dot = J v, 3 x nv (eq. 24)."""
+        return pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, LWA)[:3].copy()
+
+    def tool_kinematics(self, q: np.ndarray, v: np.ndarray) -> ToolKinematics:
+        """p, J and dJ/dt at (q, v) from one kinematic pass."""
+        model, data, fid = self.model, self.data, self.frame_id
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        p = pin.updateFramePlacement(model, data, fid).translation.copy()
+        J = pin.getFrameJacobian(model, data, fid, LWA)[:3].copy()
+        Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)[:3].copy()
+        return ToolKinematics(p, J, Jdot)
+
+    def tool_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(p, R, J): tool position [m], rotation (tool to world) and the 6 x nv Jacobian in
+        LOCAL_WORLD_ALIGNED: (p_dot, omega) = J v, omega the world-frame angular velocity."""
+        model, data, fid = self.model, self.data, self.frame_id
+        J = pin.computeFrameJacobian(model, data, q, fid, LWA).copy()  # also places the frame
+        oMf = data.oMf[fid]
+        return oMf.translation.copy(), oMf.rotation.copy(), J
+
+    # ----------------------------------------------------------------- dynamics
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q), symmetric positive definite [kg, kg m, kg m^2] (eq. 1)."""
+        return pin.crba(self.model, self.data, q).copy()
+
+    def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v), the Christoffel Coriolis matrix: M_dot = C + C^T (eq. 1)."""
+        return pin.computeCoriolisMatrix(self.model, self.data, q, v).copy()
+
+    def gravity_torque(self, q: np.ndarray) -> np.ndarray:
+        """D(q), the generalized gravity [N, N m] (eq. 1)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """M a + C(q, v) v + D [N, N m] (``pin.rnea``)."""
+        return pin.rnea(self.model, self.data, q, v, a).copy()
+
+    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """The acceleration solving M a + C v + D = tau (``pin.aba``)."""
+        return pin.aba(self.model, self.data, q, v, tau).copy()
+
+    def reference_torque(
+        self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray
+    ) -> np.ndarray:
+        """M(q) a_ref + C(q, v) v_ref + D(q) [N m, N], the model part of eq. (32).
+
+        ``rnea(q, 0, a_ref)`` gives M a_ref + D; Pinocchio's Christoffel-consistent
+        ``computeCoriolisMatrix`` gives C(q, v).
+        """
+        zero = np.zeros(self.model.nv)
+        tau = pin.rnea(self.model, self.data, q, zero, np.asarray(a_ref, float)).copy()
+        return tau + self.coriolis_matrix(q, v) @ np.asarray(v_ref, float)
+
+    def regressor(
+        self, q: np.ndarray, v: np.ndarray, v_ref: np.ndarray, a_ref: np.ndarray
+    ) -> np.ndarray:
+        """The Slotine-Li regressor Y, nv x n_parameters, on standard parameters.
+
+        Y(q, v, v_ref, a_ref) pi = M(q) a_ref + C(q, v) v_ref + D(q) (eqs. 2, 36). Pinocchio's
+        ``computeJointTorqueRegressor(q, x, a)`` gives M a + c(x, x) + D; polarising as in
+        :meth:`reference_torque` gives the mixed term in two calls.
+        """
+        wp = 0.5 * (v + v_ref)
+        wm = 0.5 * (v - v_ref)
+        return pin.computeJointTorqueRegressor(
+            self.model, self.data, q, wp, a_ref
+        ) - pin.computeJointTorqueRegressor(
+            self._model_no_gravity, self._data_no_gravity, q, wm, np.zeros(self.model.nv)
+        )
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"
+
+
+def example_urdf(name: str) -> tuple[Path, list[str]]:
+    """The URDF of an example-robot-data robot and the package directory its
+    ``package://example-robot-data/...`` mesh URIs resolve from."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    if name not in ROBOTS:
+        raise RobotNotFound(name, sorted(ROBOTS))
+    loader = ROBOTS[name]()
+    return Path(loader.df_path).resolve(), [
+        os.path.normpath(os.path.join(loader.model_path, "..", ".."))
+    ]
+
+
+def locate_urdf(robot: str | os.PathLike) -> tuple[Path, list[str]]:
+    """(URDF path, package directories) for a URDF file or an example-robot-data name."""
+    path = Path(robot)
+    if path.suffix.lower() == ".urdf" or path.is_file():
+        if not path.is_file():
+            raise RobotNotFound(str(path))
+        return path.resolve(), [str(path.resolve().parent)]
+    return example_urdf(str(robot))
+
+
+def _lock(model: pin.Model, locked: Mapping[str, float]) -> tuple[list[int], np.ndarray]:
+    """Joint ids and the reference configuration for ``pin.buildReducedModel``."""
+    names = [model.names[j] for j in range(1, model.njoints)]
+    q_ref = pin.neutral(model)
+    ids = []
+    for name, value in locked.items():
+        if not model.existJointName(name):
+            raise ModelError(
+                f"robot.locked_joints: no joint {name!r}; joints: {', '.join(map(repr, names))}"
+            )
+        j = model.getJointId(name)
+        joint = model.joints[j]
+        value = float(value)
+        if joint.nq == 1:
+            q_ref[joint.idx_q] = value
+        elif joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
+            q_ref[joint.idx_q : joint.idx_q + 2] = (np.cos(value), np.sin(value))
+        else:
+            raise ModelError(
+                f"robot.locked_joints: joint {name!r} of kind "
+                f"{joint.shortname()} cannot be locked at one value"
+            )
+        ids.append(j)
+    return sorted(ids), q_ref

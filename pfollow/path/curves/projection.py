@@ -1,0 +1,68 @@
+"""Orthogonal projection of a point onto a curve: the s with (T(s), p - r(s)) = 0 (eq. 12)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...exceptions import ProjectionError
+from .base import Curve
+
+
+def project(
+    curve: Curve,
+    p: np.ndarray,
+    s_hint: float,
+    *,
+    tol: float = 1e-14,
+    max_iter: int = 25,
+    samples: int = 256,
+) -> float:
+    """The arc length s of the foot point of ``p`` on ``curve``, near ``s_hint``.
+
+    Newton's method on f(s) = (r'(s), p - r(s)), f'(s) = (r'', p - r) - 1, warm-started at
+    ``s_hint``; it converges quadratically while the point is nearer to the curve than the
+    local centre of curvature (f' < 0, a local minimum of the distance). If it does not, the
+    curve is sampled over ``s_hint +- curve.projection_window`` and Newton restarts from the
+    nearest sample. Raises :class:`ProjectionError` if no foot point is found on the curve.
+    """
+    if not isinstance(p, (list, tuple)):
+        p = np.asarray(p, dtype=float).tolist()
+    s = _newton(curve, p, float(s_hint), tol, max_iter)
+    if s is not None:
+        return s
+    lo = s_hint - curve.projection_window
+    hi = s_hint + curve.projection_window
+    grid = np.linspace(lo, hi, samples)
+    dist = [float(np.sum((curve.position(si) - np.array(p)) ** 2)) for si in grid]
+    for i in np.argsort(dist)[:3]:
+        s = _newton(curve, p, float(grid[i]), tol, max_iter)
+        if s is not None:
+            return s
+    raise ProjectionError(
+        f"no orthogonal projection of the point {list(p)} onto the path near "
+        f"s = {s_hint:g} m (searched s in [{lo:g}, {hi:g}] m): the point is at or beyond a "
+        "centre of curvature of the path"
+    )
+
+
+def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> float | None:
+    """Newton's method in floats. Convergence is quadratic, so once a step is below
+    sqrt(tol) the error left after it, of order c * step^2, is below tol: accept then."""
+    px, py, pz = p
+    accept = math.sqrt(tol)
+    for _ in range(max_iter):
+        (rx, ry, rz), (tx, ty, tz), (nx, ny, nz) = (d.tolist() for d in curve.derivatives(s, 2))
+        dx, dy, dz = px - rx, py - ry, pz - rz
+        f = tx * dx + ty * dy + tz * dz
+        fp = nx * dx + ny * dy + nz * dz - 1.0
+        if fp >= -1e-9:  # not a minimum of the distance: the point is past a centre of curvature
+            return None
+        step = -f / fp
+        s += step
+        if s != s:  # NaN (a finite curve extends along its end tangents: any s is valid)
+            return None
+        if abs(step) <= accept * (abs(s) if abs(s) > 1.0 else 1.0):
+            return s
+    return None
