@@ -11,7 +11,13 @@ import numpy as np
 from ..exceptions import InvalidParameter
 from ..model.robot import Robot
 from ..path.curves import Curve, PathPoint
-from ..path.kinematics import KINEMATICS, OrthogonalKinematics, PathKinematics
+from ..path.kinematics import (
+    KINEMATICS,
+    OrthogonalKinematics,
+    PathCoordinates,
+    PathKinematics,
+    coordinates,
+)
 from ..path.timing import TimingLaw, TimingSample, held_at_ends
 from .gains import Gain, gain_matrix, revision
 
@@ -89,19 +95,8 @@ class KinematicReference:
         return self.xi - self.xi_d
 
 
-class SymbolicCoordinates(NamedTuple):
-    """The path coordinates of a tool position p at the foot point s, as CasADi expressions
-    (the orthogonal form of :mod:`pfollow.path.kinematics`)."""
-
-    point: PathPoint
-    rho: Any
-    """Q^T (p - r(s)) = (0, q2, q3) at the foot point [m]."""
-    beta: tuple
-    """(beta_1, beta_2, beta_3) = Omega rho: p_dot = Q G xi_dot with G = I + beta e1^T."""
-    h: Any
-    """1 + beta_1: zero at a centre of curvature."""
-    G_inv: Any
-    """G^-1, so that xi_dot = G^-1 Q^T p_dot."""
+ORTHOGONAL = OrthogonalKinematics()
+"""The orthogonal form: P of the actual xi_dot = P p_dot, whichever form the reference uses."""
 
 
 class KinematicStage:
@@ -166,18 +161,10 @@ class KinematicStage:
             self._evaluator = (revision(self), KinematicFunction(self, {}))
         return self._evaluator[1]
 
-    def symbolic_coordinates(self, p, s) -> SymbolicCoordinates:
-        """The path coordinates of p at the foot point s (eqs. 12-16, orthogonal form)."""
-        pt = self.curve.symbolic_frame(s)
-        ka, kb, kc = pt.curvatures
-        rho = pt.rotation.T @ (p - pt.position)
-        q2, q3 = rho[1], rho[2]
-        b0, b1, b2 = -ka * q2 - kb * q3, -kc * q3, kc * q2
-        h = 1.0 + b0
-        G_inv = ca.vertcat(
-            ca.horzcat(1.0 / h, 0, 0), ca.horzcat(-b1 / h, 1, 0), ca.horzcat(-b2 / h, 0, 1)
-        )
-        return SymbolicCoordinates(pt, rho, (b0, b1, b2), h, G_inv)
+    def symbolic_coordinates(self, p, s) -> PathCoordinates:
+        """The path coordinates of p at the foot point s as CasADi expressions (eqs. 12-16,
+        :func:`pfollow.path.kinematics.coordinates` on the path's frame at s)."""
+        return coordinates(self.curve.symbolic_frame(s), p)
 
 
 class KinematicController(KinematicStage):
@@ -230,7 +217,6 @@ class KinematicController(KinematicStage):
                 )
             kinematics = KINEMATICS[kinematics]()
         self.kinematics = kinematics
-        self._orthogonal = isinstance(kinematics, OrthogonalKinematics)
 
     def singularity_message(self, margin: str, value: float, xi) -> str:
         """What :class:`SingularConfiguration` says when ``margin`` is ``value`` at xi."""
@@ -252,27 +238,15 @@ class KinematicController(KinematicStage):
         """
         p, J6, _ = arm.tool_jacobian(q, v)
         J = J6[:3, :]
-        pt, rho, (_, b1, b2), h, G_inv = self.symbolic_coordinates(p, s)
-        Q = pt.rotation
-        q2, q3 = rho[1], rho[2]
+        coords = self.symbolic_coordinates(p, s)
         sd = self.symbolic_desired_arc_length(t)
-        xi = ca.vertcat(s, q2, q3)
+        xi = coords.xi
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = xi - xi_d
         w = ca.vertcat(sd.s_dot, 0.0, 0.0) - ca.DM(self.Kp) @ e
-        g = ca.vertcat(h * w[0], b1 * w[0] + w[1], b2 * w[0] + w[2])
-        margin = h
-        if self._orthogonal:
-            p_dot_ref = Q @ g
-        else:  # the paper's eqs. (19)-(21): P p_dot + R = w, R = -P T s_dot at s_dot = w_1
-            c, tau = pt.curvatures[0], pt.curvatures[2]
-            T, N, B = Q[:, 0], Q[:, 1], Q[:, 2]
-            P = ca.horzcat(-T / (c * q2), N - (tau / c) * (q3 / q2) * T, B + (tau / c) * T).T
-            p_dot_ref = ca.solve(P, w + P @ (T * w[0]))
-            margin = ca.fabs(c * q2)  # eq. (26): det P = -1/(c q2)
-        v_ref = ca.solve(J, p_dot_ref)
-        u = Q.T @ (J @ v)  # Q^T p_dot = G xi_dot
-        s_dot = u[0] / h
+        v_ref = ca.solve(J, self.kinematics.tool_velocity(coords, w))  # eq. (27)
+        P_J = ORTHOGONAL.matrix(coords) @ J  # the actual xi_dot = P J v, either form
+        s_dot = P_J[0, :] @ v
         return ReferenceExpressions(
             v_ref=v_ref,
             a_ref=arm.time_derivative(v_ref, t, q, v, s, s_dot),
@@ -280,9 +254,12 @@ class KinematicController(KinematicStage):
             xi_d=xi_d,
             s_dot=s_dot,
             position=p,
-            point=pt,
+            point=coords.point,
             task_error=e,
-            task_jacobian=G_inv @ Q.T @ J,
+            task_jacobian=P_J,
             orientation_error=ca.DM.zeros(3),
-            margins={"jacobian": jacobian_ratio(J), "path": margin},
+            margins={
+                "jacobian": jacobian_ratio(J),
+                "path": self.kinematics.singularity_margin(coords),
+            },
         )

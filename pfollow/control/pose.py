@@ -8,7 +8,7 @@ from ..exceptions import InvalidParameter
 from ..model.robot import Robot
 from ..path.curves import Curve, rotation_matrix
 from ..path.timing import TimingLaw
-from .kinematic import KinematicStage, ReferenceExpressions, jacobian_ratio
+from .kinematic import ORTHOGONAL, KinematicStage, ReferenceExpressions, jacobian_ratio
 
 ORIENTATION_MODES = ("constant", "path_frame")
 
@@ -80,10 +80,10 @@ class PoseKinematicController(KinematicStage):
         p, J6, _ = arm.tool_jacobian(q, v)
         R = arm.tool_pose(q)[0]
         J = J6[:3, :]
-        pt, rho, _, h, G_inv = self.symbolic_coordinates(p, s)
+        coords = self.symbolic_coordinates(p, s)
+        pt, h = coords.point, coords.h
         Q = pt.rotation
-        q2, q3 = rho[1], rho[2]
-        A_pos = G_inv @ Q.T @ J
+        A_pos = ORTHOGONAL.matrix(coords) @ J
         R_c = ca.DM(self.R_c)
         R_d = R_c if self.orientation == "constant" else Q @ R_c
         e_R = log3(R_d.T @ R)
@@ -92,7 +92,7 @@ class PoseKinematicController(KinematicStage):
         A_ori = ca.jacobian(arm.time_derivative(e_R, t, q, v, s, s_dot), v)
         A = ca.vertcat(A_pos, A_ori)
         sd = self.symbolic_desired_arc_length(t)
-        xi = ca.vertcat(s, q2, q3)
+        xi = coords.xi
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = ca.vertcat(xi - xi_d, e_R)
         w = ca.vertcat(sd.s_dot, ca.DM.zeros(5)) - ca.DM(self.Kp) @ e

@@ -163,6 +163,11 @@ class KinematicFunction:
         self._function = _buffered(fn, buffers, use_compiler)
         self._measure = _Measurement(arm, used, buffers)
 
+    @property
+    def build(self):
+        """How the stage's function came to run (:class:`pfollow.engines.codegen.Build`)."""
+        return self._function.build
+
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float) -> None:
         """The stage at time t [s] and state (q, v), the foot point found from ``s_hint``.
         Raises :class:`ProjectionError` or :class:`SingularConfiguration`."""
@@ -252,6 +257,11 @@ class DynamicFunction:
         self._function = _buffered(fn, buffers, use_compiler)
         self._measure = _Measurement(arm, used, buffers)
 
+    @property
+    def build(self):
+        """How the stage's function came to run (:class:`pfollow.engines.codegen.Build`)."""
+        return self._function.build
+
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(u, d a_hat/dt) at (q, v, a_hat) and the kinematic stage's output ``ref``."""
         B = self.buffers
@@ -299,7 +309,7 @@ class ControllerFunctions:
     @property
     def builds(self) -> list:
         """How each function came to run (:class:`pfollow.engines.codegen.Build`)."""
-        return [self.kinematic._function.build, self.dynamic._function.build]
+        return [self.kinematic.build, self.dynamic.build]
 
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
         """Both stages at (t, q, v, a_hat), the foot point found from ``s_hint``."""

@@ -20,68 +20,92 @@ undefined on the path itself (q2 = 0), i.e. at the goal of the controller.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
+import casadi as ca
 import numpy as np
 
 from .curves import Curve, PathPoint, project
 
+# The forms below are written once for numbers (numpy arrays, floats) and for CasADi
+# expressions alike: these three helpers are the only places that tell the two apart.
+
+
+def _symbolic(*xs) -> bool:
+    return any(isinstance(x, ca.SX | ca.MX) for x in xs)
+
+
+def column(*parts):
+    """A column vector of ``parts``: a CasADi vertcat for expressions, else a numpy array."""
+    return ca.vertcat(*parts) if _symbolic(*parts) else np.array(parts, dtype=float)
+
+
+def rows(*vectors):
+    """The matrix with ``vectors`` as rows."""
+    if _symbolic(*vectors):
+        return ca.vertcat(*[ca.SX(v).T for v in vectors])
+    return np.vstack(vectors)
+
+
+def solve(A, b):
+    """A^-1 b."""
+    return ca.solve(A, b) if _symbolic(A, b) else np.linalg.solve(A, b)
+
 
 class PathCoordinates(NamedTuple):
-    """Where the tool is relative to the path."""
+    """Where the tool is relative to the path (numbers, or CasADi expressions)."""
 
-    xi: np.ndarray
+    xi: Any
     """(s, q2, q3): arc length of the foot point [m] and the offsets along U1, U2 [m]."""
     point: PathPoint
     """The path and its frame at s."""
-    beta: np.ndarray
+    beta: Any
     """Omega (0, q2, q3): beta = (-c q2, -tau q3, tau q2) for Serret-Frenet [-]."""
-    h: float
+    h: Any
     """1 + beta_1, the speed ratio ds/dt per unit tangential tool speed (1 - c q2)."""
 
 
-def skew_apply(k: tuple[float, float, float], x) -> np.ndarray:
-    """Omega(k) x for Omega = [[0, -ka, -kb], [ka, 0, -kc], [kb, kc, 0]]."""
-    ka, kb, kc = k
-    return np.array([-ka * x[1] - kb * x[2], ka * x[0] - kc * x[2], kb * x[0] + kc * x[1]])
+def coordinates(point: PathPoint, p) -> PathCoordinates:
+    """The path coordinates of the tool position p [m] whose foot point is ``point`` (eqs.
+    12-16): rho = Q^T (p - r(s)) = (0, q2, q3), beta = Omega rho, h = 1 + beta_1."""
+    rho = point.rotation.T @ (p - point.position)
+    q2, q3 = rho[1], rho[2]
+    ka, kb, kc = point.curvatures
+    beta = column(-ka * q2 - kb * q3, -kc * q3, kc * q2)
+    return PathCoordinates(column(point.s, q2, q3), point, beta, 1.0 + beta[0])
 
 
 def path_coordinates(curve: Curve, p: np.ndarray, s_hint: float) -> PathCoordinates:
-    """Project p onto the curve and return its path coordinates (eq. 12)."""
-    s = project(curve, p, s_hint)
-    point = curve.frame(s)
-    rho = point.rotation.T @ (p - point.position)
-    rho[0] = 0.0  # zero at the foot point up to round-off
-    beta = skew_apply(point.curvatures, rho)
-    return PathCoordinates(np.array([s, rho[1], rho[2]]), point, beta, 1.0 + beta[0])
+    """Project p onto the curve and return its path coordinates (eq. 12), as numbers."""
+    p = np.asarray(p, dtype=float)
+    return coordinates(curve.frame(project(curve, p, s_hint)), p)
 
 
-def xi_rate(coords: PathCoordinates, p_dot: np.ndarray) -> np.ndarray:
-    """xi_dot from the tool velocity p_dot, orthogonal form (the identity of the module doc)."""
-    u = coords.point.rotation.T @ p_dot
-    s_dot = u[0] / coords.h
-    return np.array([s_dot, u[1] - coords.beta[1] * s_dot, u[2] - coords.beta[2] * s_dot])
+def xi_rate(coords: PathCoordinates, p_dot):
+    """xi_dot from the tool velocity p_dot: the orthogonal form's P p_dot."""
+    return OrthogonalKinematics().matrix(coords) @ p_dot
 
 
 class PathKinematics(ABC):
-    """A form of xi_dot = P p_dot + R (eq. 22) and its inverse for the kinematic controller."""
+    """A form of xi_dot = P p_dot + R (eq. 22) and its inverse for the kinematic controller,
+    on numbers or CasADi expressions."""
 
     name: str
 
     @abstractmethod
-    def matrix(self, coords: PathCoordinates) -> np.ndarray:
+    def matrix(self, coords: PathCoordinates):
         """P, 3x3, world frame."""
 
     @abstractmethod
-    def drift(self, coords: PathCoordinates, s_dot: float) -> np.ndarray:
+    def drift(self, coords: PathCoordinates, s_dot):
         """R for a foot point moving along the path at s_dot (r_dot = T s_dot)."""
 
     @abstractmethod
-    def tool_velocity(self, coords: PathCoordinates, w: np.ndarray) -> np.ndarray:
+    def tool_velocity(self, coords: PathCoordinates, w):
         """The tool velocity p_dot with xi_dot = w: P^-1 (w - R) in eq. (27)."""
 
     @abstractmethod
-    def singularity_margin(self, coords: PathCoordinates) -> float:
+    def singularity_margin(self, coords: PathCoordinates):
         """A scale-free distance from this form's singularity (0 at it)."""
 
 
@@ -90,20 +114,21 @@ class OrthogonalKinematics(PathKinematics):
 
     name = "orthogonal"
 
-    def matrix(self, coords: PathCoordinates) -> np.ndarray:
+    def matrix(self, coords: PathCoordinates):
         h, b = coords.h, coords.beta
-        Ginv = np.array([[1.0 / h, 0, 0], [-b[1] / h, 1, 0], [-b[2] / h, 0, 1]])
-        return Ginv @ coords.point.rotation.T
+        G_inv = rows(column(1.0 / h, 0.0, 0.0), column(-b[1] / h, 1.0, 0.0),
+                     column(-b[2] / h, 0.0, 1.0))  # fmt: skip
+        return G_inv @ coords.point.rotation.T
 
-    def drift(self, coords: PathCoordinates, s_dot: float) -> np.ndarray:
-        return np.zeros(3)
+    def drift(self, coords: PathCoordinates, s_dot):
+        return column(0.0, 0.0, 0.0)
 
-    def tool_velocity(self, coords: PathCoordinates, w: np.ndarray) -> np.ndarray:
+    def tool_velocity(self, coords: PathCoordinates, w):
         b = coords.beta
-        g = np.array([coords.h * w[0], b[1] * w[0] + w[1], b[2] * w[0] + w[2]])
+        g = column(coords.h * w[0], b[1] * w[0] + w[1], b[2] * w[0] + w[2])
         return coords.point.rotation @ g
 
-    def singularity_margin(self, coords: PathCoordinates) -> float:
+    def singularity_margin(self, coords: PathCoordinates):
         return coords.h
 
 
@@ -119,21 +144,20 @@ class PaperKinematics(PathKinematics):
 
     name = "paper"
 
-    def matrix(self, coords: PathCoordinates) -> np.ndarray:
+    def matrix(self, coords: PathCoordinates):
         c, _, tau = coords.point.curvatures
-        _, q2, q3 = coords.xi
+        _, q2, q3 = coords.xi[0], coords.xi[1], coords.xi[2]
         Q = coords.point.rotation
         T, N, B = Q[:, 0], Q[:, 1], Q[:, 2]
-        return np.vstack((-T / (c * q2), N - (tau / c) * (q3 / q2) * T, B + (tau / c) * T))
+        return rows(-T / (c * q2), N - (tau / c) * (q3 / q2) * T, B + (tau / c) * T)
 
-    def drift(self, coords: PathCoordinates, s_dot: float) -> np.ndarray:
-        r_dot = coords.point.rotation[:, 0] * s_dot
-        return -self.matrix(coords) @ r_dot
+    def drift(self, coords: PathCoordinates, s_dot):
+        return -self.matrix(coords) @ (coords.point.rotation[:, 0] * s_dot)
 
-    def tool_velocity(self, coords: PathCoordinates, w: np.ndarray) -> np.ndarray:
-        return np.linalg.solve(self.matrix(coords), w - self.drift(coords, float(w[0])))
+    def tool_velocity(self, coords: PathCoordinates, w):
+        return solve(self.matrix(coords), w - self.drift(coords, w[0]))
 
-    def singularity_margin(self, coords: PathCoordinates) -> float:
+    def singularity_margin(self, coords: PathCoordinates):
         return abs(coords.point.curvatures[0] * coords.xi[1])
 
 
