@@ -213,16 +213,18 @@ class CompiledEngine:
         failed = ca.logic_and(ca.logic_not(advance), ca.logic_and(active, code != 0))
         failed = ca.logic_or(failed, ca.logic_and(stepping, step_bad))
         done = ca.logic_and(evaluated_ok, ca.logic_not(stepping))
-        moved = [ca.if_else(advance, new, old) for new, old in (
-            (q_new, q), (v_new, v), (a_new, a), (s + s_dot * dt, s_hint),
-        )]  # fmt: skip
+        def moved(new, old):  # an entry a step cannot change is kept as it is
+            if ca.is_equal(ca.SX(new), old, 3):
+                return old
+            return ca.if_else(advance, new, old)
+
         X_next = ca.vertcat(
-            *moved,
+            moved(q_new, q), moved(v_new, v), moved(a_new, a), moved(s + s_dot * dt, s_hint),
             i + ca.logic_or(advance, done),
             n,
             ca.if_else(failed, ca.if_else(code != 0, code, 16), status),
-            *[ca.if_else(advance, new, X[sl[name]]) for name, new in counters],
-        )
+            *[moved(new, X[sl[name]]) for name, new in counters],
+        )  # fmt: skip
         parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v, "a_hat": a}
         parts["rotation"] = ca.reshape(out["rotation"].T, 9, 1)  # row by row
         sample = row({**parts, **flags}, lambda xs: ca.vertcat(*xs))
