@@ -12,13 +12,12 @@ import casadi as ca
 
 from ..path.curves import Curve, PathPoint
 
-NEWTON_ITERATIONS = 1
+NEWTON_ITERATIONS = 2
 """Newton steps of the projection per evaluation, from the predicted foot point (s + s_dot dt,
-off by O(dt^2): about 1e-7 m at dt = 1 ms)."""
-PROJECTION_TOLERANCE = 1e-6
-"""Largest last Newton step [m, relative above 1 m] for a converged projection: Newton's
-convergence is quadratic, so the error left after a step of this size is of order
-curvature x step^2, 1e-12 m on a path of curvature 1/m."""
+off by O(dt^2)). One step is not enough at larger steps: rtr_spline (dt = 5 ms) then fell
+back to the sampled search 147 times in 12 s; with two, never."""
+PROJECTION_TOLERANCE = 1e-9
+"""Largest last Newton step [m, relative above 1 m] for a converged projection."""
 
 KINEMATIC_OUTPUTS = (
     "s", "converged", "xi_dot_d", "theta_dot_ref", "theta_ddot_ref", "s_dot", "task_error",
