@@ -39,6 +39,7 @@ def test_engines_agree_on_every_config(path):
     the paper's helix; benchmarks/engine_agreement.py runs the full durations)."""
     ref, fast = both(path, duration=20.0 if path.parent.name == "paper" else 2.0)
     assert fast.engine["name"] == "compiled" and ref.engine["name"] == "pinocchio"
+    assert fast.engine["handovers"] == 0  # the native projection always converged
     assert (fast.status, len(fast.t)) == (ref.status, len(ref.t)) == ("complete", len(ref.t))
     np.testing.assert_array_equal(fast.t, ref.t)
     for key in SERIES:

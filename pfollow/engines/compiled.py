@@ -85,6 +85,10 @@ class EngineRun(NamedTuple):
     build: Build
     build_seconds: float
     """Time this call spent building or loading the code [s] (0 when built before)."""
+    handovers: int = 0
+    """How many times a step the native code refused was handed to the Pinocchio engine
+    (whose projection can fall back to a sampled search); each costs up to one recorded
+    sample's worth of steps in Python."""
 
 
 class CompiledEngine:
@@ -213,6 +217,7 @@ class CompiledEngine:
         failed = ca.logic_and(ca.logic_not(advance), ca.logic_and(active, code != 0))
         failed = ca.logic_or(failed, ca.logic_and(stepping, step_bad))
         done = ca.logic_and(evaluated_ok, ca.logic_not(stepping))
+
         def moved(new, old):  # an entry a step cannot change is kept as it is
             if ca.is_equal(ca.SX(new), old, 3):
                 return old
@@ -275,6 +280,7 @@ class CompiledEngine:
         for event in JOINT_EVENTS:
             X[sl[f"{event.flags}_start"]] = -1.0
         rows: list[np.ndarray] = []
+        handovers = 0
         status, error = "complete", None
         fn = chunk.function
         buffers: dict[str, np.ndarray] = {}
@@ -293,6 +299,7 @@ class CompiledEngine:
                 code = int(X[sl["status"]][0])
                 if code and not code & 8:  # refused or diverged: Pinocchio says why, when
                     X, extra, error = self._handover(X, record_every)
+                    handovers += 1
                     out = np.concatenate((out, extra)) if len(extra) else out
                 if len(out):
                     rows.append(out)
@@ -315,7 +322,7 @@ class CompiledEngine:
             start = X[sl[f"{event.flags}_start"]].copy()
             start[start < 0] = math.nan
             starts[event.flags] = start
-        return EngineRun(samples, status, error, steps, starts, chunk, build_seconds)
+        return EngineRun(samples, status, error, steps, starts, chunk, build_seconds, handovers)
 
     def _handover(self, X: np.ndarray, record_every: int):
         """Steps on the Pinocchio engine from the frozen state X up to the next recorded

@@ -109,8 +109,9 @@ class SimulationResult:
     casadi-vm: how the stage functions, or the compiled engine's whole loop, were run),
     ``compiler``, ``flags``, ``build_time`` [s], ``cached``; for the compiled engine also
     ``symbolic_time`` [s] and ``model_mismatch`` (the largest relative difference of the
-    symbolic model from Pinocchio in the check before the run); and ``fallback`` (why auto
-    chose pinocchio)."""
+    symbolic model from Pinocchio in the check before the run) and ``handovers`` (steps the
+    native code handed to the Pinocchio engine: a projection it could not converge); and
+    ``fallback`` (why auto chose pinocchio)."""
 
     @property
     def ok(self) -> bool:
@@ -340,6 +341,7 @@ class Simulator:
             "symbolic_time": engine.symbolic_time,
             "model_mismatch": max(engine.check.values()),
             "cached": build.cached,
+            "handovers": run.handovers,
         }
         wall = time.perf_counter() - wall0 - run.build_seconds
         return self._result(dict(run.samples), run, wall, info, run.event_steps, run.event_start)
