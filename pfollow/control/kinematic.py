@@ -50,6 +50,15 @@ class ReferenceExpressions(NamedTuple):
     refuses a state where one is below ``singular_tolerance``."""
 
 
+def solve_rate(arm, A, x, b, motion: tuple) -> Any:
+    """d x / dt for x = A^-1 b along the motion (t, q, v, s, s_dot):
+    A^-1 (b_dot - A_dot x), the derivative of A x taken at fixed x, so that one solve with
+    the same A serves (no derivative through its factorisation)."""
+    fixed = ca.SX.sym("fixed", x.shape[0])
+    A_dot_x = ca.substitute(arm.time_derivative(A @ fixed, *motion), fixed, x)
+    return ca.solve(A, arm.time_derivative(b, *motion) - A_dot_x)
+
+
 def jacobian_ratio(A) -> Any:
     """|det A| / prod_i |A e_i|: in [0, 1], 1 for orthogonal columns, 0 when singular."""
     norms = 1.0
@@ -244,12 +253,13 @@ class KinematicController(KinematicStage):
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = xi - xi_d
         w = ca.vertcat(sd.s_dot, 0.0, 0.0) - ca.DM(self.Kp) @ e
-        v_ref = ca.solve(J, self.kinematics.tool_velocity(coords, w))  # eq. (27)
+        p_dot_ref = self.kinematics.tool_velocity(coords, w)
+        v_ref = ca.solve(J, p_dot_ref)  # eq. (27)
         P_J = ORTHOGONAL.matrix(coords) @ J  # the actual xi_dot = P J v, either form
         s_dot = P_J[0, :] @ v
         return ReferenceExpressions(
             v_ref=v_ref,
-            a_ref=arm.time_derivative(v_ref, t, q, v, s, s_dot),
+            a_ref=solve_rate(arm, J, v_ref, p_dot_ref, (t, q, v, s, s_dot)),
             xi=xi,
             xi_d=xi_d,
             s_dot=s_dot,

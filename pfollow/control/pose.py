@@ -8,7 +8,13 @@ from ..exceptions import InvalidParameter
 from ..model.robot import Robot
 from ..path.curves import Curve, rotation_matrix
 from ..path.timing import TimingLaw
-from .kinematic import ORTHOGONAL, KinematicStage, ReferenceExpressions, jacobian_ratio
+from .kinematic import (
+    ORTHOGONAL,
+    KinematicStage,
+    ReferenceExpressions,
+    jacobian_ratio,
+    solve_rate,
+)
 
 ORIENTATION_MODES = ("constant", "path_frame")
 
@@ -99,7 +105,7 @@ class PoseKinematicController(KinematicStage):
         v_ref = ca.solve(A, w)
         return ReferenceExpressions(
             v_ref=v_ref,
-            a_ref=arm.time_derivative(v_ref, t, q, v, s, s_dot),
+            a_ref=solve_rate(arm, A, v_ref, w, (t, q, v, s, s_dot)),
             xi=xi,
             xi_d=xi_d,
             s_dot=s_dot,
