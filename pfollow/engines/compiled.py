@@ -35,7 +35,7 @@ from ..simulation.events import JOINT_EVENTS
 from ..simulation.stability import MAX_JOINT_SPEED
 from .arm import SymbolicArm, check_against_pinocchio
 from .cascade import kinematic_outputs
-from .codegen import Build, build
+from .codegen import Build, build, find_compiler
 from .rows import BufferedFunction, row, row_shapes, split_rows
 
 STATUS_BITS = {
@@ -246,6 +246,10 @@ class CompiledEngine:
             if record_every > 1:
                 X1 = self.advance_function.fold(record_every - 1)(X1)
             busy = ca.Function("pfollow_busy", [X], [X1, row])
+            if self.use_compiler is False or find_compiler() is None:
+                # on the virtual machine one flat SX function per block runs about 15 %
+                # faster than the fold of calls (generated C is indifferent, and 10x larger)
+                busy = busy.expand()
             idle = ca.Function("pfollow_idle", [X], [X, ca.DM.zeros(row.shape)])
             # a real branch in the generated code: blocks after the end or a failure are free
             maybe = ca.Function.if_else("pfollow_maybe", busy, idle)
