@@ -64,7 +64,9 @@ def main() -> None:
     parser.add_argument("configs", nargs="*", type=Path)
     parser.add_argument("--duration", type=float, default=None)
     args = parser.parse_args()
-    configs = args.configs or sorted((ROOT / "configs").glob("*/*.yaml"))
+    configs = args.configs or sorted(
+        p for p in (ROOT / "configs").glob("*/*.yaml") if p.parent.name != "sweeps"
+    )
     for path in configs:
         print(compare(path, args.duration), flush=True)
 

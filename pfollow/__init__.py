@@ -95,6 +95,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         Trapezoidal,
     )
     from .simulation.simulator import SimulationResult, Simulator
+    from .study.sweep import load_sweep
 
 __version__ = "0.1.0"
 
@@ -160,6 +161,7 @@ _EXPORTS = {
     "RecordingError": ".io.recording",
     "load_recording": ".io.recording",
     "save_recording": ".io.recording",
+    "load_sweep": ".study.sweep",
     "Robot": ".model.robot",
     "ToolKinematics": ".model.robot",
     "SimulationResult": ".simulation",
@@ -256,6 +258,7 @@ __all__ = [
     "check_output_path",
     "load_config",
     "load_recording",
+    "load_sweep",
     "lyapunov_v1",
     "lyapunov_v2",
     "lyapunov_v3",

@@ -19,7 +19,7 @@ from pfollow.io.config import load_config
 from pfollow.io.experiment import build_experiment
 from pfollow.simulation.events import JOINT_EVENTS
 
-CONFIGS = sorted((ROOT / "configs").glob("*/*.yaml"))
+CONFIGS = sorted(p for p in (ROOT / "configs").glob("*/*.yaml") if p.parent.name != "sweeps")
 SERIES = ("q", "v", "a_hat", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation",
           "orientation_error")  # fmt: skip
 

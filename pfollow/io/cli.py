@@ -79,6 +79,10 @@ def _parser() -> argparse.ArgumentParser:
     _playback_options(export, fps=25.0)
     export.set_defaults(func=cmd_export_html)
 
+    from ..study.command import add_sweep_parser
+
+    add_sweep_parser(sub)
+
     plot = sub.add_parser(
         "plot",
         help="write PNG figures of a recording",

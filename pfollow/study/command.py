@@ -1,0 +1,81 @@
+"""``pfollow sweep``: the command line of a sweep (the parser is in :mod:`pfollow.io.cli`)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+EXIT_INTERRUPTED = 130
+
+
+def add_sweep_parser(sub) -> None:
+    sweep = sub.add_parser(
+        "sweep",
+        help="run every point of a sweep file, on a local or a remote Dask cluster",
+        description="Run the points of SWEEP (YAML: a base config and axes over its keys) as "
+        "ordinary runs on a Dask cluster, writing a row per finished run to DIR/results.jsonl "
+        "(and results.csv, results.parquet). Ctrl-C keeps every finished row; --resume runs "
+        "only the missing points.",
+        epilog="example: pfollow sweep configs/sweeps/kp_grid.yaml -o sweeps/kp --workers 2",
+    )
+    sweep.add_argument("sweep", help="the sweep file (YAML)")
+    sweep.add_argument("-o", "--output", help="the sweep's folder (default: sweeps/<name>)")
+    sweep.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    sweep.add_argument(
+        "--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT) to submit to"
+    )
+    sweep.add_argument(
+        "--resume", action="store_true", help="complete the sweep already in the folder"
+    )
+    sweep.set_defaults(func=cmd_sweep)
+
+
+def cmd_sweep(args) -> int:
+    from ..exceptions import InvalidParameter
+    from ..io.cli import interrupts_now
+    from .spec import load_sweep_file
+    from .sweep import load_sweep, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise InvalidParameter(f"--workers: {args.workers} must be at least 1")
+    sweep = load_sweep_file(args.sweep)
+    folder = Path(args.output) if args.output else Path("sweeps") / Path(args.sweep).stem
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(unit="run", file=sys.stderr)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.total = total
+            bar.n = done
+            bar.refresh()
+
+    def announce(info: str) -> None:
+        print(f"pfollow: cluster {info}")
+
+    interrupts_now()
+    try:
+        summary = run_sweep(
+            sweep, folder, args.workers, args.scheduler, args.resume, progress, announce
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    rate = summary.ran / summary.wall_time if summary.wall_time > 0 else math.nan
+    print(
+        f"{Path(args.sweep).stem}: {summary.status}; {summary.ran} runs in "
+        f"{summary.wall_time:.3g} s ({rate:.3g} runs/s), {summary.points} points, "
+        f"{summary.failed} not complete"
+    )
+    table = load_sweep(folder)
+    first = sweep.spec.metrics[0]
+    if first in table and len(table) and table[first].dtype.kind == "f":
+        ranked = table.sort_values(first)
+        for label, row in (("best", ranked.iloc[0]), ("worst", ranked.iloc[-1])):
+            varied = ", ".join(f"{k}={row[k]}" for k in sweep.spec.axes)
+            print(f"  {label} by {first}: {row[first]:.4g} at point {row['point']} ({varied})")
+    print(f"  results: {folder / 'results.csv'}")
+    return 0 if summary.status == "complete" else EXIT_INTERRUPTED

@@ -1,0 +1,157 @@
+"""The sweep file: a base configuration, axes over its dotted keys, metrics and what to keep.
+
+```yaml
+base: ../paper/linear_one_param.yaml   # a config file (relative to this file) or a mapping
+combine: product                       # product | zip
+axes:
+  controller.kinematic.Kp: {grid: [0.05, 0.5, 5.0]}
+  plant.payload.mass: {uniform: [0.0, 2.0], samples: 20, seed: 1}
+metrics: [rms_path_error, final_path_error, max_torque, status]
+keep: summary                          # summary | recordings
+```
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from ..io.config import ConfigError, apply_overrides, parse_config, read_yaml
+from .metrics import METRICS
+
+RANDOM = ("uniform", "normal", "log_uniform", "choice")
+"""The random axis kinds; each takes ``samples`` and ``seed``."""
+
+
+class Axis(BaseModel):
+    """One axis: exactly one of ``grid`` (the values), ``uniform`` / ``log_uniform``
+    ([low, high]), ``normal`` ([mean, std]) or ``choice`` (the values drawn from), the random
+    ones with ``samples`` and ``seed``."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    grid: list[Any] | None = Field(None, min_length=1)
+    uniform: tuple[float, float] | None = None
+    log_uniform: tuple[float, float] | None = None
+    normal: tuple[float, float] | None = None
+    choice: list[Any] | None = Field(None, min_length=1)
+    samples: int | None = Field(None, ge=1, le=1_000_000)
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> Axis:
+        given = [k for k in ("grid", *RANDOM) if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                f"give exactly one of grid, {', '.join(RANDOM)} (got {given or 'none'})"
+            )
+        if given[0] == "grid" and self.samples is not None:
+            raise ValueError("samples: only for the random axes")
+        if given[0] != "grid" and self.samples is None:
+            raise ValueError(f"samples: required with {given[0]}")
+        if self.log_uniform is not None and not 0 < self.log_uniform[0] < self.log_uniform[1]:
+            raise ValueError("log_uniform: needs 0 < low < high")
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(k for k in ("grid", *RANDOM) if getattr(self, k) is not None)
+
+
+class SweepSpec(BaseModel):
+    """A validated sweep file (see the module's text)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    base: str | dict[str, Any]
+    axes: dict[str, Axis] = Field(min_length=1)
+    combine: Literal["product", "zip"] = "product"
+    metrics: list[str] = Field(default_factory=lambda: list(METRICS)[:4], min_length=1)
+    keep: Literal["summary", "recordings"] = "summary"
+
+    @model_validator(mode="after")
+    def _known_metrics(self) -> SweepSpec:
+        unknown = [m for m in self.metrics if m not in METRICS]
+        if unknown:
+            raise ValueError(f"metrics: {unknown} are not among {sorted(METRICS)}")
+        return self
+
+
+class Sweep(BaseModel):
+    """A sweep ready to run: its spec, the base configuration as a mapping, and the folder
+    relative paths in that configuration resolve from."""
+
+    spec: SweepSpec
+    base: dict[str, Any]
+    base_dir: Path
+    source: str
+
+
+def load_sweep_file(path: str | Path) -> Sweep:
+    """Read and validate a sweep file; every problem is one :class:`ConfigError` naming the
+    key (an axis over a key the configuration does not have names the key and the valid
+    ones, as ``pfollow run --set`` does)."""
+    path = Path(path)
+    data = read_yaml(path)
+    try:
+        spec = SweepSpec.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        where = ".".join(str(x) for x in err["loc"]) or "sweep"
+        raise ConfigError(f"{path}: {where}: {err['msg']}") from None
+    if isinstance(spec.base, str):
+        base_path = (path.parent / spec.base).resolve()
+        base, base_dir = read_yaml(base_path), base_path.parent
+    else:
+        base, base_dir = dict(spec.base), path.parent.resolve()
+    sweep = Sweep(spec=spec, base=base, base_dir=base_dir, source=str(path))
+    first = {key: first_value(axis) for key, axis in spec.axes.items()}
+    try:  # every axis names a key the configuration accepts, with a value of its kind
+        parse_config(with_values(base, first), f"{path} (axes at their first values)")
+    except ConfigError as exc:
+        raise ConfigError(str(exc)) from None
+    return sweep
+
+
+def first_value(axis: Axis) -> Any:
+    """A representative value of the axis (its first grid value, else its low end)."""
+    kind = axis.kind
+    if kind in ("grid", "choice"):
+        return getattr(axis, kind)[0]
+    return float(getattr(axis, kind)[0])
+
+
+def with_values(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    """A deep copy of the configuration mapping ``base`` with the dotted keys set. A key may
+    end in ``[i]`` to set one entry of a list (``controller.dynamic.initial_estimates[0]``);
+    the list must be in the base configuration."""
+    import copy
+
+    data = copy.deepcopy(base)
+    plain = {}
+    for key, value in values.items():
+        match = re.fullmatch(r"(.+)\[(\d+)\]", key)
+        if match is None:
+            plain[key] = value
+            continue
+        node: Any = data
+        path = match.group(1).split(".")
+        for part in path:
+            node = node.get(part) if isinstance(node, dict) else None
+        index = int(match.group(2))
+        if not isinstance(node, list) or index >= len(node):
+            raise ConfigError(
+                f"axes: {key}: {match.group(1)} is not a list of more than {index} entries in "
+                "the base configuration"
+            )
+        node[index] = value
+    return apply_overrides(data, [f"{key}={_yaml(value)}" for key, value in plain.items()])
+
+
+def _yaml(value: Any) -> str:
+    import yaml
+
+    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()

@@ -1,0 +1,215 @@
+"""Running a sweep on a Dask cluster: local (processes on 127.0.0.1) or an existing one.
+
+Each point is an ordinary pfollow run (same config machinery, engine and recording). Rows are
+appended to ``results.jsonl`` in the sweep's folder as runs finish, so an interrupted sweep
+keeps every finished run and ``resume`` runs only the missing points; the table is also
+written as ``results.csv`` and ``results.parquet`` (:func:`load_sweep`). A run that fails
+is a row with its status and message, never the end of the sweep; a worker that dies
+mid-run has its point re-run elsewhere by Dask.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import yaml
+
+from ..exceptions import PfollowError
+from ..io.config import ConfigError
+from .points import sweep_points
+from .spec import Sweep, with_values
+
+LOG = "results.jsonl"
+TABLE = ("results.csv", "results.parquet")
+
+
+class SweepSummary(NamedTuple):
+    """What :func:`run_sweep` did."""
+
+    folder: Path
+    points: int
+    ran: int
+    """Runs made by this call (not counting those a resumed sweep found done)."""
+    failed: int
+    """Rows whose status is not ``complete`` (over the whole sweep)."""
+    status: str
+    """``complete`` or ``interrupted``."""
+    wall_time: float
+    cluster: str
+    """The scheduler's address and its workers."""
+
+
+def run_point(index: int, values: dict, sweep: Sweep, folder: str) -> dict[str, Any]:
+    """Run one point and return its row (the varied values, metrics, status, message)."""
+    from ..io.config import parse_config
+    from ..io.experiment import build_experiment
+    from ..io.recording import recording_from_result, save_recording
+    from .metrics import metric_values
+
+    row: dict[str, Any] = {"point": index, **{k: _cell(v) for k, v in values.items()}}
+    started = time.perf_counter()
+    try:
+        config = parse_config(with_values(sweep.base, values), f"point {index}")
+        config.name = f"point-{index:05d}"
+        experiment = build_experiment(config, sweep.base_dir)
+        result = experiment.run()
+        row.update(metric_values(sweep.spec.metrics, result, experiment))
+        row.update(status=result.status, message=result.message, engine=result.engine["name"])
+        if sweep.spec.keep == "recordings":
+            path = Path(folder) / "runs" / f"point-{index:05d}.h5"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            save_recording(recording_from_result(result, experiment), path)
+            row["recording"] = str(path)
+    except PfollowError as exc:
+        row.update(status="invalid", message=f"{type(exc).__name__}: {exc}")
+    row["seconds"] = time.perf_counter() - started
+    return row
+
+
+def _cell(value: Any) -> Any:
+    """A table cell: numbers and text as they are, anything else as YAML flow text."""
+    if isinstance(value, bool | int | float | str) or value is None:
+        return value
+    return yaml.safe_dump(value, default_flow_style=True).strip()
+
+
+def finished_points(folder: Path) -> dict[int, dict]:
+    """The rows already in ``folder``'s log, by point (the last row of a point wins)."""
+    log = folder / LOG
+    rows: dict[int, dict] = {}
+    if log.exists():
+        for line in log.read_text().splitlines():
+            if line.strip():
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:
+                    continue  # a line cut by a crash: that point runs again
+                rows[int(row["point"])] = row
+    return rows
+
+
+def run_sweep(
+    sweep: Sweep,
+    folder: str | Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    announce: Callable[[str], None] | None = None,
+) -> SweepSummary:
+    """Run every point of ``sweep`` not yet in ``folder`` (``resume``; without it the folder
+    must hold no results). ``workers``: local worker processes (default one per core);
+    ``scheduler``: the address of a running Dask scheduler instead. ``progress(done, total)``
+    is called as runs finish; ``announce`` receives the cluster's description."""
+    from distributed import Client, LocalCluster, as_completed
+
+    folder = Path(folder)
+    points = sweep_points(sweep.spec)
+    done = finished_points(folder)
+    if done and not resume:
+        raise ConfigError(
+            f"-o {folder}: holds {len(done)} results of a sweep already; pass --resume to "
+            "complete it, or choose another folder"
+        )
+    folder.mkdir(parents=True, exist_ok=True)
+    _describe_sweep(sweep, folder)
+    todo = [i for i in range(len(points)) if i not in done]
+    started = time.perf_counter()
+    cluster = None
+    if scheduler:
+        client = Client(scheduler, timeout="20s")
+    else:
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+        )  # fmt: skip
+        client = Client(cluster)
+    info = f"{client.scheduler.address}, {len(client.scheduler_info()['workers'])} workers"
+    if client.dashboard_link:
+        info += f", dashboard {client.dashboard_link}"
+    _write_json(folder / "cluster.json", {"scheduler": client.scheduler.address, "info": info})
+    if announce is not None:
+        announce(info)
+    status, ran = "complete", 0
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        token = f"{time.time_ns()}"
+        futures = [
+            client.submit(run_point, i, points[i], sweep, str(folder), key=f"pfollow-{token}-{i}")
+            for i in todo
+        ]
+        with (folder / LOG).open("a") as log:
+            for future in as_completed(futures):
+                try:
+                    row = future.result()
+                except Exception as exc:  # a bug or a lost worker: a row, not the end
+                    index = int(future.key.rsplit("-", 1)[1])
+                    row = {"point": index, **{k: _cell(v) for k, v in points[index].items()}}
+                    row.update(status="error", message=f"{type(exc).__name__}: {exc}")
+                log.write(json.dumps(row, default=float) + "\n")
+                log.flush()
+                done[row["point"]] = row
+                ran += 1
+                if progress is not None:
+                    progress(len(done), len(points))
+    except KeyboardInterrupt:
+        status = "interrupted"
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        client.close()
+        if cluster is not None:
+            cluster.close()
+        write_table(folder, done)
+    failed = sum(1 for row in done.values() if row.get("status") != "complete")
+    return SweepSummary(
+        folder, len(points), ran, failed, status, time.perf_counter() - started, info
+    )
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def write_table(folder: Path, rows: dict[int, dict]) -> None:
+    """The results table as CSV and Parquet, a row per finished point, in point order."""
+    import pandas as pd
+
+    frame = pd.DataFrame([rows[i] for i in sorted(rows)])
+    frame.to_csv(folder / TABLE[0], index=False)
+    frame.to_parquet(folder / TABLE[1], index=False)
+
+
+def load_sweep(folder: str | Path):
+    """The results of the sweep in ``folder`` as a pandas DataFrame, a row per finished run
+    (from its log, so that a sweep still running or interrupted reads as far as it got)."""
+    import pandas as pd
+
+    folder = Path(folder)
+    rows = finished_points(folder)
+    if not rows and not (folder / LOG).exists():
+        raise ConfigError(f"{folder}: no sweep results here (no {LOG})")
+    return pd.DataFrame([rows[i] for i in sorted(rows)])
+
+
+def _describe_sweep(sweep: Sweep, folder: Path) -> None:
+    from .. import __version__
+
+    (folder / "sweep.yaml").write_text(
+        yaml.safe_dump(sweep.spec.model_dump(mode="json"), sort_keys=False)
+    )
+    (folder / "base.yaml").write_text(yaml.safe_dump(sweep.base, sort_keys=False))
+    _write_json(folder / "about.json", {
+        "source": sweep.source, "base_dir": str(sweep.base_dir), "pfollow_version": __version__,
+    })  # fmt: skip
+
+
+def _write_json(path: Path, data: dict) -> None:
+    path.write_text(json.dumps(data, indent=2, default=str) + "\n")

@@ -1,0 +1,195 @@
+"""Sweeps: the sweep file, its points, the metrics, and runs on real local Dask clusters (and
+one started separately with ``dask scheduler`` / ``dask worker`` on loopback)."""
+
+import json
+import math
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+from conftest import paper_config_dict, pfollow
+
+from pfollow.io.config import ConfigError, parse_config
+from pfollow.io.experiment import build_experiment
+from pfollow.study.metrics import METRICS, metric_values
+from pfollow.study.points import sweep_points
+from pfollow.study.spec import load_sweep_file
+from pfollow.study.sweep import load_sweep, run_sweep
+
+
+def _sweep_file(tmp_path, axes, duration=0.5, **extra):
+    base = paper_config_dict()
+    base["simulation"]["duration"] = duration
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(base))
+    spec = {"base": "base.yaml", "axes": axes, **extra}
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def test_axes_expand_by_product_and_zip(tmp_path):
+    gamma = {"uniform": [100.0, 900.0], "samples": 3, "seed": 4}
+    axes = {"controller.kinematic.Kp": {"grid": [0.1, 0.2, 0.3]}, "controller.dynamic.Gamma": gamma}
+    product = load_sweep_file(_sweep_file(tmp_path, axes)).spec
+    points = sweep_points(product)
+    assert len(points) == 9 and points[0]["controller.kinematic.Kp"] == 0.1
+    gammas = {p["controller.dynamic.Gamma"] for p in points}
+    assert len(gammas) == 3 and all(100.0 <= g <= 900.0 for g in gammas)
+    assert sweep_points(product) == points  # seeded: the same points every time
+    zipped = load_sweep_file(_sweep_file(tmp_path, axes, combine="zip")).spec
+    assert len(sweep_points(zipped)) == 3
+    axes["controller.kinematic.Kp"]["grid"].append(0.4)
+    with pytest.raises(ConfigError, match="zip needs axes of one length"):
+        sweep_points(load_sweep_file(_sweep_file(tmp_path, axes, combine="zip")).spec)
+
+
+@pytest.mark.parametrize(
+    ("axes", "extra", "message"),
+    [
+        ({"controller.kinematic.Kq": {"grid": [1.0]}}, {}, r"controller\.kinematic\.Kq"),
+        ({"simulation.dt": {"grid": ["fast"]}}, {}, r"simulation\.dt"),
+        ({"controller.kinematic.Kp": {"grid": [1.0], "uniform": [0, 1]}}, {}, "exactly one"),
+        ({"controller.kinematic.Kp": {"uniform": [0.1, 1.0]}}, {}, "samples: required"),
+        ({"controller.kinematic.Kp": {"grid": [1.0]}}, {"metrics": ["speed"]}, "rms_path_error"),
+    ],
+)
+def test_a_bad_sweep_file_is_one_error_naming_the_key(tmp_path, axes, extra, message):
+    with pytest.raises(ConfigError, match=message):
+        load_sweep_file(_sweep_file(tmp_path, axes, **extra))
+
+
+def test_metrics_are_computed_from_the_result():
+    exp = build_experiment(parse_config({**paper_config_dict(), "simulation": {
+        **paper_config_dict()["simulation"], "duration": 1.0}}))  # fmt: skip
+    result = exp.run()
+    row = metric_values(list(METRICS), result, exp)
+    errors = np.linalg.norm(result.e_xi, axis=1)
+    assert row["rms_path_error"] == pytest.approx(math.sqrt(np.mean(errors**2)), rel=1e-12)
+    assert row["final_path_error"] == pytest.approx(errors[-1], rel=1e-12)
+    assert row["max_torque_1"] == pytest.approx(np.abs(result.u[:, 1]).max())
+    assert row["final_estimate_error_0"] == pytest.approx(result.a_hat[-1, 0] - exp.a_true[0])
+    assert row["status"] == "complete" and row["wall_time"] > 0
+
+
+def test_a_sweep_on_a_local_cluster_keeps_every_run_and_resumes(tmp_path):
+    """Three points, one of them invalid (a negative Kd): three rows, the invalid one with
+    its status and message; a resumed sweep runs nothing again; a sweep into a folder that
+    holds results refuses without --resume."""
+    path = _sweep_file(
+        tmp_path, {"controller.dynamic.Kd": {"grid": [50.0, -1.0, 100.0]}},
+        metrics=["rms_path_error", "status"],
+    )  # fmt: skip
+    sweep = load_sweep_file(path)
+    out = tmp_path / "out"
+    summary = run_sweep(sweep, out, workers=2)
+    assert (summary.points, summary.ran, summary.failed, summary.status) == (3, 3, 1, "complete")
+    table = load_sweep(out)
+    assert list(table["point"]) == [0, 1, 2]
+    assert list(table["status"]) == ["complete", "invalid", "complete"]
+    assert "Kd" in table["message"][1]
+    assert table["rms_path_error"][0] > 0 and math.isnan(table["rms_path_error"][1])
+    for name in ("results.csv", "results.parquet", "sweep.yaml", "base.yaml", "about.json"):
+        assert (out / name).exists()
+    again = run_sweep(sweep, out, workers=1, resume=True)
+    assert again.ran == 0 and len(load_sweep(out)) == 3
+    with pytest.raises(ConfigError, match="--resume"):
+        run_sweep(sweep, out, workers=1)
+
+
+def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path):
+    """The command line under SIGINT mid-sweep: exit status 130, the finished rows kept;
+    --resume then runs only the missing points."""
+    path = _sweep_file(
+        tmp_path, {"controller.kinematic.Kp": {"grid": [0.1 * (i + 1) for i in range(12)]}},
+        duration=3.0, metrics=["final_path_error"],
+    )  # fmt: skip
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o", str(out),
+           "--workers", "2"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = out / "results.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (log.exists() and log.read_text().count("\n") >= 2):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    kept = len(load_sweep(out))
+    assert 2 <= kept < 12
+    done = pfollow("sweep", path, "-o", out, "--workers", "2", "--resume", timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"{12 - kept} runs" in done.stdout
+    table = load_sweep(out)
+    assert sorted(table["point"]) == list(range(12)) and set(table["status"]) == {"complete"}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_a_sweep_submitted_to_a_separately_started_cluster(tmp_path):
+    """``dask scheduler`` and ``dask worker`` started on loopback as a user would; the sweep
+    submits to the scheduler's address."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask = [sys.executable, "-m", "distributed.cli"]
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
+         "--nthreads", "1", "--host", "127.0.0.1"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    del dask
+    try:
+        path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.2, 0.4]}},
+                           metrics=["final_path_error", "status"])  # fmt: skip
+        out = tmp_path / "out"
+        result = pfollow("sweep", path, "-o", out, "--scheduler", address, timeout=180)
+        assert result.returncode == 0, result.stderr
+        assert address in result.stdout
+        assert list(load_sweep(out)["status"]) == ["complete", "complete"]
+        assert json.loads((out / "cluster.json").read_text())["scheduler"] == address
+    finally:
+        for proc in (worker, scheduler):
+            proc.terminate()
+            proc.wait(timeout=30)
+
+
+def test_the_command_line_refuses_bad_input_in_one_line(tmp_path):
+    path = _sweep_file(tmp_path, {"controller.kinematic.Kq": {"grid": [1.0]}})
+    result = pfollow("sweep", path, "-o", tmp_path / "out")
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1 and "controller.kinematic.Kq" in result.stderr
+
+
+def test_the_shipped_sweeps_are_valid(tmp_path):
+    from conftest import ROOT
+
+    files = sorted((ROOT / "configs" / "sweeps").glob("*.yaml"))
+    assert len(files) >= 3
+    for path in files:
+        sweep = load_sweep_file(path)
+        assert len(sweep_points(sweep.spec)) >= 2, path
+
+
+def test_an_axis_may_set_one_entry_of_a_list(tmp_path):
+    path = _sweep_file(tmp_path, {"controller.dynamic.initial_estimates[0]": {"grid": [7.0]}})
+    from pfollow.study.spec import with_values
+
+    sweep = load_sweep_file(path)
+    data = with_values(sweep.base, sweep_points(sweep.spec)[0])
+    assert data["controller"]["dynamic"]["initial_estimates"] == [7.0]
+    bad = _sweep_file(tmp_path, {"controller.dynamic.initial_estimates[3]": {"grid": [7.0]}})
+    with pytest.raises(ConfigError, match=r"initial_estimates\[3\]"):
+        load_sweep_file(bad)
