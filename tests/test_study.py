@@ -176,11 +176,16 @@ def test_the_command_line_refuses_bad_input_in_one_line(tmp_path):
 def test_the_shipped_sweeps_are_valid(tmp_path):
     from conftest import ROOT
 
+    from pfollow.study.tune import load_tune_file
+
     files = sorted((ROOT / "configs" / "sweeps").glob("*.yaml"))
-    assert len(files) >= 3
+    tunes = [p for p in files if "search" in yaml.safe_load(p.read_text())]
+    assert len(files) - len(tunes) >= 4 and len(tunes) >= 1
     for path in files:
-        sweep = load_sweep_file(path)
-        assert len(sweep_points(sweep.spec)) >= 2, path
+        if path in tunes:
+            assert load_tune_file(path).spec.trials >= 10, path
+        else:
+            assert len(sweep_points(load_sweep_file(path).spec)) >= 2, path
 
 
 def test_an_axis_may_set_one_entry_of_a_list(tmp_path):
@@ -193,3 +198,57 @@ def test_an_axis_may_set_one_entry_of_a_list(tmp_path):
     bad = _sweep_file(tmp_path, {"controller.dynamic.initial_estimates[3]": {"grid": [7.0]}})
     with pytest.raises(ConfigError, match=r"initial_estimates\[3\]"):
         load_sweep_file(bad)
+
+
+def _tune_file(tmp_path, trials=3, constraint=None):
+    base = paper_config_dict()
+    base["simulation"]["duration"] = 0.5
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(base))
+    spec = {
+        "base": "base.yaml",
+        "search": {"controller.kinematic.Kp": {"log_uniform": [0.05, 5.0]}},
+        "objective": {"metric": "rms_path_error"},
+        "constraints": [{"metric": "status", "equals": "complete"}]
+        + ([constraint] if constraint else []),
+        "trials": trials,
+        "seed": 3,
+    }
+    path = tmp_path / "tune.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def test_tune_finds_a_runnable_best_configuration_and_resumes(tmp_path):
+    """Three trials on a local cluster: the study in study.db, best.yaml runnable as it is,
+    the figures written; resuming a finished study runs nothing more."""
+    path, out = _tune_file(tmp_path), tmp_path / "out"
+    result = pfollow("tune", path, "-o", out, "--workers", "2", timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "3 trials" in result.stdout and "best rms_path_error" in result.stdout
+    for name in ("study.db", "best.yaml", "history.png", "trials.jsonl"):
+        assert (out / name).exists(), name
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    assert min(r["rms_path_error"] for r in rows) == pytest.approx(
+        min(r["rms_path_error"] for r in rows if r["controller.kinematic.Kp"]
+            == best["controller"]["kinematic"]["Kp"])
+    )  # fmt: skip
+    run = pfollow("run", out / "best.yaml", "--set", "simulation.duration=0.2", "-o",
+                  tmp_path / "best.h5")  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    again = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    assert again.returncode == 0 and "0 trials" in again.stdout and "3 in the study" in again.stdout
+    refused = pfollow("tune", path, "-o", out)
+    assert refused.returncode == 2 and "--resume" in refused.stderr
+
+
+def test_tune_reports_when_no_trial_meets_the_constraints(tmp_path):
+    impossible = {"metric": "max_torque_0", "at_most": 0.0}
+    path = _tune_file(tmp_path, trials=2, constraint=impossible)
+    result = pfollow("tune", path, "-o", tmp_path / "out", "--workers", "2", timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "no trial met every constraint" in result.stdout
+    assert not (tmp_path / "out" / "best.yaml").exists()
+    bad = _tune_file(tmp_path, constraint={"metric": "speed", "at_most": 1.0})
+    refused = pfollow("tune", bad, "-o", tmp_path / "out2")
+    assert refused.returncode == 2 and "'speed'" in refused.stderr

@@ -30,6 +30,22 @@ def add_sweep_parser(sub) -> None:
     )
     sweep.set_defaults(func=cmd_sweep)
 
+    tune = sub.add_parser(
+        "tune",
+        help="tune gains with optuna, trials on a local or a remote Dask cluster",
+        description="Search the keys of TUNE (YAML: a base config, ranges, an objective, "
+        "constraints, trials) with optuna. The study is kept in DIR/study.db (--resume "
+        "continues it); DIR/best.yaml is the best feasible configuration, runnable by "
+        "'pfollow run'; DIR/history.png and DIR/importances.png are optuna's figures.",
+        epilog="example: pfollow tune configs/sweeps/ur5_tune.yaml -o sweeps/ur5_tune",
+    )
+    tune.add_argument("tune", help="the tuning file (YAML)")
+    tune.add_argument("-o", "--output", help="the study's folder (default: sweeps/<name>)")
+    tune.add_argument("--workers", type=int, help="local worker processes (default: per core)")
+    tune.add_argument("--scheduler", help="address of a running Dask scheduler")
+    tune.add_argument("--resume", action="store_true", help="continue the study in the folder")
+    tune.set_defaults(func=cmd_tune)
+
 
 def cmd_sweep(args) -> int:
     from ..exceptions import InvalidParameter
@@ -78,4 +94,32 @@ def cmd_sweep(args) -> int:
             varied = ", ".join(f"{k}={row[k]}" for k in sweep.spec.axes)
             print(f"  {label} by {first}: {row[first]:.4g} at point {row['point']} ({varied})")
     print(f"  results: {folder / 'results.csv'}")
+    return 0 if summary.status == "complete" else EXIT_INTERRUPTED
+
+
+def cmd_tune(args) -> int:
+    from ..exceptions import InvalidParameter
+    from ..io.cli import interrupts_now
+    from .tune import load_tune_file, run_tuning
+
+    if args.workers is not None and args.workers < 1:
+        raise InvalidParameter(f"--workers: {args.workers} must be at least 1")
+    tuning = load_tune_file(args.tune)
+    folder = Path(args.output) if args.output else Path("sweeps") / Path(args.tune).stem
+    interrupts_now()
+    summary = run_tuning(
+        tuning, folder, args.workers, args.scheduler, args.resume,
+        lambda info: print(f"pfollow: cluster {info}"),
+    )  # fmt: skip
+    print(
+        f"{Path(args.tune).stem}: {summary.status}; {summary.ran} trials in "
+        f"{summary.wall_time:.3g} s, {summary.trials} in the study"
+    )
+    if summary.best_value is None:
+        print("  no trial met every constraint")
+    else:
+        shown = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                          for k, v in summary.best_params.items())  # fmt: skip
+        print(f"  best {tuning.spec.objective.metric}: {summary.best_value:.4g} ({shown})")
+        print(f"  best configuration: {folder / 'best.yaml'}")
     return 0 if summary.status == "complete" else EXIT_INTERRUPTED

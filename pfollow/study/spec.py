@@ -2,6 +2,7 @@
 
 ```yaml
 base: ../paper/linear_one_param.yaml   # a config file (relative to this file) or a mapping
+fixed: {simulation.duration: 20.0}     # keys set at every point
 combine: product                       # product | zip
 axes:
   controller.kinematic.Kp: {grid: [0.05, 0.5, 5.0]}
@@ -67,6 +68,8 @@ class SweepSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     base: str | dict[str, Any]
+    fixed: dict[str, Any] = Field(default_factory=dict)
+    """Dotted keys set at every point, before the axes."""
     axes: dict[str, Axis] = Field(min_length=1)
     combine: Literal["product", "zip"] = "product"
     metrics: list[str] = Field(default_factory=lambda: list(METRICS)[:4], min_length=1)
@@ -102,11 +105,7 @@ def load_sweep_file(path: str | Path) -> Sweep:
         err = exc.errors()[0]
         where = ".".join(str(x) for x in err["loc"]) or "sweep"
         raise ConfigError(f"{path}: {where}: {err['msg']}") from None
-    if isinstance(spec.base, str):
-        base_path = (path.parent / spec.base).resolve()
-        base, base_dir = read_yaml(base_path), base_path.parent
-    else:
-        base, base_dir = dict(spec.base), path.parent.resolve()
+    base, base_dir = read_base(spec.base, spec.fixed, path)
     sweep = Sweep(spec=spec, base=base, base_dir=base_dir, source=str(path))
     first = {key: first_value(axis) for key, axis in spec.axes.items()}
     try:  # every axis names a key the configuration accepts, with a value of its kind
@@ -114,6 +113,17 @@ def load_sweep_file(path: str | Path) -> Sweep:
     except ConfigError as exc:
         raise ConfigError(str(exc)) from None
     return sweep
+
+
+def read_base(base: str | dict, fixed: dict, path: Path) -> tuple[dict, Path]:
+    """(the base configuration with the ``fixed`` keys set, the folder its relative paths
+    resolve from): ``base`` is a file relative to ``path``'s folder, or a mapping."""
+    if isinstance(base, str):
+        base_path = (path.parent / base).resolve()
+        data, base_dir = read_yaml(base_path), base_path.parent
+    else:
+        data, base_dir = dict(base), path.parent.resolve()
+    return with_values(data, fixed), base_dir
 
 
 def first_value(axis: Axis) -> Any:

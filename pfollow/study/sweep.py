@@ -47,7 +47,18 @@ class SweepSummary(NamedTuple):
 
 
 def run_point(index: int, values: dict, sweep: Sweep, folder: str) -> dict[str, Any]:
-    """Run one point and return its row (the varied values, metrics, status, message)."""
+    """Run one point of ``sweep`` and return its row (the varied values, metrics, status,
+    message)."""
+    return run_values(
+        index, values, sweep.base, sweep.base_dir, sweep.spec.metrics, sweep.spec.keep, folder
+    )
+
+
+def run_values(
+    index: int, values: dict, base: dict, base_dir: Path, metrics: list[str], keep: str,
+    folder: str,
+) -> dict[str, Any]:  # fmt: skip
+    """Run the configuration ``base`` with the dotted keys ``values`` set; its row."""
     from ..io.config import parse_config
     from ..io.experiment import build_experiment
     from ..io.recording import recording_from_result, save_recording
@@ -56,13 +67,13 @@ def run_point(index: int, values: dict, sweep: Sweep, folder: str) -> dict[str, 
     row: dict[str, Any] = {"point": index, **{k: _cell(v) for k, v in values.items()}}
     started = time.perf_counter()
     try:
-        config = parse_config(with_values(sweep.base, values), f"point {index}")
+        config = parse_config(with_values(base, values), f"point {index}")
         config.name = f"point-{index:05d}"
-        experiment = build_experiment(config, sweep.base_dir)
+        experiment = build_experiment(config, base_dir)
         result = experiment.run()
-        row.update(metric_values(sweep.spec.metrics, result, experiment))
+        row.update(metric_values(metrics, result, experiment))
         row.update(status=result.status, message=result.message, engine=result.engine["name"])
-        if sweep.spec.keep == "recordings":
+        if keep == "recordings":
             path = Path(folder) / "runs" / f"point-{index:05d}.h5"
             path.parent.mkdir(parents=True, exist_ok=True)
             save_recording(recording_from_result(result, experiment), path)
@@ -108,7 +119,7 @@ def run_sweep(
     must hold no results). ``workers``: local worker processes (default one per core);
     ``scheduler``: the address of a running Dask scheduler instead. ``progress(done, total)``
     is called as runs finish; ``announce`` receives the cluster's description."""
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
 
     folder = Path(folder)
     points = sweep_points(sweep.spec)
@@ -122,19 +133,7 @@ def run_sweep(
     _describe_sweep(sweep, folder)
     todo = [i for i in range(len(points)) if i not in done]
     started = time.perf_counter()
-    cluster = None
-    if scheduler:
-        client = Client(scheduler, timeout="20s")
-    else:
-        n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
-        )  # fmt: skip
-        client = Client(cluster)
-    info = f"{client.scheduler.address}, {len(client.scheduler_info()['workers'])} workers"
-    if client.dashboard_link:
-        info += f", dashboard {client.dashboard_link}"
+    client, cluster, info = connect(workers, scheduler)
     _write_json(folder / "cluster.json", {"scheduler": client.scheduler.address, "info": info})
     if announce is not None:
         announce(info)
@@ -172,6 +171,27 @@ def run_sweep(
     return SweepSummary(
         folder, len(points), ran, failed, status, time.perf_counter() - started, info
     )
+
+
+def connect(workers: int | None, scheduler: str | None) -> tuple:
+    """(client, local cluster or None, description): a client of the scheduler at
+    ``scheduler``, else of a new local cluster of ``workers`` processes (one per core by
+    default) on 127.0.0.1."""
+    from distributed import Client, LocalCluster
+
+    cluster = None
+    if scheduler:
+        client = Client(scheduler, timeout="20s")
+    else:
+        cluster = LocalCluster(
+            n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+            host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+        )  # fmt: skip
+        client = Client(cluster)
+    info = f"{client.scheduler.address}, {len(client.scheduler_info()['workers'])} workers"
+    if client.dashboard_link:
+        info += f", dashboard {client.dashboard_link}"
+    return client, cluster, info
 
 
 def _interrupt(signum, frame):

@@ -1,0 +1,290 @@
+"""Gain tuning with optuna: trials are ordinary runs on the same Dask cluster as sweeps.
+
+```yaml
+base: ../examples/ur5_position.yaml
+fixed: {plant.torque_limits: urdf}   # keys set in every trial
+search:
+  controller.kinematic.Kp: {log_uniform: [0.1, 10.0]}
+  controller.dynamic.Kd: {uniform: [10.0, 200.0]}
+objective: {metric: rms_path_error, direction: minimize}
+constraints:                       # a trial that breaks one is infeasible
+  - {metric: status, equals: complete}
+  - {metric: saturation_time_0, at_most: 0.0}
+trials: 40
+seed: 0
+```
+
+The study lives in ``DIR/study.db`` (optuna's SQLite storage), so an interrupted tuning
+resumes where it stopped; ``DIR/best.yaml`` is the base configuration with the best
+feasible values, which ``pfollow run`` takes as it is, and ``DIR/history.png`` and
+``DIR/importances.png`` are optuna's figures.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+from typing import Any, Literal, NamedTuple
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from ..io.config import ConfigError, parse_config, read_yaml
+from .metrics import METRICS
+from .spec import read_base, with_values
+
+
+class SearchKey(BaseModel):
+    """A key's range: ``uniform`` or ``log_uniform`` [low, high] (``integer`` for whole
+    numbers), or ``choice`` among values."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    uniform: tuple[float, float] | None = None
+    log_uniform: tuple[float, float] | None = None
+    choice: list[Any] | None = Field(None, min_length=1)
+    integer: bool = False
+
+    @model_validator(mode="after")
+    def _one(self) -> SearchKey:
+        given = [k for k in ("uniform", "log_uniform", "choice") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of uniform, log_uniform, choice (got {given})")
+        rng = self.uniform or self.log_uniform
+        if rng is not None and not rng[0] < rng[1]:
+            raise ValueError("the range needs low < high")
+        if self.log_uniform is not None and self.log_uniform[0] <= 0:
+            raise ValueError("log_uniform: needs 0 < low")
+        return self
+
+    def distribution(self):
+        import optuna
+
+        if self.choice is not None:
+            return optuna.distributions.CategoricalDistribution(self.choice)
+        low, high = self.uniform or self.log_uniform
+        log = self.log_uniform is not None
+        if self.integer:
+            return optuna.distributions.IntDistribution(int(low), int(high), log=log)
+        return optuna.distributions.FloatDistribution(low, high, log=log)
+
+
+class Objective(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    metric: str
+    direction: Literal["minimize", "maximize"] = "minimize"
+
+
+class Constraint(BaseModel):
+    """One of ``at_most``, ``at_least`` (numbers) or ``equals`` on a metric's column."""
+
+    model_config = ConfigDict(extra="forbid")
+    metric: str
+    at_most: float | None = None
+    at_least: float | None = None
+    equals: Any = None
+
+    @model_validator(mode="after")
+    def _one(self) -> Constraint:
+        given = [k for k in ("at_most", "at_least", "equals") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of at_most, at_least, equals (got {given})")
+        return self
+
+    def violation(self, row: dict) -> float:
+        """How far ``row`` breaks the constraint (<= 0: kept), as optuna's constraints want."""
+        value = row.get(self.metric)
+        if self.equals is not None:
+            return 0.0 if value == self.equals else 1.0
+        if not isinstance(value, int | float) or value != value:
+            return 1.0
+        return value - self.at_most if self.at_most is not None else self.at_least - value
+
+
+class TuneSpec(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    base: str | dict[str, Any]
+    fixed: dict[str, Any] = Field(default_factory=dict)
+    """Dotted keys set in every trial."""
+    search: dict[str, SearchKey] = Field(min_length=1)
+    objective: Objective
+    constraints: list[Constraint] = Field(default_factory=list)
+    trials: int = Field(ge=1, le=100_000)
+    seed: int = 0
+
+
+def _columns() -> str:
+    return "a metric name or a per-joint column such as max_torque_0"
+
+
+def _check_metric(name: str, where: str) -> None:
+    if name in METRICS or any(name.startswith(m + "_") for m in METRICS):
+        return
+    raise ConfigError(f"{where}: {name!r} is not {_columns()}; metrics: {sorted(METRICS)}")
+
+
+class Tuning(NamedTuple):
+    spec: TuneSpec
+    base: dict
+    base_dir: Path
+    source: str
+
+
+def load_tune_file(path: str | Path) -> Tuning:
+    """Read and validate a tuning file (one :class:`ConfigError` naming the key)."""
+    path = Path(path)
+    try:
+        spec = TuneSpec.model_validate(read_yaml(path))
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise ConfigError(f"{path}: {'.'.join(map(str, err['loc']))}: {err['msg']}") from None
+    _check_metric(spec.objective.metric, f"{path}: objective.metric")
+    for i, c in enumerate(spec.constraints):
+        _check_metric(c.metric, f"{path}: constraints.{i}.metric")
+    base, base_dir = read_base(spec.base, spec.fixed, path)
+    low = {k: (s.choice[0] if s.choice else (s.uniform or s.log_uniform)[0])
+           for k, s in spec.search.items()}  # fmt: skip
+    parse_config(with_values(base, low), f"{path} (search at its low ends)")
+    return Tuning(spec, base, base_dir, str(path))
+
+
+class TuneSummary(NamedTuple):
+    folder: Path
+    trials: int
+    """Trials in the study (this call's and earlier ones')."""
+    ran: int
+    best_value: float | None
+    best_params: dict
+    status: str
+    wall_time: float
+    cluster: str
+
+
+def run_tuning(
+    tuning: Tuning,
+    folder: str | Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    announce=None,
+) -> TuneSummary:
+    """Run the study to ``trials`` finished trials, ``len(workers)`` at a time on the
+    cluster; write best.yaml and the figures."""
+    import optuna
+    from distributed import wait
+
+    from .sweep import connect, run_values
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    folder = Path(folder)
+    db = folder / "study.db"
+    if db.exists() and not resume:
+        raise ConfigError(f"-o {folder}: holds a study already; pass --resume to continue it")
+    folder.mkdir(parents=True, exist_ok=True)
+    spec = tuning.spec
+    sampler = optuna.samplers.TPESampler(seed=spec.seed)  # it reads trial.set_constraint
+    study = optuna.create_study(
+        storage=f"sqlite:///{db}", study_name="pfollow", load_if_exists=True,
+        direction=spec.objective.direction, sampler=sampler,
+    )  # fmt: skip
+    for trial in study.get_trials(states=[optuna.trial.TrialState.RUNNING]):
+        study.tell(trial.number, state=optuna.trial.TrialState.FAIL)  # lost with its process
+    distributions = {k: s.distribution() for k, s in spec.search.items()}
+    finished = len(study.get_trials(states=[optuna.trial.TrialState.COMPLETE,
+                                            optuna.trial.TrialState.FAIL]))  # fmt: skip
+    started = time.perf_counter()
+    client, cluster, info = connect(workers, scheduler)
+    if announce is not None:
+        announce(info)
+    width = max(1, len(client.scheduler_info()["workers"]))
+    status, ran, pending = "complete", 0, {}
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    log = (folder / "trials.jsonl").open("a")
+    try:
+        while finished + ran + len(pending) < spec.trials or pending:
+            while len(pending) < width and finished + ran + len(pending) < spec.trials:
+                trial = study.ask(distributions)
+                future = client.submit(
+                    run_values, trial.number, dict(trial.params), tuning.base, tuning.base_dir,
+                    list(METRICS), "summary", str(folder), pure=False,
+                )  # fmt: skip
+                pending[future] = trial
+            done, _ = wait(list(pending), return_when="FIRST_COMPLETED")
+            for future in done:
+                trial = pending.pop(future)
+                try:
+                    row = future.result()
+                except Exception as exc:
+                    row = {"point": trial.number, "status": "error", "message": str(exc)}
+                violations = [c.violation(row) for c in spec.constraints]
+                for i, violation in enumerate(violations):
+                    trial.set_constraint(f"constraint_{i}", float(violation))
+                trial.set_user_attr("violations", violations)
+                trial.set_user_attr("status", row.get("status"))
+                value = row.get(spec.objective.metric)
+                log.write(json.dumps({**row, "violations": violations}, default=float) + "\n")
+                log.flush()
+                if isinstance(value, int | float) and value == value:
+                    study.tell(trial, float(value))
+                else:
+                    study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                ran += 1
+    except KeyboardInterrupt:
+        status = "interrupted"
+        for trial in pending.values():
+            study.tell(trial, state=optuna.trial.TrialState.FAIL)
+    finally:
+        log.close()
+        signal.signal(signal.SIGTERM, previous)
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    best = _best(study)
+    if best is not None:
+        text = yaml.safe_dump(with_values(tuning.base, best.params), sort_keys=False)
+        (folder / "best.yaml").write_text(text)
+    _figures(study, folder)
+    total = len(study.get_trials())
+    return TuneSummary(
+        folder, total, ran, None if best is None else best.value,
+        {} if best is None else best.params, status, time.perf_counter() - started, info,
+    )  # fmt: skip
+
+
+def _best(study):
+    """The best trial whose constraints all hold, or None."""
+    import optuna
+
+    feasible = [
+        t for t in study.get_trials(states=[optuna.trial.TrialState.COMPLETE])
+        if all(v <= 0 for v in t.user_attrs.get("violations", [1.0]))
+    ]  # fmt: skip
+    if not feasible:
+        return None
+    key = (lambda t: t.value) if study.direction.name == "MINIMIZE" else (lambda t: -t.value)
+    return min(feasible, key=key)
+
+
+def _figures(study, folder: Path) -> None:
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from optuna.visualization.matplotlib import plot_optimization_history, plot_param_importances
+
+    figures = {"history.png": plot_optimization_history, "importances.png": plot_param_importances}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name, plot in figures.items():
+            try:
+                ax = plot(study)
+            except (ValueError, RuntimeError):
+                continue  # no feasible trial yet, or too few to rank the keys
+            ax.figure.savefig(folder / name, dpi=110, bbox_inches="tight")
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
