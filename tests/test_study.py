@@ -95,6 +95,11 @@ def test_a_sweep_on_a_local_cluster_keeps_every_run_and_resumes(tmp_path):
     assert table["rms_path_error"][0] > 0 and math.isnan(table["rms_path_error"][1])
     for name in ("results.csv", "results.parquet", "sweep.yaml", "base.yaml", "about.json"):
         assert (out / name).exists()
+    figures = pfollow("plot", out, "-o", tmp_path / "figs")
+    assert figures.returncode == 0, figures.stderr
+    assert (tmp_path / "figs" / "rms_path_error_vs_controller.dynamic.Kd.png").exists()
+    worst = (tmp_path / "figs" / "worst.csv").read_text().splitlines()
+    assert len(worst) == 4 and worst[0].startswith("point")
     again = run_sweep(sweep, out, workers=1, resume=True)
     assert again.ran == 0 and len(load_sweep(out)) == 3
     with pytest.raises(ConfigError, match="--resume"):

@@ -85,15 +85,20 @@ def _parser() -> argparse.ArgumentParser:
 
     plot = sub.add_parser(
         "plot",
-        help="write PNG figures of a recording",
-        description="Write path.png, errors.png, estimates.png, torques.png and summary.png.",
+        help="write PNG figures of a recording, or of a sweep's results",
+        description="Write path.png, errors.png, estimates.png, torques.png and summary.png of "
+        "a recording; of a sweep's folder, each metric against each varied key, histograms "
+        "for random axes and worst.csv.",
         epilog="example: pfollow plot runs/linear_one_param.h5 -o figures/linear_one_param",
     )
-    plot.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    plot.add_argument(
+        "recording", help="HDF5 recording written by 'pfollow run', or a sweep's folder"
+    )
     plot.add_argument(
         "-o",
         "--output",
-        help="folder for the figures (default: next to the recording, <name>_figures)",
+        help="folder for the figures (default: next to the recording, <name>_figures; in a "
+        "sweep's folder, figures/)",
     )
     plot.set_defaults(func=cmd_plot)
 
@@ -441,6 +446,13 @@ def cmd_inspect(args) -> int:
 def cmd_plot(args) -> int:
     from .recording import load_recording
 
+    if Path(args.recording).is_dir():  # a sweep's folder
+        from ..study.plotting import plot_sweep
+
+        out = Path(args.output) if args.output else Path(args.recording) / "figures"
+        for path in plot_sweep(args.recording, out):
+            print(path)
+        return 0
     rec = load_recording(args.recording)
     out = (
         Path(args.output)
