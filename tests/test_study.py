@@ -171,6 +171,44 @@ def test_a_sweep_submitted_to_a_separately_started_cluster(tmp_path):
             proc.wait(timeout=30)
 
 
+def test_a_worker_killed_mid_run_has_its_point_rerun(tmp_path):
+    """Two workers; one is killed with SIGKILL once runs are under way: Dask re-runs its point
+    on the other, and the sweep completes with every row."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    worker = [sys.executable, "-m", "distributed.cli.dask_worker", address, "--no-nanny",
+              "--nthreads", "1", "--host", "127.0.0.1"]  # fmt: skip
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    workers = [subprocess.Popen(worker, **quiet) for _ in range(2)]
+    try:
+        path = _sweep_file(
+            tmp_path, {"controller.kinematic.Kp": {"grid": [0.1 * (i + 1) for i in range(6)]}},
+            duration=4.0, metrics=["final_path_error", "status"],
+        )  # fmt: skip
+        out = tmp_path / "out"
+        cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o", str(out),
+               "--scheduler", address]  # fmt: skip
+        sweep = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        log = out / "results.jsonl"
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (log.exists() and log.read_text().strip()):
+            time.sleep(0.1)
+        workers[0].kill()  # SIGKILL, mid-run: its current point is lost with it
+        _, err = sweep.communicate(timeout=300)
+        assert sweep.returncode == 0, err
+        table = load_sweep(out)
+        assert sorted(table["point"]) == list(range(6)) and set(table["status"]) == {"complete"}
+    finally:
+        for proc in (*workers, scheduler):
+            proc.kill()
+            proc.wait(timeout=30)
+
+
 def test_the_command_line_refuses_bad_input_in_one_line(tmp_path):
     path = _sweep_file(tmp_path, {"controller.kinematic.Kq": {"grid": [1.0]}})
     result = pfollow("sweep", path, "-o", tmp_path / "out")
