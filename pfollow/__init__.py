@@ -9,8 +9,9 @@ Layers, each a subpackage: ``model`` (the arm on Pinocchio, the plant, disturban
 parametrisations), ``path`` (curves and their frames, timing laws, path coordinates),
 ``control`` (the kinematic and dynamic stages), ``engines`` (how the stages' expressions
 run: on Pinocchio's numbers or as one compiled loop), ``simulation`` (the simulator, its
-recorded series, events and stability bound) and ``io`` (configuration, recordings, figures,
-the viewer, the command line). The names below are re-exported from them.
+recorded series, events and stability bound), ``io`` (configuration, recordings, figures,
+the viewer, the command line) and ``study`` (sweeps and tuning of many runs on Dask). The
+names below are re-exported from them.
 """
 
 from __future__ import annotations
