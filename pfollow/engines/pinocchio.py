@@ -90,14 +90,26 @@ class _Measurement:
             self.data_no_gravity = self.model_no_gravity.createData()
             self.zero = np.zeros(robot.nv)
         self.buffers = buffers
+        self.coriolis = None
+
+    def take_coriolis(self, other: _Measurement) -> None:
+        """Compute C(q, v) for ``other`` (the dynamic stage, on the same model) in this
+        kinematic pass: ``computeCoriolisMatrix`` leaves the joint placements, Jacobians and
+        their time variation in the data as ``computeJointJacobiansTimeVariation`` does, so
+        one pass serves both stages (the engine-agreement tests would see a difference)."""
+        if "C" in other.views and self.views:
+            self.coriolis = other.views.pop("C")
 
     def kinematics(self, q: np.ndarray, v: np.ndarray) -> None:
-        """p, R, J, dJ/dt at (q, v), those asked for."""
+        """p, R, J, dJ/dt at (q, v), those asked for (and C, see :meth:`take_coriolis`)."""
         views = self.views
         if not views:
             return
         model, data, fid = self.model, self.data, self.frame
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        if self.coriolis is not None:
+            self.coriolis[:] = pin.computeCoriolisMatrix(model, data, q, v)
+        else:
+            pin.computeJointJacobiansTimeVariation(model, data, q, v)
         if "p" in views or "R" in views:
             placement = pin.updateFramePlacement(model, data, fid)
             if "p" in views:
@@ -167,6 +179,11 @@ class KinematicFunction:
     def build(self):
         """How the stage's function came to run (:class:`pfollow.engines.codegen.Build`)."""
         return self._function.build
+
+    def share_pass(self, dynamic: DynamicFunction) -> None:
+        """Let this stage's Pinocchio pass compute the dynamic stage's C(q, v) too (the two
+        stages on one model)."""
+        self._measure.take_coriolis(dynamic.measurement)
 
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float) -> None:
         """The stage at time t [s] and state (q, v), the foot point found from ``s_hint``.
@@ -262,6 +279,11 @@ class DynamicFunction:
         """How the stage's function came to run (:class:`pfollow.engines.codegen.Build`)."""
         return self._function.build
 
+    @property
+    def measurement(self) -> _Measurement:
+        """The Pinocchio quantities this stage reads."""
+        return self._measure
+
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(u, d a_hat/dt) at (q, v, a_hat) and the kinematic stage's output ``ref``."""
         B = self.buffers
@@ -305,6 +327,8 @@ class ControllerFunctions:
         self.kinematic = KinematicFunction(
             controller.kinematic, self.buffers, self.dynamic.uses_regressor, use_compiler
         )
+        if controller.kinematic.robot is controller.dynamic.model:
+            self.kinematic.share_pass(self.dynamic)
 
     @property
     def builds(self) -> list:
