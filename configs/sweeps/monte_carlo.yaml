@@ -7,6 +7,6 @@ combine: zip
 axes:
   controller.dynamic.initial_estimates[0]: {normal: [49.05, 30.0], samples: 200, seed: 1}
   plant.payload.mass: {uniform: [0.0, 2.0], samples: 200, seed: 2}
-metrics: [final_path_error, final_normal_error, rms_path_error, final_estimate_error, max_torque,
-          status, wall_time]
+metrics: [final_path_error, final_normal_error, final_e2, final_e3, rms_path_error,
+          final_estimate_error, max_torque, status, wall_time]
 keep: summary

@@ -33,6 +33,8 @@ METRICS: dict[str, Callable] = {
     "final_path_error": lambda r, e: float(_path_errors(r)[-1]),
     "rms_path_error": lambda r, e: float(np.sqrt(np.mean(_path_errors(r) ** 2))),
     "final_normal_error": lambda r, e: float(_normal_errors(r)[-1]),
+    "final_e2": lambda r, e: float(r.e_xi[-1, 1]) if len(r.t) else float("nan"),
+    "final_e3": lambda r, e: float(r.e_xi[-1, 2]) if len(r.t) else float("nan"),
     "settling_time": lambda r, e: _settling_time(r),
     "max_torque": lambda r, e: _per_joint(
         np.abs(r.u).max(axis=0) if len(r.t) else np.full(r.u.shape[1], np.nan), "max_torque"
@@ -51,7 +53,7 @@ METRICS: dict[str, Callable] = {
 }
 """Each metric by name: (result, experiment) -> a value, or a mapping of columns (per joint
 or per estimate: ``max_torque_0``, ...). Path errors are |xi - xi_d| [m]; the normal-plane
-error |(e2, e3)| [m]; the settling time the first time [s] after which |xi - xi_d| stays
+error |(e2, e3)| [m] and each of e2, e3 at the end, signed [m]; the settling time the first time [s] after which |xi - xi_d| stays
 below 1 mm; max |u| per joint [N m, N]; the time each joint's torque was saturated [s]; the
 final estimate minus the true value per unknown parameter; the run's status; its wall and
 build times [s]."""
