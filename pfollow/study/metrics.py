@@ -53,10 +53,10 @@ METRICS: dict[str, Callable] = {
 }
 """Each metric by name: (result, experiment) -> a value, or a mapping of columns (per joint
 or per estimate: ``max_torque_0``, ...). Path errors are |xi - xi_d| [m]; the normal-plane
-error |(e2, e3)| [m] and each of e2, e3 at the end, signed [m]; the settling time the first time [s] after which |xi - xi_d| stays
-below 1 mm; max |u| per joint [N m, N]; the time each joint's torque was saturated [s]; the
-final estimate minus the true value per unknown parameter; the run's status; its wall and
-build times [s]."""
+error |(e2, e3)| [m] and each of e2, e3 at the end, signed [m]; the settling time the first
+time [s] after which |xi - xi_d| stays below 1 mm; max |u| per joint [N m, N]; the time each
+joint's torque was saturated [s]; the final estimate minus the true value per unknown
+parameter; the run's status; its wall and build times [s]."""
 
 
 def metric_values(names: list[str], result, experiment) -> dict[str, object]:
