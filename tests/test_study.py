@@ -73,6 +73,10 @@ def test_metrics_are_computed_from_the_result():
     assert row["final_path_error"] == pytest.approx(errors[-1], rel=1e-12)
     assert row["max_torque_1"] == pytest.approx(np.abs(result.u[:, 1]).max())
     assert row["final_estimate_error_0"] == pytest.approx(result.a_hat[-1, 0] - exp.a_true[0])
+    last = result.t >= result.t[-1] - 2.0
+    assert row["torque_variation"] == pytest.approx(np.abs(np.diff(result.u[last], axis=0)).sum())
+    assert row["final_speed_error"] == pytest.approx(np.abs(result.e_dot[last]).max())
+    assert row["final_e2"] == result.e_xi[-1, 1] and row["final_e3"] == result.e_xi[-1, 2]
     assert row["status"] == "complete" and row["wall_time"] > 0
 
 

@@ -4,7 +4,8 @@
 base: ../paper/robust_friction_boundary_layer.yaml
 combine: product
 axes:
-  controller.dynamic.boundary_layer: {grid: [0.0, 0.001, 0.003, 0.01, 0.03, 0.1]}
+  controller.dynamic.boundary_layer: {grid: [0.0, 0.002, 0.01, 0.05]}
   controller.dynamic.Ks: {grid: [28.0, 56.0]}
-metrics: [final_path_error, final_normal_error, rms_path_error, max_torque, status, wall_time]
+metrics: [final_normal_error, torque_variation, final_speed_error, final_e2, final_e3,
+          final_path_error, rms_path_error, max_torque, status, wall_time]
 keep: summary

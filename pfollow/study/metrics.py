@@ -25,6 +25,23 @@ def _settling_time(result, threshold: float = 1e-3) -> float:
     return float(result.t[last + 1]) if last + 1 < len(result.t) else float("nan")
 
 
+def _torque_variation(result, window: float = 2.0) -> float:
+    """sum_k sum_j |u_j(k+1) - u_j(k)| over the recorded samples of the last ``window``
+    seconds [N m, N]: the chattering of a switching law."""
+    if len(result.t) < 2:
+        return float("nan")
+    last = result.t >= result.t[-1] - window
+    return float(np.abs(np.diff(result.u[last], axis=0)).sum())
+
+
+def _last_max_speed_error(result, window: float = 2.0) -> float:
+    """max |v - theta_dot_ref| over the recorded samples of the last ``window`` seconds."""
+    if not len(result.t):
+        return float("nan")
+    last = result.t >= result.t[-1] - window
+    return float(np.abs(result.e_dot[last]).max())
+
+
 def _per_joint(values: np.ndarray, prefix: str) -> dict[str, float]:
     return {f"{prefix}_{j}": float(x) for j, x in enumerate(values)}
 
@@ -36,6 +53,8 @@ METRICS: dict[str, Callable] = {
     "final_e2": lambda r, e: float(r.e_xi[-1, 1]) if len(r.t) else float("nan"),
     "final_e3": lambda r, e: float(r.e_xi[-1, 2]) if len(r.t) else float("nan"),
     "settling_time": lambda r, e: _settling_time(r),
+    "torque_variation": lambda r, e: _torque_variation(r),
+    "final_speed_error": lambda r, e: _last_max_speed_error(r),
     "max_torque": lambda r, e: _per_joint(
         np.abs(r.u).max(axis=0) if len(r.t) else np.full(r.u.shape[1], np.nan), "max_torque"
     ),
@@ -54,7 +73,9 @@ METRICS: dict[str, Callable] = {
 """Each metric by name: (result, experiment) -> a value, or a mapping of columns (per joint
 or per estimate: ``max_torque_0``, ...). Path errors are |xi - xi_d| [m]; the normal-plane
 error |(e2, e3)| [m] and each of e2, e3 at the end, signed [m]; the settling time the first
-time [s] after which |xi - xi_d| stays below 1 mm; max |u| per joint [N m, N]; the time each
+time [s] after which |xi - xi_d| stays below 1 mm; the torque's total variation over the
+recorded samples of the last 2 s (sum of |delta u| [N m, N]) and max |e_dot| there; max |u|
+per joint [N m, N]; the time each
 joint's torque was saturated [s]; the final estimate minus the true value per unknown
 parameter; the run's status; its wall and build times [s]."""
 
