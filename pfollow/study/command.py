@@ -20,14 +20,7 @@ def add_sweep_parser(sub) -> None:
         epilog="example: pfollow sweep configs/sweeps/kp_grid.yaml -o sweeps/kp --workers 2",
     )
     sweep.add_argument("sweep", help="the sweep file (YAML)")
-    sweep.add_argument("-o", "--output", help="the sweep's folder (default: sweeps/<name>)")
-    sweep.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
-    sweep.add_argument(
-        "--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT) to submit to"
-    )
-    sweep.add_argument(
-        "--resume", action="store_true", help="complete the sweep already in the folder"
-    )
+    _cluster_options(sweep, "the sweep's folder", "complete the sweep already in the folder")
     sweep.set_defaults(func=cmd_sweep)
 
     tune = sub.add_parser(
@@ -40,11 +33,20 @@ def add_sweep_parser(sub) -> None:
         epilog="example: pfollow tune configs/sweeps/ur5_tune.yaml -o sweeps/ur5_tune",
     )
     tune.add_argument("tune", help="the tuning file (YAML)")
-    tune.add_argument("-o", "--output", help="the study's folder (default: sweeps/<name>)")
-    tune.add_argument("--workers", type=int, help="local worker processes (default: per core)")
-    tune.add_argument("--scheduler", help="address of a running Dask scheduler")
-    tune.add_argument("--resume", action="store_true", help="continue the study in the folder")
+    _cluster_options(tune, "the study's folder", "continue the study in the folder")
     tune.set_defaults(func=cmd_tune)
+
+
+def _cluster_options(parser, folder: str, resume: str) -> None:
+    """-o, --workers, --scheduler and --resume, shared by sweep and tune."""
+    parser.add_argument("-o", "--output", help=f"{folder} (default: sweeps/<name>)")
+    parser.add_argument(
+        "--workers", type=int, help="local worker processes (default: one per core)"
+    )
+    parser.add_argument(
+        "--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT) to submit to"
+    )
+    parser.add_argument("--resume", action="store_true", help=resume)
 
 
 def cmd_sweep(args) -> int:

@@ -16,6 +16,7 @@ import os
 import signal
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -133,39 +134,37 @@ def run_sweep(
     _describe_sweep(sweep, folder)
     todo = [i for i in range(len(points)) if i not in done]
     started = time.perf_counter()
-    client, cluster, info = connect(workers, scheduler)
-    _write_json(folder / "cluster.json", {"scheduler": client.scheduler.address, "info": info})
-    if announce is not None:
-        announce(info)
-    status, ran = "complete", 0
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    status, ran, info = "complete", 0, ""
     try:
-        token = f"{time.time_ns()}"
-        futures = [
-            client.submit(run_point, i, points[i], sweep, str(folder), key=f"pfollow-{token}-{i}")
-            for i in todo
-        ]
-        with (folder / LOG).open("a") as log:
-            for future in as_completed(futures):
-                try:
-                    row = future.result()
-                except Exception as exc:  # a bug or a lost worker: a row, not the end
-                    index = int(future.key.rsplit("-", 1)[1])
-                    row = {"point": index, **{k: _cell(v) for k, v in points[index].items()}}
-                    row.update(status="error", message=f"{type(exc).__name__}: {exc}")
-                log.write(json.dumps(row, default=float) + "\n")
-                log.flush()
-                done[row["point"]] = row
-                ran += 1
-                if progress is not None:
-                    progress(len(done), len(points))
+        with session(workers, scheduler) as (client, info):
+            address = client.scheduler.address
+            _write_json(folder / "cluster.json", {"scheduler": address, "info": info})
+            if announce is not None:
+                announce(info)
+            token = f"{time.time_ns()}"
+            futures = [
+                client.submit(
+                    run_point, i, points[i], sweep, str(folder), key=f"pfollow-{token}-{i}"
+                )
+                for i in todo
+            ]
+            with (folder / LOG).open("a") as log:
+                for future in as_completed(futures):
+                    try:
+                        row = future.result()
+                    except Exception as exc:  # a bug or a lost worker: a row, not the end
+                        index = int(future.key.rsplit("-", 1)[1])
+                        row = {"point": index, **{k: _cell(v) for k, v in points[index].items()}}
+                        row.update(status="error", message=f"{type(exc).__name__}: {exc}")
+                    log.write(json.dumps(row, default=float) + "\n")
+                    log.flush()
+                    done[row["point"]] = row
+                    ran += 1
+                    if progress is not None:
+                        progress(len(done), len(points))
     except KeyboardInterrupt:
         status = "interrupted"
     finally:
-        signal.signal(signal.SIGTERM, previous)
-        client.close()
-        if cluster is not None:
-            cluster.close()
         write_table(folder, done)
     failed = sum(1 for row in done.values() if row.get("status") != "complete")
     return SweepSummary(
@@ -192,6 +191,22 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
     if client.dashboard_link:
         info += f", dashboard {client.dashboard_link}"
     return client, cluster, info
+
+
+@contextmanager
+def session(workers: int | None, scheduler: str | None):
+    """(client, description) for the time of a study (:func:`connect`): SIGTERM meanwhile
+    raises KeyboardInterrupt as Ctrl-C does, and the client (and a local cluster) are closed
+    at the end."""
+    client, cluster, info = connect(workers, scheduler)
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield client, info
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def _interrupt(signum, frame):

@@ -23,7 +23,6 @@ feasible values, which ``pfollow run`` takes as it is, and ``DIR/history.png`` a
 from __future__ import annotations
 
 import json
-import signal
 import time
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
@@ -175,7 +174,7 @@ def run_tuning(
     import optuna
     from distributed import wait
 
-    from .sweep import connect, run_values
+    from .sweep import run_values, session
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     folder = Path(folder)
@@ -195,52 +194,30 @@ def run_tuning(
     finished = len(study.get_trials(states=[optuna.trial.TrialState.COMPLETE,
                                             optuna.trial.TrialState.FAIL]))  # fmt: skip
     started = time.perf_counter()
-    client, cluster, info = connect(workers, scheduler)
-    if announce is not None:
-        announce(info)
-    width = max(1, len(client.scheduler_info()["workers"]))
     status, ran, pending = "complete", 0, {}
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    log = (folder / "trials.jsonl").open("a")
-    try:
-        while finished + ran + len(pending) < spec.trials or pending:
-            while len(pending) < width and finished + ran + len(pending) < spec.trials:
-                trial = study.ask(distributions)
-                future = client.submit(
-                    run_values, trial.number, dict(trial.params), tuning.base, tuning.base_dir,
-                    list(METRICS), "summary", str(folder), pure=False,
-                )  # fmt: skip
-                pending[future] = trial
-            done, _ = wait(list(pending), return_when="FIRST_COMPLETED")
-            for future in done:
-                trial = pending.pop(future)
-                try:
-                    row = future.result()
-                except Exception as exc:
-                    row = {"point": trial.number, "status": "error", "message": str(exc)}
-                violations = [c.violation(row) for c in spec.constraints]
-                for i, violation in enumerate(violations):
-                    trial.set_constraint(f"constraint_{i}", float(violation))
-                trial.set_user_attr("violations", violations)
-                trial.set_user_attr("status", row.get("status"))
-                value = row.get(spec.objective.metric)
-                log.write(json.dumps({**row, "violations": violations}, default=float) + "\n")
-                log.flush()
-                if isinstance(value, int | float) and value == value:
-                    study.tell(trial, float(value))
-                else:
-                    study.tell(trial, state=optuna.trial.TrialState.FAIL)
-                ran += 1
-    except KeyboardInterrupt:
-        status = "interrupted"
-        for trial in pending.values():
-            study.tell(trial, state=optuna.trial.TrialState.FAIL)
-    finally:
-        log.close()
-        signal.signal(signal.SIGTERM, previous)
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    with (folder / "trials.jsonl").open("a") as log, session(workers, scheduler) as (
+        client, info,
+    ):  # fmt: skip
+        if announce is not None:
+            announce(info)
+        width = max(1, len(client.scheduler_info()["workers"]))
+        try:
+            while finished + ran + len(pending) < spec.trials or pending:
+                while len(pending) < width and finished + ran + len(pending) < spec.trials:
+                    trial = study.ask(distributions)
+                    future = client.submit(
+                        run_values, trial.number, dict(trial.params), tuning.base,
+                        tuning.base_dir, list(METRICS), "summary", str(folder), pure=False,
+                    )  # fmt: skip
+                    pending[future] = trial
+                done, _ = wait(list(pending), return_when="FIRST_COMPLETED")
+                for future in done:
+                    _finish(study, pending.pop(future), future, spec, log)
+                    ran += 1
+        except KeyboardInterrupt:
+            status = "interrupted"
+            for trial in pending.values():
+                study.tell(trial, state=optuna.trial.TrialState.FAIL)
     best = _best(study)
     if best is not None:
         text = yaml.safe_dump(with_values(tuning.base, best.params), sort_keys=False)
@@ -251,6 +228,28 @@ def run_tuning(
         folder, total, ran, None if best is None else best.value,
         {} if best is None else best.params, status, time.perf_counter() - started, info,
     )  # fmt: skip
+
+
+def _finish(study, trial, future, spec: TuneSpec, log) -> None:
+    """Tell the study a finished trial's objective and constraint violations."""
+    import optuna
+
+    try:
+        row = future.result()
+    except Exception as exc:  # a bug or a lost worker: a failed trial, not the end
+        row = {"point": trial.number, "status": "error", "message": str(exc)}
+    violations = [c.violation(row) for c in spec.constraints]
+    for i, violation in enumerate(violations):
+        trial.set_constraint(f"constraint_{i}", float(violation))
+    trial.set_user_attr("violations", violations)
+    trial.set_user_attr("status", row.get("status"))
+    log.write(json.dumps({**row, "violations": violations}, default=float) + "\n")
+    log.flush()
+    value = row.get(spec.objective.metric)
+    if isinstance(value, int | float) and value == value:
+        study.tell(trial, float(value))
+    else:
+        study.tell(trial, state=optuna.trial.TrialState.FAIL)
 
 
 def _best(study):
@@ -284,7 +283,3 @@ def _figures(study, folder: Path) -> None:
             except (ValueError, RuntimeError):
                 continue  # no feasible trial yet, or too few to rank the keys
             ax.figure.savefig(folder / name, dpi=110, bbox_inches="tight")
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
