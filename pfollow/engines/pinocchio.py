@@ -85,9 +85,8 @@ class _Measurement:
             )
             self.views[name] = arr.T if arr.ndim == 2 else arr  # the quantity itself
         if "Y_minus" in used:
-            self.model_no_gravity = pin.Model(robot.model)
-            self.model_no_gravity.gravity = pin.Motion.Zero()
-            self.data_no_gravity = self.model_no_gravity.createData()
+            self.model_no_gravity = robot.model_no_gravity
+            self.data_no_gravity = robot.model_no_gravity.createData()
             self.zero = np.zeros(robot.nv)
         self.buffers = buffers
         self.coriolis = None
@@ -440,7 +439,7 @@ class PinocchioEngine:
         self._plant()
         return pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
 
-    def step(self, t: float, q, v, a, s_hint: float) -> tuple:
+    def step(self, t: float, q, v, a) -> tuple:
         """One step from the evaluated state (t, q, v, a): (q, v, a) after it."""
         sim, B = self.simulator, self.buffers
         dt = sim.dt
@@ -559,7 +558,7 @@ class PinocchioEngine:
                         new = np.isnan(starts[name]) & (flags > 0.5)
                         starts[name][new] = t
                 s_now, s_dot = float(B["s"][0]), float(B["s_dot"][0])
-                q, v, a = self.step(t, q, v, a, s_hint)
+                q, v, a = self.step(t, q, v, a)
                 s_hint = s_now + s_dot * dt
                 i += 1
         except PfollowError as exc:

@@ -151,10 +151,11 @@ class Robot:
         self.frame = frame
         self.frame_id = self.model.getFrameId(frame)
         self.data = self.model.createData()
-        # Zero-gravity twin: rnea/regressor on it give only the velocity-quadratic terms.
-        self._model_no_gravity = pin.Model(self.model)
-        self._model_no_gravity.gravity = pin.Motion.Zero()
-        self._data_no_gravity = self._model_no_gravity.createData()
+        self.model_no_gravity = pin.Model(self.model)
+        """A copy of :attr:`model` without gravity: its rnea and regressor give only the
+        velocity-quadratic terms (the second half of :meth:`regressor`)."""
+        self.model_no_gravity.gravity = pin.Motion.Zero()
+        self._data_no_gravity = self.model_no_gravity.createData()
         self.euclidean = self.model.nq == self.model.nv
         """Whether q (+) dq = q + dq: no continuous joint (whose q is a (cos, sin) pair)."""
 
@@ -415,7 +416,7 @@ class Robot:
         return pin.computeJointTorqueRegressor(
             self.model, self.data, q, wp, a_ref
         ) - pin.computeJointTorqueRegressor(
-            self._model_no_gravity, self._data_no_gravity, q, wm, np.zeros(self.model.nv)
+            self.model_no_gravity, self._data_no_gravity, q, wm, np.zeros(self.model.nv)
         )
 
     def __repr__(self) -> str:

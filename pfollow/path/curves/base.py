@@ -144,6 +144,17 @@ class Curve(ABC):
             s = ca.fmin(s, self.s_max)
         return s
 
+    def frame_terms(self, s: Any) -> tuple:
+        """(r, d1, d2, d3) for a frame at the SX symbol s: r(s) extended beyond a finite end
+        (:meth:`symbolic_derivatives`), and dr/ds, d2r/ds2, d3r/ds3 at s clamped to
+        [s_min, s_max] (:meth:`inside`), where the frame beyond an end is taken."""
+        r = self.symbolic_derivatives(s, 1)[0]
+        d = [self.expression(s)]
+        for _ in range(3):
+            d.append(ca.jacobian(d[-1], s))
+        inside = self.inside(s)
+        return (r, *(ca.substitute(x, s, inside) for x in d[1:]))
+
     def symbolic_frame(self, s: Any) -> PathPoint:
         """The path frame at s as CasADi expressions of the SX symbol s: here the
         Serret-Frenet frame (eqs. 7-9) from the derivatives d1, d2, d3 of r(s): T = d1,
@@ -154,12 +165,7 @@ class Curve(ABC):
         automatic differentiation in s. Frame wrappers override it. Beyond a finite end: the
         end's frame, moved along its tangent, with zero curvatures (the extension's own
         d2 = 0 has no normal)."""
-        r = self.symbolic_derivatives(s, 1)[0]
-        d = [self.expression(s)]
-        for _ in range(3):
-            d.append(ca.jacobian(d[-1], s))
-        inside = self.inside(s)
-        d1, d2, d3 = (ca.substitute(x, s, inside) for x in d[1:])
+        r, d1, d2, d3 = self.frame_terms(s)
         cross = ca.cross(d1, d2)
         if self.unit_speed:  # T = d1, c = |d2|, N = d2 / c, B = T x N
             c = ca.norm_2(d2)

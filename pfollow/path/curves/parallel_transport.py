@@ -104,15 +104,10 @@ class ParallelTransport(Curve):
         """The Bishop frame at s as CasADi expressions (see the class's text); beyond a
         finite end the end's frame, moved along the tangent, with zero curvatures."""
         curve = self.curve
-        r = curve.symbolic_derivatives(s, 1)[0]
-        d = [curve.expression(s)]
-        for _ in range(3):
-            d.append(ca.jacobian(d[-1], s))
-        inside = self.inside(s)
-        d1, d2, d3 = (ca.substitute(x, s, inside) for x in d[1:])
+        r, d1, d2, d3 = curve.frame_terms(s)
         T = d1 if curve.unit_speed else d1 / ca.norm_2(d1)
         lo, hi = self.table_range
-        m = self._normal(ca.fmin(ca.fmax(inside, lo), hi))
+        m = self._normal(ca.fmin(ca.fmax(self.inside(s), lo), hi))
         m = m - ca.dot(m, T) * T
         M1 = m / ca.norm_2(m)
         M2 = ca.cross(T, M1)
