@@ -133,6 +133,29 @@ def test_cache_and_concurrent_builds(tmp_path):
     assert third.stdout.split()[0] == "True"
 
 
+def test_native_and_portable_builds_are_cached_apart(tmp_path, monkeypatch):
+    """Code for this processor (-march=native) and portable code are two libraries, and they
+    compute the same values to rounding."""
+    import casadi as ca
+
+    cc = codegen.find_compiler()
+    monkeypatch.setenv("PFOLLOW_CACHE_DIR", str(tmp_path))
+    x = ca.SX.sym("x", 3)
+    fn = ca.Function("pfollow_n", [x], [ca.sin(x[0]) * x[1] + x[2] * ca.sqrt(x[0] * x[1])])
+    native = codegen.build(fn, True)
+    monkeypatch.setenv("PFOLLOW_NATIVE", "0")
+    portable = codegen.build(fn, True)
+    assert "-march=native" not in portable.flags
+    target = codegen._native_probe(cc)[0]
+    if target:  # the compiler accepts -march=native
+        assert native.flags.startswith("-march=native") and f"({target})" in native.flags
+        assert native.library != portable.library and not portable.cached
+    arg = np.array([0.7, 1.3, -0.4])
+    expected = np.sin(0.7) * 1.3 - 0.4 * np.sqrt(0.7 * 1.3)
+    for b in (native, portable):
+        assert abs(float(b.function(arg)) - expected) < 1e-15
+
+
 def test_build_without_compiler(monkeypatch):
     monkeypatch.setenv("PFOLLOW_CC", "none")
     assert codegen.find_compiler() is None
