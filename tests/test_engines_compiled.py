@@ -210,3 +210,21 @@ def test_a_second_run_does_not_subtract_the_first_runs_build():
     first, second = exp.run(), exp.run()
     assert first.wall_time > 0 and second.wall_time > 0
     np.testing.assert_array_equal(first.q, second.q)
+
+
+def test_other_gains_and_payload_reuse_the_built_code(tmp_path, monkeypatch):
+    """Gains, estimates' gain and the payload are inputs of the generated code
+    (pfollow.constants): a second configuration that differs only in them loads the first
+    one's library, and still agrees with the pinocchio engine."""
+    monkeypatch.setenv("PFOLLOW_CACHE_DIR", str(tmp_path))
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    fixed = ["simulation.integrator=euler", "simulation.control=sampled"]
+    first = ["controller.kinematic.Kp=0.05", "controller.dynamic.Kd=100", "plant.payload.mass=0"]
+    other = ["controller.kinematic.Kp=0.2", "controller.dynamic.Kd=40",
+             "controller.dynamic.Gamma=200", "plant.payload.mass=0.7"]  # fmt: skip
+    a = both(path, [*fixed, *first], duration=2.0)[1]
+    ref, b = both(path, [*fixed, *other], duration=2.0)
+    assert a.engine["cached"] is False and b.engine["cached"] is True
+    assert np.abs(b.q - a.q).max() > 1e-3  # other numbers, another run
+    for key in ("q", "v", "a_hat", "u"):
+        np.testing.assert_allclose(getattr(b, key), getattr(ref, key), rtol=0, atol=1e-8)

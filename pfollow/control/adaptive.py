@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 from pydantic import Field
 
+from ..constants import constant
 from ..exceptions import InvalidParameter
 from ..io.schema import DynamicSection, GainValue, register
 from ..model.parametrization import Parametrization, make_parametrization
@@ -80,7 +81,7 @@ class AdaptiveController(DynamicController):
         tau = self.parametrization.symbolic_torque(arm, q, v, ref.v_ref, ref.a_ref, a_hat)
         if not self.parametrization.size:
             return tau, ca.DM.zeros(0)
-        return tau, -ca.DM(self.Gamma) @ ca.jtimes(tau, a_hat, e_dot, True)
+        return tau, -constant(self.Gamma, "Gamma") @ ca.jtimes(tau, a_hat, e_dot, True)
 
 
 class AdaptiveConfig(DynamicSection):

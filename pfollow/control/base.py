@@ -5,9 +5,9 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
-import casadi as ca
 import numpy as np
 
+from ..constants import constant
 from ..model.robot import Robot
 from .gains import Gain, gain_matrix, revision
 from .kinematic import KinematicReference, ReferenceExpressions
@@ -70,7 +70,7 @@ class DynamicController(ABC):
         Kd e_dot [minus (P J)^T e_xi]. ``arm`` is the SymbolicArm of :attr:`model`."""
         e_dot = v - ref.v_ref
         tau, rate = self.symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
-        u = tau - ca.DM(self.Kd) @ e_dot
+        u = tau - constant(self.Kd, "Kd") @ e_dot
         if self.backstepping:
             u = u - ref.task_jacobian.T @ ref.task_error
         return u, rate

@@ -6,6 +6,7 @@ from typing import Literal
 
 import casadi as ca
 
+from ..constants import constant
 from ..io.schema import DynamicSection, register
 from ..model.robot import Robot
 from .base import DynamicController
@@ -23,7 +24,9 @@ class ComputedTorque(DynamicController):
         super().__init__(model, Kd, backstepping)
 
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
-        tau = arm.slotine_li_torque(q, v, ref.v_ref, ref.a_ref, ca.DM(arm.parameters))
+        tau = arm.slotine_li_torque(
+            q, v, ref.v_ref, ref.a_ref, constant(arm.parameters, "parameters")
+        )
         return tau, ca.DM.zeros(0)
 
 

@@ -8,6 +8,7 @@ from typing import Any, NamedTuple
 import casadi as ca
 import numpy as np
 
+from ..constants import constant
 from ..exceptions import InvalidParameter
 from ..model.robot import Robot
 from ..path.curves import Curve, PathPoint
@@ -252,7 +253,7 @@ class KinematicController(KinematicStage):
         xi = coords.xi
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = xi - xi_d
-        w = ca.vertcat(sd.s_dot, 0.0, 0.0) - ca.DM(self.Kp) @ e
+        w = ca.vertcat(sd.s_dot, 0.0, 0.0) - constant(self.Kp, "Kp") @ e
         p_dot_ref = self.kinematics.tool_velocity(coords, w)
         v_ref = ca.solve(J, p_dot_ref)  # eq. (27)
         P_J = ORTHOGONAL.matrix(coords) @ J  # the actual xi_dot = P J v, either form

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ..constants import constant
 from ..exceptions import InvalidParameter
 from ..model.robot import Robot
 from ..path.curves import Curve, rotation_matrix
@@ -90,7 +91,7 @@ class PoseKinematicController(KinematicStage):
         pt, h = coords.point, coords.h
         Q = pt.rotation
         A_pos = ORTHOGONAL.matrix(coords) @ J
-        R_c = ca.DM(self.R_c)
+        R_c = constant(self.R_c, "R_c")
         R_d = R_c if self.orientation == "constant" else Q @ R_c
         e_R = log3(R_d.T @ R)
         s_dot = A_pos[0, :] @ v
@@ -101,7 +102,7 @@ class PoseKinematicController(KinematicStage):
         xi = coords.xi
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = ca.vertcat(xi - xi_d, e_R)
-        w = ca.vertcat(sd.s_dot, ca.DM.zeros(5)) - ca.DM(self.Kp) @ e
+        w = ca.vertcat(sd.s_dot, ca.DM.zeros(5)) - constant(self.Kp, "Kp") @ e
         v_ref = ca.solve(A, w)
         return ReferenceExpressions(
             v_ref=v_ref,

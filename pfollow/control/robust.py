@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 from pydantic import Field
 
+from ..constants import constant
 from ..exceptions import InvalidParameter
 from ..io.schema import DynamicSection, GainValue, PerJoint, register
 from .adaptive import AdaptiveController, adaptive_arguments
@@ -58,7 +59,8 @@ class RobustController(AdaptiveController):
         phi = self.boundary_layer
         if phi == 0.0:
             return ca.sign(e_dot)
-        x = e_dot / phi  # comparisons, not fmin/fmax, so that NaN stays NaN
+        # comparisons, not fmin/fmax, so that NaN stays NaN
+        x = e_dot / constant(phi, "boundary_layer")
         return ca.if_else(x > 1.0, 1.0, ca.if_else(x < -1.0, -1.0, x))
 
     def switching(self, e_dot) -> np.ndarray:
@@ -71,7 +73,7 @@ class RobustController(AdaptiveController):
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
         """The adaptive law's model torque minus Ks sign(e_dot) (eq. 49)."""
         tau, rate = super().symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
-        return tau - ca.DM(self.Ks) * self.symbolic_switching(e_dot), rate
+        return tau - constant(self.Ks, "Ks") * self.symbolic_switching(e_dot), rate
 
 
 class RobustConfig(DynamicSection):

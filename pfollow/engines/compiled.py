@@ -30,6 +30,7 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
+from ..constants import LiftedConstants, lift_constants
 from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.stability import MAX_JOINT_SPEED
@@ -128,9 +129,10 @@ class CompiledEngine:
         self._blocks: dict[tuple[int, int], Build] = {}
 
     # ------------------------------------------------------------ symbolic step
-    def _controller_function(self) -> ca.Function:
-        """(t, q, v, a_hat, s_hint) -> the cascade's outputs by name (the kinematic stage's
-        :data:`~pfollow.engines.cascade.KINEMATIC_OUTPUTS`, ``u``, ``a_hat_rate``)."""
+    def _controller_function(self, lifted: LiftedConstants) -> ca.Function:
+        """(t, q, v, a_hat, s_hint, constants) -> the cascade's outputs by name (the kinematic
+        stage's :data:`~pfollow.engines.cascade.KINEMATIC_OUTPUTS`, ``u``, ``a_hat_rate``);
+        ``constants`` are the ones ``lifted`` holds once the controller is traced."""
         ctl = self.simulator.controller
         lay = self.layout
         t, hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
@@ -139,15 +141,30 @@ class CompiledEngine:
         u, rate = ctl.dynamic.symbolic(self._arm(ctl.dynamic.model), q, v, ref, a)
         outs.update(u=u, a_hat_rate=ca.reshape(rate, lay.k, 1))
         return ca.Function(
-            "pfollow_controller", [t, q, v, a, hint], list(outs.values()),
-            ["t", "q", "v", "a", "s_hint"], list(outs),
+            "pfollow_controller", [t, q, v, a, hint, lifted.symbols], list(outs.values()),
+            ["t", "q", "v", "a", "s_hint", "constants"], list(outs),
         )  # fmt: skip
 
     def _step_function(self) -> ca.Function:
+        """(X, constants) -> (next state, recorded sample); the configuration's numbers
+        (gains, limits, inertial parameters: :mod:`pfollow.constants`) are the input
+        ``constants``, their values :attr:`constants`, so that code built for one set of
+        numbers runs any other."""
+        with lift_constants() as lifted:
+            X_next, sample, X = self._trace_step(lifted)
+        P = lifted.symbols
+        self.constants = lifted.values
+        """The values of the step's ``constants`` input."""
+        self.advance_function = ca.Function("pfollow_advance", [X, P], [X_next], {"cse": True})
+        """The step without its recorded sample (the steps between samples)."""
+        return ca.Function("pfollow_step", [X, P], [X_next, sample], {"cse": True})
+
+    def _trace_step(self, lifted: LiftedConstants):
         sim = self.simulator
         lay = self.layout
         sl = lay.slices()
-        controller = self._controller_function()
+        controller = self._controller_function(lifted)
+        controller_constants = lifted.symbols
         plant_arm = self._arm(sim.plant.robot)
         tol = sim.controller.kinematic.singular_tolerance
         X = ca.SX.sym("X", lay.size)
@@ -157,7 +174,8 @@ class CompiledEngine:
         t = i * dt
 
         def evaluate(tt, qq, vv, aa, hint):
-            out = controller.call({"t": tt, "q": qq, "v": vv, "a": aa, "s_hint": hint}, True, False)
+            args = {"t": tt, "q": qq, "v": vv, "a": aa, "s_hint": hint}
+            out = controller.call({**args, "constants": controller_constants}, True, False)
             bad_jacobian = out["margin_jacobian"] < tol
             code = (1 - out["converged"]) + 2 * bad_jacobian + 4 * (out["margin_path"] < tol)
             return out["s"], out, code
@@ -233,30 +251,30 @@ class CompiledEngine:
         parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v, "a_hat": a}
         parts["rotation"] = ca.reshape(out["rotation"].T, 9, 1)  # row by row
         sample = row({**parts, **flags}, lambda xs: ca.vertcat(*xs))
-        self.advance_function = ca.Function("pfollow_advance", [X], [X_next], {"cse": True})
-        """The step without its recorded sample (the steps between samples)."""
-        return ca.Function("pfollow_step", [X], [X_next, sample], {"cse": True})
+        return X_next, sample, X
 
     # ------------------------------------------------------------------ running
     def _block_function(self, record_every: int, blocks: int) -> Build:
         key = (record_every, blocks)
         if key not in self._blocks:
             X = ca.MX.sym("X", self.layout.size)
-            X1, row = self.step_function(X)
+            P = ca.MX.sym("constants", len(self.constants))
+            X1, row = self.step_function(X, P)
             if record_every > 1:
-                X1 = self.advance_function.fold(record_every - 1)(X1)
-            busy = ca.Function("pfollow_busy", [X], [X1, row])
+                X1 = self.advance_function.fold(record_every - 1)(X1, P)
+            busy = ca.Function("pfollow_busy", [X, P], [X1, row])
             if self.use_compiler is False or find_compiler() is None:
                 # on the virtual machine one flat SX function per block runs about 15 %
                 # faster than the fold of calls (generated C is indifferent, and 10x larger)
                 busy = busy.expand()
-            idle = ca.Function("pfollow_idle", [X], [X, ca.DM.zeros(row.shape)])
+            idle = ca.Function("pfollow_idle", [X, P], [X, ca.DM.zeros(row.shape)])
             # a real branch in the generated code: blocks after the end or a failure are free
             maybe = ca.Function.if_else("pfollow_maybe", busy, idle)
             sl = self.layout.slices()
             active = ca.logic_and(X[sl["status"]] == 0, X[sl["i"]] <= X[sl["n"]])
-            block = ca.Function("pfollow_block", [X], maybe(active, X))
-            chunk = block.mapaccum("pfollow_chunk", blocks)
+            block = ca.Function("pfollow_block", [X, P], maybe(active, X, P))
+            blocks_out = block.mapaccum("pfollow_blocks", blocks)(X, ca.repmat(P, 1, blocks))
+            chunk = ca.Function("pfollow_chunk", [X, P], blocks_out)
             self._blocks[key] = build(chunk, self.use_compiler)
         return self._blocks[key]
 
@@ -293,6 +311,7 @@ class CompiledEngine:
             buffers[fn.name_in(0)],
             (buffers[fn.name_out(k)] for k in range(2)),
         )
+        buffers[fn.name_in(1)][:] = self.constants
         try:
             while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
                 state_in[:] = X

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from ..constants import LiftedConstants, lift_constants
 from ..control.kinematic import KinematicReference
 from ..exceptions import (
     NonFiniteState,
@@ -44,7 +45,14 @@ def _finite(x) -> ca.SX:
     return ca.fabs(ca.sum1(x)) < ca.inf
 
 
-def _function(name: str, inputs: dict, outputs: dict) -> ca.Function:
+def _function(
+    name: str, inputs: dict, outputs: dict, lifted: LiftedConstants | None = None
+) -> ca.Function:
+    """The function ``name`` of ``inputs`` and ``outputs`` by name; with ``lifted`` (the
+    configuration's numbers traced as symbols, :mod:`pfollow.constants`), one more input
+    ``<name>_constants``."""
+    if lifted is not None:
+        inputs = {**inputs, f"{name}_constants": lifted.symbols}
     return ca.Function(
         name,
         list(inputs.values()),
@@ -55,11 +63,20 @@ def _function(name: str, inputs: dict, outputs: dict) -> ca.Function:
     )
 
 
-def _buffered(function: ca.Function, buffers: dict, use_compiler: bool | None) -> BufferedFunction:
+def _buffered(
+    function: ca.Function,
+    buffers: dict,
+    use_compiler: bool | None,
+    lifted: LiftedConstants | None = None,
+) -> BufferedFunction:
     """``function`` on ``buffers``, generated as C and compiled where ``use_compiler``
-    allows (:func:`pfollow.engines.codegen.build`), else on CasADi's virtual machine."""
+    allows (:func:`pfollow.engines.codegen.build`), else on CasADi's virtual machine; the
+    values of ``lifted`` written into its constants input."""
     built = build(function, use_compiler)
-    return BufferedFunction(built.function, buffers, built)
+    call = BufferedFunction(built.function, buffers, built)
+    if lifted is not None:
+        buffers[f"{function.name()}_constants"][:] = lifted.values
+    return call
 
 
 def _put(buffers: dict, name: str, value) -> None:
@@ -159,7 +176,8 @@ class KinematicFunction:
         t, s_hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
         q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
         arm = MeasuredArm(robot, q, v)
-        outs, _ = kinematic_outputs(stage, arm, t, q, v, s_hint)
+        with lift_constants() as lifted:
+            outs, _ = kinematic_outputs(stage, arm, t, q, v, s_hint)
         if regressor_velocities:
             outs["velocity_plus"] = 0.5 * (v + outs["theta_dot_ref"])
             outs["velocity_minus"] = 0.5 * (v - outs["theta_dot_ref"])
@@ -170,8 +188,8 @@ class KinematicFunction:
         inputs = {"t": t, "q": q, "v": v, "s_hint": s_hint}
         inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
         self.buffers = buffers
-        fn = _function("pfollow_kinematic", inputs, outs)
-        self._function = _buffered(fn, buffers, use_compiler)
+        fn = _function("pfollow_kinematic", inputs, outs, lifted)
+        self._function = _buffered(fn, buffers, use_compiler, lifted)
         self._measure = _Measurement(arm, used, buffers)
 
     @property
@@ -252,25 +270,26 @@ class DynamicFunction:
         q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
         ref, ref_symbols = reference_symbols(nv, task_dimension)
         arm = MeasuredArm(robot, q, v, ref.v_ref, ref.a_ref)
-        u, rate = dynamic.symbolic(arm, q, v, ref, a)
+        with lift_constants() as lifted:
+            u, rate = dynamic.symbolic(arm, q, v, ref, a)
+            outputs = {
+                "u": u,
+                "a_hat_rate": ca.reshape(rate, k, 1),
+                "command_finite": _finite(ca.vertcat(u, rate)),
+            }
+            if plant is not None:
+                outputs["applied_torque"] = plant.symbolic_applied_torque(t, q, v, u)
+                flags = plant.symbolic_event_flags(q, u)
+                outputs.update(flags)
+                outputs["any_event"] = ca.sum1(ca.vertcat(*flags.values()))
         used = arm.used([u, rate], DYNAMIC_QUANTITIES)
         inputs = {"t": t, "q": q, "v": v, "a_hat": a, **ref_symbols}
         inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
-        outputs = {
-            "u": u,
-            "a_hat_rate": ca.reshape(rate, k, 1),
-            "command_finite": _finite(ca.vertcat(u, rate)),
-        }
-        if plant is not None:
-            outputs["applied_torque"] = plant.symbolic_applied_torque(t, q, v, u)
-            flags = plant.symbolic_event_flags(q, u)
-            outputs.update(flags)
-            outputs["any_event"] = ca.sum1(ca.vertcat(*flags.values()))
         self.uses_regressor = "Y_plus" in used or "Y_minus" in used
         """Whether the kinematic function must leave (v +- v_ref)/2 for the regressor."""
         self.buffers = buffers
-        fn = _function("pfollow_dynamic", inputs, outputs)
-        self._function = _buffered(fn, buffers, use_compiler)
+        fn = _function("pfollow_dynamic", inputs, outputs, lifted)
+        self._function = _buffered(fn, buffers, use_compiler, lifted)
         self._measure = _Measurement(arm, used, buffers)
 
     @property
@@ -392,9 +411,10 @@ class PinocchioEngine:
         t, u = ca.SX.sym("t"), ca.SX.sym("u", robot.nv)
         q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
         inputs = {"t": t, "q": q, "v": v, "u": u}
-        outputs = {"applied_torque": plant.symbolic_applied_torque(t, q, v, u)}
-        fn = _function("pfollow_plant", inputs, outputs)
-        self._plant = _buffered(fn, self.buffers, simulator.use_compiler)
+        with lift_constants() as lifted:
+            outputs = {"applied_torque": plant.symbolic_applied_torque(t, q, v, u)}
+        fn = _function("pfollow_plant", inputs, outputs, lifted)
+        self._plant = _buffered(fn, self.buffers, simulator.use_compiler, lifted)
         self.builds = [*self.controller.builds, self._plant.build]
         """How each function came to run."""
         if simulator.integrator == "euler":

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
+from ..constants import constant
 from ..control.gains import nonnegative_vector, per_joint_vector
 
 
@@ -49,7 +50,7 @@ class ViscousFriction(Disturbance):
         self.v_max = None if v_max is None else nonnegative_vector(v_max, nv, "v_max")
 
     def symbolic(self, t, q, v):
-        return ca.DM(self.coefficients) * v
+        return constant(self.coefficients, "coefficients") * v
 
     @property
     def bound(self) -> float:
@@ -67,8 +68,9 @@ class CoulombFriction(Disturbance):
 
     def symbolic(self, t, q, v):
         if self.smoothing > 0.0:
-            return ca.DM(self.levels) * ca.tanh(v / self.smoothing)
-        return ca.DM(self.levels) * ca.sign(v)
+            smoothing = constant(self.smoothing, "smoothing")
+            return constant(self.levels, "levels") * ca.tanh(v / smoothing)
+        return constant(self.levels, "levels") * ca.sign(v)
 
     @property
     def bound(self) -> float:
@@ -90,7 +92,7 @@ class SinusoidalTorque(Disturbance):
 
     def symbolic(self, t, q, v):
         wave = ca.sin(2 * math.pi * self.frequency * t + self.phase)
-        return ca.DM(self.amplitude) * wave + ca.DM(self.offset)
+        return constant(self.amplitude, "amplitude") * wave + constant(self.offset, "offset")
 
 
 class DisturbanceSum(Disturbance):

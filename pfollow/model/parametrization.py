@@ -17,6 +17,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from ..constants import constant
 from ..exceptions import InvalidParameter, NoSymbolicForm, ParameterNotFound
 from .inertia import PARAMETER_SUFFIXES
 from .robot import Robot
@@ -121,7 +122,7 @@ class StandardParameters(Parametrization):
 
     def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
         """Y(q, v, v_ref, a_ref) pi with the unknowns of pi set to a_hat / scales."""
-        pi = ca.SX(ca.DM(self._pi_known))
+        pi = ca.SX(constant(self._pi_known, "known_parameters"))
         for j, (i, scale) in enumerate(zip(self.index, self.scales, strict=True)):
             pi[int(i)] = a_hat[j] / scale
         return arm.slotine_li_torque(q, v, v_ref, a_ref, pi)
@@ -168,7 +169,7 @@ class PaperRTRParameters(Parametrization):
 
     def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
         """The model's M a_ref + C v_ref + D plus Y1 (a_hat - a_model), Y1 of eqs. 64, 70."""
-        tau = arm.slotine_li_torque(q, v, v_ref, a_ref, ca.DM(arm.parameters))
+        tau = arm.slotine_li_torque(q, v, v_ref, a_ref, constant(arm.parameters, "parameters"))
         cols = self._columns(ca.cos(q[2]), a_ref[1])
         for col, a, a0 in zip(cols, ca.vertsplit(a_hat), self.model_values, strict=True):
             tau = tau + ca.vertcat(*col) * (a - a0)

@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from ..constants import constant
 from ..exceptions import InvalidParameter
 from .disturbances import Disturbance
 from .robot import Robot
@@ -59,7 +60,7 @@ class Plant:
         nv = u.shape[0]
         flags = {"saturated": ca.DM.zeros(nv), "beyond_limits": ca.DM.zeros(nv)}
         if self.torque_limits is not None:
-            flags["saturated"] = ca.fabs(u) > ca.DM(self.torque_limits)
+            flags["saturated"] = ca.fabs(u) > constant(self.torque_limits, "torque_limits")
         if self.position_limits is not None:
             flags["beyond_limits"] = ca.vertcat(*[
                 0 if lim is None else ca.logic_or(q[lim[0]] < lim[1], q[lim[0]] > lim[2])
@@ -79,13 +80,14 @@ class Plant:
         """The acceleration as a CasADi expression: the forward dynamics of ``arm`` (the
         SymbolicArm of :attr:`robot`) under :meth:`symbolic_applied_torque`."""
         tau = self.symbolic_applied_torque(t, q, v, u)
-        return arm.forward_dynamics(q, v, tau, ca.DM(arm.parameters))
+        return arm.forward_dynamics(q, v, tau, constant(arm.parameters, "parameters"))
 
     def symbolic_limited_torque(self, u) -> ca.SX:
         """clip(u, -limit, limit) [N m, N] as a CasADi expression (u itself without limits)."""
         if self.torque_limits is None:
             return u
-        lim = ca.DM(self.torque_limits)  # comparisons, not fmin/fmax: NaN stays NaN
+        # comparisons, not fmin/fmax: NaN stays NaN
+        lim = constant(self.torque_limits, "torque_limits")
         return ca.if_else(u > lim, lim, ca.if_else(u < -lim, -lim, u))
 
     # numbers: the expressions above, evaluated

@@ -1,0 +1,89 @@
+"""The numbers of a configuration in the stages' expressions: baked in, or lifted to inputs.
+
+A stage writes a gain, a torque limit or an inertial parameter into its expression as
+``constant(self.Kd, "Kd")``. Outside :func:`lift_constants` that is ``ca.DM(self.Kd)``: the
+number is baked into the traced function. Inside it, the same call returns a symbol with the
+value's shape and zero pattern (its zeros stay literal zeros, so the expression has the same
+structure and nearly the same cost) and records the value: the engine makes the symbols one
+more input of the traced function and passes the values at run time. Generated code then
+depends on the configuration's structure, not on its numbers, so a sweep over gains, payloads
+or limits compiles once (docs/sweeps.md).
+
+The same value object read twice in one trace (``arm.parameters`` in each of RK4's four
+slopes) is one symbol, so nothing is duplicated. Curves, timing laws and tolerances stay
+baked in: they shape the expression (a spline's table, a Newton step) more than they scale it.
+"""
+
+from __future__ import annotations
+
+import contextvars
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import casadi as ca
+import numpy as np
+
+
+class LiftedConstants:
+    """The constants one trace lifted: their symbols, names and values, in lifting order."""
+
+    def __init__(self) -> None:
+        self.names: list[str] = []
+        self._symbols: list[ca.SX] = []
+        self._values: list[np.ndarray] = []
+        self._seen: dict[tuple[str, int], ca.SX] = {}
+        self._keep: list[object] = []  # the value objects, so that their ids stay unique
+
+    def lift(self, value, name: str) -> ca.SX:
+        key = (name, id(value))
+        if key in self._seen:
+            return self._seen[key]
+        dense = ca.DM(np.asarray(value, dtype=float))
+        pattern = ca.sparsify(dense).sparsity()
+        symbol = ca.SX.sym(name, pattern)
+        self.names.append(name)
+        self._symbols.append(symbol)
+        self._values.append(np.asarray(ca.sparsify(dense).nonzeros(), dtype=float))
+        self._keep.append(value)
+        out = ca.densify(symbol)
+        self._seen[key] = out
+        return out
+
+    @property
+    def symbols(self) -> ca.SX:
+        """Every lifted entry as one column (the traced function's extra input)."""
+        entries = [x for s in self._symbols for x in s.nonzeros()]
+        return ca.vertcat(*entries) if entries else ca.SX(0, 1)
+
+    @property
+    def values(self) -> np.ndarray:
+        """The numbers of :attr:`symbols`, in the same order."""
+        parts = [v for v in self._values if v.size]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+
+_ACTIVE: contextvars.ContextVar[LiftedConstants | None] = contextvars.ContextVar(
+    "pfollow_lifted_constants", default=None
+)
+
+
+def constant(value, name: str):
+    """``value`` (a number, vector or matrix) in a traced expression: ``ca.DM(value)``, or
+    inside :func:`lift_constants` a symbol of the same shape and zero pattern whose value the
+    engine passes at run time. ``name`` says what it is (for example ``Kd``)."""
+    lifted = _ACTIVE.get()
+    if lifted is None:
+        return ca.DM(np.asarray(value, dtype=float))
+    return lifted.lift(value, name)
+
+
+@contextmanager
+def lift_constants() -> Iterator[LiftedConstants]:
+    """Within this block :func:`constant` lifts values to symbols; yields the record of
+    them. Blocks do not nest: an inner block records into its own record."""
+    lifted = LiftedConstants()
+    token = _ACTIVE.set(lifted)
+    try:
+        yield lifted
+    finally:
+        _ACTIVE.reset(token)
