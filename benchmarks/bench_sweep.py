@@ -1,12 +1,14 @@
 """Runs per second of a sweep on 1 and 2 local workers, and its overhead per run against the
 same runs made one after the other in this process (``pfollow run``'s work).
 
-The points vary only the initial estimate of the paper's one-parameter run (100 s, compiled
-engine): an initial state, not a number baked into the generated code, so one build serves
-every point and the measurement is of the sweep machinery, not of gcc. The cluster's start
+The sweep is the shipped Monte Carlo study, configs/sweeps/monte_carlo.yaml: the paper's
+one-parameter run (100 s, compiled engine) under random initial estimates and payloads. Both
+are inputs of the generated code (an initial state, and a constant lifted by
+pfollow.constants), so one build serves every point and the measurement is of the runs and
+the sweep machinery, not of gcc; the first build is made before timing. The cluster's start
 is timed apart.
 
-Run: python benchmarks/bench_sweep.py [--points N]
+Run: python benchmarks/bench_sweep.py [--points N]   (N = 200, the study's own size)
 """
 
 from __future__ import annotations
@@ -29,15 +31,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, default=40)
+    parser.add_argument("--points", type=int, default=200)
     args = parser.parse_args()
+    study = ROOT / "configs" / "sweeps" / "monte_carlo.yaml"
     with tempfile.TemporaryDirectory() as tmp:
-        spec = {
-            "base": str(ROOT / "configs" / "paper" / "linear_one_param.yaml"),
-            "axes": {"controller.dynamic.initial_estimates[0]": {
-                "uniform": [0.0, 150.0], "samples": args.points, "seed": 0}},
-            "metrics": ["final_path_error", "status"],
-        }  # fmt: skip
+        spec = yaml.safe_load(study.read_text())
+        spec["base"] = str((study.parent / spec["base"]).resolve())
+        for axis in spec["axes"].values():
+            axis["samples"] = args.points
         path = Path(tmp) / "sweep.yaml"
         path.write_text(yaml.safe_dump(spec))
         sweep = load_sweep_file(path)

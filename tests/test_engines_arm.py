@@ -85,3 +85,16 @@ def test_check_refuses_a_wrong_model(rtr):
     arm.parameters[20] *= 1.01  # link3.m
     with pytest.raises(ModelError, match=r"disagrees with Pinocchio on .*relative error"):
         check_against_pinocchio(arm)
+
+
+def test_check_sees_a_wrong_joint_after_a_right_one(rtr):
+    """The traced check is reused per kinematic structure: an arm whose joint placement
+    differs is traced anew and refused, after the right arm passed."""
+    import dataclasses
+
+    check_against_pinocchio(SymbolicArm(rtr))
+    arm = SymbolicArm(rtr)
+    joint = arm.joints[1]
+    arm.joints[1] = dataclasses.replace(joint, translation=joint.translation + [0.0, 0.0, 0.01])
+    with pytest.raises(ModelError, match=r"disagrees with Pinocchio on p "):
+        check_against_pinocchio(arm)

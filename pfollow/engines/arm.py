@@ -300,6 +300,35 @@ class ModelCheck:
         return max(self.mismatches.items(), key=lambda kv: kv[1])
 
 
+_CHECK_FUNCTIONS: dict[bytes, ca.Function] = {}
+"""The traced check function by the arm's structure (:func:`_check_function`)."""
+
+
+def _check_function(arm: SymbolicArm) -> ca.Function:
+    """(q, v, w, a, pi) -> p, J, dJ/dt v, M, C, g, forward dynamics, regressor. Every
+    quantity takes the inertial parameters as an input, so one trace serves every arm of the
+    same kinematic structure (a sweep over payloads traces it once)."""
+    parts = [np.array([arm.nq, arm.nv, arm.tool_joint], float), arm.gravity]
+    parts += [arm.tool_rotation.ravel(), arm.tool_translation]
+    for j in arm.joints:
+        parts += [np.array([j.parent, j.idx_q, j.idx_v], float), j.rotation.ravel()]
+        parts += [j.translation, j.axis, np.frombuffer(j.kind.encode(), np.uint8).astype(float)]
+    key = np.concatenate(parts).tobytes()
+    if key not in _CHECK_FUNCTIONS:
+        nq, nv = arm.nq, arm.nv
+        q, v, w, a = (ca.SX.sym(n, k) for n, k in (("q", nq), ("v", nv), ("w", nv), ("a", nv)))
+        pi = ca.SX.sym("pi", len(arm.parameters))
+        p, J, drift = arm.tool_jacobian(q, v)
+        zero = ca.DM.zeros(nv)
+        Y = ca.jacobian(arm.slotine_li_torque(q, v, w, a, pi), pi)
+        outputs = [p, J, drift, arm.mass_matrix(q, pi), arm.coriolis_matrix(q, v, pi)]
+        outputs += [arm.rnea(q, zero, zero, pi), arm.forward_dynamics(q, v, a, pi), Y]
+        if len(_CHECK_FUNCTIONS) > 16:
+            _CHECK_FUNCTIONS.clear()
+        _CHECK_FUNCTIONS[key] = ca.Function("check", [q, v, w, a, pi], outputs)
+    return _CHECK_FUNCTIONS[key]
+
+
 def check_against_pinocchio(
     arm: SymbolicArm, samples: int = 8, seed: int = 0, tolerance: float = CHECK_TOLERANCE
 ) -> ModelCheck:
@@ -309,17 +338,7 @@ def check_against_pinocchio(
     robot = arm.robot
     model, data = robot.model, robot.model.createData()
     nq, nv = arm.nq, arm.nv
-    q, v, w, a = (ca.SX.sym(n, k) for n, k in (("q", nq), ("v", nv), ("w", nv), ("a", nv)))
-    pi = ca.DM(arm.parameters)
-    p, J, drift = arm.tool_jacobian(q, v)
-    M = arm.mass_matrix(q, pi)
-    zero = ca.DM.zeros(nv)
-    g = arm.rnea(q, zero, zero, pi)
-    pis = ca.SX.sym("pi", len(arm.parameters))
-    Y = ca.jacobian(arm.slotine_li_torque(q, v, w, a, pis), pis)
-    C = arm.coriolis_matrix(q, v, pi)
-    fd = arm.forward_dynamics(q, v, a, pi)
-    f = ca.Function("check", [q, v, w, a, pis], [p, J, drift, M, C, g, fd, Y])
+    f = _check_function(arm)
     rng = np.random.default_rng(seed)
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     worst: dict[str, float] = {}
