@@ -176,21 +176,33 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
     """(client, local cluster or None, description): a client of the scheduler at
     ``scheduler``, else of a new local cluster of ``workers`` processes (one per core by
     default) on 127.0.0.1."""
+    import dask
     from distributed import Client, LocalCluster
 
     cluster = None
     if scheduler:
         client = Client(scheduler, timeout="20s")
     else:
-        cluster = LocalCluster(
-            n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-            host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
-        )  # fmt: skip
+        # the workers' statistical profiler samples every thread's stack every 10 ms, which
+        # cost a run of the paper's 100 s 10 % here; a local study has no use for it
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            cluster = LocalCluster(
+                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+            )  # fmt: skip
         client = Client(cluster)
+    client.run(_preload)
     info = f"{client.scheduler.address}, {len(client.scheduler_info()['workers'])} workers"
     if client.dashboard_link:
         info += f", dashboard {client.dashboard_link}"
     return client, cluster, info
+
+
+def _preload() -> None:
+    """Import what a run needs on a worker (a second and more), as the cluster starts
+    rather than inside the first run."""
+    from ..io import experiment, recording  # noqa: F401
+    from . import metrics  # noqa: F401
 
 
 @contextmanager
