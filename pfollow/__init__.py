@@ -20,6 +20,7 @@ import importlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the names below, for type checkers and IDEs
+    from .constants import constant
     from .control import (
         AdaptiveController,
         ComputedTorque,
@@ -101,6 +102,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
 __version__ = "0.1.0"
 
 _EXPORTS = {
+    "constant": ".constants",
     "ConfigError": ".io.config",
     "ExperimentConfig": ".io.config",
     "load_config": ".io.config",
@@ -257,6 +259,7 @@ __all__ = [
     "__version__",
     "build_experiment",
     "check_output_path",
+    "constant",
     "load_config",
     "load_recording",
     "load_sweep",

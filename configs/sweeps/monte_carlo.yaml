@@ -1,7 +1,7 @@
 # The paper's one-parameter run under 200 random initial estimates of a5 and payloads at the
 # tool (the controller's model knows neither): the distribution of the final path errors,
 # and how often the normal offset e2 ends with the other sign (docs/replication.md says it
-# depends on the estimate). 200 runs of 100 s; about a minute on 2 workers once built.
+# depends on the estimate). 200 runs of 100 s; about 30 s on 2 workers.
 base: ../paper/linear_one_param.yaml
 combine: zip
 axes:
