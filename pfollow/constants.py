@@ -56,6 +56,22 @@ class LiftedConstants:
         return ca.vertcat(*entries) if entries else ca.SX(0, 1)
 
     @property
+    def entry_names(self) -> list[str]:
+        """A name for each entry of :attr:`symbols`: the constant's name, with the entry's
+        index for a vector (``Ks[2]``) and its row and column for a matrix (``Kd[1,1]``)."""
+        names = []
+        for name, symbol in zip(self.names, self._symbols, strict=True):
+            rows, cols = symbol.sparsity().get_triplet()
+            for r, c in zip(rows, cols, strict=True):
+                if symbol.numel() == 1:
+                    names.append(name)
+                elif symbol.size2() == 1:
+                    names.append(f"{name}[{r}]")
+                else:
+                    names.append(f"{name}[{r},{c}]")
+        return names
+
+    @property
     def values(self) -> np.ndarray:
         """The numbers of :attr:`symbols`, in the same order."""
         parts = [v for v in self._values if v.size]

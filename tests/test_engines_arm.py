@@ -95,6 +95,7 @@ def test_check_sees_a_wrong_joint_after_a_right_one(rtr):
     check_against_pinocchio(SymbolicArm(rtr))
     arm = SymbolicArm(rtr)
     joint = arm.joints[1]
-    arm.joints[1] = dataclasses.replace(joint, translation=joint.translation + [0.0, 0.0, 0.01])
+    moved = joint.translation + np.array([0.0, 0.0, 0.01])
+    arm.joints[1] = dataclasses.replace(joint, translation=moved)
     with pytest.raises(ModelError, match=r"disagrees with Pinocchio on p "):
         check_against_pinocchio(arm)

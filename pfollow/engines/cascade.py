@@ -8,6 +8,8 @@ Pinocchio). The stages' mathematics is written once, in their ``symbolic`` metho
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import casadi as ca
 
 from ..path.curves import Curve, PathPoint
@@ -25,6 +27,11 @@ KINEMATIC_OUTPUTS = (
     "orientation_error", "curvatures", "curvature_rates",
 )  # fmt: skip
 """What :func:`kinematic_outputs` gives, by name."""
+
+
+def all_finite(x) -> ca.SX:
+    """1 if every entry of x is finite: a sum is NaN or infinite if any term is."""
+    return ca.fabs(ca.sum1(x)) < ca.inf
 
 
 def foot_point(curve: Curve, p, s_hint) -> tuple:
@@ -94,6 +101,25 @@ def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, object]:
         "curvature_rates": ca.vertcat(*point.curvature_rates),
     }
     return outs, ref
+
+
+def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
+    """The cascade of ``controller`` as one function on symbolic arms: (t, q, v, a, s_hint,
+    constants) -> the kinematic stage's :data:`KINEMATIC_OUTPUTS`, ``u`` and ``a_hat_rate``
+    by name. ``arm_of(robot)`` gives the arm of each stage's robot; ``constants`` are the
+    configuration's numbers that ``lifted`` (a :class:`~pfollow.constants.LiftedConstants`
+    being recorded) holds once the controller is traced."""
+    kinematic, dynamic = controller.kinematic, controller.dynamic
+    nq, nv, k = kinematic.robot.nq, kinematic.robot.nv, len(controller.estimate_names)
+    t, hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
+    q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a", k)
+    outs, ref = kinematic_outputs(kinematic, arm_of(kinematic.robot), t, q, v, hint)
+    u, rate = dynamic.symbolic(arm_of(dynamic.model), q, v, ref, a)
+    outs.update(u=u, a_hat_rate=ca.reshape(rate, k, 1))
+    return ca.Function(
+        "pfollow_controller", [t, q, v, a, hint, lifted.symbols], list(outs.values()),
+        ["t", "q", "v", "a", "s_hint", "constants"], list(outs),
+    )  # fmt: skip
 
 
 def reference_symbols(nv: int, task: int) -> tuple:

@@ -35,7 +35,7 @@ from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simul
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.stability import MAX_JOINT_SPEED
 from .arm import SymbolicArm, check_against_pinocchio
-from .cascade import kinematic_outputs
+from .cascade import all_finite, controller_function
 from .codegen import Build, build, find_compiler
 from .rows import BufferedFunction, row, row_shapes, split_rows
 
@@ -129,22 +129,6 @@ class CompiledEngine:
         self._blocks: dict[tuple[int, int], Build] = {}
 
     # ------------------------------------------------------------ symbolic step
-    def _controller_function(self, lifted: LiftedConstants) -> ca.Function:
-        """(t, q, v, a_hat, s_hint, constants) -> the cascade's outputs by name (the kinematic
-        stage's :data:`~pfollow.engines.cascade.KINEMATIC_OUTPUTS`, ``u``, ``a_hat_rate``);
-        ``constants`` are the ones ``lifted`` holds once the controller is traced."""
-        ctl = self.simulator.controller
-        lay = self.layout
-        t, hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
-        q, v, a = ca.SX.sym("q", lay.nq), ca.SX.sym("v", lay.nv), ca.SX.sym("a", lay.k)
-        outs, ref = kinematic_outputs(ctl.kinematic, self._arm(ctl.kinematic.robot), t, q, v, hint)
-        u, rate = ctl.dynamic.symbolic(self._arm(ctl.dynamic.model), q, v, ref, a)
-        outs.update(u=u, a_hat_rate=ca.reshape(rate, lay.k, 1))
-        return ca.Function(
-            "pfollow_controller", [t, q, v, a, hint, lifted.symbols], list(outs.values()),
-            ["t", "q", "v", "a", "s_hint", "constants"], list(outs),
-        )  # fmt: skip
-
     def _step_function(self) -> ca.Function:
         """(X, constants) -> (next state, recorded sample); the configuration's numbers
         (gains, limits, inertial parameters: :mod:`pfollow.constants`) are the input
@@ -163,7 +147,7 @@ class CompiledEngine:
         sim = self.simulator
         lay = self.layout
         sl = lay.slices()
-        controller = self._controller_function(lifted)
+        controller = controller_function(sim.controller, self._arm, lifted)
         controller_constants = lifted.symbols
         plant_arm = self._arm(sim.plant.robot)
         tol = sim.controller.kinematic.singular_tolerance
@@ -182,7 +166,7 @@ class CompiledEngine:
 
         s, out, code = evaluate(t, q, v, a, s_hint)
         u, rate, s_dot = out["u"], out["a_hat_rate"], out["s_dot"]
-        code = code + 8 * (1 - _finite(ca.vertcat(u, rate)))
+        code = code + 8 * (1 - all_finite(ca.vertcat(u, rate)))
         acc = sim.plant.symbolic(plant_arm, t, q, v, u)
         flags = sim.plant.symbolic_event_flags(q, u)
 
@@ -220,7 +204,8 @@ class CompiledEngine:
         evaluated_ok = ca.logic_and(active, code == 0)
         stepping = ca.logic_and(evaluated_ok, i < n)
         step_bad = ca.logic_or(
-            1 - _finite(ca.vertcat(q_new, v_new, a_new)), ca.mmax(ca.fabs(v_new)) > MAX_JOINT_SPEED
+            1 - all_finite(ca.vertcat(q_new, v_new, a_new)),
+            ca.mmax(ca.fabs(v_new)) > MAX_JOINT_SPEED,
         )
         advance = ca.logic_and(stepping, step_bad == 0)
         counters = []
@@ -389,8 +374,3 @@ class CompiledEngine:
             return as_simulation_error(exc, t)
         reasons = "; ".join(msg for bit, msg in STATUS_BITS.items() if code & bit)
         return SimulationError(t, f"{reasons} (compiled engine; the Pinocchio engine disagrees)")
-
-
-def _finite(x) -> ca.SX:
-    """1 if every entry of x is finite: a sum is NaN or infinite if any term is."""
-    return ca.fabs(ca.sum1(x)) < ca.inf

@@ -31,18 +31,13 @@ from ..exceptions import (
 from ..path.curves import PathPoint, project
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.stability import MAX_JOINT_SPEED
-from .cascade import kinematic_outputs, reference_symbols
+from .cascade import all_finite, kinematic_outputs, reference_symbols
 from .codegen import build
 from .joints import integrate, joint_slots
 from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, SYMBOL_NAMES, MeasuredArm
 from .rows import BufferedFunction, row_shapes
 
 LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-def _finite(x) -> ca.SX:
-    """1 if every entry of x is finite: a sum is NaN or infinite if any term is."""
-    return ca.fabs(ca.sum1(x)) < ca.inf
 
 
 def _function(
@@ -275,7 +270,7 @@ class DynamicFunction:
             outputs = {
                 "u": u,
                 "a_hat_rate": ca.reshape(rate, k, 1),
-                "command_finite": _finite(ca.vertcat(u, rate)),
+                "command_finite": all_finite(ca.vertcat(u, rate)),
             }
             if plant is not None:
                 outputs["applied_torque"] = plant.symbolic_applied_torque(t, q, v, u)
@@ -436,7 +431,7 @@ class PinocchioEngine:
         q_next = integrate(joint_slots(robot.model), q, dt * v_next)
         a_next = a + dt * rate
         speed_ok = ca.mmax(ca.fabs(v_next)) <= MAX_JOINT_SPEED
-        healthy = ca.logic_and(_finite(ca.vertcat(q_next, v_next, a_next)), speed_ok)
+        healthy = ca.logic_and(all_finite(ca.vertcat(q_next, v_next, a_next)), speed_ok)
         inputs = {"q": q, "v": v, "a_hat": a, "acceleration": acc, "a_hat_rate": rate}
         outputs = {"q_next": q_next, "v_next": v_next, "a_hat_next": a_next, "healthy": healthy}
         fn = _function("pfollow_euler", inputs, outputs)

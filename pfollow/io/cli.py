@@ -79,9 +79,11 @@ def _parser() -> argparse.ArgumentParser:
     _playback_options(export, fps=25.0)
     export.set_defaults(func=cmd_export_html)
 
+    from ..export.command import add_export_parser
     from ..study.command import add_sweep_parser
 
     add_sweep_parser(sub)
+    add_export_parser(sub, _config_options)
 
     plot = sub.add_parser(
         "plot",
@@ -231,7 +233,8 @@ def _silence_stdout() -> None:
     os.dup2(devnull, sys.stdout.fileno())
 
 
-def _build(config_path: str, overrides: list[str]):
+def build_configured(config_path: str, overrides: list[str]):
+    """The experiment of CONFIG with its --set overrides; errors name the config file."""
     from .config import ConfigError, load_config
     from .experiment import build_experiment
 
@@ -245,7 +248,7 @@ def _build(config_path: str, overrides: list[str]):
 def cmd_check(args) -> int:
     from .config import dump_config
 
-    experiment = _build(args.config, args.set)
+    experiment = build_configured(args.config, args.set)
     experiment.preflight()
     bound = _stability_warning(experiment, strict=args.strict)
     print(dump_config(experiment.config), end="")
@@ -279,7 +282,7 @@ def _raise_interrupt(signum, frame):
 def cmd_run(args) -> int:
     from .recording import check_output_path, recording_from_result
 
-    experiment = _build(args.config, args.set)
+    experiment = build_configured(args.config, args.set)
     config = experiment.config
     out = check_output_path(args.output or config.output.path or f"runs/{experiment.name}.h5")
     _stability_warning(experiment)
