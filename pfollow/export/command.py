@@ -1,0 +1,69 @@
+"""``pfollow export-c``: the command line of an export (the parser is in :mod:`pfollow.io.cli`)."""
+
+from __future__ import annotations
+
+EXIT_DISAGREES = 1
+CHECK_TOLERANCE = 1e-9
+"""Largest difference in torque [N m, N] and estimate that ``--check`` accepts."""
+
+
+def add_export_parser(sub, config_options) -> None:
+    export = sub.add_parser(
+        "export-c",
+        help="write the configured controller as a C99 library for a robot's control loop",
+        description="Write the controller of CONFIG (kinematic stage, path, timing law, "
+        "dynamic law, estimator; not the plant) as DIR/NAME.h and DIR/NAME.c, C99 with no "
+        "dependency beyond libm, with a Makefile, a CMakeLists.txt, a benchmark (make bench) "
+        "and a README.md of its inputs and outputs. Writing needs no compiler; --check builds "
+        "the export with the system compiler and replays a recording through it.",
+        epilog="example: pfollow export-c configs/paper/linear_one_param.yaml -o export/rtr",
+    )
+    config_options(export)
+    export.add_argument("-o", "--output", required=True, help="folder to write the export to")
+    export.add_argument(
+        "--prefix", default="pfollow", help="the files' name and every symbol's prefix "
+        "(default pfollow: pfollow.h, pfollow_step, ...)",
+    )  # fmt: skip
+    export.add_argument(
+        "--with-plant", action="store_true",
+        help="also write NAME_plant.[ch], the simulated arm, for closed-loop tests on a PC",
+    )  # fmt: skip
+    export.add_argument(
+        "--check", metavar="REC", help="build the export and drive it over the recording REC "
+        f"(of the same CONFIG): torques and estimates must agree to {CHECK_TOLERANCE:g}",
+    )  # fmt: skip
+    export.set_defaults(func=cmd_export_c)
+
+
+def cmd_export_c(args) -> int:
+    from ..io.cli import build_configured
+    from ..io.recording import load_recording
+    from .check import replay
+    from .writer import check_prefix, write_export
+
+    check_prefix(args.prefix)
+    recording = load_recording(args.check) if args.check else None
+    experiment = build_configured(args.config, args.set)
+    export = write_export(experiment, args.output, args.prefix, args.config, args.with_plant)
+    ctl = export.controller
+    names = ", ".join(p.name for p in export.files)
+    print(
+        f"pfollow: wrote {export.folder}/: {names} ({len(ctl.constants)} constants, "
+        f"{len(ctl.initial_estimates)} estimates, control period {ctl.period:g} s)"
+    )
+    if recording is None:
+        print(f"  build: make -C {export.folder}   (cost per call: make -C {export.folder} bench)")
+        return 0
+    check = replay(export, recording)
+    how = "state carried from the first sample" if check.carried else "sample by sample"
+    agrees = check.agrees(CHECK_TOLERANCE)
+    print(
+        f"check against {args.check}: {check.samples} samples ({how}), max |du| = "
+        f"{check.max_torque_error:.3g}, max |d a_hat| = {check.max_estimate_error:.3g}: "
+        + (
+            f"agree to {CHECK_TOLERANCE:g}"
+            if agrees
+            else f"DISAGREE (tolerance {CHECK_TOLERANCE:g})"
+        )
+    )
+    return 0 if agrees else EXIT_DISAGREES

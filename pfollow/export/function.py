@@ -1,0 +1,149 @@
+"""The configured controller as one CasADi function for export: one control sample.
+
+The function is the cascade the compiled engine runs (:func:`~pfollow.engines.cascade.
+controller_function`) with what a control loop needs around it: the estimates integrated
+over the control period, the next foot-point guess, and a status word. Its inputs are
+(t, q, v, a_hat, s_hint, constants, period); the configuration's numbers (gains, limits, the
+model's inertial parameters) are the input ``constants`` (:mod:`pfollow.constants`), so a
+user can change them at run time without regenerating the code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..constants import constant, lift_constants
+from ..engines.arm import SymbolicArm, check_against_pinocchio
+from ..engines.cascade import all_finite, controller_function
+
+STATUS_BITS = {
+    1: ("PROJECTION_NOT_CONVERGED", "the projection onto the path did not converge"),
+    2: ("ILL_CONDITIONED", "P J is ill-conditioned (J singular, or a centre of curvature)"),
+    4: ("NONFINITE_INPUT", "an input (t, q, v, the estimates, constants, period) is not finite"),
+    8: ("TORQUE_LIMIT", "a torque is beyond the configured limit (|u_j| > limit_j)"),
+    16: ("NONFINITE_OUTPUT", "the torque or the estimate rate is not finite"),
+}
+"""The status word of one sample: bit -> (the C name's suffix, its meaning). A sample with
+bit 1, 2, 4 or 16 set leaves the estimates as they were. The next foot-point guess is
+s + s_dot period after a healthy sample; the last Newton iterate s after one whose projection
+did not converge or whose P J is ill-conditioned (the next sample goes on from there); the
+old guess after a non-finite input or foot point."""
+
+HOLDING = 1 | 2 | 4 | 16
+"""The bits that keep the estimates unchanged."""
+
+INPUTS = ("t", "q", "v", "a_hat", "s_hint", "constants", "period")
+OUTPUTS = (
+    "u", "a_hat_next", "a_hat_rate", "s_hint_next", "s", "s_dot", "xi", "xi_d",
+    "task_error", "status",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ControllerExport:
+    """The exported controller: its function and the configuration's defaults."""
+
+    function: ca.Function
+    """(:data:`INPUTS`) -> (:data:`OUTPUTS`), one control sample."""
+    constant_names: tuple[str, ...]
+    """The name of each entry of the ``constants`` input (``Kd[1,1]``, ``parameters[23]``)."""
+    constants: np.ndarray
+    """Their values in the configuration."""
+    initial_estimates: np.ndarray
+    estimate_names: tuple[str, ...]
+    s_hint: float
+    """The first foot-point guess [m]: the projection of the configuration's initial tool
+    position."""
+    period: float
+    """The control period [s]: the configuration's ``simulation.dt``."""
+    q0: np.ndarray
+    """The configuration's initial joint positions (for the benchmark and the docs)."""
+    nq: int
+    nv: int
+    task_dimension: int
+    torque_limits: np.ndarray | None
+    description: str
+
+
+def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExport:
+    """The controller of ``experiment`` (a :class:`~pfollow.io.experiment.Experiment`) as
+    one function ``name``. Raises :class:`~pfollow.exceptions.NoSymbolicForm` for a stage
+    without a symbolic form and :class:`~pfollow.exceptions.ModelError` when the symbolic
+    model of an arm disagrees with Pinocchio."""
+    from ..exceptions import ProjectionError
+    from ..path.curves import project
+
+    sim = experiment.simulator
+    ctl, plant = sim.controller, sim.plant
+    arms: dict[int, SymbolicArm] = {}
+    for robot in (ctl.kinematic.robot, ctl.dynamic.model):
+        if id(robot) not in arms:
+            arms[id(robot)] = SymbolicArm(robot)
+            check_against_pinocchio(arms[id(robot)])
+    robot = ctl.kinematic.robot
+    nq, nv, k = robot.nq, robot.nv, len(ctl.estimate_names)
+    task = ctl.kinematic.task_dimension
+    t, hint, period = ca.SX.sym("t"), ca.SX.sym("s_hint"), ca.SX.sym("period")
+    q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
+    with lift_constants() as lifted:
+        cascade = controller_function(ctl, lambda r: arms[id(r)], lifted)
+        args = {"t": t, "q": q, "v": v, "a": a, "s_hint": hint, "constants": lifted.symbols}
+        out = cascade.call(args, True, False)
+        limited = ca.DM(0)
+        if plant.torque_limits is not None:
+            limit = constant(plant.torque_limits, "torque_limits")
+            limited = ca.mmax(ca.fabs(out["u"]) > limit)
+    P = lifted.symbols
+    u, rate, s, s_dot = out["u"], out["a_hat_rate"], out["s"], out["s_dot"]
+    tol = ctl.kinematic.singular_tolerance
+    input_ok = all_finite(ca.vertcat(t, q, v, a, hint, P, period))
+    output_ok = all_finite(ca.vertcat(u, rate))
+    ill = ca.logic_or(out["margin_jacobian"] < tol, out["margin_path"] < tol)
+    status = (1 - out["converged"]) + 2 * ill + 4 * (1 - input_ok) + 8 * limited
+    status = status + 16 * (1 - output_ok)
+    hold = (1 - out["converged"]) + ill + (1 - input_ok) + (1 - output_ok) > 0
+    outputs = {
+        "u": ca.if_else(output_ok, u, ca.DM.zeros(nv)),
+        "a_hat_next": ca.if_else(hold, a, a + period * rate),
+        "a_hat_rate": ca.if_else(output_ok, rate, ca.DM.zeros(k)),
+        "s_hint_next": ca.if_else(
+            ca.logic_and(input_ok, all_finite(ca.vertcat(s, s_dot))),
+            ca.if_else(ca.logic_or(1 - out["converged"], ill), s, s + s_dot * period),
+            hint,
+        ),
+        "s": s,
+        "s_dot": s_dot,
+        "xi": out["xi"],
+        "xi_d": out["xi_d"],
+        "task_error": out["task_error"],
+        "status": status,
+    }
+    inputs = {"t": t, "q": q, "v": v, "a_hat": a, "s_hint": hint, "constants": P}
+    inputs["period"] = period
+    function = ca.Function(
+        name, list(inputs.values()), [ca.densify(ca.SX(x)) for x in outputs.values()],
+        list(inputs), list(outputs), {"cse": True},
+    )  # fmt: skip
+    q0 = np.asarray(experiment.config.simulation.q0, float)
+    try:
+        s0 = project(ctl.kinematic.curve, robot.tool_position(q0), 0.0)
+    except ProjectionError:  # a start far off the path: the caller sets the guess
+        s0 = 0.0
+    return ControllerExport(
+        function=function,
+        constant_names=tuple(lifted.entry_names),
+        constants=lifted.values,
+        initial_estimates=np.asarray(ctl.initial_estimates(), float).reshape(k),
+        estimate_names=tuple(ctl.estimate_names),
+        s_hint=float(s0),
+        period=float(sim.dt),
+        q0=q0,
+        nq=nq,
+        nv=nv,
+        task_dimension=task,
+        torque_limits=None if plant.torque_limits is None else np.asarray(plant.torque_limits),
+        description=experiment.config.description or "",
+    )

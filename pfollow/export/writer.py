@@ -1,0 +1,246 @@
+"""Writing an export: the C library of a configured controller, with its build files.
+
+``DIR/NAME.h`` and ``DIR/NAME.c`` (CasADi's generated code for one control sample and the
+wrapper of :mod:`pfollow.export.templates`), ``Makefile``, ``CMakeLists.txt``, ``bench.c``
+and ``README.md``. Every exported symbol starts with ``NAME_``; the generated code's own
+helpers with ``NAME_casadi_``. Writing needs no compiler.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from string import Template
+
+import casadi as ca
+import numpy as np
+
+from ..exceptions import InvalidParameter
+from .function import HOLDING, STATUS_BITS, ControllerExport, controller_export
+
+IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+RESERVED = ("casadi", "str", "mem", "is", "to", "wcs")
+"""Name starts that the C standard reserves for the library (``str``, ``mem``, ``is``,
+``to``, ``wcs``) or that CasADi's own code uses, refused as a prefix. Every exported symbol
+is ``NAME_something``, so no bare name (glibc's ``step``, ../shared/FACTS.md) can occur."""
+
+
+@dataclass(frozen=True)
+class Export:
+    """What :func:`write_export` wrote."""
+
+    folder: Path
+    name: str
+    """The prefix without its underscore: the files' name."""
+    files: tuple[Path, ...]
+    controller: ControllerExport
+    plant: bool
+    """Whether ``NAME_plant.[ch]`` (the simulated arm, for closed-loop tests) were written."""
+
+    @property
+    def prefix(self) -> str:
+        return self.name + "_"
+
+
+def check_prefix(prefix: str) -> str:
+    """The export's name from ``--prefix`` (``pfollow`` or ``pfollow_``)."""
+    name = prefix[:-1] if prefix.endswith("_") else prefix
+    if not IDENTIFIER.fullmatch(name) or any(name.lower().startswith(r) for r in RESERVED):
+        raise InvalidParameter(
+            f"--prefix: {prefix!r} must be a C identifier (a letter, then letters, digits or _) "
+            f"that does not start with any of {list(RESERVED)}"
+        )
+    return name
+
+
+def write_export(
+    experiment, folder: str | Path, prefix: str = "pfollow_", config: str = "",
+    with_plant: bool = False,
+) -> Export:  # fmt: skip
+    """Write the C library of ``experiment``'s controller into ``folder`` (created), its
+    symbols prefixed ``prefix``; ``config`` names the source in the files' comments.
+    ``with_plant`` also writes the simulated arm as ``NAME_plant.[ch]``."""
+    name = check_prefix(prefix)
+    P = name + "_"
+    ctl = controller_export(experiment, f"{P}eval")
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    fields = _fields(ctl, name, config)
+    fields.update(_work(ctl.function))
+    files = {
+        f"{name}.h": _template("controller.h", fields),
+        f"{name}.c": _source(ctl.function, name, f'#include "{name}.h"\n')
+        + _template("wrapper.c", fields),
+        "bench.c": _template("bench.c", fields),
+        "Makefile": _template("Makefile", fields),
+        "CMakeLists.txt": _template("CMakeLists.txt", fields),
+        "README.md": _readme(ctl, name, config),
+    }
+    if with_plant:
+        plant = plant_function(experiment, f"{P}plant_eval")
+        plant_fields = {**fields, **_work(plant), "FUNCTION": f"{P}plant_eval"}
+        files[f"{name}_plant.h"] = _template("plant.h", plant_fields)
+        files[f"{name}_plant.c"] = _source(plant, f"{name}_plant", f'#include "{name}_plant.h"\n')
+        files[f"{name}_plant.c"] += _template("plant.c", plant_fields)
+    written = []
+    for filename, text in files.items():
+        path = folder / filename
+        path.write_text(text)
+        written.append(path)
+    return Export(folder, name, tuple(written), ctl, with_plant)
+
+
+def plant_function(experiment, name: str) -> ca.Function:
+    """The simulated arm as (t, q, v, u) -> (q, v) one control period later (semi-implicit
+    Euler, as the engines integrate), on the compiled engine's symbolic model."""
+    from ..engines.arm import SymbolicArm, check_against_pinocchio
+
+    sim = experiment.simulator
+    robot = sim.plant.robot
+    arm = SymbolicArm(robot)
+    check_against_pinocchio(arm)
+    t, u = ca.SX.sym("t"), ca.SX.sym("u", robot.nv)
+    q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+    acc = sim.plant.symbolic(arm, t, q, v, u)
+    v_next = v + sim.dt * acc
+    q_next = arm.integrate(q, sim.dt * v_next)
+    return ca.Function(name, [t, q, v, u], [q_next, v_next], ["t", "q", "v", "u"],
+                       ["q_next", "v_next"], {"cse": True})  # fmt: skip
+
+
+def _source(function: ca.Function, name: str, include: str) -> str:
+    """CasADi's C for ``function``, its helpers prefixed ``name_casadi_``, between pragmas
+    that silence the unused-parameter warnings of generated signatures."""
+    gen = ca.CodeGenerator(
+        f"{name}.c",
+        {"prefix": f"{name}_casadi", "with_header": False, "with_export": False,
+         "casadi_int": "long long int"},
+    )  # fmt: skip
+    gen.add(function)
+    return (
+        f"/* {name}.c: generated by pfollow from CasADi's code generator, then a wrapper. */\n"
+        f"{include}\n"
+        "#if defined(__GNUC__)\n#pragma GCC diagnostic push\n"
+        '#pragma GCC diagnostic ignored "-Wunused-parameter"\n#endif\n'
+        f"{gen.dump()}\n"
+        "#if defined(__GNUC__)\n#pragma GCC diagnostic pop\n#endif\n"
+    )
+
+
+def _template(filename: str, fields: dict) -> str:
+    text = resources.files(__package__).joinpath("templates", filename).read_text()
+    return Template(text).substitute(fields)
+
+
+def _numbers(values) -> str:
+    values = np.asarray(values, float).ravel()
+    return ", ".join(format(float(x), ".17g") for x in values) if values.size else "0.0"
+
+
+def _strings(names) -> str:
+    quoted = ['"' + n.replace("\\", "\\\\").replace('"', '\\"') + '"' for n in names]
+    return ", ".join(quoted) if quoted else '""'
+
+
+def _work(function: ca.Function) -> dict:
+    return {
+        "SZ_ARG": max(1, function.sz_arg()),
+        "SZ_RES": max(1, function.sz_res()),
+        "SZ_IW": max(1, function.sz_iw()),
+        "SZ_W": max(1, function.sz_w()),
+    }
+
+
+def _fields(ctl: ControllerExport, name: str, config: str) -> dict:
+    from .. import __version__
+
+    P = name + "_"
+    na, nc = len(ctl.initial_estimates), len(ctl.constants)
+    defines = "\n".join(
+        f"#define {P}{label} {bit}u /* {text} */" for bit, (label, text) in STATUS_BITS.items()
+    )
+    cases = "\n".join(
+        f'    case {bit}u: return "{text}";' for bit, (_, text) in STATUS_BITS.items()
+    )
+    return {
+        "P": P, "NAME": name, "GUARD": name.upper() + "_H", "VERSION": __version__,
+        "CONFIG": config or "a configuration", "DESCRIPTION": ctl.description.replace("*/", ""),
+        "NQ": ctl.nq, "NV": ctl.nv, "NA": na, "NC": nc, "NT": ctl.task_dimension,
+        "NA_ALLOC": max(1, na), "NC_ALLOC": max(1, nc),
+        "STATUS_DEFINES": defines, "STATUS_CASES": cases, "HOLDING": HOLDING,
+        "CONSTANTS": _numbers(ctl.constants), "ESTIMATES": _numbers(ctl.initial_estimates),
+        "Q0": _numbers(ctl.q0), "CONSTANT_NAMES": _strings(ctl.constant_names),
+        "ESTIMATE_NAMES": _strings(ctl.estimate_names),
+        "S_HINT": format(ctl.s_hint, ".17g"), "PERIOD": format(ctl.period, ".17g"),
+        "FUNCTION": f"{P}eval",
+        "NAME_SIZE": 1 + max(map(len, (*ctl.constant_names, *ctl.estimate_names, ""))),
+    }  # fmt: skip
+
+
+def _readme(ctl: ControllerExport, name: str, config: str) -> str:
+    P = name + "_"
+    rows = "\n".join(
+        f"| {i} | `{n}` | {format(float(x), '.6g')} |"
+        for i, (n, x) in enumerate(zip(ctl.constant_names, ctl.constants, strict=True))
+    )
+    estimates = "\n".join(
+        f"| {i} | `{n}` | {format(float(x), '.6g')} |"
+        for i, (n, x) in enumerate(zip(ctl.estimate_names, ctl.initial_estimates, strict=True))
+    )
+    bits = "\n".join(
+        f"| {bit} | `{P}{label}` | {text} |" for bit, (label, text) in STATUS_BITS.items()
+    )
+    return f"""# {name}: the pfollow controller of {config or "a configuration"}
+
+{ctl.description}
+
+Exported by `pfollow export-c`: the kinematic stage (path, timing law, eq. 27), the dynamic
+law and its estimator, as C99 with no dependency beyond libm. Build with `make` (a static
+library `lib{name}.a`) or add this folder to a CMake project (`add_subdirectory`, target
+`{name}`); `make bench` prints the cost of one call on this machine.
+
+## API ({name}.h)
+
+```c
+{P}controller c;            /* the caller owns the state: no allocation, no globals */
+{P}output out;
+{P}init(&c);                /* the configuration's values, change any of them after */
+/* every control period, with the measured joint positions q and velocities v: */
+unsigned status = {P}step(&c, t, q, v, &out);   /* out.u: the torques to apply */
+```
+
+- inputs: `t` [s] the timing law's clock (0 when following starts), `q[{ctl.nq}]` joint
+  positions [rad, m], `v[{ctl.nv}]` joint velocities [rad/s, m/s];
+- outputs: `out.u[{ctl.nv}]` the torques [N m, N] (0 where not finite), `out.a_hat_rate`
+  the estimates' rate (eq. 37), `out.s` and `out.s_dot` the foot point's arc length [m]
+  and rate [m/s], `out.xi` the path coordinates (s, q2, q3) [m], `out.xi_d` their desired
+  values, `out.task_error` xi - xi_d [m] (then the orientation error [rad] for a pose task),
+  `out.status` the status word;
+- state: `c.a_hat` the estimates, advanced every call by `c.period` = {ctl.period:g} s
+  (explicit Euler of the rate, as the simulation integrates them); `c.s_hint` the next foot
+  point's guess (s + s_dot period), first {ctl.s_hint:.6g} m (the projection of the
+  configuration's initial tool position; set it when the arm starts elsewhere);
+  `c.constants` the numbers below.
+
+A sample with status bit 1, 2, 4 or 16 leaves `c.a_hat` as it was. `c.s_hint` becomes
+s + s_dot period after a healthy sample, the last Newton iterate s after one whose projection
+did not converge (the next sample goes on from there), and stays after a non-finite input.
+
+| bit | name | meaning |
+|---|---|---|
+{bits}
+
+## Constants (`c.constants`, names in `{P}constant_names`)
+
+| index | name | value |
+|---|---|---|
+{rows or "| | (none) | |"}
+
+## Estimates (`c.a_hat`, names in `{P}estimate_names`)
+
+| index | name | initial value |
+|---|---|---|
+{estimates or "| | (none) | |"}
+"""

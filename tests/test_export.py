@@ -1,0 +1,219 @@
+"""The exported C controller, built with the system compiler and driven from C harnesses:
+against recordings of the pinocchio engine, in closed loop with the simulated arm, under
+sanitizers with bad input; its symbols, its build files and its command line."""
+
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from conftest import PAPER_CONFIGS, ROOT, pfollow
+
+from pfollow.engines.codegen import find_compiler
+from pfollow.exceptions import InvalidParameter, NoSymbolicForm
+from pfollow.export import STATUS_BITS, closed_loop, controller_export, replay, run_replay
+from pfollow.export.check import SANITIZE_FLAGS, STRICT_FLAGS
+from pfollow.export.writer import write_export
+from pfollow.io.config import load_config
+from pfollow.io.experiment import build_experiment
+from pfollow.io.recording import recording_from_result
+
+pytestmark = pytest.mark.skipif(find_compiler() is None, reason="needs a C compiler")
+
+UR5_POSE = ROOT / "configs" / "examples" / "ur5_pose_payload.yaml"
+CONFIGS = [*sorted(PAPER_CONFIGS.glob("*.yaml")), UR5_POSE]
+SAMPLED = [
+    "simulation.integrator=euler", "simulation.control=sampled", "output.record_every=1",
+    "simulation.engine=pinocchio",
+]  # fmt: skip
+
+
+def experiment(path, overrides=()):
+    return build_experiment(load_config(path, list(overrides)), path.parent)
+
+
+def recorded(path, duration, overrides=SAMPLED):
+    """(experiment, recording) of a pinocchio-engine run of ``path``."""
+    exp = experiment(path, [*overrides, f"simulation.duration={duration}"])
+    result = exp.run()
+    assert result.status == "complete", result.message
+    return exp, recording_from_result(result, exp)
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
+def test_export_reproduces_the_recorded_torques_and_estimates(path, tmp_path):
+    """Every paper config and the UR5 6-D example, exported and built with -std=c99 -Wall
+    -Wextra -Werror, driven over a recording of every step of the pinocchio engine (sampled
+    control, semi-implicit Euler) with its estimates carried from the first sample: torques
+    and estimates agree to 1e-9 at every sample."""
+    exp, rec = recorded(path, 1.0 if path == UR5_POSE else 3.0)
+    export = write_export(exp, tmp_path / "export", config=str(path))
+    check = replay(export, rec, STRICT_FLAGS)
+    assert check.carried and check.samples == len(rec.t)
+    assert check.max_torque_error <= 1e-9, check
+    assert np.nan_to_num(check.max_estimate_error, nan=0.0) <= 1e-9, check
+    assert np.all(check.statuses == 0)
+    assert np.ptp(rec.u, axis=0).max() > 1e-3  # the torques moved
+    if rec.a_hat.size:
+        assert np.ptp(rec.a_hat, axis=0).max() > 1e-6  # and the estimates
+        assert check.max_estimate_error == check.max_estimate_error  # compared, not NaN
+
+
+def test_a_wrong_gain_is_seen(tmp_path):
+    """The comparison can fail: the export of another Gamma disagrees with the recording."""
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    _, rec = recorded(path, 1.0)
+    other = experiment(path, [*SAMPLED, "controller.dynamic.Gamma=700"])
+    check = replay(write_export(other, tmp_path / "e"), rec)
+    assert check.max_estimate_error > 1e-6 and not check.agrees()
+
+
+def test_sample_by_sample_on_a_continuous_rk4_recording(tmp_path):
+    """A recording of the paper's own set-up (continuous control, RK4, every 10th step):
+    each sample's torque from its recorded state and estimate."""
+    path = PAPER_CONFIGS / "linear_two_params.yaml"
+    exp, rec = recorded(path, 3.0, ["simulation.engine=pinocchio"])
+    check = replay(write_export(exp, tmp_path / "e"), rec)
+    assert not check.carried and check.samples == len(rec.t)
+    assert check.max_torque_error <= 1e-9
+
+
+@pytest.mark.parametrize("path", [PAPER_CONFIGS / "robust_friction.yaml", UR5_POSE],
+                         ids=lambda p: p.stem)  # fmt: skip
+def test_closed_loop_with_the_plant_reproduces_the_run(path, tmp_path):
+    """The export in a C loop with the simulated arm (the compiled engine's plant, with its
+    friction or payload): the run of the pinocchio engine, to 1e-8."""
+    duration = 1.0 if path == UR5_POSE else 3.0
+    exp, rec = recorded(path, duration)
+    export = write_export(exp, tmp_path / "e", with_plant=True)
+    loop = closed_loop(export, len(rec.t))
+    np.testing.assert_allclose(loop["t"], rec.t, rtol=0, atol=1e-12)
+    for key in ("q", "v", "u"):
+        np.testing.assert_allclose(loop[key], getattr(rec, key), rtol=0, atol=1e-8)
+    np.testing.assert_allclose(loop["a_hat"], rec.a_hat.reshape(len(rec.t), -1), atol=1e-8)
+    assert np.all(loop["status"] == 0) and np.ptp(rec.q, axis=0).max() > 1e-3
+
+
+def test_bad_input_returns_a_status_under_sanitizers(tmp_path):
+    """NaN and infinite inputs and a state far off the path: a status word, finite torques,
+    the estimates held, and no report from AddressSanitizer or UBSan."""
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    export = write_export(experiment(path), tmp_path / "e")
+    ctl = export.controller
+    q0, a0, s0 = ctl.q0, ctl.initial_estimates, ctl.s_hint
+    nan = float("nan")
+    cases = {
+        "healthy": (0.0, q0, np.zeros(3), a0, s0),
+        "nan q": (0.0, q0 + np.array([0.0, nan, 0.0]), np.zeros(3), a0, s0),
+        "inf v": (0.0, q0, np.array([np.inf, 0.0, 0.0]), a0, s0),
+        "nan t": (nan, q0, np.zeros(3), a0, s0),
+        "nan estimate": (0.0, q0, np.zeros(3), a0 * nan, s0),
+        "nan hint": (0.0, q0, np.zeros(3), a0, nan),
+        "far off": (0.0, np.array([3.0, -40.0, 25.0]), np.zeros(3), a0, s0),
+        "huge speed": (0.0, q0, np.full(3, 1e300), a0, s0),
+    }
+    rows = np.array([np.concatenate([[t], q, v, a, [s]]) for t, q, v, a, s in cases.values()])
+    out = run_replay(export, rows, carried=False, flags=(*STRICT_FLAGS, *SANITIZE_FLAGS))
+    u, a_next, status = out[:, :3], out[:, 3], out[:, -1].astype(int)
+    status = dict(zip(cases, status, strict=True))
+    assert status["healthy"] == 0
+    for name in ("nan q", "inf v", "nan t", "nan estimate", "nan hint"):
+        assert status[name] & 4, name  # non-finite input
+    assert status["far off"] != 0 and status["huge speed"] != 0
+    assert np.all(np.isfinite(u))
+    bad = [i for i, name in enumerate(cases) if status[name] & (1 | 2 | 4 | 16)]
+    held = rows[bad, 7]
+    np.testing.assert_array_equal(a_next[bad][np.isfinite(held)], held[np.isfinite(held)])
+    assert set(STATUS_BITS) == {1, 2, 4, 8, 16}
+
+
+def test_torque_limit_bit(tmp_path):
+    """A limit below the torque the controller asks for sets bit 8, and only that bit."""
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    exp = experiment(path, ["plant.torque_limits=[1.0, 1.0, 1.0]"])
+    export = write_export(exp, tmp_path / "e")
+    ctl = export.controller
+    row = np.concatenate([[0.0], ctl.q0, np.zeros(3), ctl.initial_estimates, [ctl.s_hint]])
+    out = run_replay(export, row[None, :], carried=False)
+    assert np.abs(out[0, :3]).max() > 1.0 and int(out[0, -1]) == 8
+
+
+def test_symbols_carry_the_prefix_and_there_is_no_writable_state(tmp_path):
+    path = PAPER_CONFIGS / "square_two_params.yaml"
+    export = write_export(experiment(path), tmp_path / "e", prefix="arm7")
+    obj = tmp_path / "arm7.o"
+    cc = find_compiler()
+    subprocess.run([cc, *STRICT_FLAGS, "-c", export.folder / "arm7.c", "-o", obj], check=True)
+    nm = subprocess.run(["nm", obj], capture_output=True, text=True, check=True).stdout
+    symbols = [line.split() for line in nm.splitlines() if line.strip()]
+    defined = [(kind, name) for *_, kind, name in symbols if kind.upper() != "U"]
+    exported = [name for kind, name in defined if kind.isupper()]
+    assert "arm7_step" in exported and "arm7_init" in exported
+    assert all(name.startswith("arm7_") for name in exported), exported
+    writable = [name for kind, name in defined if kind in "bBdDcC"]
+    assert writable == [], writable  # no global state: only code and read-only tables
+    imported = {name for *_, kind, name in symbols if kind == "U"}
+    assert imported and imported <= _libm_symbols(cc), imported  # no libc: no malloc, printf
+    header = (export.folder / "arm7.h").read_text()
+    assert "arm7_controller" in header and "#define arm7_NC " in header
+
+
+def _libm_symbols(cc) -> set[str]:
+    libm = subprocess.run([cc, "-print-file-name=libm.so.6"], capture_output=True, text=True)
+    nm = subprocess.run(["nm", "-D", "--defined-only", libm.stdout.strip()],
+                        capture_output=True, text=True, check=True)  # fmt: skip
+    return {line.split()[-1].split("@")[0] for line in nm.stdout.splitlines() if line.strip()}
+
+
+def test_make_bench_and_cmake(tmp_path):
+    """The Makefile builds the library and its benchmark; CMake builds the same."""
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    folder = write_export(experiment(path), tmp_path / "e").folder
+    out = subprocess.run(["make", "-C", folder, "bench"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    found = re.search(r"pfollow_step: 20000 calls, worst ([\d.]+) us", out.stdout)
+    assert found and float(found.group(1)) > 0
+    assert "(0 with a status bit)" in out.stdout
+    if shutil.which("cmake"):
+        build = tmp_path / "build"
+        for cmd in (["cmake", "-S", folder, "-B", build], ["cmake", "--build", build]):
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            assert proc.returncode == 0, proc.stdout + proc.stderr
+        assert (build / "pfollow_bench").exists()
+
+
+def test_a_stage_without_symbolic_form_is_refused():
+    from pfollow.model.parametrization import Parametrization
+
+    exp = experiment(PAPER_CONFIGS / "linear_two_params.yaml")
+    par = exp.simulator.controller.dynamic.parametrization
+    opaque = type("Opaque", (type(par),), {"symbolic_torque": Parametrization.symbolic_torque})
+    par.__class__ = opaque
+    with pytest.raises(NoSymbolicForm):
+        controller_export(exp)
+
+
+def test_a_bad_prefix_is_refused(tmp_path):
+    with pytest.raises(InvalidParameter, match="--prefix: 'strange' must be"):
+        write_export(experiment(PAPER_CONFIGS / "non_adaptive.yaml"), tmp_path, prefix="strange")
+
+
+def test_command_line(tmp_path):
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    sets = [arg for s in [*SAMPLED, "simulation.duration=1"] for arg in ("--set", s)]
+    rec = tmp_path / "run.h5"
+    assert pfollow("run", path, *sets, "-o", rec).returncode == 0
+    out = pfollow("export-c", path, *sets, "-o", tmp_path / "e", "--check", rec)
+    assert out.returncode == 0, out.stderr
+    assert "state carried from the first sample" in out.stdout and "agree to 1e-09" in out.stdout
+    assert (tmp_path / "e" / "pfollow.h").exists() and (tmp_path / "e" / "README.md").exists()
+    no_cc = pfollow("export-c", path, "-o", tmp_path / "f", "--check", rec,
+                    env={"PFOLLOW_CC": "none"})  # fmt: skip
+    assert no_cc.returncode == 2
+    assert no_cc.stderr.strip().splitlines() == [
+        "pfollow: error: no C compiler found (cc, gcc or clang; or set $CC) for the check"
+    ]
+    bad = pfollow("export-c", path, "-o", tmp_path / "g", "--prefix", "9lives")
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "--prefix: '9lives'" in bad.stderr
