@@ -217,3 +217,29 @@ def test_command_line(tmp_path):
     bad = pfollow("export-c", path, "-o", tmp_path / "g", "--prefix", "9lives")
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
     assert "--prefix: '9lives'" in bad.stderr
+
+
+def test_the_docs_control_loop_compiles_and_runs(tmp_path):
+    """docs/export-c.md's example loop, against robot functions that replay a motion."""
+    text = (ROOT / "docs" / "export-c.md").read_text()
+    loop = re.search(r"## A control loop\n\n```c\n(.*?)```", text, re.S).group(1)
+    export = write_export(experiment(PAPER_CONFIGS / "linear_one_param.yaml"), tmp_path / "e")
+    (tmp_path / "loop.c").write_text(loop)
+    (tmp_path / "robot.c").write_text(
+        '#include "pfollow.h"\n#include <math.h>\n'
+        "static long k;\n"
+        "int robot_read(double *q, double *v) {\n"
+        "    int j;\n    if (k >= 200) return 1;\n"
+        "    for (j = 0; j < pfollow_NQ; ++j) q[j] = pfollow_q0[j] + 1e-3 * sin(1e-3 * k);\n"
+        "    for (j = 0; j < pfollow_NV; ++j) v[j] = 1e-3 * cos(1e-3 * k);\n"
+        "    ++k;\n    return 0;\n}\n"
+        "void robot_command(const double *u) { (void) u; }\n"
+        "void robot_wait_period(void) {}\n"
+        "void robot_brake(void) {}\n"
+    )
+    cc = find_compiler()
+    exe = tmp_path / "loop"
+    sources = [export.folder / "pfollow.c", tmp_path / "robot.c", tmp_path / "loop.c"]
+    subprocess.run([cc, *STRICT_FLAGS, f"-I{export.folder}", *sources, "-lm", "-o", exe],
+                   check=True)  # fmt: skip
+    assert subprocess.run([exe]).returncode == 0
