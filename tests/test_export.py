@@ -208,6 +208,8 @@ def test_command_line(tmp_path):
     assert out.returncode == 0, out.stderr
     assert "state carried from the first sample" in out.stdout and "agree to 1e-09" in out.stdout
     assert (tmp_path / "e" / "pfollow.h").exists() and (tmp_path / "e" / "README.md").exists()
+    written = pfollow("export-c", path, "-o", tmp_path / "w", env={"PFOLLOW_CC": "none"})
+    assert written.returncode == 0 and (tmp_path / "w" / "pfollow.c").exists()  # no compiler
     no_cc = pfollow("export-c", path, "-o", tmp_path / "f", "--check", rec,
                     env={"PFOLLOW_CC": "none"})  # fmt: skip
     assert no_cc.returncode == 2
