@@ -154,8 +154,10 @@ def main() -> None:
     for _ in range(args.repeats):
         times["floor"].append(floor_step(args.steps))
         times["pfollow"].append(pfollow_step(args.steps))
+        # the compiled rows run longer, so that a run's fixed cost (printed below) is not
+        # counted as cost per step: 10x and 5x the steps (100000 = the paper's whole run)
         times["c"].append(compiled_step(args.steps * 10, "auto"))
-        times["vm"].append(compiled_step(args.steps, "none"))
+        times["vm"].append(compiled_step(args.steps * 5, "none"))
         times["fused"].append(run_fused(experiment, args.steps)[0])
         times["pin"].append(pinocchio_only(experiment, args.steps))
     med = {key: statistics.median(val) for key, val in times.items()}
@@ -173,6 +175,13 @@ def main() -> None:
     print(
         f"(medians of {args.repeats}; goals: pinocchio <= 4, compiled C <= 0.1, "
         "compiled VM <= 0.5 x floor)"
+    )
+    fixed = {
+        b: statistics.median(compiled_step(10, b) * 10 for _ in range(5)) for b in ("auto", "none")
+    }
+    print(
+        f"fixed cost of a compiled run (10 steps; a chunk of 20000 steps set up, the first "
+        f"projection): C {fixed['auto'] * 1e3:.2f} ms, VM {fixed['none'] * 1e3:.2f} ms"
     )
     for label, engine in (("pinocchio", "pinocchio"), ("compiled", "compiled")):
         n = args.steps // 2 if engine == "pinocchio" else 100_000
