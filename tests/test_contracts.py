@@ -23,6 +23,7 @@ from pfollow import Helix, KinematicController, ParallelTransport, Polynomial
 from pfollow.engines.arm import SymbolicArm
 from pfollow.exceptions import NoSymbolicForm
 from pfollow.io.schema import BuildContext, kinds
+from pfollow.model.parametrization import PARAMETRIZATIONS
 
 EXAMPLES = {
     "path": {
@@ -188,11 +189,12 @@ def test_dynamic_law_realises_the_model_torque(name, rtr, rng):
         np.testing.assert_allclose(u, expected, rtol=1e-10, atol=1e-9)
 
 
-@pytest.mark.parametrize("kind", ["standard", "paper_rtr"])
+@pytest.mark.parametrize("kind", sorted(PARAMETRIZATIONS))
 def test_parametrisation_split_is_y_pi(kind, rtr, rng):
     from pfollow.model.parametrization import make_parametrization
 
-    unknown = {"standard": ["link2", "link3.mc_x"], "paper_rtr": ["a4", "a5"]}[kind]
+    unknown = {"standard": ["link2", "link3.mc_x"], "paper_rtr": ["a4", "a5"],
+               "base": ["link2", "link3"]}[kind]  # fmt: skip
     par = make_parametrization(kind, rtr, unknown)
     a_true = par.values(rtr)
     for _ in range(4):

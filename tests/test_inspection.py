@@ -140,3 +140,14 @@ def test_inspect_and_check_give_the_same_verdict(tmp_path, make, verdict):
         Robot.load(robot, "base_link" if not isinstance(robot, str) else "universe")
     if "9 degrees" in verdict:  # the remedy names the joints to lock
         assert any("locked_joints: {panda_joint7: 0.0" in p for p in report.problems)
+
+
+def test_identifiable_prints_the_base_parameters():
+    out = subprocess.run(
+        [sys.executable, "-m", "pfollow.io.cli", "inspect", str(RTR_URDF), "--identifiable"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "identifiable: 9 combinations of the 30 standard parameters" in out.stdout
+    assert "beta_0 = link3.m + link2.m" in out.stdout
+    assert sum(line.strip().startswith("beta_") for line in out.stdout.splitlines()) == 9

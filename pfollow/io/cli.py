@@ -119,6 +119,12 @@ def _parser() -> argparse.ArgumentParser:
         default=[],
         help="where package:// mesh URIs resolve (repeatable)",
     )
+    inspect.add_argument(
+        "--identifiable",
+        action="store_true",
+        help="also print the base parameters: the combinations of the standard parameters "
+        "that a motion can identify",
+    )
     inspect.set_defaults(func=cmd_inspect)
 
     check = sub.add_parser(
@@ -443,6 +449,10 @@ def cmd_inspect(args) -> int:
 
     report = inspect_robot(args.robot, args.package_dir)
     print(report.format())
+    if args.identifiable:
+        from .inspection import identifiability_report
+
+        print(identifiability_report(args.robot, args.package_dir))
     return 1 if report.problems else 0
 
 

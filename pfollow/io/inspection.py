@@ -195,3 +195,23 @@ def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
         if str(exc) not in problems:  # a body's inertia is listed already
             problems.append(f"{exc}{_remedy(model) if 'degrees of freedom' in str(exc) else ''}")
     return Inspection(urdf, model.nq, model.nv, joints, bodies, frames, meshes, problems)
+
+
+def identifiability_report(robot: str, package_dirs: list[str] = ()) -> str:
+    """The base parameters of ``robot`` (:func:`pfollow.model.identifiability.base_parameters`)
+    as text: the rank, each identifiable combination, the parameters that act in none."""
+    from ..model.identifiability import base_parameters
+    from ..model.robot import Robot
+
+    urdf, dirs = locate_urdf(robot)
+    model = pin.buildModelFromUrdf(str(urdf))
+    frame = model.frames[len(model.frames) - 1].name  # any frame: the dynamics do not care
+    arm = Robot.load(robot, frame, [*package_dirs, *dirs])
+    base = base_parameters(arm)
+    lines = [
+        f"  identifiable: {base.rank} combinations of the {len(base.names)} standard parameters "
+        "(base parameters: QR with column pivoting of the regressor over random states)",
+        *(f"    beta_{i} = {c}" for i, c in enumerate(base.combinations)),
+        f"  in no combination (no motion sees them): {', '.join(base.unidentifiable) or 'none'}",
+    ]
+    return "\n".join(lines)

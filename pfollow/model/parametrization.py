@@ -185,7 +185,37 @@ class PaperRTRParameters(Parametrization):
         return [table[name] for name in self.estimate_names]
 
 
-PARAMETRIZATIONS = {"standard": StandardParameters, "paper_rtr": PaperRTRParameters}
+class BaseParametrization(StandardParameters):
+    """The identifiable combinations of the unknown standard parameters (their base
+    parameters, :mod:`pfollow.model.identifiability`): a = beta = pi_1 + K pi_2 over the
+    unknown ones, the others known, and Y1 = the columns of the pivots pi_1. No estimate then
+    drifts in a direction that no motion can see: Y1 has full column rank over the state
+    space.
+
+    Args:
+        model: the controller's model of the arm.
+        names: the unknown standard parameters, as for :class:`StandardParameters`.
+    """
+
+    def __init__(self, model: Robot, names: Sequence[str] | str):
+        from .identifiability import base_parameters
+
+        unknown = StandardParameters(model, names).estimate_names
+        self.base = base_parameters(model, list(unknown))
+        """The base parameters of the unknown ones (the combinations, K)."""
+        super().__init__(model, [self.base.names[i] for i in self.base.independent])
+        self._pi_known[self.base.columns] = 0.0  # the dependent unknowns are folded into a
+        self.estimate_names = self.base.combinations
+
+    def values(self, robot: Robot) -> np.ndarray:
+        return self.base.values(robot.standard_parameters)
+
+
+PARAMETRIZATIONS = {
+    "standard": StandardParameters,
+    "base": BaseParametrization,
+    "paper_rtr": PaperRTRParameters,
+}
 """``controller.dynamic.parametrization``: the class of each choice."""
 
 
@@ -195,8 +225,10 @@ def make_parametrization(
     """The parametrisation ``kind`` (:data:`PARAMETRIZATIONS`) of ``unknown`` on ``model``."""
     if kind not in PARAMETRIZATIONS:
         raise InvalidParameter(f"parametrization: {kind!r} is not one of {list(PARAMETRIZATIONS)}")
+    if kind != "standard" and scales is not None:
+        raise InvalidParameter("scales: only for the standard parametrization")
     if kind == "paper_rtr":
-        if scales is not None:
-            raise InvalidParameter("scales: only for the standard parametrization")
         return PaperRTRParameters(model, unknown)
+    if kind == "base":
+        return BaseParametrization(model, unknown)
     return StandardParameters(model, unknown, scales=scales)
