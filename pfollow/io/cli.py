@@ -127,6 +127,22 @@ def _parser() -> argparse.ArgumentParser:
     )
     inspect.set_defaults(func=cmd_inspect)
 
+    excite = sub.add_parser(
+        "excitation",
+        help="how well a run excites its unknown parameters (persistent excitation)",
+        description="Along the recording REC, evaluate the adaptive law's regressor Y1 and the "
+        "information matrix W = integral of Y1^T Y1 over a sliding window and over the run; "
+        "print whether the run is persistently exciting and its least excited directions, and "
+        "write excitation.png and direction.png.",
+        epilog="example: pfollow excitation runs/linear_two_params.h5 --window 30",
+    )
+    excite.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    excite.add_argument("-o", "--output", help="folder for the figures (default: "
+                        "next to the recording, <name>_excitation)")  # fmt: skip
+    excite.add_argument("--window", type=float, help="the window T [s] (default: three "
+                        "time constants 1/lambda_min(Kp) of the kinematic loop)")  # fmt: skip
+    excite.set_defaults(func=cmd_excitation)
+
     check = sub.add_parser(
         "check",
         help="validate a configuration and print it resolved",
@@ -441,6 +457,21 @@ def cmd_export_html(args) -> int:
 
     out = export_html(load_recording(args.recording), args.output, fps=args.fps, speed=args.speed)
     print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+def cmd_excitation(args) -> int:
+    from ..simulation.excitation import excitation
+    from .plotting import plot_excitation
+    from .recording import load_recording
+
+    rec = load_recording(args.recording)
+    ex = excitation(rec, args.window)
+    print(ex.summary())
+    out = Path(args.output) if args.output else Path(args.recording).with_suffix("")
+    out = out if args.output else out.parent / f"{out.name}_excitation"
+    for path in plot_excitation(ex, out, f"{rec.name}: excitation"):
+        print(f"  figure: {path}")
     return 0
 
 

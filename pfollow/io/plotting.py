@@ -128,3 +128,43 @@ def plot_recording(rec: Recording, out_dir: str | Path) -> list[Path]:
     plot_torques(rec, fig.add_subplot(2, 3, 6))
     save(fig, "summary.png")
     return written
+
+
+def plot_excitation(ex, out_dir: str | Path, title: str = "") -> list[Path]:
+    """``excitation.png``: lambda_min and lambda_max of the windowed information matrix W
+    against time, with the estimate errors beside them; ``direction.png``: the least excited
+    direction of the whole run's W, by parameter. ``ex`` is an
+    :class:`~pfollow.simulation.excitation.Excitation`."""
+    from ..simulation.excitation import short_name
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    top.semilogy(ex.t, ex.lambda_min, color="tab:blue", label=r"$\lambda_{min}(W_T)$")
+    top.semilogy(ex.t, ex.lambda_max, color="tab:gray", lw=0.8, label=r"$\lambda_{max}(W_T)$")
+    top.set_ylabel(f"eigenvalues of W over T = {ex.window:g} s")
+    top.legend(fontsize=8)
+    top.grid(True, which="both", alpha=0.3)
+    for j, name in enumerate(ex.names):
+        label = f"{short_name(name)} [{ex.units[j]}]"
+        bottom.plot(ex.t, ex.estimate_error[:, j], lw=1.0, label=label)
+    bottom.axhline(0.0, color="0.6", lw=0.6)
+    bottom.set_xlabel("t [s]")
+    bottom.set_ylabel("estimate error")
+    bottom.legend(fontsize=7, ncol=2 if len(ex.names) > 4 else 1)
+    fig.suptitle(title or "excitation of the unknown parameters", fontsize=10)
+    fig.tight_layout()
+    paths = [out / "excitation.png", out / "direction.png"]
+    fig.savefig(paths[0], dpi=110)
+    plt.close(fig)
+    lam, vec = ex.directions()[0]
+    fig, ax = plt.subplots(figsize=(8, 0.6 + 0.35 * len(vec)))
+    ax.barh(range(len(vec)), list(vec.values()), color="tab:blue")
+    labels = [f"{short_name(n)} [{u}]" for n, u in zip(vec, ex.units, strict=True)]
+    ax.set_yticks(range(len(vec)), labels, fontsize=7)
+    ax.axvline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel(f"least excited direction of the run's W (eigenvalue {lam:.3g})")
+    fig.tight_layout()
+    fig.savefig(paths[1], dpi=110)
+    plt.close(fig)
+    return paths
