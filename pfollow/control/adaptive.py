@@ -89,7 +89,7 @@ class AdaptiveConfig(DynamicSection):
     online."""
 
     kind: Literal["adaptive"]
-    parametrization: Literal["standard", "base", "paper_rtr"] = "standard"
+    parametrization: Literal["standard", "base", "log_cholesky", "paper_rtr"] = "standard"
     unknown: list[str] = Field(min_length=1)
     scales: list[float] | None = None
     Gamma: GainValue

@@ -83,7 +83,7 @@ class RobustConfig(DynamicSection):
     kind: Literal["robust"]
     Ks: PerJoint = 1.0
     boundary_layer: float = Field(0.0, ge=0)
-    parametrization: Literal["standard", "base", "paper_rtr"] = "standard"
+    parametrization: Literal["standard", "base", "log_cholesky", "paper_rtr"] = "standard"
     unknown: list[str] = Field(default_factory=list)
     scales: list[float] | None = None
     Gamma: GainValue | None = None

@@ -431,6 +431,14 @@ def _summary(rec, out: Path | None) -> None:
             f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
             f"error {rec.a_tilde[-1, j]:+.3e})"
         )
+    for body, (first, total) in rec.consistency.items():
+        if total > 0:
+            print(
+                f"  estimate of {body}: not physically consistent for {total:.4g} s of the "
+                f"recorded samples, first at t = {first:.4g} s"
+            )
+        else:
+            print(f"  estimate of {body}: physically consistent throughout")
     print(f"  recording: {out if out is not None else 'not saved'}")
 
 

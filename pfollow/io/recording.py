@@ -146,6 +146,11 @@ class Recording:
     """Per joint, total time the command was saturated [s] (counted every step)."""
     saturation_start: np.ndarray | None = None
     """Per joint, first time it saturated [s], NaN if never."""
+    consistency: dict = field(default_factory=dict)
+    """Per body whose standard parameters are estimated: (first time [s], NaN if never; total
+    time [s]) that the estimated body was not physically consistent (its pseudo-inertia not
+    positive semi-definite), over the recorded samples; empty when the estimates are not the
+    parameters of bodies (:meth:`pfollow.Parametrization.consistency`)."""
     beyond_limits: np.ndarray | None = None
     """(N, n) whether each joint was outside its URDF position limits; None if not watched."""
     limit_time: np.ndarray | None = None
@@ -231,6 +236,11 @@ def recording_from_result(result, experiment) -> Recording:
             for event in JOINT_EVENTS
             for key in (event.flags, event.time, event.start)
         },
+        consistency=(
+            experiment.parametrization.consistency(result.t, result.a_hat)
+            if experiment.parametrization is not None
+            else {}
+        ),
         status=result.status,
         message=result.message,
         wall_time=result.wall_time,
@@ -291,6 +301,10 @@ def _hdf5_bytes(recording: Recording) -> bytes:
                 f.create_dataset(event.flags, data=flags.astype(np.uint8), compression="gzip")
                 f.create_dataset(event.time, data=getattr(recording, event.time))
                 f.create_dataset(event.start, data=getattr(recording, event.start))
+        if recording.consistency:
+            attrs["estimate_consistency"] = yaml.safe_dump(
+                {b: [float(x) for x in v] for b, v in recording.consistency.items()}
+            )
         attrs["status"] = recording.status
         attrs["message"] = recording.message
         attrs["wall_time"] = float(recording.wall_time)
@@ -399,10 +413,26 @@ def load_recording(path: str | Path) -> Recording:
         **names,
         config=_config_attribute(attrs, path),
         path_range=_path_range(attrs, path),
+        consistency=_consistency_attribute(attrs, path),
         engine=engine,
         **{key: value for key, value in scalars.items() if value is not None},
         path=path,
     )
+
+
+def _consistency_attribute(attrs: dict, path: Path) -> dict:
+    text = attrs.get("estimate_consistency")
+    if text is None:
+        return {}
+    try:
+        data = yaml.safe_load(str(text))
+        out = {str(b): (float(v[0]), float(v[1])) for b, v in data.items()}
+    except (yaml.YAMLError, AttributeError, TypeError, ValueError, IndexError, KeyError):
+        raise RecordingError(
+            f"{path}: attribute 'estimate_consistency' is not a mapping of body to "
+            "[first time, total time]"
+        ) from None
+    return out
 
 
 def _numbers(f, key: str, path: Path) -> np.ndarray:

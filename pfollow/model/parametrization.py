@@ -20,6 +20,12 @@ import numpy as np
 from ..constants import constant
 from ..exceptions import InvalidParameter, NoSymbolicForm, ParameterNotFound
 from .inertia import PARAMETER_SUFFIXES
+from .pseudo_inertia import (
+    LOG_CHOLESKY_NAMES,
+    consistency_margin,
+    log_cholesky_from_standard,
+    standard_from_log_cholesky,
+)
 from .robot import Robot
 
 
@@ -65,6 +71,40 @@ class Parametrization(ABC):
     def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
         """Y1(q, v, v_ref, a_ref), nv x k."""
         return self.evaluate(q, v, v_ref, a_ref)[1]
+
+    def standard_estimate(self, a_hat: np.ndarray) -> np.ndarray | None:
+        """The controller's model's standard parameters with the unknown ones replaced by
+        what the estimates ``a_hat`` say, or None where the estimates are not standard
+        parameters of bodies (the paper's a4, a5; base combinations)."""
+        return None
+
+    def consistency(self, t: np.ndarray, a_hat: np.ndarray) -> dict[str, tuple[float, float]]:
+        """Per body with unknown parameters, (first time [s], total time [s]) that the
+        estimated body was not physically consistent (its pseudo-inertia not positive
+        semi-definite) over the samples (t, a_hat) (N, N x k); (NaN, 0) if never. Empty when
+        the estimates are not standard parameters (:meth:`standard_estimate`)."""
+        n = len(t)
+        if not n or self.standard_estimate(np.asarray(a_hat[0], float)) is None:
+            return {}
+        names = self.model.parameter_names
+        starts = sorted({names.index(f"{nm.split('.')[0]}.m") for nm in self._bodies()})
+        dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if n > 1 else 0.0))
+        out = {}
+        margins = np.array([
+            [consistency_margin(pi[i : i + 10]) for i in starts]
+            for pi in (self.standard_estimate(np.asarray(a, float)) for a in a_hat)
+        ])  # fmt: skip
+        for col, i in enumerate(starts):
+            body = names[i].split(".")[0]
+            # a margin below -1e-12 of the body's scale: round-off of a consistent body is not
+            scale = max(1.0, float(np.abs(self.model.standard_parameters[i : i + 10]).max()))
+            bad = margins[:, col] < -1e-12 * scale
+            first = float(t[bad][0]) if bad.any() else float("nan")
+            out[body] = (first, float(dt[bad].sum()))
+        return out
+
+    def _bodies(self) -> tuple[str, ...]:
+        return self.estimate_names
 
     @cached_property
     def model_values(self) -> np.ndarray:
@@ -119,6 +159,11 @@ class StandardParameters(Parametrization):
 
     def values(self, robot: Robot) -> np.ndarray:
         return robot.standard_parameters[self.index] * self.scales
+
+    def standard_estimate(self, a_hat: np.ndarray) -> np.ndarray:
+        pi = self.model.standard_parameters.copy()
+        pi[self.index] = np.asarray(a_hat, float) / self.scales
+        return pi
 
     def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
         """Y(q, v, v_ref, a_ref) pi with the unknowns of pi set to a_hat / scales."""
@@ -210,10 +255,67 @@ class BaseParametrization(StandardParameters):
     def values(self, robot: Robot) -> np.ndarray:
         return self.base.values(robot.standard_parameters)
 
+    def standard_estimate(self, a_hat: np.ndarray) -> None:
+        return None  # combinations, not the parameters of bodies
+
+
+class LogCholeskyParameters(Parametrization):
+    """Whole unknown bodies by their log-Cholesky parameters (:mod:`pfollow.model.pseudo_inertia`):
+    every estimate is a physically consistent body, whatever the adaptation does. The torque
+    is not affine in these estimates, so eq. (37)'s rate -Gamma Y1^T e_dot uses the local
+    regressor Y1 = d tau / d theta at the current estimate (a gradient law in theta; the
+    Lyapunov argument of eq. 44, which needs a torque linear in the estimates, does not
+    carry over).
+
+    Args:
+        model: the controller's model of the arm.
+        bodies: the unknown links (all ten parameters of each); each must have a positive
+            definite pseudo-inertia in ``model``, the initial estimate.
+    """
+
+    def __init__(self, model: Robot, bodies: Sequence[str] | str):
+        bodies = [bodies] if isinstance(bodies, str) else list(bodies)
+        links = sorted({n.split(".")[0] for n in model.parameter_names})
+        for body in bodies:
+            if body not in links:
+                raise ParameterNotFound(body, links)
+        if len(set(bodies)) != len(bodies):
+            raise InvalidParameter(f"unknown: bodies listed twice in {bodies}")
+        names = [f"{b}.{n}" for b in bodies for n in LOG_CHOLESKY_NAMES]
+        super().__init__(model, names)
+        self.bodies = tuple(bodies)
+        self.slots = [model.parameter_names.index(f"{b}.m") for b in bodies]
+        """The index of each body's first standard parameter."""
+        pi = model.standard_parameters.copy()
+        for i in self.slots:
+            pi[i : i + 10] = 0.0
+        self._pi_known = pi
+
+    def values(self, robot: Robot) -> np.ndarray:
+        pi = robot.standard_parameters
+        return np.concatenate([
+            log_cholesky_from_standard(pi[i : i + 10], f"{robot.name}: body {b!r}")
+            for b, i in zip(self.bodies, self.slots, strict=True)
+        ])  # fmt: skip
+
+    def standard_estimate(self, a_hat: np.ndarray) -> np.ndarray:
+        pi = self.model.standard_parameters.copy()
+        for j, i in enumerate(self.slots):
+            pi[i : i + 10] = standard_from_log_cholesky(a_hat[10 * j : 10 * j + 10])
+        return pi
+
+    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
+        """Y(q, v, v_ref, a_ref) pi, each unknown body's ten parameters from its theta."""
+        pi = ca.SX(constant(self._pi_known, "known_parameters"))
+        for j, i in enumerate(self.slots):
+            pi[i : i + 10] = standard_from_log_cholesky(a_hat[10 * j : 10 * j + 10])
+        return arm.slotine_li_torque(q, v, v_ref, a_ref, pi)
+
 
 PARAMETRIZATIONS = {
     "standard": StandardParameters,
     "base": BaseParametrization,
+    "log_cholesky": LogCholeskyParameters,
     "paper_rtr": PaperRTRParameters,
 }
 """``controller.dynamic.parametrization``: the class of each choice."""
@@ -231,4 +333,6 @@ def make_parametrization(
         return PaperRTRParameters(model, unknown)
     if kind == "base":
         return BaseParametrization(model, unknown)
+    if kind == "log_cholesky":
+        return LogCholeskyParameters(model, unknown)
     return StandardParameters(model, unknown, scales=scales)

@@ -1,0 +1,84 @@
+"""The pseudo-inertia of a body: physical consistency and the log-Cholesky parameters.
+
+A body's ten standard parameters p = (m, m c, I) (about its joint frame, Pinocchio's order,
+:mod:`pfollow.model.inertia`) are those of some mass distribution exactly when its
+pseudo-inertia
+
+    J = [[Sigma, m c], [m c^T, m]],   Sigma = tr(I)/2 1 - I   (the second moment of mass)
+
+is positive semi-definite (Wensing, Kim and Slotine, 2017). The log-Cholesky parameters theta
+(Rucker and Wensing, 2022) write J = U U^T with
+
+    U = e^alpha [[e^d1, s12, s13, t1], [0, e^d2, s23, t2], [0, 0, e^d3, t3], [0, 0, 0, 1]],
+
+so every theta in R^10 gives a consistent body (J positive definite), and every body with a
+positive definite J has exactly one theta.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..exceptions import InvalidParameter
+
+LOG_CHOLESKY_NAMES = ("alpha", "d1", "d2", "d3", "s12", "s23", "s13", "t1", "t2", "t3")
+"""The ten log-Cholesky parameters of a body, in order."""
+
+
+def pseudo_inertia(p) -> np.ndarray:
+    """J (4 x 4) of the standard parameters p (10) of one body."""
+    p = np.asarray(p, float)
+    m, h, i = p[0], p[1:4], p[4:]
+    inertia = np.array([[i[0], i[1], i[3]], [i[1], i[2], i[4]], [i[3], i[4], i[5]]])
+    sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    return np.block([[sigma, h[:, None]], [h[None, :], np.array([[m]])]])
+
+
+def consistency_margin(p) -> float:
+    """lambda_min(J) [kg m^2 for the spatial part]: >= 0 for a physically consistent body."""
+    return float(np.linalg.eigvalsh(pseudo_inertia(p))[0])
+
+
+def standard_from_log_cholesky(theta):
+    """The standard parameters (10) of the log-Cholesky parameters ``theta`` (10), as a
+    CasADi expression (or numbers, for numbers)."""
+    numeric = not isinstance(theta, ca.SX | ca.MX)
+    th = ca.DM(np.asarray(theta, float)) if numeric else theta
+    alpha, d1, d2, d3, s12, s23, s13, t1, t2, t3 = (th[k] for k in range(10))
+    e = ca.exp(alpha)
+    U = e * ca.vertcat(
+        ca.horzcat(ca.exp(d1), s12, s13, t1),
+        ca.horzcat(0, ca.exp(d2), s23, t2),
+        ca.horzcat(0, 0, ca.exp(d3), t3),
+        ca.horzcat(0, 0, 0, 1),
+    )
+    J = U @ U.T
+    sigma = J[0:3, 0:3]
+    inertia = ca.trace(sigma) * ca.DM.eye(3) - sigma
+    p = ca.vertcat(
+        J[3, 3], J[0, 3], J[1, 3], J[2, 3],
+        inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2], inertia[1, 2], inertia[2, 2],
+    )  # fmt: skip
+    return np.asarray(ca.evalf(p), float).ravel() if numeric else p
+
+
+def log_cholesky_from_standard(p, name: str = "body") -> np.ndarray:
+    """theta of the standard parameters p; raises :class:`InvalidParameter` naming ``name``
+    unless J is positive definite (a massless or degenerate body has no theta)."""
+    J = pseudo_inertia(p)
+    flip = J[::-1, ::-1]
+    try:
+        L = np.linalg.cholesky(flip)
+    except np.linalg.LinAlgError:
+        raise InvalidParameter(
+            f"{name}: its pseudo-inertia is not positive definite (eigenvalues "
+            f"{np.linalg.eigvalsh(J).round(9).tolist()}), so it has no log-Cholesky parameters"
+        ) from None
+    U = L[::-1, ::-1]  # upper triangular, U U^T = J
+    e = U[3, 3]
+    V = U / e
+    return np.array([
+        np.log(e), np.log(V[0, 0]), np.log(V[1, 1]), np.log(V[2, 2]),
+        V[0, 1], V[1, 2], V[0, 2], V[0, 3], V[1, 3], V[2, 3],
+    ])  # fmt: skip
