@@ -67,7 +67,13 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         SinusoidalTorque,
         ViscousFriction,
     )
-    from .model.parametrization import PaperRTRParameters, Parametrization, StandardParameters
+    from .model.parametrization import (
+        BaseParametrization,
+        LogCholeskyParameters,
+        PaperRTRParameters,
+        Parametrization,
+        StandardParameters,
+    )
     from .model.plant import Plant
     from .model.robot import Robot, ToolKinematics
     from .path.curves import (
@@ -150,6 +156,8 @@ _EXPORTS = {
     "lyapunov_v2": ".control.lyapunov",
     "lyapunov_v3": ".control.lyapunov",
     "PaperRTRParameters": ".model.parametrization",
+    "BaseParametrization": ".model.parametrization",
+    "LogCholeskyParameters": ".model.parametrization",
     "Parametrization": ".model.parametrization",
     "StandardParameters": ".model.parametrization",
     "OrthogonalKinematics": ".path.kinematics",
@@ -196,6 +204,7 @@ def __dir__() -> list[str]:
 
 __all__ = [
     "AdaptiveController",
+    "BaseParametrization",
     "Circle",
     "ComputedTorque",
     "ConfigError",
@@ -216,6 +225,7 @@ __all__ = [
     "KinematicController",
     "KinematicReference",
     "Line",
+    "LogCholeskyParameters",
     "MeshNotFound",
     "ModelError",
     "NonFiniteState",

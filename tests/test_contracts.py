@@ -190,17 +190,24 @@ def test_dynamic_law_realises_the_model_torque(name, rtr, rng):
 
 
 @pytest.mark.parametrize("kind", sorted(PARAMETRIZATIONS))
-def test_parametrisation_split_is_y_pi(kind, rtr, rng):
+def test_parametrisation_split_is_y_pi(kind, rtr, ur5, rng):
+    """At the true values every parametrisation's torque is Y pi = M a_r + C v_r + g; an
+    affine one is tau_0 + Y1 a. (The RTR's bodies are rods, whose pseudo-inertia is singular:
+    log-Cholesky parameters need a body with volume, the UR5's wrist.)"""
     from pfollow.model.parametrization import make_parametrization
 
-    unknown = {"standard": ["link2", "link3.mc_x"], "paper_rtr": ["a4", "a5"],
-               "base": ["link2", "link3"]}[kind]  # fmt: skip
-    par = make_parametrization(kind, rtr, unknown)
-    a_true = par.values(rtr)
+    robot = ur5 if kind == "log_cholesky" else rtr
+    unknown = {
+        "standard": ["link2", "link3.mc_x"], "paper_rtr": ["a4", "a5"],
+        "base": ["link2", "link3"], "log_cholesky": ["wrist_2_link", "wrist_3_link"],
+    }[kind]  # fmt: skip
+    par = make_parametrization(kind, robot, unknown)
+    a_true = par.values(robot)
     for _ in range(4):
-        q, v = random_rtr_state(rng)
-        vr, ar = rng.normal(size=3), rng.normal(size=3)
-        tau0, Y1 = par.evaluate(q, v, vr, ar)
-        np.testing.assert_allclose(
-            tau0 + Y1 @ a_true, rtr.reference_torque(q, v, vr, ar), atol=1e-10
-        )
+        q = random_rtr_state(rng)[0] if robot is rtr else rng.uniform(-np.pi, np.pi, 6)
+        v, vr, ar = (rng.normal(size=robot.nv) for _ in range(3))
+        tau = par.torque(q, v, vr, ar, a_true)[0]  # at the true values: Y pi
+        np.testing.assert_allclose(tau, robot.reference_torque(q, v, vr, ar), atol=1e-10)
+        if kind != "log_cholesky":  # affine in the estimates: tau_0 + Y1 a
+            tau0, Y1_0 = par.evaluate(q, v, vr, ar)
+            np.testing.assert_allclose(tau0 + Y1_0 @ a_true, tau, atol=1e-10)

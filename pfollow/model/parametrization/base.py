@@ -1,0 +1,99 @@
+"""The family's abstract base: unknown parameters a and their regressor Y1 (eqs. 3, 36)."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from ...exceptions import NoSymbolicForm
+from ..pseudo_inertia import (
+    consistency_margin,
+)
+from ..robot import Robot
+
+
+class Parametrization(ABC):
+    """The unknown parameters ``a`` of the dynamics and their regressor Y1 (eqs. 3, 36)."""
+
+    def __init__(self, model: Robot, names: Sequence[str]):
+        self.model = model
+        self.estimate_names = tuple(names)
+        """The unknown parameters' names, in the order of a (and of the estimates a_hat)."""
+
+    @property
+    def size(self) -> int:
+        """Number k of unknown parameters."""
+        return len(self.estimate_names)
+
+    @abstractmethod
+    def values(self, robot: Robot) -> np.ndarray:
+        """The parameters ``a`` of ``robot`` (e.g. the plant's true values)."""
+
+    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
+        """tau_known + Y1 a_hat (eq. 36) as a CasADi expression, affine in the symbol a_hat
+        (Y1 = d tau / d a_hat follows by automatic differentiation), on the arm ``arm`` of
+        :attr:`model` (see :meth:`DynamicController.symbolic_model_torque`)."""
+        raise NoSymbolicForm(self)
+
+    def torque(self, q, v, v_ref, a_ref, a_hat) -> tuple[np.ndarray, np.ndarray]:
+        """(tau_known + Y1 a_hat, Y1): :meth:`symbolic_torque` and its Jacobian in a_hat on
+        Pinocchio's numbers at (q, v, v_ref, a_ref)."""
+        from ...engines.pinocchio import evaluate_measured
+
+        def expressions(arm, qs, vs, vr, ar, a):
+            tau = self.symbolic_torque(arm, qs, vs, vr, ar, a)
+            return tau, ca.jacobian(tau, a)
+
+        tau, Y1 = evaluate_measured(self.model, expressions, q, v, v_ref, a_ref, a_hat)
+        return tau.ravel(), Y1.reshape(self.model.nv, self.size)
+
+    def evaluate(self, q, v, v_ref, a_ref) -> tuple[np.ndarray, np.ndarray]:
+        """(tau_known, Y1): M0 a_ref + C0 v_ref + D0 and the regressor of eq. (36)."""
+        return self.torque(q, v, v_ref, a_ref, np.zeros(self.size))
+
+    def regressor(self, q, v, v_ref, a_ref) -> np.ndarray:
+        """Y1(q, v, v_ref, a_ref), nv x k."""
+        return self.evaluate(q, v, v_ref, a_ref)[1]
+
+    def standard_estimate(self, a_hat: np.ndarray) -> np.ndarray | None:
+        """The controller's model's standard parameters with the unknown ones replaced by
+        what the estimates ``a_hat`` say, or None where the estimates are not standard
+        parameters of bodies (the paper's a4, a5; base combinations)."""
+        return None
+
+    def consistency(self, t: np.ndarray, a_hat: np.ndarray) -> dict[str, tuple[float, float]]:
+        """Per body with unknown parameters, (first time [s], total time [s]) that the
+        estimated body was not physically consistent (its pseudo-inertia not positive
+        semi-definite) over the samples (t, a_hat) (N, N x k); (NaN, 0) if never. Empty when
+        the estimates are not standard parameters (:meth:`standard_estimate`)."""
+        n = len(t)
+        if not n or self.standard_estimate(np.asarray(a_hat[0], float)) is None:
+            return {}
+        names = self.model.parameter_names
+        starts = sorted({names.index(f"{nm.split('.')[0]}.m") for nm in self._bodies()})
+        dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if n > 1 else 0.0))
+        out = {}
+        margins = np.array([
+            [consistency_margin(pi[i : i + 10]) for i in starts]
+            for pi in (self.standard_estimate(np.asarray(a, float)) for a in a_hat)
+        ])  # fmt: skip
+        for col, i in enumerate(starts):
+            body = names[i].split(".")[0]
+            # a margin below -1e-12 of the body's scale: round-off of a consistent body is not
+            scale = max(1.0, float(np.abs(self.model.standard_parameters[i : i + 10]).max()))
+            bad = margins[:, col] < -1e-12 * scale
+            first = float(t[bad][0]) if bad.any() else float("nan")
+            out[body] = (first, float(dt[bad].sum()))
+        return out
+
+    def _bodies(self) -> tuple[str, ...]:
+        return self.estimate_names
+
+    @cached_property
+    def model_values(self) -> np.ndarray:
+        """The parameters ``a`` in the controller's model (they cancel out of the law)."""
+        return self.values(self.model)
