@@ -1,8 +1,7 @@
 /* make bench: the cost of ${P}step per call on this machine. Calls it CALLS times along a
  * small motion from the configuration's initial state (q0 + 0.01 (sin(t + j) - sin j), v its
- * rate), times
- * every call with the monotonic clock and prints the worst, the 99.9th percentile, the median
- * and the mean. */
+ * rate), each from the initial estimates, times every call with the monotonic clock and
+ * prints the worst, the 99.9th percentile, the median and the mean. */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdio.h>
@@ -26,12 +25,16 @@ int main(void) {
     static double times[CALLS];
     ${P}controller c;
     ${P}output out;
-    double q[${P}NQ], v[${P}NV], sum = 0.0, t;
+    double q[${P}NQ], v[${P}NV], a0[${NA_ALLOC}], sum = 0.0, t;
     unsigned flagged = 0;
     int i, j;
     struct timespec a, b;
     ${P}init(&c);
+    for (j = 0; j < ${P}NA; ++j) a0[j] = c.a_hat[j];
     for (i = 0; i < CALLS; ++i) {
+        /* this motion is no closed loop: the estimates would drift, so each call starts
+         * from the initial ones */
+        for (j = 0; j < ${P}NA; ++j) c.a_hat[j] = a0[j];
         t = i * c.period;
         for (j = 0; j < ${P}NQ; ++j) q[j] = ${P}q0[j] + 0.01 * (sin(t + j) - sin((double) j));
         for (j = 0; j < ${P}NV; ++j) v[j] = 0.01 * cos(t + j);
