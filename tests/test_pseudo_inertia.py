@@ -118,3 +118,14 @@ def test_a_damaged_consistency_attribute_is_refused(tmp_path):
         f.attrs["estimate_consistency"] = "[1, 2"
     with pytest.raises(RecordingError, match="estimate_consistency"):
         load_recording(path)
+
+
+def test_a_rod_in_a_config_is_one_line_naming_the_key():
+    from conftest import PAPER_CONFIGS, pfollow
+
+    out = pfollow("check", PAPER_CONFIGS / "linear_one_param.yaml",
+                  "--set", "controller.dynamic.parametrization=log_cholesky",
+                  "--set", "controller.dynamic.unknown=[link3]",
+                  "--set", "controller.dynamic.initial_estimates=nominal")  # fmt: skip
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert "controller.dynamic.unknown: body 'link3' of rtr" in out.stderr
