@@ -49,6 +49,14 @@ class LiftedConstants:
         self._seen[key] = out
         return out
 
+    def value_of(self, expr) -> np.ndarray | None:
+        """The value of ``expr`` if it is one of the lifted constants (as :func:`constant`
+        returned it), else None."""
+        for out, value in zip(self._seen.values(), self._keep, strict=True):
+            if ca.is_equal(ca.SX(expr), out, 1):
+                return np.asarray(value, dtype=float)
+        return None
+
     @property
     def symbols(self) -> ca.SX:
         """Every lifted entry as one column (the traced function's extra input)."""
@@ -91,6 +99,14 @@ def constant(value, name: str):
     if lifted is None:
         return ca.DM(np.asarray(value, dtype=float))
     return lifted.lift(value, name)
+
+
+def lifted_value(expr) -> np.ndarray | None:
+    """Inside :func:`lift_constants`, the value of ``expr`` if it is a lifted constant; else
+    (or outside) None. An arm that measures quantities for known parameters (the pinocchio
+    engine's) uses it to recognise the model's own parameters once they are lifted."""
+    lifted = _ACTIVE.get()
+    return None if lifted is None else lifted.value_of(expr)
 
 
 @contextmanager

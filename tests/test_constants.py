@@ -51,3 +51,30 @@ def test_lifts_do_not_leak():
     with lift_constants():
         pass
     assert isinstance(constant(1.0, "x"), ca.DM)
+
+
+def test_a_lifted_value_is_recognised():
+    from pfollow.constants import lifted_value
+
+    value = np.arange(3.0)
+    with lift_constants():
+        symbol = constant(value, "pi")
+        np.testing.assert_array_equal(lifted_value(symbol), value)
+        assert lifted_value(ca.SX.sym("x", 3)) is None
+    assert lifted_value(symbol) is None
+
+
+def test_the_pinocchio_engine_still_measures_m_c_g_for_the_models_parameters():
+    """The computed-torque law on the model's (lifted) parameters is M a + C v + g from
+    Pinocchio's crba, Coriolis and gravity, not the regressor."""
+    from conftest import PAPER_CONFIGS
+
+    from pfollow.engines.pinocchio import ControllerFunctions
+    from pfollow.io.config import load_config
+    from pfollow.io.experiment import build_experiment
+
+    path = PAPER_CONFIGS / "non_adaptive.yaml"
+    exp = build_experiment(load_config(path), path.parent)
+    functions = ControllerFunctions(exp.simulator.controller, exp.simulator.plant)
+    assert not functions.dynamic.uses_regressor
+    assert "M" in functions.dynamic.measurement.views

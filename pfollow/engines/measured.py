@@ -24,6 +24,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..constants import lifted_value
 from ..exceptions import NoSymbolicForm
 from ..model.robot import Robot
 from .joints import configuration_rate, joint_slots
@@ -49,9 +50,13 @@ def _skew(x) -> ca.SX:
 
 
 def _constant(x) -> np.ndarray | None:
-    """x as numbers if it is a constant (a DM, an array or a constant SX), else None."""
+    """x as numbers if it is a constant (a DM, an array, a constant SX, or a constant lifted
+    to an input, :func:`pfollow.constants.lifted_value`), else None."""
     if isinstance(x, ca.SX):
-        return np.asarray(ca.evalf(x), float).ravel() if x.is_constant() else None
+        if x.is_constant():
+            return np.asarray(ca.evalf(x), float).ravel()
+        value = lifted_value(x)
+        return None if value is None else value.ravel()
     return np.asarray(x, float).ravel()
 
 
