@@ -44,7 +44,7 @@ def test_agrees_with_pinocchio(name, request):
     robot = request.getfixturevalue(name)
     check = check_against_pinocchio(SymbolicArm(robot), samples=6, seed=3)
     assert set(check.mismatches) == {
-        "p", "J", "dJ/dt v", "M", "C", "g", "forward dynamics", "regressor"
+        "p", "J", "dJ/dt v", "M", "C", "g", "forward dynamics", "regressor", "energy"
     }  # fmt: skip
     assert check.worst[1] < 1e-12
 
@@ -97,5 +97,5 @@ def test_check_sees_a_wrong_joint_after_a_right_one(rtr):
     joint = arm.joints[1]
     moved = joint.translation + np.array([0.0, 0.0, 0.01])
     arm.joints[1] = dataclasses.replace(joint, translation=moved)
-    with pytest.raises(ModelError, match=r"disagrees with Pinocchio on p "):
+    with pytest.raises(ModelError, match=r"disagrees with Pinocchio on (p|energy) "):
         check_against_pinocchio(arm)

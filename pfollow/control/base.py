@@ -45,6 +45,9 @@ class DynamicController(ABC):
     """
 
     estimate_names: tuple[str, ...] = ()
+    state_names: tuple[str, ...] = ()
+    """The law's internal states beyond the estimates (a filter's), integrated with them:
+    the law's state is x = (a_hat, z), its ``symbolic`` rate d x / dt."""
     Kd = Gain()
     """The damping gain, nv x nv [N m s/rad, N s/m] (read-only; assign a new one)."""
 
@@ -61,9 +64,18 @@ class DynamicController(ABC):
         """Size k of the parameter estimate a_hat."""
         return len(self.estimate_names)
 
+    @property
+    def n_states(self) -> int:
+        """Size of the law's state x = (a_hat, z): the estimates, then :attr:`state_names`."""
+        return self.n_estimates + len(self.state_names)
+
     def initial_estimates(self) -> np.ndarray:
         """a_hat(0)."""
         return np.zeros(0)
+
+    def initial_internal_state(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """z(0) at the initial state (q, v) (empty without :attr:`state_names`)."""
+        return np.zeros(len(self.state_names))
 
     def symbolic(self, arm, q, v, ref: ReferenceExpressions, a_hat) -> tuple:
         """(u, d a_hat/dt) as CasADi expressions: :meth:`symbolic_model_torque` minus

@@ -29,6 +29,16 @@ class PathFollowingController:
     def initial_estimates(self) -> np.ndarray:
         return self.dynamic.initial_estimates()
 
+    @property
+    def state_size(self) -> int:
+        """Size of the controller's state x = (a_hat, z) (:attr:`DynamicController.n_states`)."""
+        return self.dynamic.n_states
+
+    def initial_state(self, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray) -> np.ndarray:
+        """x(0) = (a_hat(0), z(0)) at the initial state (q, v)."""
+        z = self.dynamic.initial_internal_state(np.asarray(q, float), np.asarray(v, float))
+        return np.concatenate([np.asarray(a_hat, float), z])
+
     def __call__(
         self, t: float, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray, s_hint: float
     ) -> ControlOutput:

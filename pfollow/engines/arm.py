@@ -237,6 +237,17 @@ class SymbolicArm:
         Cw = self.slotine_li_torque(q, v, w, zero, pi) - self.rnea(q, zero, zero, pi)
         return ca.substitute(ca.jacobian(Cw, w), w, zero)
 
+    def energy(self, q, v, pi) -> ca.SX:
+        """The kinetic plus potential energy [J] for standard parameters ``pi``: v^T M v / 2
+        and -g . (sum of each body's m p + R (m c)), Pinocchio's conventions."""
+        zero = ca.DM.zeros(self.nv)
+        kinetic = 0.5 * ca.dot(v, self.rnea(q, zero, v, pi) - self.rnea(q, zero, zero, pi))
+        moment = ca.DM.zeros(3)
+        for i, (R, p) in enumerate(self.placements(q)):
+            m, mc, _ = _inertia(pi[10 * i : 10 * i + 10])
+            moment = moment + m * p + R @ mc
+        return kinetic - ca.dot(ca.DM(self.gravity), moment)
+
     def forward_dynamics(self, q, v, tau, pi) -> ca.SX:
         """The acceleration with M a + C v + D = tau (a linear solve of the symbolic M)."""
         zero = ca.DM.zeros(self.nv)
@@ -305,7 +316,7 @@ _CHECK_FUNCTIONS: dict[bytes, ca.Function] = {}
 
 
 def _check_function(arm: SymbolicArm) -> ca.Function:
-    """(q, v, w, a, pi) -> p, J, dJ/dt v, M, C, g, forward dynamics, regressor. Every
+    """(q, v, w, a, pi) -> p, J, dJ/dt v, M, C, g, forward dynamics, regressor, energy. Every
     quantity takes the inertial parameters as an input, so one trace serves every arm of the
     same kinematic structure (a sweep over payloads traces it once)."""
     parts = [np.array([arm.nq, arm.nv, arm.tool_joint], float), arm.gravity]
@@ -323,6 +334,7 @@ def _check_function(arm: SymbolicArm) -> ca.Function:
         Y = ca.jacobian(arm.slotine_li_torque(q, v, w, a, pi), pi)
         outputs = [p, J, drift, arm.mass_matrix(q, pi), arm.coriolis_matrix(q, v, pi)]
         outputs += [arm.rnea(q, zero, zero, pi), arm.forward_dynamics(q, v, a, pi), Y]
+        outputs += [arm.energy(q, v, pi)]
         if len(_CHECK_FUNCTIONS) > 16:
             _CHECK_FUNCTIONS.clear()
         _CHECK_FUNCTIONS[key] = ca.Function("check", [q, v, w, a, pi], outputs)
@@ -332,7 +344,8 @@ def _check_function(arm: SymbolicArm) -> ca.Function:
 def check_against_pinocchio(
     arm: SymbolicArm, samples: int = 8, seed: int = 0, tolerance: float = CHECK_TOLERANCE
 ) -> ModelCheck:
-    """Compare p, J, dJ/dt v, M, C, g, forward dynamics and the regressor with Pinocchio on
+    """Compare p, J, dJ/dt v, M, C, g, forward dynamics, the regressor and the energy with
+    Pinocchio on
     random states; raise :class:`ModelError` naming the largest mismatch above ``tolerance``
     (relative to the quantity's size, floored at 1)."""
     robot = arm.robot
@@ -358,6 +371,8 @@ def check_against_pinocchio(
             "g": pin.computeGeneralizedGravity(model, data, qs),
             "forward dynamics": pin.aba(model, data, qs, vs, acc),
             "regressor": robot.regressor(qs, vs, ws, acc),
+            "energy": pin.computeKineticEnergy(model, data, qs, vs)
+            + pin.computePotentialEnergy(model, data, qs),
         }
         for (name, expected), got in zip(ref.items(), out, strict=True):
             expected = np.asarray(expected, float)

@@ -110,7 +110,7 @@ def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
     configuration's numbers that ``lifted`` (a :class:`~pfollow.constants.LiftedConstants`
     being recorded) holds once the controller is traced."""
     kinematic, dynamic = controller.kinematic, controller.dynamic
-    nq, nv, k = kinematic.robot.nq, kinematic.robot.nv, len(controller.estimate_names)
+    nq, nv, k = kinematic.robot.nq, kinematic.robot.nv, controller.state_size
     t, hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
     q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a", k)
     outs, ref = kinematic_outputs(kinematic, arm_of(kinematic.robot), t, q, v, hint)

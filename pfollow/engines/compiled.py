@@ -120,8 +120,11 @@ class CompiledEngine:
                 self.check[name] = max(self.check.get(name, 0.0), err)
         self._arm = lambda robot: arms[id(robot)]
         robot = simulator.plant.robot
-        self.layout = _Layout(robot.nq, robot.nv, len(ctl.estimate_names))
-        self.row_shapes = row_shapes(robot.nq, robot.nv, self.layout.k)
+        self.layout = _Layout(robot.nq, robot.nv, ctl.state_size)
+        self.estimates = len(ctl.estimate_names)
+        """How many of the state's ``a`` entries are the estimates (the rest: the law's
+        internal states), and recorded."""
+        self.row_shapes = row_shapes(robot.nq, robot.nv, self.estimates)
         """Each recorded field's per-sample shape, in row order."""
         self.row_width = sum(math.prod(shape) for shape in self.row_shapes.values())
         self.step_function = self._step_function()
@@ -233,7 +236,8 @@ class CompiledEngine:
             ca.if_else(failed, ca.if_else(code != 0, code, 16), status),
             *[moved(new, X[sl[name]]) for name, new in counters],
         )  # fmt: skip
-        parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v, "a_hat": a}
+        parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v}
+        parts["a_hat"] = a[: self.estimates]
         parts["rotation"] = ca.reshape(out["rotation"].T, 9, 1)  # row by row
         sample = row({**parts, **flags}, lambda xs: ca.vertcat(*xs))
         return X_next, sample, X

@@ -9,7 +9,8 @@ answers with symbols for what Pinocchio computes at the state (q, v):
 
 - for the kinematic stage, the tool position p, its rotation R (tool to world), the
   LOCAL_WORLD_ALIGNED Jacobian J (6 x nv, (p_dot, omega) = J v) and dJ/dt;
-- for the dynamic stage, M(q), C(q, v) (Christoffel), g(q) and the Slotine-Li regressor
+- for the dynamic stage, M(q), C(q, v) (Christoffel), g(q), the energy regressor (kinetic
+  plus potential, for a law that predicts the power) and the Slotine-Li regressor
   Y(q, v, v_ref, a_ref) at the kinematic stage's output, as Y_plus - Y_minus: Pinocchio's
   ``computeJointTorqueRegressor`` at (q, (v + v_ref)/2, a_ref) and, without gravity, at
   (q, (v - v_ref)/2, 0) (C is symmetric bilinear: C(x) x - C(y) y = C(x + y)(x - y)).
@@ -31,7 +32,7 @@ from .joints import configuration_rate, joint_slots
 
 KINEMATIC_QUANTITIES = ("p", "R", "J", "J_dot")
 """What the kinematic stage may ask of the arm, in this order."""
-DYNAMIC_QUANTITIES = ("M", "C", "g", "Y_plus", "Y_minus")
+DYNAMIC_QUANTITIES = ("M", "C", "g", "Y_plus", "Y_minus", "E")
 """What the dynamic stage may ask of the arm, in this order."""
 
 
@@ -39,6 +40,7 @@ SYMBOL_NAMES = {
     "p": "tool_position", "R": "tool_rotation", "J": "tool_jacobian",
     "J_dot": "tool_jacobian_dot", "M": "mass_matrix", "C": "coriolis_matrix",
     "g": "gravity_torque", "Y_plus": "regressor_plus", "Y_minus": "regressor_minus",
+    "E": "energy_regressor",
 }  # fmt: skip
 """The name of each quantity's symbol (a function input of the pinocchio engine)."""
 
@@ -81,7 +83,7 @@ class MeasuredArm:
         self.shapes: dict[str, tuple[int, ...]] = {
             "p": (3,), "R": (3, 3), "J": (6, nv), "J_dot": (6, nv),
             "M": (nv, nv), "C": (nv, nv), "g": (nv,), "Y_plus": (nv, len(self.parameters)),
-            "Y_minus": (nv, len(self.parameters)),
+            "Y_minus": (nv, len(self.parameters)), "E": (len(self.parameters),),
         }  # fmt: skip
         """Each quantity's shape, as Pinocchio gives it."""
         self.symbols = {
@@ -174,6 +176,12 @@ class MeasuredArm:
         ):
             self._refuse("a regressor at other than the kinematic stage's reference")
         return (self.symbols["Y_plus"] - self.symbols["Y_minus"]) @ pi
+
+    def energy(self, q, v, pi) -> ca.SX:
+        """The kinetic plus potential energy [J] at the state, for any parameters ``pi``:
+        Pinocchio's energy regressors (kinetic at (q, v), potential at q) times pi."""
+        self._at_state(q, v)
+        return ca.dot(self.symbols["E"], pi)
 
     def used(self, expressions, names) -> tuple[str, ...]:
         """Which of the quantities ``names`` the ``expressions`` depend on."""

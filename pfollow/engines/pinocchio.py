@@ -152,6 +152,10 @@ class _Measurement:
             views["Y_minus"][:] = pin.computeJointTorqueRegressor(
                 self.model_no_gravity, self.data_no_gravity, q, B["velocity_minus"], self.zero
             )
+        if "E" in views:
+            views["E"][:] = pin.computeKineticEnergyRegressor(
+                model, data, q, v
+            ) + pin.computePotentialEnergyRegressor(model, data, q)
 
 
 class KinematicFunction:
@@ -260,7 +264,7 @@ class DynamicFunction:
         use_compiler: bool | None = False,
     ):
         robot = dynamic.model
-        nv, k = robot.nv, dynamic.n_estimates
+        nv, k = robot.nv, dynamic.n_states
         t = ca.SX.sym("t")
         q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
         ref, ref_symbols = reference_symbols(nv, task_dimension)
@@ -413,11 +417,13 @@ class PinocchioEngine:
         self.builds = [*self.controller.builds, self._plant.build]
         """How each function came to run."""
         if simulator.integrator == "euler":
-            self._euler = self._euler_function(robot, len(ctl.estimate_names))
+            self._euler = self._euler_function(robot, ctl.state_size)
             self.builds.append(self._euler.build)
         """How each function came to run."""
         self._plant_model, self._plant_data = robot.model, robot.model.createData()
-        self.shapes = row_shapes(robot.nq, robot.nv, len(ctl.estimate_names))
+        self.estimates = len(ctl.estimate_names)
+        """How many of the state's entries are the estimates (recorded)."""
+        self.shapes = row_shapes(robot.nq, robot.nv, self.estimates)
         self.row_width = sum(math.prod(s) for s in self.shapes.values())
 
     def _euler_function(self, robot, k: int) -> BufferedFunction:
@@ -553,7 +559,7 @@ class PinocchioEngine:
                     out[cols["t"]] = t
                     out[cols["q"]] = q
                     out[cols["v"]] = v
-                    out[cols["a_hat"]] = a
+                    out[cols["a_hat"]] = a[: self.estimates]
                     for name in ("u", "xi", "xi_d", "theta_dot_ref", "p", "r"):
                         out[cols[name]] = B[name]
                     out[cols["rotation"]] = B["rotation"].T.ravel()  # row by row

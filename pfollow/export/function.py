@@ -53,7 +53,9 @@ class ControllerExport:
     constants: np.ndarray
     """Their values in the configuration."""
     initial_estimates: np.ndarray
+    """The initial state of the law: the estimates, then its internal states (filters)."""
     estimate_names: tuple[str, ...]
+    """Their names (the estimates', then the law's ``state_names``)."""
     s_hint: float
     """The first foot-point guess [m]: the projection of the configuration's initial tool
     position."""
@@ -84,7 +86,7 @@ def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExpor
             arms[id(robot)] = SymbolicArm(robot)
             check_against_pinocchio(arms[id(robot)])
     robot = ctl.kinematic.robot
-    nq, nv, k = robot.nq, robot.nv, len(ctl.estimate_names)
+    nq, nv, k = robot.nq, robot.nv, ctl.state_size
     task = ctl.kinematic.task_dimension
     t, hint, period = ca.SX.sym("t"), ca.SX.sym("s_hint"), ca.SX.sym("period")
     q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
@@ -136,8 +138,8 @@ def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExpor
         function=function,
         constant_names=tuple(lifted.entry_names),
         constants=lifted.values,
-        initial_estimates=np.asarray(ctl.initial_estimates(), float).reshape(k),
-        estimate_names=tuple(ctl.estimate_names),
+        initial_estimates=ctl.initial_state(q0, np.zeros(nv), ctl.initial_estimates()),
+        estimate_names=(*ctl.estimate_names, *ctl.dynamic.state_names),
         s_hint=float(s0),
         period=float(sim.dt),
         q0=q0,

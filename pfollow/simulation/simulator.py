@@ -255,6 +255,7 @@ class Simulator:
         k = len(self.controller.estimate_names)
         if a.shape != (k,):
             raise InvalidParameter(f"a_hat0: expected {k} values, got {a.shape}")
+        a = self.controller.initial_state(q, v, a)  # the law's internal states after a_hat
         record_every = max(1, int(record_every))
         n_steps, _, _ = self.plan(duration, record_every)
         compiled = self.compiled_engine()
