@@ -42,6 +42,8 @@ EXAMPLES = {
     "controller.dynamic": {
         "non_adaptive": {"Kd": [10.0, 20.0, 30.0], "backstepping": True},
         "adaptive": {"unknown": ["link3"], "Gamma": 2.0, "initial_estimates": "nominal"},
+        "composite": {"unknown": ["link3.mc_x", "link3.m"], "Gamma": 2.0,
+                      "initial_estimates": "nominal", "prediction_gain": 10.0},
         "robust": {"unknown": ["link2.m"], "Gamma": 1.0, "Ks": 3.0, "boundary_layer": 0.05},
     },
 }  # fmt: skip
@@ -103,7 +105,7 @@ def test_dynamic_law_on_both_arms(name, rtr, rng):
     law = _build("controller.dynamic", name, rtr)
     kinematic = KinematicController(rtr, Helix(), Polynomial([0, 0.1]), Kp=0.5)
     arm = SymbolicArm(rtr)
-    k = law.n_estimates
+    k = law.n_states  # the estimates, then the law's internal states
     t, s = ca.SX.sym("t"), ca.SX.sym("s")
     q, v, a = ca.SX.sym("q", 3), ca.SX.sym("v", 3), ca.SX.sym("a", k)
     ref = kinematic.symbolic(arm, t, q, v, s)
@@ -111,7 +113,8 @@ def test_dynamic_law_on_both_arms(name, rtr, rng):
     f = ca.Function("law", [t, q, v, a, s], [u, rate])
     for _ in range(4):
         qn, vn = random_rtr_state(rng)
-        a_hat = law.initial_estimates() + rng.normal(scale=0.1, size=k)
+        x0 = np.concatenate([law.initial_estimates(), law.initial_internal_state(qn, vn)])
+        a_hat = x0 + rng.normal(scale=0.1, size=k)
         numeric = kinematic.reference(0.5, qn, vn, 0.0)
         u_num, rate_num = law.torque(qn, vn, numeric, a_hat)
         u_sym, rate_sym = (np.asarray(x, float).ravel() for x in f(0.5, qn, vn, a_hat, numeric.s))
@@ -178,7 +181,8 @@ def test_dynamic_law_realises_the_model_torque(name, rtr, rng):
     for _ in range(4):
         q, v = random_rtr_state(rng)
         ref = kinematic.reference(0.5, q, v, 0.0)
-        u, _ = law.torque(q, v, ref, a_model)
+        x = np.concatenate([a_model, law.initial_internal_state(q, v)])  # (a_hat, z)
+        u, _ = law.torque(q, v, ref, x)
         e_dot = v - ref.theta_dot_ref
         expected = rtr.reference_torque(q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
         expected -= law.Kd @ e_dot

@@ -79,19 +79,23 @@ def test_sample_by_sample_on_a_continuous_rk4_recording(tmp_path):
     assert check.max_torque_error <= 1e-9
 
 
-@pytest.mark.parametrize("path", [PAPER_CONFIGS / "robust_friction.yaml", UR5_POSE],
+COMPOSITE = ROOT / "configs" / "examples" / "ur5_payload_composite.yaml"
+
+
+@pytest.mark.parametrize("path", [PAPER_CONFIGS / "robust_friction.yaml", UR5_POSE, COMPOSITE],
                          ids=lambda p: p.stem)  # fmt: skip
 def test_closed_loop_with_the_plant_reproduces_the_run(path, tmp_path):
     """The export in a C loop with the simulated arm (the compiled engine's plant, with its
     friction or payload): the run of the pinocchio engine, to 1e-8."""
-    duration = 1.0 if path == UR5_POSE else 3.0
+    duration = 3.0 if path.parent.name == "paper" else 1.0
     exp, rec = recorded(path, duration)
     export = write_export(exp, tmp_path / "e", with_plant=True)
     loop = closed_loop(export, len(rec.t))
     np.testing.assert_allclose(loop["t"], rec.t, rtol=0, atol=1e-12)
     for key in ("q", "v", "u"):
         np.testing.assert_allclose(loop[key], getattr(rec, key), rtol=0, atol=1e-8)
-    np.testing.assert_allclose(loop["a_hat"], rec.a_hat.reshape(len(rec.t), -1), atol=1e-8)
+    estimates = rec.a_hat.reshape(len(rec.t), -1)  # the loop's state may hold a law's filters
+    np.testing.assert_allclose(loop["a_hat"][:, : estimates.shape[1]], estimates, atol=1e-8)
     assert np.all(loop["status"] == 0) and np.ptp(rec.q, axis=0).max() > 1e-3
 
 

@@ -2,6 +2,7 @@
 
 from .adaptive import AdaptiveController
 from .base import ControlOutput, DynamicController
+from .composite import CompositeAdaptiveController
 from .computed_torque import ComputedTorque
 from .kinematic import KinematicController, KinematicReference
 from .path_following import PathFollowingController
@@ -10,6 +11,7 @@ from .robust import RobustController
 
 __all__ = [
     "AdaptiveController",
+    "CompositeAdaptiveController",
     "ComputedTorque",
     "ControlOutput",
     "DynamicController",

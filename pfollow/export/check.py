@@ -104,6 +104,11 @@ def replay(export: Export, recording, flags=STRICT_FLAGS) -> ReplayCheck:
     )  # fmt: skip
     n = len(recording.t)
     a_hat = recording.a_hat.reshape(n, -1)
+    if a_hat.shape[1] != len(ctl.initial_estimates):
+        raise EngineError(
+            "--check: the law keeps internal states (its filters) that a recording does not "
+            "hold; check it in closed loop with the simulated arm (--with-plant)"
+        )
     hint = recording.s
     rows = np.column_stack([recording.t, recording.q, recording.v, a_hat, hint])
     out = run_replay(export, rows, carried, flags)

@@ -49,7 +49,9 @@ def cmd_export_c(args) -> int:
     names = ", ".join(p.name for p in export.files)
     print(
         f"pfollow: wrote {export.folder}/: {names} ({len(ctl.constants)} constants, "
-        f"{len(ctl.initial_estimates)} estimates, control period {ctl.period:g} s)"
+        f"{len(ctl.initial_estimates) - ctl.internal_states} estimates"
+        + (f" and {ctl.internal_states} internal states" if ctl.internal_states else "")
+        + f", control period {ctl.period:g} s)"
     )
     if recording is None:
         print(f"  build: make -C {export.folder}   (cost per call: make -C {export.folder} bench)")

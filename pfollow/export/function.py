@@ -68,6 +68,8 @@ class ControllerExport:
     task_dimension: int
     torque_limits: np.ndarray | None
     description: str
+    internal_states: int = 0
+    """How many of the state's entries (after the estimates) are the law's internal states."""
 
 
 def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExport:
@@ -148,4 +150,5 @@ def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExpor
         task_dimension=task,
         torque_limits=None if plant.torque_limits is None else np.asarray(plant.torque_limits),
         description=experiment.config.description or "",
+        internal_states=len(ctl.dynamic.state_names),
     )

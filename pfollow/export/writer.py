@@ -179,6 +179,16 @@ def _fields(ctl: ControllerExport, name: str, config: str) -> dict:
     }  # fmt: skip
 
 
+def _internal_note(ctl: ControllerExport) -> str:
+    if not ctl.internal_states:
+        return ""
+    k = len(ctl.initial_estimates) - ctl.internal_states
+    return (
+        f"\n`c.a_hat` holds the {k} estimates, then the law's {ctl.internal_states} internal "
+        "states (its filters, names in the table below), integrated with them."
+    )
+
+
 def _readme(ctl: ControllerExport, name: str, config: str) -> str:
     P = name + "_"
     rows = "\n".join(
@@ -226,7 +236,8 @@ unsigned status = {P}step(&c, t, q, v, &out);   /* out.u: the torques to apply *
 
 A sample with status bit 1, 2, 4 or 16 leaves `c.a_hat` as it was. `c.s_hint` becomes
 s + s_dot period after a healthy sample, the last Newton iterate s after one whose projection
-did not converge (the next sample goes on from there), and stays after a non-finite input.
+did not converge (the next sample goes on from there), and stays after a non-finite
+input.{_internal_note(ctl)}
 
 | bit | name | meaning |
 |---|---|---|

@@ -79,7 +79,8 @@ class Experiment:
         sim = self.config.simulation
         v0 = np.zeros(self.model.nv) if sim.v0 is None else np.asarray(sim.v0, float)
         try:
-            out = self.controller(0.0, self.q0, v0, self.controller.initial_estimates(), sim.s0)
+            x0 = self.controller.initial_state(self.q0, v0, self.controller.initial_estimates())
+            out = self.controller(0.0, self.q0, v0, x0, sim.s0)
         except PfollowError as exc:
             raise ConfigError(f"the run would fail at its first step: {exc}") from exc
         if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.estimate_rate))):

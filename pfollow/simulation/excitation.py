@@ -173,7 +173,8 @@ def regressor_along(experiment, recording) -> np.ndarray:
     nq, nv, k = robot.nq, robot.nv, par.size
     t, s = ca.SX.sym("t"), ca.SX.sym("s")
     q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a", k)
-    out = cascade.call({"t": t, "q": q, "v": v, "a": a, "s_hint": s, "constants": lifted.values})
+    x = ca.vertcat(a, ca.DM.zeros(ctl.state_size - k))  # a law's internal states: unused
+    out = cascade.call({"t": t, "q": q, "v": v, "a": x, "s_hint": s, "constants": lifted.values})
     tau = par.symbolic_torque(arm_of(ctl.dynamic.model), q, v, out["theta_dot_ref"],
                               out["theta_ddot_ref"], a)  # fmt: skip
     Y1 = ca.jacobian(tau, a)

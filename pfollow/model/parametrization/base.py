@@ -39,6 +39,16 @@ class Parametrization(ABC):
         :attr:`model` (see :meth:`DynamicController.symbolic_model_torque`)."""
         raise NoSymbolicForm(self)
 
+    def symbolic_parameters(self, a_hat):
+        """The model's standard parameters pi (10 per body) with the estimates a_hat in
+        place, as a CasADi expression: for a law that needs more of the dynamics than the
+        Slotine-Li torque (the composite law's energy). Raises
+        :class:`~pfollow.exceptions.NoSymbolicForm` where the estimates are not standard
+        parameters (the paper's a4, a5)."""
+        raise NoSymbolicForm(
+            f"{type(self).__name__}: its estimates are not standard parameters of the model"
+        )
+
     def torque(self, q, v, v_ref, a_ref, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(tau_known + Y1 a_hat, Y1): :meth:`symbolic_torque` and its Jacobian in a_hat on
         Pinocchio's numbers at (q, v, v_ref, a_ref)."""

@@ -63,9 +63,13 @@ class LogCholeskyParameters(Parametrization):
             pi[i : i + 10] = standard_from_log_cholesky(a_hat[10 * j : 10 * j + 10])
         return pi
 
-    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
-        """Y(q, v, v_ref, a_ref) pi, each unknown body's ten parameters from its theta."""
+    def symbolic_parameters(self, a_hat):
+        """pi with each unknown body's ten parameters from its theta (not affine in it)."""
         pi = ca.SX(constant(self._pi_known, "known_parameters"))
         for j, i in enumerate(self.slots):
             pi[i : i + 10] = standard_from_log_cholesky(a_hat[10 * j : 10 * j + 10])
-        return arm.slotine_li_torque(q, v, v_ref, a_ref, pi)
+        return pi
+
+    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
+        """Y(q, v, v_ref, a_ref) pi, each unknown body's ten parameters from its theta."""
+        return arm.slotine_li_torque(q, v, v_ref, a_ref, self.symbolic_parameters(a_hat))

@@ -67,9 +67,13 @@ class StandardParameters(Parametrization):
         pi[self.index] = np.asarray(a_hat, float) / self.scales
         return pi
 
-    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
-        """Y(q, v, v_ref, a_ref) pi with the unknowns of pi set to a_hat / scales."""
+    def symbolic_parameters(self, a_hat):
+        """pi with the unknowns set to a_hat / scales."""
         pi = ca.SX(constant(self._pi_known, "known_parameters"))
         for j, (i, scale) in enumerate(zip(self.index, self.scales, strict=True)):
             pi[int(i)] = a_hat[j] / scale
-        return arm.slotine_li_torque(q, v, v_ref, a_ref, pi)
+        return pi
+
+    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
+        """Y(q, v, v_ref, a_ref) pi with the unknowns of pi set to a_hat / scales."""
+        return arm.slotine_li_torque(q, v, v_ref, a_ref, self.symbolic_parameters(a_hat))

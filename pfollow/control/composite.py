@@ -1,0 +1,136 @@
+"""Composite adaptation (Slotine and Li, 1989): eq. (37) plus a prediction error.
+
+The plain law (37) corrects the estimates only through the tracking error e_dot. The
+composite law adds the error of a torque model's prediction, here in the power form that
+needs no acceleration: the arm's energy E = T + U obeys dE/dt = q_dot^T tau. Filtered by
+lambda / (s + lambda), both sides are known without differentiating:
+
+    y = lambda/(s+lambda)[q_dot^T u]          (measured: the filtered power)
+    y_hat = lambda (E(q, q_dot; a_hat) - E_f)  (predicted: E minus its filtered value)
+
+E is affine in the estimates, E = E0 + E1^T a, so with the filter states F' = lambda (E1 - F),
+F0' = lambda (E0 - F0) (started at E1, E0 of the initial state), y_hat = lambda (E0 - F0) +
+W^T a_hat with W = lambda (E1 - F), and the prediction error is eps = y_hat - y = W^T a_tilde.
+The law
+
+    d a_hat / dt = -Gamma (Y1^T e_dot + kappa W eps)
+
+adds -kappa a_tilde^T W W^T a_tilde <= 0 to the derivative of eq. (44)'s V3, so V3 still does
+not increase (with backstepping, exactly), and the estimates converge along every direction
+the power excites, not only through e_dot. The filter states are the law's internal states
+(:attr:`DynamicController.state_names`), integrated with the estimates by both engines.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+from pydantic import Field
+
+from ..constants import constant
+from ..exceptions import InvalidParameter, NoSymbolicForm
+from ..io.schema import register
+from .adaptive import AdaptiveConfig, AdaptiveController, adaptive_arguments
+
+
+class CompositeAdaptiveController(AdaptiveController):
+    """The adaptive law (36)-(37) with the prediction error of the filtered power.
+
+    Args:
+        parametrization: an affine parametrisation by standard parameters (``standard`` or
+            ``base``: its estimates must enter the energy linearly).
+        filter_bandwidth: lambda, the power filter's bandwidth [1/s], > 0.
+        prediction_gain: kappa >= 0, the weight of the prediction error [1/W]; 0 gives the
+            plain law.
+        Kd, Gamma, initial_estimates, backstepping: as :class:`AdaptiveController`.
+    """
+
+    def __init__(
+        self, parametrization, Kd=None, Gamma=None, initial_estimates=None,
+        backstepping: bool = False, filter_bandwidth: float = 5.0, prediction_gain: float = 1.0,
+    ):  # fmt: skip
+        super().__init__(parametrization, Kd, Gamma, initial_estimates, backstepping)
+        for name, value, low in (("filter_bandwidth", filter_bandwidth, 0.0),
+                                 ("prediction_gain", prediction_gain, None)):  # fmt: skip
+            value = float(value)
+            if not np.isfinite(value) or value < 0 or (low is not None and value <= low):
+                bound = "> 0" if low is not None else ">= 0"
+                raise InvalidParameter(f"{name}: {value!r} must be a finite number {bound}")
+        self.filter_bandwidth = float(filter_bandwidth)
+        self.prediction_gain = float(prediction_gain)
+        if not self.n_estimates:
+            raise InvalidParameter("unknown: the composite law needs unknown parameters")
+        self.state_names = (
+            *(f"filter.E1[{n}]" for n in self.estimate_names), "filter.E0", "filter.power",
+        )  # fmt: skip
+        self._energy_function = None
+        self.initial_internal_state(self.model.neutral(), np.zeros(self.model.nv))  # checks
+
+    def _energy_terms(self, arm, q, v) -> tuple:
+        """(E0, E1): the energy at (q, v) is E0 + E1^T a_hat [J]."""
+        k = self.n_estimates
+        a = ca.SX.sym("a", k)
+        refusal = InvalidParameter(
+            "parametrization: the composite law needs estimates that are standard parameters, "
+            f"entering the energy linearly (standard or base), not "
+            f"{type(self.parametrization).__name__}"
+        )
+        try:
+            pi = self.parametrization.symbolic_parameters(a)
+        except NoSymbolicForm:
+            raise refusal from None
+        energy = arm.energy(q, v, pi)
+        E1 = ca.jacobian(energy, a).T
+        if ca.depends_on(E1, a):
+            raise refusal
+        return ca.substitute(energy, a, ca.DM.zeros(k)), E1
+
+    def symbolic(self, arm, q, v, ref, a_hat) -> tuple:
+        """(u, d x / dt) for the state x = (a_hat, F, F0, P): the module's law."""
+        k = self.n_estimates
+        a, F, F0, P = a_hat[:k], a_hat[k : 2 * k], a_hat[2 * k], a_hat[2 * k + 1]
+        u, rate = super().symbolic(arm, q, v, ref, a)
+        E0, E1 = self._energy_terms(arm, q, v)
+        lam = constant(self.filter_bandwidth, "filter_bandwidth")
+        kappa = constant(self.prediction_gain, "prediction_gain")
+        W = lam * (E1 - F)
+        eps = lam * (E0 - F0) + ca.dot(W, a) - P
+        rate = rate - kappa * (constant(self.Gamma, "Gamma") @ W) * eps
+        filters = ca.vertcat(lam * (E1 - F), lam * (E0 - F0), lam * (ca.dot(v, u) - P))
+        return u, ca.vertcat(rate, filters)
+
+    def initial_internal_state(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """F(0) = E1, F0(0) = E0 at the initial state (so that y_hat(0) = y(0) = 0 for the
+        true parameters), P(0) = 0."""
+        if self._energy_function is None:
+            from ..engines.arm import SymbolicArm
+
+            arm = SymbolicArm(self.model)
+            qs, vs = ca.SX.sym("q", self.model.nq), ca.SX.sym("v", self.model.nv)
+            E0, E1 = self._energy_terms(arm, qs, vs)
+            self._energy_function = ca.Function("pfollow_energy", [qs, vs], [E0, E1])
+        E0, E1 = (np.asarray(x, float).ravel() for x in self._energy_function(q, v))
+        return np.concatenate([E1, E0, [0.0]])
+
+
+class CompositeConfig(AdaptiveConfig):
+    """``controller.dynamic.kind: composite``: the adaptive law plus the prediction error of
+    the filtered power (Slotine and Li's composite adaptation)."""
+
+    kind: Literal["composite"]  # type: ignore[assignment]
+    parametrization: Literal["standard", "base"] = "standard"  # type: ignore[assignment]
+    filter_bandwidth: float = Field(5.0, gt=0)
+    prediction_gain: float = Field(1.0, ge=0)
+
+
+def _build(c, ctx) -> CompositeAdaptiveController:
+    return CompositeAdaptiveController(
+        filter_bandwidth=c.filter_bandwidth,
+        prediction_gain=c.prediction_gain,
+        **adaptive_arguments(c, ctx.model),
+    )
+
+
+register("controller.dynamic", CompositeConfig, _build)
