@@ -102,12 +102,14 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         TimingSample,
         Trapezoidal,
     )
+    from .simulation.excitation import excitation
     from .simulation.simulator import SimulationResult, Simulator
     from .study.sweep import load_sweep
 
 __version__ = "0.1.0"
 
 _EXPORTS = {
+    "excitation": ".simulation.excitation",
     "constant": ".constants",
     "ConfigError": ".io.config",
     "ExperimentConfig": ".io.config",
@@ -270,6 +272,7 @@ __all__ = [
     "build_experiment",
     "check_output_path",
     "constant",
+    "excitation",
     "load_config",
     "load_recording",
     "load_sweep",

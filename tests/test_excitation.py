@@ -86,3 +86,13 @@ def test_no_unknowns_is_refused():
     exp, rec = run("non_adaptive")
     with pytest.raises(InvalidParameter, match="no unknown parameters"):
         excitation(rec, experiment=exp)
+
+
+def test_the_ratio_and_the_top_level_name():
+    import pfollow
+
+    exp, rec = run("linear_two_params")
+    ex = pfollow.excitation(rec, window=1.0, experiment=exp)
+    full = np.isfinite(ex.ratio)
+    np.testing.assert_allclose(ex.ratio[full], ex.lambda_min[full] / ex.lambda_max[full])
+    assert 0 < ex.ratio[full].min() <= ex.ratio[full].max() <= 1

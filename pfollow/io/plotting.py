@@ -132,14 +132,17 @@ def plot_recording(rec: Recording, out_dir: str | Path) -> list[Path]:
 
 def plot_excitation(ex, out_dir: str | Path, title: str = "") -> list[Path]:
     """``excitation.png``: lambda_min and lambda_max of the windowed information matrix W
-    against time, with the estimate errors beside them; ``direction.png``: the least excited
-    direction of the whole run's W, by parameter. ``ex`` is an
+    against time, their ratio, and the estimate errors below them; ``direction.png``: the
+    least excited direction of the whole run's W, by parameter. ``ex`` is an
     :class:`~pfollow.simulation.excitation.Excitation`."""
     from ..simulation.excitation import short_name
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    middle.semilogy(ex.t, np.clip(ex.ratio, 1e-300, None), color="tab:purple")
+    middle.set_ylabel(r"$\lambda_{min} / \lambda_{max}$")
+    middle.grid(True, which="both", alpha=0.3)
     top.semilogy(ex.t, ex.lambda_min, color="tab:blue", label=r"$\lambda_{min}(W_T)$")
     top.semilogy(ex.t, ex.lambda_max, color="tab:gray", lw=0.8, label=r"$\lambda_{max}(W_T)$")
     top.set_ylabel(f"eigenvalues of W over T = {ex.window:g} s")

@@ -58,6 +58,13 @@ class Excitation:
     """a_hat - a_true at each sample (N x k)."""
 
     @property
+    def ratio(self) -> np.ndarray:
+        """lambda_min / lambda_max of W over the window ending at each sample (NaN before
+        the first full window): how evenly the window excites every direction."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self.lambda_min / self.lambda_max
+
+    @property
     def level(self) -> float:
         """alpha: the least lambda_min(W) over every full window (the PE lower bound)."""
         full = self.lambda_min[np.isfinite(self.lambda_min)]
