@@ -46,9 +46,10 @@ def test_information_matrix_against_a_separate_quadrature():
     assert ex.persistently_exciting and ex.level > 0
 
 
-def test_a_combination_no_motion_separates_is_unexcited():
-    """The RTR's two masses act only as their sum (link2.m + link3.m): W is singular and
-    its null direction is (1, -1)/sqrt 2; the run is not persistently exciting."""
+def test_a_combination_this_motion_does_not_separate_is_unexcited():
+    """The RTR's two masses act almost only as their sum (link2.m + link3.m; link2.m alone
+    only through joint 1's inertia, which this run hardly turns): W is singular to 1e-8 and
+    its least excited direction is (1, -1)/sqrt 2; the run is not persistently exciting."""
     exp, rec = run("linear_two_params", [
         "controller.dynamic.parametrization=standard",
         "controller.dynamic.unknown=[link2.m, link3.m]",
@@ -96,3 +97,18 @@ def test_the_ratio_and_the_top_level_name():
     full = np.isfinite(ex.ratio)
     np.testing.assert_allclose(ex.ratio[full], ex.lambda_min[full] / ex.lambda_max[full])
     assert 0 < ex.ratio[full].min() <= ex.ratio[full].max() <= 1
+
+
+def test_the_estimates_converge_along_the_excited_directions_only():
+    """The RTR's two masses: along their sum (excited) the error falls, along their
+    difference (excited 1e-8 times less) it stays where it started."""
+    exp, rec = run("linear_two_params", [
+        "controller.dynamic.parametrization=standard",
+        "controller.dynamic.unknown=[link2.m, link3.m]",
+        "controller.dynamic.Gamma=1.0", "controller.dynamic.initial_estimates=[10.0, 12.0]",
+    ])  # fmt: skip
+    table = excitation(rec, window=1.0, experiment=exp).error_along_directions()
+    (lam0, start0, end0), (lam1, start1, end1) = table
+    assert lam0 < 1e-8 * lam1
+    assert abs(end0 - start0) < 1e-4 * abs(start0)  # the difference: hardly touched
+    assert abs(end1) < 0.5 * abs(start1)  # the sum: corrected

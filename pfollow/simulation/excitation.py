@@ -86,6 +86,14 @@ class Excitation:
             for i in range(len(values))
         ]
 
+    def error_along_directions(self) -> np.ndarray:
+        """Rows (eigenvalue, estimate error along its unit eigenvector at the start, at the
+        end) for every eigenpair of the whole run's W, least excited first: the estimates
+        converge along the excited directions only."""
+        values, vectors = np.linalg.eigh(self.information)
+        start, end = self.estimate_error[0] @ vectors, self.estimate_error[-1] @ vectors
+        return np.column_stack([values, start, end])
+
     def unexcited(self) -> list[tuple[float, dict[str, float]]]:
         """The directions whose eigenvalue of the whole run's W is below EXCITED_RATIO times
         the largest."""
@@ -113,6 +121,12 @@ class Excitation:
             big = sorted(vec.items(), key=lambda kv: -abs(kv[1]))[:4]
             terms = " ".join(f"{c:+.3f} ({short_name(n)}) [{parameter_unit(n)}]" for n, c in big)
             lines.append(f"  least excited direction (eigenvalue {lam:.3g}): {terms}")
+        table = self.error_along_directions()
+        for label, (lam, a, b) in (("most", table[-1]), ("least", table[0])):
+            lines.append(
+                f"  estimate error along the {label} excited direction (eigenvalue {lam:.3g}): "
+                f"{a:+.3g} at the start, {b:+.3g} at the end"
+            )
         return "\n".join(lines)
 
 
