@@ -165,15 +165,15 @@ def test_build_without_compiler(monkeypatch):
 
 def test_model_mismatch_is_refused(rtr, monkeypatch):
     """A symbolic model that disagrees with Pinocchio: compiled refuses, auto falls back."""
-    from pfollow.engines import compiled
+    from pfollow.engines import arm as arm_module
 
     path = PAPER_CONFIGS / "non_adaptive.yaml"
-    real = compiled.check_against_pinocchio
+    real = arm_module.check_against_pinocchio
 
     def strict(arm, **kw):
         return real(arm, tolerance=-1.0)  # every mismatch, even 0, is too large
 
-    monkeypatch.setattr(compiled, "check_against_pinocchio", strict)
+    monkeypatch.setattr(arm_module, "check_against_pinocchio", strict)
     exp = build_experiment(load_config(path, ["simulation.duration=0.01"]), path.parent)
     exp.simulator.engine = "compiled"
     with pytest.raises(ModelError, match="disagrees with Pinocchio"):

@@ -341,6 +341,27 @@ def _check_function(arm: SymbolicArm) -> ca.Function:
     return _CHECK_FUNCTIONS[key]
 
 
+class CheckedArms:
+    """The :class:`SymbolicArm` of each distinct robot among ``robots`` (the same object
+    twice is one arm), each checked against Pinocchio (:func:`check_against_pinocchio`,
+    which raises :class:`ModelError` beyond its tolerance). Called with a robot, gives its
+    arm."""
+
+    def __init__(self, robots):
+        self.arms: dict[int, SymbolicArm] = {}
+        self.mismatches: dict[str, float] = {}
+        """The largest relative mismatch with Pinocchio per quantity, over every arm."""
+        for robot in robots:
+            if id(robot) in self.arms:
+                continue
+            arm = self.arms[id(robot)] = SymbolicArm(robot)
+            for name, err in check_against_pinocchio(arm).mismatches.items():
+                self.mismatches[name] = max(self.mismatches.get(name, 0.0), err)
+
+    def __call__(self, robot: Robot) -> SymbolicArm:
+        return self.arms[id(robot)]
+
+
 def check_against_pinocchio(
     arm: SymbolicArm, samples: int = 8, seed: int = 0, tolerance: float = CHECK_TOLERANCE
 ) -> ModelCheck:

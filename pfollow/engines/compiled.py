@@ -34,7 +34,7 @@ from ..constants import LiftedConstants, lift_constants
 from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.stability import MAX_JOINT_SPEED
-from .arm import SymbolicArm, check_against_pinocchio
+from .arm import CheckedArms
 from .cascade import all_finite, controller_function
 from .codegen import Build, build, find_compiler
 from .rows import BufferedFunction, row, row_shapes, split_rows
@@ -110,15 +110,9 @@ class CompiledEngine:
         self.chunk_steps = int(chunk_steps)
         ctl = simulator.controller
         t0 = time.perf_counter()
-        arms: dict[int, SymbolicArm] = {}
-        for robot in (ctl.kinematic.robot, ctl.dynamic.model, simulator.plant.robot):
-            arms.setdefault(id(robot), SymbolicArm(robot))
-        self.check: dict[str, float] = {}
+        self._arm = CheckedArms((ctl.kinematic.robot, ctl.dynamic.model, simulator.plant.robot))
+        self.check = self._arm.mismatches
         """The largest relative mismatch with Pinocchio per quantity, over every arm."""
-        for arm in arms.values():
-            for name, err in check_against_pinocchio(arm).mismatches.items():
-                self.check[name] = max(self.check.get(name, 0.0), err)
-        self._arm = lambda robot: arms[id(robot)]
         robot = simulator.plant.robot
         self.layout = _Layout(robot.nq, robot.nv, ctl.state_size)
         self.estimates = len(ctl.estimate_names)

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from ..constants import constant, lift_constants
-from ..engines.arm import SymbolicArm, check_against_pinocchio
+from ..engines.arm import CheckedArms
 from ..engines.cascade import all_finite, controller_function
 
 STATUS_BITS = {
@@ -82,18 +82,14 @@ def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExpor
 
     sim = experiment.simulator
     ctl, plant = sim.controller, sim.plant
-    arms: dict[int, SymbolicArm] = {}
-    for robot in (ctl.kinematic.robot, ctl.dynamic.model):
-        if id(robot) not in arms:
-            arms[id(robot)] = SymbolicArm(robot)
-            check_against_pinocchio(arms[id(robot)])
+    arm_of = CheckedArms((ctl.kinematic.robot, ctl.dynamic.model))
     robot = ctl.kinematic.robot
     nq, nv, k = robot.nq, robot.nv, ctl.state_size
     task = ctl.kinematic.task_dimension
     t, hint, period = ca.SX.sym("t"), ca.SX.sym("s_hint"), ca.SX.sym("period")
     q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
     with lift_constants() as lifted:
-        cascade = controller_function(ctl, lambda r: arms[id(r)], lifted)
+        cascade = controller_function(ctl, arm_of, lifted)
         args = {"t": t, "q": q, "v": v, "a": a, "s_hint": hint, "constants": lifted.symbols}
         out = cascade.call(args, True, False)
         limited = ca.DM(0)

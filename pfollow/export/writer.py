@@ -95,12 +95,11 @@ def write_export(
 def plant_function(experiment, name: str) -> ca.Function:
     """The simulated arm as (t, q, v, u) -> (q, v) one control period later (semi-implicit
     Euler, as the engines integrate), on the compiled engine's symbolic model."""
-    from ..engines.arm import SymbolicArm, check_against_pinocchio
+    from ..engines.arm import CheckedArms
 
     sim = experiment.simulator
     robot = sim.plant.robot
-    arm = SymbolicArm(robot)
-    check_against_pinocchio(arm)
+    arm = CheckedArms((robot,))(robot)
     t, u = ca.SX.sym("t"), ca.SX.sym("u", robot.nv)
     q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
     acc = sim.plant.symbolic(arm, t, q, v, u)

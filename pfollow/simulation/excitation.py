@@ -178,16 +178,12 @@ def regressor_along(experiment, recording) -> np.ndarray:
     foot point by the stages' expressions on the symbolic arm, mapped over all samples in
     one call."""
     from ..constants import lift_constants
-    from ..engines.arm import SymbolicArm
+    from ..engines.arm import CheckedArms
     from ..engines.cascade import controller_function
 
     ctl = experiment.simulator.controller
     par = ctl.dynamic.parametrization
-    arms: dict[int, SymbolicArm] = {}
-
-    def arm_of(robot):
-        return arms.setdefault(id(robot), SymbolicArm(robot))
-
+    arm_of = CheckedArms((ctl.kinematic.robot, ctl.dynamic.model))
     with lift_constants() as lifted:
         cascade = controller_function(ctl, arm_of, lifted)
     robot = ctl.kinematic.robot
