@@ -31,28 +31,27 @@ class LiftedConstants:
         self.names: list[str] = []
         self._symbols: list[ca.SX] = []
         self._values: list[np.ndarray] = []
-        self._seen: dict[tuple[str, int], ca.SX] = {}
-        self._keep: list[object] = []  # the value objects, so that their ids stay unique
+        self._seen: dict[tuple[str, int], tuple[ca.SX, object]] = {}
+        """(name, id of the value) -> (what :meth:`lift` returned, the value object, kept so
+        that its id stays unique)."""
 
     def lift(self, value, name: str) -> ca.SX:
         key = (name, id(value))
         if key in self._seen:
-            return self._seen[key]
-        dense = ca.DM(np.asarray(value, dtype=float))
-        pattern = ca.sparsify(dense).sparsity()
-        symbol = ca.SX.sym(name, pattern)
+            return self._seen[key][0]
+        sparse = ca.sparsify(ca.DM(np.asarray(value, dtype=float)))
+        symbol = ca.SX.sym(name, sparse.sparsity())
         self.names.append(name)
         self._symbols.append(symbol)
-        self._values.append(np.asarray(ca.sparsify(dense).nonzeros(), dtype=float))
-        self._keep.append(value)
+        self._values.append(np.asarray(sparse.nonzeros(), dtype=float))
         out = ca.densify(symbol)
-        self._seen[key] = out
+        self._seen[key] = (out, value)
         return out
 
     def value_of(self, expr) -> np.ndarray | None:
         """The value of ``expr`` if it is one of the lifted constants (as :func:`constant`
         returned it), else None."""
-        for out, value in zip(self._seen.values(), self._keep, strict=True):
+        for out, value in self._seen.values():
             if ca.is_equal(ca.SX(expr), out, 1):
                 return np.asarray(value, dtype=float)
         return None
