@@ -31,7 +31,7 @@ def body_series(experiment, result) -> tuple[np.ndarray, np.ndarray]:
     """(estimated standard parameters of the unknown body, N x 10; its true ones)."""
     par = experiment.parametrization
     i = par.model.parameter_names.index(par.estimate_names[0].split(".")[0] + ".m")
-    est = np.array([par.standard_estimate(a)[i : i + 10] for a in result.a_hat])
+    est = par.standard_estimate(result.a_hat)[:, i : i + 10]
     return est, experiment.plant.robot.standard_parameters[i : i + 10]
 
 
@@ -50,7 +50,7 @@ def main() -> None:
             est, true = body_series(exp, res)
             path_error = np.linalg.norm(res.e_xi, axis=1)
             error = np.linalg.norm(est - true, axis=1)
-            margin = np.array([consistency_margin(p) for p in est])
+            margin = consistency_margin(est)
             outside = exp.parametrization.consistency(res.t, res.a_hat)
             total = next(iter(outside.values()))[1]
             label = "log-Cholesky" if variant else "standard"

@@ -27,17 +27,28 @@ LOG_CHOLESKY_NAMES = ("alpha", "d1", "d2", "d3", "s12", "s23", "s13", "t1", "t2"
 
 
 def pseudo_inertia(p) -> np.ndarray:
-    """J (4 x 4) of the standard parameters p (10) of one body."""
+    """J (4 x 4) of the standard parameters p (10) of one body; for rows p (N x 10), the
+    N pseudo-inertias (N x 4 x 4)."""
     p = np.asarray(p, float)
-    m, h, i = p[0], p[1:4], p[4:]
-    inertia = np.array([[i[0], i[1], i[3]], [i[1], i[2], i[4]], [i[3], i[4], i[5]]])
-    sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
-    return np.block([[sigma, h[:, None]], [h[None, :], np.array([[m]])]])
+    i = p[..., 4:]
+    inertia = np.stack([
+        np.stack([i[..., 0], i[..., 1], i[..., 3]], -1),
+        np.stack([i[..., 1], i[..., 2], i[..., 4]], -1),
+        np.stack([i[..., 3], i[..., 4], i[..., 5]], -1),
+    ], -2)  # fmt: skip
+    trace = inertia[..., 0, 0] + inertia[..., 1, 1] + inertia[..., 2, 2]
+    J = np.zeros((*p.shape[:-1], 4, 4))
+    J[..., :3, :3] = 0.5 * trace[..., None, None] * np.eye(3) - inertia
+    J[..., :3, 3] = J[..., 3, :3] = p[..., 1:4]
+    J[..., 3, 3] = p[..., 0]
+    return J
 
 
-def consistency_margin(p) -> float:
-    """lambda_min(J) [kg m^2 for the spatial part]: >= 0 for a physically consistent body."""
-    return float(np.linalg.eigvalsh(pseudo_inertia(p))[0])
+def consistency_margin(p):
+    """lambda_min(J) [kg m^2 for the spatial part]: >= 0 for a physically consistent body
+    (a number for p of one body, an array for rows p)."""
+    margin = np.linalg.eigvalsh(pseudo_inertia(p))[..., 0]
+    return float(margin) if margin.ndim == 0 else margin
 
 
 def standard_from_log_cholesky(theta):

@@ -71,9 +71,24 @@ class Parametrization(ABC):
 
     def standard_estimate(self, a_hat: np.ndarray) -> np.ndarray | None:
         """The controller's model's standard parameters with the unknown ones replaced by
-        what the estimates ``a_hat`` say, or None where the estimates are not standard
+        what the estimates ``a_hat`` say (:meth:`symbolic_parameters`, evaluated; rows of
+        estimates give rows of parameters), or None where the estimates are not standard
         parameters of bodies (the paper's a4, a5; base combinations)."""
-        return None
+        fn = self._parameters_function
+        if fn is None:
+            return None
+        rows = np.atleast_2d(np.asarray(a_hat, float))
+        out = np.asarray(fn.map(len(rows))(rows.T), float).T
+        return out[0] if np.ndim(a_hat) == 1 else out
+
+    @cached_property
+    def _parameters_function(self) -> ca.Function | None:
+        a = ca.SX.sym("a_hat", self.size)
+        try:
+            pi = self.symbolic_parameters(a)
+        except NoSymbolicForm:
+            return None
+        return ca.Function("pfollow_standard_estimate", [a], [pi])
 
     def consistency(self, t: np.ndarray, a_hat: np.ndarray) -> dict[str, tuple[float, float]]:
         """Per body with unknown parameters, (first time [s], total time [s]) that the
@@ -81,16 +96,14 @@ class Parametrization(ABC):
         semi-definite) over the samples (t, a_hat) (N, N x k); (NaN, 0) if never. Empty when
         the estimates are not standard parameters (:meth:`standard_estimate`)."""
         n = len(t)
-        if not n or self.standard_estimate(np.asarray(a_hat[0], float)) is None:
+        estimates = self.standard_estimate(np.reshape(a_hat, (n, self.size))) if n else None
+        if estimates is None:
             return {}
         names = self.model.parameter_names
-        starts = sorted({names.index(f"{nm.split('.')[0]}.m") for nm in self._bodies()})
+        starts = sorted({names.index(f"{nm.split('.')[0]}.m") for nm in self.estimate_names})
         dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if n > 1 else 0.0))
         out = {}
-        margins = np.array([
-            [consistency_margin(pi[i : i + 10]) for i in starts]
-            for pi in (self.standard_estimate(np.asarray(a, float)) for a in a_hat)
-        ])  # fmt: skip
+        margins = np.column_stack([consistency_margin(estimates[:, i : i + 10]) for i in starts])
         for col, i in enumerate(starts):
             body = names[i].split(".")[0]
             # a margin below -1e-12 of the body's scale: round-off of a consistent body is not
@@ -99,9 +112,6 @@ class Parametrization(ABC):
             first = float(t[bad][0]) if bad.any() else float("nan")
             out[body] = (first, float(dt[bad].sum()))
         return out
-
-    def _bodies(self) -> tuple[str, ...]:
-        return self.estimate_names
 
     @cached_property
     def model_values(self) -> np.ndarray:

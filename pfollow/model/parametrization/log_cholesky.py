@@ -57,12 +57,6 @@ class LogCholeskyParameters(Parametrization):
             for b, i in zip(self.bodies, self.slots, strict=True)
         ])  # fmt: skip
 
-    def standard_estimate(self, a_hat: np.ndarray) -> np.ndarray:
-        pi = self.model.standard_parameters.copy()
-        for j, i in enumerate(self.slots):
-            pi[i : i + 10] = standard_from_log_cholesky(a_hat[10 * j : 10 * j + 10])
-        return pi
-
     def symbolic_parameters(self, a_hat):
         """pi with each unknown body's ten parameters from its theta (not affine in it)."""
         pi = ca.SX(constant(self._pi_known, "known_parameters"))

@@ -62,11 +62,6 @@ class StandardParameters(Parametrization):
     def values(self, robot: Robot) -> np.ndarray:
         return robot.standard_parameters[self.index] * self.scales
 
-    def standard_estimate(self, a_hat: np.ndarray) -> np.ndarray:
-        pi = self.model.standard_parameters.copy()
-        pi[self.index] = np.asarray(a_hat, float) / self.scales
-        return pi
-
     def symbolic_parameters(self, a_hat):
         """pi with the unknowns set to a_hat / scales."""
         pi = ca.SX(constant(self._pi_known, "known_parameters"))
