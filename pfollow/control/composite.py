@@ -105,9 +105,9 @@ class CompositeAdaptiveController(AdaptiveController):
         """F(0) = E1, F0(0) = E0 at the initial state (so that y_hat(0) = y(0) = 0 for the
         true parameters), P(0) = 0."""
         if self._energy_function is None:
-            from ..engines.arm import SymbolicArm
+            from ..engines.arm import CheckedArms
 
-            arm = SymbolicArm(self.model)
+            arm = CheckedArms((self.model,))(self.model)
             qs, vs = ca.SX.sym("q", self.model.nq), ca.SX.sym("v", self.model.nv)
             E0, E1 = self._energy_terms(arm, qs, vs)
             self._energy_function = ca.Function("pfollow_energy", [qs, vs], [E0, E1])
