@@ -124,11 +124,13 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
                 model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
                 orientation=kin_cfg.orientation.mode, rotation=kin_cfg.orientation.rotation,
             )  # fmt: skip
+    sim = config.simulation
+    q0 = initial_configuration(model, sim.q0)
+    with config_keys("timing"):
+        timing.prepare(kinematic, q0, sim.s0, sim.dt)
     with config_keys("controller.dynamic", names="controller.dynamic.unknown"):
         dynamic, parametrization = _dynamic(config, model)
     plant = _plant(config, model)
-    sim = config.simulation
-    q0 = initial_configuration(model, sim.q0)
     if sim.v0 is not None and len(sim.v0) != model.nv:
         raise ConfigError(f"simulation.v0: expected {model.nv} values, got {len(sim.v0)}")
     if config.controller.dynamic.Kd is None:  # the resolved config names the value used

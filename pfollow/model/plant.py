@@ -12,6 +12,7 @@ import pinocchio as pin
 from ..constants import constant
 from ..exceptions import InvalidParameter
 from .disturbances import Disturbance
+from .limits import per_joint_limits
 from .robot import Robot
 
 
@@ -141,27 +142,4 @@ def _position_limits(robot: Robot, spec) -> list | None:
 
 
 def _limits(robot: Robot, spec) -> np.ndarray | None:
-    if spec is None or (isinstance(spec, str) and spec == "none"):
-        return None
-    names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
-    if isinstance(spec, str):
-        if spec != "urdf":
-            raise InvalidParameter(
-                f"torque_limits: {spec!r} is not 'urdf', 'none' or a list of {robot.nv} numbers"
-            )
-        limits = np.asarray(robot.model.effortLimit, dtype=float).copy()
-        bad = [
-            n for n, x in zip(names, limits, strict=True) if not (np.isfinite(x) and 0 < x < 1e30)
-        ]
-        if bad:
-            raise InvalidParameter(
-                f"torque_limits: 'urdf' but the URDF has no usable effort limit for {bad}; "
-                "give the limits as a list"
-            )
-        return limits
-    limits = np.asarray(spec, dtype=float)
-    if limits.shape != (robot.nv,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
-        raise InvalidParameter(
-            f"torque_limits: expected {robot.nv} numbers > 0 (joints {names}), got {spec!r}"
-        )
-    return limits
+    return per_joint_limits(robot, spec, "torque_limits", "effortLimit")

@@ -1,4 +1,4 @@
-"""Functions of arc length given by a table, as B-splines that CasADi evaluates, differentiates
+"""Functions given by a table, as B-splines that CasADi evaluates, differentiates
 and generates as C (a spline's r(s), a parallel-transport frame's normal)."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 
 DEGREE = 5
 """Quintic: C4, so that a frame's torsion and its rate exist."""
@@ -16,13 +16,20 @@ DEGREE = 5
 
 def tabulated(name: str, grid: np.ndarray, values: np.ndarray) -> Callable[[Any], Any]:
     """f(s): the quintic interpolating B-spline through ``values`` (N x m) at the increasing
-    ``grid`` (N values of s), as a function of a CasADi SX expression s. It is one call node
-    in the expression graph (its tables are not copied into every use), differentiable to any
-    order by CasADi and generated as C with the rest."""
+    ``grid`` (N values of s), as a function of a CasADi SX expression s (:func:`bspline`)."""
     grid = np.asarray(grid, dtype=float)
     values = np.asarray(values, dtype=float)
-    bspline = make_interp_spline(grid, values, k=DEGREE)
-    x = ca.MX.sym("s")
-    out = ca.bspline(x, ca.DM(bspline.c.T), [bspline.t.tolist()], [DEGREE], values.shape[1], {})
+    return bspline(name, make_interp_spline(grid, values, k=DEGREE))
+
+
+def bspline(name: str, spline: BSpline) -> Callable[[Any], Any]:
+    """A scipy B-spline (values of one or more dimensions) as a function of a CasADi SX
+    expression. It is one call node in the expression graph (its tables are not copied into
+    every use), differentiable to any order by CasADi and generated as C with the rest."""
+    c = np.asarray(spline.c, dtype=float)
+    c = c.reshape(len(c), -1)
+    x = ca.MX.sym("x")
+    out = ca.bspline(x, ca.DM(c.T), [np.asarray(spline.t, float).tolist()], [int(spline.k)],
+                     c.shape[1], {})  # fmt: skip
     function = ca.Function(name, [x], [out], {"never_inline": True})
     return lambda s: function.call([s], False, True)[0]

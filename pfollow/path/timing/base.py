@@ -37,6 +37,13 @@ class TimingLaw(ABC):
         s_dot = ca.jacobian(s, t)
         return TimingSample(s, s_dot, ca.jacobian(s_dot, t))
 
+    def prepare(self, stage: Any, q0: Any, s0_hint: float = 0.0, dt: float = 1e-3) -> None:
+        """Fit the law to the arm and path it times, once the kinematic stage ``stage``
+        exists, for a run from q0 with control period dt [s] (``s0_hint``: where the
+        projection of q0 starts looking [m]). Most laws depend on time alone and do nothing;
+        the time-optimal law (:class:`pfollow.planning.TimeOptimal`) solves its profile here."""
+        return None
+
     def __call__(self, t: float) -> TimingSample:
         """s_d [m], its rate [m/s] and its acceleration [m/s^2] at time t [s]: :meth:`symbolic`
         evaluated (one CasADi function, built on first use)."""

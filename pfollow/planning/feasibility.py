@@ -1,0 +1,448 @@
+"""What a path and its timing law ask of the arm, found without simulating the dynamics.
+
+:func:`plan_path` walks the joint path (:mod:`.walk`) over the arc length that a run covers,
+from the foot point of q0 to where s_d(t) goes, and sets against the arm's limits what
+following it at the timing law's speed takes: the joint positions, the joint speeds
+q' s_d', and the torque of the controller's model, tau = rnea(q, q' s_d', q' s_d'' + q'' s_d'^2)
+(Pinocchio's inverse dynamics). It reports the first place (s, and the time t at which s_d
+reaches it) where the path leaves the reach, a singularity margin falls below its threshold,
+or a limit is crossed, and the smallest margins along the way (:class:`PathPlan`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..control.kinematic import KinematicStage
+from ..exceptions import InvalidParameter, ProjectionError
+from ..model.limits import JointLimits, joint_limits, per_joint_limits
+from ..path.curves import project
+from .walk import JointPath, JointPathFunctions, walk_path
+
+__all__ = ["PathPlan", "PlanEvent", "plan_path"]
+
+SINGULARITY_THRESHOLD = 0.05
+"""The default smallest scale-free singularity margin (|det J| / prod |J_i|, the path form's
+margin) that a plan accepts without a warning."""
+MAX_TIME_SAMPLES = 200_001
+"""The most samples of s_d(t) that a plan takes to find when s_d reaches each point."""
+FAILURE_SLACK = 1.0
+"""A run that fails up to this long [s] before s_d reaches a place where the path leaves the
+reach or passes a singularity is taken to fail there (the tool may lead s_d)."""
+EVENT_KINDS = ("reach", "singularity", "joint_limit", "velocity_limit", "torque_limit")
+
+
+@dataclass(frozen=True)
+class PlanEvent:
+    """The first place along the path where one thing goes wrong."""
+
+    kind: str
+    """One of :data:`EVENT_KINDS`."""
+    s: float
+    """Arc length [m] (for ``reach``: the last point solved)."""
+    t: float | None
+    """When s_d reaches s [s], None if it never does within the run."""
+    value: float
+    """The quantity there (margin, position, speed or torque, in the joint's units)."""
+    limit: float
+    """The threshold or limit it crosses."""
+    joint: str | None = None
+    """The joint, for limits; the margin's name for ``singularity``."""
+
+    @property
+    def when(self) -> str:
+        """``s = 12.72 m (t = 254.4 s)``: where, and when s_d reaches it."""
+        at = f"s = {self.s:.6g} m"
+        return at + (f" (s_d reaches it at t = {self.t:.6g} s)" if self.t is not None else "")
+
+    def describe(self) -> str:
+        """One sentence saying what happens where."""
+        if self.kind == "reach":
+            return f"the path leaves the arm's reach after {self.when}"
+        if self.kind == "singularity":
+            return (
+                f"the {self.joint} singularity margin falls to {self.value:.3g} (below "
+                f"{self.limit:.3g}) at {self.when}"
+            )
+        if self.kind == "joint_limit":
+            return (
+                f"joint {self.joint!r} reaches {self.value:.4g}, beyond its position limit "
+                f"{self.limit:.4g}, at {self.when}"
+            )
+        what = "speed" if self.kind == "velocity_limit" else "torque"
+        return (
+            f"joint {self.joint!r} needs a {what} of {self.value:.4g}, beyond its limit "
+            f"{self.limit:.4g}, at {self.when}"
+        )
+
+
+@dataclass(frozen=True)
+class PathPlan:
+    """The joint path of a run and what following it at the timing law's speed takes."""
+
+    path: JointPath
+    """q(s), dq/ds, d2q/ds2 and the margins, by increasing s."""
+    t: np.ndarray
+    """When s_d first reaches each point [s] (NaN where it never does within the run)."""
+    s_dot: np.ndarray
+    """s_d' there [m/s] (0 where NaN t)."""
+    s_ddot: np.ndarray
+    """s_d'' there [m/s^2] (0 where NaN t)."""
+    velocity: np.ndarray
+    """Joint speeds q' s_d' (N x nv) [rad/s, m/s]."""
+    torque: np.ndarray
+    """The controller's model's torque (N x nv) [N m, N]."""
+    limits: JointLimits
+    singularity_threshold: float
+    s_start: float
+    """The foot point of q0 [m]: where the run starts."""
+    s_range: tuple[float, float]
+    """The arc length the run's s_d covers [m]."""
+    events: tuple[PlanEvent, ...] = field(default=())
+    """The first event of each kind (per joint for limits), in order of s from s_start."""
+
+    @property
+    def feasible(self) -> bool:
+        """No event: the path is within reach, away from singularities and within limits."""
+        return not self.events
+
+    @property
+    def out_of_reach_at_start(self) -> bool:
+        """No configuration puts the tool on the path where the run starts."""
+        return len(self.path) == 0
+
+    def first(self, *kinds: str) -> PlanEvent | None:
+        """The earliest event of these kinds (by time, then by distance from s_start)."""
+        found = [e for e in self.events if e.kind in kinds]
+        if not found:
+            return None
+        return min(found, key=lambda e: (math.inf if e.t is None else e.t, abs(e.s - self.s_start)))
+
+    def smallest_margins(self) -> dict[str, tuple[float, float]]:
+        """(the smallest value, the s where it is) of each singularity margin."""
+        out = {}
+        for name, m in self.path.margins.items():
+            if len(m):
+                k = int(np.argmin(m))
+                out[name] = (float(m[k]), float(self.path.s[k]))
+        return out
+
+    def worst_ratios(self) -> dict[str, np.ndarray]:
+        """max |speed| / limit and max |torque| / limit per joint, over the points that s_d
+        reaches (``velocity``, ``torque``; a key only where the limit is checked)."""
+        out = {}
+        reached = np.isfinite(self.t)
+        for key, values, lim in (
+            ("velocity", self.velocity, self.limits.velocity),
+            ("torque", self.torque, self.limits.torque),
+        ):
+            if lim is not None and reached.any():
+                out[key] = np.max(np.abs(values[reached]) / lim, axis=0)
+        return out
+
+    def cause_of_failure(self, t: float) -> str | None:
+        """Why a run that failed at time t [s] failed, if the plan explains it: the path
+        leaving the reach, or a singularity, where s_d gets by then (None otherwise)."""
+        event = self.first("reach", "singularity")
+        if event is None or (event.t is not None and event.t > t + FAILURE_SLACK):
+            return None
+        if event.t is None and not self.out_of_reach_at_start:
+            return None
+        return event.describe()
+
+    def summary(self) -> str:
+        """The plan in a few lines."""
+        lo, hi = self.s_range
+        lines = [
+            f"joint path: {len(self.path)} points over s = {self.path.s[0]:.6g} .. "
+            f"{self.path.s[-1]:.6g} m (the run starts at s = {self.s_start:.6g} m; s_d covers "
+            f"{lo:.6g} .. {hi:.6g} m)"
+            if len(self.path)
+            else f"joint path: none (the run starts at s = {self.s_start:.6g} m)"
+        ]
+        for name, (value, s) in self.smallest_margins().items():
+            lines.append(f"smallest {name} margin: {value:.3g} at s = {s:.6g} m")
+        for key, ratio in self.worst_ratios().items():
+            j = int(np.argmax(ratio))
+            lines.append(
+                f"largest {key} / limit: {ratio[j]:.3g} ({self.limits.names[j]}); per joint "
+                + ", ".join(f"{r:.3g}" for r in ratio)
+            )
+        if self.feasible:
+            lines.append("feasible: within reach, margins and limits along the whole run")
+        for event in self.events:
+            lines.append(f"{event.kind}: {event.describe()}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """The plan as plain data (numbers and lists) for ``--json``."""
+
+        def clean(x):
+            x = np.asarray(x, dtype=float)
+            return (
+                [None if not math.isfinite(v) else v for v in x.ravel().tolist()]
+                if x.ndim
+                else (None if not math.isfinite(float(x)) else float(x))
+            )
+
+        p = self.path
+        return {
+            "feasible": self.feasible,
+            "s_start": self.s_start,
+            "s_range": list(self.s_range),
+            "singularity_threshold": self.singularity_threshold,
+            "stopped": p.stopped,
+            "joints": list(self.limits.names),
+            "events": [
+                {
+                    "kind": e.kind,
+                    "s": e.s,
+                    "t": e.t,
+                    "joint": e.joint,
+                    "value": e.value,
+                    "limit": e.limit,
+                    "message": e.describe(),
+                }
+                for e in self.events
+            ],
+            "smallest_margins": {
+                k: {"value": v, "s": s} for k, (v, s) in self.smallest_margins().items()
+            },
+            "worst_ratios": {k: v.tolist() for k, v in self.worst_ratios().items()},
+            "limits": {
+                "lower": clean(self.limits.lower),
+                "upper": clean(self.limits.upper),
+                "velocity": None if self.limits.velocity is None else self.limits.velocity.tolist(),
+                "torque": None if self.limits.torque is None else self.limits.torque.tolist(),
+            },
+            "samples": {
+                "s": p.s.tolist(),
+                "t": clean(self.t),
+                "q": p.q.tolist(),
+                "dq_ds": p.dq_ds.tolist(),
+                "d2q_ds2": p.d2q_ds2.tolist(),
+                "velocity": self.velocity.tolist(),
+                "torque": self.torque.tolist(),
+                "margins": {k: v.tolist() for k, v in p.margins.items()},
+            },
+        }
+
+
+def plan_path(
+    stage: KinematicStage,
+    q0,
+    duration: float,
+    dt: float,
+    limits: JointLimits | None = None,
+    s0_hint: float = 0.0,
+    step: float = 0.01,
+    singularity_threshold: float = SINGULARITY_THRESHOLD,
+    s_range: tuple[float, float] | None = None,
+    functions: JointPathFunctions | None = None,
+) -> PathPlan:
+    """Walk the joint path of ``stage`` over a run of ``duration`` [s] from q0, and set what
+    it asks against ``limits`` (the URDF's position limits, and the URDF's speed and torque
+    limits where it has them, when not given).
+
+    Args:
+        stage: the kinematic stage (its robot is the controller's model; its timing law s_d).
+        q0: the run's initial configuration; the walk starts from its foot point.
+        duration, dt: the run's length and control period [s] (s_d is sampled at dt, at most
+            :data:`MAX_TIME_SAMPLES` times).
+        s0_hint: where the projection of q0 starts looking (``simulation.s0``) [m].
+        step: the walk's largest step in s [m].
+        singularity_threshold: the smallest singularity margin accepted without an event.
+        s_range: the arc length to walk [m] instead of the run's (from the foot point of q0).
+        functions: the stage's walk functions, if already built.
+    """
+    for name, value in (("duration", duration), ("dt", dt), ("step", step)):
+        if not (math.isfinite(value) and value > 0):
+            raise InvalidParameter(f"{name}: {value!r} must be a finite number > 0")
+    if not (math.isfinite(singularity_threshold) and 0 <= singularity_threshold < 1):
+        raise InvalidParameter(
+            f"singularity_threshold: {singularity_threshold!r} must be in [0, 1)"
+        )
+    robot = stage.robot
+    limits = _default_limits(robot) if limits is None else limits
+    functions = JointPathFunctions(stage) if functions is None else functions
+    q0 = np.asarray(q0, dtype=float)
+    try:
+        s_start = project(stage.curve, robot.tool_position(q0), s0_hint)
+    except ProjectionError:
+        s_start = s0_hint
+    times, s_d = _timing_samples(stage, duration, dt)
+    lo, hi = (float(s_d.min()), float(s_d.max())) if s_range is None else map(float, s_range)
+    if s_range is not None:
+        s_start = min(max(s_start, lo), hi)
+    ahead = walk_path(functions, q0, s_start, max(hi, s_start), step)
+    pieces = [ahead]
+    if lo < s_start and len(ahead):
+        pieces.insert(0, walk_path(functions, ahead.q[0], s_start, lo, step))
+    path = _joined(pieces)
+    t = _first_times(path.s, times, s_d)
+    reached = np.isfinite(t)
+    rates = _timing_rates(stage, np.where(reached, t, 0.0))
+    s_dot = np.where(reached, rates[0], 0.0)
+    s_ddot = np.where(reached, rates[1], 0.0)
+    velocity = path.dq_ds * s_dot[:, None]
+    accel = path.dq_ds * s_ddot[:, None] + path.d2q_ds2 * (s_dot**2)[:, None]
+    torque = np.array(
+        [robot.inverse_dynamics(q, v, a) for q, v, a in zip(path.q, velocity, accel, strict=True)]
+    )
+    torque = torque.reshape(len(path), robot.nv)
+    plan = PathPlan(
+        path,
+        t,
+        s_dot,
+        s_ddot,
+        velocity,
+        torque,
+        limits,
+        singularity_threshold,
+        float(s_start),
+        (lo, hi),
+    )
+    events = _events(plan, pieces, times, s_d)
+    return PathPlan(
+        path,
+        t,
+        s_dot,
+        s_ddot,
+        velocity,
+        torque,
+        limits,
+        singularity_threshold,
+        float(s_start),
+        (lo, hi),
+        events,
+    )
+
+
+def _default_limits(robot) -> JointLimits:
+    """The URDF's speed and torque limits where it has them for every joint (none of a kind
+    where it lacks one), and its position limits."""
+
+    def usable(attribute: str) -> str | None:
+        try:
+            per_joint_limits(robot, "urdf", attribute, attribute)
+        except InvalidParameter:
+            return None
+        return "urdf"
+
+    return joint_limits(robot, velocity=usable("velocityLimit"), torque=usable("effortLimit"))
+
+
+def _timing_samples(stage: KinematicStage, duration: float, dt: float):
+    n = int(min(math.floor(duration / dt) + 1, MAX_TIME_SAMPLES))
+    times = np.linspace(0.0, duration, max(n, 2))
+    t = ca.SX.sym("t")
+    f = ca.Function("pfollow_plan_timing", [t], [stage.symbolic_desired_arc_length(t).s])
+    return times, np.asarray(f.map(len(times))(times), dtype=float).ravel()
+
+
+def _timing_rates(stage: KinematicStage, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    t = ca.SX.sym("t")
+    sample = stage.symbolic_desired_arc_length(t)
+    f = ca.Function("pfollow_plan_rates", [t], [sample.s_dot, sample.s_ddot])
+    if len(times) == 0:
+        return np.zeros(0), np.zeros(0)
+    out = f.map(len(times))(times)
+    return np.asarray(out[0], float).ravel(), np.asarray(out[1], float).ravel()
+
+
+def _first_times(s: np.ndarray, times: np.ndarray, s_d: np.ndarray) -> np.ndarray:
+    """The first time at which s_d reaches each s (linear between samples), NaN if never."""
+    out = np.full(len(s), np.nan)
+    for sign in (1.0, -1.0):  # ahead of s_d(0) along its running maximum, behind: its minimum
+        run = np.maximum.accumulate(sign * s_d)
+        side = sign * (s - s_d[0]) >= 0
+        target = sign * s[side]
+        k = np.searchsorted(run, target, side="left")
+        found = k < len(run)
+        k = np.clip(k, 1, len(run) - 1)
+        x0, x1 = run[k - 1], run[k]
+        w = np.where(x1 > x0, (target - x0) / np.where(x1 > x0, x1 - x0, 1.0), 1.0)
+        t = times[k - 1] + np.clip(w, 0.0, 1.0) * (times[k] - times[k - 1])
+        t = np.where(target <= run[0], times[0], t)
+        idx = np.flatnonzero(side)
+        out[idx] = np.where(found, t, np.nan)
+    return out
+
+
+def _joined(pieces: list[JointPath]) -> JointPath:
+    """One joint path by increasing s from a walk behind s_start (reversed) and one ahead."""
+    if len(pieces) == 1:
+        return pieces[0]
+    behind, ahead = pieces
+    order = slice(None, 0, -1)  # reversed, without the shared first point
+
+    def cat(a, b):
+        return np.concatenate([a[order], b])
+
+    return JointPath(
+        cat(behind.s, ahead.s),
+        cat(behind.q, ahead.q),
+        cat(behind.dq_ds, ahead.dq_ds),
+        cat(behind.d2q_ds2, ahead.d2q_ds2),
+        {k: cat(behind.margins[k], ahead.margins[k]) for k in ahead.margins},
+        cat(behind.residual, ahead.residual),
+        ahead.target,
+        ahead.stopped or behind.stopped,
+    )
+
+
+def _events(plan: PathPlan, pieces, times, s_d) -> tuple[PlanEvent, ...]:
+    path, events = plan.path, []
+    order = np.argsort(np.abs(path.s - plan.s_start), kind="stable")  # outward from s_start
+
+    def at(k: int) -> tuple[float, float | None]:
+        tk = plan.t[k]
+        return float(path.s[k]), (None if not math.isfinite(tk) else float(tk))
+
+    for piece in pieces:
+        if piece.stopped is not None:
+            if len(piece):
+                s_last = float(piece.s[-1])
+                tl = _first_times(np.array([s_last]), times, s_d)[0]
+                t_last = None if not math.isfinite(tl) else float(tl)
+            else:
+                s_last, t_last = plan.s_start, 0.0
+            events.append(PlanEvent("reach", s_last, t_last, math.nan, math.nan))
+    for name, margin in path.margins.items():
+        below = np.flatnonzero(margin[order] < plan.singularity_threshold)
+        if below.size:
+            k = int(order[below[0]])
+            s, t = at(k)
+            events.append(
+                PlanEvent("singularity", s, t, float(margin[k]), plan.singularity_threshold, name)
+            )
+    lim = plan.limits
+    reached = np.isfinite(plan.t)
+    for j, joint in enumerate(lim.names):
+        checks = []  # (kind, the values along the path, where they pass the bound, bound)
+        if math.isfinite(lim.lower[j]):
+            qj = path.q[:, lim.q_index[j]]
+            checks.append(("joint_limit", qj, qj < lim.lower[j], lim.lower[j]))
+            checks.append(("joint_limit", qj, qj > lim.upper[j], lim.upper[j]))
+        for kind, values, bound in (
+            ("velocity_limit", plan.velocity[:, j], lim.velocity),
+            ("torque_limit", plan.torque[:, j], lim.torque),
+        ):
+            if bound is not None:
+                checks.append((kind, values, reached & (np.abs(values) > bound[j]), bound[j]))
+        first: dict[str, tuple[int, float, float]] = {}
+        for kind, values, bad, bound in checks:
+            hits = np.flatnonzero(bad[order])
+            if hits.size and (kind not in first or hits[0] < first[kind][0]):
+                k = int(order[hits[0]])
+                first[kind] = (int(hits[0]), float(values[k]), float(bound))
+        for kind, (pos, value, bound) in first.items():
+            s, t = at(int(order[pos]))
+            events.append(PlanEvent(kind, s, t, value, bound, joint))
+    return tuple(
+        sorted(events, key=lambda e: (math.inf if e.t is None else e.t, abs(e.s - plan.s_start)))
+    )

@@ -1,0 +1,441 @@
+"""The time-optimal timing law: the fastest s_d(t) along the joint path within the arm's
+limits, by TOPP-RA (Pham and Pham 2018, the ``toppra`` package).
+
+The joint path q(s), with dq/ds and d2q/ds2, comes from the walk of the kinematic stage
+(:mod:`.walk`) on a grid of s; toppra sees it as the quintic Hermite interpolant of those
+values (exact at the grid points). Its constraints are the joint speeds |q' s_dot| <= v_lim,
+the joint accelerations |q' s_ddot + q'' s_dot^2| <= a_lim and the torques of the controller's
+model, |rnea(q, q' s_dot, q' s_ddot + q'' s_dot^2)| <= margin tau_lim (Pinocchio's inverse
+dynamics), each scaled by its margin. toppra's constant-acceleration parametrisation gives
+s_dot at the grid points and a constant s_ddot between them: s_d(t) is then a C1 piecewise
+quadratic (:class:`~pfollow.path.timing.tabulated.PiecewiseQuadratic`), which both engines and
+the C export evaluate as a degree-2 B-spline.
+
+toppra enforces its constraints at the grid points only; between them the joint path moves on
+at a constant path acceleration, and the torque can pass its limit there. The profile is
+therefore checked at the control rate along its whole duration, and where a ratio to a
+(margin-scaled) limit exceeds 1, every limit is scaled down by that ratio and the profile
+solved again (:attr:`TimeOptimalProfile.limit_scale` says how much this costs).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import tempfile
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+from scipy.interpolate import BPoly
+
+from ..exceptions import InvalidParameter
+from ..io.schema import Section, register
+from ..model.limits import JointLimits, joint_limits
+from ..path.curves import project
+from ..path.timing import TimingLaw
+from ..path.timing.tabulated import PiecewiseQuadratic
+from .walk import JointPath, JointPathFunctions, walk_path
+
+__all__ = ["TimeOptimal", "TimeOptimalProfile", "solve_time_optimal"]
+
+MAX_RESOLVES = 6
+"""How many times the limits are scaled down when the control-rate check finds a violation."""
+CHECK_TOLERANCE = 1e-6
+"""A ratio to a limit up to 1 + this passes the control-rate check."""
+MAX_GRID = 20_000
+_MEMORY: dict[str, TimeOptimalProfile] = {}
+
+
+@dataclass(frozen=True)
+class TimeOptimalProfile:
+    """A solved time-optimal profile along a joint path."""
+
+    timing: PiecewiseQuadratic
+    """s_d(t), starting at t = 0."""
+    grid: np.ndarray
+    """The grid of s [m] on which toppra solved."""
+    limit_scale: float
+    """The factor (<= 1) on every limit after the control-rate check (1: none was needed)."""
+    worst: dict[str, float]
+    """The largest ratio to each margin-scaled limit (``velocity``, ``acceleration``,
+    ``torque``) at the control rate, after the scaling."""
+    solve_time: float
+    """Seconds spent solving (toppra and the checks), 0 when cached."""
+    cached: bool = False
+
+    @property
+    def traversal_time(self) -> float:
+        """The time from the start to the end of the path [s]."""
+        return self.timing.duration
+
+
+class _HermitePath:
+    """The joint path as toppra's ``AbstractGeometricPath``: the quintic Hermite interpolant
+    of q, dq/ds and d2q/ds2 at the walk's points (exact at them, the derivatives too)."""
+
+    def __init__(self, path: JointPath):
+        y = np.stack([path.q, path.dq_ds, path.d2q_ds2], axis=1)
+        self._q = BPoly.from_derivatives(path.s, y)
+        self._d1 = self._q.derivative()
+        self._d2 = self._d1.derivative()
+        self._dof = path.q.shape[1]
+
+    def __call__(self, s, order=0):
+        return (self._q, self._d1, self._d2)[order](s)
+
+    def eval(self, s):
+        return self._q(s)
+
+    def evald(self, s):
+        return self._d1(s)
+
+    def evaldd(self, s):
+        return self._d2(s)
+
+    @property
+    def dof(self) -> int:
+        return self._dof
+
+    @property
+    def path_interval(self):
+        return np.array([self._q.x[0], self._q.x[-1]])
+
+    @property
+    def waypoints(self):
+        return None
+
+
+def solve_time_optimal(
+    path: JointPath,
+    robot,
+    limits: JointLimits,
+    dt: float,
+    start_speed: float = 0.0,
+    end_speed: float = 0.0,
+    velocity_margin: float = 1.0,
+    acceleration_margin: float = 1.0,
+    torque_margin: float = 0.8,
+) -> TimeOptimalProfile:
+    """The time-optimal profile along ``path`` (walked from its first point to its last, on
+    the grid of its points) within ``limits`` times their margins, checked at the control
+    period ``dt`` [s]. Raises :class:`InvalidParameter` naming ``start_speed`` or
+    ``end_speed`` when toppra finds no feasible profile (with the largest it could take)."""
+    import toppra
+    import toppra.algorithm
+    import toppra.constraint as tc
+
+    toppra.setup_logging("CRITICAL")
+    t0 = time.perf_counter()
+    if path.s[-1] < path.s[0]:
+        raise InvalidParameter("distance: the time-optimal law walks the path forwards")
+    hermite = _HermitePath(path)
+    model, data = robot.model, robot.model.createData()
+
+    def inverse_dynamics(q, v, a):
+        import pinocchio as pin
+
+        return pin.rnea(model, data, q, v, a)
+
+    scale = 1.0
+    for _ in range(MAX_RESOLVES + 1):
+        constraints = []
+        if limits.velocity is not None:
+            v = scale * velocity_margin * limits.velocity
+            constraints.append(tc.JointVelocityConstraint(np.c_[-v, v]))
+        if limits.acceleration is not None:
+            a = scale * acceleration_margin * limits.acceleration
+            constraints.append(
+                tc.JointAccelerationConstraint(
+                    np.c_[-a, a], discretization_scheme=tc.DiscretizationType.Interpolation
+                )
+            )
+        if limits.torque is not None:
+            tau = scale * torque_margin * limits.torque
+            constraints.append(
+                tc.JointTorqueConstraint(
+                    inverse_dynamics,
+                    np.c_[-tau, tau],
+                    np.zeros(robot.nv),
+                    discretization_scheme=tc.DiscretizationType.Interpolation,
+                )
+            )
+        if not constraints:
+            raise InvalidParameter(
+                "velocity_limits, acceleration_limits, torque_limits: all are 'none'; a "
+                "time-optimal law needs at least one"
+            )
+        algorithm = toppra.algorithm.TOPPRA(
+            constraints, hermite, gridpoints=path.s, parametrizer="ParametrizeConstAccel"
+        )
+        _, sd, _, K = algorithm.compute_parameterization(start_speed, end_speed, return_data=True)
+        if sd is None or not np.all(np.isfinite(sd)):
+            raise _infeasible(K, start_speed, end_speed)
+        timing = _profile(path.s, np.maximum(sd, 0.0))
+        worst = _control_rate_check(
+            timing,
+            hermite,
+            robot,
+            limits,
+            dt,
+            (velocity_margin, acceleration_margin, torque_margin),
+        )
+        largest = max(worst.values(), default=0.0)
+        if largest <= 1 + CHECK_TOLERANCE:
+            return TimeOptimalProfile(timing, path.s.copy(), scale, worst, time.perf_counter() - t0)
+        scale /= largest * (1 + CHECK_TOLERANCE)
+    raise InvalidParameter(
+        f"grid: the profile still passes a limit between grid points after {MAX_RESOLVES} "
+        "rescalings; use a finer grid"
+    )
+
+
+def _infeasible(K, start_speed: float, end_speed: float) -> InvalidParameter:
+    if K is None or not np.all(np.isfinite(K)):
+        return InvalidParameter(
+            f"end_speed: no profile along the path can end at {end_speed:g} m/s within the "
+            "limits (the path is not controllable; lower end_speed or relax the limits)"
+        )
+    top = math.sqrt(max(float(K[0, 1]), 0.0))
+    return InvalidParameter(
+        f"start_speed: {start_speed:g} m/s is beyond what the limits allow at the start of the "
+        f"path (at most {top:.4g} m/s); lower start_speed or relax the limits"
+    )
+
+
+def _profile(s: np.ndarray, sd: np.ndarray) -> PiecewiseQuadratic:
+    """Times of the grid points for constant acceleration between them: dt_i = 2 ds_i /
+    (sd_i + sd_{i+1})."""
+    ds = np.diff(s)
+    speed = sd[1:] + sd[:-1]
+    if np.any(speed <= 0):
+        raise InvalidParameter(
+            "start_speed, end_speed: the profile stops inside the path (a zero speed at two "
+            "neighbouring grid points); the limits leave no motion there"
+        )
+    t = np.r_[0.0, np.cumsum(2 * ds / speed)]
+    return PiecewiseQuadratic(t, s, sd)
+
+
+def _control_rate_check(timing, hermite, robot, limits, dt, margins) -> dict[str, float]:
+    """The largest ratio to each margin-scaled limit (not rescaled: the limits the profile
+    must keep), sampled every dt along the profile."""
+    import pinocchio as pin
+
+    times = np.r_[np.arange(0.0, timing.duration, dt), timing.duration]
+    s, sd, sdd = timing.sample(times)
+    s = np.clip(s, timing.s[0], timing.s[-1])
+    q, d1, d2 = hermite(s), hermite(s, 1), hermite(s, 2)
+    v = d1 * sd[:, None]
+    a = d1 * sdd[:, None] + d2 * (sd**2)[:, None]
+    worst = {}
+    if limits.velocity is not None:
+        worst["velocity"] = float(np.max(np.abs(v) / (margins[0] * limits.velocity)))
+    if limits.acceleration is not None:
+        worst["acceleration"] = float(np.max(np.abs(a) / (margins[1] * limits.acceleration)))
+    if limits.torque is not None:
+        model, data = robot.model, robot.model.createData()
+        tau = np.array(
+            [pin.rnea(model, data, qk, vk, ak) for qk, vk, ak in zip(q, v, a, strict=True)]
+        )
+        worst["torque"] = float(np.max(np.abs(tau) / (margins[2] * limits.torque)))
+    return worst
+
+
+class TimeOptimal(TimingLaw):
+    """The fastest s_d(t) from s0 over ``distance`` along the path that the arm can follow
+    within its limits (:func:`solve_time_optimal`); s_d holds at s0 + distance afterwards (or
+    goes on at ``end_speed``).
+
+    The law depends on the arm and the path it times, so it is solved by :meth:`prepare`
+    once the kinematic stage exists (:func:`pfollow.io.experiment.build_experiment` calls it);
+    the solution is cached by its inputs, in memory and under ``pfollow``'s cache folder.
+
+    Args:
+        distance: arc length to traverse [m] > 0, from s0.
+        s0: where to start [m]; None: the foot point of the run's q0.
+        velocity_limits, torque_limits: ``"urdf"``, ``"none"`` or one number per joint
+            [rad/s, m/s] and [N m, N]. acceleration_limits: ``"none"`` or one per joint.
+        velocity_margin, acceleration_margin, torque_margin: fractions in (0, 1] of each limit
+            that the profile may use (``torque_margin`` 0.8 keeps 20 % for the feedback and
+            for unknown parameters).
+        start_speed, end_speed: s_d' at the ends [m/s] >= 0.
+        grid: the number of intervals of the grid of s.
+    """
+
+    def __init__(
+        self,
+        distance: float,
+        s0: float | None = None,
+        velocity_limits="urdf",
+        acceleration_limits="none",
+        torque_limits="urdf",
+        velocity_margin: float = 0.95,
+        acceleration_margin: float = 1.0,
+        torque_margin: float = 0.8,
+        start_speed: float = 0.0,
+        end_speed: float = 0.0,
+        grid: int = 200,
+    ):
+        self.distance = _number("distance", distance, positive=True)
+        self.s0 = None if s0 is None else _number("s0", s0)
+        for name, value in (
+            ("velocity_margin", velocity_margin),
+            ("acceleration_margin", acceleration_margin),
+            ("torque_margin", torque_margin),
+        ):
+            if not (math.isfinite(value) and 0 < value <= 1):
+                raise InvalidParameter(f"{name}: {value!r} must be in (0, 1]")
+        self.margins = (float(velocity_margin), float(acceleration_margin), float(torque_margin))
+        self.start_speed = _number("start_speed", start_speed, nonnegative=True)
+        self.end_speed = _number("end_speed", end_speed, nonnegative=True)
+        if isinstance(grid, bool) or int(grid) != grid or not (2 <= grid <= MAX_GRID):
+            raise InvalidParameter(f"grid: {grid!r} must be a whole number from 2 to {MAX_GRID}")
+        self.grid = int(grid)
+        self.limit_specs = (velocity_limits, torque_limits, acceleration_limits)
+        self.profile: TimeOptimalProfile | None = None
+        self.limits: JointLimits | None = None
+
+    def prepare(self, stage, q0, s0_hint: float = 0.0, dt: float = 1e-3) -> None:
+        """Solve the profile for ``stage`` (its robot is the controller's model) from q0."""
+        robot = stage.robot
+        velocity, torque, acceleration = self.limit_specs
+        self.limits = joint_limits(
+            robot, velocity=velocity, torque=torque, acceleration=acceleration
+        )
+        start = self.s0
+        if start is None:
+            start = project(stage.curve, robot.tool_position(np.asarray(q0, float)), s0_hint)
+        end = start + self.distance
+        if math.isfinite(stage.curve.s_max) and end > stage.curve.s_max:
+            raise InvalidParameter(
+                f"distance: s0 + distance = {end:.6g} m is past the path's end "
+                f"(s = {stage.curve.s_max:.6g} m); at most {stage.curve.s_max - start:.6g}"
+            )
+        path = walk_path(JointPathFunctions(stage), q0, start, end, self.distance / self.grid)
+        if not path.complete:
+            reach = f"; at most {path.s[-1] - start:.6g} m from s0" if len(path) else ""
+            raise InvalidParameter(f"distance: {path.stopped}{reach}")
+        key = _key(path, self.limits, dt, self.margins, self.start_speed, self.end_speed)
+        profile = _MEMORY.get(key) or _load(key)
+        if profile is not None:
+            profile = replace(profile, solve_time=0.0, cached=True)
+        else:
+            profile = solve_time_optimal(
+                path, robot, self.limits, dt, self.start_speed, self.end_speed, *self.margins
+            )
+            _store(key, profile)
+        _MEMORY[key] = profile
+        self.profile = profile
+
+    def expression(self, t):
+        if self.profile is None:
+            raise InvalidParameter(
+                "timing: the time-optimal law is solved for an arm and a path first "
+                "(TimeOptimal.prepare(stage, q0))"
+            )
+        return self.profile.timing.expression(t)
+
+    def __repr__(self) -> str:
+        done = "" if self.profile is None else f", {self.profile.traversal_time:.4g} s"
+        return f"TimeOptimal(distance={self.distance:g} m{done})"
+
+
+def _number(name: str, value, positive=False, nonnegative=False) -> float:
+    value = float(value)
+    ok = math.isfinite(value) and (not positive or value > 0) and (not nonnegative or value >= 0)
+    if not ok:
+        what = "> 0" if positive else ">= 0" if nonnegative else "finite"
+        raise InvalidParameter(f"{name}: {value!r} must be a finite number {what}")
+    return value
+
+
+def _key(path: JointPath, limits: JointLimits, dt, margins, start_speed, end_speed) -> str:
+    h = hashlib.sha256(b"pfollow-time-optimal-1")
+    for array in (path.s, path.q, path.dq_ds, path.d2q_ds2):
+        h.update(np.ascontiguousarray(array, dtype=float).tobytes())
+    for lim in (limits.velocity, limits.acceleration, limits.torque):
+        h.update(b"-" if lim is None else np.asarray(lim, float).tobytes())
+    h.update(repr((float(dt), margins, start_speed, end_speed)).encode())
+    return h.hexdigest()[:32]
+
+
+def _cache_file(key: str) -> Path:
+    from ..engines.codegen import cache_dir
+
+    return cache_dir() / "time_optimal" / f"{key}.npz"
+
+
+def _load(key: str) -> TimeOptimalProfile | None:
+    try:
+        with np.load(_cache_file(key)) as f:
+            timing = PiecewiseQuadratic(f["t"], f["s"], f["s_dot"])
+            worst = dict(zip(f["worst_names"].tolist(), f["worst"].tolist(), strict=True))
+            return TimeOptimalProfile(timing, f["grid"], float(f["scale"]), worst, 0.0)
+    except (OSError, KeyError, ValueError, InvalidParameter):
+        return None
+
+
+def _store(key: str, profile: TimeOptimalProfile) -> None:
+    """Save atomically (a temporary file renamed); a cache that cannot be written is skipped."""
+    target = _cache_file(key)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".npz")
+        with os.fdopen(fd, "wb") as f:
+            np.savez(
+                f,
+                t=profile.timing.t,
+                s=profile.timing.s,
+                s_dot=profile.timing.s_dot,
+                grid=profile.grid,
+                scale=profile.limit_scale,
+                worst_names=np.array(list(profile.worst)),
+                worst=np.array(list(profile.worst.values()), dtype=float),
+            )
+        os.replace(tmp, target)
+    except OSError:
+        return
+
+
+JointLimitSpec = Literal["urdf", "none"] | list[float]
+
+
+class TimeOptimalTiming(Section):
+    """``timing.kind: time_optimal``: the fastest s_d(t) within the arm's limits (toppra)."""
+
+    kind: Literal["time_optimal"]
+    distance: float = Field(gt=0)
+    s0: float | None = None
+    velocity_limits: JointLimitSpec = "urdf"
+    acceleration_limits: Literal["none"] | list[float] = "none"
+    torque_limits: JointLimitSpec = "urdf"
+    velocity_margin: float = Field(0.95, gt=0, le=1)
+    acceleration_margin: float = Field(1.0, gt=0, le=1)
+    torque_margin: float = Field(0.8, gt=0, le=1)
+    start_speed: float = Field(0.0, ge=0)
+    end_speed: float = Field(0.0, ge=0)
+    grid: int = Field(200, ge=2, le=MAX_GRID)
+
+
+register(
+    "timing",
+    TimeOptimalTiming,
+    lambda c, ctx: TimeOptimal(
+        c.distance,
+        c.s0,
+        c.velocity_limits,
+        c.acceleration_limits,
+        c.torque_limits,
+        c.velocity_margin,
+        c.acceleration_margin,
+        c.torque_margin,
+        c.start_speed,
+        c.end_speed,
+        c.grid,
+    ),
+)

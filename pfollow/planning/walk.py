@@ -1,0 +1,232 @@
+"""The joint path q(s) of a kinematic stage: inverse kinematics along the path by continuation.
+
+The walk solves the stage's task at zero error, chi(q, s) = chi_d(s), for q at each arc length
+s of a grid, starting from a configuration near the first point (the run's q0) and predicting
+each next solution from the last one's dq/ds and d2q/ds2 (so it stays on q0's branch). The
+residual, dq/ds and d2q/ds2 all come from the stage's own expressions
+(:meth:`~pfollow.control.kinematic.KinematicStage.symbolic`, the same ones both engines run)
+with the timing law replaced by s_d(t) = t:
+
+- the residual is (Q^T (p - r(s)) - (0, q2d, q3d), e_R): the foot-point condition (T, p - r) = 0
+  (eq. 12), the offsets in the normal plane and, for a 6-D task, the orientation error;
+- at zero error, eq. (27) with xi_dot_d = (1, 0, 0) gives theta_dot_ref = dq/ds, and
+  theta_ddot_ref along v = dq/ds (so s_dot = 1, s_ddot = 0) gives d2q/ds2.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..control.kinematic import KinematicStage
+from ..engines.arm import SymbolicArm
+from ..exceptions import InvalidParameter
+from ..path.timing.profiles import ConstantSpeed
+
+__all__ = ["JointPath", "JointPathFunctions", "walk_path"]
+
+RESIDUAL_TOLERANCE = 1e-9
+"""Largest task residual [m, rad] at which a point of the joint path is solved."""
+NEWTON_ITERATIONS = 12
+"""Newton steps at one point before its step is halved."""
+FIRST_ITERATIONS = 200
+"""Newton steps for the first point, from a configuration that may be far off the path."""
+MIN_STEP_FRACTION = 1.0 / 4096
+"""The smallest step of the walk, as a fraction of the grid's step, before it stops."""
+MAX_JOINT_STEP = 0.25
+"""Largest change of a joint [rad, m] between two solved points: a larger one is a jump to
+another branch (or the edge of the reach), and the step is halved."""
+
+
+@dataclass(frozen=True)
+class JointPath:
+    """The joint path along an interval of arc length, as far as the walk got.
+
+    ``s`` is increasing or decreasing with the direction of the walk; every array has one row
+    per point of ``s``.
+    """
+
+    s: np.ndarray
+    """Arc length of each point [m]."""
+    q: np.ndarray
+    """Configurations (N x nq)."""
+    dq_ds: np.ndarray
+    """dq/ds (N x nv) [rad/m, m/m]."""
+    d2q_ds2: np.ndarray
+    """d2q/ds2 (N x nv) [rad/m^2, m/m^2]."""
+    margins: dict[str, np.ndarray]
+    """The stage's scale-free singularity margins at each point, by name (0 at one)."""
+    residual: np.ndarray
+    """The task residual's norm at each point [m, rad]."""
+    target: float
+    """Where the walk was asked to go [m]."""
+    stopped: str | None
+    """Why the walk ended before ``target`` (None if it got there)."""
+
+    @property
+    def complete(self) -> bool:
+        """Whether the walk reached its target."""
+        return self.stopped is None
+
+    def __len__(self) -> int:
+        return len(self.s)
+
+
+class JointPathFunctions:
+    """The stage's expressions for the walk, as CasADi functions built once per stage.
+
+    Args:
+        stage: a kinematic stage (position or pose task).
+        arm: its symbolic arm (built from ``stage.robot`` when not given).
+    """
+
+    def __init__(self, stage: KinematicStage, arm: SymbolicArm | None = None):
+        arm = SymbolicArm(stage.robot) if arm is None else arm
+        unit = copy.copy(stage)  # the same stage, timed by s_d(t) = t
+        unit.timing = ConstantSpeed(1.0)
+        nq, nv = arm.nq, arm.nv
+        q, v, s = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("s")
+        t, dq = ca.SX.sym("t"), ca.SX.sym("dq", nv)
+        ref = unit.symbolic(arm, t, q, v, s)  # then t = s: s_d = s, the foot point's s
+
+        def at_s(x):
+            return ca.substitute(x, t, s)
+
+        rho = at_s(ref.point.rotation.T @ (ref.position - ref.point.position))
+        residual = ca.vertcat(rho[0], rho[1] - stage.offsets[0], rho[2] - stage.offsets[1])
+        if stage.task_dimension == 6:
+            residual = ca.vertcat(residual, at_s(ref.orientation_error))
+        moved = ca.substitute(residual, q, arm.integrate(q, dq))
+        tangent = ca.substitute(ca.jacobian(moved, dq), dq, ca.DM.zeros(nv))
+        self.newton = ca.Function("pfollow_walk_newton", [q, s], [residual, tangent])
+        names = tuple(stage.margin_order)
+        self.margin_names = names
+        v_ref = at_s(ref.v_ref)
+        a_ref = ca.substitute(at_s(ref.a_ref), v, v_ref)
+        margins = at_s(ca.vertcat(*[ref.margins[n] for n in names]))
+        self.derivatives = ca.Function("pfollow_walk_rates", [q, s], [v_ref, a_ref, margins])
+        self.arm = arm
+        self.nq, self.nv = nq, nv
+
+    def solve(
+        self, q: np.ndarray, s: float, iterations: int = NEWTON_ITERATIONS
+    ) -> tuple[np.ndarray, float]:
+        """Newton's method on the residual at s from q, each step cut to at most
+        :data:`MAX_JOINT_STEP` per joint: (q, residual norm), the norm above
+        :data:`RESIDUAL_TOLERANCE` where it did not converge in ``iterations``."""
+        norm = math.inf
+        for _ in range(iterations):
+            r, A = self.newton(q, s)
+            r = np.asarray(r, dtype=float).ravel()
+            norm = float(np.linalg.norm(r))
+            if not math.isfinite(norm):
+                return q, math.inf
+            if norm <= RESIDUAL_TOLERANCE:
+                return q, norm
+            try:
+                step = np.linalg.solve(np.asarray(A, dtype=float), -r)
+            except np.linalg.LinAlgError:
+                return q, math.inf
+            largest = float(np.max(np.abs(step))) if step.size else 0.0
+            if not math.isfinite(largest):
+                return q, math.inf
+            if largest > MAX_JOINT_STEP:
+                step = step * (MAX_JOINT_STEP / largest)
+            q = np.asarray(self.arm.robot.integrate(q, step), dtype=float)
+        return q, norm
+
+    def rates(self, q: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(dq/ds, d2q/ds2, margins) at a solved point."""
+        d1, d2, m = self.derivatives(q, s)
+        return (
+            np.asarray(d1, float).ravel(),
+            np.asarray(d2, float).ravel(),
+            np.asarray(m, float).ravel(),
+        )
+
+
+def walk_path(
+    functions: JointPathFunctions,
+    q_start,
+    s_start: float,
+    s_end: float,
+    step: float = 0.01,
+    stop_margin: float = 0.0,
+) -> JointPath:
+    """Walk the joint path from ``s_start`` to ``s_end`` [m] in steps of at most ``step``
+    [m], starting from the configuration ``q_start`` (solved onto the path at s_start first:
+    it may be off the path, as a run's q0 is).
+
+    The walk stops early, saying why in :attr:`JointPath.stopped`, where no solution is found
+    near the predicted one even with steps :data:`MIN_STEP_FRACTION` of ``step`` (the path
+    leaves the arm's reach, or the branch ends at a singularity), or where a singularity
+    margin falls to ``stop_margin`` or below.
+    """
+    if not (math.isfinite(step) and step > 0):
+        raise InvalidParameter(f"step: {step!r} must be a finite number > 0")
+    if not (math.isfinite(s_start) and math.isfinite(s_end)):
+        raise InvalidParameter(f"s_start, s_end: {s_start!r}, {s_end!r} must be finite")
+    nv = functions.nv
+    rows: list[tuple] = []
+    q, norm = functions.solve(np.asarray(q_start, dtype=float), s_start, FIRST_ITERATIONS)
+    if norm > RESIDUAL_TOLERANCE:
+        return _joint_path(
+            functions,
+            rows,
+            s_end,
+            f"no configuration of the arm puts the tool on the path at s = {s_start:.6g} m",
+        )
+    direction = 1.0 if s_end >= s_start else -1.0
+    s = s_start
+    d1, d2, m = functions.rates(q, s)
+    rows.append((s, q, d1, d2, m, norm))
+    h = step
+    stopped = None
+    while direction * (s_end - s) > 1e-12:
+        if m.size and m.min() <= stop_margin:
+            worst = functions.margin_names[int(np.argmin(m))]
+            stopped = f"the {worst} margin falls to {m.min():.3g} at s = {s:.6g} m"
+            break
+        h_try = min(h, abs(s_end - s))
+        ds = direction * h_try
+        guess = np.asarray(functions.arm.robot.integrate(q, d1 * ds + 0.5 * d2 * ds * ds), float)
+        q_new, norm = functions.solve(guess, s + ds)
+        jump = np.max(np.abs(_difference(functions, q, q_new))) if nv else 0.0
+        if norm > RESIDUAL_TOLERANCE or jump > MAX_JOINT_STEP:
+            if h_try <= step * MIN_STEP_FRACTION:
+                stopped = f"no solution near the joint path beyond s = {s:.6g} m"
+                break
+            h = h_try / 2
+            continue
+        s, q = s + ds, q_new
+        d1, d2, m = functions.rates(q, s)
+        rows.append((s, q, d1, d2, m, norm))
+        h = min(step, 2 * h)
+    return _joint_path(functions, rows, s_end, stopped)
+
+
+def _difference(functions: JointPathFunctions, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    return np.asarray(functions.arm.robot.difference(q0, q1), dtype=float)
+
+
+def _joint_path(functions, rows, target: float, stopped: str | None) -> JointPath:
+    nq, nv, names = functions.nq, functions.nv, functions.margin_names
+    if not rows:
+        empty = np.zeros((0, nv))
+        return JointPath(
+            np.zeros(0),
+            np.zeros((0, nq)),
+            empty,
+            empty.copy(),
+            {n: np.zeros(0) for n in names},
+            np.zeros(0),
+            target,
+            stopped,
+        )
+    s, q, d1, d2, m, norm = (np.array(x) for x in zip(*rows, strict=True))
+    margins = {n: m[:, i].copy() for i, n in enumerate(names)}
+    return JointPath(s, q, d1, d2, margins, norm, target, stopped)
