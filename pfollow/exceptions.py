@@ -74,12 +74,23 @@ class ProjectionError(PfollowError):
 
 
 class SimulationError(PfollowError):
-    """A simulation step failed. ``time`` is the simulated time [s] at which it failed."""
+    """A simulation step failed. ``time`` is the simulated time [s] at which it failed,
+    ``cause`` what happened, ``explanation`` why (the likely cause), if known."""
 
-    def __init__(self, time: float, cause: str):
+    def __init__(self, time: float, cause: str, explanation: str = ""):
         self.time = float(time)
         self.cause = cause
-        super().__init__(f"at t = {self.time:.6g} s: {cause}")
+        self.explanation = explanation
+        why = f"; {explanation}" if explanation else ""
+        super().__init__(f"at t = {self.time:.6g} s: {cause}{why}")
+
+    def explained(self, explanation: str) -> SimulationError:
+        """The same error (same type, time and cause) with another explanation."""
+        error = type(self).__new__(type(self))
+        error.__dict__.update(self.__dict__)
+        SimulationError.__init__(error, self.time, self.cause, explanation)
+        error.__cause__ = self.__cause__
+        return error
 
 
 def as_simulation_error(exc: Exception, t: float) -> SimulationError:

@@ -19,6 +19,7 @@ import pytest
 from conftest import ROOT, random_rtr_state
 from finite_difference import derivative, frame_equation_errors
 
+import pfollow.io.config  # noqa: F401 - the registry as the config assembles it, every family
 from pfollow import Helix, KinematicController, ParallelTransport, Polynomial
 from pfollow.engines.arm import SymbolicArm
 from pfollow.exceptions import NoSymbolicForm
@@ -38,6 +39,7 @@ EXAMPLES = {
         "constant_speed": {"speed": 0.3, "s0": 0.2},
         "trapezoidal": {"distance": 1.0, "v_max": 0.4, "a_max": 0.5},
         "quintic": {"s1": 1.5, "duration": 4.0},
+        "time_optimal": {"distance": 3.0, "torque_limits": [100.0, 800.0, 200.0]},
     },
     "controller.dynamic": {
         "non_adaptive": {"Kd": [10.0, 20.0, 30.0], "backstepping": True},
@@ -86,12 +88,28 @@ def test_path_contract(name):
         np.testing.assert_allclose(k.ravel(), ref.curvatures, atol=1e-12)
 
 
+RTR_ON_HELIX = np.array([0.0, -0.9949874377, 1.4706289057])
+"""An RTR configuration with the tool on the paper's helix at s = 0."""
+
+
 @pytest.mark.parametrize("name", sorted(EXAMPLES["timing"]))
-def test_timing_contract(name):
+def test_timing_contract(name, rtr):
+    """Every law is prepared for the stage it times (a no-op for laws of time alone; the
+    time-optimal law solves its profile), then s_dot and s_ddot agree with finite differences
+    and the symbolic form with the numbers."""
     law = _build("timing", name)
+    law.prepare(KinematicController(rtr, Helix(), law, Kp=1.0), RTR_ON_HELIX, 0.0, 1e-3)
     t_sym = ca.SX.sym("t")
     f = ca.Function("law", [t_sym], list(law.symbolic(t_sym)))
-    for t in (0.3, 1.1, 2.7):  # inside the pieces of the piecewise laws
+    times = (0.3, 1.1, 2.7)
+    knots = getattr(getattr(law, "profile", None), "timing", None)
+    if knots is not None:  # a table: the midpoints of the pieces that hold these times
+        k = np.searchsorted(knots.t, times) - 1
+        inside = k < len(knots.t) - 1
+        times = np.where(
+            inside, 0.5 * (knots.t[k] + knots.t[np.minimum(k + 1, len(knots.t) - 1)]), times
+        )
+    for t in times:  # inside the pieces of the piecewise laws
         sample = law(t)
         assert sample.s_dot == pytest.approx(derivative(lambda x: law(x).s, t, 1e-4), abs=1e-8)
         assert sample.s_ddot == pytest.approx(derivative(lambda x: law(x).s_dot, t, 1e-4), abs=1e-7)

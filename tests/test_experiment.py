@@ -192,7 +192,7 @@ EXAMPLES = sorted((ROOT / "configs" / "examples").glob("*.yaml"))
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
 def test_example_robots(path):
     """Every example loads, its model obeys Y pi = M a + C v_r + g, and a short run reduces
-    the path error."""
+    the path error (or, for an example that starts on the path, keeps it below 0.1 mm)."""
     config = load_config(
         path,
         [
@@ -217,4 +217,8 @@ def test_example_robots(path):
     )
     res = exp.run()
     assert res.ok, res.message
-    assert np.linalg.norm(res.e_xi[-1, 1:]) < 0.5 * np.linalg.norm(res.e_xi[0, 1:])
+    start = np.linalg.norm(res.e_xi[0, 1:])
+    if start < 1e-6:  # on the path from the start (the time-optimal examples)
+        assert np.abs(res.e_xi[:, 1:]).max() < 1e-4
+    else:
+        assert np.linalg.norm(res.e_xi[-1, 1:]) < 0.5 * start

@@ -362,7 +362,7 @@ class CompiledEngine:
         sim = self.simulator
         t = X[sl["i"]][0] * sim.dt
         if code == 16:
-            return NonFiniteState(t + sim.dt, STATUS_BITS[16])
+            return NonFiniteState(t + sim.dt, STATUS_BITS[16], sim.likely_cause())
         if code == 8:
             return NonFiniteState(t, STATUS_BITS[8])
         q, v, a = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["a"]].copy()

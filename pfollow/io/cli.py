@@ -159,6 +159,36 @@ def _parser() -> argparse.ArgumentParser:
         help="treat warnings (a damping gain beyond its stability bound) as errors",
     )
     check.set_defaults(func=cmd_check)
+
+    plan = sub.add_parser(
+        "plan",
+        help="what the path asks of the arm: reach, singularities, joint, speed, torque limits",
+        description="Walk the joint path of CONFIG's run by inverse kinematics from q0, without "
+        "simulating the dynamics, and report where the path leaves the arm's reach, passes a "
+        "singularity or crosses a joint's position, speed or torque limit (at the timing law's "
+        "speed, the controller's model's torque). Writes plan.json, margins.png, positions.png "
+        "and limits.png. Exit status 0 if the run is feasible, 1 if not, 2 if the path is out "
+        "of reach from the start.",
+        epilog="example: pfollow plan configs/examples/ur5_payload.yaml "
+        "--set simulation.duration=300",
+    )
+    _config_options(plan)
+    plan.add_argument(
+        "-o", "--output", help="folder for plan.json and the figures (default: plans/<name>)"
+    )
+    plan.add_argument(
+        "--json", action="store_true", help="print the plan as JSON instead of the summary"
+    )
+    plan.add_argument("--step", type=float, help="largest step of the walk in s [m]")
+    plan.add_argument(
+        "--threshold",
+        type=float,
+        help="smallest singularity margin accepted without an event (default 0.05)",
+    )
+    plan.add_argument(
+        "--range", nargs=2, type=float, metavar=("S0", "S1"), help="walk this arc length [m]"
+    )
+    plan.set_defaults(func=cmd_plan)
     return p
 
 
@@ -273,14 +303,41 @@ def cmd_check(args) -> int:
     experiment = build_configured(args.config, args.set)
     experiment.preflight()
     bound = _stability_warning(experiment, strict=args.strict)
+    plan = _plan_warnings(experiment, args.config, strict=args.strict)
     print(dump_config(experiment.config), end="")
     print(f"# stability of the e_dot loop: {bound.describe()}")
+    events = len(plan.events)
+    print(
+        "# plan: "
+        + ("within reach, margins and limits along the whole run" if not events
+           else f"{events} warning{'s' if events > 1 else ''} (pfollow plan)")
+    )  # fmt: skip
     m = experiment.model
     print(
         f"# robot {m.name!r}: {m.nv} joints, frame {m.frame!r}; "
         f"unknown parameters: {list(experiment.estimate_names) or 'none'}"
     )
     return 0
+
+
+def _plan_warnings(experiment, config_path: str, strict: bool = False):
+    """Warn on stderr (raise, if ``strict``) for each place where the run as configured leaves
+    the reach, passes a singularity or asks for more than a limit; raise where the path is out
+    of reach from the start. Returns the plan."""
+    from .config import ConfigError
+
+    plan = experiment.plan()
+    for event in plan.events:
+        message = f"{config_path}: path: {event.describe()}"
+        if event.at_start:
+            raise ConfigError(
+                f"{message}; move the path (path.origin, its size) or start elsewhere "
+                "(simulation.q0); 'pfollow plan' shows where"
+            )
+        if strict:
+            raise ConfigError(f"{message} (pfollow plan shows the whole walk)")
+        print(f"pfollow: warning: {message}", file=sys.stderr)
+    return plan
 
 
 def _stability_warning(experiment, strict: bool = False):
@@ -350,6 +407,7 @@ def cmd_run(args) -> int:
     if not args.quiet:
         try:
             _summary(recording, saved)
+            _timing_summary(experiment, recording)
             sys.stdout.flush()
         except BrokenPipeError:
             _silence_stdout()
@@ -440,6 +498,60 @@ def _summary(rec, out: Path | None) -> None:
         else:
             print(f"  estimate of {body}: physically consistent throughout")
     print(f"  recording: {out if out is not None else 'not saved'}")
+
+
+def cmd_plan(args) -> int:
+    import json
+
+    from .config import ConfigError
+    from .plan_figures import plot_plan
+    from .recording import OutputError
+
+    experiment = build_configured(args.config, args.set)
+    options = {"step": args.step, "s_range": tuple(args.range) if args.range else None}
+    if args.threshold is not None:
+        options["singularity_threshold"] = args.threshold
+    try:
+        plan = experiment.plan(**options)
+    except PfollowError as exc:
+        raise ConfigError(f"{args.config}: {exc}") from exc
+    out = Path(args.output) if args.output else Path("plans") / experiment.name
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a folder; give another -o")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        tmp = out / ".plan.json.part"
+        tmp.write_text(json.dumps(plan.to_dict(), allow_nan=False))
+        tmp.replace(out / "plan.json")
+        figures = plot_plan(plan, out, experiment.name)
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot write the plan ({exc.strerror or exc})") from exc
+    if args.json:
+        print(json.dumps(plan.to_dict(), allow_nan=False))
+    else:
+        print(f"{experiment.name}: {plan.summary()}".replace("\n", "\n  "))
+        print(f"  written: {out / 'plan.json'}, " + ", ".join(p.name for p in figures))
+    start = plan.first("reach")
+    if start is not None and start.at_start:
+        raise ConfigError(f"{args.config}: path: {start.describe()} (plan written to {out})")
+    return 0 if plan.feasible else 1
+
+
+def _timing_summary(experiment, rec) -> None:
+    """For a time-optimal run: its traversal time and the run's largest ratios to the limits
+    the profile was solved for."""
+    from ..planning.time_optimal import limit_ratios
+
+    profile = getattr(experiment.timing, "profile", None)
+    if profile is None:
+        return
+    how = "loaded from the cache" if profile.cached else f"solved in {profile.solve_time:.2g} s"
+    scaled = "" if profile.limit_scale == 1 else f", limits scaled by {profile.limit_scale:.4g}"
+    print(f"  time-optimal timing: traversal {profile.traversal_time:.6g} s ({how}{scaled})")
+    names = experiment.model.velocity_names
+    for key, ratio in limit_ratios(experiment.timing.limits, rec.v, rec.u).items():
+        j = int(ratio.argmax())
+        print(f"  largest {key} / limit in the run: {ratio[j]:.4g} ({names[j]}; recorded samples)")
 
 
 def cmd_view(args) -> int:

@@ -33,6 +33,7 @@ from ..path.curves import (
     rotation_matrix,
 )
 from ..path.timing import TimingLaw
+from ..planning.feasibility import SINGULARITY_THRESHOLD, PathPlan, default_limits, plan_path
 from ..simulation.simulator import SimulationResult, Simulator
 from . import schema
 from .config import ConfigError, ExperimentConfig
@@ -86,6 +87,45 @@ class Experiment:
         if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.estimate_rate))):
             raise ConfigError("the run would fail at its first step: the torque is not finite")
         return out
+
+    def plan(
+        self,
+        step: float | None = None,
+        singularity_threshold: float = SINGULARITY_THRESHOLD,
+        s_range: tuple[float, float] | None = None,
+    ) -> PathPlan:
+        """What this run asks of the arm (:func:`pfollow.planning.plan_path`): the joint path
+        over the arc length s_d covers, from the foot point of q0, against the limits that
+        the run uses: the time-optimal law's own, else the plant's torque limits (the URDF's
+        effort where the plant has none) and the URDF's speed and position limits.
+
+        Args:
+            step: the walk's largest step in s [m] (default: 1/1000 of the arc length
+                covered, within [1e-4, 0.01] m).
+            singularity_threshold: the smallest singularity margin accepted silently.
+            s_range: the arc length to walk [m] instead of the run's.
+        """
+        sim = self.config.simulation
+        limits = getattr(self.timing, "limits", None)
+        if limits is None:
+            limits = default_limits(self.model, self.plant.torque_limits)
+        if step is None:
+            span = abs(self.timing(sim.duration).s - self.timing(0.0).s)
+            step = min(max(span / 1000, 1e-4), 0.01)
+        return plan_path(
+            self.controller.kinematic, self.q0, sim.duration, sim.dt, limits, sim.s0, step,
+            singularity_threshold, s_range,
+        )  # fmt: skip
+
+    def explain_failure(self, t: float) -> str | None:
+        """What the plan says of a run that failed at time t [s]: the path leaving the arm's
+        reach, or a singularity, that s_d reaches by then (None if the plan explains
+        nothing, or cannot be made)."""
+        try:
+            plan = self.plan()
+        except PfollowError:
+            return None
+        return plan.cause_of_failure(t)
 
     def run(self, progress=None) -> SimulationResult:
         """Simulate as configured; failures and Ctrl-C return what was simulated."""
@@ -143,9 +183,11 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
             use_compiler=use_compiler,
         )  # fmt: skip
         simulator.plan(sim.duration, config.output.record_every)
-    return Experiment(
+    experiment = Experiment(
         config, model, plant, curve, timing, controller, simulator, parametrization, q0
     )
+    simulator.failure_cause = experiment.explain_failure
+    return experiment
 
 
 @contextmanager

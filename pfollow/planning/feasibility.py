@@ -23,7 +23,7 @@ from ..model.limits import JointLimits, joint_limits, per_joint_limits
 from ..path.curves import project
 from .walk import JointPath, JointPathFunctions, walk_path
 
-__all__ = ["PathPlan", "PlanEvent", "plan_path"]
+__all__ = ["PathPlan", "PlanEvent", "default_limits", "plan_path"]
 
 SINGULARITY_THRESHOLD = 0.05
 """The default smallest scale-free singularity margin (|det J| / prod |J_i|, the path form's
@@ -52,6 +52,8 @@ class PlanEvent:
     """The threshold or limit it crosses."""
     joint: str | None = None
     """The joint, for limits; the margin's name for ``singularity``."""
+    at_start: bool = False
+    """For ``reach``: no configuration puts the tool on the path where the run starts."""
 
     @property
     def when(self) -> str:
@@ -61,6 +63,11 @@ class PlanEvent:
 
     def describe(self) -> str:
         """One sentence saying what happens where."""
+        if self.kind == "reach" and self.at_start:
+            return (
+                f"the path is out of the arm's reach from the start: no configuration puts the "
+                f"tool on it at s = {self.s:.6g} m, the foot point of q0"
+            )
         if self.kind == "reach":
             return f"the path leaves the arm's reach after {self.when}"
         if self.kind == "singularity":
@@ -146,13 +153,13 @@ class PathPlan:
 
     def cause_of_failure(self, t: float) -> str | None:
         """Why a run that failed at time t [s] failed, if the plan explains it: the path
-        leaving the reach, or a singularity, where s_d gets by then (None otherwise)."""
-        event = self.first("reach", "singularity")
-        if event is None or (event.t is not None and event.t > t + FAILURE_SLACK):
-            return None
-        if event.t is None and not self.out_of_reach_at_start:
-            return None
-        return event.describe()
+        leaving the reach and the singularity on the way there, where s_d gets by then (at
+        most :data:`FAILURE_SLACK` after t); None otherwise."""
+        found = [
+            e for e in (self.first("reach"), self.first("singularity"))
+            if e is not None and (e.at_start or (e.t is not None and e.t <= t + FAILURE_SLACK))
+        ]  # fmt: skip
+        return "; ".join(e.describe() for e in found) or None
 
     def summary(self) -> str:
         """The plan in a few lines."""
@@ -179,24 +186,16 @@ class PathPlan:
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
-        """The plan as plain data (numbers and lists) for ``--json``."""
-
-        def clean(x):
-            x = np.asarray(x, dtype=float)
-            return (
-                [None if not math.isfinite(v) else v for v in x.ravel().tolist()]
-                if x.ndim
-                else (None if not math.isfinite(float(x)) else float(x))
-            )
-
+        """The plan as plain data (numbers, lists; None for NaN) for ``--json``."""
         p = self.path
-        return {
+        lim = self.limits
+        data = {
             "feasible": self.feasible,
             "s_start": self.s_start,
             "s_range": list(self.s_range),
             "singularity_threshold": self.singularity_threshold,
             "stopped": p.stopped,
-            "joints": list(self.limits.names),
+            "joints": list(lim.names),
             "events": [
                 {
                     "kind": e.kind,
@@ -205,6 +204,7 @@ class PathPlan:
                     "joint": e.joint,
                     "value": e.value,
                     "limit": e.limit,
+                    "at_start": e.at_start,
                     "message": e.describe(),
                 }
                 for e in self.events
@@ -212,24 +212,38 @@ class PathPlan:
             "smallest_margins": {
                 k: {"value": v, "s": s} for k, (v, s) in self.smallest_margins().items()
             },
-            "worst_ratios": {k: v.tolist() for k, v in self.worst_ratios().items()},
+            "worst_ratios": self.worst_ratios(),
             "limits": {
-                "lower": clean(self.limits.lower),
-                "upper": clean(self.limits.upper),
-                "velocity": None if self.limits.velocity is None else self.limits.velocity.tolist(),
-                "torque": None if self.limits.torque is None else self.limits.torque.tolist(),
+                "lower": lim.lower,
+                "upper": lim.upper,
+                "velocity": lim.velocity,
+                "torque": lim.torque,
             },
             "samples": {
-                "s": p.s.tolist(),
-                "t": clean(self.t),
-                "q": p.q.tolist(),
-                "dq_ds": p.dq_ds.tolist(),
-                "d2q_ds2": p.d2q_ds2.tolist(),
-                "velocity": self.velocity.tolist(),
-                "torque": self.torque.tolist(),
-                "margins": {k: v.tolist() for k, v in p.margins.items()},
+                "s": p.s,
+                "t": self.t,
+                "q": p.q,
+                "dq_ds": p.dq_ds,
+                "d2q_ds2": p.d2q_ds2,
+                "velocity": self.velocity,
+                "torque": self.torque,
+                "margins": p.margins,
             },
         }
+        return _plain(data)
+
+
+def _plain(x):
+    """``x`` with arrays as lists and every non-finite number as None (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    return x
 
 
 def plan_path(
@@ -267,7 +281,7 @@ def plan_path(
             f"singularity_threshold: {singularity_threshold!r} must be in [0, 1)"
         )
     robot = stage.robot
-    limits = _default_limits(robot) if limits is None else limits
+    limits = default_limits(robot) if limits is None else limits
     functions = JointPathFunctions(stage) if functions is None else functions
     q0 = np.asarray(q0, dtype=float)
     try:
@@ -322,9 +336,9 @@ def plan_path(
     )
 
 
-def _default_limits(robot) -> JointLimits:
-    """The URDF's speed and torque limits where it has them for every joint (none of a kind
-    where it lacks one), and its position limits."""
+def default_limits(robot, torque: np.ndarray | None = None) -> JointLimits:
+    """The URDF's position limits, its speed limits where it has them for every joint, and
+    ``torque`` [N m, N] (when None, the URDF's effort limits where it has them all)."""
 
     def usable(attribute: str) -> str | None:
         try:
@@ -333,7 +347,8 @@ def _default_limits(robot) -> JointLimits:
             return None
         return "urdf"
 
-    return joint_limits(robot, velocity=usable("velocityLimit"), torque=usable("effortLimit"))
+    spec = usable("effortLimit") if torque is None else list(torque)
+    return joint_limits(robot, velocity=usable("velocityLimit"), torque=spec)
 
 
 def _timing_samples(stage: KinematicStage, duration: float, dt: float):
@@ -409,9 +424,11 @@ def _events(plan: PathPlan, pieces, times, s_d) -> tuple[PlanEvent, ...]:
                 s_last = float(piece.s[-1])
                 tl = _first_times(np.array([s_last]), times, s_d)[0]
                 t_last = None if not math.isfinite(tl) else float(tl)
+                events.append(PlanEvent("reach", s_last, t_last, math.nan, math.nan))
             else:
-                s_last, t_last = plan.s_start, 0.0
-            events.append(PlanEvent("reach", s_last, t_last, math.nan, math.nan))
+                events.append(
+                    PlanEvent("reach", plan.s_start, 0.0, math.nan, math.nan, at_start=True)
+                )
     for name, margin in path.margins.items():
         below = np.flatnonzero(margin[order] < plan.singularity_threshold)
         if below.size:

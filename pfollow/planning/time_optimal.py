@@ -41,7 +41,7 @@ from ..path.timing import TimingLaw
 from ..path.timing.tabulated import PiecewiseQuadratic
 from .walk import JointPath, JointPathFunctions, walk_path
 
-__all__ = ["TimeOptimal", "TimeOptimalProfile", "solve_time_optimal"]
+__all__ = ["TimeOptimal", "TimeOptimalProfile", "limit_ratios", "solve_time_optimal"]
 
 MAX_RESOLVES = 6
 """How many times the limits are scaled down when the control-rate check finds a violation."""
@@ -72,6 +72,18 @@ class TimeOptimalProfile:
     def traversal_time(self) -> float:
         """The time from the start to the end of the path [s]."""
         return self.timing.duration
+
+
+def limit_ratios(limits: JointLimits, velocity, torque) -> dict[str, np.ndarray]:
+    """max |v| / v_lim and max |u| / tau_lim per joint over samples of joint speeds and torques
+    (N x nv each), for the limits that are set (``velocity``, ``torque``)."""
+    out = {}
+    for key, values, lim in (("velocity", velocity, limits.velocity),
+                             ("torque", torque, limits.torque)):  # fmt: skip
+        values = np.asarray(values, dtype=float)
+        if lim is not None and len(values):
+            out[key] = np.max(np.abs(values) / lim, axis=0)
+    return out
 
 
 class _HermitePath:

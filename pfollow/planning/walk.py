@@ -9,7 +9,7 @@ with the timing law replaced by s_d(t) = t:
 
 - the residual is (Q^T (p - r(s)) - (0, q2d, q3d), e_R): the foot-point condition (T, p - r) = 0
   (eq. 12), the offsets in the normal plane and, for a 6-D task, the orientation error;
-- at zero error, eq. (27) with xi_dot_d = (1, 0, 0) gives theta_dot_ref = dq/ds, and
+- eq. (27) with xi_dot_d = (1, 0, 0) and Kp = 0 gives theta_dot_ref = dq/ds, and
   theta_ddot_ref along v = dq/ds (so s_dot = 1, s_ddot = 0) gives d2q/ds2.
 """
 
@@ -86,8 +86,9 @@ class JointPathFunctions:
 
     def __init__(self, stage: KinematicStage, arm: SymbolicArm | None = None):
         arm = SymbolicArm(stage.robot) if arm is None else arm
-        unit = copy.copy(stage)  # the same stage, timed by s_d(t) = t
-        unit.timing = ConstantSpeed(1.0)
+        unit = copy.copy(stage)  # the same stage, timed by s_d(t) = t, without feedback:
+        unit.timing = ConstantSpeed(1.0)  # v_ref is dq/ds whatever the residual left (and Kp)
+        unit.Kp = np.zeros_like(stage.Kp)
         nq, nv = arm.nq, arm.nv
         q, v, s = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("s")
         t, dq = ca.SX.sym("t"), ca.SX.sym("dq", nv)

@@ -18,6 +18,7 @@ from ..exceptions import (
     InvalidParameter,
     NonFiniteState,
     PfollowError,
+    SimulationError,
 )
 from ..model.plant import Plant
 from .events import JOINT_EVENTS
@@ -153,9 +154,8 @@ class Simulator:
     The state is (q, v, a_hat); the foot point s is recomputed by projection at every
     controller evaluation, warm-started at the previous one, so the condition
     (T, p - r(s)) = 0 never drifts. Every step checks that the state and the torque are
-    finite; the controller checks that P J is invertible. Between the stages joint vectors
-    travel as lists of floats, q and v as arrays (what Pinocchio takes): see
-    docs/performance.md.
+    finite; the controller checks that P J is invertible. Between the stages values travel
+    in numpy buffers (docs/performance.md).
 
     Args:
         plant: the true robot.
@@ -194,6 +194,10 @@ class Simulator:
         self._pinocchio = None
         self._fallback = ""
         self._damping_bound: DampingBound | None = None
+        self.failure_cause: Callable[[float], str | None] | None = None
+        """What explains a run that failed at time t [s], when something does (the path
+        leaving the arm's reach there: set by :func:`pfollow.io.experiment.build_experiment`
+        from the run's plan); it replaces the likely cause of the error."""
         self.dt = float(dt)
         self.integrator = integrator
         self.control = control
@@ -290,11 +294,16 @@ class Simulator:
 
     def _result(self, samples, run, wall_time, engine, steps, starts) -> SimulationResult:
         flags = {event.flags: samples.pop(event.flags) for event in JOINT_EVENTS}
+        error = run.error
+        if isinstance(error, SimulationError) and self.failure_cause is not None:
+            reason = self.failure_cause(error.time)
+            if reason:
+                error = error.explained(f"cause: {reason} (pfollow plan shows the joint path)")
         result = SimulationResult(
             **samples,
             estimate_names=tuple(self.controller.estimate_names),
             status=run.status,
-            error=run.error,
+            error=error,
             wall_time=wall_time,
             engine=engine,
         )
@@ -366,7 +375,7 @@ class Simulator:
         if not math.isfinite(speed2 + q.dot(q) + a.dot(a)) and not (
             np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(a).all()
         ):
-            raise NonFiniteState(t, f"the state diverged (NaN or infinite); {self.likely_cause()}")
+            raise NonFiniteState(t, "the state diverged (NaN or infinite)", self.likely_cause())
         if speed2 > MAX_JOINT_SPEED**2 or not math.isfinite(speed2):
             fastest = float(np.max(np.abs(v)))
             if fastest <= MAX_JOINT_SPEED:
@@ -377,7 +386,8 @@ class Simulator:
             raise Diverged(
                 t,
                 f"the state grows without bound: joint {name!r} moves at {fastest:.3g} "
-                f"{unit}/s, beyond {MAX_JOINT_SPEED:g}; {self.likely_cause()}",
+                f"{unit}/s, beyond {MAX_JOINT_SPEED:g}",
+                self.likely_cause(),
             )
 
     def damping_bound(self) -> DampingBound:

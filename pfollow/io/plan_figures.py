@@ -1,0 +1,102 @@
+"""Figures of a :class:`~pfollow.planning.PathPlan` along s: the singularity margins, the joint
+positions against their limits, and the joint speeds and torques against theirs. Plots compute
+nothing: every curve is a series of the plan."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..planning.feasibility import PathPlan
+
+__all__ = ["plot_plan"]
+
+
+def _pyplot():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps"):
+        matplotlib.use("Agg")  # files only: no window
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _events(ax, plan: PathPlan, kinds: tuple[str, ...]) -> None:
+    for event in plan.events:
+        if event.kind in kinds:
+            ax.axvline(event.s, color="tab:red", lw=0.8, ls=":")
+
+
+def _per_joint(ax, plan: PathPlan, values: np.ndarray, limits, unit: str, title: str) -> None:
+    s = plan.path.s
+    for j, name in enumerate(plan.limits.names):
+        line = ax.plot(s, values[:, j] if len(s) else [], lw=1.2, label=name)[0]
+        if limits is not None:
+            for sign in (1, -1):
+                ax.axhline(sign * limits[j], color=line.get_color(), lw=0.8, ls="--")
+    ax.set_ylabel(f"{title} [{unit}]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+
+
+def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path]:
+    """Write margins.png, positions.png and limits.png (speeds and torques) to ``out_dir``;
+    a red dotted line marks each event's s. Returns the files written."""
+    plt = _pyplot()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    s = plan.path.s
+    written = []
+
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for name, margin in plan.path.margins.items():
+        ax.plot(s, margin, lw=1.2, label=f"{name} margin")
+    ax.axhline(plan.singularity_threshold, color="tab:red", lw=0.8, ls="--", label="threshold")
+    _events(ax, plan, ("reach", "singularity"))
+    ax.set_xlabel("s [m]")
+    ax.set_ylabel("scale-free margin")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{title}: singularity margins along the path".strip(": "))
+    written.append(_save(fig, out / "margins.png"))
+
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    lim = plan.limits
+    for j, name in enumerate(lim.names):
+        k = int(lim.q_index[j])
+        if k < 0:
+            continue
+        line = ax.plot(s, plan.path.q[:, k], lw=1.2, label=name)[0]
+        for bound in (lim.lower[j], lim.upper[j]):
+            if math.isfinite(bound):
+                ax.axhline(bound, color=line.get_color(), lw=0.8, ls="--")
+    _events(ax, plan, ("joint_limit",))
+    ax.set_xlabel("s [m]")
+    ax.set_ylabel("joint position [rad, m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(f"{title}: joint path q(s) and its position limits".strip(": "))
+    written.append(_save(fig, out / "positions.png"))
+
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    _per_joint(top, plan, plan.velocity, lim.velocity, "rad/s, m/s", "joint speed")
+    _per_joint(bottom, plan, plan.torque, lim.torque, "N m, N", "torque")
+    _events(top, plan, ("velocity_limit",))
+    _events(bottom, plan, ("torque_limit",))
+    bottom.set_xlabel("s [m]")
+    top.set_title(f"{title}: at the timing law's speed, against the limits".strip(": "))
+    written.append(_save(fig, out / "limits.png"))
+    return written
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
