@@ -100,8 +100,8 @@ class Experiment:
         effort where the plant has none) and the URDF's speed and position limits.
 
         Args:
-            step: the walk's largest step in s [m] (default: 1/1000 of the arc length
-                covered, within [1e-4, 0.01] m).
+            step: the walk's largest step in s [m] (default: 1/200 of the arc length
+                covered, within [1e-3, 0.01] m).
             singularity_threshold: the smallest singularity margin accepted silently.
             s_range: the arc length to walk [m] instead of the run's.
         """
@@ -111,7 +111,7 @@ class Experiment:
             limits = default_limits(self.model, self.plant.torque_limits)
         if step is None:
             span = abs(self.timing(sim.duration).s - self.timing(0.0).s)
-            step = min(max(span / 1000, 1e-4), 0.01)
+            step = min(max(span / 200, 1e-3), 0.01)
         return plan_path(
             self.controller.kinematic, self.q0, sim.duration, sim.dt, limits, sim.s0, step,
             singularity_threshold, s_range,

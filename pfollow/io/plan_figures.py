@@ -31,15 +31,21 @@ def _events(ax, plan: PathPlan, kinds: tuple[str, ...]) -> None:
 
 
 def _per_joint(ax, plan: PathPlan, values: np.ndarray, limits, unit: str, title: str) -> None:
+    """Each joint's |value| / limit (the axis cut at 3: near a singularity the need grows
+    without bound), or the values themselves where there is no limit."""
     s = plan.path.s
+    shown = values if limits is None else np.abs(values) / limits
     for j, name in enumerate(plan.limits.names):
-        line = ax.plot(s, values[:, j] if len(s) else [], lw=1.2, label=name)[0]
-        if limits is not None:
-            for sign in (1, -1):
-                ax.axhline(sign * limits[j], color=line.get_color(), lw=0.8, ls="--")
-    ax.set_ylabel(f"{title} [{unit}]")
+        ax.plot(s, shown[:, j] if len(s) else [], lw=1.2, label=name)
+    if limits is None:
+        ax.set_ylabel(f"{title} [{unit}] (no limits)")
+    else:
+        ax.axhline(1.0, color="tab:red", lw=0.8, ls="--", label="limit")
+        top = float(np.nanmax(shown)) if shown.size else 1.0
+        ax.set_ylim(0, min(3.0, max(1.1, 1.05 * top)))
+        ax.set_ylabel(f"|{title}| / limit")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="upper left")
 
 
 def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path]:
@@ -60,7 +66,7 @@ def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path
     ax.set_ylabel("scale-free margin")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper right")
     ax.set_title(f"{title}: singularity margins along the path".strip(": "))
     written.append(_save(fig, out / "margins.png"))
 
@@ -78,7 +84,7 @@ def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path
     ax.set_xlabel("s [m]")
     ax.set_ylabel("joint position [rad, m]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper right")
     ax.set_title(f"{title}: joint path q(s) and its position limits".strip(": "))
     written.append(_save(fig, out / "positions.png"))
 

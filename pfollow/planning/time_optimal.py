@@ -31,7 +31,6 @@ from typing import Literal
 
 import numpy as np
 from pydantic import Field
-from scipy.interpolate import BPoly
 
 from ..exceptions import InvalidParameter
 from ..io.schema import Section, register
@@ -91,6 +90,8 @@ class _HermitePath:
     of q, dq/ds and d2q/ds2 at the walk's points (exact at them, the derivatives too)."""
 
     def __init__(self, path: JointPath):
+        from scipy.interpolate import BPoly  # here: scipy.interpolate costs start-up time
+
         y = np.stack([path.q, path.dq_ds, path.d2q_ds2], axis=1)
         self._q = BPoly.from_derivatives(path.s, y)
         self._d1 = self._q.derivative()

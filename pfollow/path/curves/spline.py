@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from ...exceptions import InvalidParameter
 from ...io.schema import PathSection, Vector3, register
@@ -60,6 +59,8 @@ class Spline(Curve):
         self.points = pts
         u = np.concatenate(([0.0], np.cumsum(chords)))
         self.degree = 5 if len(pts) >= 6 else 3
+        from scipy.interpolate import make_interp_spline  # here: it costs start-up time
+
         self._g = make_interp_spline(u, pts, k=self.degree)
         # sub-intervals on which one Gauss-Legendre rule is exact to round-off: where the speed
         # |g'| nearly vanishes (the spline overshoots) its square root bends sharply
@@ -82,6 +83,8 @@ class Spline(Curve):
         grid = np.unique(
             np.concatenate([np.linspace(a, b, n) for a, b in itertools.pairwise(s_points)])
         )
+        from scipy.interpolate import make_interp_spline
+
         for _ in range(MAX_REFINEMENTS):
             values = self._g(self.parameter(grid))
             mid = 0.5 * (grid[1:] + grid[:-1])

@@ -4,11 +4,13 @@ and generates as C (a spline's r(s), a parallel-transport frame's normal)."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BSpline
 
 DEGREE = 5
 """Quintic: C4, so that a frame's torsion and its rate exist."""
@@ -19,6 +21,8 @@ def tabulated(name: str, grid: np.ndarray, values: np.ndarray) -> Callable[[Any]
     ``grid`` (N values of s), as a function of a CasADi SX expression s (:func:`bspline`)."""
     grid = np.asarray(grid, dtype=float)
     values = np.asarray(values, dtype=float)
+    from scipy.interpolate import make_interp_spline  # here: it costs start-up time
+
     return bspline(name, make_interp_spline(grid, values, k=DEGREE))
 
 

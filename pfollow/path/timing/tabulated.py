@@ -3,8 +3,12 @@ profile's form, as TOPP-RA's ``ParametrizeConstAccel`` gives it)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.interpolate import BSpline, make_lsq_spline
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BSpline
 
 from ...exceptions import InvalidParameter
 from ..curves.table import bspline
@@ -63,6 +67,8 @@ class PiecewiseQuadratic(TimingLaw):
         """The degree-2 B-spline equal to s_d on [t_0, t_N]: knots at the table's knots, its
         coefficients fitted by least squares to two samples per interval (exact to
         round-off, since s_d lies in the spline's space)."""
+        from scipy.interpolate import make_lsq_spline  # here: it costs start-up time
+
         knots = np.r_[self.t[0], self.t[0], self.t, self.t[-1], self.t[-1]]
         mid = 0.5 * (self.t[1:] + self.t[:-1])
         x = np.sort(np.r_[self.t, mid])
