@@ -101,7 +101,7 @@ class Experiment:
 
         Args:
             step: the walk's largest step in s [m] (default: 1/200 of the arc length
-                covered, within [1e-3, 0.01] m).
+                covered, within [1e-3, 0.01] m; the walk stops at 10000 points and says so).
             singularity_threshold: the smallest singularity margin accepted silently.
             s_range: the arc length to walk [m] instead of the run's.
         """

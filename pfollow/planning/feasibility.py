@@ -28,6 +28,8 @@ __all__ = ["PathPlan", "PlanEvent", "default_limits", "plan_path"]
 SINGULARITY_THRESHOLD = 0.05
 """The default smallest scale-free singularity margin (|det J| / prod |J_i|, the path form's
 margin) that a plan accepts without a warning."""
+MAX_WALK_POINTS = 10_000
+"""The most points a plan walks on each side of s_start (about 2 s at worst)."""
 MAX_TIME_SAMPLES = 200_001
 """The most samples of s_d(t) that a plan takes to find when s_d reaches each point."""
 FAILURE_SLACK = 1.0
@@ -114,7 +116,8 @@ class PathPlan:
 
     @property
     def feasible(self) -> bool:
-        """No event: the path is within reach, away from singularities and within limits."""
+        """No event along the walk: within reach, away from singularities, within limits (over
+        the part walked, when :attr:`JointPath.truncated`)."""
         return not self.events
 
     @property
@@ -171,6 +174,8 @@ class PathPlan:
             if len(self.path)
             else f"joint path: none (the run starts at s = {self.s_start:.6g} m)"
         ]
+        if self.path.truncated:
+            lines.append(f"not walked further: {self.path.stopped}; give a --step or --range")
         for name, (value, s) in self.smallest_margins().items():
             lines.append(f"smallest {name} margin: {value:.3g} at s = {s:.6g} m")
         for key, ratio in self.worst_ratios().items():
@@ -257,6 +262,7 @@ def plan_path(
     singularity_threshold: float = SINGULARITY_THRESHOLD,
     s_range: tuple[float, float] | None = None,
     functions: JointPathFunctions | None = None,
+    max_points: int = MAX_WALK_POINTS,
 ) -> PathPlan:
     """Walk the joint path of ``stage`` over a run of ``duration`` [s] from q0, and set what
     it asks against ``limits`` (the URDF's position limits, and the URDF's speed and torque
@@ -272,6 +278,8 @@ def plan_path(
         singularity_threshold: the smallest singularity margin accepted without an event.
         s_range: the arc length to walk [m] instead of the run's (from the foot point of q0).
         functions: the stage's walk functions, if already built.
+        max_points: the most points of each walk (ahead of s_start, and behind it): a bound
+            on the plan's time; a walk cut there says so (:attr:`PathPlan.summary`).
     """
     for name, value in (("duration", duration), ("dt", dt), ("step", step)):
         if not (math.isfinite(value) and value > 0):
@@ -292,10 +300,10 @@ def plan_path(
     lo, hi = (float(s_d.min()), float(s_d.max())) if s_range is None else map(float, s_range)
     if s_range is not None:
         s_start = min(max(s_start, lo), hi)
-    ahead = walk_path(functions, q0, s_start, max(hi, s_start), step)
+    ahead = walk_path(functions, q0, s_start, max(hi, s_start), step, max_points=max_points)
     pieces = [ahead]
     if lo < s_start and len(ahead):
-        pieces.insert(0, walk_path(functions, ahead.q[0], s_start, lo, step))
+        pieces.insert(0, walk_path(functions, ahead.q[0], s_start, lo, step, max_points=max_points))
     path = _joined(pieces)
     t = _first_times(path.s, times, s_d)
     reached = np.isfinite(t)
@@ -419,7 +427,7 @@ def _events(plan: PathPlan, pieces, times, s_d) -> tuple[PlanEvent, ...]:
         return float(path.s[k]), (None if not math.isfinite(tk) else float(tk))
 
     for piece in pieces:
-        if piece.stopped is not None:
+        if piece.stopped is not None and not piece.truncated:
             if len(piece):
                 s_last = float(piece.s[-1])
                 tl = _first_times(np.array([s_last]), times, s_d)[0]

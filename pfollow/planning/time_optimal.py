@@ -38,7 +38,7 @@ from ..model.limits import JointLimits, joint_limits
 from ..path.curves import project
 from ..path.timing import TimingLaw
 from ..path.timing.tabulated import PiecewiseQuadratic
-from .walk import JointPath, JointPathFunctions, walk_path
+from .walk import MAX_POINTS, JointPath, JointPathFunctions, resample, walk_path
 
 __all__ = ["TimeOptimal", "TimeOptimalProfile", "limit_ratios", "solve_time_optimal"]
 
@@ -47,6 +47,10 @@ MAX_RESOLVES = 6
 CHECK_TOLERANCE = 1e-6
 """A ratio to a limit up to 1 + this passes the control-rate check."""
 MAX_GRID = 20_000
+WALK_STEP = 0.01
+"""The largest step [m] of the walk on which the grid's points are then solved."""
+MAX_DISTANCE = MAX_POINTS * WALK_STEP
+"""The longest distance [m] a time-optimal law walks."""
 _MEMORY: dict[str, TimeOptimalProfile] = {}
 
 
@@ -295,6 +299,11 @@ class TimeOptimal(TimingLaw):
         grid: int = 200,
     ):
         self.distance = _number("distance", distance, positive=True)
+        if self.distance > MAX_DISTANCE:
+            raise InvalidParameter(
+                f"distance: {self.distance:g} m is more than the {MAX_DISTANCE:g} m that a walk "
+                f"of {MAX_POINTS} steps of {WALK_STEP} m covers; time a shorter stretch"
+            )
         self.s0 = None if s0 is None else _number("s0", s0)
         for name, value in (
             ("velocity_margin", velocity_margin),
@@ -329,10 +338,13 @@ class TimeOptimal(TimingLaw):
                 f"distance: s0 + distance = {end:.6g} m is past the path's end "
                 f"(s = {stage.curve.s_max:.6g} m); at most {stage.curve.s_max - start:.6g}"
             )
-        path = walk_path(JointPathFunctions(stage), q0, start, end, self.distance / self.grid)
-        if not path.complete:
-            reach = f"; at most {path.s[-1] - start:.6g} m from s0" if len(path) else ""
-            raise InvalidParameter(f"distance: {path.stopped}{reach}")
+        functions = JointPathFunctions(stage)
+        step = min(self.distance / self.grid, WALK_STEP)
+        walked = walk_path(functions, q0, start, end, step)
+        if not walked.complete:
+            reach = f"; at most {walked.s[-1] - start:.6g} m from s0" if len(walked) else ""
+            raise InvalidParameter(f"distance: {walked.stopped}{reach}")
+        path = resample(functions, walked, np.linspace(start, end, self.grid + 1))
         key = _key(path, self.limits, dt, self.margins, self.start_speed, self.end_speed)
         profile = _MEMORY.get(key) or _load(key)
         if profile is not None:

@@ -27,7 +27,7 @@ from ..engines.arm import SymbolicArm
 from ..exceptions import InvalidParameter
 from ..path.timing.profiles import ConstantSpeed
 
-__all__ = ["JointPath", "JointPathFunctions", "walk_path"]
+__all__ = ["JointPath", "JointPathFunctions", "resample", "walk_path"]
 
 RESIDUAL_TOLERANCE = 1e-9
 """Largest task residual [m, rad] at which a point of the joint path is solved."""
@@ -35,6 +35,8 @@ NEWTON_ITERATIONS = 12
 """Newton steps at one point before its step is halved."""
 FIRST_ITERATIONS = 200
 """Newton steps for the first point, from a configuration that may be far off the path."""
+MAX_POINTS = 200_000
+"""The most points one walk may take (a bound on its time and memory)."""
 MIN_STEP_FRACTION = 1.0 / 4096
 """The smallest step of the walk, as a fraction of the grid's step, before it stops."""
 MAX_JOINT_STEP = 0.25
@@ -66,6 +68,8 @@ class JointPath:
     """Where the walk was asked to go [m]."""
     stopped: str | None
     """Why the walk ended before ``target`` (None if it got there)."""
+    truncated: bool = False
+    """Whether it ended at its bound on points, not at the end of the reach."""
 
     @property
     def complete(self) -> bool:
@@ -123,7 +127,8 @@ class JointPathFunctions:
         for _ in range(iterations):
             r, A = self.newton(q, s)
             r = np.asarray(r, dtype=float).ravel()
-            norm = float(np.linalg.norm(r))
+            with np.errstate(over="ignore", invalid="ignore"):
+                norm = float(np.linalg.norm(r))
             if not math.isfinite(norm):
                 return q, math.inf
             if norm <= RESIDUAL_TOLERANCE:
@@ -157,6 +162,7 @@ def walk_path(
     s_end: float,
     step: float = 0.01,
     stop_margin: float = 0.0,
+    max_points: int = MAX_POINTS,
 ) -> JointPath:
     """Walk the joint path from ``s_start`` to ``s_end`` [m] in steps of at most ``step``
     [m], starting from the configuration ``q_start`` (solved onto the path at s_start first:
@@ -165,7 +171,8 @@ def walk_path(
     The walk stops early, saying why in :attr:`JointPath.stopped`, where no solution is found
     near the predicted one even with steps :data:`MIN_STEP_FRACTION` of ``step`` (the path
     leaves the arm's reach, or the branch ends at a singularity), or where a singularity
-    margin falls to ``stop_margin`` or below.
+    margin falls to ``stop_margin`` or below; and, with :attr:`JointPath.truncated` set,
+    after ``max_points`` points or four times as many attempts (a bound on its time).
     """
     if not (math.isfinite(step) and step > 0):
         raise InvalidParameter(f"step: {step!r} must be a finite number > 0")
@@ -187,15 +194,25 @@ def walk_path(
     rows.append((s, q, d1, d2, m, norm))
     h = step
     stopped = None
+    attempts = 0
     while direction * (s_end - s) > 1e-12:
+        attempts += 1
+        if len(rows) >= max_points or attempts > 4 * max_points:
+            stopped = f"the walk stopped after {len(rows)} points at s = {s:.6g} m (its bound)"
+            return _joint_path(functions, rows, s_end, stopped, truncated=True)
         if m.size and m.min() <= stop_margin:
             worst = functions.margin_names[int(np.argmin(m))]
             stopped = f"the {worst} margin falls to {m.min():.3g} at s = {s:.6g} m"
             break
         h_try = min(h, abs(s_end - s))
         ds = direction * h_try
-        guess = np.asarray(functions.arm.robot.integrate(q, d1 * ds + 0.5 * d2 * ds * ds), float)
-        q_new, norm = functions.solve(guess, s + ds)
+        with np.errstate(over="ignore", invalid="ignore"):
+            move = d1 * ds + 0.5 * d2 * ds * ds
+        if np.all(np.isfinite(move)):
+            guess = np.asarray(functions.arm.robot.integrate(q, move), float)
+            q_new, norm = functions.solve(guess, s + ds)
+        else:
+            q_new, norm = q, math.inf
         jump = np.max(np.abs(_difference(functions, q, q_new))) if nv else 0.0
         if norm > RESIDUAL_TOLERANCE or jump > MAX_JOINT_STEP:
             if h_try <= step * MIN_STEP_FRACTION:
@@ -210,11 +227,32 @@ def walk_path(
     return _joint_path(functions, rows, s_end, stopped)
 
 
+def resample(functions: JointPathFunctions, path: JointPath, s: np.ndarray) -> JointPath:
+    """The joint path at the arc lengths ``s`` [m] (within ``path``'s, in its direction):
+    each solved by Newton's method from the walk's nearest point, predicted to s by its dq/ds
+    and d2q/ds2, so that q, dq/ds and d2q/ds2 are exact there, not interpolated."""
+    s = np.asarray(s, dtype=float)
+    order = np.argsort(path.s)
+    rows = []
+    for x in s:
+        k = int(order[np.clip(np.searchsorted(path.s[order], x) - 1, 0, len(path) - 1)])
+        ds = x - path.s[k]
+        move = path.dq_ds[k] * ds + 0.5 * path.d2q_ds2[k] * ds * ds
+        q, norm = functions.solve(np.asarray(functions.arm.robot.integrate(path.q[k], move)), x)
+        if norm > RESIDUAL_TOLERANCE:
+            raise InvalidParameter(f"s: no solution at s = {x:.6g} m near the walked path")
+        d1, d2, m = functions.rates(q, x)
+        rows.append((x, q, d1, d2, m, norm))
+    return _joint_path(functions, rows, float(s[-1]), None)
+
+
 def _difference(functions: JointPathFunctions, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
     return np.asarray(functions.arm.robot.difference(q0, q1), dtype=float)
 
 
-def _joint_path(functions, rows, target: float, stopped: str | None) -> JointPath:
+def _joint_path(
+    functions, rows, target: float, stopped: str | None, truncated: bool = False
+) -> JointPath:
     nq, nv, names = functions.nq, functions.nv, functions.margin_names
     if not rows:
         empty = np.zeros((0, nv))
@@ -230,4 +268,4 @@ def _joint_path(functions, rows, target: float, stopped: str | None) -> JointPat
         )
     s, q, d1, d2, m, norm = (np.array(x) for x in zip(*rows, strict=True))
     margins = {n: m[:, i].copy() for i, n in enumerate(names)}
-    return JointPath(s, q, d1, d2, margins, norm, target, stopped)
+    return JointPath(s, q, d1, d2, margins, norm, target, stopped, truncated)
