@@ -5,7 +5,8 @@ The floor is the bare loop of one ``pin.rnea`` and one ``pin.aba`` per step on t
 (bench_step.py); each figure is printed in seconds and as the number of floor steps it costs.
 The goals (issue: feasible paths) are under 1 s each on one core. Measured:
 
-- the plan in the library (``Experiment.plan()``), its walk functions built anew each time;
+- the plan in the library (``Experiment.plan()``, its walk functions built anew each time),
+  alone and with building the experiment (loading the URDF);
 - the whole command ``pfollow plan`` as a user runs it (start-up, build, walk, JSON, figures);
 - the time-optimal solve: toppra with speed and torque constraints at 200 grid points plus the
   control-rate check (``solve_time_optimal``), and ``TimeOptimal.prepare`` (walk included).
@@ -53,10 +54,11 @@ def main() -> None:
     experiment = build_configured(str(UR5), [])
     experiment.plan()  # warm: imports, first CasADi functions
 
-    def plan():
+    def build_and_plan():
         return build_configured(str(UR5), []).plan()
 
-    t_plan = timed(plan, args.repeats)
+    t_plan = timed(experiment.plan, args.repeats)
+    t_build_plan = timed(build_and_plan, args.repeats)
     points = len(experiment.plan().path)
 
     def command():
@@ -87,7 +89,8 @@ def main() -> None:
 
     print(f"floor: {floor * 1e6:.2f} us per step (rnea + aba on the RTR)")
     rows = [
-        (f"plan, library (UR5 helix, 20-s run, {points} points)", t_plan),
+        (f"plan of a built experiment (UR5 helix, 20-s run, {points} points)", t_plan),
+        ("the same with building the experiment (loading the UR5)", t_build_plan),
         ("pfollow plan, whole command (start-up, walk, JSON, 3 figures)", t_command),
         ("time-optimal solve, 200 grid points (toppra + control-rate check)", t_solve),
         ("TimeOptimal.prepare (walk 200 points + cached solve)", t_prepare),

@@ -212,3 +212,22 @@ def test_plan_without_urdf_limits_checks_what_there_is(tmp_path):
     plan = plan_path(stage, [0.0, -0.9, 1.5], 10.0, 1e-3)
     assert plan.limits.torque is None and plan.limits.velocity is None
     assert plan.feasible and plan.worst_ratios() == {}
+
+
+@pytest.mark.parametrize(
+    ("args", "key"),
+    [(["--step", "-1"], "--step"), (["--threshold", "2"], "--threshold"),
+     (["--range", "1", "nan"], "--range"), (["--range", "5", "1"], "--range")],
+)  # fmt: skip
+def test_plan_options_are_checked(tmp_path, args, key):
+    done = pfollow("plan", ROOT / "configs/paper/linear_one_param.yaml", *args, "-o", tmp_path)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"pfollow: error: {key}: ")
+
+
+def test_plan_of_a_range(tmp_path):
+    experiment = build_configured(str(ROOT / "configs/paper/linear_one_param.yaml"), [])
+    plan = experiment.plan(s_range=(2.0, 4.0))
+    assert plan.path.s[0] == pytest.approx(2.0) and plan.path.s[-1] == pytest.approx(4.0)
+    assert plan.feasible and np.all(np.diff(plan.path.s) > 0)

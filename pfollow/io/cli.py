@@ -502,11 +502,20 @@ def _summary(rec, out: Path | None) -> None:
 
 def cmd_plan(args) -> int:
     import json
+    import math
 
     from .config import ConfigError
     from .plan_figures import plot_plan
     from .recording import OutputError
 
+    for name, value, ok, allowed in (
+        ("--step", args.step, lambda x: x > 0, "a number > 0 [m]"),
+        ("--threshold", args.threshold, lambda x: 0 <= x < 1, "a number in [0, 1)"),
+    ):
+        if value is not None and not (math.isfinite(value) and ok(value)):
+            raise ConfigError(f"{name}: {value!r} is not {allowed}")
+    if args.range and not (all(map(math.isfinite, args.range)) and args.range[0] < args.range[1]):
+        raise ConfigError(f"--range: {args.range} is not two finite numbers S0 < S1 [m]")
     experiment = build_configured(args.config, args.set)
     options = {"step": args.step, "s_range": tuple(args.range) if args.range else None}
     if args.threshold is not None:
