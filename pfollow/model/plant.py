@@ -12,7 +12,7 @@ import pinocchio as pin
 from ..constants import constant
 from ..exceptions import InvalidParameter
 from .disturbances import Disturbance
-from .limits import per_joint_limits
+from .limits import per_joint_limits, position_limits
 from .robot import Robot
 
 
@@ -124,21 +124,16 @@ class Plant:
 
 
 def _position_limits(robot: Robot, spec) -> list | None:
+    """(q index, lower, upper) per velocity coordinate with finite URDF limits, else None."""
     if spec is None or spec == "none":
         return None
     if spec != "urdf":
         raise InvalidParameter(f"joint_limits: {spec!r} is not 'urdf' or 'none'")
-    model = robot.model
-    limits = []
-    for j in range(1, model.njoints):
-        joint = model.joints[j]
-        if joint.nv == 0:
-            continue
-        lower = float(model.lowerPositionLimit[joint.idx_q])
-        upper = float(model.upperPositionLimit[joint.idx_q])
-        bounded = joint.nq == 1 and math.isfinite(lower) and math.isfinite(upper) and lower < upper
-        limits.append((joint.idx_q, lower, upper) if bounded and upper - lower < 1e6 else None)
-    return limits
+    lower, upper, index = position_limits(robot)
+    return [
+        (int(k), float(lo), float(hi)) if math.isfinite(lo) else None
+        for lo, hi, k in zip(lower, upper, index, strict=True)
+    ]
 
 
 def _limits(robot: Robot, spec) -> np.ndarray | None:

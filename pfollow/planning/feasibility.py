@@ -12,7 +12,7 @@ or a limit is crossed, and the smallest margins along the way (:class:`PathPlan`
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -316,32 +316,9 @@ def plan_path(
         [robot.inverse_dynamics(q, v, a) for q, v, a in zip(path.q, velocity, accel, strict=True)]
     )
     torque = torque.reshape(len(path), robot.nv)
-    plan = PathPlan(
-        path,
-        t,
-        s_dot,
-        s_ddot,
-        velocity,
-        torque,
-        limits,
-        singularity_threshold,
-        float(s_start),
-        (lo, hi),
-    )
-    events = _events(plan, pieces, times, s_d)
-    return PathPlan(
-        path,
-        t,
-        s_dot,
-        s_ddot,
-        velocity,
-        torque,
-        limits,
-        singularity_threshold,
-        float(s_start),
-        (lo, hi),
-        events,
-    )
+    plan = PathPlan(path, t, s_dot, s_ddot, velocity, torque, limits, singularity_threshold,
+                    float(s_start), (lo, hi))  # fmt: skip
+    return replace(plan, events=_events(plan, pieces, times, s_d))
 
 
 def default_limits(robot, torque: np.ndarray | None = None) -> JointLimits:

@@ -142,6 +142,7 @@ def solve_time_optimal(
     the grid of its points) within ``limits`` times their margins, checked at the control
     period ``dt`` [s]. Raises :class:`InvalidParameter` naming ``start_speed`` or
     ``end_speed`` when toppra finds no feasible profile (with the largest it could take)."""
+    import pinocchio as pin
     import toppra
     import toppra.algorithm
     import toppra.constraint as tc
@@ -154,8 +155,6 @@ def solve_time_optimal(
     model, data = robot.model, robot.model.createData()
 
     def inverse_dynamics(q, v, a):
-        import pinocchio as pin
-
         return pin.rnea(model, data, q, v, a)
 
     scale = 1.0
