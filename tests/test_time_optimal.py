@@ -177,3 +177,20 @@ def test_library_error_before_prepare(rtr):
         TimeOptimal(1.0, torque_margin=1.5)
     with pytest.raises(ConfigError, match="velocity_limits"):
         build_configured(str(RTR_EXAMPLE), ["timing.velocity_limits=[0, 1, 1]"])
+
+
+def test_start_and_end_speeds(rtr):
+    """A profile that starts and ends moving: s_d' equals the speeds at the ends, and after
+    the end s_d goes on at the end speed."""
+    law = TimeOptimal(2.0, start_speed=0.3, end_speed=0.2)
+    stage = pf.KinematicController(rtr, pf.Helix(), law)
+    law.prepare(stage, ON_HELIX)
+    T = law.profile.traversal_time
+    assert law(0.0).s_dot == pytest.approx(0.3, abs=1e-9)
+    assert law(T).s_dot == pytest.approx(0.2, abs=1e-9)
+    after = law(T + 1.0)
+    assert after.s_dot == pytest.approx(0.2) and after.s_ddot == 0.0
+    assert after.s == pytest.approx(law(T).s + 0.2)
+    rest = TimeOptimal(2.0)
+    rest.prepare(pf.KinematicController(rtr, pf.Helix(), rest), ON_HELIX)
+    assert rest.profile.traversal_time > T  # a moving start saves time
