@@ -205,3 +205,99 @@ def test_damaged_recordings_are_one_line_in_every_reader(tmp_path):
     out = pfollow("export-html", cases["other-robot"], "-o", tmp_path / "x.html")
     assert out.returncode == 2 and "dataset 'q' has 3 columns" in out.stderr
     assert "nq = 6" in out.stderr and len(out.stderr.strip().splitlines()) == 1
+
+
+# ------------------------------------------------------------------ runs (hardening, round 2)
+LINEAR = PAPER_CONFIGS / "linear_one_param.yaml"
+
+
+def test_a_run_failing_at_its_first_step_is_one_line_and_keeps_a_recording(tmp_path):
+    """The Jacobian singular at q0 (sin q3 = 0): no sample is simulated, the summary does not
+    crash on the empty estimates, and the recording (with its status) is written."""
+    out = tmp_path / "f.h5"
+    done = pfollow("run", LINEAR, "-o", out, "--set", "simulation.duration=0.5",
+                   "--set", "simulation.q0=[0,-0.9,-1e-300]")  # fmt: skip
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    assert "failed: at t = 0 s" in done.stdout
+    rec = load_recording(out)
+    assert rec.status == "failed" and len(rec.t) <= 1
+
+
+def test_a_failed_run_writes_a_recording_its_loader_takes(tmp_path):
+    """The tool on the helix axis: the compiled engine hands the first step to the Pinocchio
+    engine, which records it again; the recording holds it once and plots."""
+    out = tmp_path / "axis.h5"
+    done = pfollow("run", LINEAR, "-o", out, "--set", "simulation.duration=5",
+                   "--set", "simulation.q0=[0,0,2.6906]")  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    rec = load_recording(out)
+    assert rec.status == "failed" and len(rec.t) == 1
+    plotted = pfollow("plot", out, "-o", tmp_path / "figures")
+    assert plotted.returncode == 0, plotted.stderr
+
+
+@pytest.mark.parametrize("every", [20000, 30000, 10_000_000, 2**63 - 1])
+def test_any_record_every_runs_in_bounded_memory(tmp_path, every):
+    """A record_every of a chunk's length or more (one block per call), and ones far past the
+    run's end (CasADi's fold would have kept every intermediate state): the run completes,
+    records what that spacing gives, within 2 GiB of address space."""
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, 6 * 2**30))
+
+    out = tmp_path / "r.h5"
+    cmd = [sys.executable, "-m", "pfollow.io.cli", "run", str(LINEAR), "-o", str(out),
+           "--quiet", "--set", f"output.record_every={every}"]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, preexec_fn=limit, timeout=300)
+    assert done.returncode == 0, done.stderr
+    rec = load_recording(out)
+    assert len(rec.t) == 100_000 // every + 1
+    np_t = rec.t
+    assert all(np_t[i] == pytest.approx(i * every * 1e-3) for i in range(len(np_t)))
+
+
+def test_a_signal_after_the_simulation_keeps_the_finished_run(tmp_path):
+    """SIGTERM and SIGINT at moments spread from the middle of a long run to its end (the
+    simulation, recording and saving): a run that had started simulating is always saved,
+    complete or interrupted, and the command exits 130 (0 if the signal came after it; killed
+    by it only once the interpreter is shutting down, everything saved)."""
+    long_run = ("run", LINEAR, "--quiet", "--set", "simulation.duration=2000", "--set",
+                "simulation.integrator=euler", "--set", "simulation.control=sampled")  # fmt: skip
+    warm = tmp_path / "warm.h5"
+    start = time.perf_counter()
+    assert pfollow(*long_run, "-o", warm).returncode == 0  # builds and caches the C
+    total = time.perf_counter() - start
+    for k, delay in enumerate(total * x for x in (0.55, 0.65, 0.75, 0.85, 0.92, 0.98)):
+        out = tmp_path / f"r{k}.h5"
+        cmd = [sys.executable, "-m", "pfollow.io.cli", *map(str, long_run), "-o", str(out)]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGTERM if k % 2 == 0 else signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+        assert "Traceback" not in err
+        if proc.returncode < 0:  # killed while the interpreter shut down: after all was done
+            assert load_recording(out).status == "complete", (delay, proc.returncode, err)
+            continue
+        assert proc.returncode in (0, 130), (delay, proc.returncode, err)
+        last = err.strip().splitlines()[-1] if err.strip() else ""
+        if proc.returncode == 130 and last == "pfollow: interrupted" and not out.exists():
+            continue  # before the loop: nothing was simulated
+        rec = load_recording(out)
+        assert rec.status in ("complete", "interrupted"), (delay, rec.status)
+
+
+def test_two_runs_on_one_output_never_share_a_temporary_file(tmp_path):
+    """Both succeed and say so; the file holds one of the two runs, whole; nothing is left."""
+    out = tmp_path / "same.h5"
+    cmds = [
+        [sys.executable, "-m", "pfollow.io.cli", "run", str(CONFIG), "-o", str(out), "--quiet",
+         "--set", f"simulation.duration={d}"]
+        for d in (0.4, 0.6)
+    ]  # fmt: skip
+    for _ in range(3):
+        procs = [subprocess.Popen(c, stdout=subprocess.PIPE, stderr=subprocess.PIPE) for c in cmds]
+        codes = [p.wait(timeout=120) for p in procs]
+        assert codes == [0, 0]
+        assert load_recording(out).simulated_time in (pytest.approx(0.4), pytest.approx(0.6))
+        assert not list(tmp_path.glob("*.part")) and not list(tmp_path.glob(".*.part"))

@@ -32,6 +32,7 @@ import numpy as np
 
 from ..constants import LiftedConstants, lift_constants
 from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
+from ..interrupts import interruptible
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.stability import MAX_JOINT_SPEED
 from .arm import CheckedArms
@@ -243,8 +244,7 @@ class CompiledEngine:
             X = ca.MX.sym("X", self.layout.size)
             P = ca.MX.sym("constants", len(self.constants))
             X1, row = self.step_function(X, P)
-            if record_every > 1:
-                X1 = self.advance_function.fold(record_every - 1)(X1, P)
+            X1 = _advanced(self.advance_function, record_every - 1)(X1, P)
             busy = ca.Function("pfollow_busy", [X, P], [X1, row])
             if self.use_compiler is False or find_compiler() is None:
                 # on the virtual machine one flat SX function per block runs about 15 %
@@ -296,23 +296,27 @@ class CompiledEngine:
         )
         buffers[fn.name_in(1)][:] = self.constants
         try:
-            while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
-                state_in[:] = X
-                call()
-                out = table_out
-                X = states[-1].copy()  # mapaccum returns every block's state
-                out = out[out[:, 0] == 1.0].copy()
-                code = int(X[sl["status"]][0])
-                if code and not code & 8:  # refused or diverged: Pinocchio says why, when
-                    X, extra, error = self._handover(X, record_every)
-                    handovers += 1
-                    out = np.concatenate((out, extra)) if len(extra) else out
-                if len(out):
-                    rows.append(out)
-                    if progress is not None:
-                        progress(float(out[-1, 1]))
-                if error is not None:
-                    break
+            with interruptible():
+                while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
+                    state_in[:] = X
+                    call()
+                    out = table_out
+                    X = np.atleast_2d(states)[-1].copy()  # mapaccum: every block's state
+                    out = np.atleast_2d(out)  # (blocks, row), a vector for a single block
+                    out = out[out[:, 0] == 1.0].copy()
+                    code = int(X[sl["status"]][0])
+                    if code and not code & 8:  # refused or diverged: Pinocchio says why, when
+                        X, extra, error = self._handover(X, record_every)
+                        handovers += 1
+                        if len(out) and len(extra):  # the sample both engines recorded, once
+                            extra = extra[extra[:, 1] > out[-1, 1]]
+                        out = np.concatenate((out, extra)) if len(extra) else out
+                    if len(out):
+                        rows.append(out)
+                        if progress is not None:
+                            progress(float(out[-1, 1]))
+                    if error is not None:
+                        break
         except KeyboardInterrupt:
             status = "interrupted"
         code = int(X[sl["status"]][0])
@@ -372,3 +376,25 @@ class CompiledEngine:
             return as_simulation_error(exc, t)
         reasons = "; ".join(msg for bit, msg in STATUS_BITS.items() if code & bit)
         return SimulationError(t, f"{reasons} (compiled engine; the Pinocchio engine disagrees)")
+
+
+FOLD_LENGTH = 1000
+"""The longest single fold of steps between two recorded samples: CasADi's fold keeps every
+intermediate state, so longer runs of steps are folds of folds (bounded memory)."""
+
+
+def _advanced(advance: ca.Function, steps: int) -> ca.Function:
+    """``advance`` applied ``steps`` times (the identity for 0), as nested folds of at most
+    :data:`FOLD_LENGTH` calls each."""
+    if steps <= 0:
+        X, P = (ca.MX.sym(advance.name_in(k), advance.size_in(k)) for k in range(2))
+        return ca.Function("pfollow_identity", [X, P], [X])
+    if steps <= FOLD_LENGTH:
+        return advance.fold(steps)
+    outer, rest = divmod(steps, FOLD_LENGTH)
+    inner = advance.fold(FOLD_LENGTH)
+    whole = _advanced(inner, outer)
+    if rest == 0:
+        return whole
+    X, P = (ca.MX.sym(advance.name_in(k), advance.size_in(k)) for k in range(2))
+    return ca.Function("pfollow_advanced", [X, P], [advance.fold(rest)(whole(X, P), P)])

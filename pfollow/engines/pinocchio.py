@@ -28,6 +28,7 @@ from ..exceptions import (
     SingularConfiguration,
     as_simulation_error,
 )
+from ..interrupts import interruptible
 from ..path.curves import PathPoint, project
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.stability import MAX_JOINT_SPEED
@@ -550,38 +551,39 @@ class PinocchioEngine:
         i = first
         t = i * dt
         try:
-            while i <= last:
-                t = i * dt
-                self.evaluate(t, q, v, a, s_hint)
-                if i % record_every == 0:
-                    out = table[n_rec]
-                    out[0] = 1.0
-                    out[cols["t"]] = t
-                    out[cols["q"]] = q
-                    out[cols["v"]] = v
-                    out[cols["a_hat"]] = a[: self.estimates]
-                    for name in ("u", "xi", "xi_d", "theta_dot_ref", "p", "r"):
-                        out[cols[name]] = B[name]
-                    out[cols["rotation"]] = B["rotation"].T.ravel()  # row by row
-                    out[cols["orientation_error"]] = B["orientation_error"]
-                    for event in JOINT_EVENTS:
-                        out[cols[event.flags]] = B[event.flags]
-                    n_rec += 1
-                    if progress is not None:
-                        progress(t)
-                if i == n_steps:
+            with interruptible():
+                while i <= last:
+                    t = i * dt
+                    self.evaluate(t, q, v, a, s_hint)
+                    if i % record_every == 0:
+                        out = table[n_rec]
+                        out[0] = 1.0
+                        out[cols["t"]] = t
+                        out[cols["q"]] = q
+                        out[cols["v"]] = v
+                        out[cols["a_hat"]] = a[: self.estimates]
+                        for name in ("u", "xi", "xi_d", "theta_dot_ref", "p", "r"):
+                            out[cols[name]] = B[name]
+                        out[cols["rotation"]] = B["rotation"].T.ravel()  # row by row
+                        out[cols["orientation_error"]] = B["orientation_error"]
+                        for event in JOINT_EVENTS:
+                            out[cols[event.flags]] = B[event.flags]
+                        n_rec += 1
+                        if progress is not None:
+                            progress(t)
+                    if i == n_steps:
+                        i += 1
+                        break
+                    if B["any_event"][0]:
+                        for name in plant_events:
+                            flags = B[name]
+                            counts[name] += flags
+                            new = np.isnan(starts[name]) & (flags > 0.5)
+                            starts[name][new] = t
+                    s_now, s_dot = float(B["s"][0]), float(B["s_dot"][0])
+                    q, v, a = self.step(t, q, v, a)
+                    s_hint = s_now + s_dot * dt
                     i += 1
-                    break
-                if B["any_event"][0]:
-                    for name in plant_events:
-                        flags = B[name]
-                        counts[name] += flags
-                        new = np.isnan(starts[name]) & (flags > 0.5)
-                        starts[name][new] = t
-                s_now, s_dot = float(B["s"][0]), float(B["s_dot"][0])
-                q, v, a = self.step(t, q, v, a)
-                s_hint = s_now + s_dot * dt
-                i += 1
         except PfollowError as exc:
             status, error = "failed", as_simulation_error(exc, t)
         except (FloatingPointError, np.linalg.LinAlgError) as exc:

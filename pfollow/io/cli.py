@@ -354,11 +354,8 @@ def _stability_warning(experiment, strict: bool = False):
     return bound
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def cmd_run(args) -> int:
+    from ..interrupts import loop_ended, reset
     from .recording import check_output_path, recording_from_result
 
     experiment = build_configured(args.config, args.set)
@@ -390,20 +387,31 @@ def cmd_run(args) -> int:
             file=sys.stderr,
             flush=True,
         )
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    deferred: list[int] = []
+    reset()
+
+    def on_signal(signum, frame):
+        """Inside the loop, or before it: interrupt (the loop keeps what it simulated).
+        Once the loop has ended: defer until the recording is saved."""
+        if loop_ended():
+            deferred.append(signum)
+            return
+        raise KeyboardInterrupt
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         interrupts_now()
-        result = experiment.run(progress=progress)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-        if bar is not None:
-            bar.close()
-    recording = recording_from_result(result, experiment)
-    old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)  # do not tear the file
-    try:
+        signal.signal(signal.SIGINT, on_signal)
+        try:
+            result = experiment.run(progress=progress)
+        finally:
+            if bar is not None:
+                bar.close()
+        recording = recording_from_result(result, experiment)
         saved, write_error = _save(recording, out)
     finally:
-        signal.signal(signal.SIGINT, old_int)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     if not args.quiet:
         try:
             _summary(recording, saved)
@@ -416,7 +424,9 @@ def cmd_run(args) -> int:
     if write_error is not None:
         print(f"pfollow: error: {write_error}", file=sys.stderr)
         return EXIT_USAGE
-    if result.status == "interrupted":
+    if result.status == "interrupted" or deferred:
+        if deferred:
+            print("pfollow: interrupted after the run; its recording was saved", file=sys.stderr)
         return EXIT_INTERRUPTED
     if args.view:
         from .viewer import serve
@@ -484,7 +494,7 @@ def _summary(rec, out: Path | None) -> None:
             f"  the path ended: s_d reached its end (s = {rec.s_d[-1]:.4g} m) at t = {t_end:.4g} s "
             "and was held there"
         )
-    for j, name in enumerate(rec.estimate_names):
+    for j, name in enumerate(rec.estimate_names if len(rec.t) else ()):
         print(
             f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
             f"error {rec.a_tilde[-1, j]:+.3e})"

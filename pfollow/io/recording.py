@@ -253,24 +253,35 @@ def recording_from_result(result, experiment) -> Recording:
 
 def save_recording(recording: Recording, path: str | Path) -> Path:
     """Write ``recording`` to ``path`` (HDF5), atomically: the file is built in memory,
-    written to ``<path>.part`` and renamed, so a file that exists is never half-written. A
-    failed write (read-only or full file system, ...) removes the ``.part`` and raises
-    :class:`OutputError`."""
+    written to a temporary file of this writer's own beside it (``.<name>.<random>.part``)
+    and renamed, so a file that exists is never half-written and two writers of one path
+    never share a temporary file (the last to finish wins). A failed write (read-only or full
+    file system, ...) removes the ``.part`` and raises :class:`OutputError`."""
     path = check_output_path(path)
     data = _hdf5_bytes(recording)
-    tmp = path.with_name(path.name + ".part")
-    try:
-        with open(tmp, "wb") as f:
+    tmp = None
+    try:  # a temporary file of this writer's own: two runs on one path never share it
+        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+        tmp = Path(name)
+        os.chmod(tmp, 0o666 & ~_umask())  # as open() would create it, not mkstemp's 0600
+        with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except OSError as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
         raise OutputError(f"{path}: cannot write the recording ({_why(exc)})") from None
     recording.path = path
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _hdf5_bytes(recording: Recording) -> bytes:

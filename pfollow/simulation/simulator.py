@@ -262,6 +262,7 @@ class Simulator:
         a = self.controller.initial_state(q, v, a)  # the law's internal states after a_hat
         record_every = max(1, int(record_every))
         n_steps, _, _ = self.plan(duration, record_every)
+        record_every = min(record_every, n_steps + 1)  # past the run's end: only t = 0
         compiled = self.compiled_engine()
         if compiled is not None:
             return self._run_compiled(compiled, q, v, a, s0, n_steps, record_every, progress)
