@@ -249,3 +249,21 @@ def test_the_docs_control_loop_compiles_and_runs(tmp_path):
     subprocess.run([cc, *STRICT_FLAGS, f"-I{export.folder}", *sources, "-lm", "-o", exe],
                    check=True)  # fmt: skip
     assert subprocess.run([exe]).returncode == 0
+
+
+def test_one_absurd_sample_does_not_derail_the_next(tmp_path):
+    """A sample with v = 1e200 (flagged), then the arm at rest: the foot-point guess was
+    held, so the very next sample is healthy again (it took 760 samples when the guess
+    jumped to s + s_dot period = 1e197)."""
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    export = write_export(experiment(path), tmp_path / "e")
+    ctl = export.controller
+    rest = np.concatenate([[0.0], ctl.q0, np.zeros(3), ctl.initial_estimates, [ctl.s_hint]])
+    absurd = rest.copy()
+    absurd[4:7] = 1e200
+    rows = np.array([absurd] + [rest] * 5)
+    rows[:, 0] = np.arange(len(rows)) * ctl.period
+    out = run_replay(export, rows, carried=True, flags=(*STRICT_FLAGS, *SANITIZE_FLAGS))
+    status = out[:, -1].astype(int)
+    assert status[0] != 0 and np.all(status[1:] == 0), status
+    assert np.all(np.isfinite(out[:, :3])) and np.abs(out[1:, :3]).max() < 1e4

@@ -29,8 +29,9 @@ STATUS_BITS = {
 """The status word of one sample: bit -> (the C name's suffix, its meaning). A sample with
 bit 1, 2, 4 or 16 set leaves the estimates as they were. The next foot-point guess is
 s + s_dot period after a healthy sample; the last Newton iterate s after one whose projection
-did not converge or whose P J is ill-conditioned (the next sample goes on from there); the
-old guess after a non-finite input or foot point."""
+did not converge, whose P J is ill-conditioned, or whose predicted move s_dot period is
+longer than the path's projection window (an absurd joint speed); the old guess after a
+non-finite input, foot point or output (so one absurd sample cannot throw the guess away)."""
 
 HOLDING = 1 | 2 | 4 | 16
 """The bits that keep the estimates unchanged."""
@@ -102,6 +103,8 @@ def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExpor
     input_ok = all_finite(ca.vertcat(t, q, v, a, hint, P, period))
     output_ok = all_finite(ca.vertcat(u, rate))
     ill = ca.logic_or(out["margin_jacobian"] < tol, out["margin_path"] < tol)
+    step = s_dot * period  # the foot point's predicted move, trusted within the window
+    window = ctl.kinematic.curve.projection_window
     status = (1 - out["converged"]) + 2 * ill + 4 * (1 - input_ok) + 8 * limited
     status = status + 16 * (1 - output_ok)
     hold = (1 - out["converged"]) + ill + (1 - input_ok) + (1 - output_ok) > 0
@@ -110,8 +113,12 @@ def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExpor
         "a_hat_next": ca.if_else(hold, a, a + period * rate),
         "a_hat_rate": ca.if_else(output_ok, rate, ca.DM.zeros(k)),
         "s_hint_next": ca.if_else(
-            ca.logic_and(input_ok, all_finite(ca.vertcat(s, s_dot))),
-            ca.if_else(ca.logic_or(1 - out["converged"], ill), s, s + s_dot * period),
+            ca.logic_and(ca.logic_and(input_ok, output_ok), all_finite(ca.vertcat(s, s_dot))),
+            ca.if_else(
+                ca.logic_or(ca.logic_or(1 - out["converged"], ill), ca.fabs(step) > window),
+                s,
+                s + step,
+            ),
             hint,
         ),
         "s": s,
