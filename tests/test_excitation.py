@@ -112,3 +112,32 @@ def test_the_estimates_converge_along_the_excited_directions_only():
     assert lam0 < 1e-8 * lam1
     assert abs(end0 - start0) < 1e-4 * abs(start0)  # the difference: hardly touched
     assert abs(end1) < 0.5 * abs(start1)  # the sum: corrected
+
+
+def test_excitation_refuses_a_foreign_recording_and_a_file_as_output(tmp_path):
+    """A recording whose estimates are not its configuration's unknowns (edited config), and
+    -o naming a file: one line each, exit status 2, before any computation."""
+    import h5py
+
+    rec = tmp_path / "r.h5"
+    done = pfollow("run", PAPER_CONFIGS / "linear_one_param.yaml", "-o", rec, "--quiet",
+                   "--set", "simulation.duration=1")  # fmt: skip
+    assert done.returncode == 0
+    a_file = tmp_path / "file"
+    a_file.write_text("")
+    out = pfollow("excitation", rec, "-o", a_file)
+    assert out.returncode == 2 and "is a file, not a folder" in out.stderr
+    with h5py.File(rec, "r+") as f:  # the same run, its config now with two unknowns
+        import yaml
+
+        key = "config" if "config" in f.attrs else None
+        assert key, list(f.attrs)
+        config = yaml.safe_load(f.attrs[key])
+        config["controller"]["dynamic"]["unknown"] = ["a4", "a5"]
+        config["controller"]["dynamic"]["initial_estimates"] = [40.0, 49.05]
+        f.attrs[key] = yaml.safe_dump(config)
+    out = pfollow("excitation", rec, "-o", tmp_path / "ex")
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1 and "another configuration" in lines[0], (
+        out.stderr
+    )

@@ -267,3 +267,24 @@ def test_one_absurd_sample_does_not_derail_the_next(tmp_path):
     status = out[:, -1].astype(int)
     assert status[0] != 0 and np.all(status[1:] == 0), status
     assert np.all(np.isfinite(out[:, :3])) and np.abs(out[1:, :3]).max() < 1e4
+
+
+def test_bad_output_prefix_and_foreign_recordings_are_refused_first(tmp_path):
+    """-o a file or under a file, a 300-character prefix, --check with a recording of another
+    configuration: one line, exit status 2, and nothing written."""
+    config = PAPER_CONFIGS / "linear_one_param.yaml"
+    a_file = tmp_path / "file"
+    a_file.write_text("")
+    other = tmp_path / "other.h5"
+    assert pfollow("run", PAPER_CONFIGS / "linear_two_params.yaml", "-o", other, "--quiet",
+                   "--set", "simulation.duration=0.2").returncode == 0  # fmt: skip
+    for args, expected in (
+        (["-o", a_file], "is a file, not a folder"),
+        (["-o", a_file / "sub"], "cannot create the folder"),
+        (["-o", tmp_path / "p", "--prefix", "p" * 300], "at most 64"),
+        (["-o", tmp_path / "c", "--check", other], "another configuration"),
+    ):
+        done = pfollow("export-c", config, *args)
+        lines = done.stderr.strip().splitlines()
+        assert done.returncode == 2 and len(lines) == 1 and expected in lines[0], done.stderr
+    assert not list((tmp_path / "c").glob("*.c"))  # refused before writing

@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 import yaml
-from conftest import paper_config_dict, pfollow
+from conftest import ROOT, paper_config_dict, pfollow
 
 from pfollow.io.config import ConfigError, parse_config
 from pfollow.io.experiment import build_experiment
@@ -221,7 +221,6 @@ def test_the_command_line_refuses_bad_input_in_one_line(tmp_path):
 
 
 def test_the_shipped_sweeps_are_valid(tmp_path):
-    from conftest import ROOT
 
     from pfollow.study.tune import load_tune_file
 
@@ -299,3 +298,24 @@ def test_tune_reports_when_no_trial_meets_the_constraints(tmp_path):
     bad = _tune_file(tmp_path, constraint={"metric": "speed", "at_most": 1.0})
     refused = pfollow("tune", bad, "-o", tmp_path / "out2")
     assert refused.returncode == 2 and "'speed'" in refused.stderr
+
+
+@pytest.mark.parametrize("command", ["sweep", "tune"])
+def test_bad_output_and_scheduler_are_one_line_before_any_cluster(tmp_path, command):
+    """-o naming a file or a path under a file, and a malformed --scheduler: one line, exit
+    status 2, before a cluster starts (no cluster.json, no study.db written anywhere)."""
+    study = (
+        ROOT / "configs" / "sweeps" / ("kp_grid.yaml" if command == "sweep" else "ur5_tune.yaml")
+    )
+    a_file = tmp_path / "file"
+    a_file.write_text("")
+    for args, expected in (
+        (["-o", a_file], "is a file, not a folder"),
+        (["-o", a_file / "sub"], "cannot create the folder"),
+        (["-o", tmp_path / "out", "--scheduler", "tcp://::::::"], "--scheduler"),
+        (["-o", tmp_path / "out", "--scheduler", "garbage"], "--scheduler"),
+    ):
+        done = pfollow(command, study, *args)
+        lines = done.stderr.strip().splitlines()
+        assert done.returncode == 2 and len(lines) == 1 and expected in lines[0], done.stderr
+    assert not (tmp_path / "out" / "cluster.json").exists()

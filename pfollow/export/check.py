@@ -90,6 +90,34 @@ def run_replay(export: Export, rows: np.ndarray, carried: bool, flags=STRICT_FLA
         return np.fromfile(out, "<f8").reshape(len(rows), nv + na + 2)
 
 
+def check_recording_matches(recording, experiment, source: str = "--check") -> None:
+    """Raise :class:`~pfollow.exceptions.InvalidParameter` naming ``source`` when
+    ``recording`` is not a run of ``experiment``'s configuration: another robot, estimates,
+    path, timing law, controller or control period (the first that differs is named)."""
+    from ..exceptions import InvalidParameter
+
+    mine = experiment.config.model_dump(mode="json")
+    theirs = recording.config or {}
+    if tuple(recording.estimate_names) != tuple(experiment.estimate_names):
+        raise InvalidParameter(
+            f"{source}: the recording's estimates {list(recording.estimate_names)} are not the "
+            f"configuration's {list(experiment.estimate_names)}: it is a run of another "
+            "configuration"
+        )
+    keys = [("robot", "frame"), ("robot", "example"), ("robot", "locked_joints"), ("path",),
+            ("timing",), ("controller",), ("simulation", "dt")]  # fmt: skip
+    for key in keys:
+        a, b = mine, theirs
+        for part in key:
+            a = a.get(part) if isinstance(a, dict) else None
+            b = b.get(part) if isinstance(b, dict) else None
+        if a != b:
+            raise InvalidParameter(
+                f"{source}: the recording's {'.'.join(key)} differs from the configuration's "
+                "(it is a run of another configuration); replay a recording of this one"
+            )
+
+
 def replay(export: Export, recording, flags=STRICT_FLAGS) -> ReplayCheck:
     """Drive the export over ``recording`` (a :class:`~pfollow.io.recording.Recording`) and
     compare. A recording of every step of a sampled run with semi-implicit Euler is replayed

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 EXIT_DISAGREES = 1
 CHECK_TOLERANCE = 1e-9
 """Largest difference in torque [N m, N] and estimate that ``--check`` accepts."""
@@ -37,13 +39,16 @@ def add_export_parser(sub, config_options) -> None:
 
 def cmd_export_c(args) -> int:
     from ..io.cli import build_configured
-    from ..io.recording import load_recording
-    from .check import replay
+    from ..io.recording import check_output_folder, load_recording
+    from .check import check_recording_matches, replay
     from .writer import check_prefix, write_export
 
     check_prefix(args.prefix)
+    check_output_folder(args.output)
     recording = load_recording(args.check) if args.check else None
     experiment = build_configured(args.config, args.set)
+    if recording is not None:
+        check_recording_matches(recording, experiment, args.check)
     export = write_export(experiment, args.output, args.prefix, args.config, args.with_plant)
     ctl = export.controller
     names = ", ".join(p.name for p in export.files)
@@ -59,9 +64,14 @@ def cmd_export_c(args) -> int:
     check = replay(export, recording)
     how = "state carried from the first sample" if check.carried else "sample by sample"
     agrees = check.agrees(CHECK_TOLERANCE)
+    estimates = (
+        "the estimates not compared (sample by sample)"
+        if math.isnan(check.max_estimate_error)
+        else f"max |d a_hat| = {check.max_estimate_error:.3g}"
+    )
     print(
         f"check against {args.check}: {check.samples} samples ({how}), max |du| = "
-        f"{check.max_torque_error:.3g}, max |d a_hat| = {check.max_estimate_error:.3g}: "
+        f"{check.max_torque_error:.3g}, {estimates}: "
         + (
             f"agree to {CHECK_TOLERANCE:g}"
             if agrees

@@ -44,9 +44,18 @@ class Export:
         return self.name + "_"
 
 
+MAX_PREFIX = 64
+"""The longest export name: file names stay far below 255 bytes and symbols readable."""
+
+
 def check_prefix(prefix: str) -> str:
     """The export's name from ``--prefix`` (``pfollow`` or ``pfollow_``)."""
     name = prefix[:-1] if prefix.endswith("_") else prefix
+    if len(name) > MAX_PREFIX:
+        raise InvalidParameter(
+            f"--prefix: {len(name)} characters; at most {MAX_PREFIX} (it begins every symbol "
+            "and file name of the export)"
+        )
     if not IDENTIFIER.fullmatch(name) or any(name.lower().startswith(r) for r in RESERVED):
         raise InvalidParameter(
             f"--prefix: {prefix!r} must be a C identifier (a letter, then letters, digits or _) "

@@ -516,7 +516,7 @@ def cmd_plan(args) -> int:
 
     from .config import ConfigError
     from .plan_figures import plot_plan
-    from .recording import OutputError
+    from .recording import OutputError, check_output_folder
 
     for name, value, ok, allowed in (
         ("--step", args.step, lambda x: x > 0, "a number > 0 [m]"),
@@ -534,11 +534,8 @@ def cmd_plan(args) -> int:
         plan = experiment.plan(**options)
     except PfollowError as exc:
         raise ConfigError(f"{args.config}: {exc}") from exc
-    out = Path(args.output) if args.output else Path("plans") / experiment.name
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"{out}: exists and is not a folder; give another -o")
+    out = check_output_folder(Path(args.output) if args.output else Path("plans") / experiment.name)
     try:
-        out.mkdir(parents=True, exist_ok=True)
         tmp = out / ".plan.json.part"
         tmp.write_text(json.dumps(plan.to_dict(), allow_nan=False))
         tmp.replace(out / "plan.json")
@@ -602,13 +599,13 @@ def cmd_export_html(args) -> int:
 def cmd_excitation(args) -> int:
     from ..simulation.excitation import excitation
     from .plotting import plot_excitation
-    from .recording import load_recording
+    from .recording import check_output_folder, load_recording
 
     rec = load_recording(args.recording)
+    out = Path(args.output) if args.output else Path(args.recording).with_suffix("")
+    out = check_output_folder(out if args.output else out.parent / f"{out.name}_excitation")
     ex = excitation(rec, args.window)
     print(ex.summary())
-    out = Path(args.output) if args.output else Path(args.recording).with_suffix("")
-    out = out if args.output else out.parent / f"{out.name}_excitation"
     for path in plot_excitation(ex, out, f"{rec.name}: excitation"):
         print(f"  figure: {path}")
     return 0

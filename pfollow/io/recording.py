@@ -90,6 +90,31 @@ def check_output_path(path: str | Path) -> Path:
     return path
 
 
+def check_output_folder(path: str | Path, option: str = "-o") -> Path:
+    """Check, before any work, that the folder ``path`` can hold a command's output: not a
+    file, not under a file, creatable (it is created) and taking a small write. Raises
+    :class:`OutputError` naming ``option`` and saying why not."""
+    text = str(path)
+    if "\0" in text:
+        raise OutputError(f"{option} {_cut(text)}: a folder name cannot contain a NUL byte")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{option} {text}: is a file, not a folder; give a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(f"{option} {text}: a part of the path is a file") from None
+    except OSError as exc:
+        raise OutputError(f"{option} {text}: cannot create the folder ({_why(exc)})") from None
+    try:  # root ignores file modes: only a real write tells
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".pfollow-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise OutputError(f"{option} {text}: cannot write in the folder ({_why(exc)})") from None
+    return path
+
+
 def fallback_path(name: str) -> Path:
     """Where a recording goes when its own path fails after simulating: the temp folder."""
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")

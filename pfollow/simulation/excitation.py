@@ -147,6 +147,13 @@ def excitation(recording, window: float | None = None, experiment=None) -> Excit
     n = len(recording.t)
     if n < 2:
         raise InvalidParameter(f"excitation: the recording holds {n} sample(s), need two")
+    recorded = recording.a_hat.shape[1] if recording.a_hat.ndim == 2 else 0
+    if recorded < par.size:
+        raise InvalidParameter(
+            f"excitation: the configuration has {par.size} unknowns ({list(par.estimate_names)})"
+            f" but the recording holds {recorded} estimates; it is a recording of another "
+            "configuration"
+        )
     Y = regressor_along(experiment, recording)
     h = np.diff(recording.t, prepend=recording.t[0])  # the rectangle rule, left to right
     h[0] = h[1] if n > 1 else 0.0
@@ -198,6 +205,6 @@ def regressor_along(experiment, recording) -> np.ndarray:
     fn = ca.Function("pfollow_excitation", [t, q, v, a, s], [ca.vec(Y1)])
     n = len(recording.t)
     mapped = fn.map(n)
-    a_hat = recording.a_hat.reshape(n, k)
+    a_hat = recording.a_hat[:, :k].reshape(n, k)
     columns = mapped(recording.t, recording.q.T, recording.v.T, a_hat.T, recording.s)
     return np.asarray(columns).T.reshape(n, k, nv).transpose(0, 2, 1)

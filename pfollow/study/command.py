@@ -58,7 +58,7 @@ def cmd_sweep(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise InvalidParameter(f"--workers: {args.workers} must be at least 1")
     sweep = load_sweep_file(args.sweep)
-    folder = Path(args.output) if args.output else Path("sweeps") / Path(args.sweep).stem
+    folder = _study_options(args, Path(args.output or Path("sweeps") / Path(args.sweep).stem))
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm
@@ -107,7 +107,7 @@ def cmd_tune(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise InvalidParameter(f"--workers: {args.workers} must be at least 1")
     tuning = load_tune_file(args.tune)
-    folder = Path(args.output) if args.output else Path("sweeps") / Path(args.tune).stem
+    folder = _study_options(args, Path(args.output or Path("sweeps") / Path(args.tune).stem))
     interrupts_now()
     summary = run_tuning(
         tuning, folder, args.workers, args.scheduler, args.resume,
@@ -125,3 +125,23 @@ def cmd_tune(args) -> int:
         print(f"  best {tuning.spec.objective.metric}: {summary.best_value:.4g} ({shown})")
         print(f"  best configuration: {folder / 'best.yaml'}")
     return 0 if summary.status == "complete" else EXIT_INTERRUPTED
+
+
+def _study_options(args, folder: Path) -> Path:
+    """The output folder (checked writable, created) after the scheduler's address is checked
+    to be one (tcp://HOST:PORT), both before a cluster starts."""
+    from ..exceptions import InvalidParameter
+    from ..io.recording import check_output_folder
+
+    if args.scheduler is not None:
+        from distributed.comm import parse_address, parse_host_port
+
+        try:
+            _, where = parse_address(args.scheduler)
+            parse_host_port(where)
+        except (ValueError, TypeError) as exc:
+            raise InvalidParameter(
+                f"--scheduler: {args.scheduler!r} is not a scheduler address ({exc}); give "
+                "tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786"
+            ) from None
+    return check_output_folder(folder)
