@@ -56,6 +56,12 @@ def test_axes_expand_by_product_and_zip(tmp_path):
         ({"controller.kinematic.Kp": {"grid": [1.0], "uniform": [0, 1]}}, {}, "exactly one"),
         ({"controller.kinematic.Kp": {"uniform": [0.1, 1.0]}}, {}, "samples: required"),
         ({"controller.kinematic.Kp": {"grid": [1.0]}}, {"metrics": ["speed"]}, "rms_path_error"),
+        ({"controller.kinematic.Kp": {"grid": [0.5, "abc"]}}, {}, r"controller\.kinematic\.Kp"),
+        ({"controller.kinematic.Kp": {"choice": [0.5, "abc"], "samples": 3}}, {}, "Kp"),
+        ({"controller.kinematic.Kp": {"uniform": [1.0, math.nan], "samples": 2}}, {}, "finite"),
+        ({"controller.kinematic.Kp": {"log_uniform": [1.0, math.inf], "samples": 2}}, {}, "finite"),
+        ({"controller.kinematic.Kp": {"normal": [1.0, math.nan], "samples": 2}}, {}, "finite"),
+        ({"controller.kinematic.Kp": {"uniform": [1.0, 0.5], "samples": 2}}, {}, "low < high"),
     ],
 )
 def test_a_bad_sweep_file_is_one_error_naming_the_key(tmp_path, axes, extra, message):
@@ -319,3 +325,18 @@ def test_bad_output_and_scheduler_are_one_line_before_any_cluster(tmp_path, comm
         lines = done.stderr.strip().splitlines()
         assert done.returncode == 2 and len(lines) == 1 and expected in lines[0], done.stderr
     assert not (tmp_path / "out" / "cluster.json").exists()
+
+
+def test_an_axis_of_mixed_kinds_keeps_its_table(tmp_path):
+    """Kp as a number and as a diagonal, both valid: every run completes and the Parquet
+    table is written (the mixed column as JSON text), with the CSV and the log."""
+    import pandas as pd
+
+    path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.5, [0.5, 0.6, 0.7]]}},
+                       duration=0.2)  # fmt: skip
+    out = tmp_path / "out"
+    summary = run_sweep(load_sweep_file(path), out, workers=1)
+    assert (summary.ran, summary.failed) == (2, 0)
+    table = pd.read_parquet(out / "results.parquet")
+    assert len(table) == 2 and list(table["status"]) == ["complete", "complete"]
+    assert json.loads(table["controller.kinematic.Kp"][1]) == [0.5, 0.6, 0.7]

@@ -14,6 +14,7 @@ keep: summary                          # summary | recordings
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 from typing import Any, Literal
@@ -55,6 +56,13 @@ class Axis(BaseModel):
             raise ValueError(f"samples: required with {given[0]}")
         if self.log_uniform is not None and not 0 < self.log_uniform[0] < self.log_uniform[1]:
             raise ValueError("log_uniform: needs 0 < low < high")
+        bounds = getattr(self, given[0]) if given[0] in ("uniform", "log_uniform", "normal") else ()
+        if not all(math.isfinite(x) for x in bounds):
+            raise ValueError(f"{given[0]}: {list(bounds)} must be finite numbers")
+        if self.uniform is not None and not self.uniform[0] < self.uniform[1]:
+            raise ValueError("uniform: needs low < high")
+        if self.normal is not None and not self.normal[1] > 0:
+            raise ValueError("normal: needs a standard deviation > 0")
         return self
 
     @property
@@ -110,9 +118,33 @@ def load_sweep_file(path: str | Path) -> Sweep:
     first = {key: first_value(axis) for key, axis in spec.axes.items()}
     try:  # every axis names a key the configuration accepts, with a value of its kind
         parse_config(with_values(base, first), f"{path} (axes at their first values)")
+        for key, axis in spec.axes.items():  # and every value it takes (up to a bound)
+            for value in axis_values(axis)[1:MAX_CHECKED_VALUES]:
+                parse_config(with_values(base, {**first, key: value}),
+                             f"{path} (axes.{key} = {value!r})")  # fmt: skip
     except ConfigError as exc:
         raise ConfigError(str(exc)) from None
     return sweep
+
+
+MAX_CHECKED_VALUES = 1000
+"""The most values of one axis checked against the configuration up front."""
+
+
+def axis_values(axis: Axis) -> list[Any]:
+    """The values to check of an axis: a grid's or a choice's distinct values, a range's
+    two ends."""
+    kind = axis.kind
+    if kind in ("grid", "choice"):
+        seen, out = set(), []
+        for value in getattr(axis, kind):
+            key = repr(value)
+            if key not in seen:
+                seen.add(key)
+                out.append(value)
+        return out
+    low, high = getattr(axis, kind)
+    return [float(low)] if kind == "normal" else [float(low), float(high)]
 
 
 def read_base(base: str | dict, fixed: dict, path: Path) -> tuple[dict, Path]:

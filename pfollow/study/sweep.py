@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import signal
 import time
@@ -231,7 +232,16 @@ def write_table(folder: Path, rows: dict[int, dict]) -> None:
 
     frame = pd.DataFrame([rows[i] for i in sorted(rows)])
     frame.to_csv(folder / TABLE[0], index=False)
+    for column in frame.columns:  # Parquet wants one type a column: mixed ones as JSON
+        values = [v for v in frame[column] if v is not None and not _is_nan(v)]
+        if len({type(v) for v in values}) > 1 or any(isinstance(v, list | dict) for v in values):
+            frame[column] = [v if v is None or isinstance(v, str) else json.dumps(v)
+                             for v in frame[column]]  # fmt: skip
     frame.to_parquet(folder / TABLE[1], index=False)
+
+
+def _is_nan(value) -> bool:
+    return isinstance(value, float) and math.isnan(value)
 
 
 def load_sweep(folder: str | Path):
