@@ -340,3 +340,14 @@ def test_an_axis_of_mixed_kinds_keeps_its_table(tmp_path):
     table = pd.read_parquet(out / "results.parquet")
     assert len(table) == 2 and list(table["status"]) == ["complete", "complete"]
     assert json.loads(table["controller.kinematic.Kp"][1]) == [0.5, 0.6, 0.7]
+
+
+def test_the_summary_ranks_only_finished_runs(tmp_path):
+    """A failed point's metric is NaN: best and worst are of the runs that have one."""
+    path = _sweep_file(tmp_path, {"controller.dynamic.Kd": {"grid": [50.0, -1.0, 100.0]}},
+                       duration=0.3)  # fmt: skip
+    done = pfollow("sweep", path, "-o", tmp_path / "out", "--workers", "1")
+    assert done.returncode == 0, done.stderr
+    worst = [line for line in done.stdout.splitlines() if "worst by" in line]
+    assert len(worst) == 1 and "nan" not in worst[0] and "Kd=100.0" in worst[0]
+    assert "dashboard" not in done.stdout or "127.0.0.1" in done.stdout

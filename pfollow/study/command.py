@@ -90,8 +90,10 @@ def cmd_sweep(args) -> int:
     )
     table = load_sweep(folder)
     first = sweep.spec.metrics[0]
+    ranked = table.iloc[0:0]
     if first in table and len(table) and table[first].dtype.kind == "f":
-        ranked = table.sort_values(first)
+        ranked = table[table[first].map(math.isfinite)].sort_values(first)  # failed rows: NaN
+    if len(ranked):
         for label, row in (("best", ranked.iloc[0]), ("worst", ranked.iloc[-1])):
             varied = ", ".join(f"{k}={row[k]}" for k in sweep.spec.axes)
             print(f"  {label} by {first}: {row[first]:.4g} at point {row['point']} ({varied})")

@@ -193,9 +193,10 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
             )  # fmt: skip
         client = Client(cluster)
     client.run(_preload)
-    info = f"{client.scheduler.address}, {len(client.scheduler_info()['workers'])} workers"
-    if client.dashboard_link:
-        info += f", dashboard {client.dashboard_link}"
+    scheduler_info = client.scheduler_info()
+    info = f"{client.scheduler.address}, {len(scheduler_info['workers'])} workers"
+    if "dashboard" in scheduler_info.get("services", {}) and client.dashboard_link:
+        info += f", dashboard {client.dashboard_link}"  # only where the scheduler serves one
     return client, cluster, info
 
 
