@@ -71,22 +71,9 @@ def check_output_path(path: str | Path) -> Path:
     if path.is_dir():
         raise OutputError(f"{text}: is a directory; give a file name, e.g. {path / 'run.h5'}")
     parent = path.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise OutputError(f"{text}: its folder {parent} is a file") from None
-    except OSError as exc:
-        raise OutputError(f"{text}: cannot create the folder {parent} ({_why(exc)})") from None
-    try:  # root ignores file modes: only a real write tells
-        fd, probe = tempfile.mkstemp(dir=parent, prefix=".pfollow-probe-")
-        try:
-            os.write(fd, b"\0" * 4096)
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-            os.unlink(probe)
-    except OSError as exc:
-        raise OutputError(f"{text}: cannot write in {parent} ({_why(exc)})") from None
+    _writable_folder(parent, f"{text}: its folder {parent} is a file",
+                     f"{text}: cannot create the folder {parent}",
+                     f"{text}: cannot write in {parent}")  # fmt: skip
     return path
 
 
@@ -100,19 +87,31 @@ def check_output_folder(path: str | Path, option: str = "-o") -> Path:
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise OutputError(f"{option} {text}: is a file, not a folder; give a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise OutputError(f"{option} {text}: a part of the path is a file") from None
-    except OSError as exc:
-        raise OutputError(f"{option} {text}: cannot create the folder ({_why(exc)})") from None
-    try:  # root ignores file modes: only a real write tells
-        fd, probe = tempfile.mkstemp(dir=path, prefix=".pfollow-probe-")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise OutputError(f"{option} {text}: cannot write in the folder ({_why(exc)})") from None
+    _writable_folder(path, f"{option} {text}: a part of the path is a file",
+                     f"{option} {text}: cannot create the folder",
+                     f"{option} {text}: cannot write in the folder")  # fmt: skip
     return path
+
+
+def _writable_folder(folder: Path, under_a_file: str, cannot_create: str, cannot_write: str):
+    """Create ``folder`` (with its parents) and write 4 KiB in it, raising
+    :class:`OutputError` with the message for what failed (and the system's reason)."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(under_a_file) from None
+    except OSError as exc:
+        raise OutputError(f"{cannot_create} ({_why(exc)})") from None
+    try:  # root ignores file modes: only a real write tells
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".pfollow-probe-")
+        try:
+            os.write(fd, b"\0" * 4096)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+            os.unlink(probe)
+    except OSError as exc:
+        raise OutputError(f"{cannot_write} ({_why(exc)})") from None
 
 
 def fallback_path(name: str) -> Path:
