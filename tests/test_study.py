@@ -351,3 +351,50 @@ def test_the_summary_ranks_only_finished_runs(tmp_path):
     worst = [line for line in done.stdout.splitlines() if "worst by" in line]
     assert len(worst) == 1 and "nan" not in worst[0] and "Kd=100.0" in worst[0]
     assert "dashboard" not in done.stdout or "127.0.0.1" in done.stdout
+
+
+def test_resume_refuses_another_study_and_a_foreign_folder(tmp_path):
+    """The folder's rows belong to one study (a hash of its axes, metrics and base): resuming
+    with an edited grid is refused and sweep.yaml is left as it was; a folder of other files
+    is not adopted."""
+    path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.3, 3.0]}}, duration=0.2)
+    out = tmp_path / "out"
+    assert run_sweep(load_sweep_file(path), out, workers=1).ran == 2
+    before = (out / "sweep.yaml").read_text()
+    edited = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [1.0, 10.0]}},
+                         duration=0.2)  # fmt: skip
+    with pytest.raises(ConfigError, match="another study"):
+        run_sweep(load_sweep_file(edited), out, workers=1, resume=True)
+    assert (out / "sweep.yaml").read_text() == before
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("my files")
+    with pytest.raises(ConfigError, match="holds files but no sweep"):
+        run_sweep(load_sweep_file(path), mine, workers=1, resume=True)
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+
+
+def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):
+    """Lines a crash or an editor damaged (a number, an object without point, a non-integer
+    point, bytes that are not UTF-8, a cut last line) and a row the cluster failed (status
+    error): --resume runs exactly the points that lack a good row, every row lands on its own
+    line, and the folder plots."""
+    path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.3, 1.0, 3.0]}},
+                       duration=0.2)  # fmt: skip
+    out = tmp_path / "out"
+    sweep = load_sweep_file(path)
+    assert run_sweep(sweep, out, workers=1).ran == 3
+    log = out / "results.jsonl"
+    rows = [json.loads(line) for line in log.read_text().splitlines()]
+    by_point = {r["point"]: r for r in rows}
+    lost = dict(by_point[1], status="error", message="KilledWorker: ...")
+    damaged = b"\n".join([
+        json.dumps(by_point[0]).encode(), b"42", b'{"status": "complete"}', b'{"point": "x"}',
+        b"\xff\xfe not utf-8", json.dumps(lost).encode(), json.dumps(by_point[2]).encode()[:25],
+    ])  # fmt: skip
+    log.write_bytes(damaged)  # no newline at the end: the last row was cut mid-write
+    again = run_sweep(sweep, out, workers=1, resume=True)
+    assert again.ran == 2  # point 1 (the lost worker's) and point 2 (cut)
+    table = load_sweep(out)
+    assert sorted(table["point"]) == [0, 1, 2] and set(table["status"]) == {"complete"}
+    assert pfollow("plot", out, "-o", tmp_path / "figs").returncode == 0

@@ -30,6 +30,8 @@ from .spec import Sweep, with_values
 
 LOG = "results.jsonl"
 TABLE = ("results.csv", "results.parquet")
+TABLE_INTERVAL = 2.0
+"""The longest time [s] the results tables lag behind the log during a sweep."""
 
 
 class SweepSummary(NamedTuple):
@@ -93,19 +95,79 @@ def _cell(value: Any) -> Any:
     return yaml.safe_dump(value, default_flow_style=True).strip()
 
 
-def finished_points(folder: Path) -> dict[int, dict]:
-    """The rows already in ``folder``'s log, by point (the last row of a point wins)."""
+def finished_points(
+    folder: Path, points: list[dict] | None = None, rerun_errors: bool = False
+) -> dict[int, dict]:
+    """The rows already in ``folder``'s log, by point (the last row of a point wins). A line
+    that is not a row (cut by a crash, damaged: not a JSON object with an integer ``point``,
+    not UTF-8) is passed over, so that point runs again; so is a row of another point's
+    values than ``points`` gives its index, and (``rerun_errors``) a row the cluster failed
+    (status ``error``: a lost worker), which a resumed sweep runs again."""
     log = folder / LOG
     rows: dict[int, dict] = {}
-    if log.exists():
-        for line in log.read_text().splitlines():
-            if line.strip():
-                try:
-                    row = json.loads(line)
-                except json.JSONDecodeError:
-                    continue  # a line cut by a crash: that point runs again
-                rows[int(row["point"])] = row
+    if log.is_dir():
+        raise ConfigError(f"{log}: is a folder, not a sweep's log")
+    if not log.exists():
+        return rows
+    try:
+        text = log.read_bytes().decode("utf-8", errors="replace")
+    except OSError as exc:
+        raise ConfigError(f"{log}: cannot be read ({exc.strerror or exc})") from None
+    for line in text.splitlines():
+        try:
+            row = json.loads(line) if line.strip() else None
+        except json.JSONDecodeError:
+            continue  # a line cut by a crash: that point runs again
+        index = row.get("point") if isinstance(row, dict) else None
+        if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+            continue
+        if points is not None and (index >= len(points) or not _same_values(row, points[index])):
+            continue
+        if rerun_errors and row.get("status") == "error":
+            rows.pop(index, None)
+            continue
+        rows[index] = row
     return rows
+
+
+def _same_values(row: dict, values: dict) -> bool:
+    return all(row.get(k) == _cell(v) for k, v in values.items())
+
+
+def study_identity(sweep: Sweep) -> str:
+    """A hash of the resolved study (its axes, metrics and base configuration): a folder's
+    rows belong to the study whose identity its about.json records."""
+    import hashlib
+
+    data = {"spec": sweep.spec.model_dump(mode="json"), "base": sweep.base}
+    text = json.dumps(data, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _check_folder(sweep: Sweep, folder: Path, resume: bool) -> None:
+    """Refuse a folder that holds another study, or other files than a sweep's."""
+    about = folder / "about.json"
+    if (
+        folder.is_dir()
+        and any(folder.iterdir())
+        and not about.exists()
+        and not (folder / LOG).exists()
+    ):
+        raise ConfigError(
+            f"-o {folder}: holds files but no sweep (no about.json, no {LOG}); give an empty "
+            "or a new folder"
+        )
+    if resume and about.exists():
+        try:
+            recorded = json.loads(about.read_text()).get("study")
+        except (OSError, ValueError, AttributeError):
+            recorded = None
+        if recorded is not None and recorded != study_identity(sweep):
+            raise ConfigError(
+                f"-o {folder}: holds another study (its axes, metrics or base configuration "
+                f"differ from {sweep.source}); resume it with its own sweep file, or run this "
+                "one into another folder"
+            )
 
 
 def run_sweep(
@@ -125,11 +187,12 @@ def run_sweep(
 
     folder = Path(folder)
     points = sweep_points(sweep.spec)
-    done = finished_points(folder)
-    if done and not resume:
+    _check_folder(sweep, folder, resume)
+    done = finished_points(folder, points, rerun_errors=True)
+    if (done or (folder / LOG).exists()) and not resume:
         raise ConfigError(
-            f"-o {folder}: holds {len(done)} results of a sweep already; pass --resume to "
-            "complete it, or choose another folder"
+            f"-o {folder}: holds the results of a sweep already; pass --resume to complete "
+            "it, or choose another folder"
         )
     folder.mkdir(parents=True, exist_ok=True)
     _describe_sweep(sweep, folder)
@@ -149,6 +212,8 @@ def run_sweep(
                 )
                 for i in todo
             ]
+            _end_with_newline(folder / LOG)  # a line cut by a crash takes no row with it
+            last_table = time.perf_counter()
             with (folder / LOG).open("a") as log:
                 for future in as_completed(futures):
                     try:
@@ -161,6 +226,9 @@ def run_sweep(
                     log.flush()
                     done[row["point"]] = row
                     ran += 1
+                    if time.perf_counter() - last_table > TABLE_INTERVAL:  # never far behind
+                        write_table(folder, done)
+                        last_table = time.perf_counter()
                     if progress is not None:
                         progress(len(done), len(points))
     except KeyboardInterrupt:
@@ -227,18 +295,35 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+def _end_with_newline(log: Path) -> None:
+    if log.exists() and log.stat().st_size:
+        with log.open("rb+") as f:
+            f.seek(-1, 2)
+            if f.read(1) != b"\n":
+                f.write(b"\n")
+
+
 def write_table(folder: Path, rows: dict[int, dict]) -> None:
-    """The results table as CSV and Parquet, a row per finished point, in point order."""
+    """The results table as CSV and Parquet, a row per finished point, in point order; each
+    file written whole to a temporary name and renamed (a crash never leaves half a table).
+    During a sweep it is rewritten every :data:`TABLE_INTERVAL` seconds, so that after a
+    kill -9 it is at most that far behind the log."""
     import pandas as pd
 
     frame = pd.DataFrame([rows[i] for i in sorted(rows)])
-    frame.to_csv(folder / TABLE[0], index=False)
+    _atomic(folder / TABLE[0], lambda path: frame.to_csv(path, index=False))
     for column in frame.columns:  # Parquet wants one type a column: mixed ones as JSON
         values = [v for v in frame[column] if v is not None and not _is_nan(v)]
         if len({type(v) for v in values}) > 1 or any(isinstance(v, list | dict) for v in values):
             frame[column] = [v if v is None or isinstance(v, str) else json.dumps(v)
                              for v in frame[column]]  # fmt: skip
-    frame.to_parquet(folder / TABLE[1], index=False)
+    _atomic(folder / TABLE[1], lambda path: frame.to_parquet(path, index=False))
+
+
+def _atomic(path: Path, write: Callable[[Path], None]) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.part")
+    write(tmp)
+    os.replace(tmp, path)
 
 
 def _is_nan(value) -> bool:
@@ -266,6 +351,7 @@ def _describe_sweep(sweep: Sweep, folder: Path) -> None:
     (folder / "base.yaml").write_text(yaml.safe_dump(sweep.base, sort_keys=False))
     _write_json(folder / "about.json", {
         "source": sweep.source, "base_dir": str(sweep.base_dir), "pfollow_version": __version__,
+        "study": study_identity(sweep),
     })  # fmt: skip
 
 
