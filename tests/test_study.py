@@ -398,3 +398,61 @@ def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):
     table = load_sweep(out)
     assert sorted(table["point"]) == [0, 1, 2] and set(table["status"]) == {"complete"}
     assert pfollow("plot", out, "-o", tmp_path / "figs").returncode == 0
+
+
+def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path):
+    """Two trials, then resumed to four: four distinct points (the sampler does not start
+    over); best.yaml names its URDF absolutely, so it checks from another folder; a damaged
+    study.db is one line."""
+    import shutil
+
+    from conftest import RTR_URDF
+
+    (tmp_path / "models").mkdir()
+    shutil.copy(RTR_URDF, tmp_path / "models" / "rtr.urdf")
+    path = _tune_file(tmp_path, trials=2)
+    base = yaml.safe_load((tmp_path / "base.yaml").read_text())
+    base["robot"]["urdf"] = "models/rtr.urdf"  # relative to base.yaml
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(base))
+    out = tmp_path / "out"
+    assert pfollow("tune", path, "-o", out, "--workers", "1", timeout=300).returncode == 0
+    spec = yaml.safe_load(path.read_text())
+    spec["trials"] = 4
+    path.write_text(yaml.safe_dump(spec))
+    again = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    assert again.returncode == 0 and "4 in the study" in again.stdout, again.stdout
+    rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    kps = [r["controller.kinematic.Kp"] for r in rows]
+    assert len(kps) == 4 and len(set(kps)) == 4
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    assert best["robot"]["urdf"] == str(tmp_path / "models" / "rtr.urdf")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    shutil.copy(out / "best.yaml", elsewhere / "best.yaml")
+    assert pfollow("check", elsewhere / "best.yaml").returncode == 0
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "study.db").write_bytes(b"not a database" * 100)
+    done = pfollow("tune", path, "-o", broken, "--resume", "--workers", "1")
+    assert done.returncode == 2 and "not a study database" in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("search", "message"),
+    [
+        ({"uniform": [0.1, math.inf]}, "finite"),
+        ({"uniform": [0.1, 0.9], "integer": True}, "whole-number"),
+        ({"choice": [[0.5, 1.0, 2.0], 0.5]}, "choice"),
+        ({"choice": [0.5, "abc"]}, "Kp"),
+    ],
+)
+def test_a_bad_search_is_refused_before_any_cluster(tmp_path, search, message):
+    path = _tune_file(tmp_path)
+    spec = yaml.safe_load(path.read_text())
+    spec["search"] = {"controller.kinematic.Kp": search}
+    path.write_text(yaml.safe_dump(spec))
+    done = pfollow("tune", path, "-o", tmp_path / "out")
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and message in lines[0], done.stderr
+    assert not (tmp_path / "out" / "study.db").exists()

@@ -158,6 +158,30 @@ def read_base(base: str | dict, fixed: dict, path: Path) -> tuple[dict, Path]:
     return with_values(data, fixed), base_dir
 
 
+def with_absolute_paths(config: dict[str, Any], base_dir: Path) -> dict[str, Any]:
+    """A copy of the configuration mapping with its file names (``robot.urdf``,
+    ``robot.package_dirs``, a spline's ``path.points`` file) made absolute from
+    ``base_dir``, so that it reads the same files wherever it is written."""
+    import copy
+
+    data = copy.deepcopy(config)
+
+    def absolute(name: str) -> str:
+        return str(name if Path(name).is_absolute() else (base_dir / name).resolve())
+
+    robot = data.get("robot")
+    if isinstance(robot, dict):
+        if isinstance(robot.get("urdf"), str):
+            robot["urdf"] = absolute(robot["urdf"])
+        if isinstance(robot.get("package_dirs"), list):
+            robot["package_dirs"] = [absolute(d) if isinstance(d, str) else d
+                                     for d in robot["package_dirs"]]  # fmt: skip
+    path = data.get("path")
+    if isinstance(path, dict) and isinstance(path.get("points"), str):
+        path["points"] = absolute(path["points"])
+    return data
+
+
 def first_value(axis: Axis) -> Any:
     """A representative value of the axis (its first grid value, else its low end)."""
     kind = axis.kind

@@ -23,6 +23,7 @@ feasible values, which ``pfollow run`` takes as it is, and ``DIR/history.png`` a
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
@@ -32,7 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..io.config import ConfigError, parse_config, read_yaml
 from .metrics import METRICS
-from .spec import read_base, with_values
+from .spec import read_base, with_absolute_paths, with_values
 
 
 class SearchKey(BaseModel):
@@ -52,10 +53,21 @@ class SearchKey(BaseModel):
         if len(given) != 1:
             raise ValueError(f"give exactly one of uniform, log_uniform, choice (got {given})")
         rng = self.uniform or self.log_uniform
+        if rng is not None and not all(math.isfinite(x) for x in rng):
+            raise ValueError(f"{given[0]}: {list(rng)} must be finite numbers")
         if rng is not None and not rng[0] < rng[1]:
             raise ValueError("the range needs low < high")
         if self.log_uniform is not None and self.log_uniform[0] <= 0:
             raise ValueError("log_uniform: needs 0 < low")
+        if self.integer and rng is not None and not all(float(x).is_integer() for x in rng):
+            raise ValueError(f"integer: the range {list(rng)} needs whole-number ends")
+        if self.choice is not None and not all(
+            v is None or isinstance(v, bool | int | float | str) for v in self.choice
+        ):
+            raise ValueError(
+                "choice: optuna draws among numbers, strings or booleans; a list (a diagonal "
+                "gain) is not one: give its entries as separate keys"
+            )
         return self
 
     def distribution(self):
@@ -143,9 +155,15 @@ def load_tune_file(path: str | Path) -> Tuning:
     for i, c in enumerate(spec.constraints):
         _check_metric(c.metric, f"{path}: constraints.{i}.metric")
     base, base_dir = read_base(spec.base, spec.fixed, path)
-    low = {k: (s.choice[0] if s.choice else (s.uniform or s.log_uniform)[0])
-           for k, s in spec.search.items()}  # fmt: skip
+    ends = {k: (list(s.choice) if s.choice else list(s.uniform or s.log_uniform))
+            for k, s in spec.search.items()}  # fmt: skip
+    low = {k: values[0] for k, values in ends.items()}
     parse_config(with_values(base, low), f"{path} (search at its low ends)")
+    for key, values in ends.items():  # every choice and both ends of every range
+        for value in values[1:]:
+            parse_config(
+                with_values(base, {**low, key: value}), f"{path} (search.{key} = {value!r})"
+            )
     return Tuning(spec, base, base_dir, str(path))
 
 
@@ -183,16 +201,23 @@ def run_tuning(
         raise ConfigError(f"-o {folder}: holds a study already; pass --resume to continue it")
     folder.mkdir(parents=True, exist_ok=True)
     spec = tuning.spec
-    sampler = optuna.samplers.TPESampler(seed=spec.seed)  # it reads trial.set_constraint
-    study = optuna.create_study(
-        storage=f"sqlite:///{db}", study_name="pfollow", load_if_exists=True,
-        direction=spec.objective.direction, sampler=sampler,
-    )  # fmt: skip
+    try:
+        study = optuna.create_study(
+            storage=f"sqlite:///{db}", study_name="pfollow", load_if_exists=True,
+            direction=spec.objective.direction,
+        )  # fmt: skip
+    except Exception as exc:  # sqlalchemy's DatabaseError, optuna's storage errors
+        raise ConfigError(
+            f"{db}: not a study database ({type(exc).__name__}); remove it or give another -o"
+        ) from None
     for trial in study.get_trials(states=[optuna.trial.TrialState.RUNNING]):
         study.tell(trial.number, state=optuna.trial.TrialState.FAIL)  # lost with its process
+    # a resumed study goes on from where it was: its sampler seeded past the trials so far
+    # (the same seed again would draw the first points again), and only evaluated trials
+    # (those _finish recorded) count toward ``trials``, not those lost to a kill
+    study.sampler = optuna.samplers.TPESampler(seed=spec.seed + len(study.trials))
     distributions = {k: s.distribution() for k, s in spec.search.items()}
-    finished = len(study.get_trials(states=[optuna.trial.TrialState.COMPLETE,
-                                            optuna.trial.TrialState.FAIL]))  # fmt: skip
+    finished = sum(1 for t in study.trials if "status" in t.user_attrs)
     started = time.perf_counter()
     status, ran, pending = "complete", 0, {}
     with (folder / "trials.jsonl").open("a") as log, session(workers, scheduler) as (
@@ -216,11 +241,12 @@ def run_tuning(
                     ran += 1
         except KeyboardInterrupt:
             status = "interrupted"
-            for trial in pending.values():
-                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+            for trial in study.get_trials(states=[optuna.trial.TrialState.RUNNING]):
+                study.tell(trial.number, state=optuna.trial.TrialState.FAIL)  # none left RUNNING
     best = _best(study)
     if best is not None:
-        text = yaml.safe_dump(with_values(tuning.base, best.params), sort_keys=False)
+        best_config = with_absolute_paths(with_values(tuning.base, best.params), tuning.base_dir)
+        text = yaml.safe_dump(best_config, sort_keys=False)
         (folder / "best.yaml").write_text(text)
     _figures(study, folder)
     total = len(study.get_trials())
