@@ -456,3 +456,29 @@ def test_a_bad_search_is_refused_before_any_cluster(tmp_path, search, message):
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and message in lines[0], done.stderr
     assert not (tmp_path / "out" / "study.db").exists()
+
+
+def test_ctrl_c_to_the_process_group_is_quiet(tmp_path):
+    """A terminal's Ctrl-C reaches the client and every worker: exit status 130, the rows
+    kept, and no worker's KeyboardInterrupt traceback (about 50 lines before)."""
+    import os
+
+    path = _sweep_file(
+        tmp_path, {"controller.kinematic.Kp": {"grid": [0.1 * (i + 1) for i in range(12)]}},
+        duration=3.0, metrics=["final_path_error"],
+    )  # fmt: skip
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o", str(out),
+           "--workers", "2"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+    log = out / "results.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (log.exists() and log.read_text().count("\n") >= 2):
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-2000:]
+    assert len(err.strip().splitlines()) <= 2
+    assert len(load_sweep(out)) >= 2

@@ -252,13 +252,21 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
     if scheduler:
         client = Client(scheduler, timeout="20s")
     else:
-        # the workers' statistical profiler samples every thread's stack every 10 ms, which
-        # cost a run of the paper's 100 s 10 % here; a local study has no use for it
-        with dask.config.set({"distributed.worker.profile.enabled": False}):
-            cluster = LocalCluster(
-                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
-            )  # fmt: skip
+        # the workers ignore SIGINT (inherited through their start): a terminal's Ctrl-C goes
+        # to the whole process group, and the client alone acts on it; the workers end when
+        # the cluster closes, without a KeyboardInterrupt traceback each
+        ignored = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            # the workers' statistical profiler samples every thread's stack every 10 ms,
+            # which cost a run of the paper's 100 s 10 % here; a local study has no use for it
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                cluster = LocalCluster(
+                    n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                    processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                    silence_logs=logging.ERROR,
+                )  # fmt: skip
+        finally:
+            signal.signal(signal.SIGINT, ignored)
         client = Client(cluster)
     client.run(_preload)
     scheduler_info = client.scheduler_info()
