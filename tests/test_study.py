@@ -62,6 +62,14 @@ def test_axes_expand_by_product_and_zip(tmp_path):
         ({"controller.kinematic.Kp": {"log_uniform": [1.0, math.inf], "samples": 2}}, {}, "finite"),
         ({"controller.kinematic.Kp": {"normal": [1.0, math.nan], "samples": 2}}, {}, "finite"),
         ({"controller.kinematic.Kp": {"uniform": [1.0, 0.5], "samples": 2}}, {}, "low < high"),
+        (
+            {
+                "controller.kinematic.Kp": {"uniform": [0.1, 1.0], "samples": 1_000_000},
+                "controller.dynamic.Gamma": {"uniform": [100.0, 900.0], "samples": 1_000_000},
+            },
+            {},
+            "1e.12 points",
+        ),
     ],
 )
 def test_a_bad_sweep_file_is_one_error_naming_the_key(tmp_path, axes, extra, message):

@@ -113,13 +113,19 @@ def load_sweep_file(path: str | Path) -> Sweep:
         err = exc.errors()[0]
         where = ".".join(str(x) for x in err["loc"]) or "sweep"
         raise ConfigError(f"{path}: {where}: {err['msg']}") from None
+    count = point_count(spec)
+    if count > MAX_POINTS:
+        raise ConfigError(
+            f"{path}: axes: the sweep has {count:.4g} points ({spec.combine} of the axes), more "
+            f"than {MAX_POINTS}; split it into several sweeps or draw fewer samples"
+        )
     base, base_dir = read_base(spec.base, spec.fixed, path)
     sweep = Sweep(spec=spec, base=base, base_dir=base_dir, source=str(path))
     first = {key: first_value(axis) for key, axis in spec.axes.items()}
     try:  # every axis names a key the configuration accepts, with a value of its kind
         parse_config(with_values(base, first), f"{path} (axes at their first values)")
         for key, axis in spec.axes.items():  # and every value it takes (up to a bound)
-            for value in axis_values(axis)[1:MAX_CHECKED_VALUES]:
+            for value in checked_values(axis)[1:MAX_CHECKED_VALUES]:
                 parse_config(with_values(base, {**first, key: value}),
                              f"{path} (axes.{key} = {value!r})")  # fmt: skip
     except ConfigError as exc:
@@ -127,11 +133,25 @@ def load_sweep_file(path: str | Path) -> Sweep:
     return sweep
 
 
+MAX_POINTS = 100_000
+"""The most points one sweep may have (counted before any is built)."""
+
+
+def point_count(spec: SweepSpec) -> int:
+    """How many points the sweep has, from the axes' lengths alone (a product is not built to
+    be counted); for ``zip``, the common length (a mismatch is refused when the points are
+    made)."""
+    lengths = [len(a.grid) if a.kind == "grid" else int(a.samples) for a in spec.axes.values()]
+    if spec.combine == "zip":
+        return max(lengths, default=0)
+    return math.prod(lengths)
+
+
 MAX_CHECKED_VALUES = 1000
 """The most values of one axis checked against the configuration up front."""
 
 
-def axis_values(axis: Axis) -> list[Any]:
+def checked_values(axis: Axis) -> list[Any]:
     """The values to check of an axis: a grid's or a choice's distinct values, a range's
     two ends."""
     kind = axis.kind
