@@ -151,3 +151,25 @@ def test_identifiable_prints_the_base_parameters():
     assert "identifiable: 9 combinations of the 30 standard parameters" in out.stdout
     assert "beta_0 = link3.m + link2.m" in out.stdout
     assert sum(line.strip().startswith("beta_") for line in out.stdout.splitlines()) == 9
+
+
+def test_urdfdom_messages_are_captured_into_the_one_line(tmp_path):
+    """urdfdom prints its reason to the process's stderr (with its own source lines); the
+    user sees it once, inside pfollow's line, and nothing from urdfdom around it."""
+    from conftest import pfollow as run_cli
+
+    urdf = tmp_path / "two_roots.urdf"
+    urdf.write_text('<robot name="x"><link name="a"/><link name="b"/></robot>')
+    done = run_cli("inspect", urdf)
+    assert done.returncode == 1
+    assert "Two root links found" in done.stdout and "at line" not in done.stderr + done.stdout
+    assert "urdfdom" not in done.stderr and "Error:" not in done.stderr
+    config = tmp_path / "c.yaml"
+    config.write_text(
+        f"robot: {{urdf: {urdf}, frame: tool}}\npath: {{kind: helix}}\n"
+        "timing: {kind: constant_speed, speed: 0.1}\ncontroller: {dynamic: {kind: non_adaptive}}\n"
+        "simulation: {duration: 1, q0: [0, 0, 0]}\n"
+    )
+    done = run_cli("check", config)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and "Two root links found" in lines[0]

@@ -16,6 +16,7 @@ import pinocchio as pin
 from ..exceptions import InvalidInertia, ModelError
 from ..model.inertia import body_names, check_inertia, check_urdf_inertials
 from ..model.robot import check_arm, locate_urdf
+from ..model.urdf_native import native_call
 
 
 @dataclass
@@ -169,9 +170,10 @@ def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
                         f"(package directories: {dirs})"
                     )
     try:
-        model = pin.buildModelFromUrdf(str(urdf))
-    except (ValueError, RuntimeError) as exc:
-        problems.append(f"Pinocchio cannot build a model from it ({exc})")
+        model = native_call("Pinocchio cannot build a model from it",
+                            lambda: pin.buildModelFromUrdf(str(urdf)))  # fmt: skip
+    except ModelError as exc:
+        problems.append(str(exc))
         return Inspection(urdf, 0, 0, joints, [], [], meshes, problems)
     bodies = []
     for j, name in zip(range(1, model.njoints), body_names(model), strict=True):
@@ -204,7 +206,7 @@ def identifiability_report(robot: str, package_dirs: list[str] = ()) -> str:
     from ..model.robot import Robot
 
     urdf, dirs = locate_urdf(robot)
-    model = pin.buildModelFromUrdf(str(urdf))
+    model = native_call(f"{urdf}: not a valid URDF", lambda: pin.buildModelFromUrdf(str(urdf)))
     frame = model.frames[len(model.frames) - 1].name  # any frame: the dynamics do not care
     arm = Robot.load(robot, frame, [*package_dirs, *dirs])
     base = base_parameters(arm)

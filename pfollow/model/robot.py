@@ -24,6 +24,7 @@ from .inertia import (
     parameter_names,
     standard_parameters,
 )
+from .urdf_native import native_call
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -180,10 +181,7 @@ class Robot:
         if not path.is_file():
             raise RobotNotFound(str(path))
         check_urdf_inertials(path)
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except (ValueError, RuntimeError) as exc:
-            raise ModelError(f"{path}: not a valid URDF ({exc})") from exc
+        model = native_call(f"{path}: not a valid URDF", lambda: pin.buildModelFromUrdf(str(path)))
         _warn_missing_meshes(path, [str(d) for d in package_dirs])
         locked = dict(locked_joints or {})
         if locked:
@@ -271,7 +269,9 @@ class Robot:
         ``package_dirs``). Raises :class:`ModelError` if the model has no URDF."""
         if self.urdf_path is None:
             raise ModelError(f"{self.name}: no URDF file to read the visual geometry from")
-        full = pin.buildModelFromUrdf(self.urdf_path)
+        full = native_call(
+            f"{self.urdf_path}: not a valid URDF", lambda: pin.buildModelFromUrdf(self.urdf_path)
+        )
         try:
             geom = pin.buildGeomFromUrdf(
                 full, self.urdf_path, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
