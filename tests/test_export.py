@@ -288,3 +288,35 @@ def test_bad_output_prefix_and_foreign_recordings_are_refused_first(tmp_path):
         lines = done.stderr.strip().splitlines()
         assert done.returncode == 2 and len(lines) == 1 and expected in lines[0], done.stderr
     assert not list((tmp_path / "c").glob("*.c"))  # refused before writing
+
+
+@pytest.mark.parametrize(
+    ("overrides", "mode", "expected"),
+    [([], "auto", "zero"), (["plant.torque_limits=[5.0, 5.0, 5.0]"], "auto", "clip"),
+     ([], "zero", "zero"), ([], "raw", "raw")],
+)  # fmt: skip
+def test_the_torque_without_a_trustworthy_reference_is_safe_by_default(
+    tmp_path, overrides, mode, expected
+):
+    """A state 40 m off the path (bits 1 or 2): u is 0, or clipped to the configured limits,
+    unless the export is asked for the law's raw torque (which is large there)."""
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    export = write_export(experiment(path, overrides), tmp_path / "e", unhealthy_torque=mode)
+    ctl = export.controller
+    far = np.concatenate([[0.0], [3.0, -40.0, 25.0], np.zeros(3), ctl.initial_estimates,
+                          [ctl.s_hint]])  # fmt: skip
+    out = run_replay(export, far[None, :], carried=False)
+    u, status = out[0, :3], int(out[0, -1])
+    assert status & (1 | 2), status
+    if expected == "zero":
+        assert np.all(u == 0.0)
+    elif expected == "clip":
+        assert np.abs(u).max() <= 5.0 and np.abs(u).max() > 0
+    else:
+        assert np.abs(u).max() > 5.0
+
+
+def test_clip_without_limits_is_refused(tmp_path):
+    done = pfollow("export-c", PAPER_CONFIGS / "linear_one_param.yaml", "-o", tmp_path / "e",
+                   "--unhealthy-torque", "clip")  # fmt: skip
+    assert done.returncode == 2 and "plant.torque_limits" in done.stderr

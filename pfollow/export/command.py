@@ -31,6 +31,12 @@ def add_export_parser(sub, config_options) -> None:
         help="also write NAME_plant.[ch], the simulated arm, for closed-loop tests on a PC",
     )  # fmt: skip
     export.add_argument(
+        "--unhealthy-torque", default="auto", choices=["auto", "clip", "zero", "raw"],
+        help="u under status bits 1 and 2 (no trustworthy reference): clip (to "
+        "plant.torque_limits), zero, raw (the law's torque); auto (default): clip where limits "
+        "are configured, else zero",
+    )  # fmt: skip
+    export.add_argument(
         "--check", metavar="REC", help="build the export and drive it over the recording REC "
         f"(of the same CONFIG): torques and estimates must agree to {CHECK_TOLERANCE:g}",
     )  # fmt: skip
@@ -49,7 +55,8 @@ def cmd_export_c(args) -> int:
     experiment = build_configured(args.config, args.set)
     if recording is not None:
         check_recording_matches(recording, experiment, args.check)
-    export = write_export(experiment, args.output, args.prefix, args.config, args.with_plant)
+    export = write_export(experiment, args.output, args.prefix, args.config, args.with_plant,
+                          args.unhealthy_torque)  # fmt: skip
     ctl = export.controller
     names = ", ".join(p.name for p in export.files)
     print(

@@ -73,13 +73,27 @@ class ControllerExport:
     """How many of the state's entries (after the estimates) are the law's internal states."""
 
 
-def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExport:
+UNHEALTHY_TORQUES = ("auto", "clip", "zero", "raw")
+"""What the export outputs as u under bits 1 and 2 (no trustworthy reference): ``clip``, the
+law's torque clipped to ``plant.torque_limits``; ``zero``; ``raw``, the law's torque as it is;
+``auto``: ``clip`` where limits are configured, else ``zero``."""
+
+
+def controller_export(
+    experiment, name: str = "pfollow_eval", unhealthy_torque: str = "auto"
+) -> ControllerExport:
     """The controller of ``experiment`` (a :class:`~pfollow.io.experiment.Experiment`) as
-    one function ``name``. Raises :class:`~pfollow.exceptions.NoSymbolicForm` for a stage
-    without a symbolic form and :class:`~pfollow.exceptions.ModelError` when the symbolic
-    model of an arm disagrees with Pinocchio."""
-    from ..exceptions import ProjectionError
+    one function ``name``; ``unhealthy_torque`` (:data:`UNHEALTHY_TORQUES`) is its u under
+    bits 1 and 2. Raises :class:`~pfollow.exceptions.NoSymbolicForm` for a stage without a
+    symbolic form and :class:`~pfollow.exceptions.ModelError` when the symbolic model of an
+    arm disagrees with Pinocchio."""
+    from ..exceptions import InvalidParameter, ProjectionError
     from ..path.curves import project
+
+    if unhealthy_torque not in UNHEALTHY_TORQUES:
+        raise InvalidParameter(
+            f"--unhealthy-torque: {unhealthy_torque!r} is not one of {list(UNHEALTHY_TORQUES)}"
+        )
 
     sim = experiment.simulator
     ctl, plant = sim.controller, sim.plant
@@ -94,9 +108,18 @@ def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExpor
         args = {"t": t, "q": q, "v": v, "a": a, "s_hint": hint, "constants": lifted.symbols}
         out = cascade.call(args, True, False)
         limited = ca.DM(0)
+        u_unhealthy = ca.DM.zeros(nv)
         if plant.torque_limits is not None:
             limit = constant(plant.torque_limits, "torque_limits")
             limited = ca.mmax(ca.fabs(out["u"]) > limit)
+            if unhealthy_torque in ("auto", "clip"):
+                u_unhealthy = ca.fmin(ca.fmax(out["u"], -limit), limit)
+        elif unhealthy_torque == "clip":
+            raise InvalidParameter(
+                "--unhealthy-torque: 'clip' needs plant.torque_limits; give them, or use 'zero'"
+            )
+        if unhealthy_torque == "raw":
+            u_unhealthy = out["u"]
     P = lifted.symbols
     u, rate, s, s_dot = out["u"], out["a_hat_rate"], out["s"], out["s_dot"]
     tol = ctl.kinematic.singular_tolerance
@@ -109,7 +132,11 @@ def controller_export(experiment, name: str = "pfollow_eval") -> ControllerExpor
     status = status + 16 * (1 - output_ok)
     hold = (1 - out["converged"]) + ill + (1 - input_ok) + (1 - output_ok) > 0
     outputs = {
-        "u": ca.if_else(output_ok, u, ca.DM.zeros(nv)),
+        "u": ca.if_else(
+            output_ok,
+            ca.if_else(ca.logic_or(1 - out["converged"], ill), u_unhealthy, u),
+            ca.DM.zeros(nv),
+        ),
         "a_hat_next": ca.if_else(hold, a, a + period * rate),
         "a_hat_rate": ca.if_else(output_ok, rate, ca.DM.zeros(k)),
         "s_hint_next": ca.if_else(

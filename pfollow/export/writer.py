@@ -66,14 +66,16 @@ def check_prefix(prefix: str) -> str:
 
 def write_export(
     experiment, folder: str | Path, prefix: str = "pfollow_", config: str = "",
-    with_plant: bool = False,
+    with_plant: bool = False, unhealthy_torque: str = "auto",
 ) -> Export:  # fmt: skip
     """Write the C library of ``experiment``'s controller into ``folder`` (created), its
     symbols prefixed ``prefix``; ``config`` names the source in the files' comments.
-    ``with_plant`` also writes the simulated arm as ``NAME_plant.[ch]``."""
+    ``with_plant`` also writes the simulated arm as ``NAME_plant.[ch]``;
+    ``unhealthy_torque`` is u under bits 1 and 2
+    (:data:`~pfollow.export.function.UNHEALTHY_TORQUES`)."""
     name = check_prefix(prefix)
     P = name + "_"
-    ctl = controller_export(experiment, f"{P}eval")
+    ctl = controller_export(experiment, f"{P}eval", unhealthy_torque)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     fields = _fields(ctl, name, config)
