@@ -153,8 +153,10 @@ def test_symbols_carry_the_prefix_and_there_is_no_writable_state(tmp_path):
     symbols = [line.split() for line in nm.splitlines() if line.strip()]
     defined = [(kind, name) for *_, kind, name in symbols if kind.upper() != "U"]
     exported = [name for kind, name in defined if kind.isupper()]
-    assert "arm7_step" in exported and "arm7_init" in exported
     assert all(name.startswith("arm7_") for name in exported), exported
+    functions = sorted(name for kind, name in defined if kind == "T")
+    assert functions == ["arm7_init", "arm7_status_text", "arm7_step"], functions
+    # the API alone: CasADi's entry points and helpers (arm7_eval*, arm7_casadi_*) are static
     writable = [name for kind, name in defined if kind in "bBdDcC"]
     assert writable == [], writable  # no global state: only code and read-only tables
     imported = {name for *_, kind, name in symbols if kind == "U"}
