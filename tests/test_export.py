@@ -322,3 +322,33 @@ def test_clip_without_limits_is_refused(tmp_path):
     done = pfollow("export-c", PAPER_CONFIGS / "linear_one_param.yaml", "-o", tmp_path / "e",
                    "--unhealthy-torque", "clip")  # fmt: skip
     assert done.returncode == 2 and "plant.torque_limits" in done.stderr
+
+
+def test_the_export_builds_without_sincos_and_on_a_second_libc(tmp_path):
+    """GCC at -O2 may fuse sin and cos into glibc's sincos; with -fno-builtin the object calls
+    sin and cos alone and gives the same numbers; built and linked statically against musl
+    (a second C library), the replay agrees with glibc's to 1e-9."""
+    import shutil
+
+    path = PAPER_CONFIGS / "linear_one_param.yaml"
+    export = write_export(experiment(path), tmp_path / "e", prefix="arm")
+    ctl = export.controller
+    rows = np.array([
+        np.concatenate([[k * ctl.period], ctl.q0 + 0.01 * k, np.zeros(3), ctl.initial_estimates,
+                        [ctl.s_hint]])
+        for k in range(50)
+    ])  # fmt: skip
+    reference = run_replay(export, rows, carried=True)
+    cc = find_compiler()
+    obj = tmp_path / "arm.o"
+    subprocess.run([cc, *STRICT_FLAGS, "-fno-builtin", "-c", export.folder / "arm.c", "-o", obj],
+                   check=True)  # fmt: skip
+    nm = subprocess.run(["nm", obj], capture_output=True, text=True, check=True).stdout
+    imported = {line.split()[-1] for line in nm.splitlines() if " U " in line}
+    assert "sincos" not in imported and {"sin", "cos"} <= imported, imported
+    plain = run_replay(export, rows, carried=True, flags=(*STRICT_FLAGS, "-fno-builtin"))
+    np.testing.assert_allclose(plain, reference, rtol=1e-12, atol=1e-12)
+    if shutil.which("musl-gcc") is None:
+        pytest.skip("musl-gcc is not installed (Debian package musl-tools; .ci/run installs it)")
+    musl = run_replay(export, rows, carried=True, flags=(*STRICT_FLAGS, "-static"), cc="musl-gcc")
+    np.testing.assert_allclose(musl, reference, rtol=1e-9, atol=1e-9)

@@ -48,12 +48,14 @@ class ReplayCheck:
 
 
 def compile_harness(
-    export: Export, harness: str, out: Path, flags=STRICT_FLAGS, sources: tuple[str, ...] = ()
-) -> Path:
+    export: Export, harness: str, out: Path, flags=STRICT_FLAGS, sources: tuple[str, ...] = (),
+    cc: str | None = None,
+) -> Path:  # fmt: skip
     """Compile the harness ``harness`` (a template of ``templates/``) with the export's
-    sources into ``out``; raises :class:`EngineError` without a C compiler or when the
-    build fails (its first error line)."""
-    cc = find_compiler()
+    sources into ``out`` (with ``cc``, default the system's compiler); raises
+    :class:`EngineError` without a C compiler or when the build fails (its first error
+    line)."""
+    cc = cc or find_compiler()
     if cc is None:
         raise EngineError("no C compiler found (cc, gcc or clang; or set $CC) for the check")
     text = resources.files(__package__).joinpath("templates", harness).read_text()
@@ -69,15 +71,17 @@ def compile_harness(
     return out
 
 
-def run_replay(export: Export, rows: np.ndarray, carried: bool, flags=STRICT_FLAGS) -> np.ndarray:
+def run_replay(
+    export: Export, rows: np.ndarray, carried: bool, flags=STRICT_FLAGS, cc: str | None = None
+) -> np.ndarray:
     """The exported step over ``rows`` of (t, q, v, a_hat, s_hint): rows of (u, a_hat
-    after the sample, s, status)."""
+    after the sample, s, status), built with ``cc`` (default the system's compiler)."""
     ctl = export.controller
     nq, nv, na = ctl.nq, ctl.nv, len(ctl.initial_estimates)
     if rows.shape[1] != 1 + nq + nv + na + 1:
         raise EngineError(f"replay: rows of {rows.shape[1]} values, expected {2 + nq + nv + na}")
     with tempfile.TemporaryDirectory(prefix="pfollow-check-") as tmp:
-        exe = compile_harness(export, "replay.c", Path(tmp) / "replay", flags)
+        exe = compile_harness(export, "replay.c", Path(tmp) / "replay", flags, cc=cc)
         inp, out = Path(tmp) / "in.bin", Path(tmp) / "out.bin"
         head = np.array([len(rows), 1.0 if carried else 0.0])
         np.concatenate([head, rows.ravel()]).astype("<f8").tofile(inp)
