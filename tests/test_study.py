@@ -490,3 +490,18 @@ def test_ctrl_c_to_the_process_group_is_quiet(tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-2000:]
     assert len(err.strip().splitlines()) <= 2
     assert len(load_sweep(out)) >= 2
+
+
+@pytest.mark.parametrize("command", ["sweep", "tune"])
+def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path, command):
+    """Nothing listens at the address: after a notice and the timeout, one error line naming
+    --scheduler, exit status 2, and a new tuning leaves no study.db behind."""
+    study = (
+        ROOT / "configs" / "sweeps" / ("kp_grid.yaml" if command == "sweep" else "ur5_tune.yaml")
+    )
+    out = tmp_path / "out"
+    done = pfollow(command, study, "-o", out, "--scheduler", f"tcp://127.0.0.1:{_free_port()}")
+    errors = [line for line in done.stderr.splitlines() if "error:" in line]
+    assert done.returncode == 2 and len(errors) == 1 and "--scheduler" in errors[0], done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (out / "study.db").exists()

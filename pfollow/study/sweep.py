@@ -15,6 +15,7 @@ import logging
 import math
 import os
 import signal
+import sys
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
@@ -23,13 +24,15 @@ from typing import Any, NamedTuple
 
 import yaml
 
-from ..exceptions import PfollowError
+from ..exceptions import InvalidParameter, PfollowError
 from ..io.config import ConfigError
 from .points import sweep_points
 from .spec import Sweep, with_values
 
 LOG = "results.jsonl"
 TABLE = ("results.csv", "results.parquet")
+CONNECT_TIMEOUT = 10
+"""How long [s] a study waits for a scheduler given by --scheduler to answer."""
 TABLE_INTERVAL = 2.0
 """The longest time [s] the results tables lag behind the log during a sweep."""
 
@@ -250,7 +253,14 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
 
     cluster = None
     if scheduler:
-        client = Client(scheduler, timeout="20s")
+        print(f"pfollow: connecting to the scheduler at {scheduler} ...", file=sys.stderr)
+        try:
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT}s")
+        except (OSError, TimeoutError) as exc:
+            raise InvalidParameter(
+                f"--scheduler: no scheduler answered at {scheduler} within {CONNECT_TIMEOUT} s "
+                f"({type(exc).__name__}); start one (dask scheduler) or check the address"
+            ) from None
     else:
         # the workers ignore SIGINT (inherited through their start): a terminal's Ctrl-C goes
         # to the whole process group, and the client alone acts on it; the workers end when

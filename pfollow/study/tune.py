@@ -25,12 +25,14 @@ from __future__ import annotations
 import json
 import math
 import time
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from ..exceptions import PfollowError
 from ..io.config import ConfigError, parse_config, read_yaml
 from .metrics import METRICS
 from .spec import read_base, with_absolute_paths, with_values
@@ -197,6 +199,7 @@ def run_tuning(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     folder = Path(folder)
     db = folder / "study.db"
+    fresh = not db.exists()
     if db.exists() and not resume:
         raise ConfigError(f"-o {folder}: holds a study already; pass --resume to continue it")
     folder.mkdir(parents=True, exist_ok=True)
@@ -220,9 +223,14 @@ def run_tuning(
     finished = sum(1 for t in study.trials if "status" in t.user_attrs)
     started = time.perf_counter()
     status, ran, pending = "complete", 0, {}
-    with (folder / "trials.jsonl").open("a") as log, session(workers, scheduler) as (
-        client, info,
-    ):  # fmt: skip
+    with ExitStack() as stack:
+        try:
+            client, info = stack.enter_context(session(workers, scheduler))
+        except PfollowError:  # no cluster: a new study leaves nothing behind
+            if fresh and not study.trials:
+                db.unlink(missing_ok=True)
+            raise
+        log = stack.enter_context((folder / "trials.jsonl").open("a"))
         if announce is not None:
             announce(info)
         width = max(1, len(client.scheduler_info()["workers"]))
