@@ -505,3 +505,14 @@ def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path, command):
     assert done.returncode == 2 and len(errors) == 1 and "--scheduler" in errors[0], done.stderr
     assert "Traceback" not in done.stderr
     assert not (out / "study.db").exists()
+
+
+def test_a_sweep_whose_every_point_is_invalid_is_an_error(tmp_path):
+    """Every Kd negative: the rows are written (with their status and message), and the command
+    says in one line that no point could run, exit status 2."""
+    path = _sweep_file(tmp_path, {"controller.dynamic.Kd": {"grid": [-1.0, -2.0]}}, duration=0.2)
+    out = tmp_path / "out"
+    done = pfollow("sweep", path, "-o", out, "--workers", "1")
+    errors = [line for line in done.stderr.splitlines() if "error:" in line]
+    assert done.returncode == 2 and len(errors) == 1 and "every point was invalid" in errors[0]
+    assert set(load_sweep(out)["status"]) == {"invalid"}

@@ -98,6 +98,11 @@ def cmd_sweep(args) -> int:
             varied = ", ".join(f"{k}={row[k]}" for k in sweep.spec.axes)
             print(f"  {label} by {first}: {row[first]:.4g} at point {row['point']} ({varied})")
     print(f"  results: {folder / 'results.csv'}")
+    if len(table) and "status" in table and set(table["status"]) == {"invalid"}:
+        raise InvalidParameter(
+            f"{args.sweep}: every point was invalid (the configuration refused it); the first: "
+            f"{table['message'].iloc[0]}"
+        )
     return 0 if summary.status == "complete" else EXIT_INTERRUPTED
 
 
