@@ -516,3 +516,30 @@ def test_a_sweep_whose_every_point_is_invalid_is_an_error(tmp_path):
     errors = [line for line in done.stderr.splitlines() if "error:" in line]
     assert done.returncode == 2 and len(errors) == 1 and "every point was invalid" in errors[0]
     assert set(load_sweep(out)["status"]) == {"invalid"}
+
+
+def test_a_sweep_without_workers_says_so_and_stops_on_ctrl_c(tmp_path):
+    """A scheduler with no worker: the sweep says so after WORKERLESS_NOTICE seconds and
+    waits; Ctrl-C then ends it with exit status 130 and no traceback."""
+    from pfollow.study.sweep import WORKERLESS_NOTICE
+
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    try:
+        path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.2, 0.4]}})
+        cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o",
+               str(tmp_path / "out"), "--scheduler", address]  # fmt: skip
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(WORKERLESS_NOTICE + 8)  # start-up, the connection, then the notice
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        assert "no worker is connected" in err, err
+        assert proc.returncode == 130 and "Traceback" not in err, err
+    finally:
+        scheduler.terminate()
+        scheduler.wait(timeout=30)

@@ -31,6 +31,8 @@ from .spec import Sweep, with_values
 
 LOG = "results.jsonl"
 TABLE = ("results.csv", "results.parquet")
+WORKERLESS_NOTICE = 10.0
+"""How long [s] a sweep waits with no worker before it says so."""
 CONNECT_TIMEOUT = 10
 """How long [s] a study waits for a scheduler given by --scheduler to answer."""
 TABLE_INTERVAL = 2.0
@@ -186,8 +188,6 @@ def run_sweep(
     must hold no results). ``workers``: local worker processes (default one per core);
     ``scheduler``: the address of a running Dask scheduler instead. ``progress(done, total)``
     is called as runs finish; ``announce`` receives the cluster's description."""
-    from distributed import as_completed
-
     folder = Path(folder)
     points = sweep_points(sweep.spec)
     _check_folder(sweep, folder, resume)
@@ -218,7 +218,7 @@ def run_sweep(
             _end_with_newline(folder / LOG)  # a line cut by a crash takes no row with it
             last_table = time.perf_counter()
             with (folder / LOG).open("a") as log:
-                for future in as_completed(futures):
+                for future in _as_completed(client, futures, address):
                     try:
                         row = future.result()
                     except Exception as exc:  # a bug or a lost worker: a row, not the end
@@ -311,6 +311,30 @@ def session(workers: int | None, scheduler: str | None):
 
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
+
+
+def _as_completed(client, futures: list, address: str):
+    """The futures as they finish; while none finishes for :data:`WORKERLESS_NOTICE` seconds
+    and the scheduler has no worker, say so once on stderr (the sweep waits for a worker to
+    join: Ctrl-C stops it, and --resume goes on later)."""
+    from distributed import wait
+
+    pending, told = set(futures), False
+    while pending:
+        try:
+            finished, pending = wait(pending, timeout=WORKERLESS_NOTICE,
+                                     return_when="FIRST_COMPLETED")  # fmt: skip
+        except TimeoutError:
+            if not told and not client.scheduler_info().get("workers"):
+                print(
+                    f"pfollow: no worker is connected to the scheduler at {address}; waiting "
+                    "for one to join (Ctrl-C stops the sweep; --resume goes on later)",
+                    file=sys.stderr, flush=True,
+                )  # fmt: skip
+                told = True
+            continue
+        told = False
+        yield from finished
 
 
 def _end_with_newline(log: Path) -> None:
