@@ -543,3 +543,15 @@ def test_a_sweep_without_workers_says_so_and_stops_on_ctrl_c(tmp_path):
     finally:
         scheduler.terminate()
         scheduler.wait(timeout=30)
+
+
+def test_a_tuning_whose_every_trial_is_invalid_is_an_error(tmp_path):
+    """Kd searched over negative values only: every trial is refused by the configuration, and
+    the command says so in one line, exit status 2."""
+    path = _tune_file(tmp_path, trials=2)
+    spec = yaml.safe_load(path.read_text())
+    spec["search"] = {"controller.dynamic.Kd": {"uniform": [-20.0, -10.0]}}
+    path.write_text(yaml.safe_dump(spec))
+    done = pfollow("tune", path, "-o", tmp_path / "out", "--workers", "1", timeout=300)
+    errors = [line for line in done.stderr.splitlines() if "error:" in line]
+    assert done.returncode == 2 and len(errors) == 1 and "every trial was invalid" in errors[0]

@@ -124,6 +124,11 @@ def cmd_tune(args) -> int:
         f"{Path(args.tune).stem}: {summary.status}; {summary.ran} trials in "
         f"{summary.wall_time:.3g} s, {summary.trials} in the study"
     )
+    if summary.statuses and set(summary.statuses) == {"invalid"}:
+        raise InvalidParameter(
+            f"{args.tune}: every trial was invalid (the configuration refused its values); "
+            f"see {folder / 'trials.jsonl'} for the messages"
+        )
     if summary.best_value is None:
         print("  no trial met every constraint")
     else:

@@ -179,6 +179,8 @@ class TuneSummary(NamedTuple):
     status: str
     wall_time: float
     cluster: str
+    statuses: tuple = ()
+    """Each evaluated trial's run status (``complete``, ``invalid``, ...), in trial order."""
 
 
 def run_tuning(
@@ -258,9 +260,11 @@ def run_tuning(
         (folder / "best.yaml").write_text(text)
     _figures(study, folder)
     total = len(study.get_trials())
+    statuses = tuple(t.user_attrs["status"] for t in study.trials if "status" in t.user_attrs)
     return TuneSummary(
         folder, total, ran, None if best is None else best.value,
         {} if best is None else best.params, status, time.perf_counter() - started, info,
+        statuses,
     )  # fmt: skip
 
 
