@@ -124,9 +124,9 @@ def test_a_sweep_on_a_local_cluster_keeps_every_run_and_resumes(tmp_path):
         run_sweep(sweep, out, workers=1)
 
 
-def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path):
-    """The command line under SIGINT mid-sweep: exit status 130, the finished rows kept;
-    --resume then runs only the missing points."""
+def _interrupted_sweep(tmp_path, interrupt):
+    """A 12-point sweep started as a subprocess (its own process group) and, once two rows
+    are in its log, ``interrupt(proc)``: (path, out, proc, stderr)."""
     path = _sweep_file(
         tmp_path, {"controller.kinematic.Kp": {"grid": [0.1 * (i + 1) for i in range(12)]}},
         duration=3.0, metrics=["final_path_error"],
@@ -134,13 +134,21 @@ def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o", str(out),
            "--workers", "2"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
     log = out / "results.jsonl"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (log.exists() and log.read_text().count("\n") >= 2):
         time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
+    interrupt(proc)
     _, err = proc.communicate(timeout=120)
+    return path, out, proc, err
+
+
+def test_ctrl_c_keeps_finished_rows_and_resume_completes(tmp_path):
+    """The command line under SIGINT mid-sweep: exit status 130, the finished rows kept;
+    --resume then runs only the missing points."""
+    path, out, proc, err = _interrupted_sweep(tmp_path, lambda p: p.send_signal(signal.SIGINT))
     assert proc.returncode == 130, err
     kept = len(load_sweep(out))
     assert 2 <= kept < 12
@@ -471,21 +479,7 @@ def test_ctrl_c_to_the_process_group_is_quiet(tmp_path):
     kept, and no worker's KeyboardInterrupt traceback (about 50 lines before)."""
     import os
 
-    path = _sweep_file(
-        tmp_path, {"controller.kinematic.Kp": {"grid": [0.1 * (i + 1) for i in range(12)]}},
-        duration=3.0, metrics=["final_path_error"],
-    )  # fmt: skip
-    out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o", str(out),
-           "--workers", "2"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
-    log = out / "results.jsonl"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (log.exists() and log.read_text().count("\n") >= 2):
-        time.sleep(0.2)
-    os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    _, out, proc, err = _interrupted_sweep(tmp_path, lambda p: os.killpg(p.pid, signal.SIGINT))
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-2000:]
     assert len(err.strip().splitlines()) <= 2
