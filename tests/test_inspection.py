@@ -173,3 +173,18 @@ def test_urdfdom_messages_are_captured_into_the_one_line(tmp_path):
     done = run_cli("check", config)
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and "Two root links found" in lines[0]
+
+
+def test_a_50_mb_urdf_is_inspected_without_lxmls_complaints_on_stderr(tmp_path):
+    """A 50 MB comment makes lxml refuse the file, and yourdfpy logs that before it parses
+    the file another way; the inspection is sound, and stderr stays empty."""
+    text = RTR_URDF.read_text()
+    end = text.rindex("</robot>")
+    path = tmp_path / "big.urdf"
+    path.write_text(text[:end] + "<!--" + "x" * 50_000_000 + "-->" + text[end:])
+    out = subprocess.run(
+        [sys.executable, "-m", "pfollow.io.cli", "inspect", str(path)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 0 and out.stderr == "", out.stderr
+    assert "joint2: prismatic" in out.stdout and "total mass: 40 kg" in out.stdout

@@ -3,11 +3,13 @@ one started separately with ``dask scheduler`` / ``dask worker`` on loopback).""
 
 import json
 import math
+import os
 import signal
 import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +21,7 @@ from pfollow.io.experiment import build_experiment
 from pfollow.study.metrics import METRICS, metric_values
 from pfollow.study.points import sweep_points
 from pfollow.study.spec import load_sweep_file
-from pfollow.study.sweep import load_sweep, run_sweep
+from pfollow.study.sweep import SweepSummary, _preload, connect, load_sweep, run_sweep
 
 
 def _sweep_file(tmp_path, axes, duration=0.5, **extra):
@@ -106,6 +108,8 @@ def test_a_sweep_on_a_local_cluster_keeps_every_run_and_resumes(tmp_path):
     out = tmp_path / "out"
     summary = run_sweep(sweep, out, workers=2)
     assert (summary.points, summary.ran, summary.failed, summary.status) == (3, 3, 1, "complete")
+    assert summary.statuses == {"complete": 2, "invalid": 1}
+    assert summary.not_complete() == "1 not complete (1 refused by the configuration)"
     table = load_sweep(out)
     assert list(table["point"]) == [0, 1, 2]
     assert list(table["status"]) == ["complete", "invalid", "complete"]
@@ -183,18 +187,39 @@ def test_a_sweep_submitted_to_a_separately_started_cluster(tmp_path):
     )  # fmt: skip
     del dask
     try:
+        from distributed import Client
+
+        with Client(address, timeout="60s") as client:  # the worker up, as a user's would be
+            client.wait_for_workers(1, timeout=60)
         path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.2, 0.4]}},
                            metrics=["final_path_error", "status"])  # fmt: skip
         out = tmp_path / "out"
         result = pfollow("sweep", path, "-o", out, "--scheduler", address, timeout=180)
         assert result.returncode == 0, result.stderr
         assert address in result.stdout
+        # Dask's own defaults on a worker started by hand, which the client names
+        assert "profiler and MALLOC_TRIM_THRESHOLD_ slow a run" in result.stdout
         assert list(load_sweep(out)["status"]) == ["complete", "complete"]
         assert json.loads((out / "cluster.json").read_text())["scheduler"] == address
     finally:
         for proc in (worker, scheduler):
             proc.terminate()
             proc.wait(timeout=30)
+
+
+def test_a_local_clusters_workers_run_without_the_settings_that_slow_a_run():
+    """No statistical profiler and glibc's own trim threshold in the workers that a study
+    starts (each cost a run about 10 %, docs/sweeps.md)."""
+    client, cluster, info = connect(1, None)
+    try:
+        assert list(client.run(_preload).values()) == [[]]
+        assert "slow a run" not in info
+        environ = client.run(lambda: dict(os.environ))
+        (worker,) = environ.values()
+        assert "MALLOC_TRIM_THRESHOLD_" not in worker and worker["OPENBLAS_NUM_THREADS"] == "1"
+    finally:
+        client.close()
+        cluster.close()
 
 
 def test_a_worker_killed_mid_run_has_its_point_rerun(tmp_path):
@@ -388,6 +413,19 @@ def test_resume_refuses_another_study_and_a_foreign_folder(tmp_path):
     with pytest.raises(ConfigError, match="holds files but no sweep"):
         run_sweep(load_sweep_file(path), mine, workers=1, resume=True)
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+
+
+def test_the_summary_tells_the_clusters_failures_from_the_runs():
+    """Rows the cluster lost (``error``, rerun by --resume) are counted apart from the runs
+    that failed and the points the configuration refused."""
+    summary = SweepSummary(Path("."), 9, 9, 6, "complete", 1.0, "",
+                           {"complete": 3, "failed": 1, "invalid": 2, "error": 3})  # fmt: skip
+    assert summary.not_complete() == (
+        "6 not complete (3 lost by the cluster (--resume runs them again), 1 failed, "
+        "2 refused by the configuration)"
+    )
+    clean = SweepSummary(Path("."), 1, 1, 0, "complete", 1.0, "", {"complete": 1})
+    assert clean.not_complete() == "0 not complete"
 
 
 def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):

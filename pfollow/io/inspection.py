@@ -7,6 +7,8 @@ yourdfpy's forward kinematics to check Pinocchio's on every example robot.
 
 from __future__ import annotations
 
+import logging
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -118,6 +120,29 @@ def _remedy(model: pin.Model) -> str:
     return f": e.g. robot.locked_joints: {{{', '.join(f'{name}: 0.0' for name in extra)}}}"
 
 
+@contextmanager
+def _captured_log(name: str):
+    """The messages that the logger ``name`` gives meanwhile, as a list, kept off stderr:
+    yourdfpy logs lxml's complaints about a big file ("Comment too big found", "Using
+    different parsing approach.") before it parses the file another way, and only a failure
+    is the user's business (its reason then joins the one line)."""
+    logger = logging.getLogger(name)
+    said: list[str] = []
+
+    class Keep(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            said.append(record.getMessage())
+
+    handler, propagate = Keep(), logger.propagate
+    logger.addHandler(handler)
+    logger.propagate = False
+    try:
+        yield said
+    finally:
+        logger.removeHandler(handler)
+        logger.propagate = propagate
+
+
 def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
     """Inspect the URDF file or example-robot-data robot ``robot``."""
     import yourdfpy
@@ -129,10 +154,12 @@ def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
         check_urdf_inertials(urdf)
     except InvalidInertia as exc:
         problems.append(str(exc))
-    try:
-        desc = yourdfpy.URDF.load(str(urdf), build_scene_graph=False, load_meshes=False)
-    except Exception as exc:  # yourdfpy raises several kinds on malformed files
-        raise ModelError(f"{urdf}: not a valid URDF ({exc})") from exc
+    with _captured_log("yourdfpy") as said:
+        try:
+            desc = yourdfpy.URDF.load(str(urdf), build_scene_graph=False, load_meshes=False)
+        except Exception as exc:  # yourdfpy raises several kinds on malformed files
+            reason = "; ".join([*said, str(exc)])
+            raise ModelError(f"{urdf}: not a valid URDF ({reason})") from exc
     joints = []
     for j in desc.robot.joints:
         lim = j.limit

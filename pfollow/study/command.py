@@ -86,7 +86,7 @@ def cmd_sweep(args) -> int:
     print(
         f"{Path(args.sweep).stem}: {summary.status}; {summary.ran} runs in "
         f"{summary.wall_time:.3g} s ({rate:.3g} runs/s), {summary.points} points, "
-        f"{summary.failed} not complete"
+        f"{summary.not_complete()}"
     )
     table = load_sweep(folder)
     first = sweep.spec.metrics[0]

@@ -17,6 +17,7 @@ import os
 import signal
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable
 from contextlib import contextmanager
 from pathlib import Path
@@ -39,6 +40,20 @@ TABLE_INTERVAL = 2.0
 """The longest time [s] the results tables lag behind the log during a sweep."""
 
 
+LOCAL_WORKER_CONFIG = {
+    # the workers' statistical profiler samples every thread's stack every 10 ms, which cost
+    # a run of the paper's 100 s 10 % here; a local study has no use for it
+    "distributed.worker.profile.enabled": False,
+    # Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536 (memory back to the system
+    # early), which made the same run 12 % slower in a worker than in a plain process (the
+    # tracing of the stages allocates and frees many small CasADi nodes); glibc's default
+    # (a threshold that adapts) is what `pfollow run` has. The BLAS threads stay at one.
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+}
+"""Dask settings of the workers of a local cluster (docs/sweeps.md: for an external
+cluster, start its workers with the same)."""
+
+
 class SweepSummary(NamedTuple):
     """What :func:`run_sweep` did."""
 
@@ -53,6 +68,23 @@ class SweepSummary(NamedTuple):
     wall_time: float
     cluster: str
     """The scheduler's address and its workers."""
+    statuses: dict[str, int]
+    """How many rows have each status (over the whole sweep): ``complete``, the run's own
+    failures (``failed``, ``interrupted``), points the configuration refused (``invalid``)
+    and points the cluster lost (``error``, run again by a resume)."""
+
+    def not_complete(self) -> str:
+        """'N not complete' with the count of each kind of failure, the cluster's apart."""
+        kinds = {
+            "invalid": "refused by the configuration",
+            "error": "lost by the cluster (--resume runs them again)",
+        }
+        parts = [
+            f"{n} {kinds.get(status, status)}"
+            for status, n in sorted(self.statuses.items())
+            if status != "complete" and n
+        ]
+        return f"{self.failed} not complete" + (f" ({', '.join(parts)})" if parts else "")
 
 
 def run_point(index: int, values: dict, sweep: Sweep, folder: str) -> dict[str, Any]:
@@ -238,10 +270,12 @@ def run_sweep(
         status = "interrupted"
     finally:
         write_table(folder, done)
-    failed = sum(1 for row in done.values() if row.get("status") != "complete")
+    statuses = Counter(str(row.get("status")) for row in done.values())
+    failed = sum(n for status, n in statuses.items() if status != "complete")
     return SweepSummary(
-        folder, len(points), ran, failed, status, time.perf_counter() - started, info
-    )
+        folder, len(points), ran, failed, status, time.perf_counter() - started, info,
+        dict(statuses),
+    )  # fmt: skip
 
 
 def connect(workers: int | None, scheduler: str | None) -> tuple:
@@ -267,9 +301,7 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
         # the cluster closes, without a KeyboardInterrupt traceback each
         ignored = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
-            # the workers' statistical profiler samples every thread's stack every 10 ms,
-            # which cost a run of the paper's 100 s 10 % here; a local study has no use for it
-            with dask.config.set({"distributed.worker.profile.enabled": False}):
+            with dask.config.set(LOCAL_WORKER_CONFIG):
                 cluster = LocalCluster(
                     n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                     processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
@@ -278,19 +310,35 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
         finally:
             signal.signal(signal.SIGINT, ignored)
         client = Client(cluster)
-    client.run(_preload)
+    settings = client.run(_preload)
     scheduler_info = client.scheduler_info()
     info = f"{client.scheduler.address}, {len(scheduler_info['workers'])} workers"
     if "dashboard" in scheduler_info.get("services", {}) and client.dashboard_link:
         info += f", dashboard {client.dashboard_link}"  # only where the scheduler serves one
+    slow = list(dict.fromkeys(name for worker in settings.values() for name in worker))
+    if slow:
+        info += (
+            f" (their {' and '.join(slow)} slow a run by about 10 % each: docs/sweeps.md says "
+            "how to start workers without)"
+        )
     return client, cluster, info
 
 
-def _preload() -> None:
+def _preload() -> list[str]:
     """Import what a run needs on a worker (a second and more), as the cluster starts
-    rather than inside the first run."""
+    rather than inside the first run; the worker's settings that slow a run
+    (:data:`LOCAL_WORKER_CONFIG`), by name."""
+    import dask
+
     from ..io import experiment, recording  # noqa: F401
     from . import metrics  # noqa: F401
+
+    slow = []
+    if dask.config.get("distributed.worker.profile.enabled", False):
+        slow.append("profiler")
+    if os.environ.get("MALLOC_TRIM_THRESHOLD_"):
+        slow.append("MALLOC_TRIM_THRESHOLD_")
+    return slow
 
 
 @contextmanager
