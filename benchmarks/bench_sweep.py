@@ -23,6 +23,8 @@ import argparse
 import statistics
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
 import yaml
@@ -46,6 +48,17 @@ def _spread(values: list[float], scale: float = 1.0, unit: str = "") -> str:
     )
 
 
+def _plain_runs(base: dict, base_dir: Path, points: list[dict], warm: bool = False) -> float:
+    """Seconds for ``points`` run one after the other in this process (``warm``: after one
+    untimed run, for a new process)."""
+    if warm:
+        build_experiment(parse_config(with_values(base, points[0])), base_dir).run()
+    t0 = time.perf_counter()
+    for values in points:
+        build_experiment(parse_config(with_values(base, values)), base_dir).run()
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=40)
@@ -64,12 +77,17 @@ def main() -> None:
         points = sweep_points(sweep.spec)
         build_experiment(parse_config(with_values(sweep.base, points[0])), sweep.base_dir).run()
         for repeat in range(args.repeats):
-            t0 = time.perf_counter()
-            for values in points:  # the same runs, one after the other, in this process
-                config = parse_config(with_values(sweep.base, values))
-                build_experiment(config, sweep.base_dir).run()
-            plain = (time.perf_counter() - t0) / len(points)
+            plain = _plain_runs(sweep.base, sweep.base_dir, points) / len(points)
             figures.setdefault("plain", []).append(plain)
+            # the same runs in two plain processes at once: what sharing the two cores costs
+            with ProcessPoolExecutor(2, mp_context=get_context("spawn")) as pool:
+                halves = [points[0::2], points[1::2]]
+                loops = pool.map(
+                    _plain_runs, [sweep.base] * 2, [sweep.base_dir] * 2, halves, [True] * 2
+                )
+                figures.setdefault("plain2", []).append(
+                    sum(loops) / len(points)  # each process's own loop, its start apart
+                )
             for workers in (1, 2):
                 t0 = time.perf_counter()
                 client, cluster, _ = connect(workers, None)
@@ -87,6 +105,9 @@ def main() -> None:
                 figures.setdefault(f"w{workers} start", []).append(start)
     print(f"{args.points} points, {args.repeats} repeats: median [min, max] over the repeats")
     print(f"plain runs in one process : {_spread(figures['plain'], 1e3, ' ms')} a run")
+    shared = [two / one - 1 for one, two in zip(figures["plain"], figures["plain2"], strict=True)]
+    print(f"two plain processes at once: {_spread(shared, 100, ' %')} a run against one "
+          "(the cost of sharing the machine)")  # fmt: skip
     for workers in (1, 2):
         w = f"w{workers}"
         label = f"sweep on {workers} worker{'s' if workers > 1 else ' '}"
