@@ -1,13 +1,19 @@
 """Fuzz pfollow's user-facing entry points at length and report counts, times and memory.
 
-    python benchmarks/fuzz.py [--configs 2000] [--recordings 500] [--seed 0]
+    python benchmarks/fuzz.py [--configs 2000] [--recordings 500] [--runs 1000]
+                              [--sweeps 1000] [--tunings 1000] [--folders 1000]
+                              [--exports 1000] [--seed 0] [--only NAME ...]
 
 Config cases: a shipped config mutated (tests/fuzz_cases.py) through ``pfollow check``; each
 one that check accepts is then run for 0.05 s (``pfollow run``, Pinocchio engine, so that no
 case waits for a C build): what check accepts, run must neither reject nor crash on.
 Recording cases: a good recording damaged, through ``pfollow plot`` and ``export-html``.
+The newer surfaces (tests/fuzz_surfaces.py): ``pfollow run`` of shipped configs under fuzzed
+overrides (0.05 s each); sweep and tuning files of every kind of value and size, on a local
+cluster of one worker started once; finished sweep and tuning folders damaged, then resumed
+and plotted; ``pfollow export-c`` with fuzzed prefixes, outputs, options and configs.
 A case fails on an escaped exception, an exit status other than 0/1/2, an error that is not
-one line, or more than 2 s. Prints every failure, then the totals.
+one line, or more than 2 s. Prints every failure, then the totals and the peak memory.
 """
 
 from __future__ import annotations
@@ -125,26 +131,90 @@ def fuzz_recordings(cases: int, seed: int, tally: Tally) -> None:
     shutil.rmtree(folder, ignore_errors=True)
 
 
+def fuzz_surfaces(args, tallies: dict[str, Tally]) -> None:
+    """The newer surfaces, each with its own count (``args``), into ``tallies``."""
+    from fuzz_surfaces import (
+        damaged_folder_case,
+        export_case,
+        export_cases,
+        folder_damages,
+        make_good_studies,
+        run_case,
+        run_cases,
+        study_case,
+        study_cluster,
+        study_texts,
+        write_study_base,
+    )
+
+    folder = Path(tempfile.mkdtemp(prefix="pfollow-fuzz-surfaces-"))
+
+    def each(name, count, strategy, body):
+        if count <= 0 or (args.only and name not in args.only):
+            return
+        tally = tallies.setdefault(name, Tally(name))
+
+        @_settings(count, args.seed)
+        @given(case=strategy)
+        def case(case):
+            for outcome in body(case):
+                tally.add(outcome, f"{name} #{tally.cases}", repr(case).encode())
+
+        case()
+
+    each("run", args.runs, run_cases(), lambda c: [run_case(c, folder)])
+    each("export", args.exports, export_cases(), lambda c: [export_case(*c, folder)])
+    with study_cluster() as address:
+        write_study_base(folder)
+        each("sweep", args.sweeps, study_texts(), lambda t: [study_case(t, folder, address)])
+        each("tune", args.tunings, study_texts(tuning=True),
+             lambda t: [study_case(t, folder, address, tuning=True)])  # fmt: skip
+        if args.folders > 0 and (not args.only or "folders" in args.only):
+            (folder / "good").mkdir()
+            good = make_good_studies(folder / "good", address)
+            each("folders", args.folders, folder_damages(),
+                 lambda c: damaged_folder_case(c[0], c[1], good, folder, address))  # fmt: skip
+    shutil.rmtree(folder, ignore_errors=True)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--configs", type=int, default=2000)
     parser.add_argument("--recordings", type=int, default=500)
+    parser.add_argument("--runs", type=int, default=1000)
+    parser.add_argument("--sweeps", type=int, default=1000)
+    parser.add_argument("--tunings", type=int, default=1000)
+    parser.add_argument("--folders", type=int, default=1000)
+    parser.add_argument("--exports", type=int, default=1000)
+    parser.add_argument(
+        "--only", nargs="*", default=[],
+        help="fuzz only these: check recordings run sweep tune folders export",
+    )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0, help="0: hypothesis's fixed sequence")
     parser.add_argument("--save", type=Path, help="folder for the failing config cases")
     args = parser.parse_args()
     global SAVE
     SAVE = args.save
     start = time.perf_counter()
-    configs, runs, recordings = Tally("check"), Tally("run"), Tally("recordings")
-    fuzz_configs(args.configs, args.seed, configs, runs)
-    fuzz_recordings(args.recordings, args.seed, recordings)
+    configs, runs, recordings = (
+        Tally("check"),
+        Tally("run of what check accepted"),
+        Tally("recordings"),
+    )
+    if not args.only or "check" in args.only:
+        fuzz_configs(args.configs, args.seed, configs, runs)
+    if not args.only or "recordings" in args.only:
+        fuzz_recordings(args.recordings, args.seed, recordings)
+    surfaces: dict[str, Tally] = {}
+    fuzz_surfaces(args, surfaces)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print()
-    for tally in (configs, runs, recordings):
+    tallies = [t for t in (configs, runs, recordings, *surfaces.values()) if t.cases]
+    for tally in tallies:
         print(tally.report())
     print(f"peak memory (max RSS): {peak:.0f} MiB; {time.perf_counter() - start:.0f} s in all")
-    return 1 if configs.failures or runs.failures or recordings.failures else 0
+    return 1 if any(t.failures for t in tallies) else 0
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # the local cluster's workers start by spawn: this guard is needed
     sys.exit(main())

@@ -44,6 +44,10 @@ def run_cli(argv: list[str]) -> Outcome:
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             status = main(argv)
+    except SystemExit as exc:  # argparse's refusal of an option: usage and one line, as in a shell
+        if not isinstance(exc.code, int):
+            return Outcome(None, err.getvalue(), time.perf_counter() - start, exc)
+        status = exc.code
     except BaseException as exc:
         return Outcome(None, err.getvalue(), time.perf_counter() - start, exc)
     return Outcome(status, err.getvalue(), time.perf_counter() - start)

@@ -1,5 +1,8 @@
 """Robot: Pinocchio's model of urdf/rtr.urdf against the paper's closed form (eqs. 56-59)."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -243,3 +246,17 @@ def test_a_missing_mesh_warns_once_at_load(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         Robot.from_example("ur5", "tool0")  # resolved: no warning
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "kinova", "finger_edu", "z1", "double_pendulum"])
+def test_example_urdf_is_the_file_example_robot_datas_loader_builds_from(name):
+    """The path found from the loader's class (without building the robot and its meshes)
+    is the one its constructor loads."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    from pfollow.model.robot import example_urdf
+
+    loader = ROBOTS[name]()
+    path, package_dirs = example_urdf(name)
+    assert path == Path(loader.df_path).resolve() and path.is_file()
+    assert package_dirs == [os.path.normpath(os.path.join(loader.model_path, "..", ".."))]

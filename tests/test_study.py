@@ -587,3 +587,18 @@ def test_a_tuning_whose_every_trial_is_invalid_is_an_error(tmp_path):
     done = pfollow("tune", path, "-o", tmp_path / "out", "--workers", "1", timeout=300)
     errors = [line for line in done.stderr.splitlines() if "error:" in line]
     assert done.returncode == 2 and len(errors) == 1 and "every trial was invalid" in errors[0]
+
+
+def test_a_folder_in_the_place_of_a_studys_file_is_one_line(tmp_path):
+    """A damaged study folder (results.csv made a folder): --resume and plot end in one line
+    that names the file (exit 2), and the log keeps every row."""
+    path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.3, 1.0]}}, duration=0.2)
+    out = tmp_path / "out"
+    assert run_sweep(load_sweep_file(path), out, workers=1).ran == 2
+    (out / "results.csv").unlink()
+    (out / "results.csv").mkdir()
+    done = pfollow("sweep", path, "-o", out, "--resume", "--workers", "1")
+    errors = [line for line in done.stderr.splitlines() if "error:" in line]
+    assert done.returncode == 2 and len(errors) == 1 and "results.csv" in errors[0], done.stderr
+    assert "Is a directory" in errors[0]
+    assert sorted(load_sweep(out)["point"]) == [0, 1]

@@ -244,9 +244,23 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. piped into head: the reader left, end quietly
         _silence_stdout()
         return 0
+    except OSError as exc:  # a file or folder that cannot be read or written where a command
+        if debug:  # needs it (a folder in a file's place, no space, no permission)
+            raise
+        print(f"pfollow: error: {_os_error(exc)}", file=sys.stderr)
+        return EXIT_USAGE
     finally:
         _INTERRUPTED.clear()
         signal.signal(signal.SIGINT, previous)
+
+
+def _os_error(exc: OSError) -> str:
+    """One line for an operating system's refusal: the file (or both of a rename) and why."""
+    reason = exc.strerror or type(exc).__name__
+    if exc.filename is None:
+        return f"{reason} ({exc})"
+    names = f"{exc.filename}" + (f" -> {exc.filename2}" if exc.filename2 is not None else "")
+    return f"{names}: cannot be read or written ({reason})"
 
 
 _INTERRUPTED: list[int] = []

@@ -426,13 +426,21 @@ class Robot:
 def example_urdf(name: str) -> tuple[Path, list[str]]:
     """The URDF of an example-robot-data robot and the package directory its
     ``package://example-robot-data/...`` mesh URIs resolve from."""
-    from example_robot_data.robots_loader import ROBOTS
+    from example_robot_data.robots_loader import ROBOTS, RobotLoader, getModelPath
 
     if name not in ROBOTS:
         raise RobotNotFound(name, sorted(ROBOTS))
-    loader = ROBOTS[name]()
-    return Path(loader.df_path).resolve(), [
-        os.path.normpath(os.path.join(loader.model_path, "..", ".."))
+    loader = ROBOTS[name]
+    if loader.urdf_filename and loader.__init__ is RobotLoader.__init__:
+        # the file, as the loader's constructor finds it, without the constructor's building
+        # of the robot and its meshes (0.6 s for the UR5, of which pfollow uses nothing)
+        relative = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
+        model_path = loader.model_path or getModelPath(relative)
+    else:  # a loader of its own making: construct it
+        built = loader()
+        relative, model_path = built.df_path, built.model_path
+    return Path(model_path, relative).resolve(), [
+        os.path.normpath(os.path.join(model_path, "..", ".."))
     ]
 
 
