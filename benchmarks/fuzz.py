@@ -59,7 +59,8 @@ class Tally:
             self.slowest = (outcome.seconds, label)
         for problem in problems(outcome):
             self.failures.append(f"{label}: {problem}")
-            print(f"FAIL {self.name} {label}: {problem}", flush=True)
+            shown = f" [case {case[:400]!r}]" if case is not None and self.name != "check" else ""
+            print(f"FAIL {self.name} {label}: {problem}{shown}", flush=True)
             if case is not None and SAVE is not None:  # to reproduce: pfollow check FILE
                 SAVE.mkdir(parents=True, exist_ok=True)
                 (SAVE / f"{self.name}-{self.cases}.yaml").write_bytes(case)

@@ -133,11 +133,63 @@ def _axis(draw, tuning: bool) -> dict:
     return axis
 
 
+SCALAR_KEYS = ["controller.kinematic.Kp", "controller.dynamic.Kd", "controller.dynamic.Gamma",
+               "controller.dynamic.initial_estimates[0]", "plant.payload.mass"]  # fmt: skip
+
+
+@st.composite
+def _plausible_study(draw, tuning: bool) -> dict:
+    """A well-formed study of one or two axes over scalar keys, sound but for at most one
+    value (NaN, infinite, negative, reversed bounds, huge sizes), so that the cases reach
+    the checks of values and the runs themselves."""
+    keys = draw(st.lists(st.sampled_from(SCALAR_KEYS), min_size=1, max_size=2, unique=True))
+    low, high = draw(st.sampled_from([(0.1, 2.0), (1.0, 50.0), (0.0, 1.0)]))
+    axes = {}
+    for key in keys:
+        kinds = ["choice", "uniform", "log_uniform"] if tuning else ["grid", "uniform", "normal"]
+        kind = draw(st.sampled_from(kinds))
+        if kind in ("grid", "choice"):
+            axes[key] = {kind: draw(st.lists(st.sampled_from([low, high, (low + high) / 2]),
+                                             min_size=1, max_size=2))}  # fmt: skip
+        else:
+            axes[key] = {kind: [low, high] if kind != "normal" else [high, low / 2 + 0.01]}
+            if not tuning:
+                axes[key]["samples"] = draw(SMALL)
+                axes[key]["seed"] = draw(st.integers(0, 5))
+    spec: dict = {"base": "base.yaml", ("search" if tuning else "axes"): axes}
+    if tuning:
+        spec["objective"] = {"metric": "rms_path_error", "direction": "minimize"}
+        spec["trials"] = draw(SMALL)
+        spec["seed"] = draw(st.integers(0, 3))
+    else:
+        spec["metrics"] = draw(st.lists(st.sampled_from(sorted(METRICS)), min_size=1,
+                                        max_size=3, unique=True))  # fmt: skip
+        spec["combine"] = "product"
+        spec["keep"] = draw(st.sampled_from(["summary", "recordings"]))
+    if draw(st.booleans()):  # one value made wrong
+        key = draw(st.sampled_from(keys))
+        axis = axes[key]
+        (kind,) = [k for k in axis if k not in ("samples", "seed", "integer")]
+        bad = draw(st.sampled_from([math.nan, math.inf, -math.inf, -1.0, 0.0, 1e308, "abc"]))
+        if kind in ("grid", "choice"):
+            axis[kind] = [*axis[kind], bad]
+        else:
+            axis[kind] = draw(st.sampled_from([[high, low], [low, bad], [bad, high], [low]]))
+        if not tuning and draw(st.booleans()):
+            axis["samples"] = draw(HUGE)
+        if tuning and draw(st.booleans()):
+            spec["trials"] = draw(st.sampled_from([0, -1, 100_001, 1.5, "x"]))
+    return spec
+
+
 @st.composite
 def study_texts(draw, tuning: bool = False) -> bytes:
-    """The text of a sweep file (``tuning``: a tuning file) over a short base run: one or two
-    axes over real or bogus keys, with values, bounds and sizes of every kind (huge products
-    among them, which must be refused before anything runs)."""
+    """The text of a sweep file (``tuning``: a tuning file) over a short base run: half the
+    cases a plausible study (:func:`_plausible_study`), the others one or two axes over real
+    or bogus keys, with values, bounds and sizes of every kind (huge products among them,
+    which must be refused before anything runs)."""
+    if draw(st.booleans()):
+        return yaml.safe_dump(draw(_plausible_study(tuning)), sort_keys=False).encode()
     keys = st.sampled_from(REAL_KEYS) | st.sampled_from(BAD_KEYS)
     axes = draw(st.dictionaries(keys, _axis(tuning), min_size=0, max_size=2))
     if not tuning and draw(st.integers(0, 5)) == 0:  # a product too big to build

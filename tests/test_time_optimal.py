@@ -6,6 +6,7 @@ waypoints), against the limits sampled at the control rate along closed-loop run
 engines, and by finite differences of the table.
 """
 
+import math
 import numpy as np
 import pytest
 from conftest import ROOT, paper_config_dict, pfollow, write_config
@@ -194,3 +195,21 @@ def test_start_and_end_speeds(rtr):
     rest = TimeOptimal(2.0)
     rest.prepare(pf.KinematicController(rtr, pf.Helix(), rest), ON_HELIX)
     assert rest.profile.traversal_time > T  # a moving start saves time
+
+
+def test_a_tiny_control_period_costs_a_bounded_check(rtr):
+    """dt = 1e-12 is a profile of 1e12 control periods: the control-rate check samples it at
+    most MAX_CHECK_SAMPLES times (it allocated 11 TiB), and the profile is the one that a
+    check at the grid's own resolution gives; a period that is not > 0 is refused."""
+    from pfollow.planning.time_optimal import MAX_CHECK_SAMPLES
+
+    law = TimeOptimal(2.0)
+    law.prepare(pf.KinematicController(rtr, pf.Helix(), law), ON_HELIX, 0.0, 1e-12)
+    coarse = TimeOptimal(2.0)
+    period = law.profile.timing.duration / MAX_CHECK_SAMPLES
+    coarse.prepare(pf.KinematicController(rtr, pf.Helix(), coarse), ON_HELIX, 0.0, period)
+    np.testing.assert_allclose(law.profile.timing.s_dot, coarse.profile.timing.s_dot, atol=1e-12)
+    for dt in (0.0, -1e-3, math.nan):
+        bad = TimeOptimal(2.0)
+        with pytest.raises(pf.InvalidParameter, match="dt"):
+            bad.prepare(pf.KinematicController(rtr, pf.Helix(), bad), ON_HELIX, 0.0, dt)

@@ -47,6 +47,10 @@ MAX_RESOLVES = 6
 CHECK_TOLERANCE = 1e-6
 """A ratio to a limit up to 1 + this passes the control-rate check."""
 MAX_GRID = 20_000
+MAX_CHECK_SAMPLES = 20_000
+"""The most samples of the control-rate check: every control period dt, or more coarsely
+when a profile spans more periods than this (a dt far below what the profile's grid
+resolves adds nothing to the check but time and memory)."""
 WALK_STEP = 0.01
 """The largest step [m] of the walk on which the grid's points are then solved."""
 MAX_DISTANCE = MAX_POINTS * WALK_STEP
@@ -239,10 +243,11 @@ def _profile(s: np.ndarray, sd: np.ndarray) -> PiecewiseQuadratic:
 
 def _control_rate_check(timing, hermite, robot, limits, dt, margins) -> dict[str, float]:
     """The largest ratio to each margin-scaled limit (not rescaled: the limits the profile
-    must keep), sampled every dt along the profile."""
+    must keep), sampled every dt along the profile (at most :data:`MAX_CHECK_SAMPLES`)."""
     import pinocchio as pin
 
-    times = np.r_[np.arange(0.0, timing.duration, dt), timing.duration]
+    period = max(dt, timing.duration / MAX_CHECK_SAMPLES)
+    times = np.r_[np.arange(0.0, timing.duration, period), timing.duration]
     s, sd, sdd = timing.sample(times)
     s = np.clip(s, timing.s[0], timing.s[-1])
     q, d1, d2 = hermite(s), hermite(s, 1), hermite(s, 2)
@@ -322,7 +327,10 @@ class TimeOptimal(TimingLaw):
         self.limits: JointLimits | None = None
 
     def prepare(self, stage, q0, s0_hint: float = 0.0, dt: float = 1e-3) -> None:
-        """Solve the profile for ``stage`` (its robot is the controller's model) from q0."""
+        """Solve the profile for ``stage`` (its robot is the controller's model) from q0,
+        for a control period ``dt`` [s]."""
+        if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+            raise InvalidParameter(f"dt: {dt!r} must be a finite number > 0 [s]")
         robot = stage.robot
         velocity, torque, acceleration = self.limit_specs
         self.limits = joint_limits(
