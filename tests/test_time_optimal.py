@@ -7,6 +7,7 @@ engines, and by finite differences of the table.
 """
 
 import math
+
 import numpy as np
 import pytest
 from conftest import ROOT, paper_config_dict, pfollow, write_config
