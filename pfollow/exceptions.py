@@ -18,6 +18,20 @@ class PfollowError(Exception):
     """Base class of all errors raised by pfollow."""
 
 
+class MissingExtra(PfollowError, ImportError):
+    """A feature needs packages of an optional extra that is not installed (for example
+    sweeps and tuning: ``pip install "pfollow[study]"``)."""
+
+    def __init__(self, feature: str, extra: str, missing: Iterable[str]):
+        self.feature = feature
+        self.extra = extra
+        self.missing = list(missing)
+        super().__init__(
+            f"{feature} needs the {extra!r} extra (missing: {', '.join(self.missing)}): "
+            f'pip install "pfollow[{extra}]"'
+        )
+
+
 class ModelError(PfollowError, ValueError):
     """A robot model cannot be loaded or is not physically valid."""
 

@@ -8,20 +8,11 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from ..planning.feasibility import PathPlan
 
 __all__ = ["plot_plan"]
-
-
-def _pyplot():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps"):
-        matplotlib.use("Agg")  # files only: no window
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _events(ax, plan: PathPlan, kinds: tuple[str, ...]) -> None:
@@ -51,13 +42,13 @@ def _per_joint(ax, plan: PathPlan, values: np.ndarray, limits, unit: str, title:
 def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path]:
     """Write margins.png, positions.png and limits.png (speeds and torques) to ``out_dir``;
     a red dotted line marks each event's s. Returns the files written."""
-    plt = _pyplot()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     s = plan.path.s
     written = []
 
-    fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig = Figure(figsize=(8, 3.5))
+    ax = fig.subplots()
     for name, margin in plan.path.margins.items():
         ax.plot(s, margin, lw=1.2, label=f"{name} margin")
     ax.axhline(plan.singularity_threshold, color="tab:red", lw=0.8, ls="--", label="threshold")
@@ -70,7 +61,8 @@ def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path
     ax.set_title(f"{title}: singularity margins along the path".strip(": "))
     written.append(_save(fig, out / "margins.png"))
 
-    fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig = Figure(figsize=(8, 3.5))
+    ax = fig.subplots()
     lim = plan.limits
     for j, name in enumerate(lim.names):
         k = int(lim.q_index[j])
@@ -88,7 +80,8 @@ def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path
     ax.set_title(f"{title}: joint path q(s) and its position limits".strip(": "))
     written.append(_save(fig, out / "positions.png"))
 
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig = Figure(figsize=(8, 6))
+    (top, bottom) = fig.subplots(2, 1, sharex=True)
     _per_joint(top, plan, plan.velocity, lim.velocity, "rad/s, m/s", "joint speed")
     _per_joint(bottom, plan, plan.torque, lim.torque, "N m, N", "torque")
     _events(top, plan, ("velocity_limit",))
@@ -102,7 +95,4 @@ def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
     return path

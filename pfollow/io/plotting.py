@@ -5,11 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
 import numpy as np
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 from .recording import Recording
 
@@ -95,32 +92,35 @@ def plot_recording(rec: Recording, out_dir: str | Path) -> list[Path]:
         fig.tight_layout()
         path = out / name
         fig.savefig(path, dpi=110)
-        plt.close(fig)
         written.append(path)
 
-    fig = plt.figure(figsize=(6, 5))
+    fig = Figure(figsize=(6, 5))
     plot_path(rec, fig.add_subplot(projection="3d"))
     save(fig, "path.png")
 
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    fig = Figure(figsize=(7, 7))
+    axes = fig.subplots(3, 1, sharex=True)
     for i, ax in enumerate(axes):
         plot_error(rec, ax, i)
     save(fig, "errors.png")
 
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig = Figure(figsize=(7, 3.5))
+    ax = fig.subplots()
     plot_estimate_errors(rec, ax)
     save(fig, "estimates.png")
 
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig = Figure(figsize=(7, 3.5))
+    ax = fig.subplots()
     plot_torques(rec, ax)
     save(fig, "torques.png")
 
     if rec.orientation_error is not None and np.any(rec.orientation_error):
-        fig, ax = plt.subplots(figsize=(7, 3.5))
+        fig = Figure(figsize=(7, 3.5))
+        ax = fig.subplots()
         plot_orientation_error(rec, ax)
         save(fig, "orientation.png")
 
-    fig = plt.figure(figsize=(14, 8))
+    fig = Figure(figsize=(14, 8))
     plot_path(rec, fig.add_subplot(2, 3, 1, projection="3d"))
     for i in range(3):
         plot_error(rec, fig.add_subplot(2, 3, 2 + i), i)
@@ -139,7 +139,8 @@ def plot_excitation(ex, out_dir: str | Path, title: str = "") -> list[Path]:
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig = Figure(figsize=(8, 8))
+    (top, middle, bottom) = fig.subplots(3, 1, sharex=True)
     middle.semilogy(ex.t, np.clip(ex.ratio, 1e-300, None), color="tab:purple")
     middle.set_ylabel(r"$\lambda_{min} / \lambda_{max}$")
     middle.grid(True, which="both", alpha=0.3)
@@ -159,9 +160,9 @@ def plot_excitation(ex, out_dir: str | Path, title: str = "") -> list[Path]:
     fig.tight_layout()
     paths = [out / "excitation.png", out / "direction.png"]
     fig.savefig(paths[0], dpi=110)
-    plt.close(fig)
     lam, vec = ex.directions()[0]
-    fig, ax = plt.subplots(figsize=(8, 0.6 + 0.35 * len(vec)))
+    fig = Figure(figsize=(8, 0.6 + 0.35 * len(vec)))
+    ax = fig.subplots()
     ax.barh(range(len(vec)), list(vec.values()), color="tab:blue")
     labels = [f"{short_name(n)} [{u}]" for n, u in zip(vec, ex.units, strict=True)]
     ax.set_yticks(range(len(vec)), labels, fontsize=7)
@@ -169,5 +170,4 @@ def plot_excitation(ex, out_dir: str | Path, title: str = "") -> list[Path]:
     ax.set_xlabel(f"least excited direction of the run's W (eigenvalue {lam:.3g})")
     fig.tight_layout()
     fig.savefig(paths[1], dpi=110)
-    plt.close(fig)
     return paths

@@ -53,8 +53,10 @@ def cmd_sweep(args) -> int:
     from ..exceptions import InvalidParameter
     from ..io.cli import interrupts_now
     from .spec import load_sweep_file
+    from .extra import require_study
     from .sweep import load_sweep, run_sweep
 
+    require_study("pfollow sweep")
     if args.workers is not None and args.workers < 1:
         raise InvalidParameter(f"--workers: {args.workers} must be at least 1")
     sweep = load_sweep_file(args.sweep)
@@ -109,8 +111,10 @@ def cmd_sweep(args) -> int:
 def cmd_tune(args) -> int:
     from ..exceptions import InvalidParameter
     from ..io.cli import interrupts_now
+    from .extra import require_study
     from .tune import load_tune_file, run_tuning
 
+    require_study("pfollow tune")
     if args.workers is not None and args.workers < 1:
         raise InvalidParameter(f"--workers: {args.workers} must be at least 1")
     tuning = load_tune_file(args.tune)

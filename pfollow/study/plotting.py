@@ -4,11 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
 import yaml
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 from .sweep import load_sweep
 
@@ -36,7 +33,8 @@ def plot_sweep(folder: str | Path, out: str | Path) -> list[Path]:
     for metric in metrics:
         for key in numeric_axes:
             others = [a for a in numeric_axes if a != key]
-            fig, ax = plt.subplots(figsize=(6, 4))
+            fig = Figure(figsize=(6, 4))
+            ax = fig.subplots()
             if kinds[key] == "grid" and others and kinds[others[0]] == "grid":
                 for value, group in table.groupby(others[0]):
                     group = group.sort_values(key)
@@ -57,16 +55,15 @@ def plot_sweep(folder: str | Path, out: str | Path) -> list[Path]:
             ax.grid(alpha=0.3)
             path = out / f"{metric}_vs_{key}.png"
             fig.savefig(path, dpi=110, bbox_inches="tight")
-            plt.close(fig)
             written.append(path)
         if any(kinds[a] != "grid" for a in axes):
-            fig, ax = plt.subplots(figsize=(6, 4))
+            fig = Figure(figsize=(6, 4))
+            ax = fig.subplots()
             ax.hist(table[metric].dropna(), bins=30)
             ax.set_xlabel(metric)
             ax.set_ylabel("runs")
             path = out / f"{metric}_histogram.png"
             fig.savefig(path, dpi=110, bbox_inches="tight")
-            plt.close(fig)
             written.append(path)
     if metrics:
         first = metrics[0]

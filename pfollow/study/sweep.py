@@ -27,6 +27,7 @@ import yaml
 
 from ..exceptions import InvalidParameter, PfollowError
 from ..io.config import ConfigError
+from .extra import require_study
 from .points import sweep_points
 from .spec import Sweep, with_values
 
@@ -220,6 +221,7 @@ def run_sweep(
     must hold no results). ``workers``: local worker processes (default one per core);
     ``scheduler``: the address of a running Dask scheduler instead. ``progress(done, total)``
     is called as runs finish; ``announce`` receives the cluster's description."""
+    require_study("a sweep")
     folder = Path(folder)
     points = sweep_points(sweep.spec)
     _check_folder(sweep, folder, resume)
@@ -282,6 +284,7 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
     """(client, local cluster or None, description): a client of the scheduler at
     ``scheduler``, else of a new local cluster of ``workers`` processes (one per core by
     default) on 127.0.0.1."""
+    require_study("a study on Dask")
     import dask
     from distributed import Client, LocalCluster
 
@@ -423,6 +426,7 @@ def _is_nan(value) -> bool:
 def load_sweep(folder: str | Path):
     """The results of the sweep in ``folder`` as a pandas DataFrame, a row per finished run
     (from its log, so that a sweep still running or interrupted reads as far as it got)."""
+    require_study("reading a sweep", ("pandas", "pyarrow"))
     import pandas as pd
 
     folder = Path(folder)

@@ -34,6 +34,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..exceptions import PfollowError
 from ..io.config import ConfigError, parse_config, read_yaml
+from .extra import require_study
 from .metrics import METRICS
 from .spec import read_base, with_absolute_paths, with_values
 
@@ -193,6 +194,7 @@ def run_tuning(
 ) -> TuneSummary:
     """Run the study to ``trials`` finished trials, ``len(workers)`` at a time on the
     cluster; write best.yaml and the figures."""
+    require_study("a tuning")
     import optuna
     from distributed import wait
 
@@ -307,9 +309,7 @@ def _best(study):
 def _figures(study, folder: Path) -> None:
     import warnings
 
-    import matplotlib
-
-    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # optuna draws with pyplot, on whatever backend is set
     from optuna.visualization.matplotlib import plot_optimization_history, plot_param_importances
 
     figures = {"history.png": plot_optimization_history, "importances.png": plot_param_importances}
@@ -321,3 +321,4 @@ def _figures(study, folder: Path) -> None:
             except (ValueError, RuntimeError):
                 continue  # no feasible trial yet, or too few to rank the keys
             ax.figure.savefig(folder / name, dpi=110, bbox_inches="tight")
+            plt.close(ax.figure)
