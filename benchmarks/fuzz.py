@@ -13,13 +13,15 @@ overrides (0.05 s each); sweep and tuning files of every kind of value and size,
 cluster of one worker started once; finished sweep and tuning folders damaged, then resumed
 and plotted; ``pfollow export-c`` with fuzzed prefixes, outputs, options and configs.
 A case fails on an escaped exception, an exit status other than 0/1/2, an error that is not
-one line, or more than 2 s. Prints every failure, then the totals and the peak memory.
+one line, or more than 2 s. Prints every failure, then the totals and the peak memory. The
+stages run on CasADi's virtual machine (PFOLLOW_CC=none): no case waits for gcc.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import os
 import resource
 import shutil
 import sys
@@ -196,6 +198,10 @@ def main() -> int:
     args = parser.parse_args()
     global SAVE
     SAVE = args.save
+    # every stage on CasADi's virtual machine, here and in the study's workers (started after
+    # this): a first C build of a new expression is 1-3 s of gcc, which is not what a case's
+    # time limit looks for (a hang, a search without end)
+    os.environ["PFOLLOW_CC"] = "none"
     start = time.perf_counter()
     configs, runs, recordings = (
         Tally("check"),
