@@ -69,18 +69,33 @@ class UnsupportedRobot(ModelError):
 
 
 class InvalidParameter(PfollowError, ValueError):
-    """A gain, curve or timing parameter has a value outside its allowed range."""
+    """A gain, curve or timing parameter has a value outside its allowed range.
+
+    ``names`` are the parameters the error is about, as the raising function or class names
+    them (``Helix(radius=-1)``: ``("radius",)``; empty when it is about no one parameter);
+    the message reads ``"radius: -1 must be > 0"``. The configuration layer maps the names
+    to its keys (``path.radius``) without reading the message.
+    """
+
+    def __init__(self, message: str, name: str | tuple[str, ...] | None = None):
+        self.names: tuple[str, ...] = (name,) if isinstance(name, str) else tuple(name or ())
+        self.message = message
+        super().__init__(f"{', '.join(self.names)}: {message}" if self.names else message)
+
+    def renamed(self, names: Iterable[str]) -> str:
+        """The message with ``names`` (one per :attr:`names`) in place of the parameters."""
+        return f"{', '.join(names)}: {self.message}"
 
 
 class ParameterNotFound(InvalidParameter):
     """An unknown dynamic parameter name was requested."""
 
     def __init__(self, name: str, choices: Iterable[str]):
-        self.name = name
         self.choices = list(choices)
         super().__init__(
             f"unknown dynamic parameter {name!r}; valid names: {_choices(self.choices)}"
         )
+        self.name = name
 
 
 class ProjectionError(PfollowError):

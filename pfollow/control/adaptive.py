@@ -49,16 +49,17 @@ class AdaptiveController(DynamicController):
         self.estimate_names = parametrization.estimate_names
         if k and Gamma is None:
             raise InvalidParameter(
-                f"Gamma: required for the unknown parameters "
+                f"required for the unknown parameters "
                 f"{list(parametrization.estimate_names)} (no default suits parameters in kg, "
-                "kg m and kg m^2 alike; choosing it: docs/config.md)"
+                "kg m and kg m^2 alike; choosing it: docs/config.md)",
+                name="Gamma",
             )
         self.Gamma = gain_matrix(Gamma, k, "Gamma") if k else np.zeros((0, 0))
         if isinstance(initial_estimates, str):
             if initial_estimates != "nominal":
                 raise InvalidParameter(
-                    f"initial_estimates: {initial_estimates!r} is not "
-                    f"'nominal' or a list of {k} numbers"
+                    f"{initial_estimates!r} is not 'nominal' or a list of {k} numbers",
+                    name="initial_estimates",
                 )
             a0 = parametrization.model_values.copy()
         elif initial_estimates is None:
@@ -67,8 +68,9 @@ class AdaptiveController(DynamicController):
             a0 = np.asarray(initial_estimates, float)
         if a0.shape != (k,) or not np.all(np.isfinite(a0)):
             raise InvalidParameter(
-                f"initial_estimates: expected {k} finite values for "
-                f"{list(self.estimate_names)}, got {initial_estimates!r}"
+                f"expected {k} finite values for "
+                f"{list(self.estimate_names)}, got {initial_estimates!r}",
+                name="initial_estimates",
             )
         self._a0 = a0
 

@@ -57,11 +57,11 @@ class CompositeAdaptiveController(AdaptiveController):
             value = float(value)
             if not np.isfinite(value) or value < 0 or (low is not None and value <= low):
                 bound = "> 0" if low is not None else ">= 0"
-                raise InvalidParameter(f"{name}: {value!r} must be a finite number {bound}")
+                raise InvalidParameter(f"{value!r} must be a finite number {bound}", name=name)
         self.filter_bandwidth = float(filter_bandwidth)
         self.prediction_gain = float(prediction_gain)
         if not self.n_estimates:
-            raise InvalidParameter("unknown: the composite law needs unknown parameters")
+            raise InvalidParameter("the composite law needs unknown parameters", name="unknown")
         self.state_names = (
             *(f"filter.E1[{n}]" for n in self.estimate_names), "filter.E0", "filter.power",
         )  # fmt: skip
@@ -73,9 +73,10 @@ class CompositeAdaptiveController(AdaptiveController):
         k = self.n_estimates
         a = ca.SX.sym("a", k)
         refusal = InvalidParameter(
-            "parametrization: the composite law needs estimates that are standard parameters, "
+            "the composite law needs estimates that are standard parameters, "
             f"entering the energy linearly (standard or base), not "
-            f"{type(self.parametrization).__name__}"
+            f"{type(self.parametrization).__name__}",
+            name="parametrization",
         )
         try:
             pi = self.parametrization.symbolic_parameters(a)

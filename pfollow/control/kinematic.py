@@ -180,16 +180,13 @@ class KinematicStage:
 class KinematicController(KinematicStage):
     """theta_dot_ref = J^-1 P^-1 (xi_dot_d - Kp e_xi - R), e_xi = xi - xi_d (eq. 27).
 
-    theta_ddot_ref is its exact time derivative along the actual motion (q, v). With
-    p_dot_ref = Q g, g = G w, w = xi_dot_d - Kp e_xi (the orthogonal form):
-
-        p_ddot_ref = Q (s_dot Omega g + g_dot),
-        J theta_ddot_ref = p_ddot_ref - J_dot theta_dot_ref,
-        g_dot = w_dot_1 (e1 + beta) + w_1 beta_dot + (0, w_dot_2, w_dot_3),
-        beta_dot = Omega' s_dot rho + Omega rho_dot,  w_dot = xi_ddot_d - Kp (xi_dot - xi_dot_d),
-
-    with xi_dot the actual rate. Both forms of :mod:`pfollow.path.kinematics` give the same
-    theta_dot_ref, so the same theta_ddot_ref.
+    theta_ddot_ref is its exact time derivative along the actual motion (q, v), which
+    :meth:`symbolic` takes by automatic differentiation of the expression of theta_dot_ref
+    (``solve_rate``: the arm's ``time_derivative``, CasADi's ``jtimes``), with the foot
+    point's rate s_dot that the projection implies; no hand derivation is coded
+    (tests/test_kinematic.py checks it against finite differences along the motion). Both
+    forms of :mod:`pfollow.path.kinematics` give the same theta_dot_ref, so the same
+    theta_ddot_ref.
 
     Args:
         robot: the controller's model of the arm (kinematics only).
@@ -223,7 +220,7 @@ class KinematicController(KinematicStage):
         if isinstance(kinematics, str):
             if kinematics not in KINEMATICS:
                 raise InvalidParameter(
-                    f"kinematics: {kinematics!r} is not one of {sorted(KINEMATICS)}"
+                    f"{kinematics!r} is not one of {sorted(KINEMATICS)}", name="kinematics"
                 )
             kinematics = KINEMATICS[kinematics]()
         self.kinematics = kinematics

@@ -60,12 +60,13 @@ class PoseKinematicController(KinematicStage):
     ):
         if robot.nv != 6:
             raise InvalidParameter(
-                f"orientation: a path with a tool orientation is a 6-D task "
-                f"and needs 6 joints; {robot.name} has {robot.nv}"
+                f"a path with a tool orientation is a 6-D task "
+                f"and needs 6 joints; {robot.name} has {robot.nv}",
+                name="orientation",
             )
         if orientation not in ORIENTATION_MODES:
             raise InvalidParameter(
-                f"orientation: {orientation!r} is not one of {ORIENTATION_MODES}"
+                f"{orientation!r} is not one of {ORIENTATION_MODES}", name="orientation"
             )
         super().__init__(robot, curve, timing, Kp, offsets, singular_tolerance)
         self.orientation = orientation

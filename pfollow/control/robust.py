@@ -47,10 +47,10 @@ class RobustController(AdaptiveController):
         nv = parametrization.model.nv
         self.Ks = nonnegative_vector(Ks, nv, "Ks")
         if np.any(self.Ks <= 0.0):
-            raise InvalidParameter(f"Ks: {Ks!r} must be > 0")
+            raise InvalidParameter(f"{Ks!r} must be > 0", name="Ks")
         phi = float(boundary_layer)
         if not (np.isfinite(phi) and phi >= 0.0):
-            raise InvalidParameter(f"boundary_layer: {boundary_layer!r} must be >= 0")
+            raise InvalidParameter(f"{boundary_layer!r} must be >= 0", name="boundary_layer")
         self.boundary_layer = phi
 
     def symbolic_switching(self, e_dot):

@@ -104,9 +104,10 @@ def check_recording_matches(recording, experiment, source: str = "--check") -> N
     theirs = recording.config or {}
     if tuple(recording.estimate_names) != tuple(experiment.estimate_names):
         raise InvalidParameter(
-            f"{source}: the recording's estimates {list(recording.estimate_names)} are not the "
+            f"the recording's estimates {list(recording.estimate_names)} are not the "
             f"configuration's {list(experiment.estimate_names)}: it is a run of another "
-            "configuration"
+            "configuration",
+            name=source,
         )
     keys = [("robot", "frame"), ("robot", "example"), ("robot", "locked_joints"), ("path",),
             ("timing",), ("controller",), ("simulation", "dt")]  # fmt: skip
@@ -117,8 +118,9 @@ def check_recording_matches(recording, experiment, source: str = "--check") -> N
             b = b.get(part) if isinstance(b, dict) else None
         if a != b:
             raise InvalidParameter(
-                f"{source}: the recording's {'.'.join(key)} differs from the configuration's "
-                "(it is a run of another configuration); replay a recording of this one"
+                f"the recording's {'.'.join(key)} differs from the configuration's "
+                "(it is a run of another configuration); replay a recording of this one",
+                name=source,
             )
 
 

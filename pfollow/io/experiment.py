@@ -15,7 +15,7 @@ from ..control import (
     PathFollowingController,
 )
 from ..control.pose import PoseKinematicController
-from ..exceptions import FrameNotFound, PfollowError, RobotNotFound
+from ..exceptions import FrameNotFound, InvalidParameter, PfollowError, RobotNotFound
 from ..model.disturbances import (
     CoulombFriction,
     Disturbance,
@@ -202,10 +202,13 @@ def config_keys(section: str, **renames: str):
         raise
     except PfollowError as exc:
         text = str(exc)
-        head, sep, rest = text.partition(": ")
-        names = head.split(", ")
-        if sep and all(name.isidentifier() for name in names):
-            text = ", ".join(renames.get(n, f"{section}.{n}") for n in names) + sep + rest
+        # a name that is a key already (``plant.torque_limits``) stays as it is
+        if (
+            isinstance(exc, InvalidParameter)
+            and exc.names
+            and all(name.isidentifier() for name in exc.names)
+        ):
+            text = exc.renamed(renames.get(n, f"{section}.{n}") for n in exc.names)
         raise ConfigError(text) from exc
 
 

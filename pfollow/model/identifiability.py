@@ -90,7 +90,7 @@ def base_parameters(
     names = list(all_names) if names is None else list(names)
     unknown = [n for n in names if n not in all_names]
     if unknown:
-        raise InvalidParameter(f"names: {unknown} are not parameters of {robot.name}")
+        raise InvalidParameter(f"{unknown} are not parameters of {robot.name}", name="names")
     columns = np.array([all_names.index(n) for n in names], dtype=int)
     Y = stacked_regressor(robot, samples or max(10, -(-5 * len(names) // robot.nv)), seed)
     Y = Y[:, columns]

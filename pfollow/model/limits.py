@@ -56,7 +56,7 @@ def per_joint_limits(
         if spec != "urdf" or urdf_attribute is None:
             allowed = "'urdf', 'none'" if urdf_attribute else "'none'"
             raise InvalidParameter(
-                f"{name}: {spec!r} is not {allowed} or a list of {robot.nv} numbers"
+                f"{spec!r} is not {allowed} or a list of {robot.nv} numbers", name=name
             )
         limits = np.asarray(getattr(robot.model, urdf_attribute), dtype=float).copy()
         bad = [
@@ -66,8 +66,9 @@ def per_joint_limits(
         ]
         if bad:
             raise InvalidParameter(
-                f"{name}: 'urdf' but the URDF has no usable {_URDF_WORDS[urdf_attribute]} "
-                f"limit for {bad}; give the limits as a list"
+                f"'urdf' but the URDF has no usable {_URDF_WORDS[urdf_attribute]} "
+                f"limit for {bad}; give the limits as a list",
+                name=name,
             )
         return limits
     try:
@@ -76,7 +77,7 @@ def per_joint_limits(
         limits = np.zeros(0)
     if limits.shape != (robot.nv,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
         raise InvalidParameter(
-            f"{name}: expected {robot.nv} numbers > 0 (joints {names}), got {spec!r}"
+            f"expected {robot.nv} numbers > 0 (joints {names}), got {spec!r}", name=name
         )
     return limits
 

@@ -41,9 +41,9 @@ class Plant:
         self._data = robot.model.createData()
         self.torque_limits = _limits(robot, torque_limits)
         self.position_limits = _position_limits(robot, joint_limits)
-        self._function = None
         """(joint's q index, lower, upper) per velocity coordinate with finite limits in the
         URDF, else None; None when not watched."""
+        self._function = None
 
     @property
     def events(self) -> tuple[str, ...]:
@@ -128,7 +128,7 @@ def _position_limits(robot: Robot, spec) -> list | None:
     if spec is None or spec == "none":
         return None
     if spec != "urdf":
-        raise InvalidParameter(f"joint_limits: {spec!r} is not 'urdf' or 'none'")
+        raise InvalidParameter(f"{spec!r} is not 'urdf' or 'none'", name="joint_limits")
     lower, upper, index = position_limits(robot)
     return [
         (int(k), float(lo), float(hi)) if math.isfinite(lo) else None

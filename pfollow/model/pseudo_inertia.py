@@ -83,9 +83,10 @@ def log_cholesky_from_standard(p, name: str = "body") -> np.ndarray:
         L = np.linalg.cholesky(flip)
     except np.linalg.LinAlgError:
         raise InvalidParameter(
-            f"{name}: its pseudo-inertia is not positive definite (eigenvalues "
+            f"its pseudo-inertia is not positive definite (eigenvalues "
             f"{np.linalg.eigvalsh(J).round(9).tolist()}: a rod, a plate or a point mass), so it "
-            "has no log-Cholesky parameters; estimate it with parametrization: standard"
+            "has no log-Cholesky parameters; estimate it with parametrization: standard",
+            name=name,
         ) from None
     U = L[::-1, ::-1]  # upper triangular, U U^T = J
     e = U[3, 3]

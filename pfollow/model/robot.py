@@ -119,7 +119,8 @@ class Robot:
 
     The model is validated at construction: finite and physically valid inertias
     (:func:`pfollow.model.inertia.check_inertia`), supported joint kinds, the frame exists, and the
-    arm has exactly as many degrees of freedom as the 3-D position task.
+    arm has exactly as many degrees of freedom as one of the tasks: 3 (the tool's position) or
+    6 (its pose); which one a run uses, the kinematic stage says.
 
     Args:
         model: a Pinocchio model (it is copied).

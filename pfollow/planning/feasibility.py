@@ -283,10 +283,10 @@ def plan_path(
     """
     for name, value in (("duration", duration), ("dt", dt), ("step", step)):
         if not (math.isfinite(value) and value > 0):
-            raise InvalidParameter(f"{name}: {value!r} must be a finite number > 0")
+            raise InvalidParameter(f"{value!r} must be a finite number > 0", name=name)
     if not (math.isfinite(singularity_threshold) and 0 <= singularity_threshold < 1):
         raise InvalidParameter(
-            f"singularity_threshold: {singularity_threshold!r} must be in [0, 1)"
+            f"{singularity_threshold!r} must be in [0, 1)", name="singularity_threshold"
         )
     robot = stage.robot
     limits = default_limits(robot) if limits is None else limits

@@ -154,7 +154,7 @@ def solve_time_optimal(
     toppra.setup_logging("CRITICAL")
     t0 = time.perf_counter()
     if path.s[-1] < path.s[0]:
-        raise InvalidParameter("distance: the time-optimal law walks the path forwards")
+        raise InvalidParameter("the time-optimal law walks the path forwards", name="distance")
     hermite = _HermitePath(path)
     model, data = robot.model, robot.model.createData()
 
@@ -186,8 +186,8 @@ def solve_time_optimal(
             )
         if not constraints:
             raise InvalidParameter(
-                "velocity_limits, acceleration_limits, torque_limits: all are 'none'; a "
-                "time-optimal law needs at least one"
+                "all are 'none'; a time-optimal law needs at least one",
+                name=("velocity_limits", "acceleration_limits", "torque_limits"),
             )
         algorithm = toppra.algorithm.TOPPRA(
             constraints, hermite, gridpoints=path.s, parametrizer="ParametrizeConstAccel"
@@ -209,21 +209,24 @@ def solve_time_optimal(
             return TimeOptimalProfile(timing, path.s.copy(), scale, worst, time.perf_counter() - t0)
         scale /= largest * (1 + CHECK_TOLERANCE)
     raise InvalidParameter(
-        f"grid: the profile still passes a limit between grid points after {MAX_RESOLVES} "
-        "rescalings; use a finer grid"
+        f"the profile still passes a limit between grid points after {MAX_RESOLVES} "
+        "rescalings; use a finer grid",
+        name="grid",
     )
 
 
 def _infeasible(K, start_speed: float, end_speed: float) -> InvalidParameter:
     if K is None or not np.all(np.isfinite(K)):
         return InvalidParameter(
-            f"end_speed: no profile along the path can end at {end_speed:g} m/s within the "
-            "limits (the path is not controllable; lower end_speed or relax the limits)"
+            f"no profile along the path can end at {end_speed:g} m/s within the "
+            "limits (the path is not controllable; lower end_speed or relax the limits)",
+            name="end_speed",
         )
     top = math.sqrt(max(float(K[0, 1]), 0.0))
     return InvalidParameter(
-        f"start_speed: {start_speed:g} m/s is beyond what the limits allow at the start of the "
-        f"path (at most {top:.4g} m/s); lower start_speed or relax the limits"
+        f"{start_speed:g} m/s is beyond what the limits allow at the start of the "
+        f"path (at most {top:.4g} m/s); lower start_speed or relax the limits",
+        name="start_speed",
     )
 
 
@@ -234,8 +237,9 @@ def _profile(s: np.ndarray, sd: np.ndarray) -> PiecewiseQuadratic:
     speed = sd[1:] + sd[:-1]
     if np.any(speed <= 0):
         raise InvalidParameter(
-            "start_speed, end_speed: the profile stops inside the path (a zero speed at two "
-            "neighbouring grid points); the limits leave no motion there"
+            "the profile stops inside the path (a zero speed at two "
+            "neighbouring grid points); the limits leave no motion there",
+            name=("start_speed", "end_speed"),
         )
     t = np.r_[0.0, np.cumsum(2 * ds / speed)]
     return PiecewiseQuadratic(t, s, sd)
@@ -305,8 +309,9 @@ class TimeOptimal(TimingLaw):
         self.distance = _number("distance", distance, positive=True)
         if self.distance > MAX_DISTANCE:
             raise InvalidParameter(
-                f"distance: {self.distance:g} m is more than the {MAX_DISTANCE:g} m that a walk "
-                f"of {MAX_POINTS} steps of {WALK_STEP} m covers; time a shorter stretch"
+                f"{self.distance:g} m is more than the {MAX_DISTANCE:g} m that a walk "
+                f"of {MAX_POINTS} steps of {WALK_STEP} m covers; time a shorter stretch",
+                name="distance",
             )
         self.s0 = None if s0 is None else _number("s0", s0)
         for name, value in (
@@ -315,12 +320,14 @@ class TimeOptimal(TimingLaw):
             ("torque_margin", torque_margin),
         ):
             if not (math.isfinite(value) and 0 < value <= 1):
-                raise InvalidParameter(f"{name}: {value!r} must be in (0, 1]")
+                raise InvalidParameter(f"{value!r} must be in (0, 1]", name=name)
         self.margins = (float(velocity_margin), float(acceleration_margin), float(torque_margin))
         self.start_speed = _number("start_speed", start_speed, nonnegative=True)
         self.end_speed = _number("end_speed", end_speed, nonnegative=True)
         if isinstance(grid, bool) or int(grid) != grid or not (2 <= grid <= MAX_GRID):
-            raise InvalidParameter(f"grid: {grid!r} must be a whole number from 2 to {MAX_GRID}")
+            raise InvalidParameter(
+                f"{grid!r} must be a whole number from 2 to {MAX_GRID}", name="grid"
+            )
         self.grid = int(grid)
         self.limit_specs = (velocity_limits, torque_limits, acceleration_limits)
         self.profile: TimeOptimalProfile | None = None
@@ -330,7 +337,7 @@ class TimeOptimal(TimingLaw):
         """Solve the profile for ``stage`` (its robot is the controller's model) from q0,
         for a control period ``dt`` [s]."""
         if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
-            raise InvalidParameter(f"dt: {dt!r} must be a finite number > 0 [s]")
+            raise InvalidParameter(f"{dt!r} must be a finite number > 0 [s]", name="dt")
         robot = stage.robot
         velocity, torque, acceleration = self.limit_specs
         self.limits = joint_limits(
@@ -342,15 +349,16 @@ class TimeOptimal(TimingLaw):
         end = start + self.distance
         if math.isfinite(stage.curve.s_max) and end > stage.curve.s_max:
             raise InvalidParameter(
-                f"distance: s0 + distance = {end:.6g} m is past the path's end "
-                f"(s = {stage.curve.s_max:.6g} m); at most {stage.curve.s_max - start:.6g}"
+                f"s0 + distance = {end:.6g} m is past the path's end "
+                f"(s = {stage.curve.s_max:.6g} m); at most {stage.curve.s_max - start:.6g}",
+                name="distance",
             )
         functions = JointPathFunctions(stage)
         step = min(self.distance / self.grid, WALK_STEP)
         walked = walk_path(functions, q0, start, end, step)
         if not walked.complete:
             reach = f"; at most {walked.s[-1] - start:.6g} m from s0" if len(walked) else ""
-            raise InvalidParameter(f"distance: {walked.stopped}{reach}")
+            raise InvalidParameter(f"{walked.stopped}{reach}", name="distance")
         path = resample(functions, walked, np.linspace(start, end, self.grid + 1))
         key = _key(path, self.limits, dt, self.margins, self.start_speed, self.end_speed)
         profile = _MEMORY.get(key) or _load(key)
@@ -367,8 +375,9 @@ class TimeOptimal(TimingLaw):
     def expression(self, t):
         if self.profile is None:
             raise InvalidParameter(
-                "timing: the time-optimal law is solved for an arm and a path first "
-                "(TimeOptimal.prepare(stage, q0))"
+                "the time-optimal law is solved for an arm and a path first "
+                "(TimeOptimal.prepare(stage, q0))",
+                name="timing",
             )
         return self.profile.timing.expression(t)
 
@@ -382,7 +391,7 @@ def _number(name: str, value, positive=False, nonnegative=False) -> float:
     ok = math.isfinite(value) and (not positive or value > 0) and (not nonnegative or value >= 0)
     if not ok:
         what = "> 0" if positive else ">= 0" if nonnegative else "finite"
-        raise InvalidParameter(f"{name}: {value!r} must be a finite number {what}")
+        raise InvalidParameter(f"{value!r} must be a finite number {what}", name=name)
     return value
 
 

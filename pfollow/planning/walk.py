@@ -175,9 +175,9 @@ def walk_path(
     after ``max_points`` points or four times as many attempts (a bound on its time).
     """
     if not (math.isfinite(step) and step > 0):
-        raise InvalidParameter(f"step: {step!r} must be a finite number > 0")
+        raise InvalidParameter(f"{step!r} must be a finite number > 0", name="step")
     if not (math.isfinite(s_start) and math.isfinite(s_end)):
-        raise InvalidParameter(f"s_start, s_end: {s_start!r}, {s_end!r} must be finite")
+        raise InvalidParameter(f"{s_start!r}, {s_end!r} must be finite", name=("s_start", "s_end"))
     nv = functions.nv
     rows: list[tuple] = []
     q, norm = functions.solve(np.asarray(q_start, dtype=float), s_start, FIRST_ITERATIONS)
@@ -240,7 +240,7 @@ def resample(functions: JointPathFunctions, path: JointPath, s: np.ndarray) -> J
         move = path.dq_ds[k] * ds + 0.5 * path.d2q_ds2[k] * ds * ds
         q, norm = functions.solve(np.asarray(functions.arm.robot.integrate(path.q[k], move)), x)
         if norm > RESIDUAL_TOLERANCE:
-            raise InvalidParameter(f"s: no solution at s = {x:.6g} m near the walked path")
+            raise InvalidParameter(f"no solution at s = {x:.6g} m near the walked path", name="s")
         d1, d2, m = functions.rates(q, x)
         rows.append((x, q, d1, d2, m, norm))
     return _joint_path(functions, rows, float(s[-1]), None)

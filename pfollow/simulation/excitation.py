@@ -143,16 +143,17 @@ def excitation(recording, window: float | None = None, experiment=None) -> Excit
     dynamic = experiment.simulator.controller.dynamic
     par = getattr(dynamic, "parametrization", None)
     if par is None or not par.size:
-        raise InvalidParameter("excitation: the run has no unknown parameters to excite")
+        raise InvalidParameter("the run has no unknown parameters to excite", name="excitation")
     n = len(recording.t)
     if n < 2:
-        raise InvalidParameter(f"excitation: the recording holds {n} sample(s), need two")
+        raise InvalidParameter(f"the recording holds {n} sample(s), need two", name="excitation")
     recorded = recording.a_hat.shape[1] if recording.a_hat.ndim == 2 else 0
     if recorded < par.size:
         raise InvalidParameter(
-            f"excitation: the configuration has {par.size} unknowns ({list(par.estimate_names)})"
+            f"the configuration has {par.size} unknowns ({list(par.estimate_names)})"
             f" but the recording holds {recorded} estimates; it is a recording of another "
-            "configuration"
+            "configuration",
+            name="excitation",
         )
     Y = regressor_along(experiment, recording)
     h = np.diff(recording.t, prepend=recording.t[0])  # the rectangle rule, left to right

@@ -179,13 +179,13 @@ class Simulator:
         use_compiler: bool | None = None,
     ):
         if not (np.isfinite(dt) and dt > 0):
-            raise InvalidParameter(f"dt: {dt!r} must be a number > 0 [s]")
+            raise InvalidParameter(f"{dt!r} must be a number > 0 [s]", name="dt")
         if integrator not in INTEGRATORS:
-            raise InvalidParameter(f"integrator: {integrator!r} is not one of {INTEGRATORS}")
+            raise InvalidParameter(f"{integrator!r} is not one of {INTEGRATORS}", name="integrator")
         if control not in CONTROL_MODES:
-            raise InvalidParameter(f"control: {control!r} is not one of {CONTROL_MODES}")
+            raise InvalidParameter(f"{control!r} is not one of {CONTROL_MODES}", name="control")
         if engine not in ENGINES:
-            raise InvalidParameter(f"engine: {engine!r} is not one of {ENGINES}")
+            raise InvalidParameter(f"{engine!r} is not one of {ENGINES}", name="engine")
         self.plant = plant
         self.controller = controller
         self.engine = engine
@@ -207,15 +207,18 @@ class Simulator:
         memory; refuses (:class:`InvalidParameter`) a run beyond :data:`MAX_STEPS` or whose
         recording would not fit in :func:`memory_budget`."""
         if not (isinstance(duration, int | float) and math.isfinite(duration) and duration >= 0):
-            raise InvalidParameter(f"duration: {duration!r} must be a finite number >= 0 [s]")
+            raise InvalidParameter(
+                f"{duration!r} must be a finite number >= 0 [s]", name="duration"
+            )
         if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-            raise InvalidParameter(f"record_every: {record_every!r} must be an integer >= 1")
+            raise InvalidParameter(f"{record_every!r} must be an integer >= 1", name="record_every")
         steps = duration / self.dt
         if steps > MAX_STEPS:
             raise InvalidParameter(
-                f"duration, dt: {duration:g} s / {self.dt:g} s is "
+                f"{duration:g} s / {self.dt:g} s is "
                 f"{steps:.3g} steps, more than one run takes ({MAX_STEPS:.0e}); shorten the "
-                "run or raise dt"
+                "run or raise dt",
+                name=("duration", "dt"),
             )
         n_steps = round(steps)
         samples = n_steps // record_every + 1
@@ -227,10 +230,11 @@ class Simulator:
         budget = memory_budget()
         if size > budget:
             raise InvalidParameter(
-                f"record_every: recording {samples:.3g} samples of {row} bytes needs "
+                f"recording {samples:.3g} samples of {row} bytes needs "
                 f"{size / 2**30:.3g} GiB, more than {budget / 2**30:.3g} GiB (a quarter of this "
                 "machine's memory); raise record_every, shorten duration or "
-                "raise dt"
+                "raise dt",
+                name="record_every",
             )
         return RunPlan(n_steps, samples, size)
 
@@ -258,7 +262,7 @@ class Simulator:
         a = self.controller.initial_estimates() if a_hat0 is None else np.asarray(a_hat0, float)
         k = len(self.controller.estimate_names)
         if a.shape != (k,):
-            raise InvalidParameter(f"a_hat0: expected {k} values, got {a.shape}")
+            raise InvalidParameter(f"expected {k} values, got {a.shape}", name="a_hat0")
         a = self.controller.initial_state(q, v, a)  # the law's internal states after a_hat
         record_every = max(1, int(record_every))
         n_steps, _, _ = self.plan(duration, record_every)
@@ -417,7 +421,7 @@ class Simulator:
 def _vector(value, n: int, name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (n,):
-        raise InvalidParameter(f"{name}: expected {n} values, got {np.shape(value)}")
+        raise InvalidParameter(f"expected {n} values, got {np.shape(value)}", name=name)
     if not np.all(np.isfinite(arr)):
-        raise InvalidParameter(f"{name}: {arr.tolist()} has non-finite values")
+        raise InvalidParameter(f"{arr.tolist()} has non-finite values", name=name)
     return arr.copy()

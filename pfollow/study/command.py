@@ -52,8 +52,8 @@ def _cluster_options(parser, folder: str, resume: str) -> None:
 def cmd_sweep(args) -> int:
     from ..exceptions import InvalidParameter
     from ..io.cli import interrupts_now
-    from .spec import load_sweep_file
     from .extra import require_study
+    from .spec import load_sweep_file
     from .sweep import load_sweep, run_sweep
 
     require_study("pfollow sweep")

@@ -112,7 +112,7 @@ class Constraint(BaseModel):
         value = row.get(self.metric)
         if self.equals is not None:
             return 0.0 if value == self.equals else 1.0
-        if not isinstance(value, int | float) or value != value:
+        if not isinstance(value, int | float) or math.isnan(value):
             return 1.0
         return value - self.at_most if self.at_most is not None else self.at_least - value
 

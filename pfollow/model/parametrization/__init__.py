@@ -34,9 +34,11 @@ def make_parametrization(
 ) -> Parametrization:
     """The parametrisation ``kind`` (:data:`PARAMETRIZATIONS`) of ``unknown`` on ``model``."""
     if kind not in PARAMETRIZATIONS:
-        raise InvalidParameter(f"parametrization: {kind!r} is not one of {list(PARAMETRIZATIONS)}")
+        raise InvalidParameter(
+            f"{kind!r} is not one of {list(PARAMETRIZATIONS)}", name="parametrization"
+        )
     if kind != "standard" and scales is not None:
-        raise InvalidParameter("scales: only for the standard parametrization")
+        raise InvalidParameter("only for the standard parametrization", name="scales")
     if kind == "paper_rtr":
         return PaperRTRParameters(model, unknown)
     if kind == "base":

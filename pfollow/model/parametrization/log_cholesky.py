@@ -39,7 +39,7 @@ class LogCholeskyParameters(Parametrization):
             if body not in links:
                 raise ParameterNotFound(body, links)
         if len(set(bodies)) != len(bodies):
-            raise InvalidParameter(f"unknown: bodies listed twice in {bodies}")
+            raise InvalidParameter(f"bodies listed twice in {bodies}", name="unknown")
         names = [f"{b}.{n}" for b in bodies for n in LOG_CHOLESKY_NAMES]
         super().__init__(model, names)
         self.bodies = tuple(bodies)

@@ -31,7 +31,7 @@ class PaperRTRParameters(Parametrization):
             if n not in self.CHOICES:
                 raise ParameterNotFound(n, self.CHOICES)
         if len(set(names)) != len(names):
-            raise InvalidParameter(f"names: parameters listed twice in {names}")
+            raise InvalidParameter(f"parameters listed twice in {names}", name="names")
         for link in ("link2", "link3"):
             if f"{link}.m" not in model.parameter_names:
                 links = sorted({n.split(".")[0] for n in model.parameter_names})

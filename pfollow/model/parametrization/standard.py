@@ -44,7 +44,7 @@ class StandardParameters(Parametrization):
             else:
                 raise ParameterNotFound(name, ["all", *sorted(links), *all_names])
         if len(set(expanded)) != len(expanded):
-            raise InvalidParameter(f"names: parameters listed twice in {list(names)}")
+            raise InvalidParameter(f"parameters listed twice in {list(names)}", name="names")
         super().__init__(model, expanded)
         self.index = np.array([all_names.index(n) for n in expanded], dtype=int)
         scales = np.ones(len(expanded)) if scales is None else np.asarray(scales, dtype=float)
@@ -53,7 +53,9 @@ class StandardParameters(Parametrization):
             or np.any(scales == 0)
             or not np.all(np.isfinite(scales))
         ):
-            raise InvalidParameter(f"scales: {scales!r} must be {len(expanded)} non-zero numbers")
+            raise InvalidParameter(
+                f"{scales!r} must be {len(expanded)} non-zero numbers", name="scales"
+            )
         self.scales = scales
         pi = model.standard_parameters.copy()
         pi[self.index] = 0.0

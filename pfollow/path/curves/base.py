@@ -116,9 +116,10 @@ class Curve(ABC):
         inside = self.s_min <= s <= self.s_max
         if self.frenet and inside and not k[0] > FRENET_MIN_CURVATURE:
             raise InvalidParameter(
-                f"frame: the Serret-Frenet frame is undefined at s = {s:g} m, where the "
+                f"the Serret-Frenet frame is undefined at s = {s:g} m, where the "
                 "curvature is zero (a straight piece or an inflection point); use "
-                "path.frame: parallel"
+                "path.frame: parallel",
+                name="frame",
             )
         return PathPoint(float(s), r.ravel(), Q, tuple(k.ravel()), tuple(dk.ravel()))
 
@@ -208,7 +209,7 @@ def check_lengths(name: str, values, positive: bool = False) -> np.ndarray:
         shown = f"{worst:g}" if arr.ndim == 0 else f"a coordinate of {worst:g}"
         rule = "> 0, " if positive else ""
         raise InvalidParameter(
-            f"{name}: {shown} must be {rule}finite and at most {MAX_LENGTH:g} m in magnitude"
+            f"{shown} must be {rule}finite and at most {MAX_LENGTH:g} m in magnitude", name=name
         )
     return arr
 

@@ -30,7 +30,7 @@ class Helix(Curve):
     def __init__(self, radius: float = 1.0, pitch: float = 2.0 * math.pi):
         radius, pitch = float(radius), float(pitch)
         if not (math.isfinite(radius) and radius > 0.0):
-            raise InvalidParameter(f"radius: {radius:g} must be a finite number > 0")
+            raise InvalidParameter(f"{radius:g} must be a finite number > 0", name="radius")
         check_lengths("radius", radius)
         check_lengths("pitch", pitch)
         self.radius = radius

@@ -27,12 +27,12 @@ class Line(Curve):
         self.start = np.asarray(start, dtype=float)
         self.end = np.asarray(end, dtype=float)
         if self.start.shape != (3,) or self.end.shape != (3,):
-            raise InvalidParameter("start, end: expected three coordinates each")
+            raise InvalidParameter("expected three coordinates each", name=("start", "end"))
         check_lengths("start", self.start)
         check_lengths("end", self.end)
         length = float(np.linalg.norm(self.end - self.start))
         if length <= 0.0:
-            raise InvalidParameter("start, end: the two points must differ")
+            raise InvalidParameter("the two points must differ", name=("start", "end"))
         self.direction = (self.end - self.start) / length
         self.s_min, self.s_max = 0.0, length
         self.projection_window = length

@@ -50,7 +50,7 @@ class ParallelTransport(Curve):
         length = curve.length if math.isfinite(curve.length) else 10.0
         self.step = float(step) if step is not None else min(length / 2000.0, 0.005)
         if not (math.isfinite(self.step) and self.step > 0):
-            raise InvalidParameter(f"step: {step!r} must be a number > 0 [m]")
+            raise InvalidParameter(f"{step!r} must be a number > 0 [m]", name="step")
         _, t0, k0 = curve.derivatives(self.s_ref, 2)
         if initial_normal is None:
             m = k0 if np.linalg.norm(k0) > 1e-9 else np.eye(3)[int(np.argmin(np.abs(t0)))]
@@ -58,11 +58,11 @@ class ParallelTransport(Curve):
             m = np.asarray(initial_normal, dtype=float)
             if m.shape != (3,) or not np.all(np.isfinite(m)):
                 raise InvalidParameter(
-                    f"initial_normal: expected three finite numbers, got {initial_normal!r}"
+                    f"expected three finite numbers, got {initial_normal!r}", name="initial_normal"
                 )
         m = m - (m @ t0) * t0
         if np.linalg.norm(m) < 1e-9:
-            raise InvalidParameter("initial_normal: must not be parallel to the tangent")
+            raise InvalidParameter("must not be parallel to the tangent", name="initial_normal")
         reach = max(UNBOUNDED_RANGE, 4.0 * self.projection_window)
         lo = curve.s_min if math.isfinite(curve.s_min) else self.s_ref - reach
         hi = curve.s_max if math.isfinite(curve.s_max) else self.s_ref + reach

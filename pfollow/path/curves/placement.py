@@ -25,10 +25,12 @@ def rotation_matrix(rotation) -> np.ndarray:
         return Rz @ Ry @ Rx
     if R.shape != (3, 3) or not np.all(np.isfinite(R)):
         raise InvalidParameter(
-            f"rotation: expected [roll, pitch, yaw] in rad or a 3x3 matrix, got {rotation!r}"
+            f"expected [roll, pitch, yaw] in rad or a 3x3 matrix, got {rotation!r}", name="rotation"
         )
     if not (np.allclose(R.T @ R, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0):
-        raise InvalidParameter("rotation: the matrix is not a rotation (R^T R = I, det R = 1)")
+        raise InvalidParameter(
+            "the matrix is not a rotation (R^T R = I, det R = 1)", name="rotation"
+        )
     return R
 
 
@@ -45,7 +47,7 @@ class Placed(Curve):
         self.curve = curve
         self.origin = np.asarray(origin, dtype=float)
         if self.origin.shape != (3,):
-            raise InvalidParameter(f"origin: expected three coordinates, got {origin!r}")
+            raise InvalidParameter(f"expected three coordinates, got {origin!r}", name="origin")
         check_lengths("origin", self.origin)
         self.R = rotation_matrix(rotation)
         self.s_min, self.s_max = curve.s_min, curve.s_max

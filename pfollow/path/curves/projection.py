@@ -61,7 +61,7 @@ def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> floa
             return None
         step = -f / fp
         s += step
-        if s != s:  # NaN (a finite curve extends along its end tangents: any s is valid)
+        if math.isnan(s):  # (a finite curve extends along its end tangents: any s is valid)
             return None
         if abs(step) <= accept * (abs(s) if abs(s) > 1.0 else 1.0):
             return s

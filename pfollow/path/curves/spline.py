@@ -50,12 +50,13 @@ class Spline(Curve):
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4 or not np.all(np.isfinite(pts)):
             raise InvalidParameter(
-                f"points: expected at least 4 points of 3 finite coordinates, got shape {pts.shape}"
+                f"expected at least 4 points of 3 finite coordinates, got shape {pts.shape}",
+                name="points",
             )
         check_lengths("points", pts)
         chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         if np.any(chords <= 1e-12):
-            raise InvalidParameter("points: consecutive points must differ")
+            raise InvalidParameter("consecutive points must differ", name="points")
         self.points = pts
         u = np.concatenate(([0.0], np.cumsum(chords)))
         self.degree = 5 if len(pts) >= 6 else 3
@@ -96,8 +97,9 @@ class Spline(Curve):
                 return grid, values
             grid = np.sort(np.r_[grid, mid[bad]])
         raise InvalidParameter(
-            "points: the spline bends too sharply to tabulate by arc length (it nearly stops "
-            "and turns between points); space the points more evenly"
+            "the spline bends too sharply to tabulate by arc length (it nearly stops "
+            "and turns between points); space the points more evenly",
+            name="points",
         )
 
     @classmethod
@@ -105,7 +107,7 @@ class Spline(Curve):
         """Points from a CSV file of x, y, z rows [m] (a header row is skipped)."""
         path = Path(path)
         if not path.is_file():
-            raise InvalidParameter(f"points: CSV file {str(path)!r} not found")
+            raise InvalidParameter(f"CSV file {str(path)!r} not found", name="points")
         rows = []
         with path.open(newline="") as f:
             for i, row in enumerate(csv.reader(f)):
@@ -117,7 +119,7 @@ class Spline(Curve):
                     if i == 0:
                         continue  # header
                     raise InvalidParameter(
-                        f"{path}: row {i + 1} is not three numbers: {row}"
+                        f"row {i + 1} is not three numbers: {row}", name=path
                     ) from None
         return cls(rows)
 
@@ -139,9 +141,10 @@ class Spline(Curve):
             lengths.append(whole)
             if len(knots) > MAX_PIECES:
                 raise InvalidParameter(
-                    f"points: the arc length needs more than {MAX_PIECES} pieces of quadrature "
+                    f"the arc length needs more than {MAX_PIECES} pieces of quadrature "
                     "(points very uneven in spacing, where the spline overshoots); space the "
-                    "points more evenly"
+                    "points more evenly",
+                    name="points",
                 )
             return
         self._subdivide(a, m, knots, lengths, depth + 1)

@@ -27,7 +27,7 @@ class Polynomial(TimingLaw):
         coeffs = [float(c) for c in coefficients]
         if not coeffs or not all(math.isfinite(c) for c in coeffs):
             raise InvalidParameter(
-                f"coefficients: {list(coefficients)!r} must be a non-empty list of numbers"
+                f"{list(coefficients)!r} must be a non-empty list of numbers", name="coefficients"
             )
         self.coefficients = tuple(coeffs)
         self._reversed = tuple(reversed(coeffs))

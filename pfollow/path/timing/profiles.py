@@ -16,7 +16,7 @@ from .base import TimingLaw
 def _positive(name: str, value: float) -> float:
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise InvalidParameter(f"{name}: {value!r} must be a finite number > 0")
+        raise InvalidParameter(f"{value!r} must be a finite number > 0", name=name)
     return value
 
 
@@ -31,7 +31,7 @@ class ConstantSpeed(TimingLaw):
     def __init__(self, speed: float, s0: float = 0.0):
         self.speed, self.s0 = float(speed), float(s0)
         if not (math.isfinite(self.speed) and math.isfinite(self.s0)):
-            raise InvalidParameter("speed, s0: must be finite numbers")
+            raise InvalidParameter("must be finite numbers", name=("speed", "s0"))
 
     def expression(self, t):
         return self.s0 + self.speed * t

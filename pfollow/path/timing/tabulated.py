@@ -35,13 +35,15 @@ class PiecewiseQuadratic(TimingLaw):
     def __init__(self, t, s, s_dot):
         t, s, s_dot = (np.asarray(x, dtype=float).ravel() for x in (t, s, s_dot))
         if not (len(t) == len(s) == len(s_dot) >= 2) or not np.all(np.isfinite(np.r_[t, s, s_dot])):
-            raise InvalidParameter("t, s, s_dot: expected as many finite values, at least 2")
+            raise InvalidParameter(
+                "expected as many finite values, at least 2", name=("t", "s", "s_dot")
+            )
         dt = np.diff(t)
         if np.any(dt <= 0):
-            raise InvalidParameter("t: the knot times must increase")
+            raise InvalidParameter("the knot times must increase", name="t")
         chord = 0.5 * (s_dot[1:] + s_dot[:-1]) * dt
         if not np.allclose(np.diff(s), chord, rtol=1e-9, atol=1e-12 * max(1.0, np.abs(s).max())):
-            raise InvalidParameter("s: not the constant-acceleration integral of s_dot")
+            raise InvalidParameter("not the constant-acceleration integral of s_dot", name="s")
         self.t, self.s, self.s_dot = t, s, s_dot
         self.s_ddot = np.diff(s_dot) / dt
         """The acceleration on each interval [m/s^2]."""
