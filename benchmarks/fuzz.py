@@ -33,6 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import h5py
 from fuzz_cases import (
+    TIME_LIMIT,
     check_config_case,
     config_texts,
     problems,
@@ -53,12 +54,18 @@ class Tally:
         self.failures: list[str] = []
         self.statuses: collections.Counter = collections.Counter()
         self.slowest = (0.0, "")
+        self.slowest_refusal = (0.0, "")
+        self.slow_by_status: collections.Counter = collections.Counter()
 
     def add(self, outcome, label: str, case: bytes | None = None) -> None:
         self.cases += 1
         self.statuses[outcome.status] += 1
         if outcome.seconds > self.slowest[0]:
             self.slowest = (outcome.seconds, label)
+        if outcome.status == 2 and outcome.seconds > self.slowest_refusal[0]:
+            self.slowest_refusal = (outcome.seconds, label)
+        if outcome.seconds > TIME_LIMIT:
+            self.slow_by_status[outcome.status] += 1
         for problem in problems(outcome):
             self.failures.append(f"{label}: {problem}")
             shown = f" [case {case[:400]!r}]" if case is not None and self.name != "check" else ""
@@ -72,8 +79,9 @@ class Tally:
         slow = sum(1 for f in self.failures if "took" in f)
         return (
             f"{self.name}: {self.cases} cases, exit statuses {dict(self.statuses)}, "
-            f"{uncaught} uncaught, {slow} over 2 s, {len(self.failures)} failures in all, "
-            f"slowest {self.slowest[0]:.3f} s ({self.slowest[1]})"
+            f"{uncaught} uncaught, {slow} over 2 s (by exit status {dict(self.slow_by_status)}), "
+            f"{len(self.failures)} failures in all, slowest {self.slowest[0]:.3f} s "
+            f"({self.slowest[1]}), slowest refusal {self.slowest_refusal[0]:.3f} s"
         )
 
 
