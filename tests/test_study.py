@@ -430,9 +430,9 @@ def test_the_summary_tells_the_clusters_failures_from_the_runs():
 
 def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):
     """Lines a crash or an editor damaged (a number, an object without point, a non-integer
-    point, bytes that are not UTF-8, a cut last line) and a row the cluster failed (status
-    error): --resume runs exactly the points that lack a good row, every row lands on its own
-    line, and the folder plots."""
+    point, bytes that are not UTF-8, a status that is not text, a cut last line) and a row the
+    cluster failed (status error): --resume runs exactly the points that lack a good row, every
+    row lands on its own line, and the folder plots."""
     path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.3, 1.0, 3.0]}},
                        duration=0.2)  # fmt: skip
     out = tmp_path / "out"
@@ -444,7 +444,9 @@ def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):
     lost = dict(by_point[1], status="error", message="KilledWorker: ...")
     damaged = b"\n".join([
         json.dumps(by_point[0]).encode(), b"42", b'{"status": "complete"}', b'{"point": "x"}',
-        b"\xff\xfe not utf-8", json.dumps(lost).encode(), json.dumps(by_point[2]).encode()[:25],
+        b"\xff\xfe not utf-8", json.dumps(lost).encode(),
+        json.dumps(dict(by_point[2], status={"not": "text"})).encode(),  # a status of no kind
+        json.dumps(by_point[2]).encode()[:25],
     ])  # fmt: skip
     log.write_bytes(damaged)  # no newline at the end: the last row was cut mid-write
     again = run_sweep(sweep, out, workers=1, resume=True)

@@ -137,10 +137,10 @@ def finished_points(
     folder: Path, points: list[dict] | None = None, rerun_errors: bool = False
 ) -> dict[int, dict]:
     """The rows already in ``folder``'s log, by point (the last row of a point wins). A line
-    that is not a row (cut by a crash, damaged: not a JSON object with an integer ``point``,
-    not UTF-8) is passed over, so that point runs again; so is a row of another point's
-    values than ``points`` gives its index, and (``rerun_errors``) a row the cluster failed
-    (status ``error``: a lost worker), which a resumed sweep runs again."""
+    that is not a row (cut by a crash, damaged: not a JSON object with an integer ``point``
+    and a text ``status``, not UTF-8) is passed over, so that point runs again; so is a row
+    of another point's values than ``points`` gives its index, and (``rerun_errors``) a row
+    the cluster failed (status ``error``: a lost worker), which a resumed sweep runs again."""
     log = folder / LOG
     rows: dict[int, dict] = {}
     if log.is_dir():
@@ -158,6 +158,8 @@ def finished_points(
             continue  # a line cut by a crash: that point runs again
         index = row.get("point") if isinstance(row, dict) else None
         if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+            continue
+        if not isinstance(row.get("status"), str):  # every row says how its run ended
             continue
         if points is not None and (index >= len(points) or not _same_values(row, points[index])):
             continue
