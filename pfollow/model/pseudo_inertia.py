@@ -74,8 +74,9 @@ def standard_from_log_cholesky(theta):
     return np.asarray(ca.evalf(p), float).ravel() if numeric else p
 
 
-def log_cholesky_from_standard(p, name: str = "body") -> np.ndarray:
-    """theta of the standard parameters p; raises :class:`InvalidParameter` naming ``name``
+def log_cholesky_from_standard(p, body: str = "body", name: str | None = None) -> np.ndarray:
+    """theta of the standard parameters p; raises :class:`InvalidParameter` about the
+    parameter ``name`` (for example the estimated bodies, ``unknown``) that names ``body``
     unless J is positive definite (a massless or degenerate body has no theta)."""
     J = pseudo_inertia(p)
     flip = J[::-1, ::-1]
@@ -83,7 +84,7 @@ def log_cholesky_from_standard(p, name: str = "body") -> np.ndarray:
         L = np.linalg.cholesky(flip)
     except np.linalg.LinAlgError:
         raise InvalidParameter(
-            f"its pseudo-inertia is not positive definite (eigenvalues "
+            f"{body}: its pseudo-inertia is not positive definite (eigenvalues "
             f"{np.linalg.eigvalsh(J).round(9).tolist()}: a rod, a plate or a point mass), so it "
             "has no log-Cholesky parameters; estimate it with parametrization: standard",
             name=name,

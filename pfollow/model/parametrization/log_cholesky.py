@@ -53,7 +53,7 @@ class LogCholeskyParameters(Parametrization):
     def values(self, robot: Robot) -> np.ndarray:
         pi = robot.standard_parameters
         return np.concatenate([
-            log_cholesky_from_standard(pi[i : i + 10], f"unknown: body {b!r} of {robot.name}")
+            log_cholesky_from_standard(pi[i : i + 10], f"body {b!r} of {robot.name}", "unknown")
             for b, i in zip(self.bodies, self.slots, strict=True)
         ])  # fmt: skip
 
