@@ -288,7 +288,8 @@ def folder_damages(draw):
     kind = draw(st.sampled_from(["sweep", "tune"]))
     names = (["results.jsonl"] * 4 + ["about.json", "sweep.yaml", "base.yaml", "results.csv",
              "results.parquet", "cluster.json"]) if kind == "sweep" else (
-        ["study.db"] * 4 + ["about.json", "best.yaml", "results.jsonl", "base.yaml"])  # fmt: skip
+        ["study.journal"] * 4 + ["about.json", "best.yaml", "trials.jsonl", "base.yaml"]
+    )  # fmt: skip
     name = draw(st.sampled_from(names))
     action = draw(st.sampled_from(["delete", "folder", "garbage", "json", "cut", "edit", "empty"]))
     garbage = draw(st.binary(max_size=64) | st.sampled_from([b"\xff\xfe", b"SQLite format 3\x00"]))

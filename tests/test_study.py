@@ -312,13 +312,13 @@ def _tune_file(tmp_path, trials=3, constraint=None):
 
 
 def test_tune_finds_a_runnable_best_configuration_and_resumes(tmp_path):
-    """Three trials on a local cluster: the study in study.db, best.yaml runnable as it is,
+    """Three trials on a local cluster: the study in study.journal, best.yaml runnable as it is,
     the figures written; resuming a finished study runs nothing more."""
     path, out = _tune_file(tmp_path), tmp_path / "out"
     result = pfollow("tune", path, "-o", out, "--workers", "2", timeout=300)
     assert result.returncode == 0, result.stderr
     assert "3 trials" in result.stdout and "best rms_path_error" in result.stdout
-    for name in ("study.db", "best.yaml", "history.png", "trials.jsonl"):
+    for name in ("study.journal", "best.yaml", "history.png", "trials.jsonl"):
         assert (out / name).exists(), name
     best = yaml.safe_load((out / "best.yaml").read_text())
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
@@ -350,7 +350,7 @@ def test_tune_reports_when_no_trial_meets_the_constraints(tmp_path):
 @pytest.mark.parametrize("command", ["sweep", "tune"])
 def test_bad_output_and_scheduler_are_one_line_before_any_cluster(tmp_path, command):
     """-o naming a file or a path under a file, and a malformed --scheduler: one line, exit
-    status 2, before a cluster starts (no cluster.json, no study.db written anywhere)."""
+    status 2, before a cluster starts (no cluster.json, no study.journal written anywhere)."""
     study = (
         ROOT / "configs" / "sweeps" / ("kp_grid.yaml" if command == "sweep" else "ur5_tune.yaml")
     )
@@ -459,7 +459,7 @@ def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):
 def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path):
     """Two trials, then resumed to four: four distinct points (the sampler does not start
     over); best.yaml names its URDF absolutely, so it checks from another folder; a damaged
-    study.db is one line."""
+    study journal is one line."""
     import shutil
 
     from conftest import RTR_URDF
@@ -488,10 +488,34 @@ def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path):
     assert pfollow("check", elsewhere / "best.yaml").returncode == 0
     broken = tmp_path / "broken"
     broken.mkdir()
-    (broken / "study.db").write_bytes(b"not a database" * 100)
+    (broken / "study.journal").write_bytes(b"not a journal" * 100)
     done = pfollow("tune", path, "-o", broken, "--resume", "--workers", "1")
     assert done.returncode == 2 and "not a study database" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
+
+
+def test_a_tuning_folder_of_an_earlier_version_resumes_from_its_sqlite_database(tmp_path):
+    """Earlier versions kept the study in optuna's SQLite storage, study.db: a folder that
+    holds only that resumes from it (its trials count) and goes on writing to it."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    path = _tune_file(tmp_path, trials=1)
+    out = tmp_path / "out"
+    assert pfollow("tune", path, "-o", out, "--workers", "1", timeout=300).returncode == 0
+    journal = JournalStorage(JournalFileBackend(str(out / "study.journal")))
+    optuna.copy_study(from_study_name="pfollow", from_storage=journal,
+                      to_storage=f"sqlite:///{out / 'study.db'}")  # fmt: skip
+    (out / "study.journal").unlink()
+    spec = yaml.safe_load(path.read_text())
+    spec["trials"] = 2
+    path.write_text(yaml.safe_dump(spec))
+    again = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    assert again.returncode == 0 and "1 trials in" in again.stdout, again.stdout
+    assert "2 in the study" in again.stdout and not (out / "study.journal").exists()
+    assert len(optuna.load_study(study_name="pfollow", storage=f"sqlite:///{out / 'study.db'}")
+               .trials) == 2  # fmt: skip
 
 
 @pytest.mark.parametrize(
@@ -511,7 +535,7 @@ def test_a_bad_search_is_refused_before_any_cluster(tmp_path, search, message):
     done = pfollow("tune", path, "-o", tmp_path / "out")
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and message in lines[0], done.stderr
-    assert not (tmp_path / "out" / "study.db").exists()
+    assert not (tmp_path / "out" / "study.journal").exists()
 
 
 def test_ctrl_c_to_the_process_group_is_quiet(tmp_path):
@@ -529,7 +553,7 @@ def test_ctrl_c_to_the_process_group_is_quiet(tmp_path):
 @pytest.mark.parametrize("command", ["sweep", "tune"])
 def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path, command):
     """Nothing listens at the address: after a notice and the timeout, one error line naming
-    --scheduler, exit status 2, and a new tuning leaves no study.db behind."""
+    --scheduler, exit status 2, and a new tuning leaves no study.journal behind."""
     study = (
         ROOT / "configs" / "sweeps" / ("kp_grid.yaml" if command == "sweep" else "ur5_tune.yaml")
     )
@@ -538,7 +562,7 @@ def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path, command):
     errors = [line for line in done.stderr.splitlines() if "error:" in line]
     assert done.returncode == 2 and len(errors) == 1 and "--scheduler" in errors[0], done.stderr
     assert "Traceback" not in done.stderr
-    assert not (out / "study.db").exists()
+    assert not (out / "study.journal").exists()
 
 
 def test_a_sweep_whose_every_point_is_invalid_is_an_error(tmp_path):

@@ -27,7 +27,7 @@ def add_sweep_parser(sub) -> None:
         "tune",
         help="tune gains with optuna, trials on a local or a remote Dask cluster",
         description="Search the keys of TUNE (YAML: a base config, ranges, an objective, "
-        "constraints, trials) with optuna. The study is kept in DIR/study.db (--resume "
+        "constraints, trials) with optuna. The study is kept in DIR/study.journal (--resume "
         "continues it); DIR/best.yaml is the best feasible configuration, runnable by "
         "'pfollow run'; DIR/history.png and DIR/importances.png are optuna's figures.",
         epilog="example: pfollow tune configs/sweeps/ur5_tune.yaml -o sweeps/ur5_tune",

@@ -14,10 +14,12 @@ trials: 40
 seed: 0
 ```
 
-The study lives in ``DIR/study.db`` (optuna's SQLite storage), so an interrupted tuning
-resumes where it stopped; ``DIR/best.yaml`` is the base configuration with the best
-feasible values, which ``pfollow run`` takes as it is, and ``DIR/history.png`` and
-``DIR/importances.png`` are optuna's figures.
+The study lives in ``DIR/study.journal`` (optuna's journal storage: a log of JSON lines,
+appended as trials are told), so an interrupted tuning resumes where it stopped (a folder of
+an earlier pfollow, with optuna's SQLite ``DIR/study.db``, resumes from that);
+``DIR/best.yaml`` is the base configuration with the best feasible values, which
+``pfollow run`` takes as it is, and ``DIR/history.png`` and ``DIR/importances.png`` are
+optuna's figures.
 """
 
 from __future__ import annotations
@@ -184,6 +186,32 @@ class TuneSummary(NamedTuple):
     """Each evaluated trial's run status (``complete``, ``invalid``, ...), in trial order."""
 
 
+JOURNAL = "study.journal"
+"""The study's storage in its folder: optuna's journal (JSON lines, appended)."""
+LEGACY_DATABASE = "study.db"
+"""The SQLite storage of studies made by earlier versions, resumed as it is."""
+
+
+def study_storage_path(folder: Path) -> Path:
+    """The file that holds the study in ``folder``: the journal, or an earlier version's
+    SQLite database where that alone is there."""
+    legacy = folder / LEGACY_DATABASE
+    if legacy.exists() and not (folder / JOURNAL).exists():
+        return legacy
+    return folder / JOURNAL
+
+
+def _storage(path: Path):
+    """optuna's storage of the file ``path``. A new study uses the journal: creating an
+    SQLite one costs about a second (alembic loads every migration of optuna's schema)."""
+    if path.name == LEGACY_DATABASE:
+        return f"sqlite:///{path}"
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    return JournalStorage(JournalFileBackend(str(path)))
+
+
 def run_tuning(
     tuning: Tuning,
     folder: str | Path,
@@ -202,7 +230,7 @@ def run_tuning(
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     folder = Path(folder)
-    db = folder / "study.db"
+    db = study_storage_path(folder)
     fresh = not db.exists()
     if db.exists() and not resume:
         raise ConfigError(f"-o {folder}: holds a study already; pass --resume to continue it")
@@ -210,7 +238,7 @@ def run_tuning(
     spec = tuning.spec
     try:
         study = optuna.create_study(
-            storage=f"sqlite:///{db}", study_name="pfollow", load_if_exists=True,
+            storage=_storage(db), study_name="pfollow", load_if_exists=True,
             direction=spec.objective.direction,
         )  # fmt: skip
     except Exception as exc:  # sqlalchemy's DatabaseError, optuna's storage errors
