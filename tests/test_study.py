@@ -494,6 +494,32 @@ def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path):
     assert len(done.stderr.strip().splitlines()) == 1
 
 
+def test_a_journal_cut_mid_write_resumes_and_a_damaged_one_is_one_line(tmp_path):
+    """A client killed while it appended to study.journal leaves a last line without its
+    end: the resume drops that line (the entry never completed) instead of appending onto it
+    (the fuzzer's cut journals became unreadable on the next entry); a line damaged in the
+    middle is one line naming the file."""
+    path = _tune_file(tmp_path, trials=1)
+    out = tmp_path / "out"
+    assert pfollow("tune", path, "-o", out, "--workers", "1", timeout=300).returncode == 0
+    journal = out / "study.journal"
+    whole = journal.read_bytes()
+    lines = whole.splitlines(keepends=True)
+    journal.write_bytes(b"".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2])
+    spec = yaml.safe_load(path.read_text())
+    spec["trials"] = 2
+    path.write_text(yaml.safe_dump(spec))
+    again = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    assert again.returncode == 0 and "2 in the study" in again.stdout, again.stderr
+    assert journal.read_bytes().endswith(b"\n")
+    damaged = whole.splitlines(keepends=True)
+    damaged[1] = damaged[1][:20] + b"\n"
+    journal.write_bytes(b"".join(damaged))
+    done = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and "study.journal" in lines[0], done.stderr
+
+
 def test_a_tuning_folder_of_an_earlier_version_resumes_from_its_sqlite_database(tmp_path):
     """Earlier versions kept the study in optuna's SQLite storage, study.db: a folder that
     holds only that resumes from it (its trials count) and goes on writing to it."""

@@ -201,6 +201,18 @@ def study_storage_path(folder: Path) -> Path:
     return folder / JOURNAL
 
 
+def _drop_cut_entry(journal: Path) -> None:
+    """Cut a journal's last line off where it lacks its end (a process killed mid-write):
+    optuna passes over such a line as it reads, but the next entry appended would join it
+    and make one line that no reader takes, losing the study."""
+    if not journal.is_file() or not journal.stat().st_size:
+        return
+    data = journal.read_bytes()
+    if not data.endswith(b"\n"):
+        with journal.open("rb+") as f:
+            f.truncate(data.rfind(b"\n") + 1)
+
+
 def _storage(path: Path):
     """optuna's storage of the file ``path``. A new study uses the journal: creating an
     SQLite one costs about a second (alembic loads every migration of optuna's schema)."""
@@ -236,11 +248,14 @@ def run_tuning(
         raise ConfigError(f"-o {folder}: holds a study already; pass --resume to continue it")
     folder.mkdir(parents=True, exist_ok=True)
     spec = tuning.spec
+    if db.name == JOURNAL:
+        _drop_cut_entry(db)
     try:
         study = optuna.create_study(
             storage=_storage(db), study_name="pfollow", load_if_exists=True,
             direction=spec.objective.direction,
         )  # fmt: skip
+        study.get_trials(deepcopy=False)  # the whole storage read now: a damaged one fails here
     except Exception as exc:  # sqlalchemy's DatabaseError, optuna's storage errors
         raise ConfigError(
             f"{db}: not a study database ({type(exc).__name__}); remove it or give another -o"
