@@ -490,8 +490,9 @@ def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path):
     broken.mkdir()
     (broken / "study.journal").write_bytes(b"not a journal" * 100)
     done = pfollow("tune", path, "-o", broken, "--resume", "--workers", "1")
-    assert done.returncode == 2 and "not a study database" in done.stderr
+    assert done.returncode == 2 and "not a study" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
+    assert (broken / "study.journal").read_bytes() == b"not a journal" * 100  # left as it was
 
 
 def test_a_journal_cut_mid_write_resumes_and_a_damaged_one_is_one_line(tmp_path):

@@ -202,15 +202,24 @@ def study_storage_path(folder: Path) -> Path:
 
 
 def _drop_cut_entry(journal: Path) -> None:
-    """Cut a journal's last line off where it lacks its end (a process killed mid-write):
-    optuna passes over such a line as it reads, but the next entry appended would join it
-    and make one line that no reader takes, losing the study."""
+    """Cut a journal's last entry off where it lacks its end (a process killed while it
+    wrote that entry, a JSON object): optuna passes over such a line as it reads, but the
+    next entry appended would join it and make one line that no reader takes, losing the
+    study. A file whose last line is no entry's beginning is not a journal: refused, as it
+    is."""
     if not journal.is_file() or not journal.stat().st_size:
         return
     data = journal.read_bytes()
-    if not data.endswith(b"\n"):
-        with journal.open("rb+") as f:
-            f.truncate(data.rfind(b"\n") + 1)
+    complete, _, tail = data.rpartition(b"\n")
+    if not tail:
+        return
+    if not tail.startswith(b"{"):
+        raise ConfigError(
+            f"{journal}: not a study journal (its last line is no entry); remove it or give "
+            "another -o"
+        )
+    with journal.open("rb+") as f:
+        f.truncate(len(complete) + 1 if complete else 0)
 
 
 def _storage(path: Path):
