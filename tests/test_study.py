@@ -169,23 +169,26 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _start_scheduler(port: int) -> subprocess.Popen:
+    """``dask scheduler`` on 127.0.0.1:``port``, started as a user would."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+
+
 def test_a_sweep_submitted_to_a_separately_started_cluster(tmp_path):
     """``dask scheduler`` and ``dask worker`` started on loopback as a user would; the sweep
     submits to the scheduler's address."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    dask = [sys.executable, "-m", "distributed.cli"]
-    scheduler = subprocess.Popen(
-        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
+    scheduler = _start_scheduler(port)
     worker = subprocess.Popen(
         [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
          "--nthreads", "1", "--host", "127.0.0.1"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
-    del dask
     try:
         from distributed import Client
 
@@ -227,11 +230,7 @@ def test_a_worker_killed_mid_run_has_its_point_rerun(tmp_path):
     on the other, and the sweep completes with every row."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    scheduler = subprocess.Popen(
-        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
+    scheduler = _start_scheduler(port)
     worker = [sys.executable, "-m", "distributed.cli.dask_worker", address, "--no-nanny",
               "--nthreads", "1", "--host", "127.0.0.1"]  # fmt: skip
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
@@ -610,11 +609,7 @@ def test_a_sweep_without_workers_says_so_and_stops_on_ctrl_c(tmp_path):
 
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    scheduler = subprocess.Popen(
-        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-         "--port", str(port), "--dashboard-address", "127.0.0.1:0"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
+    scheduler = _start_scheduler(port)
     try:
         path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.2, 0.4]}})
         cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o",
