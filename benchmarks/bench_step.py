@@ -138,7 +138,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--governor-only",
+        action="store_true",
+        help="only the governed timing law's cost (docs/planning.md)",
+    )
     args = parser.parse_args()
+    if args.governor_only:
+        governor_cost(args.steps, args.repeats)
+        return
 
     print(
         f"machine: {cpu_name()}, {platform.python_implementation()} {platform.python_version()}, "
@@ -211,6 +219,67 @@ def main() -> None:
         )
     print("(goal: UR5 6-D compiled <= 0.5 x its floor)")
     first_builds()
+
+
+GOVERNED_RTR = [
+    "timing={kind: governed, speed: 0.1, distance: 8.0, torque_limits: urdf}",
+]
+"""The paper's run with s_d governed at its nominal 0.1 m/s (the RTR's URDF efforts)."""
+OPTIMAL_RTR = ["timing={kind: time_optimal, distance: 8.0, torque_limits: urdf}"]
+"""The same run timed offline: a table and a non-zero s_d'', as the governed law has (the
+paper's linear law has s_d'' = 0, and CasADi drops every term it multiplies)."""
+GOVERNED_UR5 = ROOT / "configs" / "examples" / "ur5_governed.yaml"
+
+
+def _compiled_per_step(path: Path, overrides: list[str], steps: int) -> float:
+    if path == GOVERNED_UR5:  # its 4-s run: beyond, s_d at 1.2 m/s leaves the reach
+        steps = min(steps, 4000)
+    overrides = [*overrides, "simulation.engine=compiled", f"simulation.duration={steps * 1e-3}"]
+    overrides.append("output.record_every=10")  # as the paper's run: the step, not the rows
+    config = load_config(path, overrides)
+    return _per_step(build_experiment(config, path.parent), steps)
+
+
+def governor_cost(steps: int, repeats: int) -> None:
+    """The compiled step with the governed timing law against the same step with a law of
+    time alone, each as a ratio to its arm's floor measured alternately in the same run:
+    the paper's RTR run (sampled, Euler) and the UR5 governed example (against constant
+    speed), and the RTR run timed offline (time-optimal). Goal: the governor adds at most
+    20 %."""
+    sampled = ["simulation.integrator=euler", "simulation.control=sampled"]
+    ur5 = build_experiment(load_config(GOVERNED_UR5), GOVERNED_UR5.parent).plant.robot.model
+    cases = {
+        "RTR paper run, time law": (CONFIG, sampled, None),
+        "RTR paper run, time-optimal": (CONFIG, [*sampled, *OPTIMAL_RTR], None),
+        "RTR paper run, governed": (CONFIG, [*sampled, *GOVERNED_RTR], None),
+        "UR5 example, constant speed": (GOVERNED_UR5, ["timing={kind: constant_speed, "
+                                                       "speed: 1.2}"], ur5),
+        "UR5 example, governed": (GOVERNED_UR5, [], ur5),
+    }  # fmt: skip
+    for path, overrides, _ in cases.values():  # build and cache every step function
+        _compiled_per_step(path, overrides, 200)
+    times: dict[str, list[float]] = {name: [] for name in cases}
+    floors: dict[str, list[float]] = {"rtr": [], "ur5": []}
+    for _ in range(repeats):
+        floors["rtr"].append(floor_step(steps))
+        floors["ur5"].append(floor_step(steps, ur5))
+        for name, (path, overrides, _) in cases.items():
+            times[name].append(_compiled_per_step(path, overrides, steps))
+    floor = {key: statistics.median(val) for key, val in floors.items()}
+    med = {name: statistics.median(val) for name, val in times.items()}
+    for name, (_, _, model) in cases.items():  # per step: a shorter UR5 run is no bias
+        f = floor["rtr" if model is None else "ur5"]
+        print(f"{name:30s}: {med[name] * 1e6:7.2f} us/step = {med[name] / f:5.2f} x floor")
+    pairs = (("RTR (against s_d = t/10)", "RTR paper run, time law", "RTR paper run, governed"),
+             ("RTR (against time-optimal)", "RTR paper run, time-optimal",
+              "RTR paper run, governed"),
+             ("UR5 (against constant speed)", "UR5 example, constant speed",
+              "UR5 example, governed"))  # fmt: skip
+    for arm, plain, governed in pairs:
+        print(
+            f"{arm}: the governor adds {100 * (med[governed] / med[plain] - 1):+.1f} % "
+            "to the compiled step (goal: at most +20 %)"
+        )
 
 
 if __name__ == "__main__":

@@ -40,6 +40,7 @@ EXAMPLES = {
         "trapezoidal": {"distance": 1.0, "v_max": 0.4, "a_max": 0.5},
         "quintic": {"s1": 1.5, "duration": 4.0},
         "time_optimal": {"distance": 3.0, "torque_limits": [100.0, 800.0, 200.0]},
+        "governed": {"speed": 0.5, "distance": 3.0, "torque_limits": [100.0, 800.0, 200.0]},
     },
     "controller.dynamic": {
         "non_adaptive": {"Kd": [10.0, 20.0, 30.0], "backstepping": True},
@@ -95,12 +96,20 @@ RTR_ON_HELIX = np.array([0.0, -0.9949874377, 1.4706289057])
 @pytest.mark.parametrize("name", sorted(EXAMPLES["timing"]))
 def test_timing_contract(name, rtr):
     """Every law is prepared for the stage it times (a no-op for laws of time alone; the
-    time-optimal law solves its profile), then s_dot and s_ddot agree with finite differences
-    and the symbolic form with the numbers."""
+    time-optimal and governed laws solve their profile), then s_dot and s_ddot agree with
+    finite differences and the symbolic form of s_d as planned with the numbers (for a law
+    of time alone, its symbolic form; the governed law's own contract, with its state, is in
+    tests/test_governor.py)."""
     law = _build("timing", name)
     law.prepare(KinematicController(rtr, Helix(), law, Kp=1.0), RTR_ON_HELIX, 0.0, 1e-3)
     t_sym = ca.SX.sym("t")
-    f = ca.Function("law", [t_sym], list(law.symbolic(t_sym)))
+    f = ca.Function("law", [t_sym], list(law.planned(t_sym)))
+    if not law.state_names:
+        np.testing.assert_allclose(
+            [float(x) for x in f(0.7)],
+            [float(x) for x in ca.Function("sym", [t_sym], list(law.symbolic(t_sym)))(0.7)],
+            atol=0,
+        )
     times = (0.3, 1.1, 2.7)
     knots = getattr(getattr(law, "profile", None), "timing", None)
     if knots is not None:  # a table: the midpoints of the pieces that hold these times

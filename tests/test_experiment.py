@@ -192,7 +192,8 @@ EXAMPLES = sorted((ROOT / "configs" / "examples").glob("*.yaml"))
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
 def test_example_robots(path):
     """Every example loads, its model obeys Y pi = M a + C v_r + g, and a short run reduces
-    the path error (or, for an example that starts on the path, keeps it below 0.1 mm)."""
+    the path error (or, for an example that starts on the path, keeps it below 0.1 mm, 1 mm
+    with an unknown payload the estimates start without: the governed example)."""
     config = load_config(
         path,
         [
@@ -218,7 +219,8 @@ def test_example_robots(path):
     res = exp.run()
     assert res.ok, res.message
     start = np.linalg.norm(res.e_xi[0, 1:])
-    if start < 1e-6:  # on the path from the start (the time-optimal examples)
-        assert np.abs(res.e_xi[:, 1:]).max() < 1e-4
+    if start < 1e-6:  # on the path from the start (the time-optimal and governed examples)
+        bound = 1e-4 if config.plant.payload is None else 1e-3
+        assert np.abs(res.e_xi[:, 1:]).max() < bound
     else:
         assert np.linalg.norm(res.e_xi[-1, 1:]) < 0.5 * start

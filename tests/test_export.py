@@ -80,13 +80,17 @@ def test_sample_by_sample_on_a_continuous_rk4_recording(tmp_path):
 
 
 COMPOSITE = ROOT / "configs" / "examples" / "ur5_payload_composite.yaml"
+GOVERNED = ROOT / "configs" / "examples" / "ur5_governed.yaml"
 
 
-@pytest.mark.parametrize("path", [PAPER_CONFIGS / "robust_friction.yaml", UR5_POSE, COMPOSITE],
-                         ids=lambda p: p.stem)  # fmt: skip
+@pytest.mark.parametrize(
+    "path", [PAPER_CONFIGS / "robust_friction.yaml", UR5_POSE, COMPOSITE, GOVERNED],
+    ids=lambda p: p.stem,
+)  # fmt: skip
 def test_closed_loop_with_the_plant_reproduces_the_run(path, tmp_path):
     """The export in a C loop with the simulated arm (the compiled engine's plant, with its
-    friction or payload): the run of the pinocchio engine, to 1e-8."""
+    friction or payload): the run of the pinocchio engine, to 1e-8 (the governed law's
+    s_d and s_d' are states of the export, after the estimates)."""
     duration = 3.0 if path.parent.name == "paper" else 1.0
     exp, rec = recorded(path, duration)
     export = write_export(exp, tmp_path / "e", with_plant=True)
@@ -143,8 +147,11 @@ def test_torque_limit_bit(tmp_path):
     assert np.abs(out[0, :3]).max() > 1.0 and int(out[0, -1]) == 8
 
 
-def test_symbols_carry_the_prefix_and_there_is_no_writable_state(tmp_path):
-    path = PAPER_CONFIGS / "square_two_params.yaml"
+@pytest.mark.parametrize("path", [PAPER_CONFIGS / "square_two_params.yaml", GOVERNED],
+                         ids=lambda p: p.stem)  # fmt: skip
+def test_symbols_carry_the_prefix_and_there_is_no_writable_state(path, tmp_path):
+    """No global state, no libc (so no allocation) beyond libm; the governed law's ceiling
+    (a B-spline table) and interval problem too."""
     export = write_export(experiment(path), tmp_path / "e", prefix="arm7")
     obj = tmp_path / "arm7.o"
     cc = find_compiler()
@@ -160,7 +167,10 @@ def test_symbols_carry_the_prefix_and_there_is_no_writable_state(tmp_path):
     writable = [name for kind, name in defined if kind in "bBdDcC"]
     assert writable == [], writable  # no global state: only code and read-only tables
     imported = {name for *_, kind, name in symbols if kind == "U"}
-    assert imported and imported <= _libm_symbols(cc), imported  # no libc: no malloc, printf
+    # libm, and of libc at most the memory fills of CasADi's B-spline evaluation (a
+    # table-timed or governed law): no allocation, no I/O
+    assert imported and imported <= _libm_symbols(cc) | {"memset", "memcpy"}, imported
+    assert not imported & {"malloc", "calloc", "realloc", "free", "printf", "fprintf"}
     header = (export.folder / "arm7.h").read_text()
     assert "arm7_controller" in header and "#define arm7_NC " in header
 

@@ -152,6 +152,11 @@ class KinematicStage:
         of a finite path once it is reached."""
         return held_at_ends(self.timing.symbolic(t), self.curve.s_min, self.curve.s_max)
 
+    def symbolic_planned_arc_length(self, t) -> TimingSample:
+        """As :meth:`symbolic_desired_arc_length`, for s_d(t) as planned before the run
+        (:meth:`~pfollow.path.timing.TimingLaw.planned`: a governed law's offline profile)."""
+        return held_at_ends(self.timing.planned(t), self.curve.s_min, self.curve.s_max)
+
     def reference(self, t: float, q, v, s_hint: float) -> KinematicReference:
         """theta_dot_ref and theta_ddot_ref at time t [s] and state (q, v), evaluated on
         Pinocchio's numbers (:class:`~pfollow.engines.pinocchio.KinematicFunction`).

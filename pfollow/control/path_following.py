@@ -30,14 +30,22 @@ class PathFollowingController:
         return self.dynamic.initial_estimates()
 
     @property
+    def state_names(self) -> tuple[str, ...]:
+        """The names of the controller's states after the estimates: the dynamic law's
+        (:attr:`DynamicController.state_names`), then a governed timing law's (s_d, s_d')."""
+        return (*self.dynamic.state_names, *self.kinematic.timing.state_names)
+
+    @property
     def state_size(self) -> int:
-        """Size of the controller's state x = (a_hat, z) (:attr:`DynamicController.n_states`)."""
-        return self.dynamic.n_states
+        """Size of the controller's state x = (a_hat, z, z_timing): the dynamic law's
+        (:attr:`DynamicController.n_states`), then a governed timing law's."""
+        return self.dynamic.n_states + len(self.kinematic.timing.state_names)
 
     def initial_state(self, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray) -> np.ndarray:
-        """x(0) = (a_hat(0), z(0)) at the initial state (q, v)."""
+        """x(0) = (a_hat(0), z(0), z_timing(0)) at the initial state (q, v)."""
         z = self.dynamic.initial_internal_state(np.asarray(q, float), np.asarray(v, float))
-        return np.concatenate([np.asarray(a_hat, float), z])
+        z_timing = self.kinematic.timing.initial_state()
+        return np.concatenate([np.asarray(a_hat, float), z, z_timing])
 
     def __call__(
         self, t: float, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray, s_hint: float

@@ -26,7 +26,8 @@ KINEMATIC_OUTPUTS = (
     "task_jacobian", "margin_jacobian", "margin_path", "xi", "xi_d", "p", "r", "rotation",
     "orientation_error", "curvatures", "curvature_rates",
 )  # fmt: skip
-"""What :func:`kinematic_outputs` gives, by name."""
+"""What :func:`kinematic_outputs` gives, by name (and ``s_ddot_d``, the governed law's s_d''
+[m/s^2], on the compiled engine's cascade with a governed timing law)."""
 
 
 def all_finite(x) -> ca.SX:
@@ -66,8 +67,8 @@ def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, object]:
     traced = kinematic.symbolic(arm, t, q, v, s_sym)
     s, converged = foot_point(kinematic.curve, traced.position, s_hint)
 
-    def at_foot(x):
-        return ca.substitute(ca.SX(x), s_sym, s)
+    def at_foot(x):  # and at the run's time, for a law with a clock of its own
+        return kinematic.timing.at_time([ca.substitute(ca.SX(x), s_sym, s)], t)[0]
 
     pt = traced.point
     point = PathPoint(
@@ -83,7 +84,7 @@ def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, object]:
     outs = {
         "s": s,
         "converged": converged,
-        "xi_dot_d": ca.vertcat(kinematic.symbolic_desired_arc_length(t).s_dot, 0.0, 0.0),
+        "xi_dot_d": at_foot(ca.vertcat(kinematic.symbolic_desired_arc_length(t).s_dot, 0, 0)),
         "theta_dot_ref": ref.v_ref,
         "theta_ddot_ref": ref.a_ref,
         "s_dot": ref.s_dot,
@@ -114,12 +115,50 @@ def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
     t, hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
     q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a", k)
     outs, ref = kinematic_outputs(kinematic, arm_of(kinematic.robot), t, q, v, hint)
-    u, rate = dynamic.symbolic(arm_of(dynamic.model), q, v, ref, a)
+    n_law = dynamic.n_states
+    u, rate = dynamic.symbolic(arm_of(dynamic.model), q, v, ref, a[:n_law])
+    if kinematic.timing.state_names:
+        outs, u, rate = governed(kinematic.timing, outs, u, rate, a[n_law:])
     outs.update(u=u, a_hat_rate=ca.reshape(rate, k, 1))
     return ca.Function(
         "pfollow_controller", [t, q, v, a, hint, lifted.symbols], list(outs.values()),
         ["t", "q", "v", "a", "s_hint", "constants"], list(outs),
     )  # fmt: skip
+
+
+def torque_slope(timing, u) -> tuple:
+    """(u0, b): the law's torque u = u0 + b s_d'' in the governed law's acceleration symbol,
+    by automatic differentiation. Raises :class:`InvalidParameter` (``timing``) for a law
+    whose torque is not affine in it (every law of pfollow is: theta_ddot_ref enters as
+    M0 theta_ddot_ref or through the regressor, linearly)."""
+    from ..exceptions import InvalidParameter
+
+    sdd = timing.acceleration_symbol
+    b = ca.jacobian(u, sdd)
+    if ca.depends_on(b, sdd):
+        raise InvalidParameter(
+            "a governed law needs a dynamic law whose torque is affine in theta_ddot_ref; "
+            "this one is not",
+            name="timing",
+        )
+    return ca.substitute(u, sdd, ca.DM(0.0)), b
+
+
+def governed(timing, outs: dict, u, rate, state) -> tuple:
+    """(outs, u, rate) with a governed timing law's acceleration chosen
+    (:meth:`~pfollow.planning.Governed.symbolic_acceleration`) and its state (s_d, s_d') read
+    from ``state``: the rate gains (s_d', s_d''), the outputs ``s_ddot_d``."""
+    u0, b = torque_slope(timing, u)
+    z = timing.state_symbols
+    sdd = timing.symbolic_acceleration(u0, b, z[0], z[1])
+    names = list(outs)
+    exprs = [ca.SX(x) for x in (*outs.values(), u, rate)]
+    exprs = ca.substitute(exprs, [timing.acceleration_symbol], [sdd])
+    exprs = ca.substitute([*exprs, sdd], [z], [state])
+    *values, u, rate, sdd = exprs
+    outs = dict(zip(names, values, strict=True))
+    outs["s_ddot_d"] = sdd
+    return outs, u, ca.vertcat(rate, state[1], sdd)
 
 
 def reference_symbols(nv: int, task: int) -> tuple:

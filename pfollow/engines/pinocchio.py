@@ -176,8 +176,14 @@ class KinematicFunction:
         t, s_hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
         q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
         arm = MeasuredArm(robot, q, v)
+        timing = stage.timing
         with lift_constants() as lifted:
             outs, _ = kinematic_outputs(stage, arm, t, q, v, s_hint)
+        governed = {}
+        if timing.state_names:  # (s_d, s_d') and s_d'' as inputs; d theta_ddot_ref / d s_d''
+            sdd = timing.acceleration_symbol
+            governed = {"timing_state": timing.state_symbols, "s_ddot_d": sdd}
+            outs["theta_ddot_ref_slope"] = ca.jacobian(outs["theta_ddot_ref"], sdd)
         if regressor_velocities:
             outs["velocity_plus"] = 0.5 * (v + outs["theta_dot_ref"])
             outs["velocity_minus"] = 0.5 * (v - outs["theta_dot_ref"])
@@ -185,7 +191,7 @@ class KinematicFunction:
         healthy = ca.logic_and(outs["converged"], outs["margin_jacobian"] >= tol)
         outs["kinematic_healthy"] = ca.logic_and(healthy, outs["margin_path"] >= tol)
         used = arm.used(outs.values(), KINEMATIC_QUANTITIES)
-        inputs = {"t": t, "q": q, "v": v, "s_hint": s_hint}
+        inputs = {"t": t, "q": q, "v": v, "s_hint": s_hint, **governed}
         inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
         self.buffers = buffers
         fn = _function("pfollow_kinematic", inputs, outs, lifted)
@@ -263,15 +269,21 @@ class DynamicFunction:
         buffers: dict,
         plant=None,
         use_compiler: bool | None = False,
+        timing_states: int = 0,
     ):
         robot = dynamic.model
-        nv, k = robot.nv, dynamic.n_states
+        nv, n_law = robot.nv, dynamic.n_states
+        k = n_law + timing_states
         t = ca.SX.sym("t")
         q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
         ref, ref_symbols = reference_symbols(nv, task_dimension)
+        if timing_states:  # a governed law's (s_d, s_d') follow the law's states
+            ref_symbols["s_ddot_d"] = ca.SX.sym("s_ddot_d")
         arm = MeasuredArm(robot, q, v, ref.v_ref, ref.a_ref)
         with lift_constants() as lifted:
-            u, rate = dynamic.symbolic(arm, q, v, ref, a)
+            u, rate = dynamic.symbolic(arm, q, v, ref, a[:n_law])
+            if timing_states:
+                rate = ca.vertcat(rate, a[n_law + 1], ref_symbols["s_ddot_d"])
             outputs = {
                 "u": u,
                 "a_hat_rate": ca.reshape(rate, k, 1),
@@ -341,21 +353,61 @@ class ControllerFunctions:
     def __init__(self, controller, plant=None, use_compiler: bool | None = False):
         self.buffers: dict[str, np.ndarray] = {}
         task = controller.kinematic.task_dimension
-        self.dynamic = DynamicFunction(controller.dynamic, task, self.buffers, plant, use_compiler)
+        timing = controller.kinematic.timing
+        self.dynamic = DynamicFunction(
+            controller.dynamic, task, self.buffers, plant, use_compiler, len(timing.state_names)
+        )
         self.kinematic = KinematicFunction(
             controller.kinematic, self.buffers, self.dynamic.uses_regressor, use_compiler
         )
         if controller.kinematic.robot is controller.dynamic.model:
             self.kinematic.share_pass(self.dynamic)
+        self._law_states = controller.dynamic.n_states
+        self.governor = None
+        """A governed timing law's s_d'' as a function of the torque's two parts
+        (:meth:`evaluate`), None for a law of time alone."""
+        if timing.state_names:
+            nv = controller.dynamic.model.nv
+            u0, b = ca.SX.sym("governor_u0", nv), ca.SX.sym("governor_slope", nv)
+            z = timing.state_symbols
+            with lift_constants() as lifted:
+                sdd = timing.symbolic_acceleration(u0, b, z[0], z[1])
+            inputs = {"governor_u0": u0, "governor_slope": b, "timing_state": z}
+            fn = _function("pfollow_governor", inputs, {"s_ddot_d": sdd}, lifted)
+            self.governor = _buffered(fn, self.buffers, use_compiler, lifted)
 
     @property
     def builds(self) -> list:
         """How each function came to run (:class:`pfollow.engines.codegen.Build`)."""
-        return [self.kinematic.build, self.dynamic.build]
+        governor = [] if self.governor is None else [self.governor.build]
+        return [self.kinematic.build, self.dynamic.build, *governor]
 
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
         """Both stages at (t, q, v, a_hat), the foot point found from ``s_hint``."""
+        if self.governor is None:
+            self.kinematic.evaluate(t, q, v, s_hint)
+            self.dynamic.evaluate(t, q, v, a_hat)
+            return
+        self._evaluate_governed(t, q, v, a_hat, s_hint)
+
+    def _evaluate_governed(self, t, q, v, a_hat, s_hint) -> None:
+        """The stages with a governed timing law (:mod:`pfollow.planning.governor`): the
+        kinematic stage at s_d'' = 0 and its slope d theta_ddot_ref / d s_d''; the dynamic
+        stage at s_d'' = 0 and 1, whose torques give u = u0 + b s_d'' (exact: the law is
+        affine in theta_ddot_ref); the governor's s_d''; the dynamic stage once more there,
+        which leaves u, the state's rate and the plant's torque as for any law."""
+        B = self.buffers
+        B["timing_state"][:] = a_hat[self._law_states :]
+        B["s_ddot_d"][0] = 0.0
         self.kinematic.evaluate(t, q, v, s_hint)
+        a_ref, slope = B["theta_ddot_ref"].copy(), B["theta_ddot_ref_slope"]
+        self.dynamic.evaluate(t, q, v, a_hat)
+        B["governor_u0"][:] = B["u"]
+        B["theta_ddot_ref"][:] = a_ref + slope
+        self.dynamic.evaluate(t, q, v, a_hat)
+        B["governor_slope"][:] = B["u"] - B["governor_u0"]
+        self.governor()  # writes s_d'' into the buffer the stages read
+        B["theta_ddot_ref"][:] = a_ref + slope * B["s_ddot_d"][0]
         self.dynamic.evaluate(t, q, v, a_hat)
 
 

@@ -56,7 +56,8 @@ class ControllerExport:
     initial_estimates: np.ndarray
     """The initial state of the law: the estimates, then its internal states (filters)."""
     estimate_names: tuple[str, ...]
-    """Their names (the estimates', then the law's ``state_names``)."""
+    """Their names (the estimates', then the controller's ``state_names``: the law's filters, a
+    governed timing law's s_d and s_d')."""
     s_hint: float
     """The first foot-point guess [m]: the projection of the configuration's initial tool
     position."""
@@ -70,7 +71,8 @@ class ControllerExport:
     torque_limits: np.ndarray | None
     description: str
     internal_states: int = 0
-    """How many of the state's entries (after the estimates) are the law's internal states."""
+    """How many of the state's entries (after the estimates) are the controller's internal
+    states (a law's filters, a governed timing law's s_d and s_d')."""
 
 
 UNHEALTHY_TORQUES = ("auto", "clip", "zero", "raw")
@@ -171,7 +173,7 @@ def controller_export(
         constant_names=tuple(lifted.entry_names),
         constants=lifted.values,
         initial_estimates=ctl.initial_state(q0, np.zeros(nv), ctl.initial_estimates()),
-        estimate_names=(*ctl.estimate_names, *ctl.dynamic.state_names),
+        estimate_names=(*ctl.estimate_names, *ctl.state_names),
         s_hint=float(s0),
         period=float(sim.dt),
         q0=q0,
@@ -180,5 +182,5 @@ def controller_export(
         task_dimension=task,
         torque_limits=None if plant.torque_limits is None else np.asarray(plant.torque_limits),
         description=experiment.config.description or "",
-        internal_states=len(ctl.dynamic.state_names),
+        internal_states=len(ctl.state_names),
     )

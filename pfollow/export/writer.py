@@ -206,8 +206,9 @@ def _internal_note(ctl: ControllerExport) -> str:
         return ""
     k = len(ctl.initial_estimates) - ctl.internal_states
     return (
-        f"\n`c.a_hat` holds the {k} estimates, then the law's {ctl.internal_states} internal "
-        "states (its filters, names in the table below), integrated with them."
+        f"\n`c.a_hat` holds the {k} estimates, then the controller's {ctl.internal_states} "
+        "internal states (a law's filters, a governed timing law's s_d and s_d'; names in the "
+        "table below), integrated with them."
     )
 
 

@@ -568,8 +568,10 @@ def cmd_plan(args) -> int:
 
 
 def _timing_summary(experiment, rec) -> None:
-    """For a time-optimal run: its traversal time and the run's largest ratios to the limits
-    the profile was solved for."""
+    """For a time-optimal or governed run: its traversal time and the run's largest ratios to
+    the limits the profile was solved for."""
+    import numpy as np
+
     from ..planning.time_optimal import limit_ratios
 
     profile = getattr(experiment.timing, "profile", None)
@@ -577,7 +579,16 @@ def _timing_summary(experiment, rec) -> None:
         return
     how = "loaded from the cache" if profile.cached else f"solved in {profile.solve_time:.2g} s"
     scaled = "" if profile.limit_scale == 1 else f", limits scaled by {profile.limit_scale:.4g}"
-    print(f"  time-optimal timing: traversal {profile.traversal_time:.6g} s ({how}{scaled})")
+    if experiment.timing.state_names:  # governed: the run's own traversal, then the ceiling's
+        s_d = rec.xi_d[:, 0]
+        reached = np.nonzero(s_d >= profile.timing.s[-1] - 1e-6)[0]
+        when = f"{rec.t[reached[0]]:.6g} s" if len(reached) else "not within the run"
+        print(
+            f"  governed timing: s_d reached the end of the distance at {when} "
+            f"(the offline ceiling: {profile.traversal_time:.6g} s, {how}{scaled})"
+        )
+    else:
+        print(f"  time-optimal timing: traversal {profile.traversal_time:.6g} s ({how}{scaled})")
     names = experiment.model.velocity_names
     for key, ratio in limit_ratios(experiment.timing.limits, rec.v, rec.u).items():
         j = int(ratio.argmax())

@@ -22,7 +22,7 @@ from pydantic import (
 from .. import control  # noqa: F401 - importing a family registers its kinds
 from ..exceptions import PfollowError
 from ..path import curves, timing  # noqa: F401 - importing a family registers its kinds
-from ..planning import time_optimal  # noqa: F401 - registers timing.kind: time_optimal
+from ..planning import governor, time_optimal  # noqa: F401 - register their timing.kind
 from . import schema
 from .schema import GainValue, Matrix3, PerJoint, Rotation, Section
 

@@ -340,13 +340,13 @@ def _timing_samples(stage: KinematicStage, duration: float, dt: float):
     n = int(min(math.floor(duration / dt) + 1, MAX_TIME_SAMPLES))
     times = np.linspace(0.0, duration, max(n, 2))
     t = ca.SX.sym("t")
-    f = ca.Function("pfollow_plan_timing", [t], [stage.symbolic_desired_arc_length(t).s])
+    f = ca.Function("pfollow_plan_timing", [t], [stage.symbolic_planned_arc_length(t).s])
     return times, np.asarray(f.map(len(times))(times), dtype=float).ravel()
 
 
 def _timing_rates(stage: KinematicStage, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     t = ca.SX.sym("t")
-    sample = stage.symbolic_desired_arc_length(t)
+    sample = stage.symbolic_planned_arc_length(t)
     f = ca.Function("pfollow_plan_rates", [t], [sample.s_dot, sample.s_ddot])
     if len(times) == 0:
         return np.zeros(0), np.zeros(0)

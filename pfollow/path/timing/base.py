@@ -7,6 +7,7 @@ from abc import ABC, abstractmethod
 from typing import Any, NamedTuple
 
 import casadi as ca
+import numpy as np
 
 
 class TimingSample(NamedTuple):
@@ -26,6 +27,9 @@ class TimingLaw(ABC):
     are those expressions evaluated, on both engines alike."""
 
     _sample: ca.Function | None = None
+    state_names: tuple[str, ...] = ()
+    """A governed law's states (:class:`pfollow.planning.Governed`: s_d and s_d'), which the
+    controller integrates with its own; empty for a law of time alone."""
 
     @abstractmethod
     def expression(self, t: Any) -> Any:
@@ -37,6 +41,22 @@ class TimingLaw(ABC):
         s_dot = ca.jacobian(s, t)
         return TimingSample(s, s_dot, ca.jacobian(s_dot, t))
 
+    def planned(self, t: Any) -> TimingSample:
+        """s_d(t) and its derivatives as planned before the run, as CasADi expressions of the
+        SX symbol t: :meth:`symbolic` for a law of time alone; a governed law's offline
+        profile (what ``pfollow plan`` walks and the number :meth:`__call__` gives)."""
+        return self.symbolic(t)
+
+    def at_time(self, expressions: list, t: Any) -> list:
+        """``expressions`` of the kinematic stage, traced with :meth:`symbolic`, made
+        expressions of the run's time t: the identity for a law of time alone (a governed
+        law's :meth:`symbolic` has a clock of its own, set to t here)."""
+        return expressions
+
+    def initial_state(self) -> np.ndarray:
+        """The values of :attr:`state_names` at t = 0 (empty for a law of time alone)."""
+        return np.zeros(0)
+
     def prepare(self, stage: Any, q0: Any, s0_hint: float = 0.0, dt: float = 1e-3) -> None:
         """Fit the law to the arm and path it times, once the kinematic stage ``stage``
         exists, for a run from q0 with control period dt [s] (``s0_hint``: where the
@@ -45,11 +65,11 @@ class TimingLaw(ABC):
         return None
 
     def __call__(self, t: float) -> TimingSample:
-        """s_d [m], its rate [m/s] and its acceleration [m/s^2] at time t [s]: :meth:`symbolic`
+        """s_d [m], its rate [m/s] and its acceleration [m/s^2] at time t [s]: :meth:`planned`
         evaluated (one CasADi function, built on first use)."""
         if self._sample is None:
             sym = ca.SX.sym("t")
-            self._sample = ca.Function("pfollow_timing", [sym], list(self.symbolic(sym)))
+            self._sample = ca.Function("pfollow_timing", [sym], list(self.planned(sym)))
         return TimingSample(*(float(x) for x in self._sample(float(t))))
 
 

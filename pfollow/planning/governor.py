@@ -1,0 +1,254 @@
+"""The governed timing law: s_d as a state of the controller, its acceleration chosen online
+so that the law's torque stays within the limits, on the controller's current estimates.
+
+The paper's controller follows a path, not a trajectory, so the speed along the path is free.
+The time-optimal law (:mod:`.time_optimal`) times the joint path offline on the nominal model;
+this law closes the loop. (s_d, s_d') are two more states of the controller, integrated with
+its estimates (s_d' = s_d' , d s_d' / dt = s_d''), and at every evaluation s_d'' is chosen:
+
+1. The law's torque is affine in s_d'': s_d'' enters only through theta_ddot_ref
+   (xi_d depends on s_d, the feedforward xi_dot_d on s_d'), and every dynamic law is affine
+   in theta_ddot_ref (eqs. 32, 36, 49: M0 theta_ddot_ref, the regressor Y1(.., theta_ddot_ref)
+   a_hat). So u = u0 + b s_d'', with u0 and b computed on the current estimates a_hat (by
+   automatic differentiation on the compiled engine and in the C export, by evaluating the
+   law at two values of s_d'' on the pinocchio engine; both exact for an affine law).
+2. Each joint's limit |u0_j + b_j s_d''| <= m tau_j (m: ``online_margin``) bounds s_d'' to
+   an interval; their intersection is [lo, hi] (all of the real line where b_j = 0).
+3. The speed ceiling: s_d' <= min(v_nom, v_topp(s_d)), v_topp the offline time-optimal
+   profile (TOPP-RA on the nominal model), which plays the role of TOPP-RA's controllable set:
+   below it the nominal arm can still brake to the end speed in time. The wanted acceleration
+   rides the ceiling: a_w = a_topp(s_d) + k (v_topp(s_d) - s_d') where v_topp binds (a_topp =
+   d(v_topp^2 / 2) / ds, the profile's own acceleration), a_w = k (v_nom - s_d') where v_nom
+   does (``speed_gain`` k [1/s]).
+4. s_d'' = a_w clipped to [lo, hi] (to [hi, lo] when no s_d'' keeps every joint within its
+   limit: the value nearest a_w between the two bounds), and at least -s_d' / dt, so that the
+   next sample's s_d' is not negative: s_d never runs backwards.
+
+The path error's dynamics keep their form: the kinematic stage's eq. (27) is written for any
+xi_d with its derivative xi_dot_d, which the governor supplies (docs/theory.md).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+from pydantic import Field
+
+from ..constants import constant
+from ..exceptions import InvalidParameter
+from ..io.schema import register
+from ..path.timing import TimingSample
+from .time_optimal import MAX_GRID, JointLimitSpec, TimeOptimal, TimeOptimalTiming
+
+__all__ = ["Governed"]
+
+UNBOUNDED = 1e12
+"""The bound [m/s^2] of s_d'' that a joint whose torque does not depend on it imposes."""
+SLOPE_FLOOR = 1e-12
+"""|b_j| [N m s^2/m] below which joint j's torque is taken not to depend on s_d''."""
+
+
+class Governed(TimeOptimal):
+    """s_d governed online (the module's law): the largest path acceleration that keeps the
+    law's torque within ``torque_limits`` times ``online_margin``, under the speed ceiling
+    min(``speed``, the offline time-optimal profile).
+
+    Args:
+        speed: the nominal path speed v_nom [m/s] > 0.
+        distance, s0, velocity_limits, acceleration_limits, velocity_margin,
+            acceleration_margin, torque_margin, start_speed, end_speed, grid: the offline
+            profile's, as :class:`~pfollow.planning.TimeOptimal` (``torque_margin`` is the
+            share of the limits the offline profile plans with on the nominal model).
+        torque_limits: ``"urdf"`` or one number per joint [N m, N]: the limits the governor
+            keeps u within (and the offline profile's); ``"none"`` is refused.
+        online_margin: the fraction in (0, 1] of ``torque_limits`` that u may use online.
+        speed_gain: k [1/s] > 0, how fast s_d' returns to its ceiling.
+    """
+
+    state_names = ("timing.s_d", "timing.s_d_dot")
+
+    def __init__(
+        self,
+        speed: float,
+        distance: float,
+        s0: float | None = None,
+        velocity_limits="urdf",
+        acceleration_limits="none",
+        torque_limits="urdf",
+        velocity_margin: float = 0.95,
+        acceleration_margin: float = 1.0,
+        torque_margin: float = 1.0,
+        start_speed: float = 0.0,
+        end_speed: float = 0.0,
+        grid: int = 200,
+        online_margin: float = 0.98,
+        speed_gain: float = 20.0,
+    ):
+        super().__init__(
+            distance, s0, velocity_limits, acceleration_limits, torque_limits, velocity_margin,
+            acceleration_margin, torque_margin, start_speed, end_speed, grid,
+        )  # fmt: skip
+        self.speed = _positive("speed", speed)
+        self.speed_gain = _positive("speed_gain", speed_gain)
+        online_margin = float(online_margin)
+        if not (math.isfinite(online_margin) and 0 < online_margin <= 1):
+            raise InvalidParameter(f"{online_margin!r} must be in (0, 1]", name="online_margin")
+        self.online_margin = online_margin
+        if isinstance(torque_limits, str) and torque_limits == "none":
+            raise InvalidParameter(
+                "'none': a governed law keeps the torque within limits, so it needs them "
+                "('urdf' or one number per joint [N m, N])",
+                name="torque_limits",
+            )
+        self.dt = 1e-3
+        self.state_symbols = ca.SX.sym("s_d_state", 2)
+        """(s_d, s_d') as the symbols :meth:`symbolic` is written in."""
+        self.acceleration_symbol = ca.SX.sym("s_d_ddot")
+        """s_d'' as the symbol :meth:`symbolic` is written in (the governor's choice)."""
+        self._clock = ca.SX.sym("t_state")
+        self._ceiling = None
+
+    # ------------------------------------------------------------ the timing law
+    def prepare(self, stage, q0, s0_hint: float = 0.0, dt: float = 1e-3) -> None:
+        """Solve the offline profile (:meth:`TimeOptimal.prepare`); the governor's ceiling is
+        its speed against s, and ``dt`` [s] the control period whose Euler step must not make
+        s_d' negative."""
+        super().prepare(stage, q0, s0_hint, dt)
+        if self.limits is None or self.limits.torque is None:
+            raise InvalidParameter(
+                "a governed law keeps the torque within limits: give them ('urdf' or one "
+                "number per joint [N m, N])",
+                name="torque_limits",
+            )
+        self.dt = float(dt)
+        self._ceiling = None
+
+    def expression(self, t):
+        """s_d about the present state: s_d + s_d' (t - t0) + s_d'' (t - t0)^2 / 2 with t0
+        the law's own clock, set to the run's t by :meth:`at_time`. Its first and second
+        time derivatives there are s_d' and s_d'', so that the kinematic stage's automatic
+        differentiation along the motion sees the governed rates."""
+        tau = t - self._clock
+        s, s_dot = self.state_symbols[0], self.state_symbols[1]
+        return s + s_dot * tau + 0.5 * self.acceleration_symbol * tau * tau
+
+    def planned(self, t) -> TimingSample:
+        """The offline time-optimal profile (s_d as planned: at most as fast)."""
+        return TimingSample(*_sample_of(super().expression(t), t))
+
+    def at_time(self, expressions: list, t) -> list:
+        return ca.substitute([ca.SX(x) for x in expressions], [self._clock], [t])
+
+    def initial_state(self) -> np.ndarray:
+        """(s_d(0), s_d'(0)): the offline profile's start and ``start_speed``."""
+        if self.profile is None:
+            raise InvalidParameter(
+                "the governed law is solved for an arm and a path first "
+                "(Governed.prepare(stage, q0))",
+                name="timing",
+            )
+        return np.array([float(self.profile.grid[0]), self.start_speed])
+
+    # ------------------------------------------------------------ the governor
+    def _ceiling_at(self, s) -> tuple:
+        """(v_topp(s), a_topp(s)) for an SX expression s: the offline profile's speed and
+        its path acceleration d(v^2/2)/ds, from v^2 linear in s between the grid's points
+        (exact for constant acceleration in time); the end's speed and no acceleration
+        outside the profile. On the profile's uniform grid the interval is found by
+        arithmetic and v^2 read at its two ends (a derivative of the interpolant, or a
+        search, costs a fifth of a compiled RTR step)."""
+        timing = self.profile.timing
+        if self._ceiling is None:
+            step = np.diff(timing.s)
+            uniform = bool(np.allclose(step, step.mean(), rtol=1e-9, atol=0.0))
+            self._ceiling = (
+                ca.interpolant(
+                    "pfollow_governor_ceiling", "linear", [timing.s], timing.s_dot**2,
+                    {"lookup_mode": ["exact" if uniform else "binary"]},
+                ),
+                uniform,
+            )  # fmt: skip
+        interpolant, uniform = self._ceiling
+        lo, hi, n = float(timing.s[0]), float(timing.s[-1]), len(timing.s) - 1
+        inside = ca.fmin(ca.fmax(s, lo), hi)
+        if uniform:
+            h = (hi - lo) / n
+            k = ca.fmin(ca.fmax(ca.floor((inside - lo) / h), 0), n - 1)
+            start = lo + k * h
+            at_start, at_end = interpolant(start), interpolant(start + h)
+            slope = (at_end - at_start) / h
+            squared = at_start + slope * (inside - start)
+        else:
+            x = ca.MX.sym("s")
+            value = interpolant(x)
+            both = ca.Function("pfollow_governor_profile", [x], [value, ca.jacobian(value, x)])
+            squared, slope = both(inside)
+        slope = ca.if_else(ca.logic_and(s >= lo, s < hi), slope, 0.0)
+        return ca.sqrt(ca.fmax(squared, 0.0)), 0.5 * slope
+
+    def symbolic_acceleration(self, u0, b, s, s_dot):
+        """The governor's s_d'' [m/s^2] for the torque u = u0 + b s_d'' [N m, N] at the
+        timing state (s, s_dot) [m, m/s], as CasADi expressions (steps 2-4 of the module)."""
+        if self.profile is None or self.limits is None:
+            self.initial_state()  # the same refusal
+        limit = constant(self.limits.torque, "timing.torque_limits")
+        limit = constant(self.online_margin, "timing.online_margin") * limit
+        relevant = ca.fabs(b) > SLOPE_FLOOR
+        slope = ca.if_else(relevant, b, 1.0)
+        one, two = (-limit - u0) / slope, (limit - u0) / slope
+        lows = ca.if_else(relevant, ca.fmin(one, two), -UNBOUNDED)
+        highs = ca.if_else(relevant, ca.fmax(one, two), UNBOUNDED)
+        lo, hi = ca.mmax(lows), ca.mmin(highs)
+        v_topp, a_topp = self._ceiling_at(s)
+        v_nom = constant(self.speed, "timing.speed")
+        k = constant(self.speed_gain, "timing.speed_gain")
+        profile_binds = v_topp < v_nom
+        wanted = ca.if_else(profile_binds, a_topp + k * (v_topp - s_dot), k * (v_nom - s_dot))
+        dt = constant(self.dt, "timing.dt")
+        chosen = ca.if_else(
+            lo <= hi, ca.fmin(ca.fmax(wanted, lo), hi), ca.fmin(ca.fmax(wanted, hi), lo)
+        )
+        return ca.fmax(chosen, -s_dot / dt)
+
+    def __repr__(self) -> str:
+        done = "" if self.profile is None else f", offline {self.profile.traversal_time:.4g} s"
+        return f"Governed(speed={self.speed:g} m/s, distance={self.distance:g} m{done})"
+
+
+def _sample_of(s, t) -> tuple:
+    s_dot = ca.jacobian(s, t)
+    return s, s_dot, ca.jacobian(s_dot, t)
+
+
+def _positive(name: str, value) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidParameter(f"{value!r} must be a finite number > 0", name=name)
+    return value
+
+
+class GovernedTiming(TimeOptimalTiming):
+    """``timing.kind: governed``: s_d' as fast as the torque limits allow online, on the
+    controller's estimates, under min(``speed``, the offline time-optimal profile)."""
+
+    kind: Literal["governed"]  # type: ignore[assignment]
+    speed: float = Field(gt=0)
+    torque_limits: JointLimitSpec = "urdf"
+    torque_margin: float = Field(1.0, gt=0, le=1)
+    online_margin: float = Field(0.98, gt=0, le=1)
+    speed_gain: float = Field(20.0, gt=0)
+    grid: int = Field(200, ge=2, le=MAX_GRID)
+
+
+register(
+    "timing",
+    GovernedTiming,
+    lambda c, ctx: Governed(
+        c.speed, c.distance, c.s0, c.velocity_limits, c.acceleration_limits, c.torque_limits,
+        c.velocity_margin, c.acceleration_margin, c.torque_margin, c.start_speed, c.end_speed,
+        c.grid, c.online_margin, c.speed_gain,
+    ),
+)  # fmt: skip

@@ -1,0 +1,158 @@
+"""The governed timing law (pfollow.planning.governor): its kinematic rates along the governed
+motion by finite differences, the interval problem against its definition, both engines alike
+(the compiled engine differentiates the torque in s_d'', the pinocchio engine evaluates the
+law at two values of it), the shipped example within its limits, and bad input."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from conftest import ROOT, pfollow
+
+from pfollow import Helix, KinematicController
+from pfollow.engines.arm import SymbolicArm
+from pfollow.engines.cascade import kinematic_outputs
+from pfollow.io.config import load_config
+from pfollow.io.experiment import build_experiment
+from pfollow.planning import Governed
+
+EXAMPLE = ROOT / "configs" / "examples" / "ur5_governed.yaml"
+RTR_ON_HELIX = np.array([0.0, -0.9949874377, 1.4706289057])
+LIMITS = [100.0, 800.0, 200.0]
+
+
+def _example(overrides=()):
+    return build_experiment(load_config(EXAMPLE, list(overrides)), EXAMPLE.parent)
+
+
+@pytest.fixture(scope="module")
+def governed_rtr(rtr):
+    law = Governed(0.5, 3.0, torque_limits=LIMITS)
+    stage = KinematicController(rtr, Helix(), law, Kp=1.5)
+    law.prepare(stage, RTR_ON_HELIX, 0.0, 1e-3)
+    return law, stage
+
+
+def test_theta_ddot_ref_is_the_rate_along_the_governed_motion(governed_rtr, rng):
+    """theta_ddot_ref with (s_d, s_d', s_d'') as the law's state and choice equals the
+    derivative of theta_dot_ref along (t + h, q + h v, s_d + h s_d' + h^2 s_d''/2,
+    s_d' + h s_d''), by central differences: a term of s_d' or s_d'' missing from the clock
+    construction would show."""
+    law, stage = governed_rtr
+    arm = SymbolicArm(stage.robot)
+    t, hint = ca.SX.sym("t"), ca.SX.sym("hint")
+    q, v = ca.SX.sym("q", 3), ca.SX.sym("v", 3)
+    outs, _ = kinematic_outputs(stage, arm, t, q, v, hint)
+    z, sdd = law.state_symbols, law.acceleration_symbol
+    names = ("theta_dot_ref", "theta_ddot_ref", "xi_d", "s")
+    f = ca.Function("k", [t, q, v, hint, z, sdd], [outs[n] for n in names])
+    h = 1e-6
+    for _ in range(3):
+        qn = RTR_ON_HELIX + rng.normal(scale=0.02, size=3)
+        vn = rng.normal(scale=0.3, size=3)
+        s_d, s_dot, s_ddot = 0.2 + 0.1 * rng.random(), 0.4 * rng.random(), rng.normal()
+        values = f(0.3, qn, vn, 0.0, [s_d, s_dot], s_ddot)
+        _, a_ref, xi_d, s = (np.asarray(x).ravel() for x in values)
+        assert xi_d[0] == pytest.approx(s_d, abs=1e-15)
+
+        def v_ref(sign):
+            dt = sign * h
+            zz = [s_d + s_dot * dt + 0.5 * s_ddot * dt * dt, s_dot + s_ddot * dt]
+            return np.asarray(f(0.3 + dt, qn + dt * vn, vn, s[0], zz, s_ddot)[0]).ravel()
+
+        fd = (v_ref(1) - v_ref(-1)) / (2 * h)
+        np.testing.assert_allclose(a_ref, fd, rtol=1e-5, atol=1e-6)
+
+
+def test_the_interval_problem(governed_rtr, rng):
+    """The chosen s_d'' against its definition, on random torques u = u0 + b s_d'': within
+    every joint's limit when an s_d'' can be (and then the wanted acceleration clipped to the
+    feasible interval), never making s_d' negative in one period."""
+    law, _ = governed_rtr
+    u0, b, zs = ca.SX.sym("u0", 3), ca.SX.sym("b", 3), ca.SX.sym("z", 2)
+    f = ca.Function("g", [u0, b, zs], [law.symbolic_acceleration(u0, b, zs[0], zs[1])])
+    lim = law.online_margin * np.asarray(LIMITS)
+    feasible = 0
+    for _ in range(300):
+        u0n = rng.normal(scale=80.0, size=3)
+        bn = rng.normal(scale=20.0, size=3) * (rng.random(3) > 0.2)  # some joints indifferent
+        s, s_dot = 0.3 + rng.random(), 0.6 * rng.random()
+        x = float(f(u0n, bn, [s, s_dot]))
+        assert s_dot + law.dt * x >= -1e-12
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ends = np.sort(np.c_[(-lim - u0n) / bn, (lim - u0n) / bn], axis=1)
+        active = np.abs(bn) > 1e-12
+        lo = ends[active, 0].max(initial=-np.inf)
+        hi = ends[active, 1].min(initial=np.inf)
+        stuck = np.any(~active & (np.abs(u0n) > lim))
+        if lo <= hi and x >= -s_dot / law.dt and not stuck:
+            feasible += 1
+            assert lo - 1e-9 <= x <= hi + 1e-9
+            u = u0n + bn * x
+            assert np.all(np.abs(u) <= lim * (1 + 1e-9))
+            v_top, a_top = (float(y) for y in law._ceiling_at(ca.DM(s)))
+            v_nom = law.speed
+            wanted = a_top + law.speed_gain * (v_top - s_dot) if v_top < v_nom else (
+                law.speed_gain * (v_nom - s_dot))  # fmt: skip
+            assert x == pytest.approx(min(max(wanted, lo), hi), rel=1e-9, abs=1e-9)
+    assert feasible > 50
+
+
+def test_both_engines_agree_and_the_limits_hold():
+    """The shipped example on both engines: the same run to 1e-9 (the compiled engine's
+    slope of u in s_d'' by automatic differentiation, the pinocchio engine's by two
+    evaluations of the law); u within the online limits at every step, s_d never backwards,
+    s_d' under the nominal speed, the tool within 1 mm of the path."""
+    runs = {}
+    for engine in ("compiled", "pinocchio"):
+        exp = _example([f"simulation.engine={engine}", "simulation.duration=1.2"])
+        runs[engine] = exp.run()
+        assert runs[engine].status == "complete", runs[engine].message
+    a, b = runs["compiled"], runs["pinocchio"]
+    for key in ("q", "v", "u", "xi_d", "a_hat"):
+        np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=0, atol=1e-9)
+    law = exp.timing
+    limit = law.online_margin * law.limits.torque
+    assert np.all(np.abs(a.u) <= limit * (1 + 1e-9))
+    assert not a.saturated.any()
+    s_d = a.xi_d[:, 0]
+    assert np.all(np.diff(s_d) >= -1e-12)
+    speed = np.diff(s_d) / np.diff(a.t)
+    assert speed.max() <= law.speed + 1e-9 and speed.max() > 0.9 * law.speed
+    assert np.abs(a.u).max(axis=0).max() / limit.max() > 0  # (sanity: torques recorded)
+    assert np.any(np.isclose(np.abs(a.u), limit, rtol=1e-6))  # the governor did bind
+    offset = np.linalg.norm(a.xi[:, 1:] - a.xi_d[:, 1:], axis=1)
+    assert offset.max() < 1e-3
+
+
+def test_without_the_governor_the_same_arm_saturates():
+    """The comparison the example makes: the same arm, law and limits at constant speed
+    saturates (so the test above is not passing for want of a challenge)."""
+    exp = _example(["timing={kind: constant_speed, speed: 1.2}", "simulation.duration=0.3"])
+    result = exp.run()
+    assert result.saturated.any()
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("timing.torque_limits=none", "timing.torque_limits"),
+        ("timing.speed=0", "timing.speed"),
+        ("timing.speed=-1", "timing.speed"),
+        ("timing.start_speed=50", "timing.start_speed"),
+        ("timing.online_margin=1.5", "timing.online_margin"),
+    ],
+)
+def test_bad_input_is_one_line(override, key, tmp_path):
+    proc = pfollow("check", str(EXAMPLE), "--set", override)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0], proc.stderr
+
+
+def test_an_offline_profile_that_cannot_be_solved_is_one_line():
+    """Torque limits below what holding the arm against gravity takes: toppra finds no
+    profile, and the message names the timing key."""
+    proc = pfollow("check", str(EXAMPLE), "--set", "timing.torque_limits=[1.0, 1.0, 1.0]")
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "timing." in lines[0], proc.stderr
