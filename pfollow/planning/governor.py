@@ -41,7 +41,7 @@ from ..constants import constant
 from ..exceptions import InvalidParameter
 from ..io.schema import register
 from ..path.timing import TimingSample
-from .time_optimal import MAX_GRID, JointLimitSpec, TimeOptimal, TimeOptimalTiming
+from .time_optimal import JointLimitSpec, TimeOptimal, TimeOptimalTiming
 
 __all__ = ["Governed"]
 
@@ -142,14 +142,17 @@ class Governed(TimeOptimal):
     def at_time(self, expressions: list, t) -> list:
         return ca.substitute([ca.SX(x) for x in expressions], [self._clock], [t])
 
-    def initial_state(self) -> np.ndarray:
-        """(s_d(0), s_d'(0)): the offline profile's start and ``start_speed``."""
-        if self.profile is None:
+    def _require_profile(self) -> None:
+        if self.profile is None or self.limits is None:
             raise InvalidParameter(
                 "the governed law is solved for an arm and a path first "
                 "(Governed.prepare(stage, q0))",
                 name="timing",
             )
+
+    def initial_state(self) -> np.ndarray:
+        """(s_d(0), s_d'(0)): the offline profile's start and ``start_speed``."""
+        self._require_profile()
         return np.array([float(self.profile.grid[0]), self.start_speed])
 
     # ------------------------------------------------------------ the governor
@@ -192,8 +195,7 @@ class Governed(TimeOptimal):
     def symbolic_acceleration(self, u0, b, s, s_dot):
         """The governor's s_d'' [m/s^2] for the torque u = u0 + b s_d'' [N m, N] at the
         timing state (s, s_dot) [m, m/s], as CasADi expressions (steps 2-4 of the module)."""
-        if self.profile is None or self.limits is None:
-            self.initial_state()  # the same refusal
+        self._require_profile()
         limit = constant(self.limits.torque, "timing.torque_limits")
         limit = constant(self.online_margin, "timing.online_margin") * limit
         relevant = ca.fabs(b) > SLOPE_FLOOR
@@ -240,7 +242,6 @@ class GovernedTiming(TimeOptimalTiming):
     torque_margin: float = Field(1.0, gt=0, le=1)
     online_margin: float = Field(0.98, gt=0, le=1)
     speed_gain: float = Field(20.0, gt=0)
-    grid: int = Field(200, ge=2, le=MAX_GRID)
 
 
 register(
