@@ -38,8 +38,11 @@ from .exceptions import UnsupportedRobot as UnsupportedRobot
 from .io.config import ConfigError as ConfigError
 from .io.config import ExperimentConfig as ExperimentConfig
 from .io.config import load_config as load_config
+from .io.display import show as show
 from .io.experiment import Experiment as Experiment
 from .io.experiment import build_experiment as build_experiment
+from .io.mcap_export import write_mcap as write_mcap
+from .io.plotting import plot_recordings as plot_recordings
 from .io.recording import OutputError as OutputError
 from .io.recording import Recording as Recording
 from .io.recording import RecordingError as RecordingError
@@ -81,14 +84,17 @@ from .path.timing import Quintic as Quintic
 from .path.timing import TimingLaw as TimingLaw
 from .path.timing import TimingSample as TimingSample
 from .path.timing import Trapezoidal as Trapezoidal
+from .progress import set_progress as set_progress
 from .simulation import SimulationResult as SimulationResult
 from .simulation import Simulator as Simulator
 from .simulation.excitation import (
     excitation as excitation,
 )
+from .study.spec import load_sweep_file as load_sweep_file
 from .study.sweep import (
     load_sweep as load_sweep,
 )
+from .study.sweep import run_sweep as run_sweep
 
 __version__: str
 __all__: list[str]

@@ -28,15 +28,16 @@ def chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def screenshot(url: str, out: Path, budget_ms: int) -> np.ndarray:
-    """Render ``url`` for ``budget_ms`` of virtual time and return the RGB pixels."""
+def screenshot(url: str, out: Path, budget_ms: int, size: tuple[int, int] = SIZE) -> np.ndarray:
+    """Render ``url`` for ``budget_ms`` of virtual time in a window of ``size`` (width,
+    height) and return the RGB pixels."""
     with tempfile.TemporaryDirectory() as profile:
         subprocess.run(
             [
                 chromium(),
                 *FLAGS,
                 f"--user-data-dir={profile}",
-                f"--window-size={SIZE[0]},{SIZE[1]}",
+                f"--window-size={size[0]},{size[1]}",
                 f"--virtual-time-budget={budget_ms}",
                 f"--screenshot={out}",
                 url,

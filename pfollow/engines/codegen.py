@@ -25,6 +25,7 @@ from pathlib import Path
 import casadi as ca
 
 from ..exceptions import EngineError
+from ..progress import progress_bar
 
 CFLAGS = ("-O2", "-fno-math-errno", "-fPIC", "-shared", "-Wl,-Bsymbolic")
 """Flags for the generated code on every target. ``-Wl,-Bsymbolic`` binds the library's own
@@ -148,9 +149,10 @@ def build(function: ca.Function, use_compiler: bool | None = None) -> Build:
             src = Path(tmp) / f"{name}.c"
             src.write_text(source)
             out = Path(tmp) / "lib.so"
-            proc = subprocess.run(
-                [cc, *flags, str(src), "-o", str(out), "-lm"], capture_output=True, text=True
-            )
+            with progress_bar(None, f"compiling {name} ({len(source) // 1000} kB of C)", "s"):
+                proc = subprocess.run(
+                    [cc, *flags, str(src), "-o", str(out), "-lm"], capture_output=True, text=True
+                )
             if proc.returncode != 0:
                 tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or [""]
                 raise EngineError(f"compiling the generated code with {cc} failed: {tail[0]}")

@@ -79,6 +79,18 @@ def _parser() -> argparse.ArgumentParser:
     _playback_options(export, fps=25.0)
     export.set_defaults(func=cmd_export_html)
 
+    mcap = sub.add_parser(
+        "export-mcap",
+        help="write a recording as MCAP with ROS 2 messages (Foxglove, ros2 bag)",
+        description="Write a recording as MCAP: sensor_msgs/JointState (q, v, u), the tool and "
+        "the foot point as geometry_msgs/PointStamped, the path as nav_msgs/Path, the path "
+        "errors and the estimates as std_msgs/Float64MultiArray (docs/recording.md).",
+        epilog="example: pfollow export-mcap runs/linear_one_param.h5 -o linear_one_param.mcap",
+    )
+    mcap.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
+    mcap.add_argument("-o", "--output", required=True, help="MCAP file to write")
+    mcap.set_defaults(func=cmd_export_mcap)
+
     from ..export.command import add_export_parser
     from ..study.command import add_sweep_parser
 
@@ -87,14 +99,18 @@ def _parser() -> argparse.ArgumentParser:
 
     plot = sub.add_parser(
         "plot",
-        help="write PNG figures of a recording, or of a sweep's results",
+        help="write PNG figures of recordings (overlaid), or of a sweep's results",
         description="Write path.png, errors.png, estimates.png, torques.png and summary.png of "
-        "a recording; of a sweep's folder, each metric against each varied key, histograms "
-        "for random axes and worst.csv.",
-        epilog="example: pfollow plot runs/linear_one_param.h5 -o figures/linear_one_param",
+        "a recording; of several, the same figures with the runs overlaid and labelled by "
+        "name (joint plots only for runs of one robot); of a sweep's folder, each metric "
+        "against each varied key, histograms for random axes and worst.csv.",
+        epilog="example: pfollow plot runs/linear_one_param.h5 runs/square_two_params.h5 "
+        "-o figures/compare",
     )
     plot.add_argument(
-        "recording", help="HDF5 recording written by 'pfollow run', or a sweep's folder"
+        "recording",
+        nargs="+",
+        help="HDF5 recordings written by 'pfollow run', or one sweep's folder",
     )
     plot.add_argument(
         "-o",
@@ -376,24 +392,10 @@ def cmd_run(args) -> int:
     config = experiment.config
     out = check_output_path(args.output or config.output.path or f"runs/{experiment.name}.h5")
     _stability_warning(experiment)
-    show = not args.quiet and sys.stderr.isatty()
-    bar = None
-    progress = None
-    if show:
-        from tqdm import tqdm
+    if args.quiet:
+        from ..progress import set_progress
 
-        bar = tqdm(
-            total=config.simulation.duration,
-            unit="s",
-            unit_scale=False,
-            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]",
-            desc=experiment.name,
-            file=sys.stderr,
-        )
-
-        def progress(t: float) -> None:
-            bar.update(t - bar.n)
-
+        set_progress(False)
     if not args.quiet:
         print(
             f"pfollow: running {experiment.name} ({config.simulation.duration:g} s simulated, "
@@ -416,11 +418,7 @@ def cmd_run(args) -> int:
     try:
         interrupts_now()
         signal.signal(signal.SIGINT, on_signal)
-        try:
-            result = experiment.run(progress=progress)
-        finally:
-            if bar is not None:
-                bar.close()
+        result = experiment.run()  # a bar where stderr is a terminal (pfollow.progress)
         recording = recording_from_result(result, experiment)
         saved, write_error = _save(recording, out)
     finally:
@@ -466,61 +464,11 @@ def _save(recording, out: Path):
         return fallback, f"{exc}; the recording was saved to {fallback} instead"
 
 
-def _engine_line(engine: dict) -> str:
-    """How the run was computed, e.g. ``compiled (C, built in 0.9 s)``."""
-    name = engine.get("name", "pinocchio")
-    built = engine.get("build_time", 0.0)
-    how = f"{'loaded from the cache' if engine.get('cached') else 'built'} in {built:.2g} s"
-    if name != "compiled":
-        fallback = engine.get("fallback")
-        backend = "stages as C" if engine.get("backend") == "c" else "stages on CasADi's VM"
-        line = f"{name} ({backend}{f', {how}' if engine.get('backend') == 'c' else ''})"
-        return line + (f"; auto fell back: {fallback}" if fallback else "")
-    if engine.get("backend") == "c":
-        return f"compiled (C, {how}; tracing {engine.get('symbolic_time', 0.0):.2g} s)"
-    return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
-
-
 def _summary(rec, out: Path | None) -> None:
-    import numpy as np
+    from .display import summary_lines
 
-    from ..simulation.events import JOINT_EVENTS
-
-    e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
-    print(
-        f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "
-        f"{rec.wall_time:.3g} s (real-time factor {rec.real_time_factor:.3g})"
-    )
-    print(f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m")
-    print(f"  engine: {_engine_line(rec.engine)}")
-    for event in JOINT_EVENTS:
-        times, starts = getattr(rec, event.time), getattr(rec, event.start)
-        if times is None:
-            continue
-        hits = [(name, times[j], starts[j]) for j, name in enumerate(rec.joint_names) if times[j]]
-        for name, total, start in hits:
-            print(f"  {event.label}: {name} for {total:.4g} s in all, first at t = {start:.4g} s")
-        if not hits:
-            print(f"  {event.never}")
-    t_end = rec.path_end_time
-    if t_end is not None:
-        print(
-            f"  the path ended: s_d reached its end (s = {rec.s_d[-1]:.4g} m) at t = {t_end:.4g} s "
-            "and was held there"
-        )
-    for j, name in enumerate(rec.estimate_names if len(rec.t) else ()):
-        print(
-            f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
-            f"error {rec.a_tilde[-1, j]:+.3e})"
-        )
-    for body, (first, total) in rec.consistency.items():
-        if total > 0:
-            print(
-                f"  estimate of {body}: not physically consistent for {total:.4g} s of the "
-                f"recorded samples, first at t = {first:.4g} s"
-            )
-        else:
-            print(f"  estimate of {body}: physically consistent throughout")
+    for line in summary_lines(rec):
+        print(line)
     print(f"  recording: {out if out is not None else 'not saved'}")
 
 
@@ -649,23 +597,33 @@ def cmd_inspect(args) -> int:
 
 
 def cmd_plot(args) -> int:
+    from .config import ConfigError
+    from .plotting import plot_recordings
     from .recording import load_recording
 
-    if Path(args.recording).is_dir():  # a sweep's folder
+    first = Path(args.recording[0])
+    if len(args.recording) == 1 and first.is_dir():  # a sweep's folder
         from ..study.plotting import plot_sweep
 
-        out = Path(args.output) if args.output else Path(args.recording) / "figures"
-        for path in plot_sweep(args.recording, out):
+        out = Path(args.output) if args.output else first / "figures"
+        for path in plot_sweep(first, out):
             print(path)
         return 0
-    rec = load_recording(args.recording)
-    out = (
-        Path(args.output)
-        if args.output
-        else Path(args.recording).with_name(Path(args.recording).stem + "_figures")
-    )
-    for path in rec.plot(out):
+    if len(args.recording) > 1 and not args.output:
+        raise ConfigError("plot: -o/--output: give the folder for the figures of several runs")
+    recs = [load_recording(path) for path in args.recording]
+    out = Path(args.output) if args.output else first.with_name(first.stem + "_figures")
+    for path in plot_recordings(recs, out):
         print(path)
+    return 0
+
+
+def cmd_export_mcap(args) -> int:
+    from .mcap_export import write_mcap
+    from .recording import load_recording
+
+    out = write_mcap(load_recording(args.recording), args.output)
+    print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
 
 

@@ -127,10 +127,24 @@ class Experiment:
             return None
         return plan.cause_of_failure(t)
 
-    def run(self, progress=None) -> SimulationResult:
-        """Simulate as configured; failures and Ctrl-C return what was simulated."""
+    def run(self, progress="auto") -> SimulationResult:
+        """Simulate as configured; failures and Ctrl-C return what was simulated.
+
+        ``progress``: ``"auto"`` (default) a bar of the simulated time where someone sees it
+        (:mod:`pfollow.progress`: a widget in Jupyter, text in a terminal); None for none; or
+        a callable of the time t [s] of each recorded sample."""
         sim = self.config.simulation
-        return self.simulator.run(
+        if progress != "auto":
+            return self._run(progress)
+        from ..progress import progress_bar
+
+        fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]"
+        with progress_bar(sim.duration, self.name, "s", bar_format=fmt) as bar:
+            return self._run(None if bar is None else lambda t: bar.update(t - bar.n))
+
+    def _run(self, progress) -> SimulationResult:
+        sim = self.config.simulation
+        result = self.simulator.run(
             self.q0,
             sim.duration,
             v0=sim.v0,
@@ -138,6 +152,8 @@ class Experiment:
             record_every=self.config.output.record_every,
             progress=progress,
         )
+        result.experiment = self
+        return result
 
 
 def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Experiment:

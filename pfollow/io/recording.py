@@ -238,6 +238,22 @@ class Recording:
 
         return plot_recording(self, out_dir)
 
+    def show(self, fps: float = 25.0, speed: float = 1.0):
+        """The viewer page inline in a notebook (:func:`pfollow.io.display.show`)."""
+        from .display import show
+
+        return show(self, fps=fps, speed=speed)
+
+    def __repr__(self) -> str:
+        from .display import summary_lines
+
+        return "\n".join(["<Recording>", *summary_lines(self)])
+
+    def _repr_html_(self) -> str:
+        from .display import recording_html
+
+        return recording_html(self)
+
 
 def recording_from_result(result, experiment) -> Recording:
     """Pack a :class:`SimulationResult` of an :class:`Experiment` as a :class:`Recording`."""

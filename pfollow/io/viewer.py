@@ -138,6 +138,13 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve]:
     return robot, curve
 
 
+MAX_FRAMES = 2500
+"""The most animation frames a scene holds (the paper's 100-s run at 25 frames per second, a
+page of about 3 MB); a longer playback is sped up to fit."""
+MAX_TRACE_POINTS = 20_000
+"""The most points of the tool's trace drawn (every n-th recorded sample beyond)."""
+
+
 def build_scene(
     vis, rec: Recording, robot: Robot, curve: Curve, fps: float = 30.0, speed: float = 1.0
 ):
@@ -163,9 +170,10 @@ def build_scene(
     vis["pfollow/path"].set_object(
         g.Line(g.PointsGeometry(path), g.LineBasicMaterial(color=PATH_COLOR, linewidth=3))
     )
+    trace = rec.p[:: max(1, -(-len(rec.p) // MAX_TRACE_POINTS))]  # at most MAX_TRACE_POINTS
     vis["pfollow/tool_trace"].set_object(
         g.Line(
-            g.PointsGeometry(rec.p.T.copy()), g.LineBasicMaterial(color=TRACE_COLOR, linewidth=2)
+            g.PointsGeometry(trace.T.copy()), g.LineBasicMaterial(color=TRACE_COLOR, linewidth=2)
         )
     )
     scale = 0.08 * float(np.ptp(path, axis=1).max() + 0.5)
@@ -185,6 +193,9 @@ def build_scene(
     anim = Animation(default_framerate=fps)
     t0, t1 = float(rec.t[0]), float(rec.t[-1])
     n_frames = int(np.floor((t1 - t0) / speed * fps)) + 1
+    if n_frames > MAX_FRAMES:  # a long run plays faster rather than make a page too large
+        speed = (t1 - t0) * fps / (MAX_FRAMES - 1)
+        n_frames = int(np.floor((t1 - t0) / speed * fps)) + 1
     for k in range(n_frames):
         i = min(int(np.searchsorted(rec.t, t0 + k * speed / fps)), len(rec.t) - 1)
         pin.forwardKinematics(model, data, rec.q[i])
@@ -218,14 +229,20 @@ def _camera(vis, path: np.ndarray, trace: np.ndarray) -> None:
     vis["/Cameras/default/rotated/<object>"].set_property("position", [dx, dz, -dy])
 
 
-def export_html(rec: Recording, out: str | Path, fps: float = 25.0, speed: float = 1.0) -> Path:
-    """Write the scene and animation of ``rec`` as one self-contained HTML file."""
+def static_page(rec: Recording, fps: float = 25.0, speed: float = 1.0) -> str:
+    """The scene and animation of ``rec`` as one self-contained HTML page (a Meshcat server on
+    127.0.0.1 builds it, then stops)."""
     robot, curve = scene_inputs(rec)
-    out = Path(out)
     with MeshcatServer() as server:
         vis = server.visualizer()
         build_scene(vis, rec, robot, curve, fps=fps, speed=speed)
-        html = vis.static_html()
+        return vis.static_html()
+
+
+def export_html(rec: Recording, out: str | Path, fps: float = 25.0, speed: float = 1.0) -> Path:
+    """Write the scene and animation of ``rec`` as one self-contained HTML file."""
+    html = static_page(rec, fps=fps, speed=speed)
+    out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(html)
     return out

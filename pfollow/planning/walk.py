@@ -26,6 +26,7 @@ from ..control.kinematic import KinematicStage
 from ..engines.arm import SymbolicArm
 from ..exceptions import InvalidParameter
 from ..path.timing.profiles import ConstantSpeed
+from ..progress import progress_bar
 
 __all__ = ["JointPath", "JointPathFunctions", "resample", "walk_path"]
 
@@ -178,7 +179,6 @@ def walk_path(
         raise InvalidParameter(f"{step!r} must be a finite number > 0", name="step")
     if not (math.isfinite(s_start) and math.isfinite(s_end)):
         raise InvalidParameter(f"{s_start!r}, {s_end!r} must be finite", name=("s_start", "s_end"))
-    nv = functions.nv
     rows: list[tuple] = []
     q, norm = functions.solve(np.asarray(q_start, dtype=float), s_start, FIRST_ITERATIONS)
     if norm > RESIDUAL_TOLERANCE:
@@ -188,14 +188,28 @@ def walk_path(
             s_end,
             f"no configuration of the arm puts the tool on the path at s = {s_start:.6g} m",
         )
-    direction = 1.0 if s_end >= s_start else -1.0
     s = s_start
     d1, d2, m = functions.rates(q, s)
     rows.append((s, q, d1, d2, m, norm))
+    fmt = "{l_bar}{bar}| {n:.3g}/{total:.3g} m [{elapsed}]"  # shown after 1 s, if ever
+    with progress_bar(abs(s_end - s_start), "walking", "m", delay=1.0, bar_format=fmt) as bar:
+        return _walk(functions, rows, q, s, s_start, s_end, step, stop_margin, max_points, bar)
+
+
+def _walk(functions, rows, q, s, s_start, s_end, step, stop_margin, max_points, bar) -> JointPath:
+    """The loop of :func:`walk_path` from its first point (``rows``), a bar updated by the
+    arc length walked (or None)."""
+    nv = functions.nv
+    direction = 1.0 if s_end >= s_start else -1.0
+    d1, d2, m = rows[-1][2], rows[-1][3], rows[-1][4]
     h = step
     stopped = None
     attempts = 0
+    shown = 0.0
     while direction * (s_end - s) > 1e-12:
+        if bar is not None and abs(s - s_start) - shown > 1e-3 * bar.total:
+            bar.update(abs(s - s_start) - shown)
+            shown = abs(s - s_start)
         attempts += 1
         if len(rows) >= max_points or attempts > 4 * max_points:
             stopped = f"the walk stopped after {len(rows)} points at s = {s:.6g} m (its bound)"

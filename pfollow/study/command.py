@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 EXIT_INTERRUPTED = 130
@@ -61,29 +60,13 @@ def cmd_sweep(args) -> int:
         raise InvalidParameter(f"--workers: {args.workers} must be at least 1")
     sweep = load_sweep_file(args.sweep)
     folder = _study_options(args, Path(args.output or Path("sweeps") / Path(args.sweep).stem))
-    bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(unit="run", file=sys.stderr)
-
-    def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.total = total
-            bar.n = done
-            bar.refresh()
 
     def announce(info: str) -> None:
         print(f"pfollow: cluster {info}")
 
     interrupts_now()
-    try:
-        summary = run_sweep(
-            sweep, folder, args.workers, args.scheduler, args.resume, progress, announce
-        )
-    finally:
-        if bar is not None:
-            bar.close()
+    # a bar where stderr is a terminal (pfollow.progress)
+    summary = run_sweep(sweep, folder, args.workers, args.scheduler, args.resume, None, announce)
     rate = summary.ran / summary.wall_time if summary.wall_time > 0 else math.nan
     print(
         f"{Path(args.sweep).stem}: {summary.status}; {summary.ran} runs in "

@@ -74,6 +74,11 @@ class SweepSummary(NamedTuple):
     failures (``failed``, ``interrupted``), points the configuration refused (``invalid``)
     and points the cluster lost (``error``, run again by a resume)."""
 
+    def _repr_html_(self) -> str:
+        from ..io.display import sweep_html
+
+        return sweep_html(self)
+
     def not_complete(self) -> str:
         """'N not complete' with the count of each kind of failure, the cluster's apart."""
         kinds = {
@@ -222,7 +227,18 @@ def run_sweep(
     """Run every point of ``sweep`` not yet in ``folder`` (``resume``; without it the folder
     must hold no results). ``workers``: local worker processes (default one per core);
     ``scheduler``: the address of a running Dask scheduler instead. ``progress(done, total)``
-    is called as runs finish; ``announce`` receives the cluster's description."""
+    is called as runs finish (None: a bar where someone sees it, :mod:`pfollow.progress`);
+    ``announce`` receives the cluster's description."""
+    if progress is not None:
+        return _run_sweep(sweep, folder, workers, scheduler, resume, progress, announce)
+    from ..progress import progress_bar
+
+    with progress_bar(None, "sweep", "run") as bar:
+        update = (lambda done, total: None) if bar is None else _updater(bar)
+        return _run_sweep(sweep, folder, workers, scheduler, resume, update, announce)
+
+
+def _run_sweep(sweep, folder, workers, scheduler, resume, progress, announce) -> SweepSummary:
     require_study("a sweep")
     folder = Path(folder)
     points = sweep_points(sweep.spec)
@@ -280,6 +296,15 @@ def run_sweep(
         folder, len(points), ran, failed, status, time.perf_counter() - started, info,
         dict(statuses),
     )  # fmt: skip
+
+
+def _updater(bar) -> Callable[[int, int], None]:
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    return update
 
 
 def connect(workers: int | None, scheduler: str | None) -> tuple:

@@ -290,6 +290,9 @@ def run_tuning(
         if announce is not None:
             announce(info)
         width = max(1, len(client.scheduler_info()["workers"]))
+        from ..progress import progress_bar
+
+        bar = stack.enter_context(progress_bar(spec.trials, "tuning", "trial", initial=finished))
         try:
             while finished + ran + len(pending) < spec.trials or pending:
                 while len(pending) < width and finished + ran + len(pending) < spec.trials:
@@ -303,6 +306,8 @@ def run_tuning(
                 for future in done:
                     _finish(study, pending.pop(future), future, spec, log)
                     ran += 1
+                    if bar is not None:
+                        bar.update(1)
         except KeyboardInterrupt:
             status = "interrupted"
             for trial in study.get_trials(states=[optuna.trial.TrialState.RUNNING]):

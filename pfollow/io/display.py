@@ -1,0 +1,183 @@
+"""What a run says of itself: the summary lines of ``pfollow run`` (and a recording's
+``repr``), the compact HTML summary that Jupyter shows for a recording, a run's result and a
+sweep's summary (``_repr_html_``), and the viewer page inline in a notebook (:func:`show`).
+
+Nothing here computes: every number is a series or attribute of the
+:class:`~pfollow.io.recording.Recording`."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .recording import Recording
+
+__all__ = ["InlineView", "engine_line", "recording_html", "show", "summary_lines", "sweep_html"]
+
+INLINE_HEIGHT = 480
+"""The inline viewer's height [px]."""
+
+
+def engine_line(engine: dict) -> str:
+    """How the run was computed, e.g. ``compiled (C, built in 0.9 s)``."""
+    name = engine.get("name", "pinocchio")
+    built = engine.get("build_time", 0.0)
+    how = f"{'loaded from the cache' if engine.get('cached') else 'built'} in {built:.2g} s"
+    if name != "compiled":
+        fallback = engine.get("fallback")
+        backend = "stages as C" if engine.get("backend") == "c" else "stages on CasADi's VM"
+        line = f"{name} ({backend}{f', {how}' if engine.get('backend') == 'c' else ''})"
+        return line + (f"; auto fell back: {fallback}" if fallback else "")
+    if engine.get("backend") == "c":
+        return f"compiled (C, {how}; tracing {engine.get('symbolic_time', 0.0):.2g} s)"
+    return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
+
+
+def summary_lines(rec: Recording) -> list[str]:
+    """The run's summary as ``pfollow run`` prints it: status and speed, the final path
+    errors, the engine, the joint events, the path's end, each estimate against its true
+    value, the estimates' physical consistency."""
+    from ..simulation.events import JOINT_EVENTS
+
+    e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
+    lines = [
+        f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "
+        f"{rec.wall_time:.3g} s (real-time factor {rec.real_time_factor:.3g})",
+        f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m",
+        f"  engine: {engine_line(rec.engine)}",
+    ]
+    for event in JOINT_EVENTS:
+        times, starts = getattr(rec, event.time), getattr(rec, event.start)
+        if times is None:
+            continue
+        hits = [(name, times[j], starts[j]) for j, name in enumerate(rec.joint_names) if times[j]]
+        for name, total, start in hits:
+            lines.append(
+                f"  {event.label}: {name} for {total:.4g} s in all, first at t = {start:.4g} s"
+            )
+        if not hits:
+            lines.append(f"  {event.never}")
+    t_end = rec.path_end_time
+    if t_end is not None:
+        lines.append(
+            f"  the path ended: s_d reached its end (s = {rec.s_d[-1]:.4g} m) at t = {t_end:.4g} s "
+            "and was held there"
+        )
+    for j, name in enumerate(rec.estimate_names if len(rec.t) else ()):
+        lines.append(
+            f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
+            f"error {rec.a_tilde[-1, j]:+.3e})"
+        )
+    for body, (first, total) in rec.consistency.items():
+        if total > 0:
+            lines.append(
+                f"  estimate of {body}: not physically consistent for {total:.4g} s of the "
+                f"recorded samples, first at t = {first:.4g} s"
+            )
+        else:
+            lines.append(f"  estimate of {body}: physically consistent throughout")
+    return lines
+
+
+def _summary_png(rec: Recording) -> bytes:
+    """The summary sheet (:func:`pfollow.io.plotting.plot_recordings`'s last figure) as PNG."""
+    from matplotlib.figure import Figure
+
+    from .plotting import labelled, plot_error, plot_estimate_errors, plot_path
+
+    runs = labelled([rec])
+    fig = Figure(figsize=(14, 3.2))
+    plot_path(runs, fig.add_subplot(1, 5, 1, projection="3d"))
+    for i in range(3):
+        plot_error(runs, fig.add_subplot(1, 5, 2 + i), i)
+    plot_estimate_errors(runs, fig.add_subplot(1, 5, 5))
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=72)
+    return buffer.getvalue()
+
+
+def _table(rows: list[tuple], header: tuple) -> str:
+    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(str(x))}</td>" for x in row) + "</tr>" for row in rows
+    )
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def recording_html(rec: Recording, figure: bool = True) -> str:
+    """The compact HTML summary of a recording (what Jupyter shows for it): status, engine,
+    final errors, estimates against their true values, the summary sheet inline."""
+    e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
+    color = "#2a7" if rec.status == "complete" else "#c33"
+    parts = [
+        f"<div class='pfollow-recording'><b>{html.escape(rec.name)}</b> "
+        f"<span style='color:{color}'>{html.escape(rec.message)}</span>; "
+        f"{rec.simulated_time:.3g} s simulated in {rec.wall_time:.3g} s, "
+        f"{len(rec.t)} samples, {len(rec.joint_names)} joints<br>",
+        f"engine: {html.escape(engine_line(rec.engine))}<br>",
+        f"final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m",
+    ]
+    if rec.estimate_names and len(rec.t):
+        from ..simulation.excitation import parameter_unit
+
+        rows = [
+            (name, parameter_unit(name), f"{rec.a_hat[-1, j]:.6g}", f"{rec.a_true[j]:.6g}",
+             f"{rec.a_tilde[-1, j]:+.3e}")
+            for j, name in enumerate(rec.estimate_names)
+        ]  # fmt: skip
+        parts.append(_table(rows, ("estimate", "unit", "final", "true", "error")))
+    if figure and len(rec.t):
+        data = base64.b64encode(_summary_png(rec)).decode()
+        parts.append(f"<img src='data:image/png;base64,{data}' style='max-width:100%'>")
+    return "".join(parts) + "</div>"
+
+
+def sweep_html(summary) -> str:
+    """A sweep's :class:`~pfollow.study.sweep.SweepSummary` as HTML."""
+    rows = [(status, n) for status, n in sorted(summary.statuses.items())]
+    return (
+        f"<div><b>sweep {html.escape(str(summary.folder))}</b>: {summary.status}, "
+        f"{summary.points} points ({summary.ran} run now), {html.escape(summary.not_complete())}; "
+        f"{summary.wall_time:.3g} s on {html.escape(summary.cluster)}"
+        f"{_table(rows, ('status', 'rows'))}</div>"
+    )
+
+
+class InlineView:
+    """The viewer page of a recording embedded in a notebook (an ``iframe`` whose ``srcdoc``
+    is the whole standalone page: no server, so it works wherever the notebook runs)."""
+
+    def __init__(self, page: str, height: int = INLINE_HEIGHT):
+        self.page = page
+        """The standalone page (HTML)."""
+        self.height = int(height)
+
+    @property
+    def size(self) -> int:
+        """The page's size [bytes]."""
+        return len(self.page.encode())
+
+    def _repr_html_(self) -> str:
+        return (
+            f'<iframe srcdoc="{html.escape(self.page, quote=True)}" '
+            f"style='width:100%;height:{self.height}px;border:0' "
+            "></iframe>"
+        )
+
+    def __repr__(self) -> str:
+        return f"InlineView({self.size / 1e6:.1f} MB page; shown in a notebook)"
+
+
+def show(rec: Recording, fps: float = 25.0, speed: float = 1.0, height: int = INLINE_HEIGHT):
+    """The recording's viewer page inline (:class:`InlineView`): in Jupyter the robot, the
+    path and the tool's trace, animated; ``rec.show()`` calls it. The page embeds at most
+    :data:`pfollow.io.viewer.MAX_FRAMES` animation frames (a long run plays faster)."""
+    from .viewer import static_page
+
+    return InlineView(static_page(rec, fps=fps, speed=speed), height)
