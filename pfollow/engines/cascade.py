@@ -126,34 +126,45 @@ def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
     )  # fmt: skip
 
 
-def torque_slope(timing, u) -> tuple:
-    """(u0, b): the law's torque u = u0 + b s_d'' in the governed law's acceleration symbol,
-    by automatic differentiation. Raises :class:`InvalidParameter` (``timing``) for a law
-    whose torque is not affine in it (every law of pfollow is: theta_ddot_ref enters as
-    M0 theta_ddot_ref or through the regressor, linearly)."""
+def affine_parts(exprs: list, x) -> tuple[list, list]:
+    """(values at x = 0, slopes d/dx) of ``exprs``, each affine in the SX symbol ``x``, by one
+    forward sweep of automatic differentiation over all of them (they share the graph).
+    Raises :class:`InvalidParameter` (``timing``) where one is not affine in x."""
     from ..exceptions import InvalidParameter
 
-    sdd = timing.acceleration_symbol
-    b = ca.jacobian(u, sdd)
-    if ca.depends_on(b, sdd):
+    exprs = [ca.SX(e) for e in exprs]
+    flat = ca.vertcat(*[ca.vec(e) for e in exprs])
+    slope = ca.jtimes(flat, x, ca.DM(1.0))
+    if ca.depends_on(slope, x):
         raise InvalidParameter(
-            "a governed law needs a dynamic law whose torque is affine in theta_ddot_ref; "
-            "this one is not",
+            "a governed law needs a dynamic law whose torque is affine in theta_ddot_ref "
+            "(and so in s_d''); this one is not",
             name="timing",
         )
-    return ca.substitute(u, sdd, ca.DM(0.0)), b
+    value = ca.substitute(flat, x, ca.DM(0.0))
+    values, slopes, k = [], [], 0
+    for e in exprs:
+        n = e.numel()
+        values.append(ca.reshape(value[k : k + n], e.shape))
+        slopes.append(ca.reshape(slope[k : k + n], e.shape))
+        k += n
+    return values, slopes
 
 
 def governed(timing, outs: dict, u, rate, state) -> tuple:
     """(outs, u, rate) with a governed timing law's acceleration chosen
     (:meth:`~pfollow.planning.Governed.symbolic_acceleration`) and its state (s_d, s_d') read
-    from ``state``: the rate gains (s_d', s_d''), the outputs ``s_ddot_d``."""
-    u0, b = torque_slope(timing, u)
+    from ``state``: the rate gains (s_d', s_d''), the outputs ``s_ddot_d``.
+
+    Every output is affine in s_d'' (it enters through theta_ddot_ref only), so each is
+    value + slope s_d'' from one forward sweep: the torque's two parts u0 and b for the
+    governor, and no second evaluation of the law at the chosen s_d''."""
+    names = list(outs)
+    values, slopes = affine_parts([*outs.values(), u, rate], timing.acceleration_symbol)
+    u0, b = values[-2], slopes[-2]
     z = timing.state_symbols
     sdd = timing.symbolic_acceleration(u0, b, z[0], z[1])
-    names = list(outs)
-    exprs = [ca.SX(x) for x in (*outs.values(), u, rate)]
-    exprs = ca.substitute(exprs, [timing.acceleration_symbol], [sdd])
+    exprs = [v + d * sdd for v, d in zip(values, slopes, strict=True)]
     exprs = ca.substitute([*exprs, sdd], [z], [state])
     *values, u, rate, sdd = exprs
     outs = dict(zip(names, values, strict=True))

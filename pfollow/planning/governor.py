@@ -161,36 +161,30 @@ class Governed(TimeOptimal):
         its path acceleration d(v^2/2)/ds, from v^2 linear in s between the grid's points
         (exact for constant acceleration in time); the end's speed and no acceleration
         outside the profile. On the profile's uniform grid the interval is found by
-        arithmetic and v^2 read at its two ends (a derivative of the interpolant, or a
-        search, costs a fifth of a compiled RTR step)."""
+        arithmetic and one read of a two-column table at its first point gives v^2 there and
+        the interval's slope (each further read, or a derivative of an interpolant, costs
+        about a tenth of a compiled RTR step)."""
         timing = self.profile.timing
-        if self._ceiling is None:
-            step = np.diff(timing.s)
-            uniform = bool(np.allclose(step, step.mean(), rtol=1e-9, atol=0.0))
-            self._ceiling = (
-                ca.interpolant(
-                    "pfollow_governor_ceiling", "linear", [timing.s], timing.s_dot**2,
-                    {"lookup_mode": ["exact" if uniform else "binary"]},
-                ),
-                uniform,
-            )  # fmt: skip
-        interpolant, uniform = self._ceiling
         lo, hi, n = float(timing.s[0]), float(timing.s[-1]), len(timing.s) - 1
+        squared = timing.s_dot**2
+        if self._ceiling is None:  # the time-optimal law's grid is uniform (np.linspace)
+            step = np.diff(timing.s)
+            if not np.allclose(step, step.mean(), rtol=1e-9, atol=0.0):
+                raise InvalidParameter("the offline profile's grid is not uniform", name="grid")
+            slopes = np.r_[np.diff(squared) / step, 0.0]
+            table = np.column_stack([squared, slopes]).ravel()  # per point: v^2, slope
+            self._ceiling = ca.interpolant(
+                "pfollow_governor_ceiling", "linear", [timing.s], table,
+                {"lookup_mode": ["exact"]},
+            )  # fmt: skip
         inside = ca.fmin(ca.fmax(s, lo), hi)
-        if uniform:
-            h = (hi - lo) / n
-            k = ca.fmin(ca.fmax(ca.floor((inside - lo) / h), 0), n - 1)
-            start = lo + k * h
-            at_start, at_end = interpolant(start), interpolant(start + h)
-            slope = (at_end - at_start) / h
-            squared = at_start + slope * (inside - start)
-        else:
-            x = ca.MX.sym("s")
-            value = interpolant(x)
-            both = ca.Function("pfollow_governor_profile", [x], [value, ca.jacobian(value, x)])
-            squared, slope = both(inside)
+        h = (hi - lo) / n
+        start = lo + ca.fmin(ca.fmax(ca.floor((inside - lo) / h), 0), n - 1) * h
+        read = self._ceiling(start)
+        slope = read[1]
+        value = read[0] + slope * (inside - start)
         slope = ca.if_else(ca.logic_and(s >= lo, s < hi), slope, 0.0)
-        return ca.sqrt(ca.fmax(squared, 0.0)), 0.5 * slope
+        return ca.sqrt(ca.fmax(value, 0.0)), 0.5 * slope
 
     def symbolic_acceleration(self, u0, b, s, s_dot):
         """The governor's s_d'' [m/s^2] for the torque u = u0 + b s_d'' [N m, N] at the
