@@ -41,6 +41,7 @@ from .io.config import load_config as load_config
 from .io.display import show as show
 from .io.experiment import Experiment as Experiment
 from .io.experiment import build_experiment as build_experiment
+from .io.identify import identify_recordings as identify_recordings
 from .io.mcap_export import write_mcap as write_mcap
 from .io.plotting import plot_recordings as plot_recordings
 from .io.recording import OutputError as OutputError

@@ -96,6 +96,9 @@ def _parser() -> argparse.ArgumentParser:
 
     add_sweep_parser(sub)
     add_export_parser(sub, _config_options)
+    from .identify import add_identify_parser
+
+    add_identify_parser(sub)
 
     plot = sub.add_parser(
         "plot",

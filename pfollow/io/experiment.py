@@ -186,7 +186,7 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
         timing.prepare(kinematic, q0, sim.s0, sim.dt)
     with config_keys("controller.dynamic", names="controller.dynamic.unknown"):
         dynamic, parametrization = _dynamic(config, model)
-    plant = _plant(config, model)
+    plant = build_plant(config, model)
     if sim.v0 is not None and len(sim.v0) != model.nv:
         raise ConfigError(f"simulation.v0: expected {model.nv} values, got {len(sim.v0)}")
     if config.controller.dynamic.Kd is None:  # the resolved config names the value used
@@ -310,7 +310,9 @@ def _dynamic(
     return controller, (parametrization if parametrization and parametrization.size else None)
 
 
-def _plant(config: ExperimentConfig, model: Robot) -> Plant:
+def build_plant(config: ExperimentConfig, model: Robot) -> Plant:
+    """The plant of ``config``: the model with the payload, the disturbances and the limits
+    (``plant.*``)."""
     pc = config.plant
     robot = model
     if pc.payload is not None:

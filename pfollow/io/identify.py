@@ -1,0 +1,170 @@
+"""``pfollow identify``: the base parameters of a robot from recordings of its motion and
+torques (:mod:`pfollow.model.identification`), against the URDF's values and, for a simulated
+plant, the true ones."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..exceptions import InvalidParameter
+
+if TYPE_CHECKING:  # the command line's start-up imports this module: nothing heavy at the top
+    from ..model.identification import Identification
+    from .recording import Recording
+
+__all__ = ["IdentificationReport", "add_identify_parser", "identify_recordings"]
+
+DEFAULT_CUTOFF = 10.0
+"""As :data:`pfollow.model.identification.DEFAULT_CUTOFF` (the parser's default) [Hz]."""
+
+
+@dataclass(frozen=True)
+class IdentificationReport:
+    """What :func:`identify_recordings` found."""
+
+    result: Identification
+    truth: Any
+    """beta of the simulated plant (model plus payload) when it differs from the model, or
+    None."""
+    validation: Any
+    """Per joint, RMS(u - W beta) / RMS(u) on the validation recording."""
+    joint_names: list[str]
+    sources: list[str]
+
+    def table(self) -> str:
+        """A Markdown table: each base parameter, its estimate and standard deviation, the
+        URDF's value and, where known, the truth."""
+        r, known = self.result, self.truth is not None
+        head = "| base parameter | estimate | std | URDF |" + (" true |" if known else "")
+        rows = [head, "|---|---|---|---|" + ("---|" if known else "")]
+        for k, name in enumerate(r.names):
+            cells = [name, f"{r.estimate[k]:.6g}", f"{r.std[k]:.3g}", f"{r.model_values[k]:.6g}"]
+            if self.truth is not None:
+                cells.append(f"{self.truth[k]:.6g}")
+            rows.append("| " + " | ".join(cells) + " |")
+        return "\n".join(rows)
+
+    def to_dict(self) -> dict:
+        r = self.result
+        out = {
+            "sources": self.sources,
+            "condition_number": r.condition_number,
+            "samples": r.rows,
+            "residual_rms": dict(zip(self.joint_names, r.residual_rms.tolist(), strict=True)),
+            "base_parameters": [
+                {"name": n, "estimate": float(e), "std": float(s), "urdf": float(m)}
+                | ({} if self.truth is None else {"true": float(self.truth[k])})
+                for k, (n, e, s, m) in enumerate(
+                    zip(r.names, r.estimate, r.std, r.model_values, strict=True)
+                )
+            ],
+        }
+        if self.validation is not None:
+            out["validation_relative_rms"] = dict(
+                zip(self.joint_names, self.validation.tolist(), strict=True)
+            )
+        return out
+
+
+def _robots(rec: Recording, source: str):
+    """(model, plant robot) that a recording names (its resolved configuration)."""
+    from .config import ConfigError, parse_config
+    from .experiment import build_plant, load_robot
+    from .recording import RecordingError
+
+    try:
+        config = parse_config(rec.config, source)
+        model = load_robot(config, "/")
+        return model, build_plant(config, model).robot
+    except ConfigError as exc:
+        raise RecordingError(f"{source}: cannot rebuild the robot it names: {exc}") from exc
+
+
+def identify_recordings(
+    recordings: Sequence[str | Path | Recording],
+    validation: str | Path | Recording | None = None,
+    cutoff: float = DEFAULT_CUTOFF,
+    stride: int = 5,
+) -> IdentificationReport:
+    """The base parameters of the robot that ``recordings`` name, by least squares on their
+    filtered motion and torques; ``validation`` (a recording not used) gives the relative
+    torque prediction error per joint. Recordings of different robots, without samples or
+    unevenly spaced are refused, naming the file."""
+    import numpy as np
+
+    from ..model.identifiability import base_parameters
+    from ..model.identification import filtered_motion, identify_base
+    from .recording import Recording, RecordingError, load_recording
+
+    if not recordings:
+        raise InvalidParameter("give at least one recording", name="recordings")
+    loaded = [(r if isinstance(r, Recording) else load_recording(r)) for r in recordings]
+    sources = [str(r.path or f"recording {k}") for k, r in enumerate(loaded)]
+    model, plant = _robots(loaded[0], sources[0])
+    for rec, source in zip(loaded[1:], sources[1:], strict=True):
+        if rec.config.get("robot") != loaded[0].config.get("robot"):
+            raise RecordingError(
+                f"{source}: a run of another robot than {sources[0]} (robot sections differ); "
+                "identify one robot at a time"
+            )
+    motions = [
+        filtered_motion(r.t, r.q, r.v, r.u, cutoff, source=s)
+        for r, s in zip(loaded, sources, strict=True)
+    ]
+    base = base_parameters(model)
+    result = identify_base(model, motions, base, stride)
+    truth = None
+    if not np.allclose(plant.standard_parameters, model.standard_parameters):
+        truth = base.values(plant.standard_parameters)
+    checked = None
+    if validation is not None:
+        rec = validation if isinstance(validation, Recording) else load_recording(validation)
+        source = str(rec.path or "validation")
+        if rec.config.get("robot") != loaded[0].config.get("robot"):
+            raise RecordingError(f"{source}: a run of another robot than {sources[0]}")
+        checked = result.relative_rms(
+            model, filtered_motion(rec.t, rec.q, rec.v, rec.u, cutoff, source=source)
+        )
+    return IdentificationReport(result, truth, checked, list(loaded[0].joint_names), sources)
+
+
+def add_identify_parser(sub) -> None:
+    p = sub.add_parser(
+        "identify",
+        help="identify a robot's base parameters from recordings (least squares)",
+        description="Least-squares identification of the base parameters from recordings of "
+        "q, v and u (v and u through the same zero-phase low-pass, the acceleration from the "
+        "filtered v): each estimate with its standard deviation against the URDF's value, "
+        "the condition number, the torque prediction error on a validation recording.",
+        epilog="example: pfollow identify runs/a.h5 runs/b.h5 --validate runs/c.h5 -o ident",
+    )
+    p.add_argument("recording", nargs="+", help="HDF5 recordings written by 'pfollow run'")
+    p.add_argument("--validate", help="a recording not used, to check the prediction")
+    p.add_argument("--cutoff", type=float, default=DEFAULT_CUTOFF,
+                   help=f"the low-pass's cutoff [Hz] (default {DEFAULT_CUTOFF:g})")  # fmt: skip
+    p.add_argument("-o", "--output", required=True, help="folder for identification.json")
+    p.set_defaults(func=cmd_identify)
+
+
+def cmd_identify(args) -> int:
+    from .recording import check_output_folder
+
+    report = identify_recordings(args.recording, args.validate, args.cutoff)
+    out = check_output_folder(Path(args.output))
+    (out / "identification.json").write_text(json.dumps(report.to_dict(), indent=2))
+    (out / "identification.md").write_text(report.table() + "\n")
+    r = report.result
+    print(f"{len(r.names)} base parameters from {r.rows} samples of {len(report.sources)} "
+          f"recording(s); condition number {r.condition_number:.4g}")  # fmt: skip
+    print(report.table())
+    if report.validation is not None:
+        shown = ", ".join(
+            f"{n} {x:.3g}" for n, x in zip(report.joint_names, report.validation, strict=True)
+        )
+        print(f"validation: relative RMS torque error per joint: {shown}")
+    print(f"written: {out / 'identification.json'}, {out / 'identification.md'}")
+    return 0

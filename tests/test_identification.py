@@ -1,0 +1,161 @@
+"""Offline identification (pfollow.model.identification, pfollow identify): the filter's
+derivative against a closed form, the base parameters of a simulated plant recovered from a
+known multi-sine motion with noise on q, v and u, unexcited directions named, bad input."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import ROOT, pfollow
+
+from pfollow.exceptions import InvalidParameter
+from pfollow.model.identifiability import base_parameters
+from pfollow.model.identification import filtered_motion, identify_base
+
+
+def test_the_filtered_derivative_is_the_acceleration():
+    """v = sin(2 pi t) at 1 kHz with noise: the zero-phase filter keeps amplitude and phase
+    at 1 Hz (no lag), and the central difference of the filtered v is 2 pi cos(2 pi t)."""
+    rng = np.random.default_rng(1)
+    t = np.arange(0.0, 5.0, 1e-3)
+    v = np.sin(2 * np.pi * t)[:, None]
+    noisy = v + rng.normal(0.0, 1e-3, v.shape)
+    m = filtered_motion(t, v, noisy, 3.0 * v, cutoff=10.0)
+    inner = np.s_[:]
+    np.testing.assert_allclose(m.v[inner, 0], np.sin(2 * np.pi * m.t), atol=2e-3)
+    np.testing.assert_allclose(m.a[inner, 0], 2 * np.pi * np.cos(2 * np.pi * m.t), atol=0.05)
+    np.testing.assert_allclose(m.u[:, 0], 3.0 * np.sin(2 * np.pi * m.t), atol=1e-3)
+    assert m.t[0] > 0.2 and m.t[-1] < 4.8  # the filter's transients are cut
+
+
+def _multisine(robot, duration=20.0, dt=1e-3, seed=0):
+    """q(t) = q0 + sum of sines per joint (periods 2-7 s), with exact v and a."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration, dt)
+    q0 = np.array([0.0, -1.2, 1.6])[: robot.nv]
+    omega = 2 * np.pi / rng.uniform(2.0, 7.0, (3, robot.nv))
+    amp = rng.uniform(0.15, 0.35, (3, robot.nv))
+    phase = rng.uniform(0, 2 * np.pi, (3, robot.nv))
+    arg = omega[None] * t[:, None, None] + phase[None]
+    q = q0 + np.sum(amp * np.sin(arg), axis=1)
+    v = np.sum(amp * omega * np.cos(arg), axis=1)
+    a = -np.sum(amp * omega**2 * np.sin(arg), axis=1)
+    return t, q, v, a
+
+
+@pytest.fixture(scope="module")
+def ur5_plant():
+    from pfollow.io.config import load_config
+    from pfollow.io.experiment import build_plant, load_robot
+
+    path = ROOT / "configs" / "examples" / "ur5_payload.yaml"
+    config = load_config(path)
+    model = load_robot(config, path.parent)
+    return model, build_plant(config, model).robot
+
+
+@pytest.mark.parametrize("noise", [False, True])
+def test_the_base_parameters_of_a_payload_plant_are_recovered(ur5_plant, noise):
+    """A well-excited motion of the UR5 (wrist locked) whose plant carries a 2 kg payload:
+    the torques from Pinocchio's rnea on the plant, noise of 1e-5 rad on q, 1e-3 rad/s on v
+    and 0.05 N m on u (an encoder, its differentiated speed, a current sensor). Every base
+    parameter within 4 standard deviations, or 1 % of the largest, of the truth; the URDF's
+    values, which lack the payload, are not."""
+    model, plant = ur5_plant
+    t, q, v, a = _multisine(model)
+    data = plant.model.createData()
+    u = np.array([pin.rnea(plant.model, data, *x) for x in zip(q, v, a, strict=True)])
+    if noise:
+        rng = np.random.default_rng(7)
+        q = q + rng.normal(0, 1e-5, q.shape)
+        v = v + rng.normal(0, 1e-3, v.shape)
+        u = u + rng.normal(0, 0.05, u.shape)
+    base = base_parameters(model)
+    result = identify_base(model, [filtered_motion(t, q, v, u, cutoff=10.0)], base)
+    truth = base.values(plant.standard_parameters)
+    error = np.abs(result.estimate - truth)
+    scale = np.abs(truth).max()
+    tolerance = np.maximum(4 * result.std, 0.01 * scale) if noise else 2e-4 * scale
+    assert np.all(error <= tolerance), (result.names, error, tolerance)
+    assert np.abs(result.model_values - truth).max() > 10 * tolerance.max()  # not the URDF's
+    assert result.condition_number < 1e3
+
+
+def test_an_unexcited_direction_is_named(ur5_plant):
+    """The base joint held still: the parameters only its motion shows are unexcited."""
+    model, plant = ur5_plant
+    t, q, v, a = _multisine(model, duration=6.0)
+    q[:, 0], v[:, 0], a[:, 0] = 0.3, 0.0, 0.0
+    data = plant.model.createData()
+    u = np.array([pin.rnea(plant.model, data, *x) for x in zip(q, v, a, strict=True)])
+    with pytest.raises(InvalidParameter, match="unexcited.*pfollow excite") as info:
+        identify_base(model, [filtered_motion(t, q, v, u)], base_parameters(model))
+    assert info.value.names == ("recordings",)
+
+
+@pytest.mark.parametrize(
+    "change, name",
+    [
+        (lambda t: np.r_[t[:10], t[10:] + 1e-4], "t"),
+        (lambda t: t[:20], "samples"),
+    ],
+)
+def test_bad_samples(change, name):
+    t = np.arange(0.0, 2.0, 1e-3)
+    t2 = change(t)
+    x = np.zeros((len(t2), 3))
+    with pytest.raises(InvalidParameter) as info:
+        filtered_motion(t2, x, x, x)
+    assert info.value.names == (name,)
+    with pytest.raises(InvalidParameter, match="cutoff"):
+        filtered_motion(t, np.zeros((len(t), 3)), np.zeros((len(t), 3)), np.zeros((len(t), 3)),
+                        cutoff=600.0)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def payload_runs(tmp_path_factory):
+    from pfollow.io.config import load_config
+    from pfollow.io.experiment import build_experiment
+    from pfollow.io.recording import recording_from_result, save_recording
+
+    folder = tmp_path_factory.mktemp("ident")
+    path = ROOT / "configs" / "examples" / "ur5_payload.yaml"
+    out = []
+    for k, speed in enumerate((0.3, 0.2)):
+        overrides = ["output.record_every=1", "simulation.duration=8.0", f"timing.speed={speed}"]
+        exp = build_experiment(load_config(path, overrides), path.parent)
+        out.append(save_recording(recording_from_result(exp.run(), exp), folder / f"r{k}.h5"))
+    return out
+
+
+def test_the_command(payload_runs, tmp_path):
+    """One 8-s recording of the payload run, another to validate: the gravity terms (which a
+    path-following run excites) to 3e-3 of the truth (an 8-s run, its start transient
+    included), the validation's torque error below 5 %."""
+    import json
+
+    a, b = payload_runs
+    proc = pfollow("identify", str(a), "--validate", str(b), "-o", str(tmp_path / "id"))
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((tmp_path / "id" / "identification.json").read_text())
+    rows = {row["name"]: row for row in report["base_parameters"]}
+    for name in ("forearm_link.mc_z", "forearm_link.mc_x"):
+        assert rows[name]["estimate"] == pytest.approx(rows[name]["true"], rel=3e-3)
+    assert max(report["validation_relative_rms"].values()) < 0.05
+    assert "condition number" in proc.stdout and (tmp_path / "id" / "identification.md").exists()
+
+
+def test_the_command_refuses_other_robots_and_damaged_files(payload_runs, tmp_path):
+    from pfollow.io.config import load_config
+    from pfollow.io.experiment import build_experiment
+    from pfollow.io.recording import recording_from_result, save_recording
+
+    path = ROOT / "configs" / "paper" / "linear_one_param.yaml"
+    exp = build_experiment(load_config(path, ["simulation.duration=3.0"]), path.parent)
+    rtr = save_recording(recording_from_result(exp.run(), exp), tmp_path / "rtr.h5")
+    proc = pfollow("identify", str(payload_runs[0]), str(rtr), "-o", str(tmp_path / "x"))
+    assert proc.returncode == 2 and "another robot" in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    cut = tmp_path / "cut.h5"
+    cut.write_bytes(payload_runs[0].read_bytes()[:3000])
+    proc = pfollow("identify", str(cut), "-o", str(tmp_path / "y"))
+    assert proc.returncode == 2 and "cut.h5" in proc.stderr
