@@ -174,7 +174,7 @@ def identify_base(
         directions = []
         for row in vt[weak][:3]:
             top = np.argsort(-np.abs(row))[:3]
-            directions.append(" + ".join(f"{row[k]:+.2f} {names[k].split(' ')[0]}" for k in top))
+            directions.append(" ".join(f"{row[k]:+.2f} {names[k].split(' ')[0]}" for k in top))
         raise InvalidParameter(
             f"the data leave {int(weak.sum())} of {r} base directions unexcited, e.g. "
             f"{'; '.join(directions)}: excite them (pfollow excite designs such a trajectory) or "
