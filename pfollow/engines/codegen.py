@@ -133,8 +133,9 @@ def build(function: ca.Function, use_compiler: bool | None = None) -> Build:
     t0 = time.perf_counter()
     name = function.name()
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-    gen.add(function)
-    source = gen.dump()
+    with progress_bar(None, f"generating {name}", "s", delay=1.0):  # shown if it takes long
+        gen.add(function)
+        source = gen.dump()
     version = _compiler_version(cc)
     flags = compiler_flags(cc)
     target = _native_probe(cc)[1] if native_target(cc) else ""

@@ -193,8 +193,8 @@ class Governed(TimeOptimal):
         limit = constant(self.limits.torque, "timing.torque_limits")
         limit = constant(self.online_margin, "timing.online_margin") * limit
         relevant = ca.fabs(b) > SLOPE_FLOOR
-        slope = ca.if_else(relevant, b, 1.0)
-        one, two = (-limit - u0) / slope, (limit - u0) / slope
+        inverse = 1.0 / ca.if_else(relevant, b, 1.0)  # one division per joint, not two
+        one, two = (-limit - u0) * inverse, (limit - u0) * inverse
         lows = ca.if_else(relevant, ca.fmin(one, two), -UNBOUNDED)
         highs = ca.if_else(relevant, ca.fmax(one, two), UNBOUNDED)
         lo, hi = ca.mmax(lows), ca.mmin(highs)
@@ -204,9 +204,8 @@ class Governed(TimeOptimal):
         profile_binds = v_topp < v_nom
         wanted = ca.if_else(profile_binds, a_topp + k * (v_topp - s_dot), k * (v_nom - s_dot))
         dt = constant(self.dt, "timing.dt")
-        chosen = ca.if_else(
-            lo <= hi, ca.fmin(ca.fmax(wanted, lo), hi), ca.fmin(ca.fmax(wanted, hi), lo)
-        )
+        # clipped to [lo, hi]; when empty (lo > hi), to [hi, lo]: the nearest between them
+        chosen = ca.fmin(ca.fmax(wanted, ca.fmin(lo, hi)), ca.fmax(lo, hi))
         return ca.fmax(chosen, -s_dot / dt)
 
     def __repr__(self) -> str:
