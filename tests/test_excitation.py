@@ -47,9 +47,10 @@ def test_information_matrix_against_a_separate_quadrature():
 
 
 def test_a_combination_this_motion_does_not_separate_is_unexcited():
-    """The RTR's two masses act almost only as their sum (link2.m + link3.m; link2.m alone
-    only through joint 1's inertia, which this run hardly turns): W is singular to 1e-8 and
-    its least excited direction is (1, -1)/sqrt 2; the run is not persistently exciting."""
+    """The RTR's two masses act almost only as their sum (link2.m + link3.m on joint 2; apart
+    from it only link3.m, through joint 1's inertia, 0.81 m^2 times it, which this run hardly
+    turns; link2.m's joint-1 entry is exactly 0): W is singular to 1e-8 and its least
+    excited direction is (1, -1)/sqrt 2; the run is not persistently exciting."""
     exp, rec = run("linear_two_params", [
         "controller.dynamic.parametrization=standard",
         "controller.dynamic.unknown=[link2.m, link3.m]",
@@ -57,6 +58,7 @@ def test_a_combination_this_motion_does_not_separate_is_unexcited():
     ])  # fmt: skip
     ex = excitation(rec, window=1.0, experiment=exp)
     assert not ex.persistently_exciting
+    assert ex.level >= 0.0 and np.nanmin(ex.lambda_min) >= 0.0  # no -1e-17 of round-off
     (_, direction), *_ = ex.unexcited()
     vec = np.array([direction["link2.m"], direction["link3.m"]])
     np.testing.assert_allclose(np.abs(vec), [2**-0.5] * 2, atol=1e-9)

@@ -104,7 +104,7 @@ class Excitation:
     def summary(self) -> str:
         """A few lines: window, PE verdict, the extreme eigenvalues, the unexcited
         directions with their largest components."""
-        total = np.linalg.eigvalsh(self.information)
+        total = np.maximum(np.linalg.eigvalsh(self.information), 0.0)  # PSD: round-off
         verdict = (
             "persistently exciting" if self.persistently_exciting else "NOT persistently exciting"
         )
@@ -170,6 +170,10 @@ def excitation(recording, window: float | None = None, experiment=None) -> Excit
     W = cumulative - np.where((start > 0)[:, None, None], cumulative[start - 1], 0.0)
     full = recording.t - recording.t[0] >= window - 1e-9
     eig = np.linalg.eigvalsh(W)
+    # W is positive semi-definite: a negative eigenvalue is round-off (-1e-17 on an
+    # unexcited run), and reads 0
+    eig = np.where(np.abs(eig) <= 1e-12 * np.abs(eig).max(axis=1, keepdims=True), 0.0, eig)
+    eig = np.maximum(eig, 0.0)
     lam_min = np.where(full, eig[:, 0], np.nan)
     lam_max = np.where(full, eig[:, -1], np.nan)
     names = tuple(par.estimate_names)
