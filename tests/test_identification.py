@@ -159,3 +159,58 @@ def test_the_command_refuses_other_robots_and_damaged_files(payload_runs, tmp_pa
     cut.write_bytes(payload_runs[0].read_bytes()[:3000])
     proc = pfollow("identify", str(cut), "-o", str(tmp_path / "y"))
     assert proc.returncode == 2 and "cut.h5" in proc.stderr
+
+
+def test_friction_is_identified_with_the_base_parameters(ur5_plant):
+    """The plant's joints carry viscous (2, 1.5, 1 N m s/rad) and smoothed Coulomb (1, 0.8,
+    0.5 N m) friction: with the friction columns the six coefficients and the base parameters
+    come back; without them the rigid-body estimates absorb the friction and miss."""
+    from pfollow.model.disturbances import CoulombFriction, ViscousFriction
+
+    model, plant = ur5_plant
+    t, q, v, a = _multisine(model)
+    data = plant.model.createData()
+    rigid = np.array([pin.rnea(plant.model, data, *x) for x in zip(q, v, a, strict=True)])
+    viscous, coulomb = np.array([2.0, 1.5, 1.0]), np.array([1.0, 0.8, 0.5])
+    friction = np.array([ViscousFriction(viscous, 3)(0.0, x, y) + CoulombFriction(
+        coulomb, 3, smoothing=0.05)(0.0, x, y) for x, y in zip(q, v, strict=True)])  # fmt: skip
+    u = rigid + friction  # the command that overcomes the friction (the plant subtracts it)
+    base = base_parameters(model)
+    motion = filtered_motion(t, q, v, u, cutoff=10.0)
+    result = identify_base(model, [motion], base, friction=("viscous", "coulomb"), smoothing=0.05)
+    k = base.rank
+    assert result.names[k:] == tuple(f"{j}.{kind}" for kind in ("viscous", "coulomb")
+                                     for j in model.velocity_names)  # fmt: skip
+    np.testing.assert_allclose(result.estimate[k : k + 3], viscous, rtol=0.02)
+    np.testing.assert_allclose(result.estimate[k + 3 :], coulomb, rtol=0.02)
+    truth = base.values(plant.standard_parameters)
+    scale = np.abs(truth).max()
+    assert np.abs(result.estimate[:k] - truth).max() < 1e-3 * scale
+    plain = identify_base(model, [motion], base)
+    assert np.abs(plain.estimate - truth).max() > 10 * np.abs(result.estimate[:k] - truth).max()
+
+
+def test_the_command_identifies_the_plants_friction(tmp_path):
+    """A run of the payload arm whose plant has viscous and Coulomb friction: --friction
+    reports each coefficient beside its true value, read from the recorded plant."""
+    import json
+
+    from pfollow.io.config import load_config
+    from pfollow.io.experiment import build_experiment
+    from pfollow.io.recording import recording_from_result, save_recording
+
+    path = ROOT / "configs" / "examples" / "ur5_payload.yaml"
+    overrides = ["output.record_every=1", "simulation.duration=8.0",
+                 "plant.friction={viscous: 1.0, coulomb: 0.5, smoothing: 0.05}"]  # fmt: skip
+    exp = build_experiment(load_config(path, overrides), path.parent)
+    rec = save_recording(recording_from_result(exp.run(), exp), tmp_path / "f.h5")
+    proc = pfollow("identify", str(rec), "--friction", "viscous", "coulomb",
+                   "-o", str(tmp_path / "id"))  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads((tmp_path / "id" / "identification.json").read_text())["base_parameters"]
+    friction = {r["name"]: r for r in rows if r["name"].endswith(("viscous", "coulomb"))}
+    assert len(friction) == 6
+    for row in friction.values():
+        assert row["true"] in (1.0, 0.5) and row["urdf"] == 0.0
+    lift = friction["shoulder_lift_joint.coulomb"]  # a joint the helix turns steadily
+    assert lift["estimate"] == pytest.approx(0.5, rel=0.05)

@@ -89,11 +89,15 @@ def identify_recordings(
     validation: str | Path | Recording | None = None,
     cutoff: float = DEFAULT_CUTOFF,
     stride: int = 5,
+    friction: Sequence[str] = (),
+    smoothing: float | None = None,
 ) -> IdentificationReport:
     """The base parameters of the robot that ``recordings`` name, by least squares on their
-    filtered motion and torques; ``validation`` (a recording not used) gives the relative
-    torque prediction error per joint. Recordings of different robots, without samples or
-    unevenly spaced are refused, naming the file."""
+    filtered motion and torques, with the ``friction`` coefficients of every joint
+    (``viscous``, ``coulomb``; Coulomb as tanh(v / ``smoothing``), by default the smoothing
+    of the recorded plant's friction, else sign(v)); ``validation`` (a recording not used)
+    gives the relative torque prediction error per joint. Recordings of different robots,
+    without samples or unevenly spaced are refused, naming the file."""
     import numpy as np
 
     from ..model.identifiability import base_parameters
@@ -116,10 +120,18 @@ def identify_recordings(
         for r, s in zip(loaded, sources, strict=True)
     ]
     base = base_parameters(model)
-    result = identify_base(model, motions, base, stride)
+    recorded = (loaded[0].config.get("plant") or {}).get("friction") or {}
+    if smoothing is None:
+        smoothing = float(recorded.get("smoothing") or 0.0)
+    result = identify_base(model, motions, base, stride, friction, smoothing)
     truth = None
-    if not np.allclose(plant.standard_parameters, model.standard_parameters):
-        truth = base.values(plant.standard_parameters)
+    plant_friction = [
+        np.broadcast_to(np.asarray(recorded.get(kind) or 0.0, float), (model.nv,))
+        for kind in friction
+    ]
+    simulated = not np.allclose(plant.standard_parameters, model.standard_parameters)
+    if simulated or any(np.any(f) for f in plant_friction):
+        truth = np.concatenate([base.values(plant.standard_parameters), *plant_friction])
     checked = None
     if validation is not None:
         rec = validation if isinstance(validation, Recording) else load_recording(validation)
@@ -144,6 +156,20 @@ def add_identify_parser(sub) -> None:
     )
     p.add_argument("recording", nargs="+", help="HDF5 recordings written by 'pfollow run'")
     p.add_argument("--validate", help="a recording not used, to check the prediction")
+    p.add_argument(
+        "--friction",
+        nargs="+",
+        choices=("viscous", "coulomb"),
+        default=[],
+        help="also identify each joint's viscous and/or Coulomb friction",
+    )
+    p.add_argument(
+        "--smoothing",
+        type=float,
+        default=None,
+        help="Coulomb friction as tanh(v / EPS) [rad/s, m/s] (default: the "
+        "recorded plant's smoothing, else sign(v))",
+    )
     p.add_argument("--cutoff", type=float, default=DEFAULT_CUTOFF,
                    help=f"the low-pass's cutoff [Hz] (default {DEFAULT_CUTOFF:g})")  # fmt: skip
     p.add_argument("-o", "--output", required=True, help="folder for identification.json")
@@ -153,7 +179,10 @@ def add_identify_parser(sub) -> None:
 def cmd_identify(args) -> int:
     from .recording import check_output_folder
 
-    report = identify_recordings(args.recording, args.validate, args.cutoff)
+    report = identify_recordings(
+        args.recording, args.validate, args.cutoff, friction=args.friction,
+        smoothing=args.smoothing,
+    )  # fmt: skip
     out = check_output_folder(Path(args.output))
     (out / "identification.json").write_text(json.dumps(report.to_dict(), indent=2))
     (out / "identification.md").write_text(report.table() + "\n")

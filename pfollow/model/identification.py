@@ -34,7 +34,14 @@ from ..exceptions import InvalidParameter
 from .identifiability import BaseParameters
 from .robot import Robot
 
-__all__ = ["Identification", "MotionSamples", "filtered_motion", "identify_base"]
+__all__ = [
+    "FRICTION_KINDS",
+    "Identification",
+    "MotionSamples",
+    "filtered_motion",
+    "friction_columns",
+    "identify_base",
+]
 
 FILTER_ORDER = 4
 """The Butterworth low-pass's order (applied twice: forwards and backwards)."""
@@ -112,9 +119,10 @@ class Identification:
     """Base parameters identified by least squares (:func:`identify_base`)."""
 
     names: tuple[str, ...]
-    """Each base parameter as a combination of standard ones."""
+    """Each base parameter as a combination of standard ones, then the friction
+    coefficients (``<joint>.viscous`` [N m s/rad], ``<joint>.coulomb`` [N m])."""
     estimate: np.ndarray
-    """beta [the units of each combination's first term]."""
+    """beta [the units of each combination's first term], then the friction coefficients."""
     std: np.ndarray
     """Its standard deviation (ordinary least squares)."""
     model_values: np.ndarray
@@ -127,11 +135,14 @@ class Identification:
     """RMS of u - W beta per joint on the identification data [N m, N]."""
     base: BaseParameters
 
+    friction: tuple[str, ...] = ()
+    """The friction kinds identified (their coefficients follow the base parameters)."""
+    smoothing: float = 0.0
+
     def predict(self, robot: Robot, motion: MotionSamples) -> np.ndarray:
         """The torques W(q, v, a) beta of ``motion`` (N x nv) [N m, N]."""
-        return _stack(robot, self.base, motion, 1).reshape(len(motion.t), robot.nv, -1) @ (
-            self.estimate
-        )
+        W = _stack(robot, self.base, motion, 1, self.friction, self.smoothing)
+        return (W @ self.estimate).reshape(len(motion.t), robot.nv)
 
     def relative_rms(self, robot: Robot, motion: MotionSamples) -> np.ndarray:
         """Per joint, RMS(u - W beta) / RMS(u) over ``motion`` (a recording not used)."""
@@ -139,12 +150,43 @@ class Identification:
         return np.sqrt(np.mean(error**2, axis=0)) / np.sqrt(np.mean(motion.u**2, axis=0))
 
 
-def _stack(robot: Robot, base: BaseParameters, motion: MotionSamples, stride: int) -> np.ndarray:
+FRICTION_KINDS = ("viscous", "coulomb")
+"""The friction terms a joint's torque may carry: viscous f_v v [N m s/rad], Coulomb
+f_c sign(v) [N m] (tanh(v / eps) with a smoothing eps > 0), as the plant's friction is."""
+
+
+def friction_columns(v: np.ndarray, friction: Sequence[str], smoothing: float) -> np.ndarray:
+    """The friction part of the regressor for the velocities v (N x nv): per kind in
+    ``friction`` one column per joint, as (N nv) x (len(friction) nv) rows in the order of
+    the stacked torques."""
+    n, nv = v.shape
+    blocks = []
+    for kind in friction:
+        if kind == "viscous":
+            values = v
+        elif kind == "coulomb":
+            values = np.tanh(v / smoothing) if smoothing > 0 else np.sign(v)
+        else:
+            raise InvalidParameter(
+                f"{kind!r} is not one of {list(FRICTION_KINDS)}", name="friction"
+            )
+        block = np.zeros((n, nv, nv))
+        block[:, np.arange(nv), np.arange(nv)] = values
+        blocks.append(block.reshape(n * nv, nv))
+    return np.hstack(blocks) if blocks else np.zeros((n * nv, 0))
+
+
+def _stack(
+    robot: Robot, base: BaseParameters, motion: MotionSamples, stride: int,
+    friction: Sequence[str] = (), smoothing: float = 0.0,
+) -> np.ndarray:  # fmt: skip
     rows = [
         robot.regressor(q, v, v, a)
         for q, v, a in zip(motion.q[::stride], motion.v[::stride], motion.a[::stride], strict=True)
     ]
-    return base.regressor(np.vstack(rows))
+    return np.hstack(
+        [base.regressor(np.vstack(rows)), friction_columns(motion.v[::stride], friction, smoothing)]
+    )
 
 
 def identify_base(
@@ -152,13 +194,19 @@ def identify_base(
     motions: Sequence[MotionSamples],
     base: BaseParameters,
     stride: int = 5,
+    friction: Sequence[str] = (),
+    smoothing: float = 0.0,
 ) -> Identification:
     """beta by least squares on the base regressor of ``robot`` stacked over ``motions``
-    (every ``stride``-th sample). Raises :class:`InvalidParameter` for too few samples, and
-    for a stack that leaves directions unexcited (naming their largest terms)."""
-    W = np.vstack([_stack(robot, base, m, stride) for m in motions])
+    (every ``stride``-th sample), and with ``friction`` (:data:`FRICTION_KINDS`) the friction
+    coefficients of every joint after it (named ``<joint>.viscous``, ``<joint>.coulomb``;
+    Coulomb as tanh(v / ``smoothing``) when it is > 0). Raises :class:`InvalidParameter` for
+    too few samples, and for a stack that leaves directions unexcited (naming their largest
+    terms)."""
+    friction = tuple(friction)
+    W = np.vstack([_stack(robot, base, m, stride, friction, smoothing) for m in motions])
     tau = np.concatenate([m.u[::stride].reshape(-1) for m in motions])
-    r = base.rank
+    r = W.shape[1]
     if W.shape[0] < 2 * r:
         raise InvalidParameter(
             f"{W.shape[0] // robot.nv} samples are too few for {r} base parameters (at least "
@@ -169,7 +217,8 @@ def identify_base(
     scale[scale == 0] = 1.0
     sv, vt = np.linalg.svd(W / scale, full_matrices=False)[1:]
     weak = sv < UNEXCITED_RATIO * sv[0]
-    names = base.combinations
+    joints = robot.velocity_names
+    names = (*base.combinations, *(f"{j}.{kind}" for kind in friction for j in joints))
     if weak.any():
         directions = []
         for row in vt[weak][:3]:
@@ -191,9 +240,13 @@ def identify_base(
         names=names,
         estimate=estimate,
         std=np.sqrt(np.clip(np.diag(covariance), 0.0, None)),
-        model_values=base.values(robot.standard_parameters),
+        model_values=np.r_[
+            base.values(robot.standard_parameters), np.zeros(W.shape[1] - base.rank)
+        ],
         condition_number=float(sv[0] / sv[-1]),
         rows=len(tau) // robot.nv,
         residual_rms=np.sqrt(np.mean(per_joint**2, axis=0)),
         base=base,
+        friction=friction,
+        smoothing=float(smoothing),
     )
