@@ -93,6 +93,7 @@ def test_the_interval_problem(governed_rtr, rng):
             v_nom = law.speed
             wanted = a_top + law.speed_gain * (v_top - s_dot) if v_top < v_nom else (
                 law.speed_gain * (v_nom - s_dot))  # fmt: skip
+            wanted = min(wanted, (v_nom - s_dot) / law.dt)
             assert x == pytest.approx(min(max(wanted, lo), hi), rel=1e-9, abs=1e-9)
     assert feasible > 50
 
@@ -156,3 +157,27 @@ def test_an_offline_profile_that_cannot_be_solved_is_one_line():
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "timing." in lines[0], proc.stderr
+
+
+def test_a_pose_task_on_both_engines():
+    """The governor on the UR5's 6-D task (all six joints, the tool's orientation held to the
+    path frame), under torque limits: both engines alike to 1e-9, no saturated sample, u
+    within the online limits, s_d' never above the nominal speed."""
+    path = ROOT / "configs" / "examples" / "ur5_pose_payload.yaml"
+    limits = "[60, 60, 30, 10, 10, 10]"
+    overrides = [
+        f"timing={{kind: governed, speed: 0.2, distance: 1.0, torque_limits: {limits}}}",
+        f"plant.torque_limits={limits}", "simulation.duration=2.0", "output.record_every=1",
+    ]  # fmt: skip
+    runs = {}
+    for engine in ("compiled", "pinocchio"):
+        config = load_config(path, [*overrides, f"simulation.engine={engine}"])
+        runs[engine] = build_experiment(config, path.parent).run()
+        assert runs[engine].ok, runs[engine].message
+    a, b = runs["compiled"], runs["pinocchio"]
+    np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-9)
+    assert not a.saturated.any()
+    assert np.all(np.abs(a.u) <= 0.98 * np.array([60, 60, 30, 10, 10, 10]) * (1 + 1e-9))
+    speed = np.diff(a.xi_d[:, 0]) / np.diff(a.t)
+    assert speed.max() <= 0.2 + 1e-9 and speed.max() > 0.19

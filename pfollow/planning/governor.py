@@ -19,7 +19,7 @@ its estimates (s_d' = s_d' , d s_d' / dt = s_d''), and at every evaluation s_d''
    below it the nominal arm can still brake to the end speed in time. The wanted acceleration
    rides the ceiling: a_w = a_topp(s_d) + k (v_topp(s_d) - s_d') where v_topp binds (a_topp =
    d(v_topp^2 / 2) / ds, the profile's own acceleration), a_w = k (v_nom - s_d') where v_nom
-   does (``speed_gain`` k [1/s]).
+   does (``speed_gain`` k [1/s]), and never more than takes s_d' to v_nom in one period dt.
 4. s_d'' = a_w clipped to [lo, hi] (to [hi, lo] when no s_d'' keeps every joint within its
    limit: the value nearest a_w between the two bounds), and at least -s_d' / dt, so that the
    next sample's s_d' is not negative: s_d never runs backwards.
@@ -204,6 +204,9 @@ class Governed(TimeOptimal):
         profile_binds = v_topp < v_nom
         wanted = ca.if_else(profile_binds, a_topp + k * (v_topp - s_dot), k * (v_nom - s_dot))
         dt = constant(self.dt, "timing.dt")
+        # never past the nominal speed in one period (the profile's feed-forward, where it
+        # stops binding, would carry s_d' above it)
+        wanted = ca.fmin(wanted, (v_nom - s_dot) / dt)
         # clipped to [lo, hi]; when empty (lo > hi), to [hi, lo]: the nearest between them
         chosen = ca.fmin(ca.fmax(wanted, ca.fmin(lo, hi)), ca.fmax(lo, hi))
         return ca.fmax(chosen, -s_dot / dt)
