@@ -179,7 +179,7 @@ class Governed(TimeOptimal):
             )  # fmt: skip
         inside = ca.fmin(ca.fmax(s, lo), hi)
         h = (hi - lo) / n
-        start = lo + ca.fmin(ca.fmax(ca.floor((inside - lo) / h), 0), n - 1) * h
+        start = lo + ca.fmin(ca.fmax(ca.floor((inside - lo) * (1.0 / h)), 0), n - 1) * h
         read = self._ceiling(start)
         slope = read[1]
         value = read[0] + slope * (inside - start)
@@ -203,13 +203,13 @@ class Governed(TimeOptimal):
         k = constant(self.speed_gain, "timing.speed_gain")
         profile_binds = v_topp < v_nom
         wanted = ca.if_else(profile_binds, a_topp + k * (v_topp - s_dot), k * (v_nom - s_dot))
-        dt = constant(self.dt, "timing.dt")
+        rate = constant(1.0 / self.dt, "timing.control_rate")  # 1/dt [1/s]: no division
         # never past the nominal speed in one period (the profile's feed-forward, where it
         # stops binding, would carry s_d' above it)
-        wanted = ca.fmin(wanted, (v_nom - s_dot) / dt)
+        wanted = ca.fmin(wanted, (v_nom - s_dot) * rate)
         # clipped to [lo, hi]; when empty (lo > hi), to [hi, lo]: the nearest between them
         chosen = ca.fmin(ca.fmax(wanted, ca.fmin(lo, hi)), ca.fmax(lo, hi))
-        return ca.fmax(chosen, -s_dot / dt)
+        return ca.fmax(chosen, -s_dot * rate)
 
     def __repr__(self) -> str:
         done = "" if self.profile is None else f", offline {self.profile.traversal_time:.4g} s"
