@@ -16,20 +16,18 @@ base frame):
 - ``/estimates`` and ``/estimates/error`` (``std_msgs/msg/Float64MultiArray``): a_hat and
   a_hat - a, labelled by parameter (adaptive runs only).
 
-The file is written under a temporary name beside the target and renamed when complete, so a
-failure leaves no half-written file.
+The file is written under a temporary name beside the target and renamed when complete
+(:func:`~pfollow.io.recording.write_atomically`, as a recording is), so a failure leaves no
+half-written file.
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .recording import OutputError, Recording
+from .recording import OutputError, Recording, check_output_path, write_atomically
 
 __all__ = ["MESSAGE_DEFINITIONS", "TOPICS", "write_mcap"]
 
@@ -124,37 +122,9 @@ def write_mcap(rec: Recording, target: str | Path) -> Path:
     written; nothing is left behind then."""
     from mcap_ros2.writer import Writer
 
-    target = Path(target)
-    if target.is_dir():
-        raise OutputError(
-            f"{target}: is a directory; expected a file name, e.g. {target / 'run.mcap'}"
-        )
+    target = check_output_path(target)  # a file name, in a folder that takes a write
     q = _joint_positions(rec)
-    folder = target.parent if str(target.parent) else Path(".")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".part")
-    except OSError as exc:
-        raise OutputError(f"{target}: cannot be written ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(fd, "wb") as stream:
-            _write(rec, q, Writer(stream))
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary new file (mkstemp makes it private)
-        os.replace(tmp, target)
-    except OSError as exc:
-        _remove(tmp)
-        raise OutputError(f"{target}: cannot be written ({exc.strerror or exc})") from None
-    except BaseException:
-        _remove(tmp)
-        raise
-    return target
-
-
-def _remove(path: str) -> None:
-    with contextlib.suppress(OSError):
-        os.unlink(path)
+    return write_atomically(target, lambda f: _write(rec, q, Writer(f)), "the MCAP file")
 
 
 def _write(rec: Recording, q: np.ndarray, writer) -> None:

@@ -7,8 +7,10 @@ import datetime as _dt
 import io
 import os
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 import h5py
 import numpy as np
@@ -299,22 +301,34 @@ def save_recording(recording: Recording, path: str | Path) -> Path:
     file system, ...) removes the ``.part`` and raises :class:`OutputError`."""
     path = check_output_path(path)
     data = _hdf5_bytes(recording)
+    write_atomically(path, lambda f: f.write(data), "the recording")
+    recording.path = path
+    return path
+
+
+def write_atomically(path: Path, write: Callable[[IO[bytes]], object], what: str) -> Path:
+    """``write(f)`` into a temporary file of this writer's own beside ``path``
+    (``.<name>.<random>.part``, so two writers of one path never share it), synced and renamed
+    to ``path``: a file that exists is never half-written. Any failure removes the ``.part``;
+    an OSError (a read-only or full file system) becomes :class:`OutputError` naming
+    ``path`` and ``what`` is written; anything else is raised as it is."""
     tmp = None
-    try:  # a temporary file of this writer's own: two runs on one path never share it
+    try:
         fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
         tmp = Path(name)
         os.chmod(tmp, 0o666 & ~_umask())  # as open() would create it, not mkstemp's 0600
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except OSError as exc:
+    except BaseException as exc:
         if tmp is not None:
             with contextlib.suppress(OSError):
                 tmp.unlink()
-        raise OutputError(f"{path}: cannot write the recording ({_why(exc)})") from None
-    recording.path = path
+        if isinstance(exc, OSError):
+            raise OutputError(f"{path}: cannot write {what} ({_why(exc)})") from None
+        raise
     return path
 
 
