@@ -41,7 +41,7 @@ from ..constants import constant
 from ..exceptions import InvalidParameter
 from ..io.schema import register
 from ..path.timing import TimingSample
-from .time_optimal import JointLimitSpec, TimeOptimal, TimeOptimalTiming
+from .time_optimal import JointLimitSpec, TimeOptimal, TimeOptimalTiming, _number
 
 __all__ = ["Governed"]
 
@@ -91,8 +91,8 @@ class Governed(TimeOptimal):
             distance, s0, velocity_limits, acceleration_limits, torque_limits, velocity_margin,
             acceleration_margin, torque_margin, start_speed, end_speed, grid,
         )  # fmt: skip
-        self.speed = _positive("speed", speed)
-        self.speed_gain = _positive("speed_gain", speed_gain)
+        self.speed = _number("speed", speed, positive=True)
+        self.speed_gain = _number("speed_gain", speed_gain, positive=True)
         online_margin = float(online_margin)
         if not (math.isfinite(online_margin) and 0 < online_margin <= 1):
             raise InvalidParameter(f"{online_margin!r} must be in (0, 1]", name="online_margin")
@@ -137,7 +137,8 @@ class Governed(TimeOptimal):
 
     def planned(self, t) -> TimingSample:
         """The offline time-optimal profile (s_d as planned: at most as fast)."""
-        return TimingSample(*_sample_of(super().expression(t), t))
+        self._require_profile()
+        return self.profile.timing.symbolic(t)
 
     def at_time(self, expressions: list, t) -> list:
         return ca.substitute([ca.SX(x) for x in expressions], [self._clock], [t])
@@ -214,18 +215,6 @@ class Governed(TimeOptimal):
     def __repr__(self) -> str:
         done = "" if self.profile is None else f", offline {self.profile.traversal_time:.4g} s"
         return f"Governed(speed={self.speed:g} m/s, distance={self.distance:g} m{done})"
-
-
-def _sample_of(s, t) -> tuple:
-    s_dot = ca.jacobian(s, t)
-    return s, s_dot, ca.jacobian(s_dot, t)
-
-
-def _positive(name: str, value) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise InvalidParameter(f"{value!r} must be a finite number > 0", name=name)
-    return value
 
 
 class GovernedTiming(TimeOptimalTiming):
