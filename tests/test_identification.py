@@ -12,6 +12,14 @@ from pfollow.model.identifiability import base_parameters
 from pfollow.model.identification import filtered_motion, identify_base
 
 
+def test_the_command_lines_default_cutoff_is_the_librarys():
+    """pfollow.io.identify keeps its own copy (the command line's start-up imports it)."""
+    from pfollow.io import identify
+    from pfollow.model import identification
+
+    assert identify.DEFAULT_CUTOFF == identification.DEFAULT_CUTOFF
+
+
 def test_the_filtered_derivative_is_the_acceleration():
     """v = sin(2 pi t) at 1 kHz with noise: the zero-phase filter keeps amplitude and phase
     at 1 Hz (no lag), and the central difference of the filtered v is 2 pi cos(2 pi t)."""

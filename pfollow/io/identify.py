@@ -106,19 +106,21 @@ def identify_recordings(
 
     if not recordings:
         raise InvalidParameter("give at least one recording", name="recordings")
-    loaded = [(r if isinstance(r, Recording) else load_recording(r)) for r in recordings]
+    given = [*recordings, *([] if validation is None else [validation])]
+    loaded = [(r if isinstance(r, Recording) else load_recording(r)) for r in given]
     sources = [str(r.path or f"recording {k}") for k, r in enumerate(loaded)]
-    model, plant = _robots(loaded[0], sources[0])
-    for rec, source in zip(loaded[1:], sources[1:], strict=True):
+    for rec, source in zip(loaded[1:], sources[1:], strict=True):  # all read before any work
         if rec.config.get("robot") != loaded[0].config.get("robot"):
             raise RecordingError(
                 f"{source}: a run of another robot than {sources[0]} (robot sections differ); "
                 "identify one robot at a time"
             )
-    motions = [
+    model, plant = _robots(loaded[0], sources[0])
+    motions = [  # the validation's too, before any work: its refusal comes at once
         filtered_motion(r.t, r.q, r.v, r.u, cutoff, source=s)
         for r, s in zip(loaded, sources, strict=True)
     ]
+    held_out = motions.pop() if validation is not None else None
     base = base_parameters(model)
     recorded = (loaded[0].config.get("plant") or {}).get("friction") or {}
     if smoothing is None:
@@ -132,16 +134,9 @@ def identify_recordings(
     simulated = not np.allclose(plant.standard_parameters, model.standard_parameters)
     if simulated or any(np.any(f) for f in plant_friction):
         truth = np.concatenate([base.values(plant.standard_parameters), *plant_friction])
-    checked = None
-    if validation is not None:
-        rec = validation if isinstance(validation, Recording) else load_recording(validation)
-        source = str(rec.path or "validation")
-        if rec.config.get("robot") != loaded[0].config.get("robot"):
-            raise RecordingError(f"{source}: a run of another robot than {sources[0]}")
-        checked = result.relative_rms(
-            model, filtered_motion(rec.t, rec.q, rec.v, rec.u, cutoff, source=source)
-        )
-    return IdentificationReport(result, truth, checked, list(loaded[0].joint_names), sources)
+    checked = None if held_out is None else result.relative_rms(model, held_out)
+    used = sources[: len(motions)]
+    return IdentificationReport(result, truth, checked, list(loaded[0].joint_names), used)
 
 
 def add_identify_parser(sub) -> None:
