@@ -14,7 +14,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["interactive", "progress_bar", "set_progress"]
+__all__ = ["interactive", "progress_bar", "progress_setting", "set_progress"]
 
 _SETTING: list[bool | None] = [None]
 
@@ -23,6 +23,18 @@ def set_progress(enabled: bool | None) -> None:
     """True: always show bars; False: never; None (default): where someone can see them (a
     terminal or a notebook)."""
     _SETTING[0] = enabled
+
+
+@contextmanager
+def progress_setting(enabled: bool | None) -> Iterator[None]:
+    """:func:`set_progress` inside the block only (``pfollow run --quiet`` over the whole
+    command, its build included); the previous setting comes back after."""
+    previous = _SETTING[0]
+    _SETTING[0] = enabled
+    try:
+        yield
+    finally:
+        _SETTING[0] = previous
 
 
 def _in_notebook() -> bool:

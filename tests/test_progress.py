@@ -65,3 +65,13 @@ def test_quiet_prints_nothing(tmp_path):
     proc = pfollow("run", str(PAPER), "--set", "simulation.duration=0.2", "--quiet",
                    "-o", str(tmp_path / "r.h5"))  # fmt: skip
     assert proc.returncode == 0 and proc.stderr == "" and proc.stdout == ""
+
+
+def test_a_setting_for_one_block_comes_back(shown):
+    """pfollow run --quiet switches bars off for its own command only (a later call in the
+    same process, as a notebook makes, shows them again)."""
+    from pfollow.progress import progress_setting
+
+    with progress_setting(False):
+        assert not interactive()
+    assert interactive()

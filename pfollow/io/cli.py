@@ -93,11 +93,10 @@ def _parser() -> argparse.ArgumentParser:
 
     from ..export.command import add_export_parser
     from ..study.command import add_sweep_parser
+    from .identify import add_identify_parser
 
     add_sweep_parser(sub)
     add_export_parser(sub, _config_options)
-    from .identify import add_identify_parser
-
     add_identify_parser(sub)
 
     plot = sub.add_parser(
@@ -388,6 +387,16 @@ def _stability_warning(experiment, strict: bool = False):
 
 
 def cmd_run(args) -> int:
+    import contextlib
+
+    from ..progress import progress_setting
+
+    # --quiet: no bar from the build either, and none left switched off after the command
+    with progress_setting(False) if args.quiet else contextlib.nullcontext():
+        return _run_command(args)
+
+
+def _run_command(args) -> int:
     from ..interrupts import loop_ended, reset
     from .recording import check_output_path, recording_from_result
 
@@ -395,10 +404,6 @@ def cmd_run(args) -> int:
     config = experiment.config
     out = check_output_path(args.output or config.output.path or f"runs/{experiment.name}.h5")
     _stability_warning(experiment)
-    if args.quiet:
-        from ..progress import set_progress
-
-        set_progress(False)
     if not args.quiet:
         print(
             f"pfollow: running {experiment.name} ({config.simulation.duration:g} s simulated, "

@@ -85,7 +85,9 @@ def summary_lines(rec: Recording) -> list[str]:
 
 
 def _summary_png(rec: Recording) -> bytes:
-    """The summary sheet (:func:`pfollow.io.plotting.plot_recordings`'s last figure) as PNG."""
+    """One row of the summary: the path, e_s, e2, e3 and the estimate errors (the panels of
+    :func:`pfollow.io.plotting.plot_recordings`' summary sheet without the torques), as a
+    small PNG for the HTML summary."""
     from matplotlib.figure import Figure
 
     from .plotting import labelled, plot_error, plot_estimate_errors, plot_path
