@@ -98,6 +98,35 @@ def test_the_interval_problem(governed_rtr, rng):
     assert feasible > 50
 
 
+def test_the_ceiling_is_the_offline_profile(governed_rtr, rng):
+    """The ceiling (v_topp, a_topp) against numpy: v_topp^2 the linear interpolation of the
+    profile's s_dot^2 in s (np.interp), a_topp half its slope on the interval, at random
+    points, at the grid's points and outside the profile (the end speeds, no acceleration);
+    and the same numbers through an SX graph (the call the engines compile)."""
+    law, _ = governed_rtr
+    grid, speed = law.profile.timing.s, law.profile.timing.s_dot
+    squared = speed**2
+    x = ca.SX.sym("x")
+    traced = ca.Function("ceiling", [x], list(law._ceiling_at(x)))
+    inner = grid[0] + (grid[-1] - grid[0]) * rng.random(200)
+    points = np.r_[inner, grid[1:-1], grid[0] - 0.5, grid[-1] + 0.5]
+    for s in points:
+        v_top, a_top = (float(y) for y in law._ceiling_at(ca.DM(s)))
+        v_sx, a_sx = (float(y) for y in traced(s))
+        assert (v_sx, a_sx) == (v_top, a_top)
+        assert v_top**2 == pytest.approx(np.interp(s, grid, squared), rel=1e-9, abs=1e-12)
+        if grid[0] <= s < grid[-1]:
+            j = min(np.searchsorted(grid, s, side="right") - 1, len(grid) - 2)
+            slopes = np.diff(squared) / np.diff(grid)
+            at_kink = np.isclose(s, grid[j], rtol=0, atol=1e-12) and j > 0  # either side's
+            allowed = [slopes[j], slopes[j - 1]] if at_kink else [slopes[j]]
+            assert any(a_top == pytest.approx(0.5 * a, rel=1e-9, abs=1e-12) for a in allowed)
+        else:
+            assert a_top == 0.0
+    assert law._ceiling_at(ca.DM(grid[0] - 0.5))[0] == pytest.approx(speed[0], abs=1e-12)
+    assert float(law._ceiling_at(ca.DM(grid[-1] + 0.5))[0]) == pytest.approx(speed[-1], abs=1e-12)
+
+
 def test_both_engines_agree_and_the_limits_hold():
     """The shipped example on both engines: the same run to 1e-9 (the compiled engine's
     slope of u in s_d'' by automatic differentiation, the pinocchio engine's by two

@@ -161,31 +161,37 @@ class Governed(TimeOptimal):
         """(v_topp(s), a_topp(s)) for an SX expression s: the offline profile's speed and
         its path acceleration d(v^2/2)/ds, from v^2 linear in s between the grid's points
         (exact for constant acceleration in time); the end's speed and no acceleration
-        outside the profile. On the profile's uniform grid the interval is found by
-        arithmetic and one read of a two-column table at its first point gives v^2 there and
-        the interval's slope (each further read, or a derivative of an interpolant, costs
-        about a tenth of a compiled RTR step)."""
+        outside the profile. One call of :meth:`_ceiling_function`."""
+        if self._ceiling is None:
+            self._ceiling = self._ceiling_function()
+        speed, acceleration = self._ceiling.call([s], False, True)  # a call, not inlined
+        return speed, acceleration
+
+    def _ceiling_function(self) -> ca.Function:
+        """s [m] -> (v_topp, a_topp) [m/s, m/s^2]. On the profile's uniform grid the interval
+        is found by arithmetic and its two numbers (v^2 at its first point and its slope) are
+        read from tables by that index: two array reads in the generated code (an
+        interpolant's general lookup cost about a tenth of a compiled RTR step)."""
         timing = self.profile.timing
-        lo, hi, n = float(timing.s[0]), float(timing.s[-1]), len(timing.s) - 1
-        squared = timing.s_dot**2
-        if self._ceiling is None:  # the time-optimal law's grid is uniform (np.linspace)
-            step = np.diff(timing.s)
-            if not np.allclose(step, step.mean(), rtol=1e-9, atol=0.0):
-                raise InvalidParameter("the offline profile's grid is not uniform", name="grid")
-            slopes = np.r_[np.diff(squared) / step, 0.0]
-            table = np.column_stack([squared, slopes]).ravel()  # per point: v^2, slope
-            self._ceiling = ca.interpolant(
-                "pfollow_governor_ceiling", "linear", [timing.s], table,
-                {"lookup_mode": ["exact"]},
-            )  # fmt: skip
-        inside = ca.fmin(ca.fmax(s, lo), hi)
+        grid = np.asarray(timing.s, dtype=float)
+        lo, hi, n = float(grid[0]), float(grid[-1]), len(grid) - 1
+        step = np.diff(grid)
+        if not np.allclose(step, step.mean(), rtol=1e-9, atol=0.0):  # np.linspace: uniform
+            raise InvalidParameter("the offline profile's grid is not uniform", name="grid")
+        squared = np.asarray(timing.s_dot, dtype=float) ** 2
+        slopes = np.diff(squared) / step
         h = (hi - lo) / n
-        start = lo + ca.fmin(ca.fmax(ca.floor((inside - lo) * (1.0 / h)), 0), n - 1) * h
-        read = self._ceiling(start)
-        slope = read[1]
-        value = read[0] + slope * (inside - start)
-        slope = ca.if_else(ca.logic_and(s >= lo, s < hi), slope, 0.0)
-        return ca.sqrt(ca.fmax(value, 0.0)), 0.5 * slope
+        s = ca.MX.sym("s")
+        inside = ca.fmin(ca.fmax(s, lo), hi)
+        index = ca.fmin(ca.floor((inside - lo) * (1.0 / h)), n - 1)  # in 0 .. n-1
+        value = ca.MX(ca.DM(squared[:-1]))[index] + ca.MX(ca.DM(slopes))[index] * (
+            inside - (lo + index * h)
+        )
+        slope = ca.if_else(ca.logic_and(s >= lo, s < hi), ca.MX(ca.DM(slopes))[index], 0.0)
+        return ca.Function(
+            "pfollow_governor_ceiling", [s], [ca.sqrt(ca.fmax(value, 0.0)), 0.5 * slope],
+            ["s"], ["speed", "acceleration"],
+        )  # fmt: skip
 
     def symbolic_acceleration(self, u0, b, s, s_dot):
         """The governor's s_d'' [m/s^2] for the torque u = u0 + b s_d'' [N m, N] at the
