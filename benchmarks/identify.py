@@ -1,8 +1,9 @@
 """Time of offline identification as a user sees it: ``pfollow identify`` on three 30-s UR5
 recordings at 1 kHz (configs/examples/ur5_payload.yaml at three path speeds, every step
 recorded), the whole command (start-up, loading, filtering, the regressor, least squares,
-writing) and the library call alone, against the goal of 5 s; then the recovered base
-parameters against the truth (the plant with its 2 kg payload).
+writing) and the library call alone, against the goal of 5 s; the same with --consistent and
+--urdf-out (goal 30 s); then the recovered base parameters against the truth (the plant with
+its 2 kg payload), least squares' and the consistent estimate's.
 
 Run: python benchmarks/identify.py
 """
@@ -43,13 +44,28 @@ def main() -> int:
         t0 = time.perf_counter()
         identify_recordings(paths)
         three = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        report = identify_recordings(paths[:2], paths[2], consistent=True)
+        consistent = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        cmd = [*cmd, "--urdf-out", str(Path(tmp) / "identified.urdf")]
+        subprocess.run(cmd, check=True, capture_output=True)
+        consistent_command = time.perf_counter() - t0
     print(f"identify_recordings, 2 recordings + 1 to validate (90,000 samples): {library:.2f} s")
     print(f"identify_recordings, 3 recordings: {three:.2f} s")
     print(f"pfollow identify as a user runs it (start-up included): {command:.2f} s (goal 5 s)")
+    print(f"identify_recordings(..., consistent=True), 2 + 1 recordings: {consistent:.2f} s")
+    print(f"pfollow identify --urdf-out (consistent, URDF written): {consistent_command:.2f} s "
+          "(goal 30 s)")  # fmt: skip
     r = report.result
     print(f"condition number {r.condition_number:.4g}; validation relative RMS "
           f"{', '.join(f'{x:.3g}' for x in report.validation)}\n")  # fmt: skip
     print(report.table())
+    truth, ols = report.truth, r.estimate
+    print(f"\nlargest error against the truth: least squares {abs(ols - truth).max():.4g}, "
+          f"consistent {abs(report.consistent_base - truth).max():.4g} (largest true value "
+          f"{abs(truth).max():.4g}); the consistent residual is "
+          f"{report.consistent.fit_ratio:.4g} x the least squares'")  # fmt: skip
     return 0
 
 

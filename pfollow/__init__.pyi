@@ -50,6 +50,7 @@ from .io.recording import RecordingError as RecordingError
 from .io.recording import check_output_path as check_output_path
 from .io.recording import load_recording as load_recording
 from .io.recording import save_recording as save_recording
+from .model.consistent import identify_consistent as identify_consistent
 from .model.disturbances import CoulombFriction as CoulombFriction
 from .model.disturbances import Disturbance as Disturbance
 from .model.disturbances import DisturbanceSum as DisturbanceSum
@@ -65,6 +66,7 @@ from .model.plant import (
 )
 from .model.robot import Robot as Robot
 from .model.robot import ToolKinematics as ToolKinematics
+from .model.urdf_inertials import urdf_with_inertials as urdf_with_inertials
 from .path.curves import Circle as Circle
 from .path.curves import Curve as Curve
 from .path.curves import Helix as Helix

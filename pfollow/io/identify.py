@@ -10,13 +10,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..exceptions import InvalidParameter
+from ..exceptions import InvalidParameter, ModelError
 
 if TYPE_CHECKING:  # the command line's start-up imports this module: nothing heavy at the top
+    from ..model.consistent import ConsistentIdentification
     from ..model.identification import Identification
     from .recording import Recording
 
-__all__ = ["IdentificationReport", "add_identify_parser", "identify_recordings"]
+__all__ = [
+    "IdentificationReport",
+    "add_identify_parser",
+    "identify_recordings",
+    "write_identified_urdf",
+]
 
 DEFAULT_CUTOFF = 10.0
 """As :data:`pfollow.model.identification.DEFAULT_CUTOFF` (the parser's default) [Hz]."""
@@ -34,17 +40,58 @@ class IdentificationReport:
     """Per joint, RMS(u - W beta) / RMS(u) on the validation recording."""
     joint_names: list[str]
     sources: list[str]
+    consistent: ConsistentIdentification | None = None
+    """The physically consistent estimate (``--consistent``), or None."""
+    consistent_base: Any = None
+    """beta of the consistent estimate (then the friction coefficients)."""
+    bodies: tuple[str, ...] = ()
+    """The link each body's parameters belong to (its joint's child link)."""
+    urdf_standard: Any = None
+    """The URDF's standard parameters (10 per body)."""
+    true_standard: Any = None
+    """The simulated plant's, when they differ from the URDF's, or None."""
+    model: Any = None
+    """The :class:`~pfollow.model.Robot` identified (the recordings' model)."""
 
     def table(self) -> str:
         """A Markdown table: each base parameter, its estimate and standard deviation, the
-        URDF's value and, where known, the truth."""
-        r, known = self.result, self.truth is not None
-        head = "| base parameter | estimate | std | URDF |" + (" true |" if known else "")
-        rows = [head, "|---|---|---|---|" + ("---|" if known else "")]
+        consistent estimate's value (``--consistent``), the URDF's value and, where known,
+        the truth; with ``--consistent`` a second table of each body's mass and centre of
+        mass."""
+        r, known, both = self.result, self.truth is not None, self.consistent is not None
+        head = "| base parameter | estimate | std |" + (" consistent |" if both else "")
+        head += " URDF |" + (" true |" if known else "")
+        rows = [head, "|" + "---|" * head.count(" |")]
         for k, name in enumerate(r.names):
-            cells = [name, f"{r.estimate[k]:.6g}", f"{r.std[k]:.3g}", f"{r.model_values[k]:.6g}"]
+            cells = [name, f"{r.estimate[k]:.6g}", f"{r.std[k]:.3g}"]
+            if both:
+                cells.append(f"{self.consistent_base[k]:.6g}")
+            cells.append(f"{r.model_values[k]:.6g}")
             if self.truth is not None:
                 cells.append(f"{self.truth[k]:.6g}")
+            rows.append("| " + " | ".join(cells) + " |")
+        return "\n".join(rows) + ("\n\n" + self.body_table() if both else "")
+
+    def body_table(self) -> str:
+        """Each body's mass [kg] and centre of mass [m] (its joint's frame) of the consistent
+        estimate, the URDF's and, where known, the truth; and lambda_min of its pseudo-inertia."""
+        import numpy as np
+
+        def mass_com(pi):
+            body = np.asarray(pi).reshape(-1, 10)
+            return body[:, 0], body[:, 1:4] / np.where(body[:, :1] > 0, body[:, :1], np.inf)
+
+        columns = [("consistent", self.consistent.standard), ("URDF", self.urdf_standard)]
+        if self.true_standard is not None:
+            columns.append(("true", self.true_standard))
+        head = "| body | " + " | ".join(f"{n} m [kg] | {n} c [m]" for n, _ in columns)
+        rows = [head + " | lambda_min(J) |", "|---|" + "---|---|" * len(columns) + "---|"]
+        parts = [mass_com(pi) for _, pi in columns]
+        for b, name in enumerate(self.bodies):
+            cells = [name]
+            for m, c in parts:
+                cells += [f"{m[b]:.6g}", "(" + ", ".join(f"{x:.4g}" for x in c[b]) + ")"]
+            cells.append(f"{self.consistent.margins[b]:.3g}")
             rows.append("| " + " | ".join(cells) + " |")
         return "\n".join(rows)
 
@@ -67,6 +114,27 @@ class IdentificationReport:
             out["validation_relative_rms"] = dict(
                 zip(self.joint_names, self.validation.tolist(), strict=True)
             )
+        if self.consistent is not None:
+            c = self.consistent
+            for row, value in zip(out["base_parameters"], self.consistent_base, strict=True):
+                row["consistent"] = float(value)
+            out["consistent"] = {
+                "standard_parameters": [
+                    {"body": name, "parameters": c.standard[10 * b : 10 * b + 10].tolist(),
+                     "urdf": self.urdf_standard[10 * b : 10 * b + 10].tolist(),
+                     "lambda_min": float(c.margins[b])}
+                    | ({} if self.true_standard is None
+                       else {"true": self.true_standard[10 * b : 10 * b + 10].tolist()})
+                    for b, name in enumerate(self.bodies)
+                ],
+                "parameter_order": ["m", "mc_x", "mc_y", "mc_z",
+                                    "I_xx", "I_xy", "I_yy", "I_xz", "I_yz", "I_zz"],
+                "friction": dict(zip(r.names[r.base.rank :], c.friction.tolist(), strict=True)),
+                "residual_rms": dict(zip(self.joint_names, c.residual_rms.tolist(), strict=True)),
+                "residual_against_least_squares": c.fit_ratio,
+                "residual_slack": c.slack,
+                "solver_status": c.status,
+            }  # fmt: skip
         return out
 
 
@@ -91,13 +159,16 @@ def identify_recordings(
     stride: int = 5,
     friction: Sequence[str] = (),
     smoothing: float | None = None,
+    consistent: bool = False,
 ) -> IdentificationReport:
     """The base parameters of the robot that ``recordings`` name, by least squares on their
     filtered motion and torques, with the ``friction`` coefficients of every joint
     (``viscous``, ``coulomb``; Coulomb as tanh(v / ``smoothing``), by default the smoothing
     of the recorded plant's friction, else sign(v)); ``validation`` (a recording not used)
-    gives the relative torque prediction error per joint. Recordings of different robots,
-    without samples or unevenly spaced are refused, naming the file."""
+    gives the relative torque prediction error per joint; ``consistent``: also every body's
+    standard parameters, physically consistent (:func:`pfollow.model.identify_consistent`).
+    Recordings of different robots, without samples or unevenly spaced are refused, naming
+    the file."""
     import numpy as np
 
     from ..model.identifiability import base_parameters
@@ -136,7 +207,30 @@ def identify_recordings(
         truth = np.concatenate([base.values(plant.standard_parameters), *plant_friction])
     checked = None if held_out is None else result.relative_rms(model, held_out)
     used = sources[: len(motions)]
-    return IdentificationReport(result, truth, checked, list(loaded[0].joint_names), used)
+    report = IdentificationReport(
+        result, truth, checked, list(loaded[0].joint_names), used, model=model
+    )
+    if not consistent:
+        return report
+    from dataclasses import replace
+
+    from ..model.consistent import identify_consistent
+    from ..model.inertia import body_names
+    from ..model.urdf_inertials import body_parts
+
+    try:
+        parts = body_parts(model)
+    except ModelError:  # no URDF to split: whole bodies are kept physical
+        parts = None
+    known = None if parts is None else np.array([p.known for p in parts])
+    found = identify_consistent(model, motions, stride, friction, smoothing, known)
+    bodies = tuple(body_names(model.model)) if parts is None else tuple(p.link for p in parts)
+    return replace(
+        report, consistent=found, bodies=bodies,
+        consistent_base=np.r_[base.values(found.standard), found.friction],
+        urdf_standard=model.standard_parameters,
+        true_standard=plant.standard_parameters if simulated else None,
+    )  # fmt: skip
 
 
 def add_identify_parser(sub) -> None:
@@ -165,6 +259,18 @@ def add_identify_parser(sub) -> None:
         help="Coulomb friction as tanh(v / EPS) [rad/s, m/s] (default: the "
         "recorded plant's smoothing, else sign(v))",
     )
+    p.add_argument(
+        "--consistent",
+        action="store_true",
+        help="also every body's standard parameters, physically consistent (a conic "
+        "problem; needs the 'identify' extra)",
+    )
+    p.add_argument(
+        "--urdf-out",
+        metavar="FILE",
+        help="write the robot's URDF with the consistent estimate's inertias (implies "
+        "--consistent)",
+    )
     p.add_argument("--cutoff", type=float, default=DEFAULT_CUTOFF,
                    help=f"the low-pass's cutoff [Hz] (default {DEFAULT_CUTOFF:g})")  # fmt: skip
     p.add_argument("-o", "--output", required=True, help="folder for identification.json")
@@ -172,13 +278,21 @@ def add_identify_parser(sub) -> None:
 
 
 def cmd_identify(args) -> int:
-    from .recording import check_output_folder
+    from ..extras import require_extra
+    from .recording import check_output_folder, check_output_path, write_atomically
 
+    consistent = args.consistent or args.urdf_out is not None
+    if consistent:  # before any work
+        require_extra("consistent identification (--consistent, --urdf-out)", "identify")
+    out = check_output_folder(Path(args.output))
+    urdf_out = None if args.urdf_out is None else check_output_path(args.urdf_out)
     report = identify_recordings(
         args.recording, args.validate, args.cutoff, friction=args.friction,
-        smoothing=args.smoothing,
+        smoothing=args.smoothing, consistent=consistent,
     )  # fmt: skip
-    out = check_output_folder(Path(args.output))
+    if urdf_out is not None:
+        written = write_identified_urdf(report)
+        write_atomically(urdf_out, lambda f: f.write(written), "the URDF")
     (out / "identification.json").write_text(json.dumps(report.to_dict(), indent=2))
     (out / "identification.md").write_text(report.table() + "\n")
     r = report.result
@@ -190,5 +304,20 @@ def cmd_identify(args) -> int:
             f"{n} {x:.3g}" for n, x in zip(report.joint_names, report.validation, strict=True)
         )
         print(f"validation: relative RMS torque error per joint: {shown}")
-    print(f"written: {out / 'identification.json'}, {out / 'identification.md'}")
+    if report.consistent is not None:
+        c = report.consistent
+        print(f"consistent: every body physical (lambda_min(J) >= {c.margins.min():.3g}), "
+              f"residual {c.fit_ratio:.6g} x the least squares'")  # fmt: skip
+    extra = "" if urdf_out is None else f", {urdf_out}"
+    print(f"written: {out / 'identification.json'}, {out / 'identification.md'}{extra}")
     return 0
+
+
+def write_identified_urdf(report: IdentificationReport) -> bytes:
+    """The URDF of the report's robot with the consistent estimate's inertias
+    (:func:`pfollow.model.urdf_inertials.urdf_with_inertials`), as bytes."""
+    from ..model.urdf_inertials import urdf_with_inertials
+
+    if report.consistent is None:
+        raise InvalidParameter("the URDF is written from a consistent estimate", name="consistent")
+    return urdf_with_inertials(report.model, report.consistent.standard)

@@ -3,26 +3,15 @@ tuning need and a plain run does not."""
 
 from __future__ import annotations
 
-import importlib.util
-
-from ..exceptions import MissingExtra
+from ..extras import EXTRAS, require_extra
 
 __all__ = ["STUDY_PACKAGES", "require_study"]
 
-STUDY_PACKAGES = ("dask", "distributed", "optuna", "pandas", "pyarrow")
+STUDY_PACKAGES = EXTRAS["study"]
 """The modules of the ``study`` extra (pyproject.toml's ``[project.optional-dependencies]``)."""
 
 
 def require_study(feature: str, packages: tuple[str, ...] = STUDY_PACKAGES) -> None:
     """Raise :class:`~pfollow.exceptions.MissingExtra` naming ``feature`` (for example
     ``"a sweep"``) when one of ``packages`` is not installed (found without importing it)."""
-    missing = []
-    for name in packages:
-        try:
-            found = importlib.util.find_spec(name) is not None
-        except (ImportError, ValueError):
-            found = False
-        if not found:
-            missing.append(name)
-    if missing:
-        raise MissingExtra(feature, "study", missing)
+    require_extra(feature, "study", packages)
