@@ -92,3 +92,60 @@ def test_the_composite_twins_run_and_help_the_mass():
         assert res.status == "complete"
         errors.append(abs(res.a_hat[-1, 0] - exp.a_true[0]))
     assert errors[1] < 0.2 * errors[0]
+
+
+def test_with_friction_the_prediction_error_vanishes_at_the_true_parameters(rtr):
+    """The plant's joints carry viscous and smoothed Coulomb friction. With the friction
+    estimated (FrictionParameters, the plant's smoothing) and started at the truth, the power
+    balance q_dot^T u = dE/dt + q_dot^T tau_f holds through the filters: eps ~ 0. Without
+    the friction's share G^T f (the same run, the prediction of the plain composite law), eps
+    is of the size of the dissipated power."""
+    from pfollow import CoulombFriction, DisturbanceSum, ViscousFriction
+    from pfollow.model.parametrization import FrictionParameters
+
+    viscous, coulomb, eps_v = np.array([8.0, 60.0, 5.0]), np.array([6.0, 40.0, 4.0]), 0.05
+    friction = DisturbanceSum([ViscousFriction(viscous, 3), CoulombFriction(coulomb, 3, eps_v)])
+    plant = Plant(rtr, friction)
+    par = FrictionParameters(StandardParameters(rtr, UNKNOWN), ("viscous", "coulomb"), eps_v)
+    a_true = par.true_values(plant)
+    np.testing.assert_allclose(a_true[2:], np.r_[viscous, coulomb])
+    dyn = CompositeAdaptiveController(par, Kd=20.0, Gamma=1e-12, filter_bandwidth=3.0,
+                                      prediction_gain=1.0, initial_estimates=a_true)  # fmt: skip
+    filters = tuple(f"filter.dissipation[{n}]" for n in par.estimate_names[2:])
+    assert dyn.state_names[-6:] == filters
+    kin = KinematicController(rtr, Helix(), Polynomial([0.0, 0.1]), Kp=0.5)
+    sim = Simulator(plant, PathFollowingController(kin, dyn), 1e-3, integrator="euler",
+                    control="sampled")  # fmt: skip
+    x0 = sim.controller.initial_state(Q0, np.zeros(3), a_true)
+    out = sim.pinocchio_engine().run(Q0, np.zeros(3), x0, 0.07, 3000, 100)
+    q, v, x = out.state[0], out.state[1], out.state[2]
+    k = len(a_true)
+    F, F0, P, G = x[k : 2 * k], x[2 * k], x[2 * k + 1], x[2 * k + 2 : 2 * k + 8]
+    E = dyn.initial_internal_state(q, v)
+    lam = dyn.filter_bandwidth
+    rigid = lam * (E[k] - F0) + lam * (E[:k] - F) @ a_true
+    dissipated = G @ a_true[2:]
+    error = abs(rigid + dissipated - P)
+    assert abs(dissipated) > 0.05 * abs(P)  # friction took a share of the work (10 %)
+    assert error < 2e-3 * abs(P)
+    assert abs(rigid - P) > 100 * error  # the plain prediction misses it
+
+
+def test_under_plant_friction_the_composite_law_with_friction_completes():
+    """ur5_payload_composite with 1 N m of Coulomb friction per joint in the plant diverges
+    (the power balance then blames the inertial estimates); with the friction estimated it
+    completes, with the first joint's Coulomb level within 20 % of the truth after 12 s."""
+    from pfollow.io.config import load_config
+    from pfollow.io.experiment import build_experiment
+
+    path = ROOT / "configs" / "examples" / "ur5_payload_composite.yaml"
+    base = ["plant.friction={coulomb: 1.0}", "simulation.duration=12.0"]
+    plain = build_experiment(load_config(path, base), path.parent).run()
+    assert plain.status == "failed" and "grows without bound" in plain.message
+    exp = build_experiment(load_config(path, [*base, "controller.dynamic.friction=[coulomb]"]),
+                           path.parent)  # fmt: skip
+    res = exp.run()
+    assert res.status == "complete"
+    assert exp.estimate_names[-3] == "shoulder_pan_joint.coulomb"
+    assert res.a_hat[-1, -3] == pytest.approx(1.0, rel=0.2)
+    assert res.a_hat[0, -3] == 0.0  # from zero

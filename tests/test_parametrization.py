@@ -76,3 +76,66 @@ def test_unknown_names_list_choices(rtr):
         StandardParameters(rtr, ["link9.m"])
     with pytest.raises(ParameterNotFound, match="'a4'"):
         PaperRTRParameters(rtr, ["a6"])
+
+
+def test_friction_columns_are_the_measured_velocity(rtr, rng):
+    """FrictionParameters: the regressor's friction columns are diag(v) and diag(tanh(v /
+    eps)) of the measured v (not of v_ref), after the inner parametrisation's columns, which
+    are unchanged; the known part is unchanged (the model has no friction)."""
+    from pfollow.model.parametrization import FrictionParameters
+
+    inner = StandardParameters(rtr, ["link3.m", "link3.mc_x"])
+    par = FrictionParameters(inner, ("viscous", "coulomb"), smoothing=0.05)
+    assert par.estimate_names[2:] == tuple(
+        f"{j}.{kind}" for kind in ("viscous", "coulomb") for j in rtr.velocity_names
+    )
+    for _ in range(5):
+        q, v = random_rtr_state(rng)
+        v_ref, a_ref = rng.normal(size=(2, 3))
+        known, Y1 = par.evaluate(q, v, v_ref, a_ref)
+        known_inner, Y_inner = inner.evaluate(q, v, v_ref, a_ref)
+        np.testing.assert_allclose(known, known_inner, atol=1e-12)
+        np.testing.assert_allclose(Y1[:, :2], Y_inner, atol=1e-12)
+        np.testing.assert_allclose(Y1[:, 2:5], np.diag(v), atol=1e-12)
+        np.testing.assert_allclose(Y1[:, 5:], np.diag(np.tanh(v / 0.05)), atol=1e-12)
+    sign = FrictionParameters(inner, ("coulomb",))
+    v = np.array([0.3, -0.2, 0.0])
+    np.testing.assert_allclose(sign.regressor(np.zeros(3), v, 2 * v, v)[:, 2:], np.diag(np.sign(v)))
+
+
+def test_friction_is_refused_when_not_a_kind(rtr):
+    from pfollow.exceptions import InvalidParameter
+    from pfollow.model.parametrization import FrictionParameters
+
+    inner = StandardParameters(rtr, ["link3.m"])
+    with pytest.raises(InvalidParameter, match="friction: 'dry' is not one of"):
+        FrictionParameters(inner, ("dry",))
+    with pytest.raises(InvalidParameter, match="smoothing: -1.0 must be"):
+        FrictionParameters(inner, ("coulomb",), smoothing=-1.0)
+
+
+def test_with_friction_v3_does_not_increase(rtr):
+    """The adaptive law with backstepping on a plant with viscous and smoothed Coulomb
+    friction, the friction estimated (the plant's smoothing): V3 (eq. 44) with a_tilde over
+    the inertial and the friction estimates does not increase. A friction column of the
+    wrong sign, or of v_ref instead of v, breaks it."""
+    from pfollow import CoulombFriction, DisturbanceSum, Helix, Plant, Polynomial, ViscousFriction
+    from pfollow.control import AdaptiveController, KinematicController, PathFollowingController
+    from pfollow.control.lyapunov import lyapunov_v3
+    from pfollow.model.parametrization import FrictionParameters
+    from pfollow.simulation.simulator import Simulator
+
+    friction = DisturbanceSum([ViscousFriction([2.0, 20.0, 1.0], 3),
+                               CoulombFriction([1.0, 10.0, 0.5], 3, smoothing=0.05)])  # fmt: skip
+    plant = Plant(rtr, friction)
+    par = FrictionParameters(StandardParameters(rtr, ["link3.m"]), ("viscous", "coulomb"), 0.05)
+    Gamma = np.diag([2.0, *[5.0] * 6])
+    law = AdaptiveController(par, Kd=20.0, Gamma=Gamma, initial_estimates=np.zeros(7),
+                             backstepping=True)  # fmt: skip
+    kin = KinematicController(rtr, Helix(), Polynomial([0.0, 0.1]), Kp=0.5)
+    sim = Simulator(plant, PathFollowingController(kin, law), 1e-3)
+    result = sim.run(np.array([0.0, -0.9, 1.5]), 3.0)
+    V = lyapunov_v3(result, rtr, par.true_values(plant), Gamma)
+    assert V[0] > 1.0  # the estimates start far from the truth
+    assert np.diff(V).max() < 1e-6 * V[0]
+    assert V[-1] < 0.9 * V[0]

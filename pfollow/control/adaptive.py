@@ -12,7 +12,11 @@ from pydantic import Field
 from ..constants import constant
 from ..exceptions import InvalidParameter
 from ..io.schema import DynamicSection, GainValue, register
-from ..model.parametrization import Parametrization, make_parametrization
+from ..model.parametrization import (
+    FrictionParameters,
+    Parametrization,
+    make_parametrization,
+)
 from .base import DynamicController
 from .gains import Gain, gain_matrix
 
@@ -96,12 +100,21 @@ class AdaptiveConfig(DynamicSection):
     scales: list[float] | None = None
     Gamma: GainValue
     initial_estimates: list[float] | Literal["nominal"] | None = None
+    friction: list[Literal["viscous", "coulomb"]] = Field(default_factory=list)
+    """Joint friction estimated too: per kind one coefficient per joint, after the inertial
+    unknowns (:class:`~pfollow.model.parametrization.FrictionParameters`)."""
+    friction_smoothing: float = Field(0.0, ge=0)
+    """eps [rad/s]: the Coulomb column tanh(v / eps); 0: sign(v)."""
 
 
 def adaptive_arguments(c, model) -> dict:
     """The arguments of :class:`AdaptiveController` (and its subclasses) from a section."""
+    parametrization = make_parametrization(c.parametrization, model, c.unknown, c.scales)
+    friction = getattr(c, "friction", None)  # the adaptive family's sections have it
+    if friction:
+        parametrization = FrictionParameters(parametrization, friction, c.friction_smoothing)
     return dict(
-        parametrization=make_parametrization(c.parametrization, model, c.unknown, c.scales),
+        parametrization=parametrization,
         Kd=c.Kd,
         Gamma=c.Gamma,
         initial_estimates=c.initial_estimates,

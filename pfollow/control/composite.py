@@ -19,6 +19,14 @@ adds -kappa a_tilde^T W W^T a_tilde <= 0 to the derivative of eq. (44)'s V3, so 
 not increase (with backstepping, exactly), and the estimates converge along every direction
 the power excites, not only through e_dot. The filter states are the law's internal states
 (:attr:`DynamicController.state_names`), integrated with the estimates by both engines.
+
+The power balance assumes that u is the whole torque on the rigid bodies. Joint friction does
+work: q_dot^T u = dE/dt + q_dot^T tau_f. With friction estimated
+(:class:`~pfollow.model.parametrization.FrictionParameters`), q_dot^T tau_f = D(q_dot)^T f is
+linear in the coefficients and filtered alike, G' = lambda (D - G), G(0) = 0, so the
+prediction gains G^T f_hat and W gains G in the friction entries: eps = W^T a_tilde again,
+with the friction included. Without it, friction (like saturation or an external torque)
+biases the power, and the prediction term drives the inertial estimates to absorb it.
 """
 
 from __future__ import annotations
@@ -62,8 +70,10 @@ class CompositeAdaptiveController(AdaptiveController):
         self.prediction_gain = float(prediction_gain)
         if not self.n_estimates:
             raise InvalidParameter("the composite law needs unknown parameters", name="unknown")
+        self._dissipative = self._dissipative_estimates()
         self.state_names = (
             *(f"filter.E1[{n}]" for n in self.estimate_names), "filter.E0", "filter.power",
+            *(f"filter.dissipation[{self.estimate_names[i]}]" for i in self._dissipative),
         )  # fmt: skip
         self._energy_function = None
         self.initial_internal_state(self.model.neutral(), np.zeros(self.model.nv))  # checks
@@ -88,23 +98,51 @@ class CompositeAdaptiveController(AdaptiveController):
             raise refusal
         return ca.substitute(energy, a, ca.DM.zeros(k)), E1
 
+    def _dissipative_estimates(self) -> tuple[int, ...]:
+        """The estimates that the dissipated power depends on (the friction coefficients)."""
+        v, a = ca.SX.sym("v", self.model.nv), ca.SX.sym("a", self.n_estimates)
+        power = ca.SX(self.parametrization.symbolic_dissipation(v, a))
+        gradient = ca.jacobian(power, a)
+        return tuple(i for i in range(self.n_estimates) if not gradient[0, i].is_zero())
+
+    def _dissipation_terms(self, v) -> ca.SX:
+        """D with v^T tau_f = D^T a_hat [W] for the dissipative estimates (linear in them)."""
+        a = ca.SX.sym("a", self.n_estimates)
+        power = ca.SX(self.parametrization.symbolic_dissipation(v, a))
+        D = ca.jacobian(power, a).T
+        if ca.depends_on(D, a):
+            raise InvalidParameter(
+                "the composite law needs a dissipated power linear in the estimates",
+                name="friction",
+            )
+        return D[list(self._dissipative)] if self._dissipative else ca.SX.zeros(0)
+
     def symbolic(self, arm, q, v, ref, a_hat) -> tuple:
-        """(u, d x / dt) for the state x = (a_hat, F, F0, P): the module's law."""
-        k = self.n_estimates
+        """(u, d x / dt) for the state x = (a_hat, F, F0, P, G): the module's law, with G the
+        filtered dissipation regressor of the friction estimates (empty without them)."""
+        k, d = self.n_estimates, len(self._dissipative)
         a, F, F0, P = a_hat[:k], a_hat[k : 2 * k], a_hat[2 * k], a_hat[2 * k + 1]
+        G = a_hat[2 * k + 2 : 2 * k + 2 + d]
         u, rate = super().symbolic(arm, q, v, ref, a)
         E0, E1 = self._energy_terms(arm, q, v)
         lam = constant(self.filter_bandwidth, "filter_bandwidth")
         kappa = constant(self.prediction_gain, "prediction_gain")
         W = lam * (E1 - F)
+        if d:  # the friction's share of the filtered power: G^T f
+            W = ca.SX(W)
+            for n, i in enumerate(self._dissipative):
+                W[i] = W[i] + G[n]
         eps = lam * (E0 - F0) + ca.dot(W, a) - P
         rate = rate - kappa * (constant(self.Gamma, "Gamma") @ W) * eps
-        filters = ca.vertcat(lam * (E1 - F), lam * (E0 - F0), lam * (ca.dot(v, u) - P))
-        return u, ca.vertcat(rate, filters)
+        filters = [lam * (E1 - F), lam * (E0 - F0), lam * (ca.dot(v, u) - P)]
+        if d:
+            filters.append(lam * (self._dissipation_terms(v) - G))
+        return u, ca.vertcat(rate, *filters)
 
     def initial_internal_state(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """F(0) = E1, F0(0) = E0 at the initial state (so that y_hat(0) = y(0) = 0 for the
-        true parameters), P(0) = 0."""
+        true parameters), P(0) = 0, G(0) = 0 (the filtered power and dissipation start
+        together)."""
         if self._energy_function is None:
             from ..engines.arm import CheckedArms
 
@@ -113,7 +151,7 @@ class CompositeAdaptiveController(AdaptiveController):
             E0, E1 = self._energy_terms(arm, qs, vs)
             self._energy_function = ca.Function("pfollow_energy", [qs, vs], [E0, E1])
         E0, E1 = (np.asarray(x, float).ravel() for x in self._energy_function(q, v))
-        return np.concatenate([E1, E0, [0.0]])
+        return np.concatenate([E1, E0, [0.0], np.zeros(len(self._dissipative))])
 
 
 class CompositeConfig(AdaptiveConfig):

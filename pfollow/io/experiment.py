@@ -71,7 +71,7 @@ class Experiment:
         """The unknown parameters' true values: those of the plant's robot."""
         if self.parametrization is None:
             return np.zeros(0)
-        return self.parametrization.values(self.plant.robot)
+        return self.parametrization.true_values(self.plant)
 
     def preflight(self) -> ControlOutput:
         """The controller at the initial state (t = 0), as the run's first step evaluates it;

@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..constants import constant
-from ..control.gains import nonnegative_vector, per_joint_vector
+from ..validation import nonnegative_vector, per_joint_vector
 
 
 class Disturbance(ABC):

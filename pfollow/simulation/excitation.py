@@ -24,7 +24,11 @@ lambda_max(W): below it, the direction is numerically unexcited."""
 WINDOW_TIME_CONSTANTS = 3.0
 """The default window: this many time constants 1/lambda_min(Kp) of the kinematic loop."""
 
-UNITS = {"m": "kg", "mc_x": "kg m", "mc_y": "kg m", "mc_z": "kg m", "a4": "kg", "a5": "N m"}
+UNITS = {
+    "m": "kg", "mc_x": "kg m", "mc_y": "kg m", "mc_z": "kg m", "a4": "kg", "a5": "N m",
+    "viscous": "N m s/rad", "coulomb": "N m",
+}  # fmt: skip
+"""Units by name suffix (a friction coefficient's as for a revolute joint)."""
 
 
 def parameter_unit(name: str) -> str:

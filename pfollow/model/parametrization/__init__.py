@@ -16,6 +16,7 @@ from ...exceptions import InvalidParameter
 from ..robot import Robot
 from .base import Parametrization
 from .combinations import BaseParametrization
+from .friction import FrictionParameters
 from .log_cholesky import LogCholeskyParameters
 from .paper_rtr import PaperRTRParameters
 from .standard import StandardParameters
@@ -51,6 +52,7 @@ def make_parametrization(
 __all__ = [
     "PARAMETRIZATIONS",
     "BaseParametrization",
+    "FrictionParameters",
     "LogCholeskyParameters",
     "PaperRTRParameters",
     "Parametrization",

@@ -33,6 +33,17 @@ class Parametrization(ABC):
     def values(self, robot: Robot) -> np.ndarray:
         """The parameters ``a`` of ``robot`` (e.g. the plant's true values)."""
 
+    def true_values(self, plant) -> np.ndarray:
+        """The parameters ``a`` of a :class:`~pfollow.model.plant.Plant`: its robot's (and,
+        for a parametrisation with friction, its friction's)."""
+        return self.values(plant.robot)
+
+    def symbolic_dissipation(self, v, a_hat):
+        """The power [W] that the estimated non-conservative forces dissipate at the joint
+        velocity v, as a CasADi expression (none: 0; friction: v^T tau_f), for the power
+        balance of the composite law."""
+        return ca.SX(0.0)
+
     def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
         """tau_known + Y1 a_hat (eq. 36) as a CasADi expression, affine in the symbol a_hat
         (Y1 = d tau / d a_hat follows by automatic differentiation), on the arm ``arm`` of
@@ -100,7 +111,8 @@ class Parametrization(ABC):
         if estimates is None:
             return {}
         names = self.model.parameter_names
-        starts = sorted({names.index(f"{nm.split('.')[0]}.m") for nm in self.estimate_names})
+        bodies = {nm.split(".")[0] for nm in self.estimate_names}  # friction names: no body
+        starts = sorted(names.index(f"{b}.m") for b in bodies if f"{b}.m" in names)
         dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if n > 1 else 0.0))
         out = {}
         margins = np.column_stack([consistency_margin(estimates[:, i : i + 10]) for i in starts])
