@@ -8,6 +8,7 @@ from conftest import ROOT
 
 from pfollow.exceptions import InvalidParameter
 from pfollow.io.config import load_config
+from pfollow.io.display import summary_lines
 from pfollow.io.experiment import build_experiment
 from pfollow.io.recording import (
     RecordingError,
@@ -92,21 +93,27 @@ def run(name, duration=2.0):
 
 def test_the_report_sees_the_standard_estimate_leave_and_log_cholesky_stay(tmp_path):
     """On the UR5 payload example the standard estimate stops being a body within 0.2 s;
-    the log-Cholesky twin's never does; the report travels in the recording."""
+    the log-Cholesky twin's never does; the lowest margin lambda_min(J) and its time are the
+    minimum of an independent computation; the report travels in the recording."""
     exp, res = run("ur5_payload")
     rec = recording_from_result(res, exp)
-    ((first, total),) = rec.consistency.values()
+    ((first, total, lowest, lowest_at),) = rec.consistency.values()
     assert 0 < first < 0.2 and total > 1.5
     i = exp.model.parameter_names.index("forearm_link.m")
-    margins = [consistency_margin(exp.parametrization.standard_estimate(a)[i : i + 10])
-               for a in res.a_hat]  # fmt: skip
+    margins = np.array([consistency_margin(exp.parametrization.standard_estimate(a)[i : i + 10])
+                        for a in res.a_hat])  # fmt: skip
     assert min(margins) < -0.05  # an independent look at the same thing
+    assert lowest == pytest.approx(margins.min(), rel=1e-9)
+    assert lowest_at == res.t[np.argmin(margins)]
     twin_exp, twin = run("ur5_payload_consistent")
     report = twin_exp.parametrization.consistency(twin.t, twin.a_hat)
-    assert list(report) == ["forearm_link"] and report["forearm_link"][1] == 0.0
-    assert np.isnan(report["forearm_link"][0])  # never inconsistent
+    assert list(report) == ["forearm_link"] and report["forearm_link"].total == 0.0
+    assert np.isnan(report["forearm_link"].first)  # never inconsistent
+    assert report["forearm_link"].lowest > 0
     path = save_recording(rec, tmp_path / "r.h5")
-    np.testing.assert_allclose(load_recording(path).consistency["forearm_link"], (first, total))
+    np.testing.assert_allclose(load_recording(path).consistency["forearm_link"],
+                               (first, total, lowest, lowest_at))  # fmt: skip
+    assert "lowest lambda_min(J)" in "\n".join(summary_lines(rec))
 
 
 def test_a_damaged_consistency_attribute_is_refused(tmp_path):

@@ -10,12 +10,13 @@ lambda / (s + lambda), both sides are known without differentiating:
 
 E is affine in the estimates, E = E0 + E1^T a, so with the filter states F' = lambda (E1 - F),
 F0' = lambda (E0 - F0) (started at E1, E0 of the initial state), y_hat = lambda (E0 - F0) +
-W^T a_hat with W = lambda (E1 - F), and the prediction error is eps = y_hat - y = W^T a_tilde.
-The law
+phi^T a_hat with phi = lambda (E1 - F) (the prediction's regressor; not the excitation's
+information matrix W of :mod:`pfollow.simulation.excitation`), and the prediction error is
+eps = y_hat - y = phi^T a_tilde. The law
 
-    d a_hat / dt = -Gamma (Y1^T e_dot + kappa W eps)
+    d a_hat / dt = -Gamma (Y1^T e_dot + kappa phi eps)
 
-adds -kappa a_tilde^T W W^T a_tilde <= 0 to the derivative of eq. (44)'s V3, so V3 still does
+adds -kappa a_tilde^T phi phi^T a_tilde <= 0 to the derivative of eq. (44)'s V3, so V3 still does
 not increase (with backstepping, exactly), and the estimates converge along every direction
 the power excites, not only through e_dot. The filter states are the law's internal states
 (:attr:`DynamicController.state_names`), integrated with the estimates by both engines.
@@ -24,7 +25,7 @@ The power balance assumes that u is the whole torque on the rigid bodies. Joint 
 work: q_dot^T u = dE/dt + q_dot^T tau_f. With friction estimated
 (:class:`~pfollow.model.parametrization.FrictionParameters`), q_dot^T tau_f = D(q_dot)^T f is
 linear in the coefficients and filtered alike, G' = lambda (D - G), G(0) = 0, so the
-prediction gains G^T f_hat and W gains G in the friction entries: eps = W^T a_tilde again,
+prediction gains G^T f_hat and phi gains G in the friction entries: eps = phi^T a_tilde again,
 with the friction included. Without it, friction (like saturation or an external torque)
 biases the power, and the prediction term drives the inertial estimates to absorb it.
 """
@@ -127,13 +128,13 @@ class CompositeAdaptiveController(AdaptiveController):
         E0, E1 = self._energy_terms(arm, q, v)
         lam = constant(self.filter_bandwidth, "filter_bandwidth")
         kappa = constant(self.prediction_gain, "prediction_gain")
-        W = lam * (E1 - F)
+        phi = lam * (E1 - F)
         if d:  # the friction's share of the filtered power: G^T f
-            W = ca.SX(W)
+            phi = ca.SX(phi)
             for n, i in enumerate(self._dissipative):
-                W[i] = W[i] + G[n]
-        eps = lam * (E0 - F0) + ca.dot(W, a) - P
-        rate = rate - kappa * (constant(self.Gamma, "Gamma") @ W) * eps
+                phi[i] = phi[i] + G[n]
+        eps = lam * (E0 - F0) + ca.dot(phi, a) - P
+        rate = rate - kappa * (constant(self.Gamma, "Gamma") @ phi) * eps
         filters = [lam * (E1 - F), lam * (E0 - F0), lam * (ca.dot(v, u) - P)]
         if d:
             filters.append(lam * (self._dissipation_terms(v) - G))

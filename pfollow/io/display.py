@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -73,14 +74,16 @@ def summary_lines(rec: Recording) -> list[str]:
             f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
             f"error {rec.a_tilde[-1, j]:+.3e})"
         )
-    for body, (first, total) in rec.consistency.items():
-        if total > 0:
+    for body, c in rec.consistency.items():
+        lowest = "" if math.isnan(c.lowest) else (
+            f"; lowest lambda_min(J) {c.lowest:.3g} kg m^2 at t = {c.lowest_at:.4g} s")  # fmt: skip
+        if c.total > 0:
             lines.append(
-                f"  estimate of {body}: not physically consistent for {total:.4g} s of the "
-                f"recorded samples, first at t = {first:.4g} s"
+                f"  estimate of {body}: not physically consistent for {c.total:.4g} s of the "
+                f"recorded samples, first at t = {c.first:.4g} s{lowest}"
             )
         else:
-            lines.append(f"  estimate of {body}: physically consistent throughout")
+            lines.append(f"  estimate of {body}: physically consistent throughout{lowest}")
     return lines
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import io
+import math
 import os
 import tempfile
 from collections.abc import Callable
@@ -18,6 +19,7 @@ import pinocchio as pin
 import yaml
 
 from ..exceptions import PfollowError
+from ..model.consistency import Consistency
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.series import RECORDED
 
@@ -173,10 +175,12 @@ class Recording:
     saturation_start: np.ndarray | None = None
     """Per joint, first time it saturated [s], NaN if never."""
     consistency: dict = field(default_factory=dict)
-    """Per body whose standard parameters are estimated: (first time [s], NaN if never; total
-    time [s]) that the estimated body was not physically consistent (its pseudo-inertia not
-    positive semi-definite), over the recorded samples; empty when the estimates are not the
-    parameters of bodies (:meth:`pfollow.Parametrization.consistency`)."""
+    """Per body whose standard parameters are estimated, a
+    :class:`~pfollow.model.parametrization.Consistency`: the first time [s] (NaN if never) and
+    total time [s] that the estimated body was not physically consistent (its pseudo-inertia
+    not positive semi-definite), its lowest lambda_min [kg m^2] and when, over the recorded
+    samples; empty when the estimates are not the parameters of bodies
+    (:meth:`pfollow.Parametrization.consistency`)."""
     beyond_limits: np.ndarray | None = None
     """(N, n) whether each joint was outside its URDF position limits; None if not watched."""
     limit_time: np.ndarray | None = None
@@ -491,11 +495,16 @@ def _consistency_attribute(attrs: dict, path: Path) -> dict:
         return {}
     try:
         data = yaml.safe_load(str(text))
-        out = {str(b): (float(v[0]), float(v[1])) for b, v in data.items()}
+        out = {}
+        for b, v in data.items():  # files before the lowest margin hold two numbers
+            if len(v) not in (2, 4):
+                raise ValueError(v)
+            lowest = (float(v[2]), float(v[3])) if len(v) == 4 else (math.nan, math.nan)
+            out[str(b)] = Consistency(float(v[0]), float(v[1]), *lowest)
     except (yaml.YAMLError, AttributeError, TypeError, ValueError, IndexError, KeyError):
         raise RecordingError(
             f"{path}: attribute 'estimate_consistency' is not a mapping of body to "
-            "[first time, total time]"
+            "[first time, total time, lowest margin, its time]"
         ) from None
     return out
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from ...exceptions import InvalidParameter
+from ..consistency import Consistency
 from ..robot import Robot
 from .base import Parametrization
 from .combinations import BaseParametrization
@@ -52,6 +53,7 @@ def make_parametrization(
 __all__ = [
     "PARAMETRIZATIONS",
     "BaseParametrization",
+    "Consistency",
     "FrictionParameters",
     "LogCholeskyParameters",
     "PaperRTRParameters",

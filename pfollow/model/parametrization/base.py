@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 
 from ...exceptions import NoSymbolicForm
+from ..consistency import Consistency
 from ..pseudo_inertia import (
     consistency_margin,
 )
@@ -101,28 +102,41 @@ class Parametrization(ABC):
             return None
         return ca.Function("pfollow_standard_estimate", [a], [pi])
 
-    def consistency(self, t: np.ndarray, a_hat: np.ndarray) -> dict[str, tuple[float, float]]:
-        """Per body with unknown parameters, (first time [s], total time [s]) that the
-        estimated body was not physically consistent (its pseudo-inertia not positive
-        semi-definite) over the samples (t, a_hat) (N, N x k); (NaN, 0) if never. Empty when
-        the estimates are not standard parameters (:meth:`standard_estimate`)."""
-        n = len(t)
-        estimates = self.standard_estimate(np.reshape(a_hat, (n, self.size))) if n else None
+    def consistency_margins(self, a_hat: np.ndarray) -> dict[str, np.ndarray]:
+        """Per body with unknown parameters, lambda_min of its estimated pseudo-inertia at
+        each row of ``a_hat`` (N x k) [kg m^2 for the spatial part; >= 0: physically
+        consistent]; empty when the estimates are not standard parameters of bodies."""
+        rows = np.reshape(a_hat, (-1, self.size))
+        estimates = self.standard_estimate(rows) if len(rows) else None
         if estimates is None:
             return {}
         names = self.model.parameter_names
         bodies = {nm.split(".")[0] for nm in self.estimate_names}  # friction names: no body
         starts = sorted(names.index(f"{b}.m") for b in bodies if f"{b}.m" in names)
-        dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if n > 1 else 0.0))
+        return {
+            names[i].split(".")[0]: np.atleast_1d(consistency_margin(estimates[:, i : i + 10]))
+            for i in starts
+        }
+
+    def consistency(self, t: np.ndarray, a_hat: np.ndarray) -> dict[str, Consistency]:
+        """Per body with unknown parameters, how physically consistent the estimated body
+        stayed over the samples (t, a_hat) (N, N x k): a :class:`Consistency` (the first and
+        total time its pseudo-inertia was not positive semi-definite, and its lowest
+        lambda_min with the time of it). Empty when the estimates are not standard
+        parameters (:meth:`standard_estimate`)."""
+        n = len(t)
+        margins = self.consistency_margins(np.reshape(a_hat, (n, self.size))) if n else {}
+        dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if n > 1 else 0.0)) if n else t
+        names = self.model.parameter_names
         out = {}
-        margins = np.column_stack([consistency_margin(estimates[:, i : i + 10]) for i in starts])
-        for col, i in enumerate(starts):
-            body = names[i].split(".")[0]
+        for body, margin in margins.items():
+            i = names.index(f"{body}.m")
             # a margin below -1e-12 of the body's scale: round-off of a consistent body is not
             scale = max(1.0, float(np.abs(self.model.standard_parameters[i : i + 10]).max()))
-            bad = margins[:, col] < -1e-12 * scale
+            bad = margin < -1e-12 * scale
             first = float(t[bad][0]) if bad.any() else float("nan")
-            out[body] = (first, float(dt[bad].sum()))
+            low = int(np.argmin(margin))
+            out[body] = Consistency(first, float(dt[bad].sum()), float(margin[low]), float(t[low]))
         return out
 
     @cached_property
