@@ -40,7 +40,9 @@ from .io.config import ExperimentConfig as ExperimentConfig
 from .io.config import load_config as load_config
 from .io.display import show as show
 from .io.experiment import Experiment as Experiment
+from .io.experiment import ExperimentResult as ExperimentResult
 from .io.experiment import build_experiment as build_experiment
+from .io.experiment import excitation as excitation
 from .io.identify import identify_recordings as identify_recordings
 from .io.mcap_export import write_mcap as write_mcap
 from .io.plotting import plot_recordings as plot_recordings
@@ -90,9 +92,6 @@ from .path.timing import Trapezoidal as Trapezoidal
 from .progress import set_progress as set_progress
 from .simulation import SimulationResult as SimulationResult
 from .simulation import Simulator as Simulator
-from .simulation.excitation import (
-    excitation as excitation,
-)
 from .study.spec import load_sweep_file as load_sweep_file
 from .study.sweep import (
     load_sweep as load_sweep,

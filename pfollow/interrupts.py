@@ -9,10 +9,14 @@ at once, nothing having been simulated.
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["interruptible", "loop_ended", "reset", "running"]
+__all__ = [
+    "defer_interrupt", "forget_deferred", "interruptible", "interrupts_now", "loop_ended",
+    "reset", "running",
+]  # fmt: skip
 
 _STATE = {"depth": 0, "ended": False}
 
@@ -46,3 +50,29 @@ def loop_ended() -> bool:
 def reset() -> None:
     """Forget a loop that ended before (a new run is about to start in this process)."""
     _STATE["ended"] = False
+
+
+_DEFERRED: list[int] = []
+"""Signals received while start-up deferred them (:func:`defer_interrupt`)."""
+
+
+def defer_interrupt(signum, frame) -> None:
+    """A SIGINT handler for start-up: the signal is remembered and acted on at
+    :func:`interrupts_now`. CPython can swallow a KeyboardInterrupt raised inside an import,
+    or turn it into an ImportError, so start-up (imports, loading the robot, building) is
+    never interrupted mid-way."""
+    _DEFERRED.append(signum)
+
+
+def interrupts_now() -> None:
+    """From here on Ctrl-C raises KeyboardInterrupt at once (long phases: simulating,
+    serving); a Ctrl-C deferred until now raises it here."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    if _DEFERRED:
+        _DEFERRED.clear()
+        raise KeyboardInterrupt
+
+
+def forget_deferred() -> None:
+    """Drop the signals deferred so far (a command has ended)."""
+    _DEFERRED.clear()

@@ -6,9 +6,9 @@ from conftest import PAPER_CONFIGS, pfollow
 
 from pfollow.exceptions import InvalidParameter
 from pfollow.io.config import load_config
-from pfollow.io.experiment import build_experiment
+from pfollow.io.experiment import build_experiment, excitation
 from pfollow.io.recording import recording_from_result, save_recording
-from pfollow.simulation.excitation import excitation, parameter_unit
+from pfollow.simulation.excitation import parameter_unit
 
 SETS = ["simulation.integrator=euler", "simulation.control=sampled", "simulation.duration=4",
         "output.record_every=10"]  # fmt: skip

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import casadi as ca
 
+from ..interface import ReferenceExpressions
 from ..path.curves import Curve, PathPoint
 
 NEWTON_ITERATIONS = 2
@@ -176,7 +177,6 @@ def reference_symbols(nv: int, task: int) -> tuple:
     """(ref, symbols): the kinematic stage's output as the dynamic stage reads it, a
     :class:`~pfollow.control.kinematic.ReferenceExpressions` of fresh symbols, and those
     symbols by their names in :data:`KINEMATIC_OUTPUTS` (``task``: the task's dimension)."""
-    from ..control.kinematic import ReferenceExpressions
 
     shapes = {
         "s": (1,), "theta_dot_ref": (nv,), "theta_ddot_ref": (nv,), "s_dot": (1,),

@@ -21,13 +21,13 @@ import numpy as np
 import pinocchio as pin
 
 from ..constants import LiftedConstants, lift_constants
-from ..control.kinematic import KinematicReference
 from ..exceptions import (
     NonFiniteState,
     PfollowError,
     SingularConfiguration,
     as_simulation_error,
 )
+from ..interface import KinematicReference
 from ..interrupts import interruptible
 from ..path.curves import PathPoint, project
 from ..simulation.events import JOINT_EVENTS

@@ -44,7 +44,7 @@ def add_export_parser(sub, config_options) -> None:
 
 
 def cmd_export_c(args) -> int:
-    from ..io.cli import build_configured
+    from ..io.experiment import build_configured
     from ..io.recording import check_output_folder, load_recording
     from .check import check_recording_matches, replay
     from .writer import check_prefix, write_export

@@ -10,6 +10,7 @@ import warnings
 from pathlib import Path
 
 from ..exceptions import PfollowError
+from ..interrupts import defer_interrupt, forget_deferred, interrupts_now, loop_ended, reset
 
 EXIT_USAGE = 2
 """Exit status for bad input: a config, file or value that is invalid."""
@@ -243,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     included, ends with one line and exit status 130."""
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     warnings.showwarning = _show_warning
-    previous = signal.signal(signal.SIGINT, _defer_interrupt)
+    previous = signal.signal(signal.SIGINT, defer_interrupt)
     try:
         args = _parser().parse_args(argv)
         status = args.func(args)
@@ -268,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pfollow: error: {_os_error(exc)}", file=sys.stderr)
         return EXIT_USAGE
     finally:
-        _INTERRUPTED.clear()
+        forget_deferred()
         signal.signal(signal.SIGINT, previous)
 
 
@@ -279,26 +280,6 @@ def _os_error(exc: OSError) -> str:
         return f"{reason} ({exc})"
     names = f"{exc.filename}" + (f" -> {exc.filename2}" if exc.filename2 is not None else "")
     return f"{names}: cannot be read or written ({reason})"
-
-
-_INTERRUPTED: list[int] = []
-"""Signals received while start-up deferred them (:func:`_defer_interrupt`)."""
-
-
-def _defer_interrupt(signum, frame) -> None:
-    """SIGINT during start-up: remembered, acted on at :func:`interrupts_now`. CPython can
-    swallow a KeyboardInterrupt raised inside an import, or turn it into an ImportError, so
-    start-up (imports, loading the robot, building) is never interrupted mid-way."""
-    _INTERRUPTED.append(signum)
-
-
-def interrupts_now() -> None:
-    """From here on Ctrl-C raises KeyboardInterrupt at once (long phases: simulating,
-    serving); a Ctrl-C deferred until now raises it here."""
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    if _INTERRUPTED:
-        _INTERRUPTED.clear()
-        raise KeyboardInterrupt
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
@@ -317,20 +298,9 @@ def _silence_stdout() -> None:
     os.dup2(devnull, sys.stdout.fileno())
 
 
-def build_configured(config_path: str, overrides: list[str]):
-    """The experiment of CONFIG with its --set overrides; errors name the config file."""
-    from .config import ConfigError, load_config
-    from .experiment import build_experiment
-
-    config = load_config(config_path, overrides)
-    try:
-        return build_experiment(config, Path(config_path).parent)
-    except ConfigError as exc:
-        raise ConfigError(f"{config_path}: {exc}") from exc
-
-
 def cmd_check(args) -> int:
     from .config import dump_config
+    from .experiment import build_configured
 
     experiment = build_configured(args.config, args.set)
     experiment.preflight()
@@ -397,7 +367,7 @@ def cmd_run(args) -> int:
 
 
 def _run_command(args) -> int:
-    from ..interrupts import loop_ended, reset
+    from .experiment import build_configured
     from .recording import check_output_path, recording_from_result
 
     experiment = build_configured(args.config, args.set)
@@ -485,6 +455,7 @@ def cmd_plan(args) -> int:
     import math
 
     from .config import ConfigError
+    from .experiment import build_configured
     from .plan_figures import plot_plan
     from .recording import OutputError, check_output_folder
 
@@ -578,7 +549,7 @@ def cmd_export_html(args) -> int:
 
 
 def cmd_excitation(args) -> int:
-    from ..simulation.excitation import excitation
+    from .experiment import excitation
     from .plotting import plot_excitation
     from .recording import check_output_folder, load_recording
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from dataclasses import fields as dataclass_fields
 from pathlib import Path
 
 import numpy as np
@@ -127,7 +128,7 @@ class Experiment:
             return None
         return plan.cause_of_failure(t)
 
-    def run(self, progress="auto") -> SimulationResult:
+    def run(self, progress="auto") -> ExperimentResult:
         """Simulate as configured; failures and Ctrl-C return what was simulated.
 
         ``progress``: ``"auto"`` (default) a bar of the simulated time where someone sees it
@@ -142,7 +143,7 @@ class Experiment:
         with progress_bar(sim.duration, self.name, "s", bar_format=fmt) as bar:
             return self._run(None if bar is None else lambda t: bar.update(t - bar.n))
 
-    def _run(self, progress) -> SimulationResult:
+    def _run(self, progress) -> ExperimentResult:
         sim = self.config.simulation
         result = self.simulator.run(
             self.q0,
@@ -152,8 +153,39 @@ class Experiment:
             record_every=self.config.output.record_every,
             progress=progress,
         )
-        result.experiment = self
-        return result
+        return ExperimentResult.of(result, self)
+
+
+@dataclass
+class ExperimentResult(SimulationResult):
+    """A :class:`~pfollow.simulation.SimulationResult` that knows the experiment that ran it
+    (:meth:`Experiment.run`): its names, units and true values make the summary (``repr``,
+    the HTML display in a notebook) and :meth:`recording`."""
+
+    experiment: Experiment | None = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def of(cls, result: SimulationResult, experiment: Experiment) -> ExperimentResult:
+        """``result`` with ``experiment`` kept."""
+        fields = {f.name: getattr(result, f.name) for f in dataclass_fields(SimulationResult)}
+        return cls(**fields, experiment=experiment)
+
+    def recording(self):
+        """This result as a :class:`~pfollow.io.recording.Recording` (names, units, the true
+        parameters and the configuration from :attr:`experiment`)."""
+        from .recording import recording_from_result
+
+        return recording_from_result(self, self.experiment)
+
+    def __repr__(self) -> str:
+        from .display import summary_lines
+
+        return "\n".join(["<SimulationResult>", *summary_lines(self.recording())])
+
+    def _repr_html_(self) -> str:
+        from .display import recording_html
+
+        return recording_html(self.recording())
 
 
 def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Experiment:
@@ -346,3 +378,27 @@ def build_plant(config: ExperimentConfig, model: Robot) -> Plant:
         return Plant(
             robot, disturbance, torque_limits=pc.torque_limits, joint_limits=pc.joint_limits
         )
+
+
+def build_configured(config_path: str | Path, overrides: list[str]) -> Experiment:
+    """The experiment of the config file ``config_path`` with its ``--set`` overrides;
+    errors name the config file (the commands' way to build)."""
+    from .config import load_config
+
+    config = load_config(config_path, overrides)
+    try:
+        return build_experiment(config, Path(config_path).parent)
+    except ConfigError as exc:
+        raise ConfigError(f"{config_path}: {exc}") from exc
+
+
+def excitation(recording, window: float | None = None, experiment: Experiment | None = None):
+    """The excitation of ``recording``'s unknown parameters
+    (:func:`pfollow.simulation.excitation.excitation_of`) over windows of ``window`` seconds;
+    ``experiment`` is the run's, rebuilt from the recording's configuration when not given."""
+    from ..simulation.excitation import excitation_of
+    from .config import parse_config
+
+    if experiment is None:
+        experiment = build_experiment(parse_config(recording.config, "recording"), "/")
+    return excitation_of(recording, experiment, window)

@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from ..exceptions import InvalidInertia, ModelError
 from ..model.inertia import body_names, check_inertia, check_urdf_inertials
+from ..model.meshes import resolve_mesh
 from ..model.robot import check_arm, locate_urdf
 from ..model.urdf_native import native_call
 
@@ -92,22 +93,6 @@ class Inspection:
 
 def _vec(x) -> str:
     return "[" + ", ".join(f"{float(v):.4g}" for v in x) + "]"
-
-
-def resolve_mesh(uri: str, urdf: Path, package_dirs: list[str]) -> str | None:
-    """The file a mesh URI names (``package://``, ``file://`` or relative), or None."""
-    if uri.startswith("package://"):
-        rest = uri[len("package://") :]
-        candidates = [Path(d) / rest for d in package_dirs]
-        candidates += [Path(d) / rest.split("/", 1)[-1] for d in package_dirs]
-    elif uri.startswith("file://"):
-        candidates = [Path(uri[len("file://") :])]
-    else:
-        candidates = [urdf.parent / uri]
-    for c in candidates:
-        if c.is_file():
-            return str(c)
-    return None
 
 
 def _remedy(model: pin.Model) -> str:

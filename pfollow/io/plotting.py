@@ -5,11 +5,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from .recording import Recording
+if TYPE_CHECKING:  # a type only: Recording.plot() imports this module
+    from .recording import Recording
 
 ERROR_LABELS = (
     ("e_s = s - s_d", "$e_s$ [m]"),
@@ -18,7 +20,7 @@ ERROR_LABELS = (
 )
 
 
-Runs = Sequence[tuple[str, Recording]]
+Runs = Sequence[tuple[str, "Recording"]]
 """Recordings with the label each is drawn under (its run's name)."""
 
 

@@ -18,6 +18,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -26,7 +27,9 @@ from ..exceptions import PfollowError
 from ..model.robot import Robot
 from ..path.curves import Curve
 from .config import ConfigError, parse_config
-from .recording import Recording
+
+if TYPE_CHECKING:  # a type only: Recording.show() reaches this module through display
+    from .recording import Recording
 
 HOST = "127.0.0.1"
 PATH_COLOR = 0xFFB000  # amber: stands out on the blue sky

@@ -9,7 +9,6 @@ frame: the position Jacobian is the linear part of the frame Jacobian in
 from __future__ import annotations
 
 import os
-import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -17,13 +16,14 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import FrameNotFound, MeshNotFound, ModelError, RobotNotFound, UnsupportedRobot
+from ..exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot
 from .inertia import (
     check_model_inertias,
     check_urdf_inertials,
     parameter_names,
     standard_parameters,
 )
+from .meshes import warn_missing_meshes
 from .urdf_native import native_call
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -58,32 +58,6 @@ class ToolKinematics(NamedTuple):
     """J(q), 3 x nv, world-aligned: p_dot = J v (eq. 24)."""
     jacobian_dot: np.ndarray
     """dJ/dt along the velocity v, 3 x nv: p_ddot = J a + J_dot v."""
-
-
-def missing_meshes(urdf: Path, package_dirs: Sequence[str]) -> list[str]:
-    """The mesh URIs of ``urdf`` (visual and collision) that resolve to no file."""
-    import xml.etree.ElementTree as ET
-
-    from ..io.inspection import resolve_mesh
-
-    try:
-        root = ET.parse(urdf).getroot()
-    except ET.ParseError:
-        return []
-    uris = {m.get("filename", "") for m in root.iter("mesh")}
-    return sorted(u for u in uris if resolve_mesh(u, urdf, list(package_dirs)) is None)
-
-
-def _warn_missing_meshes(urdf: Path, package_dirs: list[str]) -> None:
-    missing = missing_meshes(urdf, package_dirs)
-    if missing:
-        warnings.warn(
-            f"{urdf}: {len(missing)} mesh file(s) not found, e.g. {missing[0]!r} (package "
-            f"directories: {package_dirs or 'none'}); the simulation does not need them, the "
-            "viewer draws those links without them (robot.package_dirs)",
-            MeshNotFound,
-            stacklevel=3,
-        )
 
 
 def check_arm(model: pin.Model, name: str) -> None:
@@ -183,7 +157,7 @@ class Robot:
             raise RobotNotFound(str(path))
         check_urdf_inertials(path)
         model = native_call(f"{path}: not a valid URDF", lambda: pin.buildModelFromUrdf(str(path)))
-        _warn_missing_meshes(path, [str(d) for d in package_dirs])
+        warn_missing_meshes(path, [str(d) for d in package_dirs])
         locked = dict(locked_joints or {})
         if locked:
             ids, q_ref = _lock(model, locked)

@@ -134,16 +134,11 @@ class Excitation:
         return "\n".join(lines)
 
 
-def excitation(recording, window: float | None = None, experiment=None) -> Excitation:
+def excitation_of(recording, experiment, window: float | None = None) -> Excitation:
     """The excitation of ``recording``'s unknown parameters over windows of ``window``
     seconds (default :data:`WINDOW_TIME_CONSTANTS` time constants of the kinematic loop, at
-    most the run). ``experiment`` is the run's (rebuilt from the recording's configuration
-    when not given)."""
-    if experiment is None:
-        from ..io.config import parse_config
-        from ..io.experiment import build_experiment
-
-        experiment = build_experiment(parse_config(recording.config, "recording"), "/")
+    most the run); ``experiment`` is the run's (:func:`pfollow.excitation` rebuilds it from
+    the recording's configuration)."""
     dynamic = experiment.simulator.controller.dynamic
     par = getattr(dynamic, "parametrization", None)
     if par is None or not par.size:

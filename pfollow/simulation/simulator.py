@@ -7,7 +7,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -114,47 +114,16 @@ class SimulationResult:
     native code handed to the Pinocchio engine: a projection it could not converge); and
     ``fallback`` (why auto chose pinocchio)."""
 
-    experiment: Any = field(default=None, repr=False, compare=False)
-    """The :class:`~pfollow.io.experiment.Experiment` that ran it, when one did (names and
-    true values for its summary, :meth:`recording`)."""
-
     @property
     def ok(self) -> bool:
         return self.status == "complete"
 
-    def recording(self):
-        """This result as a :class:`~pfollow.io.recording.Recording` (names, units, the true
-        parameters and the configuration from :attr:`experiment`)."""
-        from ..exceptions import InvalidParameter
-        from ..io.recording import recording_from_result
-
-        if self.experiment is None:
-            raise InvalidParameter(
-                "this result has no experiment: Experiment.run() keeps it; pack a Simulator's "
-                "result with pfollow.io.recording.recording_from_result(result, experiment)",
-                name="experiment",
-            )
-        return recording_from_result(self, self.experiment)
-
     def __repr__(self) -> str:
-        if self.experiment is not None:
-            from ..io.display import summary_lines
-
-            return "\n".join(["<SimulationResult>", *summary_lines(self.recording())])
         e = self.e_xi[-1] if len(self.t) else np.full(3, np.nan)
         return (
             f"<SimulationResult {self.message}; {len(self.t)} samples, final e_xi "
             f"({e[0]:+.3e}, {e[1]:+.3e}, {e[2]:+.3e}) m>"
         )
-
-    def _repr_html_(self) -> str:
-        import html
-
-        if self.experiment is not None:
-            from ..io.display import recording_html
-
-            return recording_html(self.recording())
-        return f"<pre>{html.escape(repr(self))}</pre>"
 
     @property
     def message(self) -> str:

@@ -50,7 +50,7 @@ def _cluster_options(parser, folder: str, resume: str) -> None:
 
 def cmd_sweep(args) -> int:
     from ..exceptions import InvalidParameter
-    from ..io.cli import interrupts_now
+    from ..interrupts import interrupts_now
     from .extra import require_study
     from .spec import load_sweep_file
     from .sweep import load_sweep, run_sweep
@@ -93,7 +93,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_tune(args) -> int:
     from ..exceptions import InvalidParameter
-    from ..io.cli import interrupts_now
+    from ..interrupts import interrupts_now
     from .extra import require_study
     from .tune import load_tune_file, run_tuning
 
