@@ -12,7 +12,7 @@ from conftest import ROOT, RTR_URDF, paper_config_dict, pfollow, write_config
 from finite_difference import derivative
 
 import pfollow as pf
-from pfollow.io.cli import build_configured
+from pfollow.io.experiment import build_configured
 from pfollow.path.curves import rotation_matrix
 from pfollow.planning import JointPathFunctions, plan_path, walk_path
 from pfollow.planning.walk import RESIDUAL_TOLERANCE

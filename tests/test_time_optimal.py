@@ -14,8 +14,8 @@ from conftest import ROOT, paper_config_dict, pfollow, write_config
 from finite_difference import derivative
 
 import pfollow as pf
-from pfollow.io.cli import build_configured
 from pfollow.io.config import ConfigError
+from pfollow.io.experiment import build_configured
 from pfollow.path.timing.tabulated import PiecewiseQuadratic
 from pfollow.planning import JointPathFunctions, TimeOptimal, walk_path
 from pfollow.planning.time_optimal import limit_ratios

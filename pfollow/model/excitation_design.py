@@ -1,0 +1,226 @@
+"""Excitation by design: a periodic joint trajectory whose base regressor is as well
+conditioned as the arm's limits allow (Swevers, Ganseman, Tukel, De Schutter and Van Brussel,
+1997).
+
+Each joint moves on a finite Fourier series of the fundamental w = 2 pi / T,
+
+    q_j(t) = c_j + sum_{l=1..L} a_jl / (l w) sin(l w t) - b_jl / (l w) cos(l w t),
+
+so that v and a are closed forms and the motion is periodic. The series starts and ends at
+rest: v(0) = sum_l a_jl = 0 and a(0) = w sum_l l b_jl = 0 (the first harmonic's coefficients
+follow from the others), so a run can start from q(0) at rest. The coefficients and centres
+minimise log cond(W_s) + log cond(W), W the base regressor stacked over samples of one period
+and W_s the same with unit-norm columns (the measure ``pfollow identify`` reports). W_s alone
+measures how distinct the columns are, not how large: a joint that hardly moves leaves its
+columns small and well apart, with a fine cond(W_s) and estimates that noise swamps (on the
+UR5: cond(W_s) 1.4, the base joint at 0.03 rad/s, 12 % errors of the joint-1 inertias under
+encoder and current noise); W's own condition number keeps every column's torque up.
+Subject to every sample within the joint
+position limits (less a margin), the velocity limits and the torque limits of the model (its
+inverse dynamics, Y pi), by sequential quadratic programming (SciPy's SLSQP) from several
+random starts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import InvalidParameter
+from .identifiability import BaseParameters, base_parameters
+from .robot import Robot
+
+__all__ = ["ExcitationDesign", "FourierTrajectory", "design_excitation"]
+
+
+@dataclass(frozen=True)
+class FourierTrajectory:
+    """A periodic joint trajectory (the module's series), at rest at t = 0 and t = period."""
+
+    period: float
+    """T [s]."""
+    centre: np.ndarray
+    """c (nv) [rad, m]."""
+    a: np.ndarray
+    """(nv, L) sine coefficients [rad/s, m/s]."""
+    b: np.ndarray
+    """(nv, L) cosine coefficients [rad/s, m/s]."""
+
+    @classmethod
+    def at_rest(cls, period: float, centre, a_free, b_free) -> FourierTrajectory:
+        """The series with harmonics 2..L given (``a_free``, ``b_free``: nv x (L - 1)) and the
+        first harmonic's set so that v(0) = 0 and a(0) = 0."""
+        a_free, b_free = np.atleast_2d(a_free), np.atleast_2d(b_free)
+        orders = np.arange(2, a_free.shape[1] + 2)
+        a1 = -a_free.sum(axis=1, keepdims=True)
+        b1 = -(b_free * orders).sum(axis=1, keepdims=True)
+        return cls(float(period), np.asarray(centre, float), np.hstack([a1, a_free]),
+                   np.hstack([b1, b_free]))  # fmt: skip
+
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, v, a) at the times ``t`` [s] (N): each N x nv."""
+        t = np.atleast_1d(np.asarray(t, float))
+        w = 2.0 * math.pi / self.period
+        orders = np.arange(1, self.a.shape[1] + 1)
+        phase = w * orders[None, :] * t[:, None]  # N x L
+        s, c = np.sin(phase), np.cos(phase)
+        lw = w * orders
+        q = self.centre + s @ (self.a / lw).T - c @ (self.b / lw).T
+        v = c @ self.a.T + s @ self.b.T
+        acc = -s @ (self.a * lw).T + c @ (self.b * lw).T
+        return q, v, acc
+
+
+@dataclass(frozen=True)
+class ExcitationDesign:
+    """What :func:`design_excitation` found."""
+
+    trajectory: FourierTrajectory
+    condition_number: float
+    """cond of the stacked base regressor over one period, unit-norm columns."""
+    start_condition_number: float
+    """The same of the best random start (before optimisation)."""
+    peaks: dict
+    """Largest use of each limit over the period, as a fraction: ``position`` (of the half
+    range from the centre of the limits), ``velocity``, ``torque``."""
+    success: bool
+    message: str
+
+
+def _limits(robot: Robot, margin: float):
+    model = robot.model
+    lower = np.asarray(model.lowerPositionLimit, float)
+    upper = np.asarray(model.upperPositionLimit, float)
+    finite = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)
+    lower = np.where(finite, lower, -math.pi)
+    upper = np.where(finite, upper, math.pi)
+    middle, half = 0.5 * (lower + upper), 0.5 * (upper - lower) * margin
+    velocity = np.asarray(model.velocityLimit, float)
+    effort = np.asarray(model.effortLimit, float)
+    for name, values in (("velocity", velocity), ("effort", effort)):
+        if not (np.all(np.isfinite(values)) and np.all(values > 0)):
+            raise InvalidParameter(
+                f"{robot.name}: the URDF gives no positive {name} limit for every joint "
+                f"({values.tolist()}); an excitation is designed within them",
+                name="limits",
+            )
+    return middle, half, velocity * margin, effort * margin
+
+
+def design_excitation(
+    robot: Robot,
+    period: float = 10.0,
+    harmonics: int = 5,
+    samples: int = 100,
+    margin: float = 0.9,
+    starts: int = 3,
+    seed: int = 0,
+    base: BaseParameters | None = None,
+    max_iterations: int = 200,
+) -> ExcitationDesign:
+    """The Fourier trajectory of ``harmonics`` harmonics and ``period`` [s] that minimises
+    the condition number of ``robot``'s base regressor over ``samples`` samples of a period,
+    within ``margin`` of its URDF position (or +-pi), velocity and effort limits; the best of
+    ``starts`` random starts (``seed``). Raises :class:`InvalidParameter` for bad arguments,
+    an arm with continuous joints or without velocity and effort limits, and limits that no
+    start can keep (``limits``)."""
+    from scipy.optimize import minimize
+
+    if robot.nq != robot.nv:
+        raise InvalidParameter(
+            f"{robot.name}: continuous joints are not designed for (q is not one angle per joint)",
+            name="robot",
+        )
+    for name, value, low in (("period", period, 0.0), ("margin", margin, 0.0)):
+        if not (math.isfinite(value) and value > low) or (name == "margin" and value > 1):
+            raise InvalidParameter(f"{value!r} must be > {low:g}" + (" and <= 1" if name ==
+                                   "margin" else ""), name=name)  # fmt: skip
+    if harmonics < 2 or samples < 10 or starts < 1:
+        raise InvalidParameter(
+            f"harmonics {harmonics} (>= 2), samples {samples} (>= 10), starts {starts} (>= 1)",
+            name="harmonics",
+        )
+    base = base_parameters(robot) if base is None else base
+    middle, half, v_max, tau_max = _limits(robot, margin)
+    nv, free = robot.nv, harmonics - 1
+    t = np.linspace(0.0, period, samples, endpoint=False)
+    model, data = robot.model, robot.model.createData()
+    pi = robot.standard_parameters
+    cache: dict = {}
+
+    def unpack(x) -> FourierTrajectory:
+        a = x[nv : nv + nv * free].reshape(nv, free)
+        b = x[nv + nv * free :].reshape(nv, free)
+        return FourierTrajectory.at_rest(period, middle + x[:nv], a, b)
+
+    def evaluate(x):
+        key = x.tobytes()
+        if key not in cache:
+            cache.clear()
+            q, v, acc = unpack(x).sample(t)
+            Y = np.vstack([pin.computeJointTorqueRegressor(model, data, *s)
+                           for s in zip(q, v, acc, strict=True)])  # fmt: skip
+            W = base.regressor(Y)
+            scale = np.linalg.norm(W, axis=0)
+            sv = np.linalg.svd(W / np.where(scale > 0, scale, 1.0), compute_uv=False)
+            cond = sv[0] / sv[-1] if sv[-1] > 0 else np.inf
+            raw = np.linalg.svd(W, compute_uv=False)
+            raw_cond = raw[0] / raw[-1] if raw[-1] > 0 else np.inf
+            tau = (Y @ pi).reshape(samples, nv)
+            cache[key] = (q, v, tau, float(cond), float(raw_cond))
+        return cache[key]
+
+    def objective(x):
+        _, _, _, cond, raw = evaluate(x)
+        value = math.log(cond) + math.log(raw)
+        return value if math.isfinite(value) else 1e3
+
+    def constraints(x):  # >= 0 where every sample is within its limits
+        q, v, tau = evaluate(x)[:3]
+        return np.concatenate([
+            (half - np.abs(q - middle)).ravel() / half.max(),
+            (v_max - np.abs(v)).ravel() / v_max.max(),
+            (tau_max - np.abs(tau)).ravel() / tau_max.max(),
+        ])  # fmt: skip
+
+    rng = np.random.default_rng(seed)
+    w = 2.0 * math.pi / period
+    best = None
+    for _ in range(starts):
+        for shrink in (1.0, 0.5, 0.25, 0.1, 0.05):  # a start within the limits
+            amplitude = shrink * np.minimum(half * w, v_max)[:, None] / harmonics
+            x0 = np.concatenate([
+                rng.uniform(-0.2, 0.2, nv) * half,
+                (rng.uniform(-1, 1, (nv, free)) * amplitude).ravel(),
+                (rng.uniform(-1, 1, (nv, free)) * amplitude).ravel(),
+            ])  # fmt: skip
+            if constraints(x0).min() >= 0:
+                break
+        else:
+            continue
+        start = evaluate(x0)[3]
+        result = minimize(objective, x0, method="SLSQP",
+                          constraints=[{"type": "ineq", "fun": constraints}],
+                          options={"maxiter": max_iterations, "ftol": 1e-6})  # fmt: skip
+        x = result.x if constraints(result.x).min() >= -1e-6 else x0
+        cond = evaluate(x)[3]
+        if best is None or cond < best[1]:
+            best = (x, cond, start, bool(result.success), str(result.message))
+    if best is None:
+        raise InvalidParameter(
+            f"{robot.name}: no start keeps the joints within {margin:g} of their position, "
+            "velocity and effort limits (the effort limits may be below what holding the arm "
+            "takes); widen the margin or lengthen the period",
+            name="limits",
+        )
+    x, cond, start, success, message = best
+    q, v, tau = evaluate(x)[:3]
+    peaks = {
+        "position": float((np.abs(q - middle) / (half / margin)).max()),
+        "velocity": float((np.abs(v) / (v_max / margin)).max()),
+        "torque": float((np.abs(tau) / (tau_max / margin)).max()),
+    }
+    return ExcitationDesign(unpack(x), cond, start, peaks, success, message)
