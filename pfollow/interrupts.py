@@ -44,7 +44,7 @@ def running() -> bool:
 def loop_ended() -> bool:
     """Whether a loop has run and ended since the last one started (the run is finished: what
     remains is to record and save it)."""
-    return _STATE["ended"] and _STATE["depth"] == 0
+    return bool(_STATE["ended"]) and _STATE["depth"] == 0
 
 
 def reset() -> None:

@@ -58,6 +58,21 @@ def _floats(text: str | None, n: int, where: str) -> np.ndarray:
     return values
 
 
+def _child(element: ET.Element, tag: str, where: str) -> ET.Element:
+    found = element.find(tag)
+    if found is None:
+        raise ModelError(f"{where}: no <{tag}> element")
+    return found
+
+
+def _number(element: ET.Element, key: str, where: str, default: str | None = None) -> float:
+    text = element.get(key, default)
+    try:
+        return float(text)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ModelError(f"{where}: <{element.tag} {key}={text!r}> is not a number") from None
+
+
 def link_inertias(urdf: str | Path) -> dict[str, pin.Inertia]:
     """Each link's inertia in its own frame, from its ``<inertial>`` (links without one are
     left out)."""
@@ -67,14 +82,14 @@ def link_inertias(urdf: str | Path) -> dict[str, pin.Inertia]:
         inertial = link.find("inertial")
         if inertial is None:
             continue
-        name = link.get("name")
+        name = str(link.get("name"))
         where = f"{urdf}: link {name!r}"
         origin = inertial.find("origin")
         xyz = _floats(None if origin is None else origin.get("xyz"), 3, where + " <origin xyz>")
         rpy = _floats(None if origin is None else origin.get("rpy"), 3, where + " <origin rpy>")
-        mass = float(inertial.find("mass").get("value"))
-        e = inertial.find("inertia")
-        k = {key: float(e.get(key, 0.0)) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        mass = _number(_child(inertial, "mass", where), "value", where)
+        e = _child(inertial, "inertia", where)
+        k = {key: _number(e, key, where, "0") for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
         about_com = np.array([
             [k["ixx"], k["ixy"], k["ixz"]],
             [k["ixy"], k["iyy"], k["iyz"]],
@@ -86,11 +101,12 @@ def link_inertias(urdf: str | Path) -> dict[str, pin.Inertia]:
 
 
 def _child_links(root: ET.Element) -> dict[str, str]:
-    return {
-        j.get("name"): j.find("child").get("link")
-        for j in root.iter("joint")
-        if j.find("child") is not None
-    }
+    out = {}
+    for joint in root.iter("joint"):
+        child = joint.find("child")
+        if child is not None:
+            out[str(joint.get("name"))] = str(child.get("link"))
+    return out
 
 
 def body_parts(robot: Robot) -> list[BodyPart]:
@@ -157,8 +173,8 @@ def urdf_with_inertials(
     if parameters.shape != (10 * len(parts),):
         raise ModelError(f"expected {10 * len(parts)} parameters, got {parameters.shape}")
     parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True, insert_pis=True))
-    tree = ET.parse(robot.urdf_path, parser)
-    links = {link.get("name"): link for link in tree.getroot().iter("link")}
+    tree = ET.parse(str(robot.urdf_path), parser)
+    links = {str(link.get("name")): link for link in tree.getroot().iter("link")}
     for k, part in enumerate(parts):
         own = parameters[10 * k : 10 * k + 10] - part.known
         if not own[0] > 0:
@@ -166,7 +182,7 @@ def urdf_with_inertials(
                 f"link {part.link!r}: the identified part has mass {own[0]:.6g} kg (must be > 0)"
             )
         inertia = part.placement.actInv(pin.Inertia.FromDynamicParameters(own))
-        inertial = links[part.link].find("inertial")
+        inertial = _child(links[part.link], "inertial", f"link {part.link!r}")
         for child in list(inertial):
             if child.tag in ("origin", "mass", "inertia"):
                 inertial.remove(child)
