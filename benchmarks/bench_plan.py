@@ -28,7 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_step import floor_step
 
-from pfollow.io.cli import build_configured
+from pfollow.io.experiment import build_configured
 from pfollow.planning import JointPathFunctions, TimeOptimal, solve_time_optimal, walk_path
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from pfollow.io.cli import build_configured
+from pfollow.io.experiment import build_configured
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "examples" / "ur5_governed.yaml"

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from pfollow.io.cli import build_configured
+from pfollow.io.experiment import build_configured
 from pfollow.planning import JointPathFunctions, walk_path
 from pfollow.planning.time_optimal import limit_ratios
 

@@ -8,7 +8,7 @@ the generated code. Between chunks Python updates the progress bar and sees Ctrl
 interrupted run keeps every sample up to its last chunk.
 
 No exception can rise inside native code, so the state carries its health: every step
-computes a status code (:data:`STATUS_BITS`) and the first unhealthy step freezes the state.
+computes a status code (:data:`STEP_HEALTH_BITS`) and the first unhealthy step freezes the state.
 The Python side then evaluates that step once more with the Pinocchio engine: if it raises,
 that is the run's error, the same the ``pinocchio`` engine raises at the same time; if it does
 not (its projection falls back to a sampled search, which native code cannot do), Python
@@ -40,14 +40,16 @@ from .cascade import all_finite, controller_function
 from .codegen import Build, build, find_compiler
 from .rows import BufferedFunction, row, row_shapes, split_rows
 
-STATUS_BITS = {
+STEP_HEALTH_BITS = {
     1: "the projection onto the path did not converge",
     2: "the position Jacobian J is singular",
     4: "the path coordinates are singular (a centre of curvature)",
     8: "the control torque or the estimate rate is not finite",
     16: "the state diverged (NaN or infinite, or a joint speed beyond MAX_JOINT_SPEED)",
 }
-"""The health of a step; a sum of these bits, 0 when healthy."""
+"""The health of a step of the compiled loop; a sum of these bits, 0 when healthy (not the
+exported controller's sample status, :data:`pfollow.export.STATUS_BITS`, whose bits mean other
+things)."""
 
 
 @dataclass
@@ -366,15 +368,15 @@ class CompiledEngine:
         sim = self.simulator
         t = X[sl["i"]][0] * sim.dt
         if code == 16:
-            return NonFiniteState(t + sim.dt, STATUS_BITS[16], sim.likely_cause())
+            return NonFiniteState(t + sim.dt, STEP_HEALTH_BITS[16], sim.likely_cause())
         if code == 8:
-            return NonFiniteState(t, STATUS_BITS[8])
+            return NonFiniteState(t, STEP_HEALTH_BITS[8])
         q, v, a = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["a"]].copy()
         try:
             sim.pinocchio_engine().evaluate(t, q, v, a, float(X[sl["s"]][0]))
         except PfollowError as exc:
             return as_simulation_error(exc, t)
-        reasons = "; ".join(msg for bit, msg in STATUS_BITS.items() if code & bit)
+        reasons = "; ".join(msg for bit, msg in STEP_HEALTH_BITS.items() if code & bit)
         return SimulationError(t, f"{reasons} (compiled engine; the Pinocchio engine disagrees)")
 
 

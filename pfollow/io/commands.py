@@ -1,0 +1,328 @@
+"""The ``pfollow`` commands that live in :mod:`pfollow.io` (run, check, plan, plot, view, the
+exports of a recording, excitation, inspect): each takes the parsed arguments and returns the
+exit status. Heavy modules load inside each command."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from pathlib import Path
+
+from ..exceptions import PfollowError
+from ..interrupts import interrupts_now, loop_ended, reset
+from .exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
+
+
+def cmd_check(args) -> int:
+    from .config import dump_config
+    from .experiment import build_configured
+
+    experiment = build_configured(args.config, args.set)
+    experiment.preflight()
+    bound = _stability_warning(experiment, strict=args.strict)
+    plan = _plan_warnings(experiment, args.config, strict=args.strict)
+    print(dump_config(experiment.config), end="")
+    print(f"# stability of the e_dot loop: {bound.describe()}")
+    events = len(plan.events)
+    print(
+        "# plan: "
+        + ("within reach, margins and limits along the whole run" if not events
+           else f"{events} warning{'s' if events > 1 else ''} (pfollow plan)")
+    )  # fmt: skip
+    m = experiment.model
+    print(
+        f"# robot {m.name!r}: {m.nv} joints, frame {m.frame!r}; "
+        f"unknown parameters: {list(experiment.estimate_names) or 'none'}"
+    )
+    return 0
+
+
+def _plan_warnings(experiment, config_path: str, strict: bool = False):
+    """Warn on stderr (raise, if ``strict``) for each place where the run as configured leaves
+    the reach, passes a singularity or asks for more than a limit; raise where the path is out
+    of reach from the start. Returns the plan."""
+    from .config import ConfigError
+
+    plan = experiment.plan()
+    for event in plan.events:
+        message = f"{config_path}: path: {event.describe()}"
+        if event.at_start:
+            raise ConfigError(
+                f"{message}; move the path (path.origin, its size) or start elsewhere "
+                "(simulation.q0); 'pfollow plan' shows where"
+            )
+        if strict:
+            raise ConfigError(f"{message} (pfollow plan shows the whole walk)")
+        print(f"pfollow: warning: {message}", file=sys.stderr)
+    return plan
+
+
+def _stability_warning(experiment, strict: bool = False):
+    """Warn on stderr (raise, if ``strict``) when Kd is beyond the e_dot loop's stability
+    bound for this arm and step; return the bound."""
+    from .config import ConfigError
+
+    bound = experiment.simulator.damping_bound()
+    if not bound.stable:
+        message = f"controller.dynamic.Kd: {bound.describe()}"
+        if strict:
+            raise ConfigError(message)
+        print(f"pfollow: warning: {message}", file=sys.stderr)
+    return bound
+
+
+def cmd_run(args) -> int:
+    import contextlib
+
+    from ..progress import progress_setting
+
+    # --quiet: no bar from the build either, and none left switched off after the command
+    with progress_setting(False) if args.quiet else contextlib.nullcontext():
+        return _run_command(args)
+
+
+def _run_command(args) -> int:
+    from .experiment import build_configured
+    from .recording import check_output_path, recording_from_result
+
+    experiment = build_configured(args.config, args.set)
+    config = experiment.config
+    out = check_output_path(args.output or config.output.path or f"runs/{experiment.name}.h5")
+    _stability_warning(experiment)
+    if not args.quiet:
+        print(
+            f"pfollow: running {experiment.name} ({config.simulation.duration:g} s simulated, "
+            f"dt = {config.simulation.dt:g} s) -> {out}",
+            file=sys.stderr,
+            flush=True,
+        )
+    deferred: list[int] = []
+    reset()
+
+    def on_signal(signum, frame):
+        """Inside the loop, or before it: interrupt (the loop keeps what it simulated).
+        Once the loop has ended: defer until the recording is saved."""
+        if loop_ended():
+            deferred.append(signum)
+            return
+        raise KeyboardInterrupt
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        interrupts_now()
+        signal.signal(signal.SIGINT, on_signal)
+        result = experiment.run()  # a bar where stderr is a terminal (pfollow.progress)
+        recording = recording_from_result(result, experiment)
+        saved, write_error = _save(recording, out)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if not args.quiet:
+        try:
+            _summary(recording, saved)
+            _timing_summary(experiment, recording)
+            sys.stdout.flush()
+        except BrokenPipeError:
+            silence_stdout()
+    elif not result.ok:  # failures always reach stderr
+        print(f"pfollow: {experiment.name}: {recording.message}", file=sys.stderr)
+    if write_error is not None:
+        print(f"pfollow: error: {write_error}", file=sys.stderr)
+        return EXIT_USAGE
+    if result.status == "interrupted" or deferred:
+        if deferred:
+            print("pfollow: interrupted after the run; its recording was saved", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if args.view:
+        from .viewer import serve
+
+        interrupts_now()
+        serve(recording, announce=lambda msg: print(msg, flush=True))
+    return 0 if result.ok else EXIT_FAILED
+
+
+def _save(recording, out: Path):
+    """Save to ``out``, else to the temp folder: (where it went or None, the error to report
+    or None)."""
+    from .recording import OutputError, fallback_path, save_recording
+
+    try:
+        return save_recording(recording, out), None
+    except OutputError as exc:
+        fallback = fallback_path(recording.name)
+        try:
+            save_recording(recording, fallback)
+        except OutputError as again:
+            return None, f"{exc}; nothing could be saved (the temp folder failed too: {again})"
+        return fallback, f"{exc}; the recording was saved to {fallback} instead"
+
+
+def _summary(rec, out: Path | None) -> None:
+    from .display import summary_lines
+
+    for line in summary_lines(rec):
+        print(line)
+    print(f"  recording: {out if out is not None else 'not saved'}")
+
+
+def cmd_plan(args) -> int:
+    import json
+    import math
+
+    from .config import ConfigError
+    from .experiment import build_configured
+    from .plan_figures import plot_plan
+    from .recording import OutputError, check_output_folder
+
+    for name, value, ok, allowed in (
+        ("--step", args.step, lambda x: x > 0, "a number > 0 [m]"),
+        ("--threshold", args.threshold, lambda x: 0 <= x < 1, "a number in [0, 1)"),
+    ):
+        if value is not None and not (math.isfinite(value) and ok(value)):
+            raise ConfigError(f"{name}: {value!r} is not {allowed}")
+    if args.range and not (all(map(math.isfinite, args.range)) and args.range[0] < args.range[1]):
+        raise ConfigError(f"--range: {args.range} is not two finite numbers S0 < S1 [m]")
+    experiment = build_configured(args.config, args.set)
+    options = {"step": args.step, "s_range": tuple(args.range) if args.range else None}
+    if args.threshold is not None:
+        options["singularity_threshold"] = args.threshold
+    try:
+        plan = experiment.plan(**options)
+    except PfollowError as exc:
+        raise ConfigError(f"{args.config}: {exc}") from exc
+    out = check_output_folder(Path(args.output) if args.output else Path("plans") / experiment.name)
+    try:
+        tmp = out / ".plan.json.part"
+        tmp.write_text(json.dumps(plan.to_dict(), allow_nan=False))
+        tmp.replace(out / "plan.json")
+        figures = plot_plan(plan, out, experiment.name)
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot write the plan ({exc.strerror or exc})") from exc
+    if args.json:
+        print(json.dumps(plan.to_dict(), allow_nan=False))
+    else:
+        print(f"{experiment.name}: {plan.summary()}".replace("\n", "\n  "))
+        print(f"  written: {out / 'plan.json'}, " + ", ".join(p.name for p in figures))
+    start = plan.first("reach")
+    if start is not None and start.at_start:
+        raise ConfigError(f"{args.config}: path: {start.describe()} (plan written to {out})")
+    return 0 if plan.feasible else 1
+
+
+def _timing_summary(experiment, rec) -> None:
+    """For a time-optimal or governed run: its traversal time and the run's largest ratios to
+    the limits the profile was solved for."""
+    import numpy as np
+
+    from ..planning.time_optimal import limit_ratios
+
+    profile = getattr(experiment.timing, "profile", None)
+    if profile is None:
+        return
+    how = "loaded from the cache" if profile.cached else f"solved in {profile.solve_time:.2g} s"
+    scaled = "" if profile.limit_scale == 1 else f", limits scaled by {profile.limit_scale:.4g}"
+    if experiment.timing.state_names:  # governed: the run's own traversal, then the ceiling's
+        s_d = rec.xi_d[:, 0]
+        reached = np.nonzero(s_d >= profile.timing.s[-1] - 1e-6)[0]
+        when = f"{rec.t[reached[0]]:.6g} s" if len(reached) else "not within the run"
+        print(
+            f"  governed timing: s_d reached the end of the distance at {when} "
+            f"(the offline ceiling: {profile.traversal_time:.6g} s, {how}{scaled})"
+        )
+    else:
+        print(f"  time-optimal timing: traversal {profile.traversal_time:.6g} s ({how}{scaled})")
+    names = experiment.model.velocity_names
+    for key, ratio in limit_ratios(experiment.timing.limits, rec.v, rec.u).items():
+        j = int(ratio.argmax())
+        print(f"  largest {key} / limit in the run: {ratio[j]:.4g} ({names[j]}; recorded samples)")
+
+
+def cmd_view(args) -> int:
+    from .recording import load_recording
+    from .viewer import serve
+
+    rec = load_recording(args.recording)
+    interrupts_now()
+    serve(
+        rec,
+        port=args.port,
+        open_browser=args.open,
+        fps=args.fps,
+        speed=args.speed,
+        announce=lambda msg: print(msg, flush=True),
+    )
+    return 0
+
+
+def cmd_export_html(args) -> int:
+    from .recording import load_recording
+    from .viewer import export_html
+
+    out = export_html(load_recording(args.recording), args.output, fps=args.fps, speed=args.speed)
+    print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+def cmd_excitation(args) -> int:
+    from .experiment import excitation
+    from .plotting import plot_excitation
+    from .recording import check_output_folder, load_recording
+
+    rec = load_recording(args.recording)
+    out = Path(args.output) if args.output else Path(args.recording).with_suffix("")
+    out = check_output_folder(out if args.output else out.parent / f"{out.name}_excitation")
+    ex = excitation(rec, args.window)
+    print(ex.summary())
+    for path in plot_excitation(ex, out, f"{rec.name}: excitation"):
+        print(f"  figure: {path}")
+    return 0
+
+
+def cmd_inspect(args) -> int:
+    from .inspection import inspect_robot
+
+    report = inspect_robot(args.robot, args.package_dir)
+    print(report.format())
+    if args.identifiable:
+        from .inspection import identifiability_report
+
+        print(identifiability_report(args.robot, args.package_dir))
+    return 1 if report.problems else 0
+
+
+def cmd_plot(args) -> int:
+    from .config import ConfigError
+    from .plotting import plot_recordings
+    from .recording import load_recording
+
+    first = Path(args.recording[0])
+    if len(args.recording) == 1 and first.is_dir():  # a sweep's folder
+        from ..study.plotting import plot_sweep
+
+        out = Path(args.output) if args.output else first / "figures"
+        for path in plot_sweep(first, out):
+            print(path)
+        return 0
+    if len(args.recording) > 1 and not args.output:
+        raise ConfigError("plot: -o/--output: give the folder for the figures of several runs")
+    recs = [load_recording(path) for path in args.recording]
+    out = Path(args.output) if args.output else first.with_name(first.stem + "_figures")
+    for path in plot_recordings(recs, out):
+        print(path)
+    return 0
+
+
+def cmd_export_mcap(args) -> int:
+    from .mcap_export import write_mcap
+    from .recording import load_recording
+
+    out = write_mcap(load_recording(args.recording), args.output)
+    print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+def silence_stdout() -> None:
+    """Point stdout at /dev/null, so that flushing it at exit does not raise again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
