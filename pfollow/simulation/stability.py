@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
 from ..model.robot import Robot
 
@@ -99,7 +98,10 @@ def damping_bound(
     value, min_inertia = 0.0, np.inf
     for q in configurations:
         M = robot.mass_matrix(np.asarray(q, dtype=float))
-        lam = scipy.linalg.eigh(Kd, M, eigvals_only=True)
+        # lambda(M^-1 Kd) as the symmetric L^-1 Kd L^-T (M = L L^T): numpy's, no scipy to
+        # import at start-up
+        L_inv = np.linalg.inv(np.linalg.cholesky(M))
+        lam = np.linalg.eigvalsh(L_inv @ Kd @ L_inv.T)
         value = max(value, dt * float(lam[-1]))
         min_inertia = min(min_inertia, float(np.linalg.eigvalsh(M)[0]))
     limit = 2.0 if held_torque(integrator, control) else RK4_REAL_AXIS
