@@ -38,8 +38,8 @@ def test_engines_agree_on_every_config(path):
     """Every shipped config: q, v, a_hat (and every other series) to 1e-8 over 2 s (20 s on
     the paper's helix; benchmarks/engine_agreement.py runs the full durations)."""
     ref, fast = both(path, duration=20.0 if path.parent.name == "paper" else 2.0)
-    assert fast.engine["name"] == "compiled" and ref.engine["name"] == "pinocchio"
-    assert fast.engine["handovers"] == 0  # the native projection always converged
+    assert fast.engine.name == "compiled" and ref.engine.name == "pinocchio"
+    assert fast.engine.handovers == 0  # the native projection always converged
     assert (fast.status, len(fast.t)) == (ref.status, len(ref.t)) == ("complete", len(ref.t))
     np.testing.assert_array_equal(fast.t, ref.t)
     for key in SERIES:
@@ -69,7 +69,7 @@ def test_virtual_machine_gives_the_same_run():
         ),
         path.parent,
     ).run()
-    assert c.engine["backend"] == "c" and vm.engine["backend"] == "casadi-vm"
+    assert c.engine.backend == "c" and vm.engine.backend == "casadi-vm"
     np.testing.assert_allclose(vm.q, c.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(vm.a_hat, c.a_hat, rtol=0, atol=1e-10)
 
@@ -179,7 +179,7 @@ def test_model_mismatch_is_refused(rtr, monkeypatch):
     with pytest.raises(ModelError, match="disagrees with Pinocchio"):
         exp.run()
     exp.simulator.engine, exp.simulator._compiled = "auto", None
-    assert exp.run().engine["name"] == "pinocchio"
+    assert exp.run().engine.name == "pinocchio"
 
 
 def test_ctrl_c_keeps_what_the_compiled_engine_simulated(tmp_path):
@@ -196,10 +196,10 @@ def test_ctrl_c_keeps_what_the_compiled_engine_simulated(tmp_path):
     proc.wait(timeout=60)
     assert proc.returncode == 130
     rec = load_recording(rec_path)
-    assert rec.status == "interrupted" and rec.engine["name"] == "compiled"
-    assert rec.engine["backend"] == "c" and isinstance(rec.engine["cached"], bool)
-    assert rec.engine["build_time"] > 0.0 and rec.engine["symbolic_time"] > 0.0
-    assert 0.0 <= rec.engine["model_mismatch"] < 1e-12
+    assert rec.status == "interrupted" and rec.engine.name == "compiled"
+    assert rec.engine.backend == "c" and isinstance(rec.engine.cached, bool)
+    assert rec.engine.build_time > 0.0 and rec.engine.symbolic_time > 0.0
+    assert 0.0 <= rec.engine.model_mismatch < 1e-12
     assert 1.0 < rec.t[-1] < 20000
 
 
@@ -224,7 +224,7 @@ def test_other_gains_and_payload_reuse_the_built_code(tmp_path, monkeypatch):
              "controller.dynamic.Gamma=200", "plant.payload.mass=0.7"]  # fmt: skip
     a = both(path, [*fixed, *first], duration=2.0)[1]
     ref, b = both(path, [*fixed, *other], duration=2.0)
-    assert a.engine["cached"] is False and b.engine["cached"] is True
+    assert a.engine.cached is False and b.engine.cached is True
     assert np.abs(b.q - a.q).max() > 1e-3  # other numbers, another run
     for key in ("q", "v", "a_hat", "u"):
         np.testing.assert_allclose(getattr(b, key), getattr(ref, key), rtol=0, atol=1e-8)

@@ -176,7 +176,7 @@ def test_continuous_joints_integrate_on_the_manifold(integrator):
     assert res.q.shape[1] == 4
     np.testing.assert_allclose(res.q[:, 0] ** 2 + res.q[:, 1] ** 2, 1.0, atol=1e-12)
     assert np.abs(res.e_xi[-1]).max() < 0.1 * np.abs(res.e_xi[0]).max()
-    assert res.engine["name"] == "compiled"
+    assert res.engine.name == "compiled"
     data["simulation"]["engine"] = "pinocchio"  # the two engines agree on continuous joints
     ref = build_experiment(parse_config(data)).run()
     np.testing.assert_allclose(res.q, ref.q, atol=1e-8)

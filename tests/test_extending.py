@@ -82,7 +82,7 @@ def test_both_engines_run_the_new_curve_and_timing_law():
         sim = pf.Simulator(pf.Plant(rtr), controller, 1e-3, "euler", "sampled", engine=engine)
         runs[engine] = sim.run(q0, 5.0, s0=0.8)
         assert runs[engine].ok, runs[engine].message
-    assert runs["compiled"].engine["name"] == "compiled"
+    assert runs["compiled"].engine.name == "compiled"
     np.testing.assert_allclose(runs["compiled"].q, runs["pinocchio"].q, atol=1e-8)
     e = runs["pinocchio"].xi - runs["pinocchio"].xi_d
     assert np.abs(e[-1]).max() < 0.05 * np.abs(e[0]).max()  # it follows the path
@@ -105,7 +105,7 @@ def test_both_engines_run_the_new_dynamic_law():
         sim = pf.Simulator(pf.Plant(rtr), controller, 1e-3, "rk4", "continuous", engine=engine)
         runs[engine] = sim.run([0.0, -0.9, 1.5], 3.0)
         assert runs[engine].ok, runs[engine].message
-    assert runs["compiled"].engine["name"] == "compiled"
+    assert runs["compiled"].engine.name == "compiled"
     np.testing.assert_allclose(runs["compiled"].q, runs["pinocchio"].q, atol=1e-8)
     np.testing.assert_allclose(
         runs["pinocchio"].u[0], rtr.gravity_torque(np.array([0.0, -0.9, 1.5]))

@@ -148,3 +148,24 @@ def test_one_declaration_of_the_series():
     assert per_sample - names - events == set()
     doc = (ROOT / "docs" / "recording.md").read_text()
     assert all(f"`{name}`" in doc for name in names)
+
+
+def test_the_engine_report_is_saved_whole(tmp_path):
+    """Every field of EngineReport has its HDF5 attribute, and a report whose every field
+    differs from the default comes back equal from the file (a field the writer dropped, as
+    ``handovers`` once was, would come back as its default and fail this)."""
+    import dataclasses
+
+    from pfollow.io.recording import ENGINE_ATTRIBUTES, load_recording, save_recording
+    from pfollow.simulation.engine_report import EngineReport
+
+    fields = [f.name for f in dataclasses.fields(EngineReport)]
+    assert sorted(ENGINE_ATTRIBUTES) == sorted(fields)
+    exp = build_experiment(parse_config(paper_config_dict(), "t"), ".")
+    res = exp.run()
+    rec = recording_from_result(res, exp)
+    report = EngineReport("compiled", "c", "cc", "-O1", 0.5, True, 0.25, 1e-14, 3, "why")
+    assert all(getattr(report, f) != getattr(EngineReport(), f) for f in fields)
+    rec.engine = report
+    back = load_recording(save_recording(rec, tmp_path / "r.h5"))
+    assert back.engine == report

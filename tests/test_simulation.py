@@ -80,7 +80,7 @@ def test_paper_form_fails_at_the_goal_and_ours_does_not(rtr):
     # the compiled engine (the paper's form has its symbolic form too): the same run, the
     # same typed error at the same step
     compiled = _sim(rtr, 2e-3, Kp=5.0, kinematics="paper", engine="compiled").run(Q0, 4.0, v0=v0)
-    assert compiled.engine["name"] == "compiled"
+    assert compiled.engine.name == "compiled"
     assert isinstance(compiled.error, SingularConfiguration)
     assert compiled.error.time == paper.error.time and str(compiled.error) == str(paper.error)
     np.testing.assert_allclose(compiled.q, paper.q, atol=1e-10)

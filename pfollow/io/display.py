@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from ..simulation.engine_report import EngineReport
     from .recording import Recording
 
 __all__ = ["InlineView", "engine_line", "recording_html", "show", "summary_lines", "sweep_html"]
@@ -24,18 +25,16 @@ INLINE_HEIGHT = 480
 """The inline viewer's height [px]."""
 
 
-def engine_line(engine: dict) -> str:
+def engine_line(engine: EngineReport) -> str:
     """How the run was computed, e.g. ``compiled (C, built in 0.9 s)``."""
-    name = engine.get("name", "pinocchio")
-    built = engine.get("build_time", 0.0)
-    how = f"{'loaded from the cache' if engine.get('cached') else 'built'} in {built:.2g} s"
-    if name != "compiled":
-        fallback = engine.get("fallback")
-        backend = "stages as C" if engine.get("backend") == "c" else "stages on CasADi's VM"
-        line = f"{name} ({backend}{f', {how}' if engine.get('backend') == 'c' else ''})"
-        return line + (f"; auto fell back: {fallback}" if fallback else "")
-    if engine.get("backend") == "c":
-        return f"compiled (C, {how}; tracing {engine.get('symbolic_time', 0.0):.2g} s)"
+    how = f"{'loaded from the cache' if engine.cached else 'built'} in {engine.build_time:.2g} s"
+    c = engine.backend == "c"
+    if engine.name != "compiled":
+        backend = "stages as C" if c else "stages on CasADi's VM"
+        line = f"{engine.name} ({backend}{f', {how}' if c else ''})"
+        return line + (f"; auto fell back: {engine.fallback}" if engine.fallback else "")
+    if c:
+        return f"compiled (C, {how}; tracing {engine.symbolic_time:.2g} s)"
     return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
 
 

@@ -20,6 +20,7 @@ import yaml
 
 from ..exceptions import PfollowError
 from ..model.consistency import Consistency
+from ..simulation.engine_report import EngineReport
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.series import RECORDED
 
@@ -46,9 +47,11 @@ ENGINE_ATTRIBUTES = {
     "cached": ("build_cached", bool),
     "symbolic_time": ("symbolic_time", float),
     "model_mismatch": ("model_mismatch", float),
+    "handovers": ("engine_handovers", int),
     "fallback": ("engine_fallback", str),
 }
-"""``Recording.engine`` keys: the HDF5 attribute that stores each, and its type."""
+"""Each field of :class:`~pfollow.simulation.engine_report.EngineReport`: the HDF5 attribute
+that stores it, and its type (a test checks that every field has one)."""
 
 
 class RecordingError(PfollowError):
@@ -192,9 +195,9 @@ class Recording:
     status: str = "complete"
     message: str = "complete"
     wall_time: float = 0.0
-    engine: dict = field(default_factory=dict)
-    """How the run was computed (:data:`ENGINE_ATTRIBUTES`): engine name, backend, compiler,
-    flags, build and tracing times [s], and why ``auto`` fell back to pinocchio."""
+    engine: EngineReport = field(default_factory=EngineReport)
+    """How the run was computed (:class:`~pfollow.simulation.engine_report.EngineReport`,
+    saved whole: :data:`ENGINE_ATTRIBUTES`)."""
     pfollow_version: str = ""
     pinocchio_version: str = ""
     created: str = ""
@@ -290,7 +293,7 @@ def recording_from_result(result, experiment) -> Recording:
         status=result.status,
         message=result.message,
         wall_time=result.wall_time,
-        engine=dict(result.engine),
+        engine=result.engine,
         pfollow_version=__version__,
         pinocchio_version=pin.__version__,
         created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -378,8 +381,7 @@ def _hdf5_bytes(recording: Recording) -> bytes:
         attrs["message"] = recording.message
         attrs["wall_time"] = float(recording.wall_time)
         for key, (attr, kind) in ENGINE_ATTRIBUTES.items():
-            if key in recording.engine:
-                attrs[attr] = kind(recording.engine[key])
+            attrs[attr] = kind(getattr(recording.engine, key))
         attrs["pfollow_version"] = recording.pfollow_version
         attrs["pinocchio_version"] = recording.pinocchio_version
         attrs["created"] = recording.created
@@ -472,11 +474,13 @@ def load_recording(path: str | Path) -> Recording:
                     f"{path}: dataset {event.flags!r} without {event.time!r} and {event.start!r}"
                 )
     scalars = {key: _attribute(attrs, key, kind, path) for key, kind in ATTRIBUTES.items()}
-    engine = {
-        key: _attribute(attrs, attr, kind, path)
-        for key, (attr, kind) in ENGINE_ATTRIBUTES.items()
-        if attr in attrs
-    }
+    engine = EngineReport(
+        **{  # a file of an older version lacks some: their defaults
+            key: _attribute(attrs, attr, kind, path)
+            for key, (attr, kind) in ENGINE_ATTRIBUTES.items()
+            if attr in attrs
+        }
+    )
     return Recording(
         **arrays,
         **names,

@@ -21,6 +21,7 @@ from ..exceptions import (
     SimulationError,
 )
 from ..model.plant import Plant
+from .engine_report import EngineReport
 from .events import JOINT_EVENTS
 from .series import RECORDED, width
 from .stability import MAX_JOINT_SPEED, DampingBound, damping_bound
@@ -105,14 +106,8 @@ class SimulationResult:
     """Per joint, how long q was outside its limits [s], counted at every step."""
     limit_start: np.ndarray | None = None
     """Per joint, when it first left its limits [s] (NaN if never)."""
-    engine: dict = field(default_factory=dict)
-    """How the run was computed: ``name`` (pinocchio or compiled), ``backend`` (c or
-    casadi-vm: how the stage functions, or the compiled engine's whole loop, were run),
-    ``compiler``, ``flags``, ``build_time`` [s], ``cached``; for the compiled engine also
-    ``symbolic_time`` [s] and ``model_mismatch`` (the largest relative difference of the
-    symbolic model from Pinocchio in the check before the run) and ``handovers`` (steps the
-    native code handed to the Pinocchio engine: a projection it could not converge); and
-    ``fallback`` (why auto chose pinocchio)."""
+    engine: EngineReport = field(default_factory=EngineReport)
+    """How the run was computed (:class:`~pfollow.simulation.engine_report.EngineReport`)."""
 
     @property
     def ok(self) -> bool:
@@ -283,15 +278,15 @@ class Simulator:
         wall = time.perf_counter() - wall0
         samples = split_rows(run.rows, engine.shapes)
         builds = engine.builds
-        info = {
-            "name": "pinocchio",
-            "backend": builds[0].backend,
-            "compiler": builds[0].compiler,
-            "flags": builds[0].flags,
-            "build_time": sum(b.build_time for b in builds),
-            "cached": all(b.cached for b in builds),
-            **({"fallback": self._fallback} if self._fallback else {}),
-        }
+        info = EngineReport(
+            name="pinocchio",
+            backend=builds[0].backend,
+            compiler=builds[0].compiler,
+            flags=builds[0].flags,
+            build_time=sum(b.build_time for b in builds),
+            cached=all(b.cached for b in builds),
+            fallback=self._fallback or "",
+        )
         return self._result(samples, run, wall, info, run.event_steps, run.event_start)
 
     def pinocchio_engine(self):
@@ -326,7 +321,7 @@ class Simulator:
         """The :class:`~pfollow.engines.compiled.CompiledEngine` of this simulator (built on
         first use), or None for the pinocchio engine. Under ``auto`` a stage without a
         symbolic form, or an arm the symbolic model does not match, selects pinocchio and
-        the reason is kept in the result's ``engine["fallback"]``."""
+        the reason is kept in the result's ``engine.fallback``."""
         if self.engine == "pinocchio" or self._fallback:
             return None
         if self._compiled is None:
@@ -354,17 +349,17 @@ class Simulator:
             s_hint = s0
         run = engine.run(q, v, np.asarray(a, float), s_hint, n_steps, record_every, progress)
         build = run.build
-        info = {
-            "name": "compiled",
-            "backend": build.backend,
-            "compiler": build.compiler,
-            "flags": build.flags,
-            "build_time": build.build_time,
-            "symbolic_time": engine.symbolic_time,
-            "model_mismatch": max(engine.check.values()),
-            "cached": build.cached,
-            "handovers": run.handovers,
-        }
+        info = EngineReport(
+            name="compiled",
+            backend=build.backend,
+            compiler=build.compiler,
+            flags=build.flags,
+            build_time=build.build_time,
+            symbolic_time=engine.symbolic_time,
+            model_mismatch=max(engine.check.values()),
+            cached=build.cached,
+            handovers=run.handovers,
+        )
         wall = time.perf_counter() - wall0 - run.build_seconds
         return self._result(dict(run.samples), run, wall, info, run.event_steps, run.event_start)
 

@@ -68,7 +68,7 @@ METRICS: dict[str, Callable] = {
     ),
     "status": lambda r, e: r.status,
     "wall_time": lambda r, e: float(r.wall_time),
-    "build_time": lambda r, e: float(r.engine.get("build_time", 0.0)),
+    "build_time": lambda r, e: float(r.engine.build_time),
 }
 """Each metric by name: (result, experiment) -> a value, or a mapping of columns (per joint
 or per estimate: ``max_torque_0``, ...). Path errors are |xi - xi_d| [m]; the normal-plane

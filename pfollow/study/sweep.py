@@ -119,7 +119,7 @@ def run_values(
         experiment = build_experiment(config, base_dir)
         result = experiment.run()
         row.update(metric_values(metrics, result, experiment))
-        row.update(status=result.status, message=result.message, engine=result.engine["name"])
+        row.update(status=result.status, message=result.message, engine=result.engine.name)
         if keep == "recordings":
             path = Path(folder) / "runs" / f"point-{index:05d}.h5"
             path.parent.mkdir(parents=True, exist_ok=True)
