@@ -7,15 +7,41 @@ where there is a finite set of valid choices, list them.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 
 def _choices(choices: Iterable[str]) -> str:
     return ", ".join(repr(c) for c in choices)
 
 
+def literal(text: object) -> str:
+    """``text`` as it is inside a message with mentions (its braces doubled, so that
+    :meth:`PfollowError.render` leaves them as they are)."""
+    return str(text).replace("{", "{{").replace("}", "}}")
+
+
 class PfollowError(Exception):
-    """Base class of all errors raised by pfollow."""
+    """Base class of all errors raised by pfollow.
+
+    A message may point to other parameters, written ``{name}`` in the message with ``name``
+    in ``mentions`` (``"lock the others ({locked_joints})"``): ``str()`` names each as the
+    library does (``locked_joints``), and :meth:`render` as a caller's keys do (the
+    configuration layer's ``robot.locked_joints``), without reading the text.
+    """
+
+    def __init__(self, *args, mentions: Iterable[str] = ()):
+        self.mentions: tuple[str, ...] = tuple(mentions)
+        self.template = str(args[0]) if args else ""
+        if self.mentions:
+            args = (self.render({}), *args[1:])
+        super().__init__(*args)
+
+    def render(self, keys: Mapping[str, str]) -> str:
+        """The message with each mentioned parameter named ``keys[name]`` (its own name
+        where ``keys`` has none)."""
+        if not self.mentions:
+            return str(self)
+        return self.template.format_map({n: keys.get(n, n) for n in self.mentions})
 
 
 class MissingExtra(PfollowError, ImportError):
@@ -77,14 +103,26 @@ class InvalidParameter(PfollowError, ValueError):
     to its keys (``path.radius``) without reading the message.
     """
 
-    def __init__(self, message: str, name: str | tuple[str, ...] | None = None):
+    def __init__(
+        self,
+        message: str,
+        name: str | tuple[str, ...] | None = None,
+        mentions: Iterable[str] = (),
+    ):
         self.names: tuple[str, ...] = (name,) if isinstance(name, str) else tuple(name or ())
         self.message = message
-        super().__init__(f"{', '.join(self.names)}: {message}" if self.names else message)
+        prefix = ", ".join(self.names)
+        if mentions:  # a template: the prefix kept literal, the message rendered
+            prefix = literal(prefix)
+        super().__init__(f"{prefix}: {message}" if self.names else message, mentions=mentions)
 
-    def renamed(self, names: Iterable[str]) -> str:
-        """The message with ``names`` (one per :attr:`names`) in place of the parameters."""
-        return f"{', '.join(names)}: {self.message}"
+    def renamed(self, names: Iterable[str], keys: Mapping[str, str] | None = None) -> str:
+        """The message with ``names`` (one per :attr:`names`) in place of the parameters, and
+        the mentioned ones named by ``keys`` (:meth:`PfollowError.render`)."""
+        message = self.message
+        if self.mentions:
+            message = message.format_map({n: (keys or {}).get(n, n) for n in self.mentions})
+        return f"{', '.join(names)}: {message}"
 
 
 class ParameterNotFound(InvalidParameter):
@@ -153,8 +191,9 @@ class NoSymbolicForm(PfollowError):
         self.stage = type(stage).__name__
         detail = f" ({what})" if what else ""
         super().__init__(
-            f"{self.stage} has no symbolic form{detail}; the compiled engine cannot run it: "
-            "use simulation.engine: pinocchio or auto"
+            f"{literal(self.stage)} has no symbolic form{literal(detail)}; the compiled engine "
+            "cannot run it: use {engine}: pinocchio or auto",
+            mentions=("engine",),
         )
 
 

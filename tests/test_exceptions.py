@@ -31,3 +31,37 @@ def test_the_configuration_names_its_keys_from_the_names_not_the_text():
     renamed = config_keys("controller.dynamic", names="controller.dynamic.unknown")
     with pytest.raises(ConfigError, match=r"^controller\.dynamic\.unknown: "), renamed:
         raise pf.InvalidParameter("['a9'] are not parameters", name="names")
+
+
+def test_a_mentioned_parameter_is_the_librarys_name_or_the_configs_key():
+    """A message that points to another parameter names it as the library does, and as the
+    configuration does through its mentions (no text parsing): a brace in the rest of the
+    message survives both."""
+    from pfollow.io.keys import PARAMETER_KEYS
+
+    exc = pf.InvalidParameter(
+        pf.exceptions.literal("{'a': 1} is odd") + "; lock joints ({locked_joints})",
+        name="radius",
+        mentions=("locked_joints",),
+    )
+    assert str(exc) == "radius: {'a': 1} is odd; lock joints (locked_joints)"
+    assert exc.renamed(["path.radius"], PARAMETER_KEYS) == (
+        "path.radius: {'a': 1} is odd; lock joints (robot.locked_joints)"
+    )
+    expected = r"path.radius: \{'a': 1\} is odd; lock joints \(robot.locked_joints\)"
+    with pytest.raises(ConfigError, match=expected), config_keys("path"):
+        raise exc
+    plain = pf.InvalidParameter("{not a mention}", name="x")
+    assert str(plain) == "x: {not a mention}" and plain.render(PARAMETER_KEYS) == str(plain)
+
+
+def test_a_six_joint_arm_on_a_position_path_names_the_keys_to_change():
+    """The 6-joint UR5 given a position path without locking: the library's message points
+    to its parameters, the configuration's to its keys."""
+    config = paper_config_dict()
+    config["robot"] = {"example": "ur5", "frame": "tool0"}
+    config["simulation"]["q0"] = [0.0, -1.0, 1.5, -1.5, -1.5, 0.0]
+    with pytest.raises(ConfigError) as info:
+        build_experiment(parse_config(config, "t"), ".")
+    text = str(info.value)
+    assert "controller.kinematic.orientation" in text and "robot.locked_joints" in text

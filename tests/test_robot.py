@@ -224,8 +224,13 @@ def test_locked_joints_reduce_the_model():
 
 
 def test_unknown_locked_joint_lists_joints():
-    with pytest.raises(ModelError, match="robot.locked_joints: no joint 'wrist_9'.*'elbow_joint'"):
+    """The library names its own parameter; the configuration layer's key comes from the
+    error's mentions, not from its text."""
+    from pfollow.io.keys import PARAMETER_KEYS
+
+    with pytest.raises(ModelError, match="^locked_joints: no joint 'wrist_9'.*'elbow_joint'") as e:
         Robot.from_example("ur5", "tool0", locked_joints={"wrist_9": 0.0})
+    assert e.value.render(PARAMETER_KEYS).startswith("robot.locked_joints: no joint 'wrist_9'")
 
 
 def test_a_missing_mesh_warns_once_at_load(tmp_path):

@@ -7,7 +7,7 @@ from typing import Any
 import casadi as ca
 
 from ..constants import constant
-from ..exceptions import InvalidParameter
+from ..exceptions import InvalidParameter, literal
 from ..interface import KinematicReference, ReferenceExpressions
 from ..model.robot import Robot
 from ..path.curves import Curve
@@ -151,9 +151,10 @@ class KinematicController(KinematicStage):
     ):
         if robot.nv != 3:
             raise InvalidParameter(
-                f"{robot.name} has {robot.nv} joints but a position path is a 3-D task: add a "
-                "tool orientation (controller.kinematic.orientation) for a 6-D task, or lock "
-                f"{robot.nv - 3} joints (robot.locked_joints)"
+                f"{literal(robot.name)} has {robot.nv} joints but a position path is a 3-D "
+                "task: add a tool orientation ({orientation}) for a 6-D task, or lock "
+                f"{robot.nv - 3} joints ({{locked_joints}})",
+                mentions=("orientation", "locked_joints"),
             )
         super().__init__(robot, curve, timing, Kp, offsets, singular_tolerance)
         if isinstance(kinematics, str):

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ModelError, UnsupportedRobot
+from ..exceptions import ModelError, UnsupportedRobot, literal
 from ..model.robot import SUPPORTED_JOINTS, Robot
 from .joints import configuration_rate, integrate, joint_slots
 
@@ -405,7 +405,9 @@ def check_against_pinocchio(
     name, err = result.worst
     if not err <= tolerance:
         raise ModelError(
-            f"{robot.name}: the symbolic model disagrees with Pinocchio on {name} "
-            f"(relative error {err:.3g} > {tolerance:g}); use simulation.engine: pinocchio"
-        )
+            literal(f"{robot.name}: the symbolic model disagrees with Pinocchio on {name} "
+                    f"(relative error {err:.3g} > {tolerance:g})")
+            + "; use {engine}: pinocchio",
+            mentions=("engine",),
+        )  # fmt: skip
     return result

@@ -13,6 +13,7 @@ from ..interrupts import defer_interrupt, forget_deferred, interrupts_now
 from .cli_parser import build_parser
 from .commands import silence_stdout
 from .exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
+from .keys import PARAMETER_KEYS
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_USAGE", "main"]
 
@@ -31,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     except PfollowError as exc:
         if debug:
             raise
-        print(f"pfollow: error: {exc}", file=sys.stderr)
+        print(f"pfollow: error: {exc.render(PARAMETER_KEYS)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         if debug:

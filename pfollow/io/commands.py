@@ -12,6 +12,7 @@ from pathlib import Path
 from ..exceptions import PfollowError
 from ..interrupts import interrupts_now, loop_ended, reset
 from .exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
+from .keys import PARAMETER_KEYS
 
 
 def cmd_check(args) -> int:
@@ -190,7 +191,7 @@ def cmd_plan(args) -> int:
     try:
         plan = experiment.plan(**options)
     except PfollowError as exc:
-        raise ConfigError(f"{args.config}: {exc}") from exc
+        raise ConfigError(f"{args.config}: {exc.render(PARAMETER_KEYS)}") from exc
     out = check_output_folder(Path(args.output) if args.output else Path("plans") / experiment.name)
     try:
         tmp = out / ".plan.json.part"

@@ -38,6 +38,7 @@ from ..planning.feasibility import SINGULARITY_THRESHOLD, PathPlan, default_limi
 from ..simulation.simulator import SimulationResult, Simulator
 from . import schema
 from .config import ConfigError, ExperimentConfig
+from .keys import PARAMETER_KEYS
 from .schema import BuildContext
 
 
@@ -84,7 +85,8 @@ class Experiment:
             x0 = self.controller.initial_state(self.q0, v0, self.controller.initial_estimates())
             out = self.controller(0.0, self.q0, v0, x0, sim.s0)
         except PfollowError as exc:
-            raise ConfigError(f"the run would fail at its first step: {exc}") from exc
+            why = exc.render(PARAMETER_KEYS)
+            raise ConfigError(f"the run would fail at its first step: {why}") from exc
         if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.estimate_rate))):
             raise ConfigError("the run would fail at its first step: the torque is not finite")
         return out
@@ -249,14 +251,15 @@ def config_keys(section: str, **renames: str):
     except ConfigError:
         raise
     except PfollowError as exc:
-        text = str(exc)
+        text = exc.render(PARAMETER_KEYS)
         # a name that is a key already (``plant.torque_limits``) stays as it is
         if (
             isinstance(exc, InvalidParameter)
             and exc.names
             and all(name.isidentifier() for name in exc.names)
         ):
-            text = exc.renamed(renames.get(n, f"{section}.{n}") for n in exc.names)
+            keys = (renames.get(n, f"{section}.{n}") for n in exc.names)
+            text = exc.renamed(keys, PARAMETER_KEYS)
         raise ConfigError(text) from exc
 
 
@@ -302,9 +305,9 @@ def load_robot(config: ExperimentConfig, base_dir: str | Path = ".") -> Robot:
         what = f"file {str(path)!r} not found" if rc.urdf is not None else str(exc)
         raise ConfigError(f"{key}: {what}") from exc
     except FrameNotFound as exc:
-        raise ConfigError(f"robot.frame: {exc}") from exc
+        raise ConfigError(f"robot.frame: {exc.render(PARAMETER_KEYS)}") from exc
     except PfollowError as exc:
-        raise ConfigError(f"robot: {exc}") from exc
+        raise ConfigError(f"robot: {exc.render(PARAMETER_KEYS)}") from exc
 
 
 def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
@@ -354,7 +357,7 @@ def build_plant(config: ExperimentConfig, model: Robot) -> Plant:
                 p.mass, p.com, None if p.inertia is None else np.array(p.inertia), frame=p.frame
             )
         except FrameNotFound as exc:
-            raise ConfigError(f"plant.payload.frame: {exc}") from exc
+            raise ConfigError(f"plant.payload.frame: {exc.render(PARAMETER_KEYS)}") from exc
     terms: list[Disturbance] = []
     nv = model.nv
     if pc.friction is not None:

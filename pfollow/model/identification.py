@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import InvalidParameter
+from ..exceptions import InvalidParameter, literal
 from .identifiability import BaseParameters
 from .robot import Robot
 
@@ -88,10 +88,12 @@ def filtered_motion(
     h = float(np.median(dt))
     if not (h > 0 and np.allclose(dt, h, rtol=1e-6, atol=1e-12)):
         raise InvalidParameter(
-            f"{source}: the samples are not evenly spaced in time (steps from {dt.min():.3g} "
-            f"to {dt.max():.3g} s); record every step at a fixed dt (output.record_every)",
+            literal(f"{source}: the samples are not evenly spaced in time (steps from "
+                    f"{dt.min():.3g} to {dt.max():.3g} s)")
+            + "; record every step at a fixed dt ({record_every})",
             name="t",
-        )
+            mentions=("record_every",),
+        )  # fmt: skip
     nyquist = 0.5 / h
     if not (math.isfinite(cutoff) and 0 < cutoff < nyquist):
         raise InvalidParameter(

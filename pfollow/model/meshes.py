@@ -46,7 +46,7 @@ def warn_missing_meshes(urdf: Path, package_dirs: list[str]) -> None:
         warnings.warn(
             f"{urdf}: {len(missing)} mesh file(s) not found, e.g. {missing[0]!r} (package "
             f"directories: {package_dirs or 'none'}); the simulation does not need them, the "
-            "viewer draws those links without them (robot.package_dirs)",
+            "viewer draws those links without them (the robot's package_dirs)",
             MeshNotFound,
             stacklevel=3,
         )

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot
+from ..exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot, literal
 from .inertia import (
     check_model_inertias,
     check_urdf_inertials,
@@ -74,9 +74,10 @@ def check_arm(model: pin.Model, name: str) -> None:
             )
     if model.nv not in TASK_DIMENSIONS:
         raise UnsupportedRobot(
-            f"{name}: the arm has {model.nv} degrees of freedom; pfollow needs a "
+            f"{literal(name)}: the arm has {model.nv} degrees of freedom; pfollow needs a "
             "non-redundant arm: 3 joints for a position path, 6 for a path with a tool "
-            "orientation; lock the others (robot.locked_joints)"
+            "orientation; lock the others ({locked_joints})",
+            mentions=("locked_joints",),
         )
     check_model_inertias(model)
     if not np.all(np.isfinite(model.gravity.linear)):
@@ -437,7 +438,9 @@ def _lock(model: pin.Model, locked: Mapping[str, float]) -> tuple[list[int], np.
     for name, value in locked.items():
         if not model.existJointName(name):
             raise ModelError(
-                f"robot.locked_joints: no joint {name!r}; joints: {', '.join(map(repr, names))}"
+                "{locked_joints}: "
+                + literal(f"no joint {name!r}; joints: {', '.join(map(repr, names))}"),
+                mentions=("locked_joints",),
             )
         j = model.getJointId(name)
         joint = model.joints[j]
@@ -448,8 +451,10 @@ def _lock(model: pin.Model, locked: Mapping[str, float]) -> tuple[list[int], np.
             q_ref[joint.idx_q : joint.idx_q + 2] = (np.cos(value), np.sin(value))
         else:
             raise ModelError(
-                f"robot.locked_joints: joint {name!r} of kind "
-                f"{joint.shortname()} cannot be locked at one value"
-            )
+                "{locked_joints}: "
+                + literal(f"joint {name!r} of kind {joint.shortname()} cannot be locked at one "
+                          "value"),
+                mentions=("locked_joints",),
+            )  # fmt: skip
         ids.append(j)
     return sorted(ids), q_ref
