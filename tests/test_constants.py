@@ -69,7 +69,7 @@ def test_the_pinocchio_engine_still_measures_m_c_g_for_the_models_parameters():
     Pinocchio's crba, Coriolis and gravity, not the regressor."""
     from conftest import PAPER_CONFIGS
 
-    from pfollow.engines.pinocchio import ControllerFunctions
+    from pfollow.engines.evaluators import ControllerFunctions
     from pfollow.io.config import load_config
     from pfollow.io.experiment import build_experiment
 

@@ -102,7 +102,7 @@ class DynamicController(ABC):
     def evaluator(self, task_dimension: int):
         """This law's :class:`~pfollow.engines.pinocchio.DynamicFunction` for a task of
         ``task_dimension``, built on first use and again after a gain changes."""
-        from ..engines.pinocchio import DynamicFunction
+        from ..engines.evaluators import DynamicFunction
 
         key = (task_dimension, revision(self))
         if key not in self._evaluators:

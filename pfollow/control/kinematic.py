@@ -104,7 +104,7 @@ class KinematicStage:
     def evaluator(self):
         """This stage's :class:`~pfollow.engines.pinocchio.KinematicFunction`, built on
         first use and again after a gain changes."""
-        from ..engines.pinocchio import KinematicFunction
+        from ..engines.evaluators import KinematicFunction
 
         if self._evaluator is None or self._evaluator[0] != revision(self):
             self._evaluator = (revision(self), KinematicFunction(self, {}))

@@ -61,7 +61,7 @@ class PathFollowingController:
     def evaluator(self):
         """Both stages' :class:`~pfollow.engines.pinocchio.ControllerFunctions`, built on
         first use and again after a gain of either stage changes."""
-        from ..engines.pinocchio import ControllerFunctions
+        from ..engines.evaluators import ControllerFunctions
 
         key = (revision(self.kinematic), revision(self.dynamic))
         if self._evaluator is None or self._evaluator[0] != key:

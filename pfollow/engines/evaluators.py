@@ -1,0 +1,425 @@
+"""The stages' functions on Pinocchio's numbers: each controller evaluation measures the
+controller's model with Pinocchio (p, R, J, dJ/dt; then M, C, g or the Slotine-Li regressor at
+the reference) and evaluates the stages' expressions on those numbers, through shared numpy
+buffers (:class:`~pfollow.engines.rows.BufferedFunction`), so no value is converted between
+the stages. The kinematic stage (:class:`KinematicFunction`, with a fixed-count Newton
+projection and :func:`pfollow.path.curves.project` when it has not converged), the dynamic
+stage (:class:`DynamicFunction`), both (:class:`ControllerFunctions`), and any expression of
+an arm (:func:`evaluate_measured`). The pinocchio engine's loop (:mod:`.pinocchio`) and the
+stages' own numeric methods use them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from ..constants import LiftedConstants, lift_constants
+from ..exceptions import (
+    NonFiniteState,
+    SingularConfiguration,
+)
+from ..interface import KinematicReference
+from ..path.curves import PathPoint, project
+from .cascade import all_finite, kinematic_outputs, reference_symbols
+from .codegen import build
+from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, SYMBOL_NAMES, MeasuredArm
+from .rows import BufferedFunction
+
+LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def named_function(
+    name: str, inputs: dict, outputs: dict, lifted: LiftedConstants | None = None
+) -> ca.Function:
+    """The function ``name`` of ``inputs`` and ``outputs`` by name; with ``lifted`` (the
+    configuration's numbers traced as symbols, :mod:`pfollow.constants`), one more input
+    ``<name>_constants``."""
+    if lifted is not None:
+        inputs = {**inputs, f"{name}_constants": lifted.symbols}
+    return ca.Function(
+        name,
+        list(inputs.values()),
+        [ca.densify(ca.SX(x)) for x in outputs.values()],
+        list(inputs),
+        list(outputs),
+        {"cse": True},
+    )
+
+
+def buffered(
+    function: ca.Function,
+    buffers: dict,
+    use_compiler: bool | None,
+    lifted: LiftedConstants | None = None,
+) -> BufferedFunction:
+    """``function`` on ``buffers``, generated as C and compiled where ``use_compiler``
+    allows (:func:`pfollow.engines.codegen.build`), else on CasADi's virtual machine; the
+    values of ``lifted`` written into its constants input."""
+    built = build(function, use_compiler)
+    call = BufferedFunction(built.function, buffers, built)
+    if lifted is not None:
+        buffers[f"{function.name()}_constants"][:] = lifted.values
+    return call
+
+
+def _put(buffers: dict, name: str, value) -> None:
+    """Write ``value`` into the buffer ``name`` in place (a bound buffer must stay the same
+    array), creating it if no function has."""
+    if name in buffers:
+        buffers[name][:] = value
+    else:
+        buffers[name] = np.array(value, dtype=float)
+
+
+class _Measurement:
+    """Pinocchio's numbers for the quantities a :class:`MeasuredArm` was asked for, written
+    into the shared buffers."""
+
+    def __init__(self, arm: MeasuredArm, used: tuple[str, ...], buffers: dict):
+        robot = arm.robot
+        self.model, self.data, self.frame = robot.model, robot.model.createData(), robot.frame_id
+        self.views = {}
+        for name in used:
+            arr = buffers.setdefault(
+                SYMBOL_NAMES[name], np.zeros(tuple(reversed(arm.shapes[name])))
+            )
+            self.views[name] = arr.T if arr.ndim == 2 else arr  # the quantity itself
+        if "Y_minus" in used:
+            self.model_no_gravity = robot.model_no_gravity
+            self.data_no_gravity = robot.model_no_gravity.createData()
+            self.zero = np.zeros(robot.nv)
+        self.buffers = buffers
+        self.coriolis = None
+
+    def take_coriolis(self, other: _Measurement) -> None:
+        """Compute C(q, v) for ``other`` (the dynamic stage, on the same model) in this
+        kinematic pass: ``computeCoriolisMatrix`` leaves the joint placements, Jacobians and
+        their time variation in the data as ``computeJointJacobiansTimeVariation`` does, so
+        one pass serves both stages (the engine-agreement tests would see a difference)."""
+        if "C" in other.views and self.views:
+            self.coriolis = other.views.pop("C")
+
+    def kinematics(self, q: np.ndarray, v: np.ndarray) -> None:
+        """p, R, J, dJ/dt at (q, v), those asked for (and C, see :meth:`take_coriolis`)."""
+        views = self.views
+        if not views:
+            return
+        model, data, fid = self.model, self.data, self.frame
+        if self.coriolis is not None:
+            self.coriolis[:] = pin.computeCoriolisMatrix(model, data, q, v)
+        else:
+            pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        if "p" in views or "R" in views:
+            placement = pin.updateFramePlacement(model, data, fid)
+            if "p" in views:
+                views["p"][:] = placement.translation
+            if "R" in views:
+                views["R"][:] = placement.rotation
+        if "J" in views:
+            views["J"][:] = pin.getFrameJacobian(model, data, fid, LOCAL_WORLD_ALIGNED)
+        if "J_dot" in views:
+            views["J_dot"][:] = pin.getFrameJacobianTimeVariation(
+                model, data, fid, LOCAL_WORLD_ALIGNED
+            )
+
+    def dynamics(self, q: np.ndarray, v: np.ndarray) -> None:
+        """M, C, g at (q, v) and the regressor's two parts at the reference, those asked
+        for (the kinematic function leaves (v +- v_ref)/2 and a_ref in the buffers)."""
+        model, data, views, B = self.model, self.data, self.views, self.buffers
+        if "M" in views:
+            views["M"][:] = pin.crba(model, data, q)
+        if "C" in views:
+            views["C"][:] = pin.computeCoriolisMatrix(model, data, q, v)
+        if "g" in views:
+            views["g"][:] = pin.computeGeneralizedGravity(model, data, q)
+        if "Y_plus" in views:
+            views["Y_plus"][:] = pin.computeJointTorqueRegressor(
+                model, data, q, B["velocity_plus"], B["theta_ddot_ref"]
+            )
+        if "Y_minus" in views:
+            views["Y_minus"][:] = pin.computeJointTorqueRegressor(
+                self.model_no_gravity, self.data_no_gravity, q, B["velocity_minus"], self.zero
+            )
+        if "E" in views:
+            views["E"][:] = pin.computeKineticEnergyRegressor(
+                model, data, q, v
+            ) + pin.computePotentialEnergyRegressor(model, data, q)
+
+
+class KinematicFunction:
+    """The kinematic stage ``stage`` on Pinocchio's numbers: :meth:`evaluate` leaves
+    :data:`KINEMATIC_OUTPUTS` in ``buffers`` (``regressor_velocities``: also (v +- v_ref)/2,
+    for a dynamic stage that asks for the regressor)."""
+
+    def __init__(
+        self,
+        stage,
+        buffers: dict,
+        regressor_velocities: bool = False,
+        use_compiler: bool | None = False,
+    ):
+        self.stage = stage
+        robot = stage.robot
+        t, s_hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
+        q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+        arm = MeasuredArm(robot, q, v)
+        timing = stage.timing
+        with lift_constants() as lifted:
+            outs, _ = kinematic_outputs(stage, arm, t, q, v, s_hint)
+        governed = {}
+        if timing.state_names:  # (s_d, s_d') and s_d'' as inputs; d theta_ddot_ref / d s_d''
+            sdd = timing.acceleration_symbol
+            governed = {"timing_state": timing.state_symbols, "s_ddot_d": sdd}
+            outs["theta_ddot_ref_slope"] = ca.jacobian(outs["theta_ddot_ref"], sdd)
+        if regressor_velocities:
+            outs["velocity_plus"] = 0.5 * (v + outs["theta_dot_ref"])
+            outs["velocity_minus"] = 0.5 * (v - outs["theta_dot_ref"])
+        tol = stage.singular_tolerance
+        healthy = ca.logic_and(outs["converged"], outs["margin_jacobian"] >= tol)
+        outs["kinematic_healthy"] = ca.logic_and(healthy, outs["margin_path"] >= tol)
+        used = arm.used(outs.values(), KINEMATIC_QUANTITIES)
+        inputs = {"t": t, "q": q, "v": v, "s_hint": s_hint, **governed}
+        inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
+        self.buffers = buffers
+        fn = named_function("pfollow_kinematic", inputs, outs, lifted)
+        self._function = buffered(fn, buffers, use_compiler, lifted)
+        self._measure = _Measurement(arm, used, buffers)
+
+    @property
+    def build(self):
+        """How the stage's function came to run (:class:`pfollow.engines.codegen.Build`)."""
+        return self._function.build
+
+    def share_pass(self, dynamic: DynamicFunction) -> None:
+        """Let this stage's Pinocchio pass compute the dynamic stage's C(q, v) too (the two
+        stages on one model)."""
+        self._measure.take_coriolis(dynamic.measurement)
+
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, s_hint: float) -> None:
+        """The stage at time t [s] and state (q, v), the foot point found from ``s_hint``.
+        Raises :class:`ProjectionError` or :class:`SingularConfiguration`."""
+        B, stage = self.buffers, self.stage
+        B["t"][0] = t
+        B["q"][:] = q
+        B["v"][:] = v
+        B["s_hint"][0] = s_hint
+        self._measure.kinematics(q, v)
+        self._function()
+        if B["kinematic_healthy"][0]:
+            return
+        if not B["converged"][0]:  # Newton from the hint failed: search, then once more
+            B["s_hint"][0] = project(stage.curve, B["p"], s_hint)
+            self._function()
+        for margin in stage.margin_order:
+            value = float(B[f"margin_{margin}"][0])
+            if not value >= stage.singular_tolerance:
+                raise SingularConfiguration(t, stage.singularity_message(margin, value, B["xi"]))
+
+    def reference(self, t: float, q, v, s_hint: float) -> KinematicReference:
+        """:meth:`evaluate`, as a record."""
+        self.evaluate(t, np.asarray(q, float), np.asarray(v, float), float(s_hint))
+        return self.record(t)
+
+    def record(self, t: float) -> KinematicReference:
+        """The last evaluation (at time t [s]) as a record of copies."""
+        B, stage = self.buffers, self.stage
+        point = PathPoint(
+            float(B["s"][0]), B["r"].copy(), B["rotation"].T.copy(),
+            tuple(B["curvatures"].tolist()), tuple(B["curvature_rates"].tolist()),
+        )  # fmt: skip
+        return KinematicReference(
+            s=float(B["s"][0]),
+            s_dot=float(B["s_dot"][0]),
+            xi=B["xi"].copy(),
+            xi_d=B["xi_d"].copy(),
+            xi_dot_d=B["xi_dot_d"].copy(),
+            theta_dot_ref=B["theta_dot_ref"].copy(),
+            theta_ddot_ref=B["theta_ddot_ref"].copy(),
+            position=B["p"].copy(),
+            point=point,
+            task_error=B["task_error"].copy(),
+            task_jacobian=B["task_jacobian"].T.copy(),
+            orientation_error=B["orientation_error"].copy() if stage.task_dimension > 3 else None,
+            margins={m: float(B[f"margin_{m}"][0]) for m in stage.margin_order},
+        )
+
+
+class DynamicFunction:
+    """The dynamic stage ``dynamic`` on Pinocchio's numbers, reading the kinematic stage's
+    output from ``buffers``: :meth:`evaluate` leaves ``u``, ``a_hat_rate`` and, with a
+    ``plant``, its ``applied_torque`` and event flags there."""
+
+    def __init__(
+        self,
+        dynamic,
+        task_dimension: int,
+        buffers: dict,
+        plant=None,
+        use_compiler: bool | None = False,
+        timing_states: int = 0,
+    ):
+        robot = dynamic.model
+        nv, n_law = robot.nv, dynamic.n_states
+        k = n_law + timing_states
+        t = ca.SX.sym("t")
+        q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
+        ref, ref_symbols = reference_symbols(nv, task_dimension)
+        if timing_states:  # a governed law's (s_d, s_d') follow the law's states
+            ref_symbols["s_ddot_d"] = ca.SX.sym("s_ddot_d")
+        arm = MeasuredArm(robot, q, v, ref.v_ref, ref.a_ref)
+        with lift_constants() as lifted:
+            u, rate = dynamic.symbolic(arm, q, v, ref, a[:n_law])
+            if timing_states:
+                rate = ca.vertcat(rate, a[n_law + 1], ref_symbols["s_ddot_d"])
+            outputs = {
+                "u": u,
+                "a_hat_rate": ca.reshape(rate, k, 1),
+                "command_finite": all_finite(ca.vertcat(u, rate)),
+            }
+            if plant is not None:
+                outputs["applied_torque"] = plant.symbolic_applied_torque(t, q, v, u)
+                flags = plant.symbolic_event_flags(q, u)
+                outputs.update(flags)
+                outputs["any_event"] = ca.sum1(ca.vertcat(*flags.values()))
+        used = arm.used([u, rate], DYNAMIC_QUANTITIES)
+        inputs = {"t": t, "q": q, "v": v, "a_hat": a, **ref_symbols}
+        inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
+        self.uses_regressor = "Y_plus" in used or "Y_minus" in used
+        """Whether the kinematic function must leave (v +- v_ref)/2 for the regressor."""
+        self.buffers = buffers
+        fn = named_function("pfollow_dynamic", inputs, outputs, lifted)
+        self._function = buffered(fn, buffers, use_compiler, lifted)
+        self._measure = _Measurement(arm, used, buffers)
+
+    @property
+    def build(self):
+        """How the stage's function came to run (:class:`pfollow.engines.codegen.Build`)."""
+        return self._function.build
+
+    @property
+    def measurement(self) -> _Measurement:
+        """The Pinocchio quantities this stage reads."""
+        return self._measure
+
+    def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
+        """(u, d a_hat/dt) at (q, v, a_hat) and the kinematic stage's output ``ref``."""
+        B = self.buffers
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        B["q"][:], B["v"][:] = q, v
+        fields = {
+            "s": ref.s, "s_dot": ref.s_dot, "theta_dot_ref": ref.theta_dot_ref,
+            "theta_ddot_ref": ref.theta_ddot_ref, "task_error": ref.task_error, "xi": ref.xi,
+            "xi_d": ref.xi_d, "p": ref.position, "r": ref.point.position,
+            "curvatures": ref.point.curvatures, "curvature_rates": ref.point.curvature_rates,
+            "orientation_error": 0.0 if ref.orientation_error is None else ref.orientation_error,
+        }  # fmt: skip
+        for name, value in fields.items():
+            B[name][:] = value
+        B["rotation"].T[:] = ref.point.rotation
+        B["task_jacobian"].T[:] = ref.task_jacobian
+        if self.uses_regressor:
+            _put(B, "velocity_plus", 0.5 * (v + ref.theta_dot_ref))
+            _put(B, "velocity_minus", 0.5 * (v - ref.theta_dot_ref))
+        self.evaluate(0.0, q, v, a_hat)
+        return B["u"].copy(), B["a_hat_rate"].copy()
+
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat) -> None:
+        """The stage at (t, q, v, a_hat) after the kinematic stage's evaluation at (t, q, v).
+        Raises :class:`NonFiniteState` if the torque or the estimate rate is not finite."""
+        B = self.buffers
+        B["a_hat"][:] = a_hat
+        self._measure.dynamics(q, v)
+        self._function()
+        if not B["command_finite"][0]:
+            raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
+
+
+class ControllerFunctions:
+    """Both stages of ``controller`` on Pinocchio's numbers, sharing their buffers."""
+
+    def __init__(self, controller, plant=None, use_compiler: bool | None = False):
+        self.buffers: dict[str, np.ndarray] = {}
+        task = controller.kinematic.task_dimension
+        timing = controller.kinematic.timing
+        self.dynamic = DynamicFunction(
+            controller.dynamic, task, self.buffers, plant, use_compiler, len(timing.state_names)
+        )
+        self.kinematic = KinematicFunction(
+            controller.kinematic, self.buffers, self.dynamic.uses_regressor, use_compiler
+        )
+        if controller.kinematic.robot is controller.dynamic.model:
+            self.kinematic.share_pass(self.dynamic)
+        self._law_states = controller.dynamic.n_states
+        self.governor = None
+        """A governed timing law's s_d'' as a function of the torque's two parts
+        (:meth:`evaluate`), None for a law of time alone."""
+        if timing.state_names:
+            nv = controller.dynamic.model.nv
+            u0, b = ca.SX.sym("governor_u0", nv), ca.SX.sym("governor_slope", nv)
+            z = timing.state_symbols
+            with lift_constants() as lifted:
+                sdd = timing.symbolic_acceleration(u0, b, z[0], z[1])
+            inputs = {"governor_u0": u0, "governor_slope": b, "timing_state": z}
+            fn = named_function("pfollow_governor", inputs, {"s_ddot_d": sdd}, lifted)
+            self.governor = buffered(fn, self.buffers, use_compiler, lifted)
+
+    @property
+    def builds(self) -> list:
+        """How each function came to run (:class:`pfollow.engines.codegen.Build`)."""
+        governor = [] if self.governor is None else [self.governor.build]
+        return [self.kinematic.build, self.dynamic.build, *governor]
+
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
+        """Both stages at (t, q, v, a_hat), the foot point found from ``s_hint``."""
+        if self.governor is None:
+            self.kinematic.evaluate(t, q, v, s_hint)
+            self.dynamic.evaluate(t, q, v, a_hat)
+            return
+        self._evaluate_governed(t, q, v, a_hat, s_hint)
+
+    def _evaluate_governed(self, t, q, v, a_hat, s_hint) -> None:
+        """The stages with a governed timing law (:mod:`pfollow.planning.governor`): the
+        kinematic stage at s_d'' = 0 and its slope d theta_ddot_ref / d s_d''; the dynamic
+        stage at s_d'' = 0 and 1, whose torques give u = u0 + b s_d'' (exact: the law is
+        affine in theta_ddot_ref); the governor's s_d''; the dynamic stage once more there,
+        which leaves u, the state's rate and the plant's torque as for any law."""
+        B = self.buffers
+        B["timing_state"][:] = a_hat[self._law_states :]
+        B["s_ddot_d"][0] = 0.0
+        self.kinematic.evaluate(t, q, v, s_hint)
+        a_ref, slope = B["theta_ddot_ref"].copy(), B["theta_ddot_ref_slope"]
+        self.dynamic.evaluate(t, q, v, a_hat)
+        B["governor_u0"][:] = B["u"]
+        B["theta_ddot_ref"][:] = a_ref + slope
+        self.dynamic.evaluate(t, q, v, a_hat)
+        B["governor_slope"][:] = B["u"] - B["governor_u0"]
+        self.governor()  # writes s_d'' into the buffer the stages read
+        B["theta_ddot_ref"][:] = a_ref + slope * B["s_ddot_d"][0]
+        self.dynamic.evaluate(t, q, v, a_hat)
+
+
+def evaluate_measured(robot, expressions: Callable, q, v, v_ref, a_ref, a_hat) -> list:
+    """``expressions(arm, q, v, v_ref, a_ref, a_hat)`` (CasADi expressions on the
+    :class:`MeasuredArm` of ``robot``) at these numbers, as arrays."""
+    nq, nv, k = robot.nq, robot.nv, len(a_hat)
+    shapes = {"q": nq, "v": nv, "theta_dot_ref": nv, "theta_ddot_ref": nv, "a_hat": k}
+    sym = {name: ca.SX.sym(name, n) for name, n in shapes.items()}  # in the argument order
+    arm = MeasuredArm(robot, sym["q"], sym["v"], sym["theta_dot_ref"], sym["theta_ddot_ref"])
+    outs = expressions(arm, *sym.values())
+    used = arm.used(outs, DYNAMIC_QUANTITIES)
+    inputs = {**sym, **{SYMBOL_NAMES[n]: arm.symbols[n] for n in used}}
+    fn = named_function("pfollow_measured", inputs, {f"out{i}": x for i, x in enumerate(outs)})
+    B: dict[str, np.ndarray] = {}
+    call = BufferedFunction(fn, B)
+    q, v = np.asarray(q, float), np.asarray(v, float)
+    B["q"][:], B["v"][:], B["a_hat"][:] = q, v, a_hat
+    B["theta_dot_ref"][:], B["theta_ddot_ref"][:] = v_ref, a_ref
+    _put(B, "velocity_plus", 0.5 * (v + v_ref))
+    _put(B, "velocity_minus", 0.5 * (v - v_ref))
+    _Measurement(arm, used, B).dynamics(q, v)
+    call()
+    return [B[f"out{i}"].T.copy() for i in range(len(outs))]
