@@ -9,7 +9,7 @@ import pytest
 from conftest import RTR_URDF
 
 from pfollow.io.inspection import inspect_robot
-from pfollow.model.robot import locate_urdf
+from pfollow.model.urdf_files import locate_urdf
 
 ROBOTS = ["ur5", "finger_edu", "kinova", "panda", str(RTR_URDF)]
 

@@ -237,7 +237,7 @@ def test_a_missing_mesh_warns_once_at_load(tmp_path):
     import warnings
 
     from pfollow.exceptions import MeshNotFound
-    from pfollow.model.robot import example_urdf
+    from pfollow.model.urdf_files import example_urdf
 
     urdf, _ = example_urdf("ur5")
     lonely = tmp_path / "ur5.urdf"  # its meshes stay behind
@@ -259,7 +259,7 @@ def test_example_urdf_is_the_file_example_robot_datas_loader_builds_from(name):
     is the one its constructor loads."""
     from example_robot_data.robots_loader import ROBOTS
 
-    from pfollow.model.robot import example_urdf
+    from pfollow.model.urdf_files import example_urdf
 
     loader = ROBOTS[name]()
     path, package_dirs = example_urdf(name)

@@ -18,7 +18,8 @@ import pinocchio as pin
 from ..exceptions import InvalidInertia, ModelError
 from ..model.inertia import body_names, check_inertia, check_urdf_inertials
 from ..model.meshes import resolve_mesh
-from ..model.robot import check_arm, locate_urdf
+from ..model.robot import check_arm
+from ..model.urdf_files import locate_urdf
 from ..model.urdf_native import native_call
 
 
