@@ -80,8 +80,13 @@ def test_theta_ddot_ref_along_a_simulated_trajectory(ur5):
 
 
 def test_joint_count_must_match_the_task(ur5):
-    with pytest.raises(InvalidParameter, match=r"controller.kinematic.orientation.*locked_joints"):
+    from pfollow.io.keys import PARAMETER_KEYS
+
+    with pytest.raises(
+        InvalidParameter, match=r"orientation \(orientation\).*\(locked_joints\)"
+    ) as e:
         KinematicController(ur5, HELIX, ConstantSpeed(0.05))
+    assert "controller.kinematic.orientation" in e.value.render(PARAMETER_KEYS)
     lock = {"wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0}
     reduced = Robot.from_example("ur5", "tool0", locked_joints=lock)
     with pytest.raises(InvalidParameter, match="needs 6 joints"):
