@@ -242,3 +242,36 @@ def test_parametrisation_split_is_y_pi(kind, rtr, ur5, rng):
         if kind != "log_cholesky":  # affine in the estimates: tau_0 + Y1 a
             tau0, Y1_0 = par.evaluate(q, v, vr, ar)
             np.testing.assert_allclose(tau0 + Y1_0 @ a_true, tau, atol=1e-10)
+
+
+def test_both_arms_are_the_arm_a_stage_is_written_on(rtr):
+    """The Arm protocol (pfollow/interface.py) is what a stage may ask: both engines' arms
+    have every member, with the protocol's parameters; only the compiled engine's symbolic
+    arm is a PlantArm (the pinocchio engine steps the plant with Pinocchio); and every arm
+    operation that the stages' code calls (control/, the parametrisations, the plant) is in
+    the protocol, read from their source."""
+    import inspect
+    import re
+
+    from pfollow.engines.measured import MeasuredArm
+    from pfollow.interface import Arm, PlantArm
+
+    q, v = ca.SX.sym("q", 3), ca.SX.sym("v", 3)
+    symbolic, measured = SymbolicArm(rtr), MeasuredArm(rtr, q, v)
+    assert isinstance(symbolic, Arm) and isinstance(measured, Arm)
+    assert isinstance(symbolic, PlantArm) and not isinstance(measured, PlantArm)
+    members = {n for n, m in vars(Arm).items() if callable(m) and not n.startswith("_")}
+    plant = {n for n, m in vars(PlantArm).items() if callable(m) and not n.startswith("_")}
+    for arm, names in ((symbolic, members | plant), (measured, members)):
+        for name in names:
+            wanted = list(inspect.signature(getattr(PlantArm, name)).parameters)[1:]
+            assert list(inspect.signature(getattr(arm, name)).parameters) == wanted, name
+    called = set()
+    package = ROOT / "pfollow"
+    sources = [*(package / "control").glob("*.py"), *(package / "model/parametrization").glob(
+        "*.py"), package / "model/plant.py"]  # fmt: skip
+    for path in sources:
+        called |= set(re.findall(r"\barm\.([a-z_]+)\b", path.read_text()))
+    data = {"robot", "nq", "nv", "parameters"}
+    assert called, "the scan found no arm calls"
+    assert called <= members | plant | data, called - (members | plant | data)

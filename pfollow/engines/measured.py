@@ -1,11 +1,11 @@
 """The arm as Pinocchio measures it: the quantities the stages ask of an arm as CasADi
 symbols, filled at every evaluation with Pinocchio's numbers (the ``pinocchio`` engine).
 
-The stages are written once, against an arm with ``tool_pose``, ``tool_jacobian``,
-``configuration_rate``, ``time_derivative``, ``rnea``, ``slotine_li_torque``,
-``mass_matrix`` and ``coriolis_matrix``. :class:`~pfollow.engines.arm.SymbolicArm` answers
-with expressions of q derived from the model (the compiled engine). :class:`MeasuredArm`
-answers with symbols for what Pinocchio computes at the state (q, v):
+The stages are written once, against the arm of :class:`pfollow.interface.Arm` (its
+operations, checked against both arms by tests/test_contracts.py).
+:class:`~pfollow.engines.arm.SymbolicArm` answers with expressions of q derived from the model
+(the compiled engine). :class:`MeasuredArm` answers with symbols for what Pinocchio computes at
+the state (q, v):
 
 - for the kinematic stage, the tool position p, its rotation R (tool to world), the
   LOCAL_WORLD_ALIGNED Jacobian J (6 x nv, (p_dot, omega) = J v) and dJ/dt;
