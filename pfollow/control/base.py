@@ -8,9 +8,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ..constants import constant
+from ..interface import Arm, KinematicReference, ReferenceExpressions
 from ..model.robot import Robot
 from .gains import Gain, gain_matrix, revision
-from .kinematic import KinematicReference, ReferenceExpressions
 
 
 class ControlOutput(NamedTuple):
@@ -77,7 +77,7 @@ class DynamicController(ABC):
         """z(0) at the initial state (q, v) (empty without :attr:`state_names`)."""
         return np.zeros(len(self.state_names))
 
-    def symbolic(self, arm, q, v, ref: ReferenceExpressions, a_hat) -> tuple:
+    def symbolic(self, arm: Arm, q, v, ref: ReferenceExpressions, a_hat) -> tuple:
         """(u, d a_hat/dt) as CasADi expressions: :meth:`symbolic_model_torque` minus
         Kd e_dot [minus (P J)^T e_xi]. ``arm`` is the SymbolicArm of :attr:`model`."""
         e_dot = v - ref.v_ref
@@ -88,7 +88,7 @@ class DynamicController(ABC):
         return u, rate
 
     @abstractmethod
-    def symbolic_model_torque(self, arm, q, v, ref: ReferenceExpressions, a_hat, e_dot):
+    def symbolic_model_torque(self, arm: Arm, q, v, ref: ReferenceExpressions, a_hat, e_dot):
         """(tau_model, d a_hat/dt) before the damping -Kd e_dot, as CasADi expressions:
         the law itself, on the arm ``arm`` (:class:`~pfollow.engines.arm.SymbolicArm` on
         the compiled engine, :class:`~pfollow.engines.measured.MeasuredArm` on the pinocchio

@@ -8,7 +8,7 @@ import casadi as ca
 
 from ..constants import constant
 from ..exceptions import InvalidParameter, literal
-from ..interface import KinematicReference, ReferenceExpressions
+from ..interface import Arm, KinematicReference, ReferenceExpressions
 from ..model.robot import Robot
 from ..path.curves import Curve
 from ..path.kinematics import (
@@ -174,7 +174,7 @@ class KinematicController(KinematicStage):
             f"q2 = {xi[1]:.3g} m)"
         )
 
-    def symbolic(self, arm, t, q, v, s) -> ReferenceExpressions:
+    def symbolic(self, arm: Arm, t, q, v, s) -> ReferenceExpressions:
         """Eq. (27) as CasADi expressions of the symbols t, q, v and the foot point s.
 
         theta_dot_ref = J^-1 Q G w (the orthogonal form, w = xi_dot_d - Kp e_xi) depends on

@@ -6,6 +6,7 @@ import casadi as ca
 
 from ..constants import constant
 from ..exceptions import InvalidParameter
+from ..interface import Arm
 from ..model.robot import Robot
 from ..path.curves import Curve, rotation_matrix
 from ..path.timing import TimingLaw
@@ -78,7 +79,7 @@ class PoseKinematicController(KinematicStage):
             return f"the 6-D task Jacobian is singular (|det A|/prod|A_i| = {value:.3g})"
         return f"the tool is at a centre of curvature of the path (h = {value:.3g})"
 
-    def symbolic(self, arm, t, q, v, s) -> ReferenceExpressions:
+    def symbolic(self, arm: Arm, t, q, v, s) -> ReferenceExpressions:
         """The 6-D task as CasADi expressions of t, q, v and the foot point s (as
         :meth:`KinematicController.symbolic`). e_R = log3(R_d^T R) (:func:`log3`); the task
         Jacobian A = d chi / dt / v by automatic differentiation (the orientation rows are the

@@ -5,6 +5,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -15,6 +16,9 @@ from ..pseudo_inertia import (
     consistency_margin,
 )
 from ..robot import Robot
+
+if TYPE_CHECKING:  # a type only: the model layer does not import the stages' interface
+    from ...interface import Arm
 
 
 class Parametrization(ABC):
@@ -45,7 +49,7 @@ class Parametrization(ABC):
         balance of the composite law."""
         return ca.SX(0.0)
 
-    def symbolic_torque(self, arm, q, v, v_ref, a_ref, a_hat):
+    def symbolic_torque(self, arm: Arm, q, v, v_ref, a_ref, a_hat):
         """tau_known + Y1 a_hat (eq. 36) as a CasADi expression, affine in the symbol a_hat
         (Y1 = d tau / d a_hat follows by automatic differentiation), on the arm ``arm`` of
         :attr:`model` (see :meth:`DynamicController.symbolic_model_torque`)."""
