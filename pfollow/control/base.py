@@ -96,11 +96,11 @@ class DynamicController(ABC):
 
     def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(u, d a_hat/dt) at state (q, v) with estimate a_hat, evaluated on Pinocchio's
-        numbers (:class:`~pfollow.engines.pinocchio.DynamicFunction`)."""
+        numbers (:class:`~pfollow.engines.evaluators.DynamicFunction`)."""
         return self.evaluator(len(ref.task_error)).torque(q, v, ref, a_hat)
 
     def evaluator(self, task_dimension: int):
-        """This law's :class:`~pfollow.engines.pinocchio.DynamicFunction` for a task of
+        """This law's :class:`~pfollow.engines.evaluators.DynamicFunction` for a task of
         ``task_dimension``, built on first use and again after a gain changes."""
         from ..engines.evaluators import DynamicFunction
 

@@ -93,7 +93,7 @@ class KinematicStage:
 
     def reference(self, t: float, q, v, s_hint: float) -> KinematicReference:
         """theta_dot_ref and theta_ddot_ref at time t [s] and state (q, v), evaluated on
-        Pinocchio's numbers (:class:`~pfollow.engines.pinocchio.KinematicFunction`).
+        Pinocchio's numbers (:class:`~pfollow.engines.evaluators.KinematicFunction`).
 
         ``s_hint`` warm-starts the projection (the previous foot point). Raises
         :class:`SingularConfiguration` where a singularity margin is below
@@ -102,7 +102,7 @@ class KinematicStage:
         return self.evaluator().reference(t, q, v, s_hint)
 
     def evaluator(self):
-        """This stage's :class:`~pfollow.engines.pinocchio.KinematicFunction`, built on
+        """This stage's :class:`~pfollow.engines.evaluators.KinematicFunction`, built on
         first use and again after a gain changes."""
         from ..engines.evaluators import KinematicFunction
 

@@ -59,7 +59,7 @@ class PathFollowingController:
         return ControlOutput(B["u"].copy(), B["a_hat_rate"].copy(), reference)
 
     def evaluator(self):
-        """Both stages' :class:`~pfollow.engines.pinocchio.ControllerFunctions`, built on
+        """Both stages' :class:`~pfollow.engines.evaluators.ControllerFunctions`, built on
         first use and again after a gain of either stage changes."""
         from ..engines.evaluators import ControllerFunctions
 
