@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-EXIT_INTERRUPTED = 130
+from ..io.exit_status import EXIT_INTERRUPTED
 
 
 def add_sweep_parser(sub) -> None:
