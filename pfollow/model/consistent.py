@@ -25,6 +25,7 @@ what they do not stays as near the URDF as the data allow.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -32,7 +33,7 @@ import numpy as np
 
 from ..exceptions import InvalidParameter, PfollowError
 from ..extras import EXTRAS, require_extra
-from .identification import MotionSamples, friction_columns
+from .identification import MotionSamples, motion_regressor
 from .pseudo_inertia import consistency_margin, pseudo_inertia
 from .robot import Robot
 
@@ -94,17 +95,8 @@ def identify_consistent(
     friction = tuple(friction)
     nb, nv = robot.model.njoints - 1, robot.nv
     n_std, n_f = 10 * nb, len(friction) * nv
-    blocks, torques = [], []
-    for m in motions:
-        rows = [
-            robot.regressor(q, v, v, a)
-            for q, v, a in zip(m.q[::stride], m.v[::stride], m.a[::stride], strict=True)
-        ]
-        blocks.append(
-            np.hstack([np.vstack(rows), friction_columns(m.v[::stride], friction, smoothing)])
-        )
-        torques.append(m.u[::stride].reshape(-1))  # fmt: skip
-    A, u = np.vstack(blocks), np.concatenate(torques)
+    A = np.vstack([motion_regressor(robot, m, stride, friction, smoothing) for m in motions])
+    u = np.concatenate([m.u[::stride].reshape(-1) for m in motions])
     if A.shape[0] < 2 * (n_std + n_f) // 3:
         raise InvalidParameter(
             f"{A.shape[0] // nv} samples are too few for {nb} bodies' parameters; record longer",
@@ -115,8 +107,12 @@ def identify_consistent(
     Q, R = np.linalg.qr(A / scale, mode="reduced")
     c = Q.T @ u
     norm = max(float(np.linalg.norm(u)), 1e-12)
-    plain, *_ = np.linalg.lstsq(A, u, rcond=None)
-    plain_residual = float(np.linalg.norm(u - A @ plain))
+    # least squares' residual from the same factor: what no x reaches (u off Q's columns)
+    # and the small problem's own, instead of a second solve on the whole stack
+    plain, *_ = np.linalg.lstsq(R, c, rcond=None)
+    plain_residual = math.hypot(
+        float(np.linalg.norm(u - Q @ c)), float(np.linalg.norm(R @ plain - c))
+    )
 
     z = cp.Variable(n_std + n_f)  # x = z / scale
     x = cp.multiply(1.0 / scale, z)

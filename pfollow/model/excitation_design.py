@@ -25,12 +25,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
-import pinocchio as pin
 
 from ..exceptions import InvalidParameter
 from .identifiability import BaseParameters, base_parameters
+from .identification import MotionSamples, motion_regressor
+from .limits import joint_limits
 from .robot import Robot
 
 __all__ = ["ExcitationDesign", "FourierTrajectory", "design_excitation"]
@@ -91,23 +93,14 @@ class ExcitationDesign:
 
 
 def _limits(robot: Robot, margin: float):
-    model = robot.model
-    lower = np.asarray(model.lowerPositionLimit, float)
-    upper = np.asarray(model.upperPositionLimit, float)
-    finite = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)
-    lower = np.where(finite, lower, -math.pi)
-    upper = np.where(finite, upper, math.pi)
+    """(middle, half range, speed, effort) per joint within ``margin`` of the URDF's limits
+    (:func:`pfollow.model.limits.joint_limits`; +-pi where a joint has no position limit)."""
+    limits = joint_limits(robot, "urdf", "urdf", names=("limits", "limits", "limits"))
+    lower = np.where(np.isnan(limits.lower), -math.pi, limits.lower)
+    upper = np.where(np.isnan(limits.upper), math.pi, limits.upper)
     middle, half = 0.5 * (lower + upper), 0.5 * (upper - lower) * margin
-    velocity = np.asarray(model.velocityLimit, float)
-    effort = np.asarray(model.effortLimit, float)
-    for name, values in (("velocity", velocity), ("effort", effort)):
-        if not (np.all(np.isfinite(values)) and np.all(values > 0)):
-            raise InvalidParameter(
-                f"{robot.name}: the URDF gives no positive {name} limit for every joint "
-                f"({values.tolist()}); an excitation is designed within them",
-                name="limits",
-            )
-    return middle, half, velocity * margin, effort * margin
+    velocity, torque = cast(np.ndarray, limits.velocity), cast(np.ndarray, limits.torque)
+    return middle, half, velocity * margin, torque * margin  # ("urdf" gives both, or raises)
 
 
 def design_excitation(
@@ -147,7 +140,6 @@ def design_excitation(
     middle, half, v_max, tau_max = _limits(robot, margin)
     nv, free = robot.nv, harmonics - 1
     t = np.linspace(0.0, period, samples, endpoint=False)
-    model, data = robot.model, robot.model.createData()
     pi = robot.standard_parameters
     cache: dict = {}
 
@@ -161,8 +153,7 @@ def design_excitation(
         if key not in cache:
             cache.clear()
             q, v, acc = unpack(x).sample(t)
-            Y = np.vstack([pin.computeJointTorqueRegressor(model, data, *s)
-                           for s in zip(q, v, acc, strict=True)])  # fmt: skip
+            Y = motion_regressor(robot, MotionSamples(t, q, v, acc, np.zeros_like(v)))
             W = base.regressor(Y)
             scale = np.linalg.norm(W, axis=0)
             sv = np.linalg.svd(W / np.where(scale > 0, scale, 1.0), compute_uv=False)

@@ -114,5 +114,5 @@ def stacked_regressor(robot: Robot, samples: int, seed: int = 0) -> np.ndarray:
     for _ in range(samples):
         q = pin.randomConfiguration(model, lower, upper)
         v, a = rng.uniform(-2, 2, robot.nv), rng.uniform(-2, 2, robot.nv)
-        rows.append(robot.regressor(q, v, v, a))
+        rows.append(robot.inverse_dynamics_regressor(q, v, a))
     return np.vstack(rows)

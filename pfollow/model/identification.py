@@ -32,6 +32,7 @@ import numpy as np
 
 from ..exceptions import InvalidParameter, literal
 from .identifiability import BaseParameters
+from .parametrization.friction import FRICTION_KINDS
 from .robot import Robot
 
 __all__ = [
@@ -41,6 +42,7 @@ __all__ = [
     "filtered_motion",
     "friction_columns",
     "identify_base",
+    "motion_regressor",
 ]
 
 FILTER_ORDER = 4
@@ -152,11 +154,6 @@ class Identification:
         return np.sqrt(np.mean(error**2, axis=0)) / np.sqrt(np.mean(motion.u**2, axis=0))
 
 
-FRICTION_KINDS = ("viscous", "coulomb")
-"""The friction terms a joint's torque may carry: viscous f_v v [N m s/rad], Coulomb
-f_c sign(v) [N m] (tanh(v / eps) with a smoothing eps > 0), as the plant's friction is."""
-
-
 def friction_columns(v: np.ndarray, friction: Sequence[str], smoothing: float) -> np.ndarray:
     """The friction part of the regressor for the velocities v (N x nv): per kind in
     ``friction`` one column per joint, as (N nv) x (len(friction) nv) rows in the order of
@@ -178,17 +175,28 @@ def friction_columns(v: np.ndarray, friction: Sequence[str], smoothing: float) -
     return np.hstack(blocks) if blocks else np.zeros((n * nv, 0))
 
 
+def motion_regressor(
+    robot: Robot, motion: MotionSamples, stride: int = 1, friction: Sequence[str] = (),
+    smoothing: float = 0.0,
+) -> np.ndarray:  # fmt: skip
+    """The inverse dynamics regressor Y(q, v, a) of every ``stride``-th sample of ``motion``
+    stacked ((N nv) x n_parameters, standard parameters), then the ``friction`` columns
+    (:func:`friction_columns`)."""
+    rows = [
+        robot.inverse_dynamics_regressor(q, v, a)
+        for q, v, a in zip(motion.q[::stride], motion.v[::stride], motion.a[::stride], strict=True)
+    ]
+    return np.hstack([np.vstack(rows), friction_columns(motion.v[::stride], friction, smoothing)])
+
+
 def _stack(
     robot: Robot, base: BaseParameters, motion: MotionSamples, stride: int,
     friction: Sequence[str] = (), smoothing: float = 0.0,
 ) -> np.ndarray:  # fmt: skip
-    rows = [
-        robot.regressor(q, v, v, a)
-        for q, v, a in zip(motion.q[::stride], motion.v[::stride], motion.a[::stride], strict=True)
-    ]
-    return np.hstack(
-        [base.regressor(np.vstack(rows)), friction_columns(motion.v[::stride], friction, smoothing)]
-    )
+    """:func:`motion_regressor` on the base parameters (the friction columns kept)."""
+    Y = motion_regressor(robot, motion, stride, friction, smoothing)
+    n = robot.n_parameters
+    return np.hstack([base.regressor(Y[:, :n]), Y[:, n:]])
 
 
 def identify_base(

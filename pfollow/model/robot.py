@@ -396,5 +396,11 @@ class Robot:
             self.model_no_gravity, self._data_no_gravity, q, wm, np.zeros(self.model.nv)
         )
 
+    def inverse_dynamics_regressor(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Y(q, v, a), nv x n_parameters, with Y pi = rnea(q, v, a) = M a + C v + D: the
+        Slotine-Li regressor at v_ref = v, a_ref = a (:meth:`regressor`), in one call, since
+        its second polarised term vanishes there."""
+        return pin.computeJointTorqueRegressor(self.model, self.data, q, v, a)
+
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"

@@ -76,7 +76,10 @@ def _number(element: ET.Element, key: str, where: str, default: str | None = Non
 def link_inertias(urdf: str | Path) -> dict[str, pin.Inertia]:
     """Each link's inertia in its own frame, from its ``<inertial>`` (links without one are
     left out)."""
-    root = ET.parse(urdf).getroot()
+    return _inertias(ET.parse(urdf).getroot(), urdf)
+
+
+def _inertias(root: ET.Element, urdf: str | Path) -> dict[str, pin.Inertia]:
     out = {}
     for link in root.iter("link"):
         inertial = link.find("inertial")
@@ -117,8 +120,8 @@ def body_parts(robot: Robot) -> list[BodyPart]:
     if robot.urdf_path is None:
         raise ModelError(f"{robot.name}: the model has no URDF to rewrite")
     urdf = robot.urdf_path
-    inertias = link_inertias(urdf)
-    children = _child_links(ET.parse(urdf).getroot())
+    root = ET.parse(urdf).getroot()
+    inertias, children = _inertias(root, urdf), _child_links(root)
     model = robot.model
     links_of: dict[int, list[pin.Frame]] = {j: [] for j in range(1, model.njoints)}
     for frame in model.frames:
