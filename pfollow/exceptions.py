@@ -41,7 +41,11 @@ class PfollowError(Exception):
         where ``keys`` has none)."""
         if not self.mentions:
             return str(self)
-        return self.template.format_map({n: keys.get(n, n) for n in self.mentions})
+        return self._named(self.template, keys)
+
+    def _named(self, template: str, keys: Mapping[str, str]) -> str:
+        """``template`` with each mention named ``keys[name]``, or its own name."""
+        return template.format_map({n: keys.get(n, n) for n in self.mentions})
 
 
 class MissingExtra(PfollowError, ImportError):
@@ -119,9 +123,7 @@ class InvalidParameter(PfollowError, ValueError):
     def renamed(self, names: Iterable[str], keys: Mapping[str, str] | None = None) -> str:
         """The message with ``names`` (one per :attr:`names`) in place of the parameters, and
         the mentioned ones named by ``keys`` (:meth:`PfollowError.render`)."""
-        message = self.message
-        if self.mentions:
-            message = message.format_map({n: (keys or {}).get(n, n) for n in self.mentions})
+        message = self._named(self.message, keys or {}) if self.mentions else self.message
         return f"{', '.join(names)}: {message}"
 
 
