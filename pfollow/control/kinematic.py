@@ -10,7 +10,7 @@ from ..constants import constant
 from ..exceptions import InvalidParameter, literal
 from ..interface import Arm, KinematicReference, ReferenceExpressions
 from ..model.robot import Robot
-from ..path.curves import Curve
+from ..path.curves import Curve, foot_point, project
 from ..path.kinematics import (
     KINEMATICS,
     OrthogonalKinematics,
@@ -109,6 +109,23 @@ class KinematicStage:
         if self._evaluator is None or self._evaluator[0] != revision(self):
             self._evaluator = (revision(self), KinematicFunction(self, {}))
         return self._evaluator[1]
+
+    @property
+    def projection_window(self) -> float:
+        """How far [m] the foot point may move from its hint in one evaluation."""
+        return self.curve.projection_window
+
+    def symbolic_foot_point(self, p, s_hint) -> tuple:
+        """(s, converged): the foot point of the tool position p on the path, by a fixed
+        number of Newton steps from ``s_hint``, as CasADi expressions
+        (:func:`pfollow.path.curves.foot_point`)."""
+        return foot_point(self.curve, p, s_hint)
+
+    def search_foot_point(self, p, s_hint: float) -> float:
+        """The foot point [m] of p searched for near ``s_hint``, where the traced Newton steps
+        have not converged (:func:`pfollow.path.curves.project`; raises
+        :class:`ProjectionError` if there is none)."""
+        return project(self.curve, p, s_hint)
 
     def symbolic_coordinates(self, p, s) -> PathCoordinates:
         """The path coordinates of p at the foot point s as CasADi expressions (eqs. 12-16,

@@ -13,14 +13,7 @@ from collections.abc import Callable
 import casadi as ca
 
 from ..interface import ReferenceExpressions
-from ..path.curves import Curve, PathPoint
-
-NEWTON_ITERATIONS = 2
-"""Newton steps of the projection per evaluation, from the predicted foot point (s + s_dot dt,
-off by O(dt^2)). One step is not enough at larger steps: rtr_spline (dt = 5 ms) then fell
-back to the sampled search 147 times in 12 s; with two, never."""
-PROJECTION_TOLERANCE = 1e-9
-"""Largest last Newton step [m, relative above 1 m] for a converged projection."""
+from ..path.curves import PathPoint
 
 KINEMATIC_OUTPUTS = (
     "s", "converged", "xi_dot_d", "theta_dot_ref", "theta_ddot_ref", "s_dot", "task_error",
@@ -36,37 +29,15 @@ def all_finite(x) -> ca.SX:
     return ca.fabs(ca.sum1(x)) < ca.inf
 
 
-def foot_point(curve: Curve, p, s_hint) -> tuple:
-    """(s, converged): Newton on (T(s), p - r(s)) = 0 from ``s_hint``, a fixed number of
-    steps (:data:`NEWTON_ITERATIONS`), so that it traces. Converged: every iterate at a
-    minimum of the distance, the last step below :data:`PROJECTION_TOLERANCE`, and s within
-    the curve's projection window of the hint (as :func:`pfollow.path.curves.project`, which an
-    engine calls when this has not converged)."""
-    sym = ca.SX.sym("s")
-    terms = ca.Function("pfollow_terms", [sym], curve.symbolic_derivatives(sym, 2))
-    s, step, minimum = s_hint, ca.SX(0.0), ca.SX(1.0)
-    for _ in range(NEWTON_ITERATIONS):
-        r, d1, d2 = terms(s)
-        f = ca.dot(d1, p - r)
-        fp = ca.dot(d2, p - r) - 1.0
-        minimum = ca.logic_and(minimum, fp < -1e-9)
-        step = -f / fp
-        s = s + step
-    scale = ca.fmax(1.0, ca.fabs(s))
-    converged = ca.logic_and(minimum, ca.fabs(step) <= PROJECTION_TOLERANCE * scale)
-    converged = ca.logic_and(converged, ca.fabs(s - s_hint) <= curve.projection_window)
-    return s, converged
-
-
 def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, object]:
     """(outputs, ref): the kinematic stage at the foot point found from ``s_hint``
-    (:func:`foot_point`), as a dict of :data:`KINEMATIC_OUTPUTS` and as the
+    (the stage's ``symbolic_foot_point``), as a dict of :data:`KINEMATIC_OUTPUTS` and as the
     :class:`~pfollow.control.kinematic.ReferenceExpressions` the dynamic stage reads.
     The foot point is a pure symbol while the stage is traced (automatic differentiation by
     s needs one) and substituted afterwards."""
     s_sym = ca.SX.sym("s")
     traced = kinematic.symbolic(arm, t, q, v, s_sym)
-    s, converged = foot_point(kinematic.curve, traced.position, s_hint)
+    s, converged = kinematic.symbolic_foot_point(traced.position, s_hint)
 
     def at_foot(x):  # and at the run's time, for a law with a clock of its own
         return kinematic.timing.at_time([ca.substitute(ca.SX(x), s_sym, s)], t)[0]

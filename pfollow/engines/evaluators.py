@@ -23,7 +23,7 @@ from ..exceptions import (
     SingularConfiguration,
 )
 from ..interface import KinematicReference
-from ..path.curves import PathPoint, project
+from ..path.curves import PathPoint
 from .cascade import all_finite, kinematic_outputs, reference_symbols
 from .codegen import build
 from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, SYMBOL_NAMES, MeasuredArm
@@ -212,7 +212,7 @@ class KinematicFunction:
         if B["kinematic_healthy"][0]:
             return
         if not B["converged"][0]:  # Newton from the hint failed: search, then once more
-            B["s_hint"][0] = project(stage.curve, B["p"], s_hint)
+            B["s_hint"][0] = stage.search_foot_point(B["p"], s_hint)
             self._function()
         for margin in stage.margin_order:
             value = float(B[f"margin_{margin}"][0])

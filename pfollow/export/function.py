@@ -90,7 +90,6 @@ def controller_export(
     symbolic form and :class:`~pfollow.exceptions.ModelError` when the symbolic model of an
     arm disagrees with Pinocchio."""
     from ..exceptions import InvalidParameter, ProjectionError
-    from ..path.curves import project
 
     if unhealthy_torque not in UNHEALTHY_TORQUES:
         raise InvalidParameter(
@@ -129,7 +128,7 @@ def controller_export(
     output_ok = all_finite(ca.vertcat(u, rate))
     ill = ca.logic_or(out["margin_jacobian"] < tol, out["margin_path"] < tol)
     step = s_dot * period  # the foot point's predicted move, trusted within the window
-    window = ctl.kinematic.curve.projection_window
+    window = ctl.kinematic.projection_window
     status = (1 - out["converged"]) + 2 * ill + 4 * (1 - input_ok) + 8 * limited
     status = status + 16 * (1 - output_ok)
     hold = (1 - out["converged"]) + ill + (1 - input_ok) + (1 - output_ok) > 0
@@ -165,7 +164,7 @@ def controller_export(
     )  # fmt: skip
     q0 = np.asarray(experiment.config.simulation.q0, float)
     try:
-        s0 = project(ctl.kinematic.curve, robot.tool_position(q0), 0.0)
+        s0 = ctl.kinematic.search_foot_point(robot.tool_position(q0), 0.0)
     except ProjectionError:  # a start far off the path: the caller sets the guess
         s0 = 0.0
     return ControllerExport(

@@ -339,12 +339,11 @@ class Simulator:
 
     def _run_compiled(self, engine, q, v, a, s0, n_steps, record_every, progress):
         from ..exceptions import ProjectionError
-        from ..path.curves import project
 
         wall0 = time.perf_counter()
         kinematic = self.controller.kinematic  # the first foot point as the pinocchio engine
         try:  # finds it, with its sampled fallback, on the controller's model
-            s_hint = project(kinematic.curve, kinematic.robot.tool_position(q), s0)
+            s_hint = kinematic.search_foot_point(kinematic.robot.tool_position(q), s0)
         except ProjectionError:
             s_hint = s0
         run = engine.run(q, v, np.asarray(a, float), s_hint, n_steps, record_every, progress)

@@ -6,7 +6,7 @@ from .helix import Helix
 from .line import Line
 from .parallel_transport import ParallelTransport
 from .placement import Placed, rotation_matrix
-from .projection import project
+from .projection import foot_point, project
 from .spline import Spline
 
 __all__ = [
@@ -18,6 +18,7 @@ __all__ = [
     "PathPoint",
     "Placed",
     "Spline",
+    "foot_point",
     "project",
     "rotation_matrix",
 ]

@@ -4,10 +4,18 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 
 from ...exceptions import ProjectionError
 from .base import Curve
+
+NEWTON_ITERATIONS = 2
+"""Newton steps of the projection per evaluation, from the predicted foot point (s + s_dot dt,
+off by O(dt^2)). One step is not enough at larger steps: rtr_spline (dt = 5 ms) then fell
+back to the sampled search 147 times in 12 s; with two, never."""
+PROJECTION_TOLERANCE = 1e-9
+"""Largest last Newton step [m, relative above 1 m] for a converged projection."""
 
 
 def project(
@@ -66,3 +74,25 @@ def _newton(curve: Curve, p: tuple, s: float, tol: float, max_iter: int) -> floa
         if abs(step) <= accept * (abs(s) if abs(s) > 1.0 else 1.0):
             return s
     return None
+
+
+def foot_point(curve: Curve, p, s_hint) -> tuple:
+    """(s, converged): Newton on (T(s), p - r(s)) = 0 from ``s_hint``, a fixed number of
+    steps (:data:`NEWTON_ITERATIONS`), so that it traces. Converged: every iterate at a
+    minimum of the distance, the last step below :data:`PROJECTION_TOLERANCE`, and s within
+    the curve's projection window of the hint (as :func:`project`, which an engine calls
+    when this has not converged)."""
+    sym = ca.SX.sym("s")
+    terms = ca.Function("pfollow_terms", [sym], curve.symbolic_derivatives(sym, 2))
+    s, step, minimum = s_hint, ca.SX(0.0), ca.SX(1.0)
+    for _ in range(NEWTON_ITERATIONS):
+        r, d1, d2 = terms(s)
+        f = ca.dot(d1, p - r)
+        fp = ca.dot(d2, p - r) - 1.0
+        minimum = ca.logic_and(minimum, fp < -1e-9)
+        step = -f / fp
+        s = s + step
+    scale = ca.fmax(1.0, ca.fabs(s))
+    converged = ca.logic_and(minimum, ca.fabs(step) <= PROJECTION_TOLERANCE * scale)
+    converged = ca.logic_and(converged, ca.fabs(s - s_hint) <= curve.projection_window)
+    return s, converged
