@@ -30,50 +30,13 @@ from typing import cast
 import numpy as np
 
 from ..exceptions import InvalidParameter
+from .fourier_trajectory import FourierTrajectory
 from .identifiability import BaseParameters, base_parameters
 from .identification import MotionSamples, motion_regressor
 from .limits import joint_limits
 from .robot import Robot
 
 __all__ = ["ExcitationDesign", "FourierTrajectory", "design_excitation"]
-
-
-@dataclass(frozen=True)
-class FourierTrajectory:
-    """A periodic joint trajectory (the module's series), at rest at t = 0 and t = period."""
-
-    period: float
-    """T [s]."""
-    centre: np.ndarray
-    """c (nv) [rad, m]."""
-    a: np.ndarray
-    """(nv, L) sine coefficients [rad/s, m/s]."""
-    b: np.ndarray
-    """(nv, L) cosine coefficients [rad/s, m/s]."""
-
-    @classmethod
-    def at_rest(cls, period: float, centre, a_free, b_free) -> FourierTrajectory:
-        """The series with harmonics 2..L given (``a_free``, ``b_free``: nv x (L - 1)) and the
-        first harmonic's set so that v(0) = 0 and a(0) = 0."""
-        a_free, b_free = np.atleast_2d(a_free), np.atleast_2d(b_free)
-        orders = np.arange(2, a_free.shape[1] + 2)
-        a1 = -a_free.sum(axis=1, keepdims=True)
-        b1 = -(b_free * orders).sum(axis=1, keepdims=True)
-        return cls(float(period), np.asarray(centre, float), np.hstack([a1, a_free]),
-                   np.hstack([b1, b_free]))  # fmt: skip
-
-    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, v, a) at the times ``t`` [s] (N): each N x nv."""
-        t = np.atleast_1d(np.asarray(t, float))
-        w = 2.0 * math.pi / self.period
-        orders = np.arange(1, self.a.shape[1] + 1)
-        phase = w * orders[None, :] * t[:, None]  # N x L
-        s, c = np.sin(phase), np.cos(phase)
-        lw = w * orders
-        q = self.centre + s @ (self.a / lw).T - c @ (self.b / lw).T
-        v = c @ self.a.T + s @ self.b.T
-        acc = -s @ (self.a * lw).T + c @ (self.b * lw).T
-        return q, v, acc
 
 
 @dataclass(frozen=True)
