@@ -96,11 +96,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     from ..export.command import add_export_parser
     from ..study.command import add_sweep_parser
+    from .excite import add_excite_parser
     from .identify import add_identify_parser
 
     add_sweep_parser(sub)
     add_export_parser(sub, _config_options)
     add_identify_parser(sub)
+    add_excite_parser(sub)
 
     plot = sub.add_parser(
         "plot",

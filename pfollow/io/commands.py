@@ -25,10 +25,11 @@ def cmd_check(args) -> int:
     plan = _plan_warnings(experiment, args.config, strict=args.strict)
     print(dump_config(experiment.config), end="")
     print(f"# stability of the e_dot loop: {bound.describe()}")
-    events = len(plan.events)
+    events = None if plan is None else len(plan.events)
     print(
         "# plan: "
-        + ("within reach, margins and limits along the whole run" if not events
+        + ("no path (a joint trajectory)" if events is None
+           else "within reach, margins and limits along the whole run" if not events
            else f"{events} warning{'s' if events > 1 else ''} (pfollow plan)")
     )  # fmt: skip
     m = experiment.model
@@ -45,6 +46,8 @@ def _plan_warnings(experiment, config_path: str, strict: bool = False):
     of reach from the start. Returns the plan."""
     from .config import ConfigError
 
+    if experiment.curve is None:  # a joint trajectory: no path to walk
+        return None
     plan = experiment.plan()
     for event in plan.events:
         message = f"{config_path}: path: {event.describe()}"

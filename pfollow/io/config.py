@@ -83,6 +83,19 @@ class KinematicConfig(Section):
     orientation: OrientationConfig | None = None
 
 
+class TrajectoryConfig(Section):
+    """A joint trajectory in place of ``path`` and ``timing`` (an excitation run): the finite
+    Fourier series q_j(t) = c_j + sum_l a_jl/(l w) sin(l w t) - b_jl/(l w) cos(l w t),
+    w = 2 pi / period (:class:`pfollow.model.fourier_trajectory.FourierTrajectory`;
+    ``pfollow excite`` writes one)."""
+
+    kind: Literal["fourier"] = "fourier"
+    period: float = Field(gt=0)
+    centre: Annotated[list[float], Field(min_length=1)]
+    a: Annotated[list[list[float]], Field(min_length=1)]
+    b: Annotated[list[list[float]], Field(min_length=1)]
+
+
 class ControllerConfig(Section):
     kinematic: KinematicConfig = KinematicConfig()
     dynamic: DynamicConfig
@@ -114,9 +127,27 @@ class ExternalTorqueConfig(Section):
     offset: PerJoint = 0.0
 
 
-class PlantConfig(Section):
-    """The true robot: the controller's model plus a payload and a structural disturbance."""
+class PlantRobotConfig(Section):
+    """The true arm's own URDF (or example), where it is not the controller's model: the same
+    joints, frame and locked joints as ``robot``, other inertias (a model identified from
+    runs, tried against the arm it was identified on)."""
 
+    urdf: str | None = None
+    example: str | None = None
+    package_dirs: list[str] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.urdf is None) == (self.example is None):
+            raise ValueError("give exactly one of 'urdf' (a file) or 'example' (a robot name)")
+        return self
+
+
+class PlantConfig(Section):
+    """The true robot: the controller's model (or ``robot``, an arm of its own) plus a payload
+    and a structural disturbance."""
+
+    robot: PlantRobotConfig | None = None
     payload: PayloadConfig | None = None
     friction: FrictionConfig | None = None
     external_torque: ExternalTorqueConfig | None = None
@@ -150,12 +181,29 @@ class ExperimentConfig(Section):
     name: str | None = None
     description: str = ""
     robot: RobotConfig
-    path: PathConfig
-    timing: TimingConfig
+    path: PathConfig | None = None
+    timing: TimingConfig | None = None
+    trajectory: TrajectoryConfig | None = None
     controller: ControllerConfig
     plant: PlantConfig = PlantConfig()
     simulation: SimulationConfig
     output: OutputConfig = OutputConfig()
+
+    @model_validator(mode="after")
+    def _one_reference(self):
+        has_path = self.path is not None or self.timing is not None
+        if self.trajectory is not None and has_path:
+            raise ValueError(
+                "give either 'path' and 'timing' (path following) or 'trajectory' (a joint "
+                "trajectory), not both"
+            )
+        if self.trajectory is None and (self.path is None or self.timing is None):
+            missing = [k for k in ("path", "timing") if getattr(self, k) is None]
+            raise ValueError(
+                f"missing {' and '.join(repr(k) for k in missing)}: a run follows a path "
+                "with a timing law, or a joint 'trajectory'"
+            )
+        return self
 
     @field_validator("name")
     @classmethod

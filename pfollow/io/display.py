@@ -38,6 +38,17 @@ def engine_line(engine: EngineReport) -> str:
     return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
 
 
+def _error_line(rec: Recording, e: np.ndarray) -> str:
+    """The final path errors, or a joint trajectory's tracking error."""
+    error = rec.trajectory_error
+    if error is None:
+        return f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m"
+    last = error[-1] if len(error) else np.full(len(rec.joint_names), np.nan)
+    joints = ", ".join(f"{x:+.3e}" for x in last)
+    units = "rad" if set(rec.joint_units) == {"rad"} else "rad, m"
+    return f"  joint trajectory: final tracking error q - q_d = [{joints}] {units}"
+
+
 def summary_lines(rec: Recording) -> list[str]:
     """The run's summary as ``pfollow run`` prints it: status and speed, the final path
     errors, the engine, the joint events, the path's end, each estimate against its true
@@ -48,7 +59,7 @@ def summary_lines(rec: Recording) -> list[str]:
     lines = [
         f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "
         f"{rec.wall_time:.3g} s (real-time factor {rec.real_time_factor:.3g})",
-        f"  final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m",
+        _error_line(rec, e),
         f"  engine: {engine_line(rec.engine)}",
     ]
     for event in JOINT_EVENTS:
@@ -125,7 +136,7 @@ def recording_html(rec: Recording, figure: bool = True) -> str:
         f"{rec.simulated_time:.3g} s simulated in {rec.wall_time:.3g} s, "
         f"{len(rec.t)} samples, {len(rec.joint_names)} joints<br>",
         f"engine: {html.escape(engine_line(rec.engine))}<br>",
-        f"final path errors: e_s = {e[0]:+.3e} m, e2 = {e[1]:+.3e} m, e3 = {e[2]:+.3e} m",
+        html.escape(_error_line(rec, e).strip()),
     ]
     if rec.estimate_names and len(rec.t):
         from ..simulation.excitation import parameter_unit

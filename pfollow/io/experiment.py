@@ -15,7 +15,9 @@ from ..control import (
     KinematicController,
     PathFollowingController,
 )
+from ..control.kinematic import KinematicStage
 from ..control.pose import PoseKinematicController
+from ..control.trajectory import JointTrajectoryController
 from ..exceptions import FrameNotFound, InvalidParameter, PfollowError, RobotNotFound
 from ..model.disturbances import (
     CoulombFriction,
@@ -24,6 +26,7 @@ from ..model.disturbances import (
     SinusoidalTorque,
     ViscousFriction,
 )
+from ..model.fourier_trajectory import FourierTrajectory
 from ..model.parametrization import Parametrization
 from ..model.plant import Plant
 from ..model.robot import Robot
@@ -37,7 +40,7 @@ from ..path.timing import TimingLaw
 from ..planning.feasibility import SINGULARITY_THRESHOLD, PathPlan, default_limits, plan_path
 from ..simulation.simulator import SimulationResult, Simulator
 from . import schema
-from .config import ConfigError, ExperimentConfig
+from .config import ConfigError, ExperimentConfig, RobotConfig, TrajectoryConfig
 from .keys import PARAMETER_KEYS
 from .schema import BuildContext
 
@@ -51,7 +54,8 @@ class Experiment:
     """The controller's model of the arm."""
     plant: Plant
     """The true arm (the model plus payload and disturbance)."""
-    curve: Curve
+    curve: Curve | None
+    """The path (None for a joint ``trajectory``)."""
     timing: TimingLaw
     controller: PathFollowingController
     simulator: Simulator
@@ -109,6 +113,8 @@ class Experiment:
             s_range: the arc length to walk [m] instead of the run's.
         """
         sim = self.config.simulation
+        if self.curve is None:
+            raise ConfigError("trajectory: a joint trajectory has no path to plan")
         limits = getattr(self.timing, "limits", None)
         if limits is None:
             limits = default_limits(self.model, self.plant.torque_limits)
@@ -124,6 +130,8 @@ class Experiment:
         """What the plan says of a run that failed at time t [s]: the path leaving the arm's
         reach, or a singularity, that s_d reaches by then (None if the plan explains
         nothing, or cannot be made)."""
+        if self.curve is None:
+            return None
         try:
             plan = self.plan()
         except PfollowError:
@@ -195,32 +203,20 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     config file's folder). Invalid values raise :class:`ConfigError` naming the key."""
     base_dir = Path(base_dir)
     model = load_robot(config, base_dir)
-    curve = build_curve(config, base_dir)
-    timing = _timing(config)
-    kin_cfg = config.controller.kinematic
-    with config_keys("controller.kinematic", kinematics="controller.kinematic.form"):
-        if kin_cfg.orientation is None:
-            kinematic = KinematicController(
-                model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
-                kinematics=kin_cfg.form,
-            )  # fmt: skip
-        else:
-            if kin_cfg.form != "orthogonal":
-                raise ConfigError(
-                    "controller.kinematic.form: the 6-D task (with an orientation) "
-                    "uses the orthogonal form only"
-                )
-            kinematic = PoseKinematicController(
-                model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
-                orientation=kin_cfg.orientation.mode, rotation=kin_cfg.orientation.rotation,
-            )  # fmt: skip
+    kinematic: KinematicStage
+    if config.trajectory is not None:
+        curve, kinematic = None, _trajectory_stage(config, model, config.trajectory)
+    else:
+        curve = build_curve(config, base_dir)
+        kinematic = _path_stage(config, model, curve, _timing(config))
+    timing = kinematic.timing
     sim = config.simulation
     q0 = initial_configuration(model, sim.q0)
     with config_keys("timing"):
         timing.prepare(kinematic, q0, sim.s0, sim.dt)
     with config_keys("controller.dynamic", names="controller.dynamic.unknown"):
         dynamic, parametrization = _dynamic(config, model)
-    plant = build_plant(config, model)
+    plant = build_plant(config, model, base_dir)
     if sim.v0 is not None and len(sim.v0) != model.nv:
         raise ConfigError(f"simulation.v0: expected {model.nv} values, got {len(sim.v0)}")
     if config.controller.dynamic.Kd is None:  # the resolved config names the value used
@@ -238,6 +234,46 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     )
     simulator.failure_cause = experiment.explain_failure
     return experiment
+
+
+def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: TimingLaw):
+    """The kinematic stage of a path: eq. (27), or the 6-D task with an orientation."""
+    kin_cfg = config.controller.kinematic
+    with config_keys("controller.kinematic", kinematics="controller.kinematic.form"):
+        if kin_cfg.orientation is None:
+            return KinematicController(
+                model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
+                kinematics=kin_cfg.form,
+            )  # fmt: skip
+        if kin_cfg.form != "orthogonal":
+            raise ConfigError(
+                "controller.kinematic.form: the 6-D task (with an orientation) "
+                "uses the orthogonal form only"
+            )
+        return PoseKinematicController(
+            model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
+            orientation=kin_cfg.orientation.mode, rotation=kin_cfg.orientation.rotation,
+        )  # fmt: skip
+
+
+def _trajectory_stage(
+    config: ExperimentConfig, model: Robot, tc: TrajectoryConfig
+) -> JointTrajectoryController:
+    """The joint-trajectory stage of ``tc``, the config's ``trajectory`` (an excitation run)."""
+    kin_cfg = config.controller.kinematic
+    for key, value, default in (
+        ("form", kin_cfg.form, "orthogonal"), ("offsets", kin_cfg.offsets, (0.0, 0.0)),
+        ("orientation", kin_cfg.orientation, None),
+    ):  # fmt: skip
+        if value != default:
+            raise ConfigError(
+                f"controller.kinematic.{key}: a joint trajectory has no path; only "
+                "controller.kinematic.Kp applies"
+            )
+    with config_keys("trajectory"):
+        trajectory = FourierTrajectory(tc.period, tc.centre, tc.a, tc.b)
+    with config_keys("controller.kinematic", trajectory="trajectory.centre"):
+        return JointTrajectoryController(model, trajectory, Kp=kin_cfg.Kp)
 
 
 @contextmanager
@@ -282,32 +318,55 @@ def initial_configuration(robot: Robot, values) -> np.ndarray:
 def load_robot(config: ExperimentConfig, base_dir: str | Path = ".") -> Robot:
     """The robot of ``config``. Relative paths resolve against ``base_dir``; on success the
     config is updated with the absolute paths, so the resolved config names its files."""
-    rc = config.robot
+    return _robot_of(config.robot, config.robot, "robot", base_dir)
+
+
+def _robot_of(source, rc: RobotConfig, key: str, base_dir: str | Path) -> Robot:
+    """The robot of ``source`` (a section with ``urdf`` or ``example`` and ``package_dirs``,
+    named ``key``) with the frame and locked joints of ``rc``, the config's ``robot``; the
+    paths of ``source`` made absolute."""
     base_dir = Path(base_dir)
+    path = None
     try:
-        if rc.urdf is not None:
-            path = Path(rc.urdf)
+        if source.urdf is not None:
+            path = Path(source.urdf)
             if not path.is_absolute():
                 path = base_dir / path
             path = path.resolve()
             dirs = [
                 str((Path(d) if Path(d).is_absolute() else base_dir / d).resolve())
-                for d in rc.package_dirs
+                for d in source.package_dirs
             ]
             robot = Robot.from_urdf(
                 path, rc.frame, package_dirs=dirs, locked_joints=rc.locked_joints
             )
-            rc.urdf, rc.package_dirs = str(path), dirs
+            source.urdf, source.package_dirs = str(path), dirs
             return robot
-        return Robot.from_example(rc.example, rc.frame, locked_joints=rc.locked_joints)
+        return Robot.from_example(source.example, rc.frame, locked_joints=rc.locked_joints)
     except RobotNotFound as exc:
-        key = "robot.urdf" if rc.urdf is not None else "robot.example"
-        what = f"file {str(path)!r} not found" if rc.urdf is not None else str(exc)
-        raise ConfigError(f"{key}: {what}") from exc
+        where = f"{key}.urdf" if source.urdf is not None else f"{key}.example"
+        what = f"file {str(path)!r} not found" if source.urdf is not None else str(exc)
+        raise ConfigError(f"{where}: {what}") from exc
     except FrameNotFound as exc:
         raise ConfigError(f"robot.frame: {exc.render(PARAMETER_KEYS)}") from exc
     except PfollowError as exc:
-        raise ConfigError(f"robot: {exc.render(PARAMETER_KEYS)}") from exc
+        raise ConfigError(f"{key}: {exc.render(PARAMETER_KEYS)}") from exc
+
+
+def _plant_robot(config: ExperimentConfig, model: Robot, base_dir: str | Path) -> Robot:
+    """The true arm before its payload: ``plant.robot`` (checked to have the model's joints),
+    else the model itself."""
+    section = config.plant.robot
+    if section is None:
+        return model
+    robot = _robot_of(section, config.robot, "plant.robot", base_dir)
+    joints, model_joints = list(robot.model.names[1:]), list(model.model.names[1:])
+    if joints != model_joints or robot.nq != model.nq:
+        raise ConfigError(
+            f"plant.robot: its joints {joints} are not the model's {model_joints} (robot); "
+            "the true arm must move as the model does"
+        )
+    return robot
 
 
 def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
@@ -345,15 +404,15 @@ def _dynamic(
     return controller, (parametrization if parametrization and parametrization.size else None)
 
 
-def build_plant(config: ExperimentConfig, model: Robot) -> Plant:
-    """The plant of ``config``: the model with the payload, the disturbances and the limits
-    (``plant.*``)."""
+def build_plant(config: ExperimentConfig, model: Robot, base_dir: str | Path = ".") -> Plant:
+    """The plant of ``config``: the model (or ``plant.robot``) with the payload, the
+    disturbances and the limits (``plant.*``)."""
     pc = config.plant
-    robot = model
+    robot = _plant_robot(config, model, base_dir)
     if pc.payload is not None:
         p = pc.payload
         try:
-            robot = model.with_payload(
+            robot = robot.with_payload(
                 p.mass, p.com, None if p.inertia is None else np.array(p.inertia), frame=p.frame
             )
         except FrameNotFound as exc:

@@ -65,7 +65,7 @@ def plot_path(runs: Runs, ax) -> None:
     paths_differ = any(rec.config.get("path") != runs[0][1].config.get("path") for _, rec in runs)
     for k, (label, rec) in enumerate(runs):
         color = "tab:red" if single else f"C{k}"
-        if k == 0 or paths_differ:
+        if (k == 0 or paths_differ) and rec.joint_trajectory is None:
             ax.plot(*rec.r.T, color="tab:blue" if single else "0.4", lw=1.5,
                     label="path r(s)" if k == 0 else None)  # fmt: skip
         ax.plot(*rec.p.T, color=color, lw=1.0, ls="--", label="tool p(t)" if single else label)
@@ -73,7 +73,8 @@ def plot_path(runs: Runs, ax) -> None:
             ax.scatter(*rec.p[0], color=color, s=20, label="start" if single else None)
     if not any(len(rec.p) for _, rec in runs):
         ax.text2D(0.5, 0.5, "no samples", ha="center", transform=ax.transAxes)
-    _equal_axes(ax, np.concatenate([np.r_[rec.r, rec.p] for _, rec in runs]))
+    points = np.concatenate([np.r_[rec.r, rec.p] for _, rec in runs])
+    _equal_axes(ax, points[np.isfinite(points).all(axis=1)])  # (no path: r is NaN)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -90,6 +91,24 @@ def plot_error(runs: Runs, ax, i: int) -> None:
     ax.set_ylabel(ERROR_LABELS[i][1])
     if len(runs) > 1:
         ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def plot_tracking_error(runs: Runs, ax) -> None:
+    """A joint trajectory's tracking error q - q_d per joint against time, for the runs
+    without a path (:attr:`Recording.trajectory_error`)."""
+    styles = ("-", "--", ":", "-.")
+    for k, (label, rec) in enumerate(runs):
+        error = rec.trajectory_error
+        if error is None:
+            continue
+        for j, name in enumerate(rec.joint_names):
+            ax.plot(rec.t, error[:, j], color=f"C{j}", ls=styles[k % len(styles)], lw=1.0,
+                    label=name if len(runs) == 1 else f"{label}: {name}")  # fmt: skip
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("q - q_d [rad, m]")
+    ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
 
 
@@ -204,9 +223,14 @@ def plot_recordings(recs: Sequence[Recording], out_dir: str | Path) -> list[Path
     plot_path(runs, fig.add_subplot(projection="3d"))
     save(fig, "path.png")
 
-    fig = Figure(figsize=(7, 7))
-    for i, ax in enumerate(fig.subplots(3, 1, sharex=True)):
-        plot_error(runs, ax, i)
+    tracking = all(rec.joint_trajectory is not None for _, rec in runs)
+    if tracking:  # joint trajectories: no path errors
+        fig = Figure(figsize=(7, 3.5))
+        plot_tracking_error(runs, fig.subplots())
+    else:
+        fig = Figure(figsize=(7, 7))
+        for i, ax in enumerate(fig.subplots(3, 1, sharex=True)):
+            plot_error(runs, ax, i)
     save(fig, "errors.png")
 
     fig = Figure(figsize=(7, 0.5 + 3.0 * len(units)))
@@ -227,6 +251,8 @@ def plot_recordings(recs: Sequence[Recording], out_dir: str | Path) -> list[Path
         save(fig, "orientation.png")
 
     panels = [lambda ax, i=i: plot_error(runs, ax, i) for i in range(3)]
+    if tracking:
+        panels = [lambda ax: plot_tracking_error(runs, ax)]
     panels += [lambda ax, u=u: plot_estimate_errors(runs, ax, u) for u in units]
     if joints:
         panels.append(lambda ax: plot_torques(runs, ax))

@@ -20,6 +20,7 @@ import yaml
 
 from ..exceptions import PfollowError
 from ..model.consistency import Consistency
+from ..model.fourier_trajectory import FourierTrajectory
 from ..simulation.engine_report import EngineReport
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.series import RECORDED
@@ -37,6 +38,9 @@ SERIES = (
 """Datasets with one row per recorded sample: the simulation's (:data:`pfollow.simulation.series.
 RECORDED`) and the arc lengths s = xi_1, s_d = xi_d,1 written for convenience."""
 
+PATH_SERIES = ("s", "s_d", "xi", "xi_d", "r", "rotation")
+"""The series of the path, NaN throughout for a joint-trajectory run (the config's
+``trajectory``: :class:`~pfollow.control.trajectory.JointTrajectoryController`)."""
 
 ENGINE_ATTRIBUTES = {
     "name": ("engine", str),
@@ -213,6 +217,20 @@ class Recording:
         return self.xi - self.xi_d
 
     @property
+    def joint_trajectory(self) -> FourierTrajectory | None:
+        """The run's joint trajectory (its config's ``trajectory``), None for a path."""
+        section = self.config.get("trajectory")
+        if not section:
+            return None
+        return FourierTrajectory(section["period"], section["centre"], section["a"], section["b"])
+
+    @property
+    def trajectory_error(self) -> np.ndarray | None:
+        """q - q_d(t) (N x n) [rad, m] of a joint-trajectory run, None for a path."""
+        trajectory = self.joint_trajectory
+        return None if trajectory is None else self.q - trajectory.sample(self.t)[0]
+
+    @property
     def a_tilde(self) -> np.ndarray:
         """Estimate errors a_hat - a (N x k)."""
         return self.a_hat - self.a_true
@@ -272,6 +290,8 @@ def recording_from_result(result, experiment) -> Recording:
     model = experiment.model.model
     joints = [model.names[j] for j in range(1, model.njoints)]
     units = experiment.model.velocity_units
+    curve = experiment.curve  # (none for a joint trajectory: the default, unbounded)
+    path_range = (-np.inf, np.inf) if curve is None else (float(curve.s_min), float(curve.s_max))
     return Recording(
         **{key: getattr(result, key) for key in (*SERIES, *OPTIONAL_SERIES)},
         a_true=experiment.a_true,
@@ -279,7 +299,7 @@ def recording_from_result(result, experiment) -> Recording:
         joint_names=joints,
         joint_units=units,
         config=yaml.safe_load(dump_config(experiment.config)),
-        path_range=(float(experiment.curve.s_min), float(experiment.curve.s_max)),
+        path_range=path_range,
         **{
             key: getattr(result, key)
             for event in JOINT_EVENTS
@@ -453,6 +473,9 @@ def load_recording(path: str | Path) -> Recording:
                 f"with N = {sizes['N']}, nq = {sizes['nq']}, nv = {sizes['nv']}, k = {sizes['k']}"
             )
     may_be_nan = {event.start for event in JOINT_EVENTS}  # NaN: never flagged
+    config = _config_attribute(attrs, path)
+    if config.get("trajectory"):  # a joint trajectory has no path: its path series are NaN
+        may_be_nan.update(PATH_SERIES)
     for key, array in arrays.items():
         if key not in may_be_nan and not np.all(np.isfinite(array)):
             raise RecordingError(f"{path}: dataset {key!r} holds NaN or infinite values")
@@ -484,7 +507,7 @@ def load_recording(path: str | Path) -> Recording:
     return Recording(
         **arrays,
         **names,
-        config=_config_attribute(attrs, path),
+        config=config,
         path_range=_path_range(attrs, path),
         consistency=_consistency_attribute(attrs, path),
         engine=engine,

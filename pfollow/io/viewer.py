@@ -117,8 +117,9 @@ def _check_port_free(port: int) -> None:
             ) from None
 
 
-def scene_inputs(rec: Recording) -> tuple[Robot, Curve]:
-    """The robot and the path a recording names (its resolved configuration)."""
+def scene_inputs(rec: Recording) -> tuple[Robot, Curve | None]:
+    """The robot and the path a recording names (its resolved configuration; no path for a
+    joint trajectory)."""
     from .experiment import build_curve, load_robot
 
     source = rec.path or "recording"
@@ -130,7 +131,7 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve]:
     try:
         config = parse_config(rec.config, str(source))
         robot = load_robot(config, "/")
-        curve = build_curve(config, "/")
+        curve = None if config.trajectory is not None else build_curve(config, "/")
     except ConfigError as exc:
         raise ViewerError(f"{source}: cannot rebuild the robot it names: {exc}") from exc
     if rec.q.shape[1] != robot.nq or len(rec.joint_units) != robot.nv:
@@ -141,6 +142,21 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve]:
     return robot, curve
 
 
+def _desired_trace(rec: Recording, robot: Robot, curve: Curve | None) -> np.ndarray:
+    """3 x n points of what the tool should follow: the path over the arc length the run
+    covered, or a joint trajectory's tool positions p(q_d(t)) at the recorded times."""
+    if curve is None:
+        trajectory = rec.joint_trajectory
+        t = rec.t[:: max(1, -(-len(rec.t) // 2000))]
+        q_d = np.zeros((0, robot.nq)) if trajectory is None else trajectory.sample(t)[0]
+        return np.array([robot.tool_position(q) for q in q_d]).reshape(-1, 3).T
+    s_lo = min(rec.s.min(), rec.s_d.min())
+    s_hi = max(rec.s.max(), rec.s_d.max())
+    pad = 0.05 * max(s_hi - s_lo, 1.0)
+    s_grid = np.linspace(max(curve.s_min, s_lo - pad), min(curve.s_max, s_hi + pad), 2000)
+    return np.array([curve.position(s) for s in s_grid]).T
+
+
 MAX_FRAMES = 2500
 """The most animation frames a scene holds (the paper's 100-s run at 25 frames per second, a
 page of about 3 MB); a longer playback is sped up to fit."""
@@ -149,9 +165,11 @@ MAX_TRACE_POINTS = 20_000
 
 
 def build_scene(
-    vis, rec: Recording, robot: Robot, curve: Curve, fps: float = 30.0, speed: float = 1.0
+    vis, rec: Recording, robot: Robot, curve: Curve | None, fps: float = 30.0, speed: float = 1.0
 ):
-    """Draw the recording into the Meshcat visualizer ``vis`` and return its animation."""
+    """Draw the recording into the Meshcat visualizer ``vis`` and return its animation: the
+    path (for a joint trajectory, the tool's desired trace p(q_d(t)) instead, and no foot
+    point), the tool's trace, the arm."""
     from meshcat import geometry as g
     from meshcat.animation import Animation
     from pinocchio.visualize import MeshcatVisualizer
@@ -165,11 +183,7 @@ def build_scene(
     viz.loadViewerModel(rootNodeName="robot")
     viz.display(rec.q[0])
 
-    s_lo = min(rec.s.min(), rec.s_d.min())
-    s_hi = max(rec.s.max(), rec.s_d.max())
-    pad = 0.05 * max(s_hi - s_lo, 1.0)
-    s_grid = np.linspace(max(curve.s_min, s_lo - pad), min(curve.s_max, s_hi + pad), 2000)
-    path = np.array([curve.position(s) for s in s_grid]).T
+    path = _desired_trace(rec, robot, curve)
     vis["pfollow/path"].set_object(
         g.Line(g.PointsGeometry(path), g.LineBasicMaterial(color=PATH_COLOR, linewidth=3))
     )
@@ -180,10 +194,11 @@ def build_scene(
         )
     )
     scale = 0.08 * float(np.ptp(path, axis=1).max() + 0.5)
-    vis["pfollow/foot_point"].set_object(
-        g.Sphere(0.15 * scale), g.MeshLambertMaterial(color=FOOT_COLOR)
-    )
-    vis["pfollow/frame"].set_object(g.triad(scale=2.0 * scale))
+    if curve is not None:
+        vis["pfollow/foot_point"].set_object(
+            g.Sphere(0.15 * scale), g.MeshLambertMaterial(color=FOOT_COLOR)
+        )
+        vis["pfollow/frame"].set_object(g.triad(scale=2.0 * scale))
     _camera(vis, path, rec.p)
 
     model, data = robot.model, robot.model.createData()
@@ -211,8 +226,9 @@ def build_scene(
             for obj, node, gid in moving:
                 T = applyScalingOnHomegeneousTransform(gdata.oMg[gid].homogeneous, obj.meshScale)
                 frame[node].set_transform(T)
-            frame["pfollow/foot_point"].set_transform(foot)
-            frame["pfollow/frame"].set_transform(frame_T)
+            if curve is not None:
+                frame["pfollow/foot_point"].set_transform(foot)
+                frame["pfollow/frame"].set_transform(frame_T)
     vis.set_animation(anim, play=True, repetitions=1)
     return anim
 

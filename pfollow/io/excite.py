@@ -1,0 +1,270 @@
+"""``pfollow excite``: a periodic joint trajectory designed to excite an arm's base parameters
+(:func:`pfollow.model.excitation_design.design_excitation`), written as a configuration that
+``pfollow run`` executes (a joint ``trajectory`` in place of the path and timing law; the
+dynamic law tracks it, :class:`~pfollow.control.trajectory.JointTrajectoryController`) and
+whose recording ``pfollow identify`` reads."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import yaml
+
+from .config import ConfigError
+
+if TYPE_CHECKING:  # the command line's start-up imports this module: nothing heavy at the top
+    from ..model.excitation_design import ExcitationDesign
+    from ..model.robot import Robot
+
+__all__ = ["ExcitationConfig", "add_excite_parser", "excitation_config"]
+
+CONFIG_SUFFIXES = (".yaml", ".yml")
+
+
+@dataclass(frozen=True)
+class ExcitationConfig:
+    """What :func:`excitation_config` made: the configuration and the design behind it."""
+
+    config: dict[str, Any]
+    """The experiment configuration (as YAML would hold it)."""
+    design: ExcitationDesign
+    helix_condition_number: float | None = None
+    """The same measure on the source configuration's path-following run of the same
+    duration (a source config with a path only), for comparison."""
+
+
+def _source(source: str, frame: str | None, locked: dict[str, float], package_dirs: list[str]):
+    """(robot section, plant section, controller section or None, the model, the source
+    experiment's config or None) of ``source``: an experiment configuration, a URDF file or an
+    example-robot-data name."""
+    from ..model.robot import Robot
+    from .config import load_config
+    from .experiment import load_robot
+
+    if Path(source).suffix in CONFIG_SUFFIXES:
+        if frame is not None or locked or package_dirs:
+            raise ConfigError(
+                f"{source}: --frame, --lock and --package-dir are for a robot; a "
+                "configuration names its own"
+            )
+        config = load_config(source)
+        model = load_robot(config, Path(source).parent)
+        data = yaml.safe_load(_dump(config))
+        robot = {k: v for k, v in data["robot"].items() if v not in (None, [], {})}
+        return robot, data.get("plant"), data["controller"], model, config
+    if frame is None:
+        raise ConfigError(
+            f"--frame: give the tool frame of {source!r} (pfollow inspect lists them)"
+        )
+    robot: dict[str, Any] = {"frame": frame}
+    if Path(source).suffix == ".urdf" or Path(source).exists():
+        path = Path(source).resolve()
+        robot["urdf"] = str(path)
+        robot["package_dirs"] = [str(Path(d).resolve()) for d in package_dirs]
+        model = Robot.from_urdf(path, frame, package_dirs=robot["package_dirs"],
+                                locked_joints=locked)  # fmt: skip
+    else:
+        robot["example"] = source
+        model = Robot.from_example(source, frame, locked_joints=locked)
+    if locked:
+        robot["locked_joints"] = dict(locked)
+    return robot, None, None, model, None
+
+
+def _dump(config) -> str:
+    from .config import dump_config
+
+    return dump_config(config)
+
+
+def excitation_config(
+    source: str,
+    name: str = "excitation",
+    frame: str | None = None,
+    locked: dict[str, float] | None = None,
+    package_dirs: list[str] | None = None,
+    period: float = 10.0,
+    harmonics: int = 5,
+    periods: int = 3,
+    margin: float = 0.9,
+    starts: int = 3,
+    seed: int = 0,
+    dt: float = 1e-3,
+    Kp: float = 10.0,
+    Kd: float | None = None,
+    compare: bool = False,
+) -> ExcitationConfig:
+    """The excitation run of ``source`` (an experiment configuration, whose robot and plant
+    it keeps, a URDF file or an example-robot-data name with its tool ``frame`` and
+    ``locked`` joints): the trajectory of :func:`~pfollow.model.excitation_design.
+    design_excitation` (``period`` [s], ``harmonics``, ``margin``, ``starts``, ``seed``),
+    repeated ``periods`` times, tracked by the non-adaptive law (eq. 32 on the model) with
+    the joint-space gain ``Kp`` [1/s] and damping ``Kd`` (default: the source's, else 50),
+    integrated by RK4 at ``dt`` [s] under continuous control, every sample recorded.
+    ``compare``: also the same measure on the source configuration's own path-following run
+    of the same duration."""
+    from ..exceptions import InvalidParameter
+    from ..model.excitation_design import design_excitation
+
+    if not (isinstance(periods, int) and periods >= 1):
+        raise InvalidParameter(f"{periods!r} must be a whole number >= 1", name="periods")
+    robot, plant, controller, model, source_config = _source(
+        source, frame, dict(locked or {}), list(package_dirs or [])
+    )
+    design = design_excitation(model, period, harmonics, margin=margin, starts=starts,
+                               seed=seed)  # fmt: skip
+    trajectory = design.trajectory
+    q0 = trajectory.sample(0.0)[0][0]
+    if Kd is None:
+        given = None if controller is None else controller.get("dynamic", {}).get("Kd")
+        Kd = 50.0 if given is None else given
+    config: dict[str, Any] = {
+        "name": name,
+        "description": (
+            f"excitation by design (Swevers et al. 1997): {harmonics} harmonics of "
+            f"{period:g} s, cond {design.condition_number:.4g} (unit-norm columns)"
+        ),
+        "robot": robot,
+        "trajectory": {"kind": "fourier", **trajectory.to_dict()},
+        "controller": {
+            "kinematic": {"Kp": Kp},
+            "dynamic": {"kind": "non_adaptive", "Kd": Kd},
+        },
+        "simulation": {
+            "duration": periods * period,
+            "dt": dt,
+            "integrator": "rk4",  # (with a held command, see docs/identification.md)
+            "control": "continuous",
+            "q0": q0.tolist(),
+        },
+        "output": {"record_every": 1},
+    }
+    if plant is not None:
+        config["plant"] = plant
+    helix = None
+    if compare and source_config is not None and source_config.path is not None:
+        helix = _path_condition_number(source, model, periods * period)
+    return ExcitationConfig(config, design, helix)
+
+
+def _path_condition_number(source: str, model: Robot, duration: float) -> float | None:
+    """The design's measure (cond of the base regressor, unit-norm columns) on the source
+    configuration's own run over ``duration`` [s], from its recorded motion (None if the run
+    fails)."""
+    import numpy as np
+
+    from ..model.identifiability import base_parameters
+    from ..model.identification import MotionSamples, motion_regressor
+    from .experiment import build_configured
+
+    experiment = build_configured(source, [f"simulation.duration={duration!r}"])
+    result = experiment.run(progress=None)
+    if len(result.t) < 10:
+        return None
+    acc = np.gradient(result.v, result.t, axis=0)
+    motion = MotionSamples(result.t, result.q, result.v, acc, np.zeros_like(result.v))
+    W = base_parameters(model).regressor(motion_regressor(model, motion))
+    scale = np.linalg.norm(W, axis=0)
+    sv = np.linalg.svd(W / np.where(scale > 0, scale, 1.0), compute_uv=False)
+    return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+
+
+def _yaml_text(made: ExcitationConfig, source: str) -> str:
+    d = made.design
+    lines = [
+        f"# Written by 'pfollow excite {source}':",
+        "# a periodic joint trajectory (finite Fourier series, Swevers et al. 1997) that",
+        "# minimises the condition number of the base regressor within the URDF's position,",
+        "# velocity and effort limits. Run it with 'pfollow run', then identify with",
+        "# 'pfollow identify' on its recording.",
+        f"# condition number (unit-norm columns): {d.condition_number:.4g} "
+        f"(best random start {d.start_condition_number:.4g})",
+        f"# peak use of the limits: position {d.peaks['position']:.0%}, velocity "
+        f"{d.peaks['velocity']:.0%}, torque {d.peaks['torque']:.0%} (of the model)",
+    ]
+    if made.helix_condition_number is not None:
+        lines.append(
+            f"# the source's path-following run of the same duration: "
+            f"{made.helix_condition_number:.4g}"
+        )
+    return "\n".join(lines) + "\n" + yaml.safe_dump(made.config, sort_keys=False)
+
+
+def add_excite_parser(sub) -> None:
+    p = sub.add_parser(
+        "excite",
+        help="design an exciting joint trajectory for identification, as a run's config",
+        description="Design a periodic joint trajectory (a finite Fourier series) that "
+        "minimises the condition number of SOURCE's base regressor within its URDF position, "
+        "velocity and effort limits, and write it as a configuration that 'pfollow run' "
+        "executes (the dynamic law tracking the trajectory) and whose recording 'pfollow "
+        "identify' reads. SOURCE is an experiment configuration (its robot and plant are "
+        "kept), a URDF file or an example-robot-data name (with --frame).",
+        epilog="example: pfollow excite configs/examples/ur5_payload.yaml -o excite.yaml",
+    )
+    p.add_argument("source", help="an experiment config, a URDF file or an example robot")
+    p.add_argument("-o", "--output", required=True, help="the configuration to write (.yaml)")
+    p.add_argument("--frame", help="the tool frame (for a robot SOURCE)")
+    p.add_argument(
+        "--lock",
+        action="append",
+        default=[],
+        metavar="JOINT=VALUE",
+        help="lock a joint at a value [rad, m] (for a robot SOURCE; repeatable)",
+    )
+    p.add_argument("--package-dir", action="append", default=[],
+                   help="where package:// mesh URIs resolve (repeatable)")  # fmt: skip
+    p.add_argument("--period", type=float, default=10.0, help="the period [s] (default 10)")
+    p.add_argument("--harmonics", type=int, default=5, help="harmonics (default 5)")
+    p.add_argument("--periods", type=int, default=3, help="periods run (default 3)")
+    p.add_argument("--margin", type=float, default=0.9,
+                   help="fraction of each limit used at most (default 0.9)")  # fmt: skip
+    p.add_argument("--starts", type=int, default=3, help="random starts (default 3)")
+    p.add_argument("--seed", type=int, default=0, help="the starts' seed (default 0)")
+    p.add_argument("--dt", type=float, default=1e-3, help="control period [s] (default 1e-3)")
+    p.add_argument("--kp", type=float, default=10.0,
+                   help="joint-space gain Kp of theta_dot_ref [1/s] (default 10)")  # fmt: skip
+    p.add_argument("--kd", type=float, default=None,
+                   help="the law's damping Kd (default: the source's, else 50)")  # fmt: skip
+    p.add_argument("--compare", action="store_true",
+                   help="also the condition number of the source's own path run")  # fmt: skip
+    p.set_defaults(func=cmd_excite)
+
+
+def _locks(items: list[str]) -> dict[str, float]:
+    locked = {}
+    for item in items:
+        joint, sep, value = item.partition("=")
+        try:
+            if not sep or not joint:
+                raise ValueError
+            locked[joint] = float(value)
+        except ValueError:
+            raise ConfigError(f"--lock {item!r}: expected JOINT=VALUE, VALUE a number") from None
+    return locked
+
+
+def cmd_excite(args) -> int:
+    from .recording import check_output_path, write_atomically
+
+    out = check_output_path(args.output)
+    if out.suffix not in CONFIG_SUFFIXES:
+        raise ConfigError(f"-o {args.output}: the configuration is written as .yaml or .yml")
+    made = excitation_config(
+        args.source, out.stem, args.frame, _locks(args.lock), args.package_dir, args.period,
+        args.harmonics, args.periods, args.margin, args.starts, args.seed, args.dt, args.kp,
+        args.kd, args.compare,
+    )  # fmt: skip
+    text = _yaml_text(made, args.source)
+    write_atomically(out, lambda f: f.write(text.encode()), "the configuration")
+    d = made.design
+    print(f"condition number {d.condition_number:.4g} (best start {d.start_condition_number:.4g}); "
+          f"peaks: position {d.peaks['position']:.0%}, velocity {d.peaks['velocity']:.0%}, "
+          f"torque {d.peaks['torque']:.0%}")  # fmt: skip
+    if made.helix_condition_number is not None:
+        print(f"the source's own run of the same duration: {made.helix_condition_number:.4g}")
+    print(f"written: {out} (run it: pfollow run {out})")
+    return 0
