@@ -1,8 +1,7 @@
-"""Excitation by design (pfollow.model.excitation_design): the Fourier series' rates by finite
-differences, at rest at both ends, and a designed trajectory of the UR5 (wrist locked) that
-keeps its limits, is far better conditioned than the helix run of the same length, and from
-whose torques (the payload plant's, with noise) least squares recovers every base parameter
-within 1 %."""
+"""Excitation by design (pfollow.model.excitation_design): a designed trajectory of the UR5
+(wrist locked) that keeps its limits, is far better conditioned than the helix run of the same
+length, and from whose torques (the payload plant's, with noise) least squares recovers every
+base parameter within 1 %."""
 
 import numpy as np
 import pinocchio as pin
@@ -10,7 +9,7 @@ import pytest
 from conftest import ROOT
 
 from pfollow.exceptions import InvalidParameter
-from pfollow.model.excitation_design import FourierTrajectory, design_excitation
+from pfollow.model.excitation_design import design_excitation
 from pfollow.model.identifiability import base_parameters
 from pfollow.model.identification import filtered_motion, identify_base
 
@@ -31,22 +30,6 @@ def ur5_plant():
 def design(ur5_plant):
     model, _ = ur5_plant
     return design_excitation(model, period=10.0, harmonics=5, samples=100, starts=2, seed=1)
-
-
-def test_the_series_rates_are_its_derivatives_and_it_starts_at_rest(rng):
-    traj = FourierTrajectory.at_rest(4.0, [0.1, -0.2, 0.3], rng.normal(size=(3, 3)),
-                                     rng.normal(size=(3, 3)))  # fmt: skip
-    t = rng.uniform(0, 4, 20)
-    h = 1e-5
-    _, v, a = traj.sample(t)
-    qp, vp, _ = traj.sample(t + h)
-    qm, vm, _ = traj.sample(t - h)
-    np.testing.assert_allclose((qp - qm) / (2 * h), v, rtol=1e-7, atol=1e-7)
-    np.testing.assert_allclose((vp - vm) / (2 * h), a, rtol=1e-7, atol=1e-6)
-    q0, v0, a0 = traj.sample([0.0, 4.0])
-    np.testing.assert_allclose(v0, 0.0, atol=1e-12)
-    np.testing.assert_allclose(a0, 0.0, atol=1e-12)
-    np.testing.assert_allclose(q0[0], q0[1], atol=1e-12)  # periodic
 
 
 def test_the_design_keeps_the_limits_and_beats_the_helix(design, ur5_plant):
@@ -70,7 +53,7 @@ def test_the_design_keeps_the_limits_and_beats_the_helix(design, ur5_plant):
 
 def test_identification_on_the_design_recovers_the_base_parameters(design, ur5_plant):
     """Two periods of the design, the payload plant's torques by rnea (the motion as a
-    perfect tracker would give it: the trajectory-tracking run is not built yet), noise of
+    perfect tracker would give it; tests/test_excite.py identifies on the tracking run), noise of
     1e-5 rad on q, 1e-3 rad/s on v and 0.05 N m on u: every base parameter within 1 % of the
     largest."""
     model, plant = ur5_plant

@@ -1,0 +1,133 @@
+"""``pfollow excite`` (pfollow.io.excite): on the UR5 and the Panda of the payload examples, the
+designed trajectory is far better conditioned than the example's own helix run of the same
+duration, its tracking run (the config it writes, run as written) gives recordings from which
+least squares recovers every base parameter with realistic noise; the whole workflow
+(excite, run, identify, URDF out, run again on the identified model) makes the path error of
+the non-adaptive law fall; bad input is one line and exit status 2."""
+
+import numpy as np
+import pytest
+import yaml
+from conftest import ROOT, pfollow
+
+from pfollow.io.config import load_config
+from pfollow.io.excite import excitation_config
+from pfollow.io.experiment import build_experiment
+from pfollow.io.identify import identify_recordings
+from pfollow.model.identifiability import base_parameters
+from pfollow.model.identification import filtered_motion, identify_base
+
+EXAMPLES = ROOT / "configs" / "examples"
+
+
+def _noisy_identification(result, model, seed=3):
+    """Least squares on the run with encoder, velocity and current noise (1e-5 rad,
+    1e-3 rad/s, 0.05 N m)."""
+    noise = np.random.default_rng(seed)
+    q = result.q + noise.normal(0, 1e-5, result.q.shape)
+    v = result.v + noise.normal(0, 1e-3, result.v.shape)
+    u = result.u + noise.normal(0, 0.05, result.u.shape)
+    return identify_base(model, [filtered_motion(result.t, q, v, u)], base_parameters(model))
+
+
+@pytest.mark.parametrize("example", ["ur5_payload", "panda_payload"])
+def test_the_designed_run_identifies_the_base_parameters(example, tmp_path):
+    """Condition number at least 10x below the helix run's of the same 20 s; every base
+    parameter of the payload plant within 1 % of its value, or within 3 standard deviations
+    where the noise allows no better (the truth's zeros and the smallest combinations)."""
+    source = EXAMPLES / f"{example}.yaml"
+    made = excitation_config(str(source), "excite", periods=2, starts=2, seed=1, compare=True)
+    assert made.design.condition_number * 10 < made.helix_condition_number
+    path = tmp_path / "excite.yaml"
+    path.write_text(yaml.safe_dump(made.config, sort_keys=False))
+    experiment = build_experiment(load_config(path), tmp_path)
+    result = experiment.run(progress=None)
+    assert result.ok, result.message
+    tracking = result.q - experiment.controller.kinematic.trajectory.sample(result.t)[0]
+    # [rad]: it followed the design, within what the unknown payload leaves to the model's law
+    assert np.abs(tracking).max() < 0.05
+    model, plant = experiment.model, experiment.plant.robot
+    found = _noisy_identification(result, model)
+    truth = base_parameters(model).values(plant.standard_parameters)
+    error = np.abs(found.estimate - truth)
+    allowed = np.maximum(0.01 * np.abs(truth), 3 * found.std)
+    assert (error <= allowed).all(), [
+        (n, e, a) for n, e, a in zip(found.names, error, allowed, strict=True) if e > a
+    ]
+    assert (allowed > 0.01 * np.abs(truth)).sum() <= 3  # the noise's excuse is rare
+
+
+def test_the_workflow_makes_the_path_error_fall(tmp_path):
+    """excite, run, identify --consistent --urdf-out, then the helix run of ur5_payload with
+    the non-adaptive law on the identified URDF against the true arm (plant.robot: the UR5
+    with the 2 kg payload): the final path error falls at least 100x against the nominal
+    model's."""
+    source = EXAMPLES / "ur5_payload.yaml"
+    config, rec, urdf = tmp_path / "excite.yaml", tmp_path / "excite.h5", tmp_path / "id.urdf"
+    steps = [
+        ("excite", str(source), "-o", str(config), "--periods", "2", "--starts", "2"),
+        ("run", str(config), "-o", str(rec)),
+        ("identify", str(rec), "-o", str(tmp_path / "id"), "--urdf-out", str(urdf)),
+    ]
+    for step in steps:
+        done = pfollow(*step, timeout=300)
+        assert done.returncode == 0, (step, done.stderr)
+    assert config.read_text().startswith("# Written by 'pfollow excite")
+    errors = {}
+    for name, model in (("nominal", ["robot.example=ur5"]),
+                        ("identified", ["robot.example=null", f"robot.urdf={urdf}"])):  # fmt: skip
+        overrides = [*model, "plant.robot.example=ur5", "simulation.duration=10.0"]
+        errors[name] = _final_path_error(source, overrides)
+    assert errors["identified"] * 100 < errors["nominal"], errors
+
+
+def _final_path_error(source, overrides) -> float:
+    """|(e2, e3)| [m] at the end of ``source`` with ``overrides``, its law made non-adaptive."""
+    from pfollow.io.config import apply_overrides, parse_config, read_yaml
+
+    data = apply_overrides(read_yaml(source), overrides)
+    dynamic = data["controller"]["dynamic"]
+    data["controller"]["dynamic"] = {"kind": "non_adaptive", "Kd": dynamic["Kd"]}
+    result = build_experiment(parse_config(data, str(source)), source.parent).run(progress=None)
+    assert result.ok, result.message
+    return float(np.linalg.norm(result.e_xi[-1, 1:]))
+
+
+def test_identify_reads_the_excitation_run(tmp_path):
+    """The recording of the written config is what identify reads: well conditioned, and its
+    own torques predicted (noise-free: the fit itself)."""
+    source = EXAMPLES / "ur5_payload.yaml"
+    made = excitation_config(str(source), "excite", periods=1, starts=1, seed=2)
+    path = tmp_path / "excite.yaml"
+    path.write_text(yaml.safe_dump(made.config, sort_keys=False))
+    rec = tmp_path / "excite.h5"
+    done = pfollow("run", str(path), "-o", str(rec))
+    assert done.returncode == 0, done.stderr
+    report = identify_recordings([str(rec)], str(rec))
+    assert report.result.condition_number < 50
+    assert report.validation.max() < 1e-3  # (its own motion: the fit itself)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("ur5", "-o", "x.yaml"), "--frame: give the tool frame of 'ur5'"),
+        (("ur5", "--frame", "tool0", "--lock", "wrist_1_joint", "-o", "x.yaml"),
+         "--lock 'wrist_1_joint': expected JOINT=VALUE"),
+        ((str(EXAMPLES / "ur5_payload.yaml"), "-o", "x.txt"),
+         "x.txt: the configuration is written as .yaml"),
+        ((str(EXAMPLES / "ur5_payload.yaml"), "--frame", "tool0", "-o", "x.yaml"),
+         "a configuration names its own"),
+        ((str(EXAMPLES / "ur5_payload.yaml"), "--margin", "0.02", "--starts", "1", "-o",
+          "x.yaml"), "limits: ur5: no start keeps the joints within 0.02"),
+        ((str(EXAMPLES / "ur5_payload.yaml"), "--periods", "0", "-o", "x.yaml"),
+         "periods: 0 must be a whole number >= 1"),
+        (("no_such_robot", "--frame", "tool0", "-o", "x.yaml"), "no_such_robot"),
+    ],
+)  # fmt: skip
+def test_bad_input_is_one_line_and_exit_status_2(args, message, tmp_path):
+    args = [str(tmp_path / a) if a.startswith("x.") else a for a in args]
+    done = pfollow("excite", *args)
+    assert done.returncode == 2, (done.stdout, done.stderr)
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], done.stderr
