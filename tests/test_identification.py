@@ -95,7 +95,7 @@ def test_an_unexcited_direction_is_named(ur5_plant):
     q[:, 0], v[:, 0], a[:, 0] = 0.3, 0.0, 0.0
     data = plant.model.createData()
     u = np.array([pin.rnea(plant.model, data, *x) for x in zip(q, v, a, strict=True)])
-    with pytest.raises(InvalidParameter, match="unexcited.*excite them") as info:
+    with pytest.raises(InvalidParameter, match=r"unexcited.*excite them \(pfollow excite") as info:
         identify_base(model, [filtered_motion(t, q, v, u)], base_parameters(model))
     assert info.value.names == ("recordings",)
 

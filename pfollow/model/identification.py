@@ -236,9 +236,8 @@ def identify_base(
             directions.append(" ".join(f"{row[k]:+.2f} {names[k].split(' ')[0]}" for k in top))
         raise InvalidParameter(
             f"the data leave {int(weak.sum())} of {r} base directions unexcited, e.g. "
-            f"{'; '.join(directions)}: excite them (a motion that moves every joint through "
-            "its range at varied speeds) or "
-            "identify fewer parameters",
+            f"{'; '.join(directions)}: excite them (pfollow excite designs a motion that "
+            "does) or identify fewer parameters",
             name="recordings",
         )
     estimate, *_ = np.linalg.lstsq(W, tau, rcond=None)
