@@ -3,19 +3,29 @@
 both engines' arms satisfy: :class:`~pfollow.engines.arm.SymbolicArm` for the compiled engine,
 :class:`~pfollow.engines.measured.MeasuredArm` for the pinocchio engine; :class:`PlantArm`
 adds what the simulated plant needs), and what the kinematic stage gives the dynamic stage and
-the engines: its output as CasADi expressions (:class:`ReferenceExpressions`) and as numbers at
-one instant (:class:`KinematicReference`)."""
+the engines: its outputs, declared once as a table (:data:`KINEMATIC_OUTPUTS`), as CasADi
+expressions (:class:`ReferenceExpressions`) and as numbers at one instant
+(:class:`KinematicReference`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, NamedTuple, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
 from .path.curves import PathPoint
 
-__all__ = ["Arm", "KinematicReference", "PlantArm", "ReferenceExpressions"]
+__all__ = [
+    "KINEMATIC_OUTPUTS",
+    "Arm",
+    "KinematicReference",
+    "Output",
+    "PlantArm",
+    "ReferenceExpressions",
+    "StageOutputs",
+    "output_shape",
+    "point_outputs",
+]
 
 
 @runtime_checkable
@@ -84,66 +94,138 @@ class PlantArm(Arm, Protocol):
         ...
 
 
-class ReferenceExpressions(NamedTuple):
-    """The kinematic stage's output as CasADi expressions (see ``symbolic``)."""
+class Output(NamedTuple):
+    """One output of the kinematic stage (a line of :data:`KINEMATIC_OUTPUTS`)."""
 
-    v_ref: Any
-    """theta_dot_ref (nv) [rad/s, m/s]."""
-    a_ref: Any
-    """theta_ddot_ref (nv), d theta_dot_ref / dt along the actual motion."""
-    xi: Any
-    """(s, q2, q3) [m]."""
-    xi_d: Any
-    """(s_d, q2d, q3d) [m]."""
-    s_dot: Any
-    """The foot point's actual rate [m/s]."""
-    position: Any
-    """The tool position p [m]."""
-    point: PathPoint
-    """The path and its frame at s."""
-    task_error: Any
-    """e_xi, followed by the orientation error for a 6-D task."""
-    task_jacobian: Any
-    """d(task)/dt = task_jacobian v (P J for the position task)."""
-    orientation_error: Any
-    """log3(R_d^T R) [rad] of a 6-D task, zeros for a position task."""
-    margins: dict
-    """Scale-free distances from each singularity, by name (0 at it); the controller
-    refuses a state where one is below ``singular_tolerance``."""
+    name: str
+    shape: tuple
+    """Per instant: () for a scalar, else sizes, "nv" standing for the arm's joints and
+    "task" for the task's dimension (3 for a position path, 6 with an orientation)."""
+    unit: str
+    doc: str
+    recorded: bool = False
+    """Whether every recording holds it as a series
+    (:data:`pfollow.simulation.series.RECORDED`)."""
 
 
-@dataclass(frozen=True)
-class KinematicReference:
-    """The kinematic stage's output at one instant (:meth:`KinematicStage.reference`)."""
+KINEMATIC_OUTPUTS = (
+    Output("s", (), "m", "the foot point's arc length"),
+    Output("s_dot", (), "m/s", "the foot point's actual rate"),
+    Output("xi", (3,), "m", "path coordinates (s, q2, q3)", True),
+    Output("xi_d", (3,), "m", "desired path coordinates (s_d, q2d, q3d)", True),
+    Output("xi_dot_d", (3,), "m/s", "d xi_d / dt = (s_d', 0, 0)"),
+    Output("theta_dot_ref", ("nv",), "rad/s, m/s", "the kinematic stage's output, eq. (27)", True),
+    Output("theta_ddot_ref", ("nv",), "rad/s^2, m/s^2",
+           "d theta_dot_ref / dt along the actual motion"),
+    Output("p", (3,), "m", "tool position", True),
+    Output("r", (3,), "m", "foot point r(s) on the path", True),
+    Output("rotation", (3, 3), "-", "path frame [T, U1, U2] at the foot point (columns)", True),
+    Output("curvatures", (3,), "1/m", "the path frame's curvatures (k_a, k_b, k_c) at s"),
+    Output("curvature_rates", (3,), "1/m^2", "their derivatives by s"),
+    Output("task_error", ("task",), "m, rad",
+           "e_xi, followed by the orientation error for a 6-D task"),
+    Output("task_jacobian", ("task", "nv"), "-",
+           "d(task)/dt = task_jacobian v (P J = G^-1 Q^T J, eq. 25, for the position task)"),
+    Output("orientation_error", (3,), "rad", "log3(R_d^T R) of a 6-D task, zeros otherwise",
+           True),
+    Output("margin_jacobian", (), "-", "scale-free distance from a singular Jacobian (0 at it)"),
+    Output("margin_path", (), "-", "scale-free distance from a singular P (0 at it)"),
+)  # fmt: skip
+"""The kinematic stage's outputs, declared once: the stage's records
+(:class:`ReferenceExpressions`, :class:`KinematicReference`), the engines' buffers and
+functions and the recorded series are derived from it. A new output is one line here and
+its expression in the stages' ``symbolic`` (docs/extending.md). The margins are the lines
+named ``margin_<name>``; the controller refuses a state where one is below
+``singular_tolerance``."""
 
-    s: float
-    """The foot point's arc length [m]."""
-    s_dot: float
-    """Its actual rate [m/s]."""
-    xi: np.ndarray
-    """(s, q2, q3) [m]."""
-    xi_d: np.ndarray
-    """(s_d(t), q2d, q3d) [m]."""
-    xi_dot_d: np.ndarray
-    """d xi_d / dt = (s_d', 0, 0) [m/s]."""
-    theta_dot_ref: np.ndarray
-    """theta_dot_ref, eq. (27) [rad/s, m/s]."""
-    theta_ddot_ref: np.ndarray
-    """d theta_dot_ref / dt along the actual motion [rad/s^2, m/s^2]."""
-    position: np.ndarray
-    """The tool position p [m]."""
-    point: PathPoint
-    """The path and its frame at the foot point."""
-    task_error: np.ndarray
-    """e_xi, followed by the orientation error log3(R_d^T R) [rad] for a 6-D task."""
-    task_jacobian: np.ndarray
-    """d(task)/dt = task_jacobian v: P J = G^-1 Q^T J (eq. 25), 6 x nv for a 6-D task."""
-    orientation_error: np.ndarray | None
-    """log3(R_d^T R) [rad] of a 6-D task, None for a position task."""
-    margins: dict[str, float]
-    """The scale-free singularity margins, by name (0 at a singularity)."""
+MARGIN_PREFIX = "margin_"
+
+
+def output_shape(output: Output, nv: int, task: int) -> tuple[int, ...]:
+    """An output's shape in numbers for an arm of ``nv`` joints and a task of ``task``."""
+    sizes = {"nv": nv, "task": task}
+    return tuple(sizes[d] if isinstance(d, str) else d for d in output.shape)
+
+
+class StageOutputs:
+    """The kinematic stage's outputs by name, one attribute per line of ``table``
+    (:data:`KINEMATIC_OUTPUTS`): ``ref.theta_dot_ref``, ``ref.xi``, ... Constructed with every
+    one of them by keyword, no other; read-only."""
+
+    table: tuple[Output, ...] = KINEMATIC_OUTPUTS
+
+    def __init__(self, **values: Any):
+        names = [o.name for o in self.table]
+        missing = [n for n in names if n not in values]
+        extra = sorted(set(values) - set(names))
+        if missing or extra:
+            raise TypeError(
+                f"{type(self).__name__}: missing outputs {missing}, unknown {extra}; the "
+                f"outputs are {names} (KINEMATIC_OUTPUTS)"
+            )
+        self.__dict__.update({n: values[n] for n in names})
+
+    if TYPE_CHECKING:
+
+        def __getattr__(self, name: str) -> Any: ...
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"{type(self).__name__} is read-only: use replace()")
+
+    def as_dict(self) -> dict[str, Any]:
+        """The outputs by name, in the table's order."""
+        return dict(self.__dict__)
+
+    def replace(self, **changes: Any):
+        """A copy with ``changes``."""
+        return type(self)(**{**self.__dict__, **changes})
 
     @property
-    def e_xi(self) -> np.ndarray:
+    def margins(self) -> dict[str, Any]:
+        """The singularity margins by name (``margin_<name>`` without the prefix)."""
+        n = len(MARGIN_PREFIX)
+        return {k[n:]: v for k, v in self.__dict__.items() if k.startswith(MARGIN_PREFIX)}
+
+    @property
+    def e_xi(self):
         """xi - xi_d [m]."""
         return self.xi - self.xi_d
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({', '.join(self.__dict__)})"
+
+
+def point_outputs(point: PathPoint) -> dict[str, Any]:
+    """The outputs of a path point (s, r, rotation, curvatures, curvature_rates), as CasADi
+    expressions."""
+    import casadi as ca
+
+    return {
+        "s": point.s, "r": point.position, "rotation": point.rotation,
+        "curvatures": ca.vertcat(*point.curvatures),
+        "curvature_rates": ca.vertcat(*point.curvature_rates),
+    }  # fmt: skip
+
+
+class ReferenceExpressions(StageOutputs):
+    """The kinematic stage's outputs as CasADi expressions (its ``symbolic``)."""
+
+    @property
+    def point(self) -> PathPoint:
+        """The path and its frame at s."""
+        import casadi as ca
+
+        return PathPoint(self.s, self.r, self.rotation, tuple(ca.vertsplit(self.curvatures)),
+                         tuple(ca.vertsplit(self.curvature_rates)))  # fmt: skip
+
+
+class KinematicReference(StageOutputs):
+    """The kinematic stage's outputs at one instant, as numbers
+    (:meth:`KinematicStage.reference`): scalars as floats, the rest as arrays of the table's
+    shapes."""
+
+    @property
+    def point(self) -> PathPoint:
+        """The path and its frame at the foot point."""
+        return PathPoint(self.s, self.r, self.rotation, tuple(self.curvatures.tolist()),
+                         tuple(self.curvature_rates.tolist()))  # fmt: skip

@@ -84,7 +84,9 @@ class AdaptiveController(DynamicController):
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
         """Eq. (36) with Y1 = d tau / d a_hat, and eq. (37) as -Gamma Y1^T e_dot by reverse-
         mode automatic differentiation."""
-        tau = self.parametrization.symbolic_torque(arm, q, v, ref.v_ref, ref.a_ref, a_hat)
+        tau = self.parametrization.symbolic_torque(
+            arm, q, v, ref.theta_dot_ref, ref.theta_ddot_ref, a_hat
+        )
         if not self.parametrization.size:
             return tau, ca.DM.zeros(0)
         return tau, -constant(self.Gamma, "Gamma") @ ca.jtimes(tau, a_hat, e_dot, True)

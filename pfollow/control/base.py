@@ -80,7 +80,7 @@ class DynamicController(ABC):
     def symbolic(self, arm: Arm, q, v, ref: ReferenceExpressions, a_hat) -> tuple:
         """(u, d a_hat/dt) as CasADi expressions: :meth:`symbolic_model_torque` minus
         Kd e_dot [minus (P J)^T e_xi]. ``arm`` is the SymbolicArm of :attr:`model`."""
-        e_dot = v - ref.v_ref
+        e_dot = v - ref.theta_dot_ref
         tau, rate = self.symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
         u = tau - constant(self.Kd, "Kd") @ e_dot
         if self.backstepping:

@@ -25,7 +25,7 @@ class ComputedTorque(DynamicController):
 
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
         tau = arm.slotine_li_torque(
-            q, v, ref.v_ref, ref.a_ref, constant(arm.parameters, "parameters")
+            q, v, ref.theta_dot_ref, ref.theta_ddot_ref, constant(arm.parameters, "parameters")
         )
         return tau, ca.DM.zeros(0)
 

@@ -8,7 +8,7 @@ import casadi as ca
 
 from ..constants import constant
 from ..exceptions import InvalidParameter, literal
-from ..interface import Arm, KinematicReference, ReferenceExpressions
+from ..interface import Arm, KinematicReference, ReferenceExpressions, point_outputs
 from ..model.robot import Robot
 from ..path.curves import Curve, foot_point, project
 from ..path.kinematics import (
@@ -59,7 +59,7 @@ class KinematicStage:
 
     task_dimension = 3
     margin_order: tuple[str, ...] = ("jacobian", "path")
-    """The singularity margins (``ReferenceExpressions.margins``), in the order they are
+    """The singularity margins (the outputs ``margin_<name>``), in the order they are
     checked."""
     Kp = Gain()
     """The task-error gain [1/s] (read-only; assign a new one)."""
@@ -213,18 +213,17 @@ class KinematicController(KinematicStage):
         P_J = ORTHOGONAL.matrix(coords) @ J  # the actual xi_dot = P J v, either form
         s_dot = P_J[0, :] @ v
         return ReferenceExpressions(
-            v_ref=v_ref,
-            a_ref=solve_rate(arm, J, v_ref, p_dot_ref, (t, q, v, s, s_dot)),
+            **point_outputs(coords.point),
+            theta_dot_ref=v_ref,
+            theta_ddot_ref=solve_rate(arm, J, v_ref, p_dot_ref, (t, q, v, s, s_dot)),
             xi=xi,
             xi_d=xi_d,
+            xi_dot_d=ca.vertcat(sd.s_dot, 0.0, 0.0),
             s_dot=s_dot,
-            position=p,
-            point=coords.point,
+            p=p,
             task_error=e,
             task_jacobian=P_J,
             orientation_error=ca.DM.zeros(3),
-            margins={
-                "jacobian": jacobian_ratio(J),
-                "path": self.kinematics.singularity_margin(coords),
-            },
+            margin_jacobian=jacobian_ratio(J),
+            margin_path=self.kinematics.singularity_margin(coords),
         )

@@ -6,14 +6,13 @@ import casadi as ca
 
 from ..constants import constant
 from ..exceptions import InvalidParameter
-from ..interface import Arm
+from ..interface import Arm, ReferenceExpressions, point_outputs
 from ..model.robot import Robot
 from ..path.curves import Curve, rotation_matrix
 from ..path.timing import TimingLaw
 from .kinematic import (
     ORTHOGONAL,
     KinematicStage,
-    ReferenceExpressions,
     jacobian_ratio,
     solve_rate,
 )
@@ -107,17 +106,19 @@ class PoseKinematicController(KinematicStage):
         w = ca.vertcat(sd.s_dot, ca.DM.zeros(5)) - constant(self.Kp, "Kp") @ e
         v_ref = ca.solve(A, w)
         return ReferenceExpressions(
-            v_ref=v_ref,
-            a_ref=solve_rate(arm, A, v_ref, w, (t, q, v, s, s_dot)),
+            **point_outputs(pt),
+            theta_dot_ref=v_ref,
+            theta_ddot_ref=solve_rate(arm, A, v_ref, w, (t, q, v, s, s_dot)),
             xi=xi,
             xi_d=xi_d,
+            xi_dot_d=ca.vertcat(sd.s_dot, 0.0, 0.0),
             s_dot=s_dot,
-            position=p,
-            point=pt,
+            p=p,
             task_error=e,
             task_jacobian=A,
             orientation_error=e_R,
-            margins={"jacobian": jacobian_ratio(A), "path": h},
+            margin_jacobian=jacobian_ratio(A),
+            margin_path=h,
         )
 
 

@@ -29,7 +29,6 @@ from ..exceptions import InvalidParameter, literal
 from ..interface import Arm, ReferenceExpressions
 from ..model.fourier_trajectory import FourierTrajectory
 from ..model.robot import Robot
-from ..path.curves import PathPoint
 from ..path.timing import TimingLaw, TimingSample
 from .kinematic import KinematicStage
 
@@ -102,17 +101,22 @@ class JointTrajectoryController(KinematicStage):
         Kp = constant(self.Kp, "Kp")
         p, _, _ = arm.tool_jacobian(q, v)
         e = q - q_d
-        point = PathPoint(s, _nan(3), _nan(3, 3), (_nan(1),) * 3, (_nan(1),) * 3)
         return ReferenceExpressions(
-            v_ref=v_d - Kp @ e,
-            a_ref=a_d - Kp @ (v - v_d),
+            s=s,
+            s_dot=ca.SX(0.0),
             xi=_nan(3),
             xi_d=_nan(3),
-            s_dot=ca.SX(0.0),
-            position=p,
-            point=point,
+            xi_dot_d=ca.DM.zeros(3),
+            theta_dot_ref=v_d - Kp @ e,
+            theta_ddot_ref=a_d - Kp @ (v - v_d),
+            p=p,
+            r=_nan(3),
+            rotation=_nan(3, 3),
+            curvatures=_nan(3),
+            curvature_rates=_nan(3),
             task_error=e,
             task_jacobian=ca.DM.eye(self.robot.nv),
             orientation_error=ca.DM.zeros(3),
-            margins={"jacobian": ca.SX(1.0), "path": ca.SX(1.0)},
+            margin_jacobian=ca.SX(1.0),
+            margin_path=ca.SX(1.0),
         )

@@ -12,16 +12,13 @@ from collections.abc import Callable
 
 import casadi as ca
 
-from ..interface import ReferenceExpressions
-from ..path.curves import PathPoint
+from ..interface import KINEMATIC_OUTPUTS, ReferenceExpressions, output_shape
 
-KINEMATIC_OUTPUTS = (
-    "s", "converged", "xi_dot_d", "theta_dot_ref", "theta_ddot_ref", "s_dot", "task_error",
-    "task_jacobian", "margin_jacobian", "margin_path", "xi", "xi_d", "p", "r", "rotation",
-    "orientation_error", "curvatures", "curvature_rates",
-)  # fmt: skip
-"""What :func:`kinematic_outputs` gives, by name (and ``s_ddot_d``, the governed law's s_d''
-[m/s^2], on the compiled engine's cascade with a governed timing law)."""
+OUTPUT_NAMES = (*(o.name for o in KINEMATIC_OUTPUTS), "converged")
+"""What :func:`kinematic_outputs` gives, by name: the stage's outputs
+(:data:`pfollow.interface.KINEMATIC_OUTPUTS`) and whether the projection converged (and
+``s_ddot_d``, the governed law's s_d'' [m/s^2], on the compiled engine's cascade with a
+governed timing law)."""
 
 
 def all_finite(x) -> ca.SX:
@@ -29,56 +26,26 @@ def all_finite(x) -> ca.SX:
     return ca.fabs(ca.sum1(x)) < ca.inf
 
 
-def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, object]:
-    """(outputs, ref): the kinematic stage at the foot point found from ``s_hint``
-    (the stage's ``symbolic_foot_point``), as a dict of :data:`KINEMATIC_OUTPUTS` and as the
-    :class:`~pfollow.control.kinematic.ReferenceExpressions` the dynamic stage reads.
-    The foot point is a pure symbol while the stage is traced (automatic differentiation by
-    s needs one) and substituted afterwards."""
+def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, ReferenceExpressions]:
+    """(outputs, ref): the kinematic stage at the foot point found from ``s_hint`` (the
+    stage's ``symbolic_foot_point``), as a dict of :data:`OUTPUT_NAMES` and as the
+    :class:`~pfollow.interface.ReferenceExpressions` the dynamic stage reads. The foot point
+    is a pure symbol while the stage is traced (automatic differentiation by s needs one) and
+    substituted afterwards."""
     s_sym = ca.SX.sym("s")
     traced = kinematic.symbolic(arm, t, q, v, s_sym)
-    s, converged = kinematic.symbolic_foot_point(traced.position, s_hint)
+    s, converged = kinematic.symbolic_foot_point(traced.p, s_hint)
 
     def at_foot(x):  # and at the run's time, for a law with a clock of its own
         return kinematic.timing.at_time([ca.substitute(ca.SX(x), s_sym, s)], t)[0]
 
-    pt = traced.point
-    point = PathPoint(
-        s, at_foot(pt.position), at_foot(pt.rotation), tuple(map(at_foot, pt.curvatures)),
-        tuple(map(at_foot, pt.curvature_rates)),
-    )  # fmt: skip
-    fields = {
-        name: at_foot(x) for name, x in traced._asdict().items() if name not in ("point", "margins")
-    }
-    ref = type(traced)(
-        point=point, margins={k: at_foot(x) for k, x in traced.margins.items()}, **fields
-    )
-    outs = {
-        "s": s,
-        "converged": converged,
-        "xi_dot_d": at_foot(ca.vertcat(kinematic.symbolic_desired_arc_length(t).s_dot, 0, 0)),
-        "theta_dot_ref": ref.v_ref,
-        "theta_ddot_ref": ref.a_ref,
-        "s_dot": ref.s_dot,
-        "task_error": ref.task_error,
-        "task_jacobian": ref.task_jacobian,
-        "margin_jacobian": ref.margins["jacobian"],
-        "margin_path": ref.margins["path"],
-        "xi": ref.xi,
-        "xi_d": ref.xi_d,
-        "p": ref.position,
-        "r": point.position,
-        "rotation": point.rotation,
-        "orientation_error": ref.orientation_error,
-        "curvatures": ca.vertcat(*point.curvatures),
-        "curvature_rates": ca.vertcat(*point.curvature_rates),
-    }
-    return outs, ref
+    ref = ReferenceExpressions(**{name: at_foot(x) for name, x in traced.as_dict().items()})
+    return {**ref.as_dict(), "converged": converged}, ref
 
 
 def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
     """The cascade of ``controller`` as one function on symbolic arms: (t, q, v, a, s_hint,
-    constants) -> the kinematic stage's :data:`KINEMATIC_OUTPUTS`, ``u`` and ``a_hat_rate``
+    constants) -> the kinematic stage's :data:`OUTPUT_NAMES`, ``u`` and ``a_hat_rate``
     by name. ``arm_of(robot)`` gives the arm of each stage's robot; ``constants`` are the
     configuration's numbers that ``lifted`` (a :class:`~pfollow.constants.LiftedConstants`
     being recorded) holds once the controller is traced."""
@@ -144,33 +111,10 @@ def governed(timing, outs: dict, u, rate, state) -> tuple:
     return outs, u, ca.vertcat(rate, state[1], sdd)
 
 
-def reference_symbols(nv: int, task: int) -> tuple:
+def reference_symbols(nv: int, task: int) -> tuple[ReferenceExpressions, dict]:
     """(ref, symbols): the kinematic stage's output as the dynamic stage reads it, a
-    :class:`~pfollow.control.kinematic.ReferenceExpressions` of fresh symbols, and those
-    symbols by their names in :data:`KINEMATIC_OUTPUTS` (``task``: the task's dimension)."""
-
-    shapes = {
-        "s": (1,), "theta_dot_ref": (nv,), "theta_ddot_ref": (nv,), "s_dot": (1,),
-        "task_error": (task,), "task_jacobian": (task, nv), "xi": (3,), "xi_d": (3,),
-        "p": (3,), "r": (3,), "rotation": (3, 3), "orientation_error": (3,),
-        "curvatures": (3,), "curvature_rates": (3,),
-    }  # fmt: skip
-    sym = {name: ca.SX.sym(name, *shape) for name, shape in shapes.items()}
-    point = PathPoint(
-        sym["s"], sym["r"], sym["rotation"], tuple(ca.vertsplit(sym["curvatures"])),
-        tuple(ca.vertsplit(sym["curvature_rates"])),
-    )  # fmt: skip
-    ref = ReferenceExpressions(
-        v_ref=sym["theta_dot_ref"],
-        a_ref=sym["theta_ddot_ref"],
-        xi=sym["xi"],
-        xi_d=sym["xi_d"],
-        s_dot=sym["s_dot"],
-        position=sym["p"],
-        point=point,
-        task_error=sym["task_error"],
-        task_jacobian=sym["task_jacobian"],
-        orientation_error=sym["orientation_error"],
-        margins={},
-    )
-    return ref, sym
+    :class:`~pfollow.interface.ReferenceExpressions` of fresh symbols, and those symbols by
+    name (``task``: the task's dimension), one per line of
+    :data:`~pfollow.interface.KINEMATIC_OUTPUTS`."""
+    sym = {o.name: ca.SX.sym(o.name, *output_shape(o, nv, task)) for o in KINEMATIC_OUTPUTS}
+    return ReferenceExpressions(**sym), sym

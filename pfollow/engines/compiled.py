@@ -34,6 +34,7 @@ from ..constants import LiftedConstants, lift_constants
 from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
 from ..interrupts import interruptible
 from ..simulation.events import JOINT_EVENTS
+from ..simulation.series import RECORDED_OUTPUTS
 from ..simulation.stability import MAX_JOINT_SPEED
 from .arm import CheckedArms
 from .cascade import all_finite, controller_function
@@ -235,7 +236,9 @@ class CompiledEngine:
         )  # fmt: skip
         parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v}
         parts["a_hat"] = a[: self.estimates]
-        parts["rotation"] = ca.reshape(out["rotation"].T, 9, 1)  # row by row
+        for output in RECORDED_OUTPUTS:  # a matrix row by row
+            if len(output.shape) == 2:
+                parts[output.name] = ca.reshape(out[output.name].T, -1, 1)
         sample = row({**parts, **flags}, lambda xs: ca.vertcat(*xs))
         return X_next, sample, X
 

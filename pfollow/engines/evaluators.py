@@ -22,8 +22,8 @@ from ..exceptions import (
     NonFiniteState,
     SingularConfiguration,
 )
-from ..interface import KinematicReference
-from ..path.curves import PathPoint
+from ..interface import KINEMATIC_OUTPUTS as OUTPUTS
+from ..interface import KinematicReference, Output
 from .cascade import all_finite, kinematic_outputs, reference_symbols
 from .codegen import build
 from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, SYMBOL_NAMES, MeasuredArm
@@ -152,8 +152,9 @@ class _Measurement:
 
 class KinematicFunction:
     """The kinematic stage ``stage`` on Pinocchio's numbers: :meth:`evaluate` leaves
-    :data:`KINEMATIC_OUTPUTS` in ``buffers`` (``regressor_velocities``: also (v +- v_ref)/2,
-    for a dynamic stage that asks for the regressor)."""
+    its outputs (:data:`pfollow.engines.cascade.OUTPUT_NAMES`) in ``buffers``
+    (``regressor_velocities``: also (v +- v_ref)/2, for a dynamic stage that asks for the
+    regressor)."""
 
     def __init__(
         self,
@@ -226,26 +227,24 @@ class KinematicFunction:
 
     def record(self, t: float) -> KinematicReference:
         """The last evaluation (at time t [s]) as a record of copies."""
-        B, stage = self.buffers, self.stage
-        point = PathPoint(
-            float(B["s"][0]), B["r"].copy(), B["rotation"].T.copy(),
-            tuple(B["curvatures"].tolist()), tuple(B["curvature_rates"].tolist()),
-        )  # fmt: skip
-        return KinematicReference(
-            s=float(B["s"][0]),
-            s_dot=float(B["s_dot"][0]),
-            xi=B["xi"].copy(),
-            xi_d=B["xi_d"].copy(),
-            xi_dot_d=B["xi_dot_d"].copy(),
-            theta_dot_ref=B["theta_dot_ref"].copy(),
-            theta_ddot_ref=B["theta_ddot_ref"].copy(),
-            position=B["p"].copy(),
-            point=point,
-            task_error=B["task_error"].copy(),
-            task_jacobian=B["task_jacobian"].T.copy(),
-            orientation_error=B["orientation_error"].copy() if stage.task_dimension > 3 else None,
-            margins={m: float(B[f"margin_{m}"][0]) for m in stage.margin_order},
-        )
+        return KinematicReference(**{o.name: _read(self.buffers[o.name], o) for o in OUTPUTS})
+
+
+def _read(buffer: np.ndarray, output: Output):
+    """An output's value from its buffer: a float for a scalar, a copy of the array for a
+    vector, the matrix itself (the buffer holds its transpose: CasADi is column-major)."""
+    if output.shape == ():
+        return float(buffer[0])
+    return (buffer.T if len(output.shape) == 2 else buffer).copy()
+
+
+def _write(buffers: dict, output: Output, value) -> None:
+    """An output's value into its buffer (:func:`_read`'s inverse)."""
+    buffer = buffers[output.name]
+    if len(output.shape) == 2:
+        buffer.T[:] = value
+    else:
+        buffer[:] = value
 
 
 class DynamicFunction:
@@ -270,7 +269,7 @@ class DynamicFunction:
         ref, ref_symbols = reference_symbols(nv, task_dimension)
         if timing_states:  # a governed law's (s_d, s_d') follow the law's states
             ref_symbols["s_ddot_d"] = ca.SX.sym("s_ddot_d")
-        arm = MeasuredArm(robot, q, v, ref.v_ref, ref.a_ref)
+        arm = MeasuredArm(robot, q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
         with lift_constants() as lifted:
             u, rate = dynamic.symbolic(arm, q, v, ref, a[:n_law])
             if timing_states:
@@ -310,17 +309,8 @@ class DynamicFunction:
         B = self.buffers
         q, v = np.asarray(q, float), np.asarray(v, float)
         B["q"][:], B["v"][:] = q, v
-        fields = {
-            "s": ref.s, "s_dot": ref.s_dot, "theta_dot_ref": ref.theta_dot_ref,
-            "theta_ddot_ref": ref.theta_ddot_ref, "task_error": ref.task_error, "xi": ref.xi,
-            "xi_d": ref.xi_d, "p": ref.position, "r": ref.point.position,
-            "curvatures": ref.point.curvatures, "curvature_rates": ref.point.curvature_rates,
-            "orientation_error": 0.0 if ref.orientation_error is None else ref.orientation_error,
-        }  # fmt: skip
-        for name, value in fields.items():
-            B[name][:] = value
-        B["rotation"].T[:] = ref.point.rotation
-        B["task_jacobian"].T[:] = ref.task_jacobian
+        for output in OUTPUTS:
+            _write(B, output, getattr(ref, output.name))
         if self.uses_regressor:
             _put(B, "velocity_plus", 0.5 * (v + ref.theta_dot_ref))
             _put(B, "velocity_minus", 0.5 * (v - ref.theta_dot_ref))

@@ -22,6 +22,7 @@ from ..exceptions import (
 )
 from ..interrupts import interruptible
 from ..simulation.events import JOINT_EVENTS
+from ..simulation.series import RECORDED_OUTPUTS
 from ..simulation.stability import MAX_JOINT_SPEED
 from .cascade import all_finite
 from .evaluators import ControllerFunctions, buffered, named_function
@@ -209,10 +210,10 @@ class PinocchioEngine:
                         out[cols["q"]] = q
                         out[cols["v"]] = v
                         out[cols["a_hat"]] = a[: self.estimates]
-                        for name in ("u", "xi", "xi_d", "theta_dot_ref", "p", "r"):
-                            out[cols[name]] = B[name]
-                        out[cols["rotation"]] = B["rotation"].T.ravel()  # row by row
-                        out[cols["orientation_error"]] = B["orientation_error"]
+                        out[cols["u"]] = B["u"]
+                        for output in RECORDED_OUTPUTS:  # a matrix row by row
+                            value = B[output.name]
+                            out[cols[output.name]] = value.T.ravel() if value.ndim == 2 else value
                         for event in JOINT_EVENTS:
                             out[cols[event.flags]] = B[event.flags]
                         n_rec += 1

@@ -102,7 +102,7 @@ class JointPathFunctions:
         def at_s(x):
             return ca.substitute(x, t, s)
 
-        rho = at_s(ref.point.rotation.T @ (ref.position - ref.point.position))
+        rho = at_s(ref.rotation.T @ (ref.p - ref.r))
         residual = ca.vertcat(rho[0], rho[1] - stage.offsets[0], rho[2] - stage.offsets[1])
         if stage.task_dimension == 6:
             residual = ca.vertcat(residual, at_s(ref.orientation_error))
@@ -111,8 +111,8 @@ class JointPathFunctions:
         self.newton = ca.Function("pfollow_walk_newton", [q, s], [residual, tangent])
         names = tuple(stage.margin_order)
         self.margin_names = names
-        v_ref = at_s(ref.v_ref)
-        a_ref = ca.substitute(at_s(ref.a_ref), v, v_ref)
+        v_ref = at_s(ref.theta_dot_ref)
+        a_ref = ca.substitute(at_s(ref.theta_ddot_ref), v, v_ref)
         margins = at_s(ca.vertcat(*[ref.margins[n] for n in names]))
         self.derivatives = ca.Function("pfollow_walk_rates", [q, s], [v_ref, a_ref, margins])
         self.arm = arm

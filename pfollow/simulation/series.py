@@ -8,12 +8,15 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from ..interface import KINEMATIC_OUTPUTS
+
 
 class Series(NamedTuple):
     name: str
     shape: tuple
     """Per sample: () for a scalar, else sizes, "nq", "nv" or "k" standing for the arm's
-    configuration size, its joints and the number of unknown parameters."""
+    configuration size, its joints and the number of unknown parameters (a recorded output of
+    the kinematic stage is sized by "nv" or by numbers, not "task")."""
     unit: str
     doc: str
 
@@ -23,16 +26,15 @@ RECORDED = (
     Series("q", ("nq",), "rad, m", "joint positions"),
     Series("v", ("nv",), "rad/s, m/s", "joint velocities"),
     Series("u", ("nv",), "N m, N", "commanded torques"),
-    Series("xi", (3,), "m", "path coordinates (s, q2, q3)"),
-    Series("xi_d", (3,), "m", "desired path coordinates (s_d, q2d, q3d)"),
-    Series("theta_dot_ref", ("nv",), "rad/s, m/s", "the kinematic stage's output"),
+    *(Series(o.name, o.shape, o.unit, o.doc) for o in KINEMATIC_OUTPUTS if o.recorded),
     Series("a_hat", ("k",), "parameter units", "parameter estimates"),
-    Series("p", (3,), "m", "tool position"),
-    Series("r", (3,), "m", "foot point r(s) on the path"),
-    Series("rotation", (3, 3), "-", "path frame [T, U1, U2] at the foot point (columns)"),
-    Series("orientation_error", (3,), "rad", "log3(R_d^T R) of a 6-D task, zeros otherwise"),
 )
-"""What a simulation records at every recorded sample, in this order."""
+"""What a simulation records at every recorded sample, in this order: the state, the
+command, the kinematic stage's outputs marked ``recorded`` in their table
+(:data:`pfollow.interface.KINEMATIC_OUTPUTS`) and the estimates."""
+
+RECORDED_OUTPUTS = tuple(o for o in KINEMATIC_OUTPUTS if o.recorded)
+"""The kinematic stage's outputs that are recorded series."""
 
 
 def resolve(shape: tuple, sizes: dict[str, int]) -> tuple[int, ...]:
