@@ -111,3 +111,63 @@ def test_both_engines_run_the_new_dynamic_law():
         runs["pinocchio"].u[0], rtr.gravity_torque(np.array([0.0, -0.9, 1.5]))
         + 100.0 * runs["pinocchio"].theta_dot_ref[0], atol=1e-9,
     )  # fmt: skip
+
+
+NEW_OUTPUT = """    Output("tool_speed", (), "m/s", "the tool's speed |J v|", True),
+"""
+NEW_EXPRESSION = "            tool_speed=ca.norm_2(J @ v),\n"
+RUN_WITH_THE_NEW_OUTPUT = f"""
+import numpy as np, pfollow
+from pfollow.io.experiment import build_configured
+from pfollow.io.recording import load_recording, save_recording
+for engine in ("pinocchio", "compiled"):
+    e = build_configured({str(RTR_URDF.parents[1] / "configs/paper/linear_one_param.yaml")!r},
+                         ["simulation.duration=2", f"simulation.engine={{engine}}"])
+    ref = e.controller.kinematic.reference(0.0, e.q0, np.array([0.1, 0.2, 0.3]), 0.0)
+    J = e.model.jacobian_position_world_aligned(e.q0)
+    assert abs(ref.tool_speed - np.linalg.norm(J @ [0.1, 0.2, 0.3])) < 1e-12
+    result = e.run(progress=None)
+    assert result.engine.name == engine, result.engine
+    speed = [np.linalg.norm(e.model.jacobian_position_world_aligned(q) @ v)
+             for q, v in zip(result.q, result.v)]
+    assert np.abs(result.tool_speed - speed).max() < 1e-12, engine
+    rec = load_recording(save_recording(result.recording(), f"run_{{engine}}.h5"))
+    assert np.array_equal(rec.tool_speed, result.tool_speed)
+print("ok", pfollow.__file__)
+"""
+
+
+def test_a_new_kinematic_output_is_one_line_and_its_expression(tmp_path):
+    """docs/extending.md's recipe, on a copy of the package: one line in
+    interface.KINEMATIC_OUTPUTS and its expression in the position task's ``symbolic``, and
+    the symbolic and numeric records, both engines' buffers and rows, the SimulationResult
+    and the recording file carry it (the value checked against |J v| on Pinocchio). Without
+    the expression, the stage's record refuses to be built."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    package = Path(pf.__file__).parent
+    copy = tmp_path / "src" / "pfollow"
+    shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    env = {"PYTHONPATH": str(copy.parent), "PATH": "/usr/bin:/bin"}
+
+    def run():
+        return subprocess.run([sys.executable, "-c", RUN_WITH_THE_NEW_OUTPUT], cwd=tmp_path,
+                              env=env, capture_output=True, text=True, timeout=300)  # fmt: skip
+
+    for name, anchor, line in (
+        ("interface.py", '    Output("margin_jacobian",', NEW_OUTPUT),
+        ("control/kinematic.py", "            margin_jacobian=jacobian_ratio(J),", NEW_EXPRESSION),
+    ):
+        path = copy / name
+        text = path.read_text()
+        assert text.count(anchor) == 1, (name, anchor)
+        path.write_text(text.replace(anchor, line + anchor))
+        if name == "interface.py":  # the line alone: the stage must give the expression
+            half = run()
+            assert half.returncode != 0 and "missing outputs ['tool_speed']" in half.stderr
+    done = run()
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.startswith("ok") and str(copy) in done.stdout

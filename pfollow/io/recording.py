@@ -11,7 +11,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING
 
 import h5py
 import numpy as np
@@ -23,12 +23,12 @@ from ..model.consistency import Consistency
 from ..model.fourier_trajectory import FourierTrajectory
 from ..simulation.engine_report import EngineReport
 from ..simulation.events import JOINT_EVENTS
-from ..simulation.series import RECORDED
+from ..simulation.series import RECORDED, with_recorded_series
 
 FORMAT_VERSION = 1
 
 OPTIONAL_SERIES = ("orientation_error",)
-"""Datasets with one row per sample that older recordings may lack."""
+"""Datasets with one row per sample that older recordings may lack (read as zeros)."""
 
 SERIES = (
     *(sr.name for sr in RECORDED if sr.name not in OPTIONAL_SERIES),
@@ -143,37 +143,30 @@ def _cut(text: str, limit: int = 200) -> str:
 
 
 @dataclass
+@with_recorded_series
 class Recording:
     """A run read back from (or about to be written to) an HDF5 file.
 
-    Time series have one row per sample: ``t`` [s] (N), ``q``, ``v``, ``u`` (N x n),
-    ``s``, ``s_d`` (N) [m], ``xi``, ``xi_d`` (N x 3) [m], ``theta_dot_ref`` (N x n),
-    ``a_hat`` (N x k), ``p`` tool position and ``r`` foot point (N x 3) [m], ``rotation`` the
-    path frame at the foot point (N x 3 x 3). ``a_true`` (k) and ``estimate_names`` (k) describe
-    the unknown parameters.
+    Time series have one row per sample: one per recorded series
+    (:data:`pfollow.simulation.series.RECORDED`: ``t`` [s] (N), ``q``, ``v``, ``u`` (N x n),
+    ``xi``, ``xi_d`` (N x 3) [m], ``theta_dot_ref`` (N x n), ``p`` tool position and ``r``
+    foot point (N x 3) [m], ``rotation`` the path frame at the foot point (N x 3 x 3),
+    ``orientation_error`` (N x 3) [rad], ``a_hat`` (N x k)), then ``s``, ``s_d`` (N) [m].
+    ``a_true`` (k) and ``estimate_names`` (k) describe the unknown parameters.
     """
 
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    u: np.ndarray
+    if TYPE_CHECKING:  # the series' fields, added from the table
+
+        def __getattr__(self, name: str) -> np.ndarray: ...
+
     s: np.ndarray
     s_d: np.ndarray
-    xi: np.ndarray
-    xi_d: np.ndarray
-    theta_dot_ref: np.ndarray
-    a_hat: np.ndarray
-    p: np.ndarray
-    r: np.ndarray
-    rotation: np.ndarray
     a_true: np.ndarray
     estimate_names: list[str]
     """The unknown parameters' names (the dataset ``param_names``)."""
     joint_names: list[str]
     joint_units: list[str]
     """Units of each joint's coordinate: "rad" or "m"."""
-    orientation_error: np.ndarray | None = None
-    """log3(R_d^T R) [rad], (N, 3), for a 6-D task (path plus tool orientation)."""
     config: dict = field(default_factory=dict)
     saturated: np.ndarray | None = None
     """(N, n) whether each joint's command exceeded its torque limit; None without limits."""
@@ -504,6 +497,10 @@ def load_recording(path: str | Path) -> Recording:
             if attr in attrs
         }
     )
+    for series in RECORDED:  # an older file without an optional series: its zeros
+        if series.name not in arrays:
+            shape = tuple(sizes[d] if isinstance(d, str) else d for d in series.shape)
+            arrays[series.name] = np.zeros((sizes["N"], *shape))
     return Recording(
         **arrays,
         **names,

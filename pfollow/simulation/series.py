@@ -5,6 +5,7 @@ reads and validates it, and the tests check that :class:`~pfollow.SimulationResu
 
 from __future__ import annotations
 
+import inspect
 import math
 from typing import NamedTuple
 
@@ -46,3 +47,16 @@ def resolve(shape: tuple, sizes: dict[str, int]) -> tuple[int, ...]:
 def width(shape: tuple, sizes: dict[str, int]) -> int:
     """Numbers per sample of a per-sample shape."""
     return math.prod(resolve(shape, sizes))
+
+
+def with_recorded_series(cls):
+    """Give a class, before ``@dataclass`` makes it a record, one ``np.ndarray`` field per
+    series of :data:`RECORDED` (N samples first, then the series' shape), first and in the
+    table's order, before its own fields: how :class:`~pfollow.SimulationResult` and
+    :class:`~pfollow.Recording` hold the series without repeating the declaration."""
+    own = dict(inspect.get_annotations(cls))
+    clash = sorted(set(own) & {sr.name for sr in RECORDED})
+    if clash:
+        raise TypeError(f"{cls.__name__} declares the recorded series {clash} itself")
+    cls.__annotations__ = {**{sr.name: "np.ndarray" for sr in RECORDED}, **own}
+    return cls

@@ -7,7 +7,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from ..exceptions import (
 from ..model.plant import Plant
 from .engine_report import EngineReport
 from .events import JOINT_EVENTS
-from .series import RECORDED, width
+from .series import RECORDED, width, with_recorded_series
 from .stability import MAX_JOINT_SPEED, DampingBound, damping_bound
 
 INTEGRATORS = ("rk4", "euler")
@@ -59,33 +59,18 @@ def memory_budget() -> int:
 
 
 @dataclass
+@with_recorded_series
 class SimulationResult:
-    """What a simulation produced, one row per recorded sample (also on failure)."""
+    """What a simulation produced, one row per recorded sample (also on failure): one array
+    per recorded series (:data:`pfollow.simulation.series.RECORDED`: ``t`` [s] (N,), ``q``
+    (N, nq), ``v``, ``u`` [N m, N], ``theta_dot_ref`` (N, nv), ``xi``, ``xi_d`` [m], ``p``,
+    ``r`` [m], ``orientation_error`` [rad] (N, 3), ``rotation`` (N, 3, 3), ``a_hat`` (N, k);
+    docs/recording.md), then what the run says of itself."""
 
-    t: np.ndarray
-    """Time [s], (N,)."""
-    q: np.ndarray
-    """Joint positions, (N, nq)."""
-    v: np.ndarray
-    """Joint velocities, (N, nv)."""
-    u: np.ndarray
-    """Commanded torques [N m, N], (N, nv)."""
-    xi: np.ndarray
-    """Path coordinates (s, q2, q3) [m], (N, 3)."""
-    xi_d: np.ndarray
-    """Desired path coordinates (s_d, q2d, q3d) [m], (N, 3)."""
-    theta_dot_ref: np.ndarray
-    """Kinematic controller output, (N, nv)."""
-    a_hat: np.ndarray
-    """Parameter estimates, (N, k)."""
-    p: np.ndarray
-    """Tool position [m], (N, 3)."""
-    r: np.ndarray
-    """Foot point r(s) on the path [m], (N, 3)."""
-    rotation: np.ndarray
-    """Path frame [T, U1, U2] at the foot point (columns), (N, 3, 3)."""
-    orientation_error: np.ndarray
-    """log3(R_d^T R) of a 6-D task [rad], (N, 3); zeros for a position task."""
+    if TYPE_CHECKING:  # the series' fields, added from the table
+
+        def __getattr__(self, name: str) -> np.ndarray: ...
+
     estimate_names: tuple[str, ...] = ()
     status: str = "complete"
     """``complete``, ``failed`` or ``interrupted``."""
