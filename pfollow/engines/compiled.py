@@ -25,7 +25,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -35,11 +35,14 @@ from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simul
 from ..interrupts import interruptible
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.series import RECORDED_OUTPUTS
-from ..simulation.stability import MAX_JOINT_SPEED
 from .arm import CheckedArms
 from .cascade import all_finite, controller_function
 from .codegen import Build, build, find_compiler
+from .loop import LoopSettings, count_events, diverged, euler_step, rk4_step, warm_start
 from .rows import BufferedFunction, row, row_shapes, split_rows
+
+if TYPE_CHECKING:
+    from .pinocchio import PinocchioEngine
 
 STEP_HEALTH_BITS = {
     1: "the projection onto the path did not converge",
@@ -97,27 +100,33 @@ class EngineRun(NamedTuple):
 
 
 class CompiledEngine:
-    """The loop of ``simulator`` as generated code.
+    """The loop configured by ``settings`` as generated code.
 
     Args:
-        simulator: the configured :class:`~pfollow.Simulator` (plant, controller, dt,
-            integrator, control mode); its stages must have symbolic forms
+        settings: plant, controller, step, integrator, control mode, compiler
+            (:class:`~pfollow.engines.loop.LoopSettings`); the stages must have symbolic forms
             (:class:`~pfollow.exceptions.NoSymbolicForm` otherwise).
-        use_compiler: True to require a C compiler, False for CasADi's virtual machine,
-            None (default) to use one where found.
+        pinocchio: gives the :class:`~pfollow.engines.pinocchio.PinocchioEngine` of the same
+            settings, which a step the native code refuses is handed to.
         chunk_steps: about how many steps one call computes.
     """
 
-    def __init__(self, simulator, use_compiler: bool | None = None, chunk_steps: int = 20000):
-        self.simulator = simulator
-        self.use_compiler = use_compiler
+    def __init__(
+        self,
+        settings: LoopSettings,
+        pinocchio: Callable[[], PinocchioEngine],
+        chunk_steps: int = 20000,
+    ):
+        self.settings = settings
+        self.pinocchio = pinocchio
+        self.use_compiler = settings.use_compiler
         self.chunk_steps = int(chunk_steps)
-        ctl = simulator.controller
+        ctl = settings.controller
         t0 = time.perf_counter()
-        self._arm = CheckedArms((ctl.kinematic.robot, ctl.dynamic.model, simulator.plant.robot))
+        self._arm = CheckedArms((ctl.kinematic.robot, ctl.dynamic.model, settings.plant.robot))
         self.check = self._arm.mismatches
         """The largest relative mismatch with Pinocchio per quantity, over every arm."""
-        robot = simulator.plant.robot
+        robot = settings.plant.robot
         self.layout = _Layout(robot.nq, robot.nv, ctl.state_size)
         self.estimates = len(ctl.estimate_names)
         """How many of the state's ``a`` entries are the estimates (the rest: the law's
@@ -145,17 +154,18 @@ class CompiledEngine:
         return ca.Function("pfollow_step", [X, P], [X_next, sample], {"cse": True})
 
     def _trace_step(self, lifted: LiftedConstants):
-        sim = self.simulator
+        settings = self.settings
+        plant = settings.plant
         lay = self.layout
         sl = lay.slices()
-        controller = controller_function(sim.controller, self._arm, lifted)
+        controller = controller_function(settings.controller, self._arm, lifted)
         controller_constants = lifted.symbols
-        plant_arm = self._arm(sim.plant.robot)
-        tol = sim.controller.kinematic.singular_tolerance
+        plant_arm = self._arm(plant.robot)
+        tol = settings.controller.kinematic.singular_tolerance
         X = ca.SX.sym("X", lay.size)
         q, v, a, s_hint = X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]]
         i, n, status = X[sl["i"]], X[sl["n"]], X[sl["status"]]
-        dt = sim.dt
+        dt = settings.dt
         t = i * dt
 
         def evaluate(tt, qq, vv, aa, hint):
@@ -168,54 +178,37 @@ class CompiledEngine:
         s, out, code = evaluate(t, q, v, a, s_hint)
         u, rate, s_dot = out["u"], out["a_hat_rate"], out["s_dot"]
         code = code + 8 * (1 - all_finite(ca.vertcat(u, rate)))
-        acc = sim.plant.symbolic(plant_arm, t, q, v, u)
-        flags = sim.plant.symbolic_event_flags(q, u)
+        acc = plant.symbolic(plant_arm, t, q, v, u)
+        flags = plant.symbolic_event_flags(q, u)
 
-        if sim.integrator == "euler":
-            v_new = v + dt * acc
-            q_new = plant_arm.integrate(q, dt * v_new)
-            a_new = a + dt * rate
+        if settings.integrator == "euler":
+            q_new, v_new, a_new = euler_step(dt, q, v, a, acc, rate, plant_arm.integrate)
         else:
-            sampled = sim.control == "sampled"
+            sampled = settings.control == "sampled"
+            codes = []
 
             def slopes(tt, qq, vv, aa):
                 uu, rr = u, rate
                 if not sampled:
-                    _, o, c = evaluate(tt, qq, vv, aa, s + s_dot * (tt - t))
+                    _, o, c = evaluate(tt, qq, vv, aa, warm_start(s, s_dot, tt - t))
                     uu, rr = o["u"], o["a_hat_rate"]
-                    slopes.codes.append(c)
-                return sim.plant.symbolic(plant_arm, tt, qq, vv, uu), rr
+                    codes.append(c)
+                return plant.symbolic(plant_arm, tt, qq, vv, uu), rr
 
-            slopes.codes = []
-            h = 0.5 * dt
-            acc2, r2 = slopes(t + h, plant_arm.integrate(q, h * v), v + h * acc, a + h * rate)
-            v2 = v + h * acc
-            v3 = v + h * acc2
-            acc3, r3 = slopes(t + h, plant_arm.integrate(q, h * v2), v3, a + h * r2)
-            v4 = v + dt * acc3
-            acc4, r4 = slopes(t + dt, plant_arm.integrate(q, dt * v3), v4, a + dt * r3)
-            c6 = dt / 6.0
-            q_new = plant_arm.integrate(q, c6 * (v + 2 * v2 + 2 * v3 + v4))
-            v_new = v + c6 * (acc + 2 * acc2 + 2 * acc3 + acc4)
-            a_new = a + c6 * (rate + 2 * r2 + 2 * r3 + r4)
-            for c in slopes.codes:  # a stage the controller refuses is a failed step
+            q_new, v_new, a_new = rk4_step(dt, t, q, v, a, acc, rate, slopes, plant_arm.integrate)
+            for c in codes:  # a stage the controller refuses is a failed step
                 code = ca.if_else(code == 0, c, code)
 
         active = ca.logic_and(status == 0, i <= n)
         evaluated_ok = ca.logic_and(active, code == 0)
         stepping = ca.logic_and(evaluated_ok, i < n)
-        step_bad = ca.logic_or(
-            1 - all_finite(ca.vertcat(q_new, v_new, a_new)),
-            ca.mmax(ca.fabs(v_new)) > MAX_JOINT_SPEED,
-        )
+        step_bad = diverged(q_new, v_new, a_new)
         advance = ca.logic_and(stepping, step_bad == 0)
         counters = []
         for event in JOINT_EVENTS:
-            flag = flags[event.flags]
             count, start = X[sl[f"{event.flags}_count"]], X[sl[f"{event.flags}_start"]]
-            # -1: never flagged (times are >= 0; NaN tests could be simplified away)
-            first = ca.if_else(ca.logic_and(start < 0, flag), t * ca.DM.ones(lay.nv), start)
-            counters += [(f"{event.flags}_count", count + flag), (f"{event.flags}_start", first)]
+            count, first = count_events(count, start, flags[event.flags], t)
+            counters += [(f"{event.flags}_count", count), (f"{event.flags}_start", first)]
         # the next state: advanced; or, at a failure, frozen with its status; or, after the
         # last evaluation, the same with the step index past the end; or (idle) unchanged
         failed = ca.logic_and(ca.logic_not(advance), ca.logic_and(active, code != 0))
@@ -228,7 +221,8 @@ class CompiledEngine:
             return ca.if_else(advance, new, old)
 
         X_next = ca.vertcat(
-            moved(q_new, q), moved(v_new, v), moved(a_new, a), moved(s + s_dot * dt, s_hint),
+            moved(q_new, q), moved(v_new, v), moved(a_new, a),
+            moved(warm_start(s, s_dot, dt), s_hint),
             i + ca.logic_or(advance, done),
             n,
             ca.if_else(failed, ca.if_else(code != 0, code, 16), status),
@@ -350,7 +344,7 @@ class CompiledEngine:
         for start in starts.values():
             start[start < 0] = math.nan
         until = (i // record_every + 1) * record_every
-        out = self.simulator.pinocchio_engine().run(
+        out = self.pinocchio().run(
             X[sl["q"]], X[sl["v"]], X[sl["a"]], float(X[sl["s"]][0]), n, record_every,
             first=i, until=until, counters=(counts, starts),
         )  # fmt: skip
@@ -368,15 +362,15 @@ class CompiledEngine:
         """The typed error of the first unhealthy step: the Pinocchio engine's own, from
         evaluating that step once more in Python."""
         sl = self.layout.slices()
-        sim = self.simulator
-        t = X[sl["i"]][0] * sim.dt
+        dt = self.settings.dt
+        t = X[sl["i"]][0] * dt
         if code == 16:
-            return NonFiniteState(t + sim.dt, STEP_HEALTH_BITS[16], sim.likely_cause())
+            return NonFiniteState(t + dt, STEP_HEALTH_BITS[16], self.settings.likely_cause())
         if code == 8:
             return NonFiniteState(t, STEP_HEALTH_BITS[8])
         q, v, a = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["a"]].copy()
         try:
-            sim.pinocchio_engine().evaluate(t, q, v, a, float(X[sl["s"]][0]))
+            self.pinocchio().evaluate(t, q, v, a, float(X[sl["s"]][0]))
         except PfollowError as exc:
             return as_simulation_error(exc, t)
         reasons = "; ".join(msg for bit, msg in STEP_HEALTH_BITS.items() if code & bit)

@@ -23,10 +23,18 @@ from ..exceptions import (
 from ..interrupts import interruptible
 from ..simulation.events import JOINT_EVENTS
 from ..simulation.series import RECORDED_OUTPUTS
-from ..simulation.stability import MAX_JOINT_SPEED
-from .cascade import all_finite
 from .evaluators import ControllerFunctions, buffered, named_function
 from .joints import integrate, joint_slots
+from .loop import (
+    NUMERIC,
+    LoopSettings,
+    check_state,
+    count_events,
+    diverged,
+    euler_step,
+    rk4_step,
+    warm_start,
+)
 from .rows import BufferedFunction, row_shapes
 
 
@@ -44,17 +52,18 @@ class StepOutcome(NamedTuple):
 
 
 class PinocchioEngine:
-    """The loop of ``simulator``, stepped in Python on Pinocchio.
+    """The loop configured by ``settings``, stepped in Python on Pinocchio.
 
     Args:
-        simulator: the configured :class:`~pfollow.Simulator`.
+        settings: plant, controller, step, integrator, control mode
+            (:class:`~pfollow.engines.loop.LoopSettings`).
     """
 
-    def __init__(self, simulator):
-        self.simulator = simulator
-        ctl, plant = simulator.controller, simulator.plant
+    def __init__(self, settings: LoopSettings):
+        self.settings = settings
+        ctl, plant = settings.controller, settings.plant
         robot = plant.robot
-        self.controller = ControllerFunctions(ctl, plant, simulator.use_compiler)
+        self.controller = ControllerFunctions(ctl, plant, settings.use_compiler)
         self.buffers = self.controller.buffers
         t, u = ca.SX.sym("t"), ca.SX.sym("u", robot.nv)
         q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
@@ -62,10 +71,10 @@ class PinocchioEngine:
         with lift_constants() as lifted:
             outputs = {"applied_torque": plant.symbolic_applied_torque(t, q, v, u)}
         fn = named_function("pfollow_plant", inputs, outputs, lifted)
-        self._plant = buffered(fn, self.buffers, simulator.use_compiler, lifted)
+        self._plant = buffered(fn, self.buffers, settings.use_compiler, lifted)
         self.builds = [*self.controller.builds, self._plant.build]
         """How each function came to run."""
-        if simulator.integrator == "euler":
+        if settings.integrator == "euler":
             self._euler = self._euler_function(robot, ctl.state_size)
             self.builds.append(self._euler.build)
         """How each function came to run."""
@@ -76,21 +85,25 @@ class PinocchioEngine:
         self.row_width = sum(math.prod(s) for s in self.shapes.values())
 
     def _euler_function(self, robot, k: int) -> BufferedFunction:
-        """Semi-implicit Euler from the acceleration and the estimate rate, with the new
-        state's health (finite, no joint faster than MAX_JOINT_SPEED), as one function."""
+        """Semi-implicit Euler from the acceleration and the estimate rate
+        (:func:`~pfollow.engines.loop.euler_step`), with the new state's health
+        (:func:`~pfollow.engines.loop.diverged`), as one function."""
         q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
         acc, rate = ca.SX.sym("acceleration", robot.nv), ca.SX.sym("a_hat_rate", k)
         a = ca.SX.sym("a_hat", k)
-        dt = self.simulator.dt
-        v_next = v + dt * acc
-        q_next = integrate(joint_slots(robot.model), q, dt * v_next)
-        a_next = a + dt * rate
-        speed_ok = ca.mmax(ca.fabs(v_next)) <= MAX_JOINT_SPEED
-        healthy = ca.logic_and(all_finite(ca.vertcat(q_next, v_next, a_next)), speed_ok)
+        slots = joint_slots(robot.model)
+        q_next, v_next, a_next = euler_step(
+            self.settings.dt, q, v, a, acc, rate, lambda x, dx: integrate(slots, x, dx)
+        )
+        healthy = 1 - diverged(q_next, v_next, a_next)
         inputs = {"q": q, "v": v, "a_hat": a, "acceleration": acc, "a_hat_rate": rate}
         outputs = {"q_next": q_next, "v_next": v_next, "a_hat_next": a_next, "healthy": healthy}
         fn = named_function("pfollow_euler", inputs, outputs)
-        return buffered(fn, self.buffers, self.simulator.use_compiler)
+        return buffered(fn, self.buffers, self.settings.use_compiler)
+
+    def _check(self, t: float, q, v, a) -> None:
+        """Raise the typed error of a diverged state (:func:`~pfollow.engines.loop.check_state`)."""
+        check_state(self.settings.plant.robot, t, q, v, a, self.settings.likely_cause)
 
     # ------------------------------------------------------------- evaluation
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
@@ -111,51 +124,41 @@ class PinocchioEngine:
 
     def step(self, t: float, q, v, a) -> tuple:
         """One step from the evaluated state (t, q, v, a): (q, v, a) after it."""
-        sim, B = self.simulator, self.buffers
-        dt = sim.dt
-        if sim.integrator == "euler":  # q, v, a_hat and the rate are in the buffers
+        settings, B = self.settings, self.buffers
+        dt = settings.dt
+        if settings.integrator == "euler":  # q, v, a_hat and the rate are in the buffers
             B["acceleration"][:] = pin.aba(
                 self._plant_model, self._plant_data, q, v, B["applied_torque"]
             )
             self._euler()
             q_new, v_new, a_new = B["q_next"].copy(), B["v_next"].copy(), B["a_hat_next"].copy()
             if not B["healthy"][0]:
-                sim.check_state(t + dt, q_new, v_new, a_new)
+                self._check(t + dt, q_new, v_new, a_new)
             return q_new, v_new, a_new
         return self._step_rk4(t, q, v, a)
 
     def _step_rk4(self, t: float, q, v, a) -> tuple:
-        """Classical Runge-Kutta; under sampled control u and the estimate rate are held over
-        the step, under continuous control the controller is evaluated at every stage (its
-        foot point warm-started along the predicted s)."""
-        sim, B = self.simulator, self.buffers
-        dt = sim.dt
-        integrate = sim.plant.robot.integrate
+        """Classical Runge-Kutta (:func:`~pfollow.engines.loop.rk4_step`); under sampled
+        control u and the estimate rate are held over the step, under continuous control the
+        controller is evaluated at every stage (its foot point warm-started along the
+        predicted s, :func:`~pfollow.engines.loop.warm_start`)."""
+        settings, B = self.settings, self.buffers
         u, rate = B["u"].copy(), B["a_hat_rate"].copy()
         acc = pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
-        sampled = sim.control == "sampled"
+        sampled = settings.control == "sampled"
         s, s_dot = float(B["s"][0]), float(B["s_dot"][0])
 
         def slopes(tt, qq, vv, aa):
             if sampled:
                 B["u"][:] = u
                 return self._acceleration(tt, qq, vv), rate
-            self.evaluate(tt, qq, vv, aa, s + s_dot * (tt - t))
+            self.evaluate(tt, qq, vv, aa, warm_start(s, s_dot, tt - t))
             acc_ = pin.aba(self._plant_model, self._plant_data, qq, vv, B["applied_torque"])
             return acc_.copy(), B["a_hat_rate"].copy()
 
-        h = 0.5 * dt
-        v2 = v + h * acc
-        acc2, r2 = slopes(t + h, integrate(q, h * v), v2, a + h * rate)
-        v3 = v + h * acc2
-        acc3, r3 = slopes(t + h, integrate(q, h * v2), v3, a + h * r2)
-        v4 = v + dt * acc3
-        acc4, r4 = slopes(t + dt, integrate(q, dt * v3), v4, a + dt * r3)
-        c = dt / 6.0
-        q_new = integrate(q, c * (v + 2 * v2 + 2 * v3 + v4))
-        v_new = v + c * (acc + 2 * acc2 + 2 * acc3 + acc4)
-        a_new = a + c * (rate + 2 * r2 + 2 * r3 + r4)
-        sim.check_state(t + dt, q_new, v_new, a_new)
+        integrate_ = settings.plant.robot.integrate
+        q_new, v_new, a_new = rk4_step(settings.dt, t, q, v, a, acc, rate, slopes, integrate_)
+        self._check(t + settings.dt, q_new, v_new, a_new)
         return q_new, v_new, a_new
 
     # ------------------------------------------------------------------ running
@@ -176,16 +179,17 @@ class PinocchioEngine:
         a_hat), the first foot point near ``s_hint``, recording every ``record_every``-th
         step; stop before step ``until`` if given. ``counters``: the event step counts and
         first times so far (per event, per joint), continued."""
-        sim, B = self.simulator, self.buffers
-        dt = sim.dt
-        plant_events = sim.plant.events
+        B = self.buffers
+        dt = self.settings.dt
+        plant_events = self.settings.plant.events
+        nv = len(v)
         if counters is None:
-            nv = len(v)
-            counters = (
-                {e.flags: np.zeros(nv) for e in JOINT_EVENTS},
-                {e.flags: np.full(nv, math.nan) for e in JOINT_EVENTS},
-            )
-        counts, starts = counters
+            counters = ({e.flags: np.zeros(nv) for e in JOINT_EVENTS}, {})
+        counts = {e.flags: np.array(counters[0][e.flags], float) for e in JOINT_EVENTS}
+        starts = {  # -1 while never flagged (count_events), NaN in what it returns
+            e.flags: np.nan_to_num(counters[1].get(e.flags, np.full(nv, -1.0)), nan=-1.0)
+            for e in JOINT_EVENTS
+        }
         last = n_steps if until is None else min(n_steps, until - 1)
         capacity = max(0, last // record_every - (first - 1) // record_every) + 1
         table = np.zeros((capacity, self.row_width))
@@ -224,13 +228,12 @@ class PinocchioEngine:
                         break
                     if B["any_event"][0]:
                         for name in plant_events:
-                            flags = B[name]
-                            counts[name] += flags
-                            new = np.isnan(starts[name]) & (flags > 0.5)
-                            starts[name][new] = t
+                            counts[name], starts[name] = count_events(
+                                counts[name], starts[name], B[name], t, NUMERIC
+                            )
                     s_now, s_dot = float(B["s"][0]), float(B["s_dot"][0])
                     q, v, a = self.step(t, q, v, a)
-                    s_hint = s_now + s_dot * dt
+                    s_hint = warm_start(s_now, s_dot, dt)
                     i += 1
         except PfollowError as exc:
             status, error = "failed", as_simulation_error(exc, t)
@@ -238,4 +241,5 @@ class PinocchioEngine:
             status, error = "failed", NonFiniteState(t, f"numerical failure ({exc})")
         except KeyboardInterrupt:
             status = "interrupted"
-        return StepOutcome(table[:n_rec], status, error, counts, starts, (q, v, a, s_hint, i))
+        first = {name: np.where(start < 0, math.nan, start) for name, start in starts.items()}
+        return StepOutcome(table[:n_rec], status, error, counts, first, (q, v, a, s_hint, i))

@@ -12,11 +12,10 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ..control import PathFollowingController
+from ..engines.loop import LoopSettings, check_state
 from ..engines.rows import split_rows
 from ..exceptions import (
-    Diverged,
     InvalidParameter,
-    NonFiniteState,
     PfollowError,
     SimulationError,
 )
@@ -24,7 +23,7 @@ from ..model.plant import Plant
 from .engine_report import EngineReport
 from .events import JOINT_EVENTS
 from .series import RECORDED, width, with_recorded_series
-from .stability import MAX_JOINT_SPEED, DampingBound, damping_bound
+from .stability import DampingBound, damping_bound
 
 INTEGRATORS = ("rk4", "euler")
 """``rk4``: classical fixed-step Runge-Kutta; ``euler``: semi-implicit (symplectic) Euler."""
@@ -281,7 +280,7 @@ class Simulator:
         if self._pinocchio is None:
             from ..engines.pinocchio import PinocchioEngine
 
-            self._pinocchio = PinocchioEngine(self)
+            self._pinocchio = PinocchioEngine(self.loop_settings())
         return self._pinocchio
 
     def _result(self, samples, run, wall_time, engine, steps, starts) -> SimulationResult:
@@ -314,7 +313,7 @@ class Simulator:
             from ..exceptions import ModelError, NoSymbolicForm
 
             try:
-                self._compiled = CompiledEngine(self, use_compiler=self.use_compiler)
+                self._compiled = CompiledEngine(self.loop_settings(), self.pinocchio_engine)
             except (NoSymbolicForm, ModelError) as exc:
                 if self.engine == "compiled":
                     raise
@@ -359,27 +358,18 @@ class Simulator:
 
     def check_state(self, t: float, q, v, a) -> None:
         """Raise :class:`Diverged` (:class:`NonFiniteState` for NaN or infinity) if the state
-        at time t [s] grows without bound: a joint faster than :data:`MAX_JOINT_SPEED`."""
-        if not isinstance(v, np.ndarray):
-            q, v, a = np.asarray(q, float), np.asarray(v, float), np.asarray(a, float)
-        speed2 = v.dot(v)  # NaN or infinite if any entry is; at least the largest squared
-        if not math.isfinite(speed2 + q.dot(q) + a.dot(a)) and not (
-            np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(a).all()
-        ):
-            raise NonFiniteState(t, "the state diverged (NaN or infinite)", self.likely_cause())
-        if speed2 > MAX_JOINT_SPEED**2 or not math.isfinite(speed2):
-            fastest = float(np.max(np.abs(v)))
-            if fastest <= MAX_JOINT_SPEED:
-                return
-            j = int(np.argmax(np.abs(v)))
-            robot = self.plant.robot
-            name, unit = robot.velocity_names[j], robot.velocity_units[j]
-            raise Diverged(
-                t,
-                f"the state grows without bound: joint {name!r} moves at {fastest:.3g} "
-                f"{unit}/s, beyond {MAX_JOINT_SPEED:g}",
-                self.likely_cause(),
-            )
+        at time t [s] grows without bound: a joint faster than :data:`MAX_JOINT_SPEED`
+        (:func:`pfollow.engines.loop.check_state`, what both engines check)."""
+        check_state(self.plant.robot, t, q, v, a, self.likely_cause)
+
+    def loop_settings(self) -> LoopSettings:
+        """What the engines' loops are configured with
+        (:class:`~pfollow.engines.loop.LoopSettings`)."""
+        return LoopSettings(
+            plant=self.plant, controller=self.controller, dt=self.dt,
+            integrator=self.integrator, control=self.control, use_compiler=self.use_compiler,
+            likely_cause=self.likely_cause,
+        )  # fmt: skip
 
     def damping_bound(self) -> DampingBound:
         """The stability bound of the e_dot loop for this plant, Kd, dt and integrator
