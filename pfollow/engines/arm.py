@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import ModelError, UnsupportedRobot, literal
-from ..model.robot import SUPPORTED_JOINTS, Robot
+from ..model.robot import SUPPORTED_JOINTS, Robot, polarised
 from .joints import configuration_rate, integrate, joint_slots
 
 
@@ -219,7 +219,7 @@ class SymbolicArm:
         C is symmetric bilinear in its velocity arguments, so C(x) x - C(y) y = C(x + y)(x - y):
         with x = (v + v_ref)/2, y = (v - v_ref)/2 two Newton-Euler passes give the mixed term.
         """
-        x, y = 0.5 * (v + v_ref), 0.5 * (v - v_ref)
+        x, y = polarised(v, v_ref)
         zero = ca.DM.zeros(self.nv)
         return self.rnea(q, x, a_ref, pi) - self.rnea(q, y, zero, pi, gravity=False)
 

@@ -24,6 +24,7 @@ from ..exceptions import (
 )
 from ..interface import KINEMATIC_OUTPUTS as OUTPUTS
 from ..interface import KinematicReference, Output
+from ..model.robot import polarised
 from .cascade import all_finite, kinematic_outputs, reference_symbols
 from .codegen import build
 from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, SYMBOL_NAMES, MeasuredArm
@@ -73,6 +74,14 @@ def _put(buffers: dict, name: str, value) -> None:
         buffers[name][:] = value
     else:
         buffers[name] = np.array(value, dtype=float)
+
+
+def _put_polarised(buffers: dict, v, v_ref) -> None:
+    """(v +- v_ref)/2 (:func:`pfollow.model.robot.polarised`) into the buffers that Pinocchio's
+    regressor reads."""
+    plus, minus = polarised(np.asarray(v, float), np.asarray(v_ref, float))
+    _put(buffers, "velocity_plus", plus)
+    _put(buffers, "velocity_minus", minus)
 
 
 class _Measurement:
@@ -177,8 +186,7 @@ class KinematicFunction:
             governed = {"timing_state": timing.state_symbols, "s_ddot_d": sdd}
             outs["theta_ddot_ref_slope"] = ca.jacobian(outs["theta_ddot_ref"], sdd)
         if regressor_velocities:
-            outs["velocity_plus"] = 0.5 * (v + outs["theta_dot_ref"])
-            outs["velocity_minus"] = 0.5 * (v - outs["theta_dot_ref"])
+            outs["velocity_plus"], outs["velocity_minus"] = polarised(v, outs["theta_dot_ref"])
         tol = stage.singular_tolerance
         healthy = ca.logic_and(outs["converged"], outs["margin_jacobian"] >= tol)
         outs["kinematic_healthy"] = ca.logic_and(healthy, outs["margin_path"] >= tol)
@@ -312,8 +320,7 @@ class DynamicFunction:
         for output in OUTPUTS:
             _write(B, output, getattr(ref, output.name))
         if self.uses_regressor:
-            _put(B, "velocity_plus", 0.5 * (v + ref.theta_dot_ref))
-            _put(B, "velocity_minus", 0.5 * (v - ref.theta_dot_ref))
+            _put_polarised(B, v, ref.theta_dot_ref)
         self.evaluate(0.0, q, v, a_hat)
         return B["u"].copy(), B["a_hat_rate"].copy()
 
@@ -408,8 +415,7 @@ def evaluate_measured(robot, expressions: Callable, q, v, v_ref, a_ref, a_hat) -
     q, v = np.asarray(q, float), np.asarray(v, float)
     B["q"][:], B["v"][:], B["a_hat"][:] = q, v, a_hat
     B["theta_dot_ref"][:], B["theta_ddot_ref"][:] = v_ref, a_ref
-    _put(B, "velocity_plus", 0.5 * (v + v_ref))
-    _put(B, "velocity_minus", 0.5 * (v - v_ref))
+    _put_polarised(B, v, v_ref)
     _Measurement(arm, used, B).dynamics(q, v)
     call()
     return [B[f"out{i}"].T.copy() for i in range(len(outs))]

@@ -90,6 +90,14 @@ def check_arm(model: pin.Model, name: str) -> None:
         raise ModelError(f"{name}: the mass matrix is singular (a joint moves no mass)")
 
 
+def polarised(v, v_ref) -> tuple:
+    """((v + v_ref)/2, (v - v_ref)/2), on numbers or CasADi expressions. C(q, .) is symmetric
+    bilinear in its velocity arguments, so C(x) x - C(y) y = C(x + y)(x - y) = C(v) v_ref at
+    these x, y: two Newton-Euler passes (or two of Pinocchio's regressors, the second without
+    gravity and acceleration) give the Slotine-Li term C(q, v) v_ref (eqs. 32, 36)."""
+    return 0.5 * (v + v_ref), 0.5 * (v - v_ref)
+
+
 class Robot:
     """A fixed-base, non-redundant arm with a named end-effector (tool) frame.
 
@@ -388,8 +396,7 @@ class Robot:
         ``computeJointTorqueRegressor(q, x, a)`` gives M a + c(x, x) + D; polarising as in
         :meth:`reference_torque` gives the mixed term in two calls.
         """
-        wp = 0.5 * (v + v_ref)
-        wm = 0.5 * (v - v_ref)
+        wp, wm = polarised(v, v_ref)
         return pin.computeJointTorqueRegressor(
             self.model, self.data, q, wp, a_ref
         ) - pin.computeJointTorqueRegressor(
