@@ -99,7 +99,7 @@ def test_closed_loop_with_the_plant_reproduces_the_run(path, tmp_path):
     for key in ("q", "v", "u"):
         np.testing.assert_allclose(loop[key], getattr(rec, key), rtol=0, atol=1e-8)
     estimates = rec.a_hat.reshape(len(rec.t), -1)  # the loop's state may hold a law's filters
-    np.testing.assert_allclose(loop["a_hat"][:, : estimates.shape[1]], estimates, atol=1e-8)
+    np.testing.assert_allclose(loop["x"][:, : estimates.shape[1]], estimates, atol=1e-8)
     assert np.all(loop["status"] == 0) and np.ptp(rec.q, axis=0).max() > 1e-3
 
 
@@ -109,7 +109,7 @@ def test_bad_input_returns_a_status_under_sanitizers(tmp_path):
     path = PAPER_CONFIGS / "linear_one_param.yaml"
     export = write_export(experiment(path), tmp_path / "e")
     ctl = export.controller
-    q0, a0, s0 = ctl.q0, ctl.initial_estimates, ctl.s_hint
+    q0, a0, s0 = ctl.q0, ctl.initial_state, ctl.s_hint
     nan = float("nan")
     cases = {
         "healthy": (0.0, q0, np.zeros(3), a0, s0),
@@ -142,7 +142,7 @@ def test_torque_limit_bit(tmp_path):
     exp = experiment(path, ["plant.torque_limits=[1.0, 1.0, 1.0]"])
     export = write_export(exp, tmp_path / "e")
     ctl = export.controller
-    row = np.concatenate([[0.0], ctl.q0, np.zeros(3), ctl.initial_estimates, [ctl.s_hint]])
+    row = np.concatenate([[0.0], ctl.q0, np.zeros(3), ctl.initial_state, [ctl.s_hint]])
     out = run_replay(export, row[None, :], carried=False)
     assert np.abs(out[0, :3]).max() > 1.0 and int(out[0, -1]) == 8
 
@@ -270,7 +270,7 @@ def test_one_absurd_sample_does_not_derail_the_next(tmp_path):
     path = PAPER_CONFIGS / "linear_one_param.yaml"
     export = write_export(experiment(path), tmp_path / "e")
     ctl = export.controller
-    rest = np.concatenate([[0.0], ctl.q0, np.zeros(3), ctl.initial_estimates, [ctl.s_hint]])
+    rest = np.concatenate([[0.0], ctl.q0, np.zeros(3), ctl.initial_state, [ctl.s_hint]])
     absurd = rest.copy()
     absurd[4:7] = 1e200
     rows = np.array([absurd] + [rest] * 5)
@@ -315,7 +315,7 @@ def test_the_torque_without_a_trustworthy_reference_is_safe_by_default(
     path = PAPER_CONFIGS / "linear_one_param.yaml"
     export = write_export(experiment(path, overrides), tmp_path / "e", unhealthy_torque=mode)
     ctl = export.controller
-    far = np.concatenate([[0.0], [3.0, -40.0, 25.0], np.zeros(3), ctl.initial_estimates,
+    far = np.concatenate([[0.0], [3.0, -40.0, 25.0], np.zeros(3), ctl.initial_state,
                           [ctl.s_hint]])  # fmt: skip
     out = run_replay(export, far[None, :], carried=False)
     u, status = out[0, :3], int(out[0, -1])
@@ -344,7 +344,7 @@ def test_the_export_builds_without_sincos_and_on_a_second_libc(tmp_path):
     export = write_export(experiment(path), tmp_path / "e", prefix="arm")
     ctl = export.controller
     rows = np.array([
-        np.concatenate([[k * ctl.period], ctl.q0 + 0.01 * k, np.zeros(3), ctl.initial_estimates,
+        np.concatenate([[k * ctl.period], ctl.q0 + 0.01 * k, np.zeros(3), ctl.initial_state,
                         [ctl.s_hint]])
         for k in range(50)
     ])  # fmt: skip

@@ -18,8 +18,10 @@ class ControlOutput(NamedTuple):
 
     torque: np.ndarray
     """u, the joint torques/forces [N m, N]."""
-    estimate_rate: np.ndarray
-    """d a_hat / dt (empty for non-adaptive controllers)."""
+    state_rate: np.ndarray
+    """d x / dt, the rate of the controller's state x: the estimates a_hat, then the law's
+    internal states (a filter's), then a governed timing law's (s_d, s_d') (empty for a
+    non-adaptive law on a law of time alone)."""
     reference: KinematicReference
     """The kinematic stage's output."""
 
@@ -94,10 +96,11 @@ class DynamicController(ABC):
         the compiled engine, :class:`~pfollow.engines.measured.MeasuredArm` on the pinocchio
         engine) at the reference ``ref``; e_dot = v - theta_dot_ref."""
 
-    def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
-        """(u, d a_hat/dt) at state (q, v) with estimate a_hat, evaluated on Pinocchio's
-        numbers (:class:`~pfollow.engines.evaluators.DynamicFunction`)."""
-        return self.evaluator(len(ref.task_error)).torque(q, v, ref, a_hat)
+    def torque(self, q, v, ref: KinematicReference, x) -> tuple[np.ndarray, np.ndarray]:
+        """(u, d x/dt) at the arm's state (q, v) with the law's state x (the estimates a_hat,
+        then :attr:`state_names`), evaluated on Pinocchio's numbers
+        (:class:`~pfollow.engines.evaluators.DynamicFunction`)."""
+        return self.evaluator(len(ref.task_error)).torque(q, v, ref, x)
 
     def evaluator(self, task_dimension: int):
         """This law's :class:`~pfollow.engines.evaluators.DynamicFunction` for a task of

@@ -48,15 +48,17 @@ class PathFollowingController:
         return np.concatenate([np.asarray(a_hat, float), z, z_timing])
 
     def __call__(
-        self, t: float, q: np.ndarray, v: np.ndarray, a_hat: np.ndarray, s_hint: float
+        self, t: float, q: np.ndarray, v: np.ndarray, x: np.ndarray, s_hint: float
     ) -> ControlOutput:
-        """The torque and the estimate rate at time t [s], state (q, v) and estimate a_hat,
-        evaluated on Pinocchio's numbers."""
+        """The torque and the rate of the controller's state at time t [s], the arm's state
+        (q, v) and the controller's state x (:meth:`initial_state`: the estimates a_hat,
+        the law's internal states, a governed timing law's), evaluated on Pinocchio's
+        numbers."""
         functions = self.evaluator()
         B = functions.buffers
-        functions.evaluate(t, np.asarray(q, float), np.asarray(v, float), a_hat, s_hint)
+        functions.evaluate(t, np.asarray(q, float), np.asarray(v, float), x, s_hint)
         reference = functions.kinematic.record(t)
-        return ControlOutput(B["u"].copy(), B["a_hat_rate"].copy(), reference)
+        return ControlOutput(B["u"].copy(), B["x_rate"].copy(), reference)
 
     def evaluator(self):
         """Both stages' :class:`~pfollow.engines.evaluators.ControllerFunctions`, built on

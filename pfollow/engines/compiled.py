@@ -14,7 +14,8 @@ that is the run's error, the same the ``pinocchio`` engine raises at the same ti
 not (its projection falls back to a sampled search, which native code cannot do), Python
 takes the steps up to the next recorded sample and the compiled loop resumes from there.
 
-State layout: q (nq), v (nv), a_hat (k), s_hint, step index i, last step index n, status,
+State layout: q (nq), v (nv), the controller's state x (k: the estimates a_hat, then the law's
+internal states), s_hint, step index i, last step index n, status,
 then per joint event (:data:`pfollow.simulation.events.JOINT_EVENTS`) the per-joint flagged
 step counts (nv) and first flagged times (nv, -1 if never).
 """
@@ -48,7 +49,7 @@ STEP_HEALTH_BITS = {
     1: "the projection onto the path did not converge",
     2: "the position Jacobian J is singular",
     4: "the path coordinates are singular (a centre of curvature)",
-    8: "the control torque or the estimate rate is not finite",
+    8: "the control torque or the controller state's rate is not finite",
     16: "the state diverged (NaN or infinite, or a joint speed beyond MAX_JOINT_SPEED)",
 }
 """The health of a step of the compiled loop; a sum of these bits, 0 when healthy (not the
@@ -176,7 +177,7 @@ class CompiledEngine:
             return out["s"], out, code
 
         s, out, code = evaluate(t, q, v, a, s_hint)
-        u, rate, s_dot = out["u"], out["a_hat_rate"], out["s_dot"]
+        u, rate, s_dot = out["u"], out["x_rate"], out["s_dot"]
         code = code + 8 * (1 - all_finite(ca.vertcat(u, rate)))
         acc = plant.symbolic(plant_arm, t, q, v, u)
         flags = plant.symbolic_event_flags(q, u)
@@ -191,7 +192,7 @@ class CompiledEngine:
                 uu, rr = u, rate
                 if not sampled:
                     _, o, c = evaluate(tt, qq, vv, aa, warm_start(s, s_dot, tt - t))
-                    uu, rr = o["u"], o["a_hat_rate"]
+                    uu, rr = o["u"], o["x_rate"]
                     codes.append(c)
                 return plant.symbolic(plant_arm, tt, qq, vv, uu), rr
 

@@ -257,7 +257,9 @@ def _write(buffers: dict, output: Output, value) -> None:
 
 class DynamicFunction:
     """The dynamic stage ``dynamic`` on Pinocchio's numbers, reading the kinematic stage's
-    output from ``buffers``: :meth:`evaluate` leaves ``u``, ``a_hat_rate`` and, with a
+    output from ``buffers``: :meth:`evaluate` leaves ``u``, ``x_rate`` (the rate of the
+    controller's state x: the estimates a_hat, the law's internal states, a governed timing
+    law's) and, with a
     ``plant``, its ``applied_torque`` and event flags there."""
 
     def __init__(
@@ -273,7 +275,7 @@ class DynamicFunction:
         nv, n_law = robot.nv, dynamic.n_states
         k = n_law + timing_states
         t = ca.SX.sym("t")
-        q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
+        q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
         ref, ref_symbols = reference_symbols(nv, task_dimension)
         if timing_states:  # a governed law's (s_d, s_d') follow the law's states
             ref_symbols["s_ddot_d"] = ca.SX.sym("s_ddot_d")
@@ -284,7 +286,7 @@ class DynamicFunction:
                 rate = ca.vertcat(rate, a[n_law + 1], ref_symbols["s_ddot_d"])
             outputs = {
                 "u": u,
-                "a_hat_rate": ca.reshape(rate, k, 1),
+                "x_rate": ca.reshape(rate, k, 1),
                 "command_finite": all_finite(ca.vertcat(u, rate)),
             }
             if plant is not None:
@@ -293,7 +295,7 @@ class DynamicFunction:
                 outputs.update(flags)
                 outputs["any_event"] = ca.sum1(ca.vertcat(*flags.values()))
         used = arm.used([u, rate], DYNAMIC_QUANTITIES)
-        inputs = {"t": t, "q": q, "v": v, "a_hat": a, **ref_symbols}
+        inputs = {"t": t, "q": q, "v": v, "x": a, **ref_symbols}
         inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
         self.uses_regressor = "Y_plus" in used or "Y_minus" in used
         """Whether the kinematic function must leave (v +- v_ref)/2 for the regressor."""
@@ -312,8 +314,9 @@ class DynamicFunction:
         """The Pinocchio quantities this stage reads."""
         return self._measure
 
-    def torque(self, q, v, ref: KinematicReference, a_hat) -> tuple[np.ndarray, np.ndarray]:
-        """(u, d a_hat/dt) at (q, v, a_hat) and the kinematic stage's output ``ref``."""
+    def torque(self, q, v, ref: KinematicReference, x) -> tuple[np.ndarray, np.ndarray]:
+        """(u, d x/dt) at (q, v), the law's state x (the estimates a_hat, then its internal
+        states) and the kinematic stage's output ``ref``."""
         B = self.buffers
         q, v = np.asarray(q, float), np.asarray(v, float)
         B["q"][:], B["v"][:] = q, v
@@ -321,18 +324,20 @@ class DynamicFunction:
             _write(B, output, getattr(ref, output.name))
         if self.uses_regressor:
             _put_polarised(B, v, ref.theta_dot_ref)
-        self.evaluate(0.0, q, v, a_hat)
-        return B["u"].copy(), B["a_hat_rate"].copy()
+        self.evaluate(0.0, q, v, x)
+        return B["u"].copy(), B["x_rate"].copy()
 
-    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat) -> None:
-        """The stage at (t, q, v, a_hat) after the kinematic stage's evaluation at (t, q, v).
-        Raises :class:`NonFiniteState` if the torque or the estimate rate is not finite."""
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, x) -> None:
+        """The stage at (t, q, v, x) after the kinematic stage's evaluation at (t, q, v).
+        Raises :class:`NonFiniteState` if the torque or the state's rate is not finite."""
         B = self.buffers
-        B["a_hat"][:] = a_hat
+        B["x"][:] = x
         self._measure.dynamics(q, v)
         self._function()
         if not B["command_finite"][0]:
-            raise NonFiniteState(t, "the control torque or the estimate rate is not finite")
+            raise NonFiniteState(
+                t, "the control torque or the controller state's rate is not finite"
+            )
 
 
 class ControllerFunctions:
@@ -370,33 +375,34 @@ class ControllerFunctions:
         governor = [] if self.governor is None else [self.governor.build]
         return [self.kinematic.build, self.dynamic.build, *governor]
 
-    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
-        """Both stages at (t, q, v, a_hat), the foot point found from ``s_hint``."""
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, x, s_hint: float) -> None:
+        """Both stages at (t, q, v) and the controller's state x, the foot point found from
+        ``s_hint``."""
         if self.governor is None:
             self.kinematic.evaluate(t, q, v, s_hint)
-            self.dynamic.evaluate(t, q, v, a_hat)
+            self.dynamic.evaluate(t, q, v, x)
             return
-        self._evaluate_governed(t, q, v, a_hat, s_hint)
+        self._evaluate_governed(t, q, v, x, s_hint)
 
-    def _evaluate_governed(self, t, q, v, a_hat, s_hint) -> None:
+    def _evaluate_governed(self, t, q, v, x, s_hint) -> None:
         """The stages with a governed timing law (:mod:`pfollow.planning.governor`): the
         kinematic stage at s_d'' = 0 and its slope d theta_ddot_ref / d s_d''; the dynamic
         stage at s_d'' = 0 and 1, whose torques give u = u0 + b s_d'' (exact: the law is
         affine in theta_ddot_ref); the governor's s_d''; the dynamic stage once more there,
         which leaves u, the state's rate and the plant's torque as for any law."""
         B = self.buffers
-        B["timing_state"][:] = a_hat[self._law_states :]
+        B["timing_state"][:] = x[self._law_states :]
         B["s_ddot_d"][0] = 0.0
         self.kinematic.evaluate(t, q, v, s_hint)
         a_ref, slope = B["theta_ddot_ref"].copy(), B["theta_ddot_ref_slope"]
-        self.dynamic.evaluate(t, q, v, a_hat)
+        self.dynamic.evaluate(t, q, v, x)
         B["governor_u0"][:] = B["u"]
         B["theta_ddot_ref"][:] = a_ref + slope
-        self.dynamic.evaluate(t, q, v, a_hat)
+        self.dynamic.evaluate(t, q, v, x)
         B["governor_slope"][:] = B["u"] - B["governor_u0"]
         self.governor()  # writes s_d'' into the buffer the stages read
         B["theta_ddot_ref"][:] = a_ref + slope * B["s_ddot_d"][0]
-        self.dynamic.evaluate(t, q, v, a_hat)
+        self.dynamic.evaluate(t, q, v, x)
 
 
 def evaluate_measured(robot, expressions: Callable, q, v, v_ref, a_ref, a_hat) -> list:

@@ -89,15 +89,15 @@ class PinocchioEngine:
         (:func:`~pfollow.engines.loop.euler_step`), with the new state's health
         (:func:`~pfollow.engines.loop.diverged`), as one function."""
         q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
-        acc, rate = ca.SX.sym("acceleration", robot.nv), ca.SX.sym("a_hat_rate", k)
-        a = ca.SX.sym("a_hat", k)
+        acc, rate = ca.SX.sym("acceleration", robot.nv), ca.SX.sym("x_rate", k)
+        a = ca.SX.sym("x", k)
         slots = joint_slots(robot.model)
         q_next, v_next, a_next = euler_step(
             self.settings.dt, q, v, a, acc, rate, lambda x, dx: integrate(slots, x, dx)
         )
         healthy = 1 - diverged(q_next, v_next, a_next)
-        inputs = {"q": q, "v": v, "a_hat": a, "acceleration": acc, "a_hat_rate": rate}
-        outputs = {"q_next": q_next, "v_next": v_next, "a_hat_next": a_next, "healthy": healthy}
+        inputs = {"q": q, "v": v, "x": a, "acceleration": acc, "x_rate": rate}
+        outputs = {"q_next": q_next, "v_next": v_next, "x_next": a_next, "healthy": healthy}
         fn = named_function("pfollow_euler", inputs, outputs)
         return buffered(fn, self.buffers, self.settings.use_compiler)
 
@@ -131,7 +131,7 @@ class PinocchioEngine:
                 self._plant_model, self._plant_data, q, v, B["applied_torque"]
             )
             self._euler()
-            q_new, v_new, a_new = B["q_next"].copy(), B["v_next"].copy(), B["a_hat_next"].copy()
+            q_new, v_new, a_new = B["q_next"].copy(), B["v_next"].copy(), B["x_next"].copy()
             if not B["healthy"][0]:
                 self._check(t + dt, q_new, v_new, a_new)
             return q_new, v_new, a_new
@@ -143,7 +143,7 @@ class PinocchioEngine:
         controller is evaluated at every stage (its foot point warm-started along the
         predicted s, :func:`~pfollow.engines.loop.warm_start`)."""
         settings, B = self.settings, self.buffers
-        u, rate = B["u"].copy(), B["a_hat_rate"].copy()
+        u, rate = B["u"].copy(), B["x_rate"].copy()
         acc = pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
         sampled = settings.control == "sampled"
         s, s_dot = float(B["s"][0]), float(B["s_dot"][0])
@@ -154,7 +154,7 @@ class PinocchioEngine:
                 return self._acceleration(tt, qq, vv), rate
             self.evaluate(tt, qq, vv, aa, warm_start(s, s_dot, tt - t))
             acc_ = pin.aba(self._plant_model, self._plant_data, qq, vv, B["applied_torque"])
-            return acc_.copy(), B["a_hat_rate"].copy()
+            return acc_.copy(), B["x_rate"].copy()
 
         integrate_ = settings.plant.robot.integrate
         q_new, v_new, a_new = rk4_step(settings.dt, t, q, v, a, acc, rate, slopes, integrate_)

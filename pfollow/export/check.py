@@ -74,10 +74,10 @@ def compile_harness(
 def run_replay(
     export: Export, rows: np.ndarray, carried: bool, flags=STRICT_FLAGS, cc: str | None = None
 ) -> np.ndarray:
-    """The exported step over ``rows`` of (t, q, v, a_hat, s_hint): rows of (u, a_hat
+    """The exported step over ``rows`` of (t, q, v, x, s_hint): rows of (u, x
     after the sample, s, status), built with ``cc`` (default the system's compiler)."""
     ctl = export.controller
-    nq, nv, na = ctl.nq, ctl.nv, len(ctl.initial_estimates)
+    nq, nv, na = ctl.nq, ctl.nv, len(ctl.initial_state)
     if rows.shape[1] != 1 + nq + nv + na + 1:
         raise EngineError(f"replay: rows of {rows.shape[1]} values, expected {2 + nq + nv + na}")
     with tempfile.TemporaryDirectory(prefix="pfollow-check-") as tmp:
@@ -138,7 +138,7 @@ def replay(export: Export, recording, flags=STRICT_FLAGS) -> ReplayCheck:
     )  # fmt: skip
     n = len(recording.t)
     a_hat = recording.a_hat.reshape(n, -1)
-    if a_hat.shape[1] != len(ctl.initial_estimates):
+    if a_hat.shape[1] != len(ctl.initial_state):
         raise EngineError(
             "--check: the law keeps internal states (its filters) that a recording does not "
             "hold; check it in closed loop with the simulated arm (--with-plant)"
@@ -159,11 +159,12 @@ def replay(export: Export, recording, flags=STRICT_FLAGS) -> ReplayCheck:
 
 def closed_loop(export: Export, steps: int, flags=STRICT_FLAGS) -> dict[str, np.ndarray]:
     """Run the export against its simulated arm (written with ``with_plant``) for ``steps``
-    periods from the configuration's q0 at rest: t, q, v, a_hat, u and status per step."""
+    periods from the configuration's q0 at rest: t, q, v, x (the controller's state), u and
+    status per step."""
     if not export.plant:
         raise EngineError("closed_loop: the export has no plant (write it with with_plant=True)")
     ctl = export.controller
-    nq, nv, na = ctl.nq, ctl.nv, len(ctl.initial_estimates)
+    nq, nv, na = ctl.nq, ctl.nv, len(ctl.initial_state)
     plant = str(export.folder / f"{export.name}_plant.c")
     with tempfile.TemporaryDirectory(prefix="pfollow-loop-") as tmp:
         exe = compile_harness(export, "closed_loop.c", Path(tmp) / "loop", flags, (plant,))
@@ -174,4 +175,4 @@ def closed_loop(export: Export, steps: int, flags=STRICT_FLAGS) -> dict[str, np.
         table = np.fromfile(out, "<f8").reshape(steps, 1 + nq + 2 * nv + na + 1)
     cuts = np.cumsum([1, nq, nv, na, nv])
     t, q, v, a, u, status = np.split(table, cuts, axis=1)
-    return {"t": t[:, 0], "q": q, "v": v, "a_hat": a, "u": u, "status": status[:, 0]}
+    return {"t": t[:, 0], "q": q, "v": v, "x": a, "u": u, "status": status[:, 0]}

@@ -61,7 +61,7 @@ def cmd_export_c(args) -> int:
     names = ", ".join(p.name for p in export.files)
     print(
         f"pfollow: wrote {export.folder}/: {names} ({len(ctl.constants)} constants, "
-        f"{len(ctl.initial_estimates) - ctl.internal_states} estimates"
+        f"{len(ctl.initial_state) - ctl.internal_states} estimates"
         + (f" and {ctl.internal_states} internal states" if ctl.internal_states else "")
         + f", control period {ctl.period:g} s)"
     )

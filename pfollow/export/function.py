@@ -3,7 +3,7 @@
 The function is the cascade the compiled engine runs (:func:`~pfollow.engines.cascade.
 controller_function`) with what a control loop needs around it: the estimates integrated
 over the control period, the next foot-point guess, and a status word. Its inputs are
-(t, q, v, a_hat, s_hint, constants, period); the configuration's numbers (gains, limits, the
+(t, q, v, x, s_hint, constants, period); the configuration's numbers (gains, limits, the
 model's inertial parameters) are the input ``constants`` (:mod:`pfollow.constants`), so a
 user can change them at run time without regenerating the code.
 """
@@ -22,23 +22,23 @@ from ..engines.cascade import all_finite, controller_function
 STATUS_BITS = {
     1: ("PROJECTION_NOT_CONVERGED", "the projection onto the path did not converge"),
     2: ("ILL_CONDITIONED", "P J is ill-conditioned (J singular, or a centre of curvature)"),
-    4: ("NONFINITE_INPUT", "an input (t, q, v, the estimates, constants, period) is not finite"),
+    4: ("NONFINITE_INPUT", "an input (t, q, v, the state, constants, period) is not finite"),
     8: ("TORQUE_LIMIT", "a torque is beyond the configured limit (|u_j| > limit_j)"),
-    16: ("NONFINITE_OUTPUT", "the torque or the estimate rate is not finite"),
+    16: ("NONFINITE_OUTPUT", "the torque or the state's rate is not finite"),
 }
 """The status word of one sample: bit -> (the C name's suffix, its meaning). A sample with
-bit 1, 2, 4 or 16 set leaves the estimates as they were. The next foot-point guess is
+bit 1, 2, 4 or 16 set leaves the state as it was. The next foot-point guess is
 s + s_dot period after a healthy sample; the last Newton iterate s after one whose projection
 did not converge, whose P J is ill-conditioned, or whose predicted move s_dot period is
 longer than the path's projection window (an absurd joint speed); the old guess after a
 non-finite input, foot point or output (so one absurd sample cannot throw the guess away)."""
 
 HOLDING = 1 | 2 | 4 | 16
-"""The bits that keep the estimates unchanged."""
+"""The bits that keep the controller's state (the estimates, the internal states) unchanged."""
 
-INPUTS = ("t", "q", "v", "a_hat", "s_hint", "constants", "period")
+INPUTS = ("t", "q", "v", "x", "s_hint", "constants", "period")
 OUTPUTS = (
-    "u", "a_hat_next", "a_hat_rate", "s_hint_next", "s", "s_dot", "xi", "xi_d",
+    "u", "x_next", "x_rate", "s_hint_next", "s", "s_dot", "xi", "xi_d",
     "task_error", "status",
 )  # fmt: skip
 
@@ -53,11 +53,11 @@ class ControllerExport:
     """The name of each entry of the ``constants`` input (``Kd[1,1]``, ``parameters[23]``)."""
     constants: np.ndarray
     """Their values in the configuration."""
-    initial_estimates: np.ndarray
-    """The initial state of the law: the estimates, then its internal states (filters)."""
-    estimate_names: tuple[str, ...]
-    """Their names (the estimates', then the controller's ``state_names``: the law's filters, a
-    governed timing law's s_d and s_d')."""
+    initial_state: np.ndarray
+    """The controller's initial state x: the estimates, then its internal states (a law's
+    filters, a governed timing law's s_d and s_d')."""
+    state_names: tuple[str, ...]
+    """Their names (the estimates', then the controller's ``state_names``)."""
     s_hint: float
     """The first foot-point guess [m]: the projection of the configuration's initial tool
     position."""
@@ -103,7 +103,7 @@ def controller_export(
     nq, nv, k = robot.nq, robot.nv, ctl.state_size
     task = ctl.kinematic.task_dimension
     t, hint, period = ca.SX.sym("t"), ca.SX.sym("s_hint"), ca.SX.sym("period")
-    q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a_hat", k)
+    q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
     with lift_constants() as lifted:
         cascade = controller_function(ctl, arm_of, lifted)
         args = {"t": t, "q": q, "v": v, "a": a, "s_hint": hint, "constants": lifted.symbols}
@@ -122,7 +122,7 @@ def controller_export(
         if unhealthy_torque == "raw":
             u_unhealthy = out["u"]
     P = lifted.symbols
-    u, rate, s, s_dot = out["u"], out["a_hat_rate"], out["s"], out["s_dot"]
+    u, rate, s, s_dot = out["u"], out["x_rate"], out["s"], out["s_dot"]
     tol = ctl.kinematic.singular_tolerance
     input_ok = all_finite(ca.vertcat(t, q, v, a, hint, P, period))
     output_ok = all_finite(ca.vertcat(u, rate))
@@ -138,8 +138,8 @@ def controller_export(
             ca.if_else(ca.logic_or(1 - out["converged"], ill), u_unhealthy, u),
             ca.DM.zeros(nv),
         ),
-        "a_hat_next": ca.if_else(hold, a, a + period * rate),
-        "a_hat_rate": ca.if_else(output_ok, rate, ca.DM.zeros(k)),
+        "x_next": ca.if_else(hold, a, a + period * rate),
+        "x_rate": ca.if_else(output_ok, rate, ca.DM.zeros(k)),
         "s_hint_next": ca.if_else(
             ca.logic_and(ca.logic_and(input_ok, output_ok), all_finite(ca.vertcat(s, s_dot))),
             ca.if_else(
@@ -156,7 +156,7 @@ def controller_export(
         "task_error": out["task_error"],
         "status": status,
     }
-    inputs = {"t": t, "q": q, "v": v, "a_hat": a, "s_hint": hint, "constants": P}
+    inputs = {"t": t, "q": q, "v": v, "x": a, "s_hint": hint, "constants": P}
     inputs["period"] = period
     function = ca.Function(
         name, list(inputs.values()), [ca.densify(ca.SX(x)) for x in outputs.values()],
@@ -171,8 +171,8 @@ def controller_export(
         function=function,
         constant_names=tuple(lifted.entry_names),
         constants=lifted.values,
-        initial_estimates=ctl.initial_state(q0, np.zeros(nv), ctl.initial_estimates()),
-        estimate_names=(*ctl.estimate_names, *ctl.state_names),
+        initial_state=ctl.initial_state(q0, np.zeros(nv), ctl.initial_estimates()),
+        state_names=(*ctl.estimate_names, *ctl.state_names),
         s_hint=float(s0),
         period=float(sim.dt),
         q0=q0,

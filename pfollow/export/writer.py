@@ -179,7 +179,7 @@ def _fields(ctl: ControllerExport, name: str, config: str) -> dict:
     from .. import __version__
 
     P = name + "_"
-    na, nc = len(ctl.initial_estimates), len(ctl.constants)
+    na, nc = len(ctl.initial_state), len(ctl.constants)
     defines = "\n".join(
         f"#define {P}{label} {bit}u /* {text} */" for bit, (label, text) in STATUS_BITS.items()
     )
@@ -189,24 +189,24 @@ def _fields(ctl: ControllerExport, name: str, config: str) -> dict:
     return {
         "P": P, "NAME": name, "GUARD": name.upper() + "_H", "VERSION": __version__,
         "CONFIG": config or "a configuration", "DESCRIPTION": ctl.description.replace("*/", ""),
-        "NQ": ctl.nq, "NV": ctl.nv, "NA": na, "NC": nc, "NT": ctl.task_dimension,
-        "NA_ALLOC": max(1, na), "NC_ALLOC": max(1, nc),
+        "NQ": ctl.nq, "NV": ctl.nv, "NX": na, "NC": nc, "NT": ctl.task_dimension,
+        "NX_ALLOC": max(1, na), "NC_ALLOC": max(1, nc),
         "STATUS_DEFINES": defines, "STATUS_CASES": cases, "HOLDING": HOLDING,
-        "CONSTANTS": _numbers(ctl.constants), "ESTIMATES": _numbers(ctl.initial_estimates),
+        "CONSTANTS": _numbers(ctl.constants), "STATE": _numbers(ctl.initial_state),
         "Q0": _numbers(ctl.q0), "CONSTANT_NAMES": _strings(ctl.constant_names),
-        "ESTIMATE_NAMES": _strings(ctl.estimate_names),
+        "STATE_NAMES": _strings(ctl.state_names),
         "S_HINT": format(ctl.s_hint, ".17g"), "PERIOD": format(ctl.period, ".17g"),
         "FUNCTION": f"{P}eval",
-        "NAME_SIZE": 1 + max(map(len, (*ctl.constant_names, *ctl.estimate_names, ""))),
+        "NAME_SIZE": 1 + max(map(len, (*ctl.constant_names, *ctl.state_names, ""))),
     }  # fmt: skip
 
 
 def _internal_note(ctl: ControllerExport) -> str:
     if not ctl.internal_states:
         return ""
-    k = len(ctl.initial_estimates) - ctl.internal_states
+    k = len(ctl.initial_state) - ctl.internal_states
     return (
-        f"\n`c.a_hat` holds the {k} estimates, then the controller's {ctl.internal_states} "
+        f"\n`c.x` holds the {k} estimates, then the controller's {ctl.internal_states} "
         "internal states (a law's filters, a governed timing law's s_d and s_d'; names in the "
         "table below), integrated with them."
     )
@@ -220,7 +220,7 @@ def _readme(ctl: ControllerExport, name: str, config: str) -> str:
     )
     estimates = "\n".join(
         f"| {i} | `{n}` | {format(float(x), '.6g')} |"
-        for i, (n, x) in enumerate(zip(ctl.estimate_names, ctl.initial_estimates, strict=True))
+        for i, (n, x) in enumerate(zip(ctl.state_names, ctl.initial_state, strict=True))
     )
     bits = "\n".join(
         f"| {bit} | `{P}{label}` | {text} |" for bit, (label, text) in STATUS_BITS.items()
@@ -246,18 +246,19 @@ unsigned status = {P}step(&c, t, q, v, &out);   /* out.u: the torques to apply *
 
 - inputs: `t` [s] the timing law's clock (0 when following starts), `q[{ctl.nq}]` joint
   positions [rad, m], `v[{ctl.nv}]` joint velocities [rad/s, m/s];
-- outputs: `out.u[{ctl.nv}]` the torques [N m, N] (0 where not finite), `out.a_hat_rate`
-  the estimates' rate (eq. 37), `out.s` and `out.s_dot` the foot point's arc length [m]
-  and rate [m/s], `out.xi` the path coordinates (s, q2, q3) [m], `out.xi_d` their desired
-  values, `out.task_error` xi - xi_d [m] (then the orientation error [rad] for a pose task),
-  `out.status` the status word;
-- state: `c.a_hat` the estimates, advanced every call by `c.period` = {ctl.period:g} s
+- outputs: `out.u[{ctl.nv}]` the torques [N m, N] (0 where not finite), `out.x_rate`
+  the state's rate (the estimates', eq. 37, then the internal states'), `out.s` and
+  `out.s_dot` the foot point's arc length [m] and rate [m/s], `out.xi` the path coordinates
+  (s, q2, q3) [m], `out.xi_d` their desired values, `out.task_error` xi - xi_d [m] (then
+  the orientation error [rad] for a pose task), `out.status` the status word;
+- state: `c.x` the controller's state (the estimates, then its internal states), advanced
+  every call by `c.period` = {ctl.period:g} s
   (explicit Euler of the rate, as the simulation integrates them); `c.s_hint` the next foot
   point's guess (s + s_dot period), first {ctl.s_hint:.6g} m (the projection of the
   configuration's initial tool position; set it when the arm starts elsewhere);
   `c.constants` the numbers below.
 
-A sample with status bit 1, 2, 4 or 16 leaves `c.a_hat` as it was. `c.s_hint` becomes
+A sample with status bit 1, 2, 4 or 16 leaves `c.x` as it was. `c.s_hint` becomes
 s + s_dot period after a healthy sample, the last Newton iterate s after one whose projection
 did not converge (the next sample goes on from there), and stays after a non-finite
 input.{_internal_note(ctl)}
@@ -272,7 +273,7 @@ input.{_internal_note(ctl)}
 |---|---|---|
 {rows or "| | (none) | |"}
 
-## Estimates (`c.a_hat`, names in `{P}estimate_names`)
+## State (`c.x`: the estimates, then the internal states; names in `{P}state_names`)
 
 | index | name | initial value |
 |---|---|---|

@@ -91,7 +91,7 @@ class Experiment:
         except PfollowError as exc:
             why = exc.render(PARAMETER_KEYS)
             raise ConfigError(f"the run would fail at its first step: {why}") from exc
-        if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.estimate_rate))):
+        if not (np.all(np.isfinite(out.torque)) and np.all(np.isfinite(out.state_rate))):
             raise ConfigError("the run would fail at its first step: the torque is not finite")
         return out
 

@@ -137,7 +137,8 @@ class SimulationResult:
 class Simulator:
     """Fixed-step simulation of ``plant`` under ``controller``.
 
-    The state is (q, v, a_hat); the foot point s is recomputed by projection at every
+    The state is (q, v, x), x the controller's (the estimates a_hat, then the law's internal
+    states); the foot point s is recomputed by projection at every
     controller evaluation, warm-started at the previous one, so the condition
     (T, p - r(s)) = 0 never drifts. Every step checks that the state and the torque are
     finite; the controller checks that P J is invertible. Between the stages values travel

@@ -25,16 +25,16 @@ int main(void) {
     static double times[CALLS];
     ${P}controller c;
     ${P}output out;
-    double q[${P}NQ], v[${P}NV], a0[${NA_ALLOC}], sum = 0.0, t;
+    double q[${P}NQ], v[${P}NV], a0[${NX_ALLOC}], sum = 0.0, t;
     unsigned flagged = 0;
     int i, j;
     struct timespec a, b;
     ${P}init(&c);
-    for (j = 0; j < ${P}NA; ++j) a0[j] = c.a_hat[j];
+    for (j = 0; j < ${P}NX; ++j) a0[j] = c.x[j];
     for (i = 0; i < CALLS; ++i) {
         /* this motion is no closed loop: the estimates would drift, so each call starts
          * from the initial ones */
-        for (j = 0; j < ${P}NA; ++j) c.a_hat[j] = a0[j];
+        for (j = 0; j < ${P}NX; ++j) c.x[j] = a0[j];
         t = i * c.period;
         for (j = 0; j < ${P}NQ; ++j) q[j] = ${P}q0[j] + 0.01 * (sin(t + j) - sin((double) j));
         for (j = 0; j < ${P}NV; ++j) v[j] = 0.01 * cos(t + j);

@@ -1,14 +1,14 @@
 /* The export in closed loop with the plant of the compiled engine (${NAME}_plant.c).
  * usage: closed_loop STEPS OUTPUT. From the configuration's q0 at rest, STEPS periods of:
  * the controller's sample, then the plant's semi-implicit Euler step under its torque.
- * OUTPUT: STEPS rows of (t, q[NQ], v[NV], a_hat[NA], u[NV], status), each before its step. */
+ * OUTPUT: STEPS rows of (t, q[NQ], v[NV], x[NX], u[NV], status), each before its step. */
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "${NAME}.h"
 #include "${NAME}_plant.h"
 
-#define WIDTH (1 + ${P}NQ + 2 * ${P}NV + ${P}NA + 1)
+#define WIDTH (1 + ${P}NQ + 2 * ${P}NV + ${P}NX + 1)
 
 int main(int argc, char **argv) {
     FILE *out;
@@ -30,7 +30,7 @@ int main(int argc, char **argv) {
         row[p++] = t;
         for (j = 0; j < ${P}NQ; ++j) row[p++] = q[j];
         for (j = 0; j < ${P}NV; ++j) row[p++] = v[j];
-        for (j = 0; j < ${P}NA; ++j) row[p++] = c.a_hat[j];
+        for (j = 0; j < ${P}NX; ++j) row[p++] = c.x[j];
         ${P}step(&c, t, q, v, &o);
         for (j = 0; j < ${P}NV; ++j) row[p++] = o.u[j];
         row[p++] = (double) o.status;

@@ -1,15 +1,15 @@
 /* The export driven over recorded samples (pfollow export-c --check, and the tests).
  * usage: replay INPUT OUTPUT. INPUT: doubles n, mode, then n rows of (t, q[NQ], v[NV],
- * a_hat[NA], s_hint). mode 0: every row sets the estimates and the foot-point guess; mode 1:
+ * x[NX], s_hint). mode 0: every row sets the state and the foot-point guess; mode 1:
  * the first row does, then the controller carries them. OUTPUT: n rows of (u[NV],
- * a_hat after the sample[NA], s, status). */
+ * x after the sample[NX], s, status). */
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "${NAME}.h"
 
-#define IN_WIDTH (1 + ${P}NQ + ${P}NV + ${P}NA + 1)
-#define OUT_WIDTH (${P}NV + ${P}NA + 2)
+#define IN_WIDTH (1 + ${P}NQ + ${P}NV + ${P}NX + 1)
+#define OUT_WIDTH (${P}NV + ${P}NX + 2)
 
 int main(int argc, char **argv) {
     FILE *in, *out;
@@ -28,12 +28,12 @@ int main(int argc, char **argv) {
     for (k = 0; k < n; ++k) {
         if (fread(row, sizeof(double), IN_WIDTH, in) != IN_WIDTH) return 4;
         if (mode == 0 || k == 0) {
-            for (j = 0; j < ${P}NA; ++j) c.a_hat[j] = row[1 + ${P}NQ + ${P}NV + j];
+            for (j = 0; j < ${P}NX; ++j) c.x[j] = row[1 + ${P}NQ + ${P}NV + j];
             c.s_hint = row[IN_WIDTH - 1];
         }
         ${P}step(&c, row[0], row + 1, row + 1 + ${P}NQ, &o);
         for (j = 0; j < ${P}NV; ++j) result[j] = o.u[j];
-        for (j = 0; j < ${P}NA; ++j) result[${P}NV + j] = c.a_hat[j];
+        for (j = 0; j < ${P}NX; ++j) result[${P}NV + j] = c.x[j];
         result[OUT_WIDTH - 2] = o.s;
         result[OUT_WIDTH - 1] = (double) o.status;
         if (fwrite(result, sizeof(double), OUT_WIDTH, out) != OUT_WIDTH) return 5;

@@ -4,15 +4,15 @@
  * ---------------------------------------------------------------------------------------- */
 
 static const double ${P}default_constants[${NC_ALLOC}] = {${CONSTANTS}};
-static const double ${P}default_estimates[${NA_ALLOC}] = {${ESTIMATES}};
+static const double ${P}default_state[${NX_ALLOC}] = {${STATE}};
 const double ${P}q0[${NQ}] = {${Q0}};
 const char ${P}constant_names[${NC_ALLOC}][${NAME_SIZE}] = {${CONSTANT_NAMES}};
-const char ${P}estimate_names[${NA_ALLOC}][${NAME_SIZE}] = {${ESTIMATE_NAMES}};
+const char ${P}state_names[${NX_ALLOC}][${NAME_SIZE}] = {${STATE_NAMES}};
 
 void ${P}init(${P}controller *c) {
     int i;
     for (i = 0; i < ${NC}; ++i) c->constants[i] = ${P}default_constants[i];
-    for (i = 0; i < ${NA}; ++i) c->a_hat[i] = ${P}default_estimates[i];
+    for (i = 0; i < ${NX}; ++i) c->x[i] = ${P}default_state[i];
     c->s_hint = ${S_HINT};
     c->period = ${PERIOD};
 }
@@ -20,18 +20,18 @@ void ${P}init(${P}controller *c) {
 unsigned ${P}step(${P}controller *c, double t, const double *q, const double *v, ${P}output *out) {
     const double *arg[${SZ_ARG}];
     double *res[${SZ_RES}];
-    double a_next[${NA_ALLOC}], hint_next, status;
+    double a_next[${NX_ALLOC}], hint_next, status;
     int i;
     arg[0] = &t;
     arg[1] = q;
     arg[2] = v;
-    arg[3] = c->a_hat;
+    arg[3] = c->x;
     arg[4] = &c->s_hint;
     arg[5] = c->constants;
     arg[6] = &c->period;
     res[0] = out->u;
     res[1] = a_next;
-    res[2] = out->a_hat_rate;
+    res[2] = out->x_rate;
     res[3] = &hint_next;
     res[4] = &out->s;
     res[5] = &out->s_dot;
@@ -40,7 +40,7 @@ unsigned ${P}step(${P}controller *c, double t, const double *q, const double *v,
     res[8] = out->task_error;
     res[9] = &status;
     ${FUNCTION}(arg, res, c->iw, c->w, 0);
-    for (i = 0; i < ${NA}; ++i) c->a_hat[i] = a_next[i];
+    for (i = 0; i < ${NX}; ++i) c->x[i] = a_next[i];
     c->s_hint = hint_next;
     out->status = (unsigned) status;
     return out->status;
