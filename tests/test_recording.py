@@ -44,6 +44,26 @@ def test_round_trip(tmp_path):
         assert "config" in f.attrs and "status" in f.attrs and "wall_time" in f.attrs
 
 
+def test_compression_is_the_configs_and_reads_the_same(tmp_path):
+    """output.compression: none (the default) stores the series plain, gzip with shuffle;
+    both read back bit for bit; another name is refused naming the parameter."""
+    from pfollow.exceptions import InvalidParameter
+
+    exp = _experiment(duration=0.5)
+    result = exp.run(progress=None)
+    plain = save_recording(result.recording(), tmp_path / "plain.h5")
+    exp.config.output.compression = "gzip"
+    packed = save_recording(result.recording(), tmp_path / "packed.h5")
+    with h5py.File(plain) as f, h5py.File(packed) as g:
+        assert f["q"].compression is None and g["q"].compression == "gzip" and g["q"].shuffle
+    a, b = load_recording(plain), load_recording(packed)
+    for key in ("t", "q", "v", "u", "xi", "rotation", "a_hat"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+    with pytest.raises(InvalidParameter, match="'zstd' is not one of") as info:
+        save_recording(a, tmp_path / "x.h5", compression="zstd")
+    assert info.value.names == ("compression",)
+
+
 def test_failed_run_is_recorded(tmp_path):
     exp = _experiment(duration=5.0, dt=0.05, integrator="euler")
     dynamic = exp.simulator.controller.dynamic

@@ -173,6 +173,7 @@ class SimulationConfig(Section):
 class OutputConfig(Section):
     path: str | None = None
     record_every: int = Field(1, ge=1)
+    compression: Literal["none", "gzip"] = "none"
 
 
 class ExperimentConfig(Section):

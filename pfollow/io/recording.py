@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from ..exceptions import PfollowError
+from ..exceptions import InvalidParameter, PfollowError
 from ..model.consistency import Consistency
 from ..model.fourier_trajectory import FourierTrajectory
 from ..simulation.engine_report import EngineReport
@@ -278,7 +278,6 @@ class Recording:
 def recording_from_result(result, experiment) -> Recording:
     """Pack a :class:`SimulationResult` of an :class:`Experiment` as a :class:`Recording`."""
     from .. import __version__
-    from .config import dump_config
 
     model = experiment.model.model
     joints = [model.names[j] for j in range(1, model.njoints)]
@@ -291,7 +290,7 @@ def recording_from_result(result, experiment) -> Recording:
         estimate_names=list(experiment.estimate_names),
         joint_names=joints,
         joint_units=units,
-        config=yaml.safe_load(dump_config(experiment.config)),
+        config=experiment.config.model_dump(mode="json"),  # (what dump_config writes)
         path_range=path_range,
         **{
             key: getattr(result, key)
@@ -313,14 +312,30 @@ def recording_from_result(result, experiment) -> Recording:
     )
 
 
-def save_recording(recording: Recording, path: str | Path) -> Path:
+SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+"""libyaml's safe dumper where PyYAML has it (ten times faster than the pure-Python one: the
+configuration attribute was half the fixed cost of a save)."""
+
+COMPRESSIONS = ("none", "gzip")
+"""How the series are stored: ``none`` (the default: writing costs a fraction of simulating,
+files about 3 times larger) or ``gzip`` (level 4 with shuffle: about a third of the size,
+writing costs a third of the compiled simulation; every HDF5 reader has the filter)."""
+
+
+def save_recording(recording: Recording, path: str | Path, compression: str | None = None) -> Path:
     """Write ``recording`` to ``path`` (HDF5), atomically: the file is built in memory,
     written to a temporary file of this writer's own beside it (``.<name>.<random>.part``)
     and renamed, so a file that exists is never half-written and two writers of one path
     never share a temporary file (the last to finish wins). A failed write (read-only or full
-    file system, ...) removes the ``.part`` and raises :class:`OutputError`."""
+    file system, ...) removes the ``.part`` and raises :class:`OutputError`.
+    ``compression``: one of :data:`COMPRESSIONS`; by default the recording's configuration's
+    ``output.compression``, else ``none``."""
+    if compression is None:
+        compression = (recording.config.get("output") or {}).get("compression") or "none"
+    if compression not in COMPRESSIONS:
+        raise InvalidParameter(f"{compression!r} is not one of {COMPRESSIONS}", name="compression")
     path = check_output_path(path)
-    data = _hdf5_bytes(recording)
+    data = _hdf5_bytes(recording, compression)
     write_atomically(path, lambda f: f.write(data), "the recording")
     recording.path = path
     return path
@@ -358,9 +373,12 @@ def _umask() -> int:
     return mask
 
 
-def _hdf5_bytes(recording: Recording) -> bytes:
+def _hdf5_bytes(recording: Recording, compression: str = "none") -> bytes:
     """The recording as the bytes of an HDF5 file (written in memory, so that a disk fault
-    reaches Python as an OSError and never the HDF5 library mid-write)."""
+    reaches Python as an OSError and never the HDF5 library mid-write), its series stored as
+    ``compression`` says (:data:`COMPRESSIONS`)."""
+    packed = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+    filters = packed if compression == "gzip" else {}
     buffer = io.BytesIO()
     with h5py.File(buffer, "w") as f:
         for key in (*SERIES, *OPTIONAL_SERIES):
@@ -368,7 +386,7 @@ def _hdf5_bytes(recording: Recording) -> bytes:
             if data is None:
                 continue
             data = np.asarray(data, dtype=float)
-            f.create_dataset(key, data=data, compression="gzip", compression_opts=4, shuffle=True)
+            f.create_dataset(key, data=data, **filters)
         f.create_dataset("a_true", data=np.asarray(recording.a_true, dtype=float))
         strings = h5py.string_dtype()
         for key, dataset in NAMES.items():
@@ -378,12 +396,12 @@ def _hdf5_bytes(recording: Recording) -> bytes:
         attrs = f.attrs
         attrs["format"] = "pfollow-recording"
         attrs["format_version"] = FORMAT_VERSION
-        attrs["config"] = yaml.safe_dump(recording.config, sort_keys=False)
+        attrs["config"] = yaml.dump(recording.config, Dumper=SAFE_DUMPER, sort_keys=False)
         attrs["path_range"] = np.asarray(recording.path_range, dtype=float)
         for event in JOINT_EVENTS:
             flags = getattr(recording, event.flags)
             if flags is not None:
-                f.create_dataset(event.flags, data=flags.astype(np.uint8), compression="gzip")
+                f.create_dataset(event.flags, data=flags.astype(np.uint8), **filters)
                 f.create_dataset(event.time, data=getattr(recording, event.time))
                 f.create_dataset(event.start, data=getattr(recording, event.start))
         if recording.consistency:
