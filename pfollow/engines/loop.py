@@ -106,10 +106,14 @@ def diverged(q, v, a, ops: Ops = SYMBOLIC):
     return ops.both(finite, ops.largest(ops.fabs(v)) <= MAX_JOINT_SPEED) == 0
 
 
-def check_state(robot, t: float, q, v, a, likely_cause: Callable[[], str]) -> None:
+def check_state(
+    robot, t: float, q: np.ndarray, v: np.ndarray, a: np.ndarray, likely_cause: Callable[[], str]
+) -> None:
     """Raise :class:`Diverged` (:class:`NonFiniteState` for NaN or infinity) if the state at
-    time t [s] of ``robot`` has :func:`diverged`, naming the fastest joint."""
-    q, v, a = (np.asarray(x, float) for x in (q, v, a))
+    time t [s] of ``robot`` (float arrays) has :func:`diverged`, naming the fastest joint."""
+    speed2 = v.dot(v)  # |v|^2 <= MAX^2 and a finite sum: healthy (the every-step fast path)
+    if speed2 <= MAX_JOINT_SPEED**2 and math.isfinite(speed2 + q.dot(q) + a.dot(a)):
+        return
     if not diverged(q, v, a, NUMERIC):
         return
     if not (np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(a).all()):

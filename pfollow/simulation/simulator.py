@@ -361,6 +361,7 @@ class Simulator:
         """Raise :class:`Diverged` (:class:`NonFiniteState` for NaN or infinity) if the state
         at time t [s] grows without bound: a joint faster than :data:`MAX_JOINT_SPEED`
         (:func:`pfollow.engines.loop.check_state`, what both engines check)."""
+        q, v, a = (np.asarray(x, float) for x in (q, v, a))
         check_state(self.plant.robot, t, q, v, a, self.likely_cause)
 
     def loop_settings(self) -> LoopSettings:
