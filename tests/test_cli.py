@@ -20,6 +20,19 @@ def test_help_has_examples():
         assert out.returncode == 0 and "example: pfollow " + cmd in out.stdout
 
 
+def test_the_parser_imports_nothing_heavy():
+    """``pfollow --help`` starts in a tenth of a second because building the parser imports
+    none of the numerical stack (an import at the top of a command's module, excite's config,
+    once made it 0.6 s)."""
+    code = (
+        "import sys; from pfollow.io.cli_parser import build_parser; build_parser(); "
+        "heavy = ('numpy', 'casadi', 'pinocchio', 'pydantic', 'scipy', 'h5py', 'yaml'); "
+        "print([m for m in heavy if m in sys.modules])"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout.strip() == "[]", (done.stdout, done.stderr)
+
+
 def test_check_prints_resolved_config():
     out = pfollow("check", CONFIG, "--set", "simulation.duration=7")
     assert out.returncode == 0

@@ -11,17 +11,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import yaml
-
-from .config import ConfigError
+from ..exceptions import PfollowError
 
 if TYPE_CHECKING:  # the command line's start-up imports this module: nothing heavy at the top
     from ..model.excitation_design import ExcitationDesign
     from ..model.robot import Robot
 
-__all__ = ["ExcitationConfig", "add_excite_parser", "excitation_config"]
+__all__ = ["ExcitationConfig", "ExciteError", "add_excite_parser", "excitation_config"]
 
 CONFIG_SUFFIXES = (".yaml", ".yml")
+
+
+class ExciteError(PfollowError, ValueError):
+    """A bad argument of ``pfollow excite`` (its message names the option)."""
 
 
 @dataclass(frozen=True)
@@ -40,13 +42,15 @@ def _source(source: str, frame: str | None, locked: dict[str, float], package_di
     """(robot section, plant section, controller section or None, the model, the source
     experiment's config or None) of ``source``: an experiment configuration, a URDF file or an
     example-robot-data name."""
+    import yaml
+
     from ..model.robot import Robot
     from .config import load_config
     from .experiment import load_robot
 
     if Path(source).suffix in CONFIG_SUFFIXES:
         if frame is not None or locked or package_dirs:
-            raise ConfigError(
+            raise ExciteError(
                 f"{source}: --frame, --lock and --package-dir are for a robot; a "
                 "configuration names its own"
             )
@@ -56,7 +60,7 @@ def _source(source: str, frame: str | None, locked: dict[str, float], package_di
         robot = {k: v for k, v in data["robot"].items() if v not in (None, [], {})}
         return robot, data.get("plant"), data["controller"], model, config
     if frame is None:
-        raise ConfigError(
+        raise ExciteError(
             f"--frame: give the tool frame of {source!r} (pfollow inspect lists them)"
         )
     robot: dict[str, Any] = {"frame": frame}
@@ -173,6 +177,8 @@ def _path_condition_number(source: str, model: Robot, duration: float) -> float 
 
 
 def _yaml_text(made: ExcitationConfig, source: str) -> str:
+    import yaml
+
     d = made.design
     lines = [
         f"# Written by 'pfollow excite {source}':",
@@ -243,7 +249,7 @@ def _locks(items: list[str]) -> dict[str, float]:
                 raise ValueError
             locked[joint] = float(value)
         except ValueError:
-            raise ConfigError(f"--lock {item!r}: expected JOINT=VALUE, VALUE a number") from None
+            raise ExciteError(f"--lock {item!r}: expected JOINT=VALUE, VALUE a number") from None
     return locked
 
 
@@ -252,7 +258,7 @@ def cmd_excite(args) -> int:
 
     out = check_output_path(args.output)
     if out.suffix not in CONFIG_SUFFIXES:
-        raise ConfigError(f"-o {args.output}: the configuration is written as .yaml or .yml")
+        raise ExciteError(f"-o {args.output}: the configuration is written as .yaml or .yml")
     made = excitation_config(
         args.source, out.stem, args.frame, _locks(args.lock), args.package_dir, args.period,
         args.harmonics, args.periods, args.margin, args.starts, args.seed, args.dt, args.kp,
