@@ -139,3 +139,23 @@ def test_with_friction_v3_does_not_increase(rtr):
     assert V[0] > 1.0  # the estimates start far from the truth
     assert np.diff(V).max() < 1e-6 * V[0]
     assert V[-1] < 0.9 * V[0]
+
+
+def test_the_standard_estimate_of_many_samples_is_the_symbolic_one(ur5, rng):
+    """standard_estimate over rows (a matrix product where the parameters are affine in the
+    estimates, as for the standard parametrisation) equals symbolic_parameters evaluated row
+    by row; the log-Cholesky form (not affine) goes through the same function."""
+    import casadi as ca
+
+    from pfollow.model.parametrization import LogCholeskyParameters
+
+    for p in (StandardParameters(ur5, ["forearm_link", "wrist_1_link"]),
+              LogCholeskyParameters(ur5, ["forearm_link"])):  # fmt: skip
+        a = p.values(ur5) + rng.normal(scale=0.1, size=(5, p.size))
+        sym = ca.SX.sym("a", p.size)
+        one = ca.Function("one", [sym], [p.symbolic_parameters(sym)])
+        expected = np.array([np.asarray(one(row)).ravel() for row in a])
+        np.testing.assert_allclose(p.standard_estimate(a), expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(p.standard_estimate(a[0]), expected[0], rtol=0, atol=1e-12)
+    assert StandardParameters(ur5, ["forearm_link"])._affine_parameters is not None
+    assert LogCholeskyParameters(ur5, ["forearm_link"])._affine_parameters is None

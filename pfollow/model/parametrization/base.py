@@ -94,8 +94,28 @@ class Parametrization(ABC):
         if fn is None:
             return None
         rows = np.atleast_2d(np.asarray(a_hat, float))
-        out = np.asarray(fn.map(len(rows))(rows.T), float).T
+        affine = self._affine_parameters
+        if affine is not None:  # pi = pi0 + S a_hat: a matrix product (the standard form)
+            out = affine[0] + rows @ affine[1].T
+        else:
+            out = fn.map(len(rows))(rows.T).full().T
         return out[0] if np.ndim(a_hat) == 1 else out
+
+    @cached_property
+    def _affine_parameters(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(pi0, S) when the standard parameters are affine in the estimates, pi = pi0 + S a
+        (the standard parametrisation), else None (log-Cholesky)."""
+        a = ca.SX.sym("a_hat", self.size)
+        try:
+            pi = ca.SX(self.symbolic_parameters(a))
+        except NoSymbolicForm:
+            return None
+        S = ca.jacobian(pi, a)
+        if ca.depends_on(S, a):
+            return None
+        parts = ca.Function("pfollow_affine_parameters", [a], [pi, S])
+        pi0, S0 = parts(np.zeros(self.size))
+        return np.asarray(pi0.full()).ravel(), np.asarray(S0.full())
 
     @cached_property
     def _parameters_function(self) -> ca.Function | None:
