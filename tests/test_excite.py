@@ -131,3 +131,22 @@ def test_bad_input_is_one_line_and_exit_status_2(args, message, tmp_path):
     assert done.returncode == 2, (done.stdout, done.stderr)
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], done.stderr
+
+
+def test_a_robot_source_gets_the_laws_own_damping(tmp_path):
+    """A URDF with --frame (no configuration): the written run has no Kd of its own (the law's
+    default, in proportion to M, stable at dt for any arm) and tracks its design exactly on
+    the exact model."""
+    config, rec = tmp_path / "rtr.yaml", tmp_path / "rtr.h5"
+    urdf = EXAMPLES.parents[1] / "urdf" / "rtr.urdf"
+    done = pfollow("excite", str(urdf), "--frame", "tool", "-o", str(config), "--starts", "1",
+                   "--periods", "1")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    written = yaml.safe_load(config.read_text())
+    assert written["controller"]["dynamic"] == {"kind": "non_adaptive"}
+    assert written["robot"] == {"frame": "tool", "urdf": str(urdf.resolve()), "package_dirs": []}
+    run = pfollow("run", str(config), "-o", str(rec))
+    assert run.returncode == 0, run.stderr
+    from pfollow.io.recording import load_recording
+
+    assert np.abs(load_recording(rec).trajectory_error).max() < 1e-9

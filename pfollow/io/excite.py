@@ -106,7 +106,8 @@ def excitation_config(
     ``locked`` joints): the trajectory of :func:`~pfollow.model.excitation_design.
     design_excitation` (``period`` [s], ``harmonics``, ``margin``, ``starts``, ``seed``),
     repeated ``periods`` times, tracked by the non-adaptive law (eq. 32 on the model) with
-    the joint-space gain ``Kp`` [1/s] and damping ``Kd`` (default: the source's, else 50),
+    the joint-space gain ``Kp`` [1/s] and damping ``Kd`` (default: the source's, else the
+    law's own default, proportional to the arm's mass matrix, docs/config.md),
     integrated by RK4 at ``dt`` [s] under continuous control, every sample recorded.
     ``compare``: also the same measure on the source configuration's own path-following run
     of the same duration."""
@@ -122,9 +123,11 @@ def excitation_config(
                                seed=seed)  # fmt: skip
     trajectory = design.trajectory
     q0 = trajectory.sample(0.0)[0][0]
-    if Kd is None:
-        given = None if controller is None else controller.get("dynamic", {}).get("Kd")
-        Kd = 50.0 if given is None else given
+    if Kd is None:  # the source's; else none given: the law's default, Kd in proportion to M
+        Kd = None if controller is None else controller.get("dynamic", {}).get("Kd")
+    dynamic: dict[str, Any] = {"kind": "non_adaptive"}
+    if Kd is not None:
+        dynamic["Kd"] = Kd
     config: dict[str, Any] = {
         "name": name,
         "description": (
@@ -135,7 +138,7 @@ def excitation_config(
         "trajectory": {"kind": "fourier", **trajectory.to_dict()},
         "controller": {
             "kinematic": {"Kp": Kp},
-            "dynamic": {"kind": "non_adaptive", "Kd": Kd},
+            "dynamic": dynamic,
         },
         "simulation": {
             "duration": periods * period,
@@ -234,7 +237,8 @@ def add_excite_parser(sub) -> None:
     p.add_argument("--kp", type=float, default=10.0,
                    help="joint-space gain Kp of theta_dot_ref [1/s] (default 10)")  # fmt: skip
     p.add_argument("--kd", type=float, default=None,
-                   help="the law's damping Kd (default: the source's, else 50)")  # fmt: skip
+                   help="the law's damping Kd (default: the source's, else the law's own, "
+                   "in proportion to the arm's mass matrix)")  # fmt: skip
     p.add_argument("--compare", action="store_true",
                    help="also the condition number of the source's own path run")  # fmt: skip
     p.set_defaults(func=cmd_excite)
