@@ -64,7 +64,7 @@ def main() -> None:
     def command():
         with tempfile.TemporaryDirectory() as out:
             done = subprocess.run(
-                [sys.executable, "-m", "pfollow.io.cli", "plan", str(UR5), "-o", out],
+                [sys.executable, "-m", "pfollow.cli", "plan", str(UR5), "-o", out],
                 capture_output=True,
                 env={**os.environ, "MPLBACKEND": "Agg"},
             )

@@ -16,9 +16,6 @@ from .control import KinematicReference as KinematicReference
 from .control import PathFollowingController as PathFollowingController
 from .control import PoseKinematicController as PoseKinematicController
 from .control import RobustController as RobustController
-from .control.lyapunov import lyapunov_v1 as lyapunov_v1
-from .control.lyapunov import lyapunov_v2 as lyapunov_v2
-from .control.lyapunov import lyapunov_v3 as lyapunov_v3
 from .exceptions import Diverged as Diverged
 from .exceptions import FrameNotFound as FrameNotFound
 from .exceptions import InvalidInertia as InvalidInertia
@@ -92,6 +89,9 @@ from .path.timing import Trapezoidal as Trapezoidal
 from .progress import set_progress as set_progress
 from .simulation import SimulationResult as SimulationResult
 from .simulation import Simulator as Simulator
+from .simulation.lyapunov import lyapunov_v1 as lyapunov_v1
+from .simulation.lyapunov import lyapunov_v2 as lyapunov_v2
+from .simulation.lyapunov import lyapunov_v3 as lyapunov_v3
 from .study.spec import load_sweep_file as load_sweep_file
 from .study.sweep import (
     load_sweep as load_sweep,

@@ -1,8 +1,8 @@
-"""``python -m pfollow``: the command line (:func:`pfollow.io.cli.main`)."""
+"""``python -m pfollow``: the command line (:func:`pfollow.cli.main`)."""
 
 import sys
 
-from .io.cli import main
+from .cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

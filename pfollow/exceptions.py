@@ -174,7 +174,7 @@ def as_simulation_error(exc: Exception, t: float) -> SimulationError:
 
 class Diverged(SimulationError):
     """The state grows without bound: a joint speed beyond
-    :data:`pfollow.simulation.stability.MAX_JOINT_SPEED`, or not finite. The message gives the
+    :data:`pfollow.engines.stability.MAX_JOINT_SPEED`, or not finite. The message gives the
     likely cause (the damping gain against its stability bound, else Gamma, Kp or dt)."""
 
 

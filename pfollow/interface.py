@@ -105,7 +105,7 @@ class Output(NamedTuple):
     doc: str
     recorded: bool = False
     """Whether every recording holds it as a series
-    (:data:`pfollow.simulation.series.RECORDED`)."""
+    (:data:`pfollow.engines.series.RECORDED`)."""
 
 
 KINEMATIC_OUTPUTS = (

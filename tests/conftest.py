@@ -59,7 +59,7 @@ def pfollow(*args, timeout=120, env: dict | None = None) -> subprocess.Completed
     """The command line as a user runs it: a subprocess, its exit status and output;
     ``env`` adds to (or overrides) the environment."""
     return subprocess.run(
-        [sys.executable, "-m", "pfollow.io.cli", *map(str, args)],
+        [sys.executable, "-m", "pfollow.cli", *map(str, args)],
         capture_output=True,
         text=True,
         timeout=timeout,

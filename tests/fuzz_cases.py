@@ -1,5 +1,5 @@
 """Fuzzing the entry points a user reaches: config files through ``pfollow check`` and damaged
-recordings through every reader, in process, through :func:`pfollow.io.cli.main` (what the
+recordings through every reader, in process, through :func:`pfollow.cli.main` (what the
 ``pfollow`` command runs). Used by tests/test_fuzz.py (a few hundred cases) and
 benchmarks/fuzz.py (thousands, with counts, times and memory).
 
@@ -37,7 +37,7 @@ class Outcome:
 
 def run_cli(argv: list[str]) -> Outcome:
     """``pfollow <argv>`` in process, its output captured."""
-    from pfollow.io.cli import main
+    from pfollow.cli import main
 
     out, err = io.StringIO(), io.StringIO()
     start = time.perf_counter()

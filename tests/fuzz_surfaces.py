@@ -1,6 +1,6 @@
 """Fuzzing the newer surfaces a user reaches: ``pfollow run`` with overrides, sweep and tuning
 files, damaged study folders, and the C export's inputs (prefix, output folder, config). The
-cases run in process through :func:`pfollow.io.cli.main`, like tests/fuzz_cases.py's, and pass
+cases run in process through :func:`pfollow.cli.main`, like tests/fuzz_cases.py's, and pass
 on the same terms (:func:`fuzz_cases.problems`: exit status 0, 1 or 2, one error line, no
 escaped exception). Studies run on a Dask cluster that the caller starts once
 (:func:`study_cluster`) and hands over by ``--scheduler``, so that a case costs its runs, not

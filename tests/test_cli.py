@@ -25,7 +25,7 @@ def test_the_parser_imports_nothing_heavy():
     none of the numerical stack (an import at the top of a command's module, excite's config,
     once made it 0.6 s)."""
     code = (
-        "import sys; from pfollow.io.cli_parser import build_parser; build_parser(); "
+        "import sys; from pfollow.cli.parser import build_parser; build_parser(); "
         "heavy = ('numpy', 'casadi', 'pinocchio', 'pydantic', 'scipy', 'h5py', 'yaml'); "
         "print([m for m in heavy if m in sys.modules])"
     )
@@ -112,7 +112,7 @@ def test_ctrl_c_keeps_what_was_simulated(tmp_path):
     rec_path = tmp_path / "int.h5"
     cmd = ["run", str(CONFIG), "-o", str(rec_path), "--set", "simulation.engine=pinocchio"]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pfollow.io.cli", *cmd],
+        [sys.executable, "-m", "pfollow.cli", *cmd],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

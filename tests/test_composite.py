@@ -11,9 +11,9 @@ from pfollow.control import (
     KinematicController,
     PathFollowingController,
 )
-from pfollow.control.lyapunov import lyapunov_v3
 from pfollow.exceptions import InvalidParameter
 from pfollow.model.parametrization import PaperRTRParameters
+from pfollow.simulation.lyapunov import lyapunov_v3
 from pfollow.simulation.simulator import Simulator
 
 Q0 = np.array([0.0, -0.9, 1.5])

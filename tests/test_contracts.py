@@ -1,5 +1,5 @@
 """One contract test per extension point, run over every kind the registry holds
-(:mod:`pfollow.io.schema`): a kind registered without an example here fails the first test, so
+(:mod:`pfollow.schema`): a kind registered without an example here fails the first test, so
 no shipped implementation skips its contract.
 
 - paths: unit speed, the frame equations dQ/ds = Q Omega and the curvature rates by finite
@@ -23,8 +23,8 @@ import pfollow.io.config  # noqa: F401 - the registry as the config assembles it
 from pfollow import Helix, KinematicController, ParallelTransport, Polynomial
 from pfollow.engines.arm import SymbolicArm
 from pfollow.exceptions import NoSymbolicForm
-from pfollow.io.schema import BuildContext, kinds
 from pfollow.model.parametrization import PARAMETRIZATIONS
+from pfollow.schema import BuildContext, kinds
 
 EXAMPLES = {
     "path": {

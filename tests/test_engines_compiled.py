@@ -14,10 +14,10 @@ from conftest import PAPER_CONFIGS, ROOT
 
 from pfollow import Diverged, SingularConfiguration, load_recording
 from pfollow.engines import codegen
+from pfollow.engines.events import JOINT_EVENTS
 from pfollow.exceptions import EngineError, ModelError
 from pfollow.io.config import load_config
 from pfollow.io.experiment import build_experiment
-from pfollow.simulation.events import JOINT_EVENTS
 
 CONFIGS = sorted(p for p in (ROOT / "configs").glob("*/*.yaml") if p.parent.name != "sweeps")
 SERIES = ("q", "v", "a_hat", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation",
@@ -186,7 +186,7 @@ def test_ctrl_c_keeps_what_the_compiled_engine_simulated(tmp_path):
     rec_path = tmp_path / "int.h5"
     config = str(PAPER_CONFIGS / "non_adaptive.yaml")
     sets = ["simulation.engine=compiled", "simulation.duration=20000", "output.record_every=1000"]
-    cmd = [sys.executable, "-m", "pfollow.io.cli", "run", config, "-o", str(rec_path)]
+    cmd = [sys.executable, "-m", "pfollow.cli", "run", config, "-o", str(rec_path)]
     for item in [*sets, *EULER]:
         cmd += ["--set", item]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

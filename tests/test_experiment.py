@@ -126,7 +126,7 @@ def test_saturation_is_recorded_and_reported(tmp_path):
         [
             sys.executable,
             "-m",
-            "pfollow.io.cli",
+            "pfollow.cli",
             "run",
             str(ROOT / "configs" / "paper" / "linear_one_param.yaml"),
             "--set",

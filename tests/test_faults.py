@@ -105,7 +105,7 @@ def test_ctrl_c_during_start_up_is_one_line(delay, tmp_path):
     a KeyboardInterrupt raised inside an import or turn it into an ImportError, so the
     command line defers SIGINT until start-up is done."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "pfollow.io.cli", "run", str(CONFIG), "-o", tmp_path / "r.h5"],
+        [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), "-o", tmp_path / "r.h5"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     time.sleep(delay)
@@ -117,7 +117,7 @@ def test_ctrl_c_during_start_up_is_one_line(delay, tmp_path):
 
 
 def test_a_closed_pipe_ends_quietly(tmp_path):
-    cmd = [sys.executable, "-m", "pfollow.io.cli", "run", str(CONFIG), *SHORT]
+    cmd = [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), *SHORT]
     cmd += ["-o", str(tmp_path / "r.h5")]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.close()  # as `| head -0` does
@@ -247,7 +247,7 @@ def test_any_record_every_runs_in_bounded_memory(tmp_path, every):
         resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, 6 * 2**30))
 
     out = tmp_path / "r.h5"
-    cmd = [sys.executable, "-m", "pfollow.io.cli", "run", str(LINEAR), "-o", str(out),
+    cmd = [sys.executable, "-m", "pfollow.cli", "run", str(LINEAR), "-o", str(out),
            "--quiet", "--set", f"output.record_every={every}"]  # fmt: skip
     done = subprocess.run(cmd, capture_output=True, text=True, preexec_fn=limit, timeout=300)
     assert done.returncode == 0, done.stderr
@@ -270,7 +270,7 @@ def test_a_signal_after_the_simulation_keeps_the_finished_run(tmp_path):
     total = time.perf_counter() - start
     for k, delay in enumerate(total * x for x in (0.55, 0.65, 0.75, 0.85, 0.92, 0.98)):
         out = tmp_path / f"r{k}.h5"
-        cmd = [sys.executable, "-m", "pfollow.io.cli", *map(str, long_run), "-o", str(out)]
+        cmd = [sys.executable, "-m", "pfollow.cli", *map(str, long_run), "-o", str(out)]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(delay)
         proc.send_signal(signal.SIGTERM if k % 2 == 0 else signal.SIGINT)
@@ -291,7 +291,7 @@ def test_two_runs_on_one_output_never_share_a_temporary_file(tmp_path):
     """Both succeed and say so; the file holds one of the two runs, whole; nothing is left."""
     out = tmp_path / "same.h5"
     cmds = [
-        [sys.executable, "-m", "pfollow.io.cli", "run", str(CONFIG), "-o", str(out), "--quiet",
+        [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), "-o", str(out), "--quiet",
          "--set", f"simulation.duration={d}"]
         for d in (0.4, 0.6)
     ]  # fmt: skip

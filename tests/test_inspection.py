@@ -78,7 +78,7 @@ def test_inspect_finds_problems(tmp_path):
     assert "no effort limit" in kinds and "nowhere/tool.stl" in kinds
     assert "Pinocchio cannot build a model" in kinds  # urdfdom requires the effort attribute
     out = subprocess.run(
-        [sys.executable, "-m", "pfollow.io.cli", "inspect", str(bad)],
+        [sys.executable, "-m", "pfollow.cli", "inspect", str(bad)],
         capture_output=True,
         text=True,
         timeout=60,
@@ -92,7 +92,7 @@ def test_inspect_finds_problems(tmp_path):
 def test_inspect_bad_input_exit_2(tmp_path):
     for arg in ("no_such_robot", str(tmp_path / "missing.urdf")):
         out = subprocess.run(
-            [sys.executable, "-m", "pfollow.io.cli", "inspect", arg],
+            [sys.executable, "-m", "pfollow.cli", "inspect", arg],
             capture_output=True,
             text=True,
             timeout=60,
@@ -144,7 +144,7 @@ def test_inspect_and_check_give_the_same_verdict(tmp_path, make, verdict):
 
 def test_identifiable_prints_the_base_parameters():
     out = subprocess.run(
-        [sys.executable, "-m", "pfollow.io.cli", "inspect", str(RTR_URDF), "--identifiable"],
+        [sys.executable, "-m", "pfollow.cli", "inspect", str(RTR_URDF), "--identifiable"],
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
@@ -183,7 +183,7 @@ def test_a_50_mb_urdf_is_inspected_without_lxmls_complaints_on_stderr(tmp_path):
     path = tmp_path / "big.urdf"
     path.write_text(text[:end] + "<!--" + "x" * 50_000_000 + "-->" + text[end:])
     out = subprocess.run(
-        [sys.executable, "-m", "pfollow.io.cli", "inspect", str(path)],
+        [sys.executable, "-m", "pfollow.cli", "inspect", str(path)],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert out.returncode == 0 and out.stderr == "", out.stderr

@@ -18,8 +18,8 @@ from pfollow.engines.loop import (
     rk4_step,
     warm_start,
 )
+from pfollow.engines.stability import MAX_JOINT_SPEED
 from pfollow.exceptions import Diverged, NonFiniteState
-from pfollow.simulation.stability import MAX_JOINT_SPEED
 
 
 def _add(q, dq):

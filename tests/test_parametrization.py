@@ -121,8 +121,8 @@ def test_with_friction_v3_does_not_increase(rtr):
     wrong sign, or of v_ref instead of v, breaks it."""
     from pfollow import CoulombFriction, DisturbanceSum, Helix, Plant, Polynomial, ViscousFriction
     from pfollow.control import AdaptiveController, KinematicController, PathFollowingController
-    from pfollow.control.lyapunov import lyapunov_v3
     from pfollow.model.parametrization import FrictionParameters
+    from pfollow.simulation.lyapunov import lyapunov_v3
     from pfollow.simulation.simulator import Simulator
 
     friction = DisturbanceSum([ViscousFriction([2.0, 20.0, 1.0], 3),

@@ -154,8 +154,8 @@ def test_one_declaration_of_the_series():
     from conftest import ROOT
 
     from pfollow import Recording, SimulationResult
-    from pfollow.simulation.events import JOINT_EVENTS
-    from pfollow.simulation.series import RECORDED
+    from pfollow.engines.events import JOINT_EVENTS
+    from pfollow.engines.series import RECORDED
 
     names = {sr.name for sr in RECORDED}
     result_fields = {f.name for f in dataclasses.fields(SimulationResult)}

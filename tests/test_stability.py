@@ -7,9 +7,9 @@ from conftest import ROOT, paper_config_dict, pfollow
 
 from pfollow import Diverged, Robot
 from pfollow.control import ComputedTorque
+from pfollow.engines.stability import RK4_REAL_AXIS, damping_bound
 from pfollow.io.config import load_config, parse_config
 from pfollow.io.experiment import build_experiment
-from pfollow.simulation.stability import RK4_REAL_AXIS, damping_bound
 
 EXAMPLES = sorted((ROOT / "configs" / "examples").glob("*.yaml"))
 

@@ -136,7 +136,7 @@ def _interrupted_sweep(tmp_path, interrupt):
         duration=3.0, metrics=["final_path_error"],
     )  # fmt: skip
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o", str(out),
+    cmd = [sys.executable, "-m", "pfollow.cli", "sweep", str(path), "-o", str(out),
            "--workers", "2"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)  # fmt: skip
@@ -241,7 +241,7 @@ def test_a_worker_killed_mid_run_has_its_point_rerun(tmp_path):
             duration=4.0, metrics=["final_path_error", "status"],
         )  # fmt: skip
         out = tmp_path / "out"
-        cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o", str(out),
+        cmd = [sys.executable, "-m", "pfollow.cli", "sweep", str(path), "-o", str(out),
                "--scheduler", address]  # fmt: skip
         sweep = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         log = out / "results.jsonl"
@@ -612,7 +612,7 @@ def test_a_sweep_without_workers_says_so_and_stops_on_ctrl_c(tmp_path):
     scheduler = _start_scheduler(port)
     try:
         path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.2, 0.4]}})
-        cmd = [sys.executable, "-m", "pfollow.io.cli", "sweep", str(path), "-o",
+        cmd = [sys.executable, "-m", "pfollow.cli", "sweep", str(path), "-o",
                str(tmp_path / "out"), "--scheduler", address]  # fmt: skip
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(WORKERLESS_NOTICE + 8)  # start-up, the connection, then the notice

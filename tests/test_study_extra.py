@@ -19,7 +19,7 @@ class Hide:
         if name.split(".")[0] in {hidden!r}:
             raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
 sys.meta_path.insert(0, Hide())
-from pfollow.io.cli import main
+from pfollow.cli import main
 sys.exit(main(sys.argv[1:]))
 """
 

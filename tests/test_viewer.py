@@ -59,7 +59,7 @@ def ur5_recording(tmp_path_factory):
 
 
 def pfollow(*args):
-    return [sys.executable, "-m", "pfollow.io.cli", *map(str, args)]
+    return [sys.executable, "-m", "pfollow.cli", *map(str, args)]
 
 
 def free_port() -> int:

@@ -11,12 +11,12 @@ from pydantic import Field
 
 from ..constants import constant
 from ..exceptions import InvalidParameter
-from ..io.schema import DynamicSection, GainValue, register
 from ..model.parametrization import (
     FrictionParameters,
     Parametrization,
     make_parametrization,
 )
+from ..schema import DynamicSection, GainValue, register
 from .base import DynamicController
 from .gains import Gain, gain_matrix
 

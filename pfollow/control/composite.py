@@ -40,7 +40,7 @@ from pydantic import Field
 
 from ..constants import constant
 from ..exceptions import InvalidParameter, NoSymbolicForm
-from ..io.schema import register
+from ..schema import register
 from .adaptive import AdaptiveConfig, AdaptiveController, adaptive_arguments
 
 

@@ -7,8 +7,8 @@ from typing import Literal
 import casadi as ca
 
 from ..constants import constant
-from ..io.schema import DynamicSection, register
 from ..model.robot import Robot
+from ..schema import DynamicSection, register
 from .base import DynamicController
 
 

@@ -10,7 +10,7 @@ from pydantic import Field
 
 from ..constants import constant
 from ..exceptions import InvalidParameter
-from ..io.schema import DynamicSection, GainValue, PerJoint, register
+from ..schema import DynamicSection, GainValue, PerJoint, register
 from .adaptive import AdaptiveController, adaptive_arguments
 from .gains import Gain, nonnegative_vector
 

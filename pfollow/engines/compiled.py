@@ -16,7 +16,7 @@ takes the steps up to the next recorded sample and the compiled loop resumes fro
 
 State layout: q (nq), v (nv), the controller's state x (k: the estimates a_hat, then the law's
 internal states), s_hint, step index i, last step index n, status,
-then per joint event (:data:`pfollow.simulation.events.JOINT_EVENTS`) the per-joint flagged
+then per joint event (:data:`pfollow.engines.events.JOINT_EVENTS`) the per-joint flagged
 step counts (nv) and first flagged times (nv, -1 if never).
 """
 
@@ -34,13 +34,13 @@ import numpy as np
 from ..constants import LiftedConstants, lift_constants
 from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
 from ..interrupts import interruptible
-from ..simulation.events import JOINT_EVENTS
-from ..simulation.series import RECORDED_OUTPUTS
 from .arm import CheckedArms
 from .cascade import all_finite, controller_function
 from .codegen import Build, build, find_compiler
+from .events import JOINT_EVENTS
 from .loop import LoopSettings, count_events, diverged, euler_step, rk4_step, warm_start
 from .rows import BufferedFunction, row, row_shapes, split_rows
+from .series import RECORDED_OUTPUTS
 
 if TYPE_CHECKING:
     from .pinocchio import PinocchioEngine

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import Diverged, NonFiniteState
-from ..simulation.stability import MAX_JOINT_SPEED
+from .stability import MAX_JOINT_SPEED
 
 __all__ = [
     "NUMERIC",
@@ -100,7 +100,7 @@ def warm_start(s, s_dot, elapsed):
 
 def diverged(q, v, a, ops: Ops = SYMBOLIC):
     """1 (True) where the state is not finite or a joint is faster than
-    :data:`~pfollow.simulation.stability.MAX_JOINT_SPEED` (a sum is NaN or infinite if any
+    :data:`~pfollow.engines.stability.MAX_JOINT_SPEED` (a sum is NaN or infinite if any
     term is)."""
     finite = ops.fabs(ops.total(q) + ops.total(v) + ops.total(a)) < math.inf
     return ops.both(finite, ops.largest(ops.fabs(v)) <= MAX_JOINT_SPEED) == 0

@@ -21,9 +21,8 @@ from ..exceptions import (
     as_simulation_error,
 )
 from ..interrupts import interruptible
-from ..simulation.events import JOINT_EVENTS
-from ..simulation.series import RECORDED_OUTPUTS
 from .evaluators import ControllerFunctions, buffered, named_function
+from .events import JOINT_EVENTS
 from .joints import integrate, joint_slots
 from .loop import (
     NUMERIC,
@@ -36,6 +35,7 @@ from .loop import (
     warm_start,
 )
 from .rows import BufferedFunction, row_shapes
+from .series import RECORDED_OUTPUTS
 
 
 class StepOutcome(NamedTuple):

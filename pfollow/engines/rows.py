@@ -9,8 +9,8 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
-from ..simulation.events import JOINT_EVENTS
-from ..simulation.series import RECORDED, resolve
+from .events import JOINT_EVENTS
+from .series import RECORDED, resolve
 
 ROW_FIELDS = (
     ("valid", ()),

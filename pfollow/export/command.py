@@ -1,4 +1,4 @@
-"""``pfollow export-c``: the command line of an export (the parser is in :mod:`pfollow.io.cli`)."""
+"""``pfollow export-c``: the command line of an export (the parser is in :mod:`pfollow.cli`)."""
 
 from __future__ import annotations
 

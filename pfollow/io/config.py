@@ -19,12 +19,14 @@ from pydantic import (
     model_validator,
 )
 
-from .. import control  # noqa: F401 - importing a family registers its kinds
+from .. import (
+    control,  # noqa: F401 - importing a family registers its kinds
+    schema,
+)
 from ..exceptions import PfollowError
 from ..path import curves, timing  # noqa: F401 - importing a family registers its kinds
 from ..planning import governor, time_optimal  # noqa: F401 - register their timing.kind
-from . import schema
-from .schema import GainValue, Matrix3, PerJoint, Rotation, Section
+from ..schema import GainValue, Matrix3, PerJoint, Rotation, Section
 
 Gain = GainValue
 
@@ -55,7 +57,7 @@ class RobotConfig(Section):
 
 
 def _union(family: str):
-    """The discriminated union of the registered kinds of ``family`` (:mod:`pfollow.io.schema`)."""
+    """The discriminated union of the registered kinds of ``family`` (:mod:`pfollow.schema`)."""
     members = tuple(kind.schema for kind in schema.kinds(family).values())
     return Annotated[Union[members], Field(discriminator="kind")]  # noqa: UP007 - a runtime tuple
 

@@ -53,7 +53,7 @@ def summary_lines(rec: Recording) -> list[str]:
     """The run's summary as ``pfollow run`` prints it: status and speed, the final path
     errors, the engine, the joint events, the path's end, each estimate against its true
     value, the estimates' physical consistency."""
-    from ..simulation.events import JOINT_EVENTS
+    from ..engines.events import JOINT_EVENTS
 
     e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
     lines = [

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import schema
 from ..control import (
     ControlOutput,
     DynamicController,
@@ -38,11 +39,10 @@ from ..path.curves import (
 )
 from ..path.timing import TimingLaw
 from ..planning.feasibility import SINGULARITY_THRESHOLD, PathPlan, default_limits, plan_path
+from ..schema import BuildContext
 from ..simulation.simulator import SimulationResult, Simulator
-from . import schema
 from .config import ConfigError, ExperimentConfig, RobotConfig, TrajectoryConfig
 from .keys import PARAMETER_KEYS
-from .schema import BuildContext
 
 
 @dataclass

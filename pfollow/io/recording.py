@@ -18,12 +18,12 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from ..engines.events import JOINT_EVENTS
+from ..engines.series import RECORDED, with_recorded_series
 from ..exceptions import InvalidParameter, PfollowError
 from ..model.consistency import Consistency
 from ..model.fourier_trajectory import FourierTrajectory
 from ..simulation.engine_report import EngineReport
-from ..simulation.events import JOINT_EVENTS
-from ..simulation.series import RECORDED, with_recorded_series
 
 FORMAT_VERSION = 1
 
@@ -35,7 +35,7 @@ SERIES = (
     "s",
     "s_d",
 )
-"""Datasets with one row per recorded sample: the simulation's (:data:`pfollow.simulation.series.
+"""Datasets with one row per recorded sample: the simulation's (:data:`pfollow.engines.series.
 RECORDED`) and the arc lengths s = xi_1, s_d = xi_d,1 written for convenience."""
 
 PATH_SERIES = ("s", "s_d", "xi", "xi_d", "r", "rotation")
@@ -148,7 +148,7 @@ class Recording:
     """A run read back from (or about to be written to) an HDF5 file.
 
     Time series have one row per sample: one per recorded series
-    (:data:`pfollow.simulation.series.RECORDED`: ``t`` [s] (N), ``q``, ``v``, ``u`` (N x n),
+    (:data:`pfollow.engines.series.RECORDED`: ``t`` [s] (N), ``q``, ``v``, ``u`` (N x n),
     ``xi``, ``xi_d`` (N x 3) [m], ``theta_dot_ref`` (N x n), ``p`` tool position and ``r``
     foot point (N x 3) [m], ``rotation`` the path frame at the foot point (N x 3 x 3),
     ``orientation_error`` (N x 3) [rad], ``a_hat`` (N x k)), then ``s``, ``s_d`` (N) [m].

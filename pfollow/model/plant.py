@@ -48,7 +48,7 @@ class Plant:
     @property
     def events(self) -> tuple[str, ...]:
         """The per-joint events this plant watches
-        (:data:`pfollow.simulation.events.JOINT_EVENTS`)."""
+        (:data:`pfollow.engines.events.JOINT_EVENTS`)."""
         watched = []
         if self.torque_limits is not None:
             watched.append("saturated")

@@ -39,8 +39,8 @@ from pydantic import Field
 
 from ..constants import constant
 from ..exceptions import InvalidParameter
-from ..io.schema import register
 from ..path.timing import TimingSample
+from ..schema import register
 from .time_optimal import JointLimitSpec, TimeOptimal, TimeOptimalTiming, _number
 
 __all__ = ["Governed"]

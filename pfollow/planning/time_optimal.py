@@ -33,11 +33,11 @@ import numpy as np
 from pydantic import Field
 
 from ..exceptions import InvalidParameter
-from ..io.schema import Section, register
 from ..model.limits import JointLimits, joint_limits
 from ..path.curves import project
 from ..path.timing import TimingLaw
 from ..path.timing.tabulated import PiecewiseQuadratic
+from ..schema import Section, register
 from .walk import MAX_POINTS, JointPath, JointPathFunctions, resample, walk_path
 
 __all__ = ["TimeOptimal", "TimeOptimalProfile", "limit_ratios", "solve_time_optimal"]

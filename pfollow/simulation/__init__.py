@@ -1,10 +1,12 @@
-"""The closed loop in time: the simulator and its result (:mod:`.simulator`), the recorded
-series (:mod:`.series`), the per-joint events (:mod:`.events`) and the damping's stability
-bound (:mod:`.stability`). The engines that compute a run are :mod:`pfollow.engines`.
+"""The closed loop in time: the simulator and its result (:mod:`.simulator`), and the
+excitation of a run's unknowns (:mod:`.excitation`). The engines that compute a run, and the
+declarations they read (the recorded series, the joint events, the damping's stability bound:
+:mod:`pfollow.engines.series`, :mod:`~pfollow.engines.events`,
+:mod:`~pfollow.engines.stability`, also importable from here by their old names), are
+:mod:`pfollow.engines`, below.
 
-The package's names load on first use (``lazy_loader``, as the top-level package's): the
-engines read the declarations of :mod:`.series` and :mod:`.events`, and the simulator imports
-the engines, so importing a declaration must not import the simulator."""
+The package's names load on first use (``lazy_loader``, as the top-level package's): start-up
+of the command line does not import the simulator."""
 
 import lazy_loader
 

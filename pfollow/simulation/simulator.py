@@ -12,8 +12,11 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ..control import PathFollowingController
+from ..engines.events import JOINT_EVENTS
 from ..engines.loop import LoopSettings, check_state
 from ..engines.rows import split_rows
+from ..engines.series import RECORDED, width, with_recorded_series
+from ..engines.stability import DampingBound, damping_bound
 from ..exceptions import (
     InvalidParameter,
     PfollowError,
@@ -21,9 +24,6 @@ from ..exceptions import (
 )
 from ..model.plant import Plant
 from .engine_report import EngineReport
-from .events import JOINT_EVENTS
-from .series import RECORDED, width, with_recorded_series
-from .stability import DampingBound, damping_bound
 
 INTEGRATORS = ("rk4", "euler")
 """``rk4``: classical fixed-step Runge-Kutta; ``euler``: semi-implicit (symplectic) Euler."""
@@ -61,7 +61,7 @@ def memory_budget() -> int:
 @with_recorded_series
 class SimulationResult:
     """What a simulation produced, one row per recorded sample (also on failure): one array
-    per recorded series (:data:`pfollow.simulation.series.RECORDED`: ``t`` [s] (N,), ``q``
+    per recorded series (:data:`pfollow.engines.series.RECORDED`: ``t`` [s] (N,), ``q``
     (N, nq), ``v``, ``u`` [N m, N], ``theta_dot_ref`` (N, nv), ``xi``, ``xi_d`` [m], ``p``,
     ``r`` [m], ``orientation_error`` [rad] (N, 3), ``rotation`` (N, 3, 3), ``a_hat`` (N, k);
     docs/recording.md), then what the run says of itself."""
@@ -350,7 +350,7 @@ class Simulator:
     def _attach_events(self, result, flags: dict, steps: dict, starts: dict) -> None:
         """Set the result's per-joint events that the plant watches: per-sample flags, time
         flagged [s] from the step counts, first time [s]
-        (:data:`pfollow.simulation.events.JOINT_EVENTS`)."""
+        (:data:`pfollow.engines.events.JOINT_EVENTS`)."""
         for event in JOINT_EVENTS:
             if event.flags in self.plant.events:
                 setattr(result, event.flags, flags[event.flags])
@@ -375,7 +375,7 @@ class Simulator:
 
     def damping_bound(self) -> DampingBound:
         """The stability bound of the e_dot loop for this plant, Kd, dt and integrator
-        (:func:`pfollow.simulation.stability.damping_bound`), computed once."""
+        (:func:`pfollow.engines.stability.damping_bound`), computed once."""
         if self._damping_bound is None:
             self._damping_bound = damping_bound(
                 self.plant.robot, self.controller.dynamic.Kd, self.dt, self.integrator,

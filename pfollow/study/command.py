@@ -1,4 +1,4 @@
-"""``pfollow sweep``: the command line of a sweep (the parser is in :mod:`pfollow.io.cli`)."""
+"""``pfollow sweep``: the command line of a sweep (the parser is in :mod:`pfollow.cli`)."""
 
 from __future__ import annotations
 

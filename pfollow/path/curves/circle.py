@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from ...io.schema import PathSection, register
+from ...schema import PathSection, register
 from .helix import Helix
 
 

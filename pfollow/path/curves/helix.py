@@ -9,7 +9,7 @@ import casadi as ca
 from pydantic import Field
 
 from ...exceptions import InvalidParameter
-from ...io.schema import PathSection, register
+from ...schema import PathSection, register
 from .base import Curve, check_lengths
 
 

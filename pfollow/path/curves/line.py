@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 
 from ...exceptions import InvalidParameter
-from ...io.schema import PathSection, Vector3, register
+from ...schema import PathSection, Vector3, register
 from .base import Curve, check_lengths
 
 

@@ -10,7 +10,7 @@ from typing import Literal
 import numpy as np
 
 from ...exceptions import InvalidParameter
-from ...io.schema import PathSection, Vector3, register
+from ...schema import PathSection, Vector3, register
 from .base import Curve, check_lengths
 from .table import tabulated
 

@@ -9,7 +9,7 @@ from typing import Literal
 from pydantic import Field
 
 from ...exceptions import InvalidParameter
-from ...io.schema import Section, register
+from ...schema import Section, register
 from .base import TimingLaw
 
 

@@ -9,7 +9,7 @@ import casadi as ca
 from pydantic import Field
 
 from ...exceptions import InvalidParameter
-from ...io.schema import Section, register
+from ...schema import Section, register
 from .base import TimingLaw
 
 

@@ -95,9 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     mcap.set_defaults(func=cmd_export_mcap)
 
     from ..export.command import add_export_parser
+    from ..io.excite import add_excite_parser
+    from ..io.identify import add_identify_parser
     from ..study.command import add_sweep_parser
-    from .excite import add_excite_parser
-    from .identify import add_identify_parser
 
     add_sweep_parser(sub)
     add_export_parser(sub, _config_options)

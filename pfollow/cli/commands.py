@@ -11,13 +11,13 @@ from pathlib import Path
 
 from ..exceptions import PfollowError
 from ..interrupts import interrupts_now, loop_ended, reset
-from .exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
-from .keys import PARAMETER_KEYS
+from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
+from ..io.keys import PARAMETER_KEYS
 
 
 def cmd_check(args) -> int:
-    from .config import dump_config
-    from .experiment import build_configured
+    from ..io.config import dump_config
+    from ..io.experiment import build_configured
 
     experiment = build_configured(args.config, args.set)
     experiment.preflight()
@@ -44,7 +44,7 @@ def _plan_warnings(experiment, config_path: str, strict: bool = False):
     """Warn on stderr (raise, if ``strict``) for each place where the run as configured leaves
     the reach, passes a singularity or asks for more than a limit; raise where the path is out
     of reach from the start. Returns the plan."""
-    from .config import ConfigError
+    from ..io.config import ConfigError
 
     if experiment.curve is None:  # a joint trajectory: no path to walk
         return None
@@ -65,7 +65,7 @@ def _plan_warnings(experiment, config_path: str, strict: bool = False):
 def _stability_warning(experiment, strict: bool = False):
     """Warn on stderr (raise, if ``strict``) when Kd is beyond the e_dot loop's stability
     bound for this arm and step; return the bound."""
-    from .config import ConfigError
+    from ..io.config import ConfigError
 
     bound = experiment.simulator.damping_bound()
     if not bound.stable:
@@ -87,8 +87,8 @@ def cmd_run(args) -> int:
 
 
 def _run_command(args) -> int:
-    from .experiment import build_configured
-    from .recording import check_output_path, recording_from_result
+    from ..io.experiment import build_configured
+    from ..io.recording import check_output_path, recording_from_result
 
     experiment = build_configured(args.config, args.set)
     config = experiment.config
@@ -139,7 +139,7 @@ def _run_command(args) -> int:
             print("pfollow: interrupted after the run; its recording was saved", file=sys.stderr)
         return EXIT_INTERRUPTED
     if args.view:
-        from .viewer import serve
+        from ..io.viewer import serve
 
         interrupts_now()
         serve(recording, announce=lambda msg: print(msg, flush=True))
@@ -149,7 +149,7 @@ def _run_command(args) -> int:
 def _save(recording, out: Path):
     """Save to ``out``, else to the temp folder: (where it went or None, the error to report
     or None)."""
-    from .recording import OutputError, fallback_path, save_recording
+    from ..io.recording import OutputError, fallback_path, save_recording
 
     try:
         return save_recording(recording, out), None
@@ -163,7 +163,7 @@ def _save(recording, out: Path):
 
 
 def _summary(rec, out: Path | None) -> None:
-    from .display import summary_lines
+    from ..io.display import summary_lines
 
     for line in summary_lines(rec):
         print(line)
@@ -174,10 +174,10 @@ def cmd_plan(args) -> int:
     import json
     import math
 
-    from .config import ConfigError
-    from .experiment import build_configured
-    from .plan_figures import plot_plan
-    from .recording import OutputError, check_output_folder
+    from ..io.config import ConfigError
+    from ..io.experiment import build_configured
+    from ..io.plan_figures import plot_plan
+    from ..io.recording import OutputError, check_output_folder
 
     for name, value, ok, allowed in (
         ("--step", args.step, lambda x: x > 0, "a number > 0 [m]"),
@@ -243,8 +243,8 @@ def _timing_summary(experiment, rec) -> None:
 
 
 def cmd_view(args) -> int:
-    from .recording import load_recording
-    from .viewer import serve
+    from ..io.recording import load_recording
+    from ..io.viewer import serve
 
     rec = load_recording(args.recording)
     interrupts_now()
@@ -260,8 +260,8 @@ def cmd_view(args) -> int:
 
 
 def cmd_export_html(args) -> int:
-    from .recording import load_recording
-    from .viewer import export_html
+    from ..io.recording import load_recording
+    from ..io.viewer import export_html
 
     out = export_html(load_recording(args.recording), args.output, fps=args.fps, speed=args.speed)
     print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
@@ -269,9 +269,9 @@ def cmd_export_html(args) -> int:
 
 
 def cmd_excitation(args) -> int:
-    from .experiment import excitation
-    from .plotting import plot_excitation
-    from .recording import check_output_folder, load_recording
+    from ..io.experiment import excitation
+    from ..io.plotting import plot_excitation
+    from ..io.recording import check_output_folder, load_recording
 
     rec = load_recording(args.recording)
     out = Path(args.output) if args.output else Path(args.recording).with_suffix("")
@@ -284,21 +284,21 @@ def cmd_excitation(args) -> int:
 
 
 def cmd_inspect(args) -> int:
-    from .inspection import inspect_robot
+    from ..io.inspection import inspect_robot
 
     report = inspect_robot(args.robot, args.package_dir)
     print(report.format())
     if args.identifiable:
-        from .inspection import identifiability_report
+        from ..io.inspection import identifiability_report
 
         print(identifiability_report(args.robot, args.package_dir))
     return 1 if report.problems else 0
 
 
 def cmd_plot(args) -> int:
-    from .config import ConfigError
-    from .plotting import plot_recordings
-    from .recording import load_recording
+    from ..io.config import ConfigError
+    from ..io.plotting import plot_recordings
+    from ..io.recording import load_recording
 
     first = Path(args.recording[0])
     if len(args.recording) == 1 and first.is_dir():  # a sweep's folder
@@ -318,8 +318,8 @@ def cmd_plot(args) -> int:
 
 
 def cmd_export_mcap(args) -> int:
-    from .mcap_export import write_mcap
-    from .recording import load_recording
+    from ..io.mcap_export import write_mcap
+    from ..io.recording import load_recording
 
     out = write_mcap(load_recording(args.recording), args.output)
     print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")

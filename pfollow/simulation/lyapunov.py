@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.robot import Robot
-from ..simulation.simulator import SimulationResult
+from .simulator import SimulationResult
 
 
 def lyapunov_v1(result: SimulationResult) -> np.ndarray:

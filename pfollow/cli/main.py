@@ -1,5 +1,5 @@
 """The ``pfollow`` command line: the entry point, which runs a command
-(:mod:`.cli_parser`, :mod:`.commands`) and turns every library error into one line and an exit
+(:mod:`.parser`, :mod:`.commands`) and turns every library error into one line and an exit
 status."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ import warnings
 
 from ..exceptions import PfollowError
 from ..interrupts import defer_interrupt, forget_deferred, interrupts_now
-from .cli_parser import build_parser
+from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
+from ..io.keys import PARAMETER_KEYS
 from .commands import silence_stdout
-from .exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
-from .keys import PARAMETER_KEYS
+from .parser import build_parser
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_USAGE", "main"]
 

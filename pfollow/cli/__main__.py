@@ -1,0 +1,7 @@
+"""``python -m pfollow.cli``: the command line (:func:`pfollow.cli.main`)."""
+
+import sys
+
+from .main import main
+
+sys.exit(main())
