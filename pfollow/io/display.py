@@ -17,7 +17,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from ..simulation.engine_report import EngineReport
-    from .recording import Recording
+    from .record import RecordingData as Recording  # the record (recording.py presents it)
 
 __all__ = ["InlineView", "engine_line", "recording_html", "show", "summary_lines", "sweep_html"]
 

@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 if TYPE_CHECKING:  # a type only: Recording.plot() imports this module
-    from .recording import Recording
+    from .record import RecordingData as Recording  # the record (recording.py presents it)
 
 ERROR_LABELS = (
     ("e_s = s - s_d", "$e_s$ [m]"),

@@ -9,9 +9,8 @@ import math
 import os
 import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, TYPE_CHECKING
+from typing import IO
 
 import h5py
 import numpy as np
@@ -19,11 +18,11 @@ import pinocchio as pin
 import yaml
 
 from ..engines.events import JOINT_EVENTS
-from ..engines.series import RECORDED, with_recorded_series
+from ..engines.series import RECORDED
 from ..exceptions import InvalidParameter, PfollowError
 from ..model.consistency import Consistency
-from ..model.fourier_trajectory import FourierTrajectory
 from ..simulation.engine_report import EngineReport
+from .record import RecordingData
 
 FORMAT_VERSION = 1
 
@@ -142,115 +141,11 @@ def _cut(text: str, limit: int = 200) -> str:
     return shown if len(shown) <= limit else shown[:limit] + f"... ({len(shown)} characters)"
 
 
-@dataclass
-@with_recorded_series
-class Recording:
-    """A run read back from (or about to be written to) an HDF5 file.
-
-    Time series have one row per sample: one per recorded series
-    (:data:`pfollow.engines.series.RECORDED`: ``t`` [s] (N), ``q``, ``v``, ``u`` (N x n),
-    ``xi``, ``xi_d`` (N x 3) [m], ``theta_dot_ref`` (N x n), ``p`` tool position and ``r``
-    foot point (N x 3) [m], ``rotation`` the path frame at the foot point (N x 3 x 3),
-    ``orientation_error`` (N x 3) [rad], ``a_hat`` (N x k)), then ``s``, ``s_d`` (N) [m].
-    ``a_true`` (k) and ``estimate_names`` (k) describe the unknown parameters.
-    """
-
-    if TYPE_CHECKING:  # the series' fields, added from the table
-
-        def __getattr__(self, name: str) -> np.ndarray: ...
-
-    s: np.ndarray
-    s_d: np.ndarray
-    a_true: np.ndarray
-    estimate_names: list[str]
-    """The unknown parameters' names (the dataset ``param_names``)."""
-    joint_names: list[str]
-    joint_units: list[str]
-    """Units of each joint's coordinate: "rad" or "m"."""
-    config: dict = field(default_factory=dict)
-    saturated: np.ndarray | None = None
-    """(N, n) whether each joint's command exceeded its torque limit; None without limits."""
-    saturation_time: np.ndarray | None = None
-    """Per joint, total time the command was saturated [s] (counted every step)."""
-    saturation_start: np.ndarray | None = None
-    """Per joint, first time it saturated [s], NaN if never."""
-    consistency: dict = field(default_factory=dict)
-    """Per body whose standard parameters are estimated, a
-    :class:`~pfollow.model.parametrization.Consistency`: the first time [s] (NaN if never) and
-    total time [s] that the estimated body was not physically consistent (its pseudo-inertia
-    not positive semi-definite), its lowest lambda_min [kg m^2] and when, over the recorded
-    samples; empty when the estimates are not the parameters of bodies
-    (:meth:`pfollow.Parametrization.consistency`)."""
-    beyond_limits: np.ndarray | None = None
-    """(N, n) whether each joint was outside its URDF position limits; None if not watched."""
-    limit_time: np.ndarray | None = None
-    """Per joint, total time outside its position limits [s] (counted every step)."""
-    limit_start: np.ndarray | None = None
-    """Per joint, first time it left its position limits [s], NaN if never."""
-    path_range: tuple[float, float] = (-np.inf, np.inf)
-    """(s_min, s_max) of the path [m]; infinite for an unbounded curve."""
-    status: str = "complete"
-    message: str = "complete"
-    wall_time: float = 0.0
-    engine: EngineReport = field(default_factory=EngineReport)
-    """How the run was computed (:class:`~pfollow.simulation.engine_report.EngineReport`,
-    saved whole: :data:`ENGINE_ATTRIBUTES`)."""
-    pfollow_version: str = ""
-    pinocchio_version: str = ""
-    created: str = ""
-    path: Path | None = None
-
-    @property
-    def name(self) -> str:
-        return str(self.config.get("name") or (self.path.stem if self.path else "run"))
-
-    @property
-    def e_xi(self) -> np.ndarray:
-        """(e_s, e2, e3) = xi - xi_d [m]."""
-        return self.xi - self.xi_d
-
-    @property
-    def joint_trajectory(self) -> FourierTrajectory | None:
-        """The run's joint trajectory (its config's ``trajectory``), None for a path."""
-        section = self.config.get("trajectory")
-        if not section:
-            return None
-        return FourierTrajectory(section["period"], section["centre"], section["a"], section["b"])
-
-    @property
-    def trajectory_error(self) -> np.ndarray | None:
-        """q - q_d(t) (N x n) [rad, m] of a joint-trajectory run, None for a path."""
-        trajectory = self.joint_trajectory
-        return None if trajectory is None else self.q - trajectory.sample(self.t)[0]
-
-    @property
-    def a_tilde(self) -> np.ndarray:
-        """Estimate errors a_hat - a (N x k)."""
-        return self.a_hat - self.a_true
-
-    @property
-    def simulated_time(self) -> float:
-        return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
-
-    @property
-    def real_time_factor(self) -> float:
-        """Simulated time per wall-clock second."""
-        return self.simulated_time / self.wall_time if self.wall_time > 0 else float("inf")
-
-    @property
-    def path_end_time(self) -> float | None:
-        """When s_d reached an end of a finite path (and was held there) [s], or None."""
-        lo, hi = self.path_range
-        s_d = self.s_d
-        # an end counts once s_d arrives at it, not where it starts
-        arrived_hi = (s_d >= hi) & (np.minimum.accumulate(s_d) < hi)
-        arrived_lo = (s_d <= lo) & (np.maximum.accumulate(s_d) > lo)
-        at_end = arrived_hi | arrived_lo
-        return float(self.t[np.argmax(at_end)]) if at_end.any() else None
-
-    @property
-    def torque_units(self) -> list[str]:
-        return ["N m" if u == "rad" else "N" for u in self.joint_units]
+class Recording(RecordingData):
+    """A run read back from (or about to be written to) an HDF5 file: its record
+    (:class:`~pfollow.io.record.RecordingData`: the series, one row per sample, and what the
+    run says of itself) with its presentation: figures, the viewer, the summary ``pfollow
+    run`` prints and the HTML a notebook shows."""
 
     def plot(self, out_dir: str | Path) -> list[Path]:
         """Write the standard figures to ``out_dir`` (see :mod:`pfollow.io.plotting`)."""

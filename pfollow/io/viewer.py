@@ -29,7 +29,7 @@ from ..path.curves import Curve
 from .config import ConfigError, parse_config
 
 if TYPE_CHECKING:  # a type only: Recording.show() reaches this module through display
-    from .recording import Recording
+    from .record import RecordingData as Recording  # the record (recording.py presents it)
 
 HOST = "127.0.0.1"
 PATH_COLOR = 0xFFB000  # amber: stands out on the blue sky
@@ -120,7 +120,7 @@ def _check_port_free(port: int) -> None:
 def scene_inputs(rec: Recording) -> tuple[Robot, Curve | None]:
     """The robot and the path a recording names (its resolved configuration; no path for a
     joint trajectory)."""
-    from .experiment import build_curve, load_robot
+    from .builders import build_curve, load_robot
 
     source = rec.path or "recording"
     if len(rec.t) == 0:
