@@ -3,8 +3,9 @@
 A signal that ends a run (Ctrl-C, SIGTERM) must never lose what was simulated: inside an
 engine's loop (:func:`interruptible`) it becomes a KeyboardInterrupt that the loop catches,
 keeping every sample; once the loop is over, the command line defers it until the recording
-is saved (:func:`loop_ended`), and before the loop (start-up, a C build) it ends the command
-at once, nothing having been simulated.
+is saved (:func:`loop_ended`); before the loop it ends the command, nothing having been
+simulated: at the end of start-up (:func:`defer_interrupt`), and while the run traces and
+builds its functions, when the loop is about to start (:func:`hold_until_loop`).
 """
 
 from __future__ import annotations
@@ -14,8 +15,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 __all__ = [
-    "defer_interrupt", "forget_deferred", "interruptible", "interrupts_now", "loop_ended",
-    "reset", "running",
+    "defer_interrupt", "forget_deferred", "hold_until_loop", "interruptible", "interrupts_now",
+    "loop_ended", "raise_held", "reset", "running",
 ]  # fmt: skip
 
 _STATE = {"depth": 0, "ended": False}
@@ -73,6 +74,27 @@ def interrupts_now() -> None:
         raise KeyboardInterrupt
 
 
+_HELD: list[int] = []
+"""Signals received between start-up and the loop (:func:`hold_until_loop`)."""
+
+
+def hold_until_loop(signum: int) -> None:
+    """Remember a signal that arrived while a run traces and builds its functions, to raise it
+    just before the loop (:func:`raise_held`): a KeyboardInterrupt raised inside CasADi's
+    conversion of an argument (a Python callback it calls) is swallowed there, and the
+    command would go on as if nothing had been asked."""
+    _HELD.append(signum)
+
+
+def raise_held() -> None:
+    """Raise KeyboardInterrupt if a signal was held (:func:`hold_until_loop`): each engine
+    calls it once its functions are built, before its loop starts."""
+    if _HELD:
+        _HELD.clear()
+        raise KeyboardInterrupt
+
+
 def forget_deferred() -> None:
-    """Drop the signals deferred so far (a command has ended)."""
+    """Drop the signals deferred or held so far (a command has ended)."""
     _DEFERRED.clear()
+    _HELD.clear()

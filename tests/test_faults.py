@@ -99,11 +99,13 @@ def test_a_name_that_cannot_be_a_file_name_is_refused(tmp_path):
     assert out.returncode == 2 and "expected a file name" in out.stderr
 
 
-@pytest.mark.parametrize("delay", [0.1, 0.2, 0.3, 0.45, 0.6])
+@pytest.mark.parametrize("delay", [0.1, 0.2, 0.3, 0.45, 0.55, 0.6, 0.65])
 def test_ctrl_c_during_start_up_is_one_line(delay, tmp_path):
-    """At any moment of start-up (imports, loading the robot, building): CPython can swallow
-    a KeyboardInterrupt raised inside an import or turn it into an ImportError, so the
-    command line defers SIGINT until start-up is done."""
+    """At any moment of start-up (imports, loading the robot, tracing, building): CPython can
+    swallow a KeyboardInterrupt raised inside an import or turn it into an ImportError, and
+    CasADi swallows one raised inside its conversion of an argument, so the command line
+    defers SIGINT until start-up is done and holds it while the run builds, until its loop
+    is about to start."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), "-o", tmp_path / "r.h5"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from ..exceptions import PfollowError
-from ..interrupts import interrupts_now, loop_ended, reset
+from ..interrupts import hold_until_loop, interrupts_now, loop_ended, reset, running
 from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
 from ..io.keys import PARAMETER_KEYS
 
@@ -105,10 +105,15 @@ def _run_command(args) -> int:
     reset()
 
     def on_signal(signum, frame):
-        """Inside the loop, or before it: interrupt (the loop keeps what it simulated).
-        Once the loop has ended: defer until the recording is saved."""
+        """Inside the loop: interrupt (the loop keeps what it simulated). Before it, while
+        the run traces and builds: hold until the loop is about to start, which ends the
+        command then (nothing simulated). Once the loop has ended: defer until the recording
+        is saved."""
         if loop_ended():
             deferred.append(signum)
+            return
+        if not running():
+            hold_until_loop(signum)
             return
         raise KeyboardInterrupt
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..constants import LiftedConstants, lift_constants
 from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
-from ..interrupts import interruptible
+from ..interrupts import interruptible, raise_held
 from .arm import CheckedArms
 from .cascade import all_finite, controller_function
 from .codegen import Build, build, find_compiler
@@ -295,6 +295,7 @@ class CompiledEngine:
             (buffers[fn.name_out(k)] for k in range(2)),
         )
         buffers[fn.name_in(1)][:] = self.constants
+        raise_held()  # a Ctrl-C while the functions were built ends the run here
         try:
             with interruptible():
                 while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:

@@ -20,7 +20,7 @@ from ..exceptions import (
     PfollowError,
     as_simulation_error,
 )
-from ..interrupts import interruptible
+from ..interrupts import interruptible, raise_held
 from .evaluators import ControllerFunctions, buffered, named_function
 from .events import JOINT_EVENTS
 from .joints import integrate, joint_slots
@@ -202,6 +202,7 @@ class PinocchioEngine:
         q, v, a = np.array(q, float), np.array(v, float), np.array(a_hat, float)
         i = first
         t = i * dt
+        raise_held()  # a Ctrl-C while the functions were built ends the run here
         try:
             with interruptible():
                 while i <= last:
