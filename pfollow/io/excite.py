@@ -6,7 +6,6 @@ whose recording ``pfollow identify`` reads."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -42,8 +41,6 @@ def _source(source: str, frame: str | None, locked: dict[str, float], package_di
     """(robot section, plant section, controller section or None, the model, the source
     experiment's config or None) of ``source``: an experiment configuration, a URDF file or an
     example-robot-data name."""
-    import yaml
-
     from ..model.robot import Robot
     from .config import load_config
     from .experiment import load_robot
@@ -56,7 +53,7 @@ def _source(source: str, frame: str | None, locked: dict[str, float], package_di
             )
         config = load_config(source)
         model = load_robot(config, Path(source).parent)
-        data = yaml.safe_load(_dump(config))
+        data = config.model_dump(mode="json")  # (what dump_config writes)
         robot = {k: v for k, v in data["robot"].items() if v not in (None, [], {})}
         return robot, data.get("plant"), data["controller"], model, config
     if frame is None:
@@ -76,12 +73,6 @@ def _source(source: str, frame: str | None, locked: dict[str, float], package_di
     if locked:
         robot["locked_joints"] = dict(locked)
     return robot, None, None, model, None
-
-
-def _dump(config) -> str:
-    from .config import dump_config
-
-    return dump_config(config)
 
 
 def excitation_config(
@@ -164,7 +155,7 @@ def _path_condition_number(source: str, model: Robot, duration: float) -> float 
     import numpy as np
 
     from ..model.identifiability import base_parameters
-    from ..model.identification import MotionSamples, motion_regressor
+    from ..model.identification import MotionSamples, condition_number, motion_regressor
     from .experiment import build_configured
 
     experiment = build_configured(source, [f"simulation.duration={duration!r}"])
@@ -173,10 +164,7 @@ def _path_condition_number(source: str, model: Robot, duration: float) -> float 
         return None
     acc = np.gradient(result.v, result.t, axis=0)
     motion = MotionSamples(result.t, result.q, result.v, acc, np.zeros_like(result.v))
-    W = base_parameters(model).regressor(motion_regressor(model, motion))
-    scale = np.linalg.norm(W, axis=0)
-    sv = np.linalg.svd(W / np.where(scale > 0, scale, 1.0), compute_uv=False)
-    return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    return condition_number(base_parameters(model).regressor(motion_regressor(model, motion)))
 
 
 def _yaml_text(made: ExcitationConfig, source: str) -> str:

@@ -32,7 +32,7 @@ import numpy as np
 from ..exceptions import InvalidParameter
 from .fourier_trajectory import FourierTrajectory
 from .identifiability import BaseParameters, base_parameters
-from .identification import MotionSamples, motion_regressor
+from .identification import MotionSamples, condition_number, motion_regressor
 from .limits import joint_limits
 from .robot import Robot
 
@@ -118,13 +118,9 @@ def design_excitation(
             q, v, acc = unpack(x).sample(t)
             Y = motion_regressor(robot, MotionSamples(t, q, v, acc, np.zeros_like(v)))
             W = base.regressor(Y)
-            scale = np.linalg.norm(W, axis=0)
-            sv = np.linalg.svd(W / np.where(scale > 0, scale, 1.0), compute_uv=False)
-            cond = sv[0] / sv[-1] if sv[-1] > 0 else np.inf
-            raw = np.linalg.svd(W, compute_uv=False)
-            raw_cond = raw[0] / raw[-1] if raw[-1] > 0 else np.inf
+            cond, raw_cond = condition_number(W), condition_number(W, unit=False)
             tau = (Y @ pi).reshape(samples, nv)
-            cache[key] = (q, v, tau, float(cond), float(raw_cond))
+            cache[key] = (q, v, tau, cond, raw_cond)
         return cache[key]
 
     def objective(x):

@@ -39,10 +39,12 @@ __all__ = [
     "FRICTION_KINDS",
     "Identification",
     "MotionSamples",
+    "condition_number",
     "filtered_motion",
     "friction_columns",
     "identify_base",
     "motion_regressor",
+    "unit_columns",
 ]
 
 FILTER_ORDER = 4
@@ -199,6 +201,20 @@ def _stack(
     return np.hstack([base.regressor(Y[:, :n]), Y[:, n:]])
 
 
+def unit_columns(W: np.ndarray) -> np.ndarray:
+    """W with every nonzero column scaled to unit norm: the scale-free stack whose condition
+    number identification reports and the excitation design minimises."""
+    scale = np.linalg.norm(W, axis=0)
+    return W / np.where(scale > 0, scale, 1.0)
+
+
+def condition_number(W: np.ndarray, unit: bool = True) -> float:
+    """cond(W) (of :func:`unit_columns` of W by default); infinite when W is rank
+    deficient."""
+    sv = np.linalg.svd(unit_columns(W) if unit else W, compute_uv=False)
+    return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+
+
 def identify_base(
     robot: Robot,
     motions: Sequence[MotionSamples],
@@ -223,9 +239,7 @@ def identify_base(
             f"{-(-2 * r // robot.nv)}); record longer or lower the stride",
             name="samples",
         )
-    scale = np.linalg.norm(W, axis=0)
-    scale[scale == 0] = 1.0
-    sv, vt = np.linalg.svd(W / scale, full_matrices=False)[1:]
+    sv, vt = np.linalg.svd(unit_columns(W), full_matrices=False)[1:]
     weak = sv < UNEXCITED_RATIO * sv[0]
     joints = robot.velocity_names
     names = (*base.combinations, *(f"{j}.{kind}" for kind in friction for j in joints))
