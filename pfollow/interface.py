@@ -170,15 +170,11 @@ class StageOutputs:
         def __getattr__(self, name: str) -> Any: ...
 
     def __setattr__(self, name: str, value: Any) -> None:
-        raise AttributeError(f"{type(self).__name__} is read-only: use replace()")
+        raise AttributeError(f"{type(self).__name__} is read-only: build another")
 
     def as_dict(self) -> dict[str, Any]:
         """The outputs by name, in the table's order."""
         return dict(self.__dict__)
-
-    def replace(self, **changes: Any):
-        """A copy with ``changes``."""
-        return type(self)(**{**self.__dict__, **changes})
 
     @property
     def margins(self) -> dict[str, Any]:

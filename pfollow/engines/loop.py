@@ -131,4 +131,4 @@ def check_state(
 def count_events(count, first, flag, t, ops: Ops = SYMBOLIC) -> tuple:
     """(count + flag, first time): a joint event's per-joint step count and the first time
     [s] it was flagged, -1 while never (times are >= 0)."""
-    return count + flag, ops.where(ops.both(first < 0, flag > 0.5), t + 0 * first, first)
+    return count + flag, ops.where(ops.both(first < 0, flag > 0.5), t, first)

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..control import PathFollowingController
 from ..engines.events import JOINT_EVENTS
-from ..engines.loop import LoopSettings, check_state
+from ..engines.loop import LoopSettings
 from ..engines.rows import split_rows
 from ..engines.series import RECORDED, width, with_recorded_series
 from ..engines.stability import DampingBound, damping_bound
@@ -356,13 +356,6 @@ class Simulator:
                 setattr(result, event.flags, flags[event.flags])
                 setattr(result, event.time, steps[event.flags] * self.dt)
                 setattr(result, event.start, starts[event.flags])
-
-    def check_state(self, t: float, q, v, a) -> None:
-        """Raise :class:`Diverged` (:class:`NonFiniteState` for NaN or infinity) if the state
-        at time t [s] grows without bound: a joint faster than :data:`MAX_JOINT_SPEED`
-        (:func:`pfollow.engines.loop.check_state`, what both engines check)."""
-        q, v, a = (np.asarray(x, float) for x in (q, v, a))
-        check_state(self.plant.robot, t, q, v, a, self.likely_cause)
 
     def loop_settings(self) -> LoopSettings:
         """What the engines' loops are configured with

@@ -105,11 +105,11 @@ class Parametrization(ABC):
     def _affine_parameters(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(pi0, S) when the standard parameters are affine in the estimates, pi = pi0 + S a
         (the standard parametrisation), else None (log-Cholesky)."""
-        a = ca.SX.sym("a_hat", self.size)
-        try:
-            pi = ca.SX(self.symbolic_parameters(a))
-        except NoSymbolicForm:
+        fn = self._parameters_function  # its traced expression, not a second trace
+        if fn is None:
             return None
+        a = ca.SX.sym("a_hat", self.size)
+        pi = fn(a)
         S = ca.jacobian(pi, a)
         if ca.depends_on(S, a):
             return None
