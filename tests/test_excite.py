@@ -123,6 +123,10 @@ def test_identify_reads_the_excitation_run(tmp_path):
         ((str(EXAMPLES / "ur5_payload.yaml"), "--periods", "0", "-o", "x.yaml"),
          "periods: 0 must be a whole number >= 1"),
         (("no_such_robot", "--frame", "tool0", "-o", "x.yaml"), "no_such_robot"),
+        ((str(EXAMPLES.parents[1] / "urdf" / "rtr.urdf"), "--frame", "tool", "--starts", "1",
+          "--dt", "-1", "-o", "x.yaml"), "simulation.dt: Input should be greater than 0"),
+        ((str(EXAMPLES.parents[1] / "urdf" / "rtr.urdf"), "--frame", "tool", "--starts", "1",
+          "--kd", "-5", "-o", "x.yaml"), "controller.dynamic.Kd: -5 must be > 0"),
     ],
 )  # fmt: skip
 def test_bad_input_is_one_line_and_exit_status_2(args, message, tmp_path):
@@ -131,6 +135,7 @@ def test_bad_input_is_one_line_and_exit_status_2(args, message, tmp_path):
     assert done.returncode == 2, (done.stdout, done.stderr)
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], done.stderr
+    assert not (tmp_path / "x.yaml").exists()  # nothing written
 
 
 def test_a_robot_source_gets_the_laws_own_damping(tmp_path):

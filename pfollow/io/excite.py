@@ -142,10 +142,23 @@ def excitation_config(
     }
     if plant is not None:
         config["plant"] = plant
+    _check_runs(config)
     helix = None
     if compare and source_config is not None and source_config.path is not None:
         helix = _path_condition_number(source, model, periods * period)
     return ExcitationConfig(config, design, helix)
+
+
+def _check_runs(config: dict[str, Any]) -> None:
+    """Refuse a configuration that ``pfollow run`` would refuse (a step, a gain or a length
+    out of range), by building its experiment as a run does: one line naming the key."""
+    from .config import ConfigError, parse_config
+    from .experiment import build_experiment
+
+    try:
+        build_experiment(parse_config(config, "the configuration to write"), ".")
+    except ConfigError as exc:
+        raise ExciteError(f"{exc} (nothing was written)") from None
 
 
 def _path_condition_number(source: str, model: Robot, duration: float) -> float | None:
