@@ -155,3 +155,24 @@ def test_a_robot_source_gets_the_laws_own_damping(tmp_path):
     from pfollow.io.recording import load_recording
 
     assert np.abs(load_recording(rec).trajectory_error).max() < 1e-9
+
+
+def test_ctrl_c_during_the_design_ends_it_and_writes_nothing(tmp_path):
+    """A design takes seconds: Ctrl-C during it ends the command at once (one line, exit
+    130), not after the design with the file written."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "x.yaml"
+    cmd = [sys.executable, "-m", "pfollow.cli", "excite", str(EXAMPLES / "ur5_payload.yaml"),
+           "-o", str(out), "--starts", "3"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)
+    started = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["pfollow: interrupted"]
+    assert time.perf_counter() - started < 2.0 and not out.exists()

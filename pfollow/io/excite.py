@@ -264,6 +264,9 @@ def cmd_excite(args) -> int:
     out = check_output_path(args.output)
     if out.suffix not in CONFIG_SUFFIXES:
         raise ExciteError(f"-o {args.output}: the configuration is written as .yaml or .yml")
+    from ..interrupts import interrupts_now
+
+    interrupts_now()  # Ctrl-C from here ends the design at once, nothing written
     made = excitation_config(
         args.source, out.stem, args.frame, _locks(args.lock), args.package_dir, args.period,
         args.harmonics, args.periods, args.margin, args.starts, args.seed, args.dt, args.kp,

@@ -286,6 +286,9 @@ def cmd_identify(args) -> int:
         require_extra("consistent identification (--consistent, --urdf-out)", "identify")
     out = check_output_folder(Path(args.output))
     urdf_out = None if args.urdf_out is None else check_output_path(args.urdf_out)
+    from ..interrupts import interrupts_now
+
+    interrupts_now()  # Ctrl-C from here ends the identification at once, nothing written
     report = identify_recordings(
         args.recording, args.validate, args.cutoff, friction=args.friction,
         smoothing=args.smoothing, consistent=consistent,
