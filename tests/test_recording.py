@@ -184,7 +184,19 @@ def test_the_engine_report_is_saved_whole(tmp_path):
     exp = build_experiment(parse_config(paper_config_dict(), "t"), ".")
     res = exp.run()
     rec = recording_from_result(res, exp)
-    report = EngineReport("compiled", "c", "cc", "-O1", 0.5, True, 0.25, 1e-14, 3, "why")
+    report = EngineReport(
+        name="compiled",
+        backend="c",
+        compiler="cc",
+        flags="-O1",
+        build_time=0.5,
+        cached=True,
+        symbolic_time=0.25,
+        traced=False,
+        model_mismatch=1e-14,
+        handovers=3,
+        fallback="why",
+    )
     assert all(getattr(report, f) != getattr(EngineReport(), f) for f in fields)
     rec.engine = report
     back = load_recording(save_recording(rec, tmp_path / "r.h5"))

@@ -79,6 +79,7 @@ def find_compiler() -> str | None:
     return None
 
 
+@functools.lru_cache(maxsize=8)
 def _compiler_version(cc: str) -> str:
     try:
         out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30)
@@ -120,6 +121,18 @@ def compiler_flags(cc: str) -> tuple[str, ...]:
     """The flags ``cc`` compiles generated code with: :data:`CFLAGS`, and
     :data:`NATIVE_FLAGS` where :func:`native_target` finds the processor."""
     return (*NATIVE_FLAGS, *CFLAGS) if native_target(cc) else CFLAGS
+
+
+def toolchain(use_compiler: bool | None = None) -> str:
+    """What :func:`build` would build with: the compiler, its version, flags and target, or
+    ``casadi-vm`` (a key of :mod:`pfollow.engines.engine_cache`)."""
+    cc = find_compiler() if use_compiler is not False else None
+    if cc is None:
+        if use_compiler:
+            raise EngineError("no C compiler found (cc, gcc or clang; or set $CC)")
+        return "casadi-vm"
+    target = _native_probe(cc)[1] if native_target(cc) else ""
+    return "\0".join((_compiler_version(cc), target, *compiler_flags(cc)))
 
 
 def build(function: ca.Function, use_compiler: bool | None = None) -> Build:

@@ -32,11 +32,18 @@ import casadi as ca
 import numpy as np
 
 from ..constants import LiftedConstants, lift_constants
-from ..exceptions import NonFiniteState, PfollowError, SimulationError, as_simulation_error
+from ..exceptions import (
+    EngineError,
+    NonFiniteState,
+    PfollowError,
+    SimulationError,
+    as_simulation_error,
+)
 from ..interrupts import interruptible, raise_held
 from .arm import CheckedArms
 from .cascade import all_finite, controller_function
-from .codegen import Build, build, find_compiler
+from .codegen import Build, build, find_compiler, toolchain
+from .engine_cache import CachedChunk, CachedEngine, engine_digest, load_engine, store_function
 from .events import JOINT_EVENTS
 from .loop import LoopSettings, count_events, diverged, euler_step, rk4_step, warm_start
 from .rows import BufferedFunction, row, row_shapes, split_rows
@@ -124,44 +131,96 @@ class CompiledEngine:
         self.chunk_steps = int(chunk_steps)
         ctl = settings.controller
         t0 = time.perf_counter()
-        self._arm = CheckedArms((ctl.kinematic.robot, ctl.dynamic.model, settings.plant.robot))
-        self.check = self._arm.mismatches
+        self._digest, self._cached = self._cache_entry()
+        if self._cached is not None:  # the trace's results, kept by an earlier run
+            entry = self._cached
+            self.check = dict(entry.check)
+            self.layout = _Layout(entry.nq, entry.nv, entry.state_size)
+            self.estimates = entry.estimates
+            self.constants = np.array(entry.constants, float)
+            self._step: tuple[ca.Function, ca.Function] | None = None
+        else:
+            arm = self._checked_arms()
+            self.check = arm.mismatches
+            robot = settings.plant.robot
+            self.layout = _Layout(robot.nq, robot.nv, ctl.state_size)
+            self.estimates = len(ctl.estimate_names)
+            self._step = self._step_functions(arm)
         """The largest relative mismatch with Pinocchio per quantity, over every arm."""
-        robot = settings.plant.robot
-        self.layout = _Layout(robot.nq, robot.nv, ctl.state_size)
-        self.estimates = len(ctl.estimate_names)
-        """How many of the state's ``a`` entries are the estimates (the rest: the law's
-        internal states), and recorded."""
-        self.row_shapes = row_shapes(robot.nq, robot.nv, self.estimates)
+        self.row_shapes = row_shapes(self.layout.nq, self.layout.nv, self.estimates)
         """Each recorded field's per-sample shape, in row order."""
         self.row_width = sum(math.prod(shape) for shape in self.row_shapes.values())
-        self.step_function = self._step_function()
-        self.symbolic_time = time.perf_counter() - t0
+        self.symbolic_time = time.perf_counter() - t0 if self.traced else 0.0
+        """Seconds spent tracing the step and checking the model [s]."""
         self._blocks: dict[tuple[int, int], Build] = {}
 
-    # ------------------------------------------------------------ symbolic step
-    def _step_function(self) -> ca.Function:
-        """(X, constants) -> (next state, recorded sample); the configuration's numbers
-        (gains, limits, inertial parameters: :mod:`pfollow.constants`) are the input
-        ``constants``, their values :attr:`constants`, so that code built for one set of
-        numbers runs any other."""
-        with lift_constants() as lifted:
-            X_next, sample, X = self._trace_step(lifted)
-        P = lifted.symbols
-        self.constants = lifted.values
-        """The values of the step's ``constants`` input."""
-        self.advance_function = ca.Function("pfollow_advance", [X, P], [X_next], {"cse": True})
-        """The step without its recorded sample (the steps between samples)."""
-        return ca.Function("pfollow_step", [X, P], [X_next, sample], {"cse": True})
+    def _cache_entry(self) -> tuple[str, CachedEngine | None]:
+        """The engine cache's name for this engine and its entry, ("", None) without a
+        :attr:`~pfollow.engines.loop.LoopSettings.cache_key`."""
+        s = self.settings
+        if not s.cache_key:
+            return "", None
+        loop = {"dt": float(s.dt).hex(), "integrator": s.integrator, "control": s.control}
+        loop["chunk_steps"] = self.chunk_steps
+        digest = engine_digest(s.cache_key, loop, toolchain(self.use_compiler))
+        return digest, load_engine(digest)
 
-    def _trace_step(self, lifted: LiftedConstants):
+    @property
+    def step_function(self) -> ca.Function:
+        """(X, constants) -> (next state, recorded sample), traced on first use."""
+        return self._traced()[0]
+
+    @property
+    def advance_function(self) -> ca.Function:
+        """The step without its recorded sample (the steps between samples)."""
+        return self._traced()[1]
+
+    @property
+    def traced(self) -> bool:
+        """Whether this engine traced its step (False: what it ran came from the engine
+        cache, :mod:`pfollow.engines.engine_cache`)."""
+        return self._step is not None
+
+    def _traced(self) -> tuple[ca.Function, ca.Function]:
+        if self._step is None:  # a chunk shape the cached entry has not built
+            t0 = time.perf_counter()
+            self._step = self._step_functions(self._checked_arms())
+            self.symbolic_time += time.perf_counter() - t0
+        return self._step
+
+    def _checked_arms(self) -> CheckedArms:
+        """The symbolic arms of the controller's and the plant's robots, checked against
+        Pinocchio."""
+        ctl = self.settings.controller
+        return CheckedArms((ctl.kinematic.robot, ctl.dynamic.model, self.settings.plant.robot))
+
+    # ------------------------------------------------------------ symbolic step
+    def _step_functions(self, arm: CheckedArms) -> tuple[ca.Function, ca.Function]:
+        """The step (X, constants) -> (next state, recorded sample) and the step without its
+        sample; the configuration's numbers (gains, limits, inertial parameters:
+        :mod:`pfollow.constants`) are the input ``constants``, their values
+        :attr:`constants`, so that code built for one set of numbers runs any other."""
+        with lift_constants() as lifted:
+            X_next, sample, X = self._trace_step(lifted, arm)
+        P = lifted.symbols
+        constants = np.asarray(lifted.values, float)
+        if self._cached is not None and not np.array_equal(constants, self.constants):
+            raise EngineError("the engine cache's constants differ from the trace's")
+        self.constants = constants
+        """The values of the step's ``constants`` input."""
+        return (
+            ca.Function("pfollow_step", [X, P], [X_next, sample], {"cse": True}),
+            ca.Function("pfollow_advance", [X, P], [X_next], {"cse": True}),
+        )
+
+    def _trace_step(self, lifted: LiftedConstants, arm: CheckedArms):
         settings = self.settings
         plant = settings.plant
         lay = self.layout
         sl = lay.slices()
-        controller = controller_function(settings.controller, self._arm, lifted)
+        controller = controller_function(settings.controller, arm, lifted)
         controller_constants = lifted.symbols
-        plant_arm = self._arm(plant.robot)
+        plant_arm = arm(plant.robot)
         tol = settings.controller.kinematic.singular_tolerance
         X = ca.SX.sym("X", lay.size)
         q, v, a, s_hint = X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]]
@@ -240,6 +299,8 @@ class CompiledEngine:
     # ------------------------------------------------------------------ running
     def _block_function(self, record_every: int, blocks: int) -> Build:
         key = (record_every, blocks)
+        if key not in self._blocks and (found := self._from_cache(key)) is not None:
+            self._blocks[key] = found
         if key not in self._blocks:
             X = ca.MX.sym("X", self.layout.size)
             P = ca.MX.sym("constants", len(self.constants))
@@ -258,8 +319,43 @@ class CompiledEngine:
             block = ca.Function("pfollow_block", [X, P], maybe(active, X, P))
             blocks_out = block.mapaccum("pfollow_blocks", blocks)(X, ca.repmat(P, 1, blocks))
             chunk = ca.Function("pfollow_chunk", [X, P], blocks_out)
-            self._blocks[key] = build(chunk, self.use_compiler)
+            self._blocks[key] = built = build(chunk, self.use_compiler)
+            self._keep(key, built)
         return self._blocks[key]
+
+    def _from_cache(self, key: tuple[int, int]) -> Build | None:
+        """The chunk of shape ``key`` as an earlier run built it, or None."""
+        found = self._cached.chunk(key) if self._cached is not None else None
+        if found is None:
+            return None
+        t0 = time.perf_counter()
+        try:
+            if found.backend == "c":
+                function = ca.external("pfollow_chunk", found.file)
+            else:
+                function = ca.Function.load(found.file)
+        except RuntimeError:  # a library or file that no longer loads: build anew
+            return None
+        took = time.perf_counter() - t0
+        return Build(function, found.backend, found.compiler, found.flags, took, True, found.file)
+
+    def _keep(self, key: tuple[int, int], built: Build) -> None:
+        """Add the chunk just built to this engine's entry in the engine cache."""
+        if not self._digest:
+            return
+        file = built.library
+        if built.backend != "c":
+            file = store_function(self._digest, key, built.function)
+        if not file:
+            return
+        entry = self._cached or CachedEngine(
+            self._digest, self.layout.nq, self.layout.nv, self.layout.k, self.estimates,
+            [float(c) for c in self.constants], dict(self.check),
+        )  # fmt: skip
+        self._cached = entry.with_chunk(
+            key, CachedChunk(file, built.backend, built.compiler, built.flags)
+        )
+        self._cached.save()
 
     def run(
         self,

@@ -52,6 +52,10 @@ class LoopSettings:
     """True to require a C compiler, False for CasADi's virtual machine, None where found."""
     likely_cause: Callable[[], str] = lambda: ""
     """Why a run would diverge (the damping against its bound), for the error's message."""
+    cache_key: str = ""
+    """A description of every input of the trace (the configuration and the contents of the
+    files it names), under which the compiled engine keeps what it built between processes
+    (:mod:`pfollow.engines.engine_cache`); empty: nothing is kept."""
 
 
 class Ops(NamedTuple):

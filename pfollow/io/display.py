@@ -34,6 +34,8 @@ def engine_line(engine: EngineReport) -> str:
         line = f"{engine.name} ({backend}{f', {how}' if c else ''})"
         return line + (f"; auto fell back: {engine.fallback}" if engine.fallback else "")
     if c:
+        if not engine.traced:
+            return f"compiled (C, {how}; the trace kept from an earlier run)"
         return f"compiled (C, {how}; tracing {engine.symbolic_time:.2g} s)"
     return "compiled (CasADi virtual machine, no C compiler used; one makes it about 5x faster)"
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 from dataclasses import dataclass, field
 from dataclasses import fields as dataclass_fields
 from pathlib import Path
@@ -220,6 +222,7 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
         simulator = Simulator(
             plant, controller, sim.dt, sim.integrator, sim.control, engine=sim.engine,
             use_compiler=use_compiler,
+            cache_key=engine_key(config, base_dir, (model, plant.robot)),
         )  # fmt: skip
         simulator.plan(sim.duration, config.output.record_every)
     experiment = Experiment(
@@ -227,6 +230,35 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     )
     simulator.failure_cause = experiment.explain_failure
     return experiment
+
+
+def engine_key(config: ExperimentConfig, base_dir: str | Path, robots) -> str:
+    """Every input of an experiment's trace, for the engine cache
+    (:mod:`pfollow.engines.engine_cache`): the resolved configuration, and the contents of
+    every file it names (a string of it that is a file, relative to ``base_dir`` or not) and
+    of the ``robots``' URDFs. Empty (nothing cached) when a robot has no URDF file."""
+    dump = config.model_dump(mode="json")
+    h = hashlib.sha256(json.dumps(dump, sort_keys=True).encode())
+    files = {r.urdf_path for r in robots}
+    if None in files:
+        return ""
+    stack = [dump]
+    while stack:  # every string in the configuration
+        item = stack.pop()
+        if isinstance(item, dict):
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+        elif isinstance(item, str) and item and "\0" not in item:
+            files.add(str(Path(base_dir) / item))
+    for name in sorted(files):
+        try:
+            content = Path(name).read_bytes() if Path(name).is_file() else None
+        except OSError:
+            content = None
+        if content is not None:
+            h.update(b"\0" + name.encode() + b"\0" + hashlib.sha256(content).digest())
+    return h.hexdigest()
 
 
 def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: TimingLaw):

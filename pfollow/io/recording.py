@@ -49,6 +49,7 @@ ENGINE_ATTRIBUTES = {
     "build_time": ("build_time", float),
     "cached": ("build_cached", bool),
     "symbolic_time": ("symbolic_time", float),
+    "traced": ("engine_traced", bool),
     "model_mismatch": ("model_mismatch", float),
     "handovers": ("engine_handovers", int),
     "fallback": ("engine_fallback", str),

@@ -25,7 +25,11 @@ class EngineReport:
     cached: bool = False
     """Whether every build came from the cache."""
     symbolic_time: float = 0.0
-    """Seconds tracing the symbolic step (compiled engine) [s]."""
+    """Seconds tracing the symbolic step and checking its model (compiled engine; 0 when
+    not traced) [s]."""
+    traced: bool = True
+    """Whether the run traced its step (compiled engine): False when the trace's results and
+    the built code came from the engine cache (:mod:`pfollow.engines.engine_cache`)."""
     model_mismatch: float = 0.0
     """The largest relative difference of the symbolic model from Pinocchio in the check
     before the run (compiled engine)."""

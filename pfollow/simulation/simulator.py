@@ -153,6 +153,13 @@ class Simulator:
         engine: one of :data:`ENGINES`.
         use_compiler: for the compiled engine: True requires a C compiler, False runs
             CasADi's virtual machine, None uses a compiler where found.
+        cache_key: for the compiled engine: a description of every input of ``plant`` and
+            ``controller`` (the configuration and the contents of the files it names), under
+            which what the engine traces and builds is kept between processes
+            (:mod:`pfollow.engines.engine_cache`); empty (the default) keeps nothing. A key
+            that misses an input would hand a changed arm the code of the old one, so only
+            a caller that built both from the description should give one
+            (:func:`pfollow.io.experiment.build_experiment` does).
     """
 
     def __init__(
@@ -164,6 +171,7 @@ class Simulator:
         control: str = "continuous",
         engine: str = "pinocchio",
         use_compiler: bool | None = None,
+        cache_key: str = "",
     ):
         if not (np.isfinite(dt) and dt > 0):
             raise InvalidParameter(f"{dt!r} must be a number > 0 [s]", name="dt")
@@ -177,6 +185,7 @@ class Simulator:
         self.controller = controller
         self.engine = engine
         self.use_compiler = use_compiler
+        self.cache_key = cache_key
         self._compiled = None
         self._pinocchio = None
         self._fallback = ""
@@ -342,6 +351,7 @@ class Simulator:
             symbolic_time=engine.symbolic_time,
             model_mismatch=max(engine.check.values()),
             cached=build.cached,
+            traced=engine.traced,
             handovers=run.handovers,
         )
         wall = time.perf_counter() - wall0 - run.build_seconds
@@ -363,7 +373,7 @@ class Simulator:
         return LoopSettings(
             plant=self.plant, controller=self.controller, dt=self.dt,
             integrator=self.integrator, control=self.control, use_compiler=self.use_compiler,
-            likely_cause=self.likely_cause,
+            likely_cause=self.likely_cause, cache_key=self.cache_key,
         )  # fmt: skip
 
     def damping_bound(self) -> DampingBound:

@@ -1,0 +1,152 @@
+"""Built compiled engines kept between processes: a warm run neither traces nor generates.
+
+Tracing the step and generating its code take longer than simulating the paper's 100-s run
+(0.2-0.3 s against 0.1 s on the RTR), and the code cache (:mod:`pfollow.engines.codegen`) is
+keyed by the generated source, so it needs both. A caller that can describe every input of
+the trace (the configuration, the files it names, :func:`pfollow.io.experiment.engine_key`)
+passes that description as :attr:`~pfollow.engines.loop.LoopSettings.cache_key`; the engine
+adds what it knows itself (pfollow's own source, the versions of the libraries that trace
+and evaluate, the step, integrator and control mode, the compiler and its flags) and keeps,
+under the hash of all of it, what a run needs from the trace: the state's layout, the
+constants' values, the model check's mismatches, and per chunk shape the compiled library
+(or, without a compiler, the serialised function for CasADi's virtual machine).
+
+Without a key nothing is kept: a :class:`~pfollow.Simulator` built in Python from objects
+has no description of them that could not go stale, and traces as before. An entry that
+cannot be read (missing library, another format, a truncated file) is a miss; one that
+cannot be written is skipped. Entries are written to a temporary file and renamed.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import os
+import sys
+import tempfile
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio
+
+from .codegen import cache_dir
+
+__all__ = ["CachedChunk", "CachedEngine", "engine_digest", "load_engine", "source_fingerprint"]
+
+FORMAT = "pfollow-engine-1"
+"""The entries' format; a change makes every older entry a miss."""
+
+
+@functools.cache
+def source_fingerprint() -> str:
+    """The hash of every Python file of the installed pfollow package (names and contents),
+    computed once per process (about 5 ms): a change to any stage, law or engine changes it."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode() + b"\0")
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _versions() -> str:
+    return f"python {sys.version}; casadi {ca.__version__}; numpy {np.__version__}; " + (
+        f"pinocchio {pinocchio.__version__}"
+    )
+
+
+def engine_digest(cache_key: str, settings: dict, toolchain: str) -> str:
+    """The hash that names an entry: the caller's ``cache_key``, the loop's own ``settings``
+    (step, integrator, control mode, chunk size), the ``toolchain`` (compiler, version,
+    flags, target; or the virtual machine), pfollow's source and the libraries' versions."""
+    h = hashlib.sha256(FORMAT.encode())
+    for part in (cache_key, json.dumps(settings, sort_keys=True), toolchain):
+        h.update(b"\0" + part.encode())
+    h.update(b"\0" + source_fingerprint().encode() + b"\0" + _versions().encode())
+    return h.hexdigest()[:32]
+
+
+@dataclass(frozen=True)
+class CachedChunk:
+    """One chunk function as built: a compiled library or a serialised VM function."""
+
+    file: str
+    """The ``.so`` (backend ``c``) or the ``.casadi`` file (``casadi-vm``)."""
+    backend: str
+    compiler: str = ""
+    flags: str = ""
+
+
+@dataclass(frozen=True)
+class CachedEngine:
+    """What a run needs from the trace of a step (:class:`~pfollow.engines.compiled.
+    CompiledEngine`)."""
+
+    digest: str
+    nq: int
+    nv: int
+    state_size: int
+    """The controller's state entries k (the estimates, then the law's internal states)."""
+    estimates: int
+    constants: list[float]
+    """The values of the step's ``constants`` input."""
+    check: dict[str, float]
+    """The model check's largest relative mismatch with Pinocchio per quantity."""
+    chunks: dict[str, CachedChunk] = field(default_factory=dict)
+    """Per chunk shape ``"record_every,blocks"``."""
+
+    def with_chunk(self, shape: tuple[int, int], chunk: CachedChunk) -> CachedEngine:
+        chunks = {**self.chunks, _shape(shape): chunk}
+        return CachedEngine(**{**asdict(self), "chunks": chunks})
+
+    def chunk(self, shape: tuple[int, int]) -> CachedChunk | None:
+        found = self.chunks.get(_shape(shape))
+        return found if found is not None and Path(found.file).is_file() else None
+
+    def save(self) -> None:
+        """Write atomically; a cache that cannot be written is skipped."""
+        target = _entry_file(self.digest)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".json")
+            with os.fdopen(fd, "w") as f:
+                json.dump(asdict(self), f)
+            os.replace(tmp, target)
+        except OSError:
+            return
+
+
+def load_engine(digest: str) -> CachedEngine | None:
+    """The entry named ``digest``, or None (missing, unreadable, another format)."""
+    try:
+        raw = json.loads(_entry_file(digest).read_text())
+        chunks = {k: CachedChunk(**c) for k, c in raw.pop("chunks").items()}
+        entry = CachedEngine(**raw, chunks=chunks)
+    except (OSError, ValueError, TypeError, KeyError, AttributeError):
+        return None
+    return entry if entry.digest == digest else None
+
+
+def store_function(digest: str, shape: tuple[int, int], function: ca.Function) -> str:
+    """Serialise a VM function next to the entry; its file name (empty if not writable)."""
+    target = _entry_file(digest).with_name(f"{digest}-{shape[0]}-{shape[1]}.casadi")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".casadi")
+        os.close(fd)
+        function.save(tmp)
+        os.replace(tmp, target)
+    except (OSError, RuntimeError):
+        return ""
+    return str(target)
+
+
+def _shape(shape: tuple[int, int]) -> str:
+    return f"{shape[0]},{shape[1]}"
+
+
+def _entry_file(digest: str) -> Path:
+    return cache_dir() / "engines" / f"{digest}.json"
