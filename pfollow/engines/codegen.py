@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import json
 import os
 import re
 import shutil
@@ -91,7 +92,54 @@ def _compiler_version(cc: str) -> str:
 
 @functools.lru_cache(maxsize=8)
 def _native_probe(cc: str) -> tuple[str, str]:
-    """(processor name, every target option) that ``cc -march=native`` resolves to."""
+    """(processor name, every target option) that ``cc -march=native`` resolves to, asked of
+    the compiler once per compiler binary and processor (15 ms a call; kept in the cache
+    directory's ``toolchains.json``, keyed by the binary's path, size and time stamp and by
+    this processor's model and features)."""
+    key = _probe_key(cc)
+    known = _read_probes()
+    if key and isinstance(found := known.get(key), list) and len(found) == 2:
+        return str(found[0]), str(found[1])
+    probed = _ask_native(cc)
+    if key and probed[0]:
+        _write_probes({**known, key: list(probed)})
+    return probed
+
+
+def _probe_key(cc: str) -> str:
+    """The compiler binary and this processor, or empty where either is unknown."""
+    try:
+        real = os.path.realpath(cc)
+        st = os.stat(real)
+        with open("/proc/cpuinfo", "rb") as f:
+            lines = [ln for ln in f.read().splitlines() if ln.startswith((b"model name", b"flags"))]
+    except OSError:
+        return ""
+    cpu = hashlib.sha256(b"\n".join(sorted(set(lines)))).hexdigest()[:16]
+    return f"{real}:{st.st_size}:{st.st_mtime_ns}:{cpu}"
+
+
+def _read_probes() -> dict:
+    try:
+        data = json.loads((cache_dir() / "toolchains.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _write_probes(data: dict) -> None:
+    folder = cache_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".json")
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f)
+        os.replace(tmp, folder / "toolchains.json")
+    except OSError:
+        return
+
+
+def _ask_native(cc: str) -> tuple[str, str]:
     try:
         out = subprocess.run(
             [cc, *NATIVE_FLAGS, "-E", "-v", "-x", "c", os.devnull],

@@ -95,14 +95,12 @@ def damping_bound(
             configurations.append(lower + dq * (upper - lower))
         else:
             configurations.append(pin.integrate(model, robot.neutral(), np.pi * (2 * dq - 1)))
-    value, min_inertia = 0.0, np.inf
-    for q in configurations:
-        M = robot.mass_matrix(np.asarray(q, dtype=float))
-        # lambda(M^-1 Kd) as the symmetric L^-1 Kd L^-T (M = L L^T): numpy's, no scipy to
-        # import at start-up
-        L_inv = np.linalg.inv(np.linalg.cholesky(M))
-        lam = np.linalg.eigvalsh(L_inv @ Kd @ L_inv.T)
-        value = max(value, dt * float(lam[-1]))
-        min_inertia = min(min_inertia, float(np.linalg.eigvalsh(M)[0]))
+    M = np.array([robot.mass_matrix(np.asarray(q, dtype=float)) for q in configurations])
+    # lambda(M^-1 Kd) as the symmetric L^-1 Kd L^-T (M = L L^T), every configuration at once
+    # (numpy's stacked linear algebra; no scipy to import at start-up)
+    L_inv = np.linalg.inv(np.linalg.cholesky(M))
+    lam = np.linalg.eigvalsh(L_inv @ Kd @ np.swapaxes(L_inv, -1, -2))
+    value = dt * float(np.max(lam[:, -1]))
+    min_inertia = float(np.min(np.linalg.eigvalsh(M)[:, 0]))
     limit = 2.0 if held_torque(integrator, control) else RK4_REAL_AXIS
     return DampingBound(value, limit, dt, min_inertia, len(configurations))

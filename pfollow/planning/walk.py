@@ -24,6 +24,7 @@ import numpy as np
 
 from ..control.kinematic import KinematicStage
 from ..engines.arm import SymbolicArm
+from ..engines.rows import BufferedFunction
 from ..exceptions import InvalidParameter
 from ..path.timing.profiles import ConstantSpeed
 from ..progress import progress_bar
@@ -108,13 +109,26 @@ class JointPathFunctions:
             residual = ca.vertcat(residual, at_s(ref.orientation_error))
         moved = ca.substitute(residual, q, arm.integrate(q, dq))
         tangent = ca.substitute(ca.jacobian(moved, dq), dq, ca.DM.zeros(nv))
-        self.newton = ca.Function("pfollow_walk_newton", [q, s], [residual, tangent])
+        # evaluated in place on numpy buffers (rows.BufferedFunction): a DM call and its
+        # conversions cost 60-100 us, most of a walk's time
+        self._buffers: dict[str, np.ndarray] = {}
+        self.newton = ca.Function(
+            "pfollow_walk_newton", [q, s], [ca.densify(residual), ca.densify(tangent)],
+            ["q", "s"], ["residual", "tangent"],
+        )  # fmt: skip
+        """(q, s) -> (residual, its Jacobian in the joints' tangent space)."""
+        self._newton = BufferedFunction(self.newton, self._buffers)
         names = tuple(stage.margin_order)
         self.margin_names = names
         v_ref = at_s(ref.theta_dot_ref)
         a_ref = ca.substitute(at_s(ref.theta_ddot_ref), v, v_ref)
         margins = at_s(ca.vertcat(*[ref.margins[n] for n in names]))
-        self.derivatives = ca.Function("pfollow_walk_rates", [q, s], [v_ref, a_ref, margins])
+        self.derivatives = ca.Function(
+            "pfollow_walk_rates", [q, s], [ca.densify(x) for x in (v_ref, a_ref, margins)],
+            ["q", "s"], ["dq_ds", "d2q_ds2", "margins"],
+        )  # fmt: skip
+        """(q, s) -> (dq/ds, d2q/ds2, the singularity margins)."""
+        self._derivatives = BufferedFunction(self.derivatives, self._buffers)
         self.arm = arm
         self.nq, self.nv = nq, nv
 
@@ -125,9 +139,11 @@ class JointPathFunctions:
         :data:`MAX_JOINT_STEP` per joint: (q, residual norm), the norm above
         :data:`RESIDUAL_TOLERANCE` where it did not converge in ``iterations``."""
         norm = math.inf
+        buffers = self._buffers
         for _ in range(iterations):
-            r, A = self.newton(q, s)
-            r = np.asarray(r, dtype=float).ravel()
+            buffers["q"][:], buffers["s"][:] = q, s
+            self._newton()
+            r, A = buffers["residual"].copy(), buffers["tangent"].T.copy()
             with np.errstate(over="ignore", invalid="ignore"):
                 norm = float(np.linalg.norm(r))
             if not math.isfinite(norm):
@@ -135,7 +151,7 @@ class JointPathFunctions:
             if norm <= RESIDUAL_TOLERANCE:
                 return q, norm
             try:
-                step = np.linalg.solve(np.asarray(A, dtype=float), -r)
+                step = np.linalg.solve(A, -r)
             except np.linalg.LinAlgError:
                 return q, math.inf
             largest = float(np.max(np.abs(step))) if step.size else 0.0
@@ -148,11 +164,13 @@ class JointPathFunctions:
 
     def rates(self, q: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(dq/ds, d2q/ds2, margins) at a solved point."""
-        d1, d2, m = self.derivatives(q, s)
+        buffers = self._buffers
+        buffers["q"][:], buffers["s"][:] = q, s
+        self._derivatives()
         return (
-            np.asarray(d1, float).ravel(),
-            np.asarray(d2, float).ravel(),
-            np.asarray(m, float).ravel(),
+            buffers["dq_ds"].copy(),
+            buffers["d2q_ds2"].copy(),
+            np.atleast_1d(buffers["margins"]).copy(),
         )
 
 

@@ -190,8 +190,13 @@ class Curve(ABC):
         (sampled; an unbounded curve is sampled over one projection window about 0)."""
         lo = self.s_min if math.isfinite(self.s_min) else -self.projection_window
         hi = self.s_max if math.isfinite(self.s_max) else self.projection_window
-        for s in np.linspace(lo, hi, samples):
-            self.frame(float(s))
+        if not self.frenet:
+            return
+        s = np.linspace(lo, hi, samples)
+        curvature = np.asarray(self._function("frame").map(samples)(s[None, :])[2], float)[0]
+        inside = (self.s_min <= s) & (s <= self.s_max)
+        for at in s[inside & ~(curvature > FRENET_MIN_CURVATURE)][:1]:
+            self.frame(float(at))  # raises, as at that point alone
 
 
 MAX_LENGTH = 1e6
