@@ -55,7 +55,7 @@ PerJoint = Annotated[
 class Section(BaseModel):
     """A config section: unknown keys and non-finite numbers are refused."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class PathSection(Section):
