@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, runtime_checkable
 
+import casadi as ca
 import numpy as np
 
 from .path.curves import PathPoint
@@ -194,8 +195,6 @@ class StageOutputs:
 def point_outputs(point: PathPoint) -> dict[str, Any]:
     """The outputs of a path point (s, r, rotation, curvatures, curvature_rates), as CasADi
     expressions."""
-    import casadi as ca
-
     return {
         "s": point.s, "r": point.position, "rotation": point.rotation,
         "curvatures": ca.vertcat(*point.curvatures),
@@ -209,8 +208,6 @@ class ReferenceExpressions(StageOutputs):
     @property
     def point(self) -> PathPoint:
         """The path and its frame at s."""
-        import casadi as ca
-
         return PathPoint(self.s, self.r, self.rotation, tuple(ca.vertsplit(self.curvatures)),
                          tuple(ca.vertsplit(self.curvature_rates)))  # fmt: skip
 

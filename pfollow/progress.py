@@ -64,7 +64,7 @@ def progress_bar(total: float | None, desc: str, unit: str, **options: Any) -> I
     if not interactive():
         yield None
         return
-    from tqdm.auto import tqdm
+    from tqdm.auto import tqdm  # deferred, start-up: tqdm.auto only when used
 
     bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, **options)
     try:

@@ -4,6 +4,9 @@ exit status. Heavy modules load inside each command."""
 
 from __future__ import annotations
 
+import contextlib
+import json
+import math
 import os
 import signal
 import sys
@@ -13,10 +16,13 @@ from ..exceptions import PfollowError
 from ..interrupts import hold_until_loop, interrupts_now, loop_ended, reset, running
 from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
 from ..io.keys import PARAMETER_KEYS
+from ..progress import progress_setting
 
 
 def cmd_check(args) -> int:
-    from ..io.config import dump_config
+    from ..io.config import dump_config  # deferred, start-up: a command loads its own modules
+
+    # deferred, start-up: a command loads its own modules
     from ..io.experiment import build_configured
 
     experiment = build_configured(args.config, args.set)
@@ -44,7 +50,7 @@ def _plan_warnings(experiment, config_path: str, strict: bool = False):
     """Warn on stderr (raise, if ``strict``) for each place where the run as configured leaves
     the reach, passes a singularity or asks for more than a limit; raise where the path is out
     of reach from the start. Returns the plan."""
-    from ..io.config import ConfigError
+    from ..io.config import ConfigError  # deferred, start-up: a command loads its own modules
 
     if experiment.curve is None:  # a joint trajectory: no path to walk
         return None
@@ -65,7 +71,7 @@ def _plan_warnings(experiment, config_path: str, strict: bool = False):
 def _stability_warning(experiment, strict: bool = False):
     """Warn on stderr (raise, if ``strict``) when Kd is beyond the e_dot loop's stability
     bound for this arm and step; return the bound."""
-    from ..io.config import ConfigError
+    from ..io.config import ConfigError  # deferred, start-up: a command loads its own modules
 
     bound = experiment.simulator.damping_bound()
     if not bound.stable:
@@ -77,17 +83,16 @@ def _stability_warning(experiment, strict: bool = False):
 
 
 def cmd_run(args) -> int:
-    import contextlib
-
-    from ..progress import progress_setting
-
     # --quiet: no bar from the build either, and none left switched off after the command
     with progress_setting(False) if args.quiet else contextlib.nullcontext():
         return _run_command(args)
 
 
 def _run_command(args) -> int:
+    # deferred, start-up: a command loads its own modules
     from ..io.experiment import build_configured
+
+    # deferred, start-up: a command loads its own modules
     from ..io.recording import check_output_path, recording_from_result
 
     experiment = build_configured(args.config, args.set)
@@ -144,7 +149,7 @@ def _run_command(args) -> int:
             print("pfollow: interrupted after the run; its recording was saved", file=sys.stderr)
         return EXIT_INTERRUPTED
     if args.view:
-        from ..io.viewer import serve
+        from ..io.viewer import serve  # deferred, start-up: a command loads its own modules
 
         interrupts_now()
         serve(recording, announce=lambda msg: print(msg, flush=True))
@@ -154,6 +159,7 @@ def _run_command(args) -> int:
 def _save(recording, out: Path):
     """Save to ``out``, else to the temp folder: (where it went or None, the error to report
     or None)."""
+    # deferred, start-up: a command loads its own modules
     from ..io.recording import OutputError, fallback_path, save_recording
 
     try:
@@ -168,7 +174,7 @@ def _save(recording, out: Path):
 
 
 def _summary(rec, out: Path | None) -> None:
-    from ..io.display import summary_lines
+    from ..io.display import summary_lines  # deferred, start-up: a command loads its own modules
 
     for line in summary_lines(rec):
         print(line)
@@ -176,12 +182,13 @@ def _summary(rec, out: Path | None) -> None:
 
 
 def cmd_plan(args) -> int:
-    import json
-    import math
+    from ..io.config import ConfigError  # deferred, start-up: a command loads its own modules
 
-    from ..io.config import ConfigError
+    # deferred, start-up: a command loads its own modules
     from ..io.experiment import build_configured
-    from ..io.plan_figures import plot_plan
+    from ..io.plan_figures import plot_plan  # deferred, start-up: a command loads its own modules
+
+    # deferred, start-up: a command loads its own modules
     from ..io.recording import OutputError, check_output_folder
 
     for name, value, ok, allowed in (
@@ -222,8 +229,9 @@ def cmd_plan(args) -> int:
 def _timing_summary(experiment, rec) -> None:
     """For a time-optimal or governed run: its traversal time and the run's largest ratios to
     the limits the profile was solved for."""
-    import numpy as np
+    import numpy as np  # deferred, start-up: a command loads its own modules
 
+    # deferred, start-up: a command loads its own modules
     from ..planning.time_optimal import limit_ratios
 
     profile = getattr(experiment.timing, "profile", None)
@@ -248,8 +256,8 @@ def _timing_summary(experiment, rec) -> None:
 
 
 def cmd_view(args) -> int:
-    from ..io.recording import load_recording
-    from ..io.viewer import serve
+    from ..io.recording import load_recording  # deferred, start-up: a command loads its own modules
+    from ..io.viewer import serve  # deferred, start-up: a command loads its own modules
 
     rec = load_recording(args.recording)
     interrupts_now()
@@ -265,8 +273,8 @@ def cmd_view(args) -> int:
 
 
 def cmd_export_html(args) -> int:
-    from ..io.recording import load_recording
-    from ..io.viewer import export_html
+    from ..io.recording import load_recording  # deferred, start-up: a command loads its own modules
+    from ..io.viewer import export_html  # deferred, start-up: a command loads its own modules
 
     out = export_html(load_recording(args.recording), args.output, fps=args.fps, speed=args.speed)
     print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")
@@ -274,8 +282,10 @@ def cmd_export_html(args) -> int:
 
 
 def cmd_excitation(args) -> int:
-    from ..io.experiment import excitation
-    from ..io.plotting import plot_excitation
+    from ..io.experiment import excitation  # deferred, start-up: a command loads its own modules
+    from ..io.plotting import plot_excitation  # deferred, start-up: a command loads its own modules
+
+    # deferred, start-up: a command loads its own modules
     from ..io.recording import check_output_folder, load_recording
 
     rec = load_recording(args.recording)
@@ -289,11 +299,12 @@ def cmd_excitation(args) -> int:
 
 
 def cmd_inspect(args) -> int:
-    from ..io.inspection import inspect_robot
+    from ..io.inspection import inspect_robot  # deferred, start-up: a command loads its own modules
 
     report = inspect_robot(args.robot, args.package_dir)
     print(report.format())
     if args.identifiable:
+        # deferred, start-up: a command loads its own modules
         from ..io.inspection import identifiability_report
 
         print(identifiability_report(args.robot, args.package_dir))
@@ -301,12 +312,13 @@ def cmd_inspect(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from ..io.config import ConfigError
-    from ..io.plotting import plot_recordings
-    from ..io.recording import load_recording
+    from ..io.config import ConfigError  # deferred, start-up: a command loads its own modules
+    from ..io.plotting import plot_recordings  # deferred, start-up: a command loads its own modules
+    from ..io.recording import load_recording  # deferred, start-up: a command loads its own modules
 
     first = Path(args.recording[0])
     if len(args.recording) == 1 and first.is_dir():  # a sweep's folder
+        # deferred, start-up: a command loads its own modules
         from ..study.plotting import plot_sweep
 
         out = Path(args.output) if args.output else first / "figures"
@@ -323,8 +335,8 @@ def cmd_plot(args) -> int:
 
 
 def cmd_export_mcap(args) -> int:
-    from ..io.mcap_export import write_mcap
-    from ..io.recording import load_recording
+    from ..io.mcap_export import write_mcap  # deferred, start-up: a command loads its own modules
+    from ..io.recording import load_recording  # deferred, start-up: a command loads its own modules
 
     out = write_mcap(load_recording(args.recording), args.output)
     print(f"{out} ({out.stat().st_size / 1e6:.1f} MB)")

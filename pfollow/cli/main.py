@@ -8,7 +8,7 @@ import signal
 import sys
 import warnings
 
-from ..exceptions import PfollowError
+from ..exceptions import PfollowError, PfollowWarning
 from ..interrupts import defer_interrupt, forget_deferred, interrupts_now
 from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
 from ..io.keys import PARAMETER_KEYS
@@ -63,8 +63,6 @@ def _os_error(exc: OSError) -> str:
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """pfollow's warnings as one line each (others as Python prints them)."""
-    from ..exceptions import PfollowWarning
-
     if issubclass(category, PfollowWarning):
         print(f"pfollow: warning: {message}", file=sys.stderr)
     else:

@@ -6,6 +6,10 @@ from __future__ import annotations
 
 import argparse
 
+from ..export.command import add_export_parser
+from ..io.excite import add_excite_parser
+from ..io.identify import add_identify_parser
+from ..study.command import add_sweep_parser
 from .commands import (
     cmd_check,
     cmd_excitation,
@@ -93,11 +97,6 @@ def build_parser() -> argparse.ArgumentParser:
     mcap.add_argument("recording", help="HDF5 recording written by 'pfollow run'")
     mcap.add_argument("-o", "--output", required=True, help="MCAP file to write")
     mcap.set_defaults(func=cmd_export_mcap)
-
-    from ..export.command import add_export_parser
-    from ..io.excite import add_excite_parser
-    from ..io.identify import add_identify_parser
-    from ..study.command import add_sweep_parser
 
     add_sweep_parser(sub)
     add_export_parser(sub, _config_options)

@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..constants import constant
+from ..engines.evaluators import DynamicFunction
 from ..interface import Arm, KinematicReference, ReferenceExpressions
 from ..model.robot import Robot
 from .gains import Gain, gain_matrix, revision
@@ -105,8 +106,6 @@ class DynamicController(ABC):
     def evaluator(self, task_dimension: int):
         """This law's :class:`~pfollow.engines.evaluators.DynamicFunction` for a task of
         ``task_dimension``, built on first use and again after a gain changes."""
-        from ..engines.evaluators import DynamicFunction
-
         key = (task_dimension, revision(self))
         if key not in self._evaluators:
             self._evaluators[key] = DynamicFunction(self, task_dimension, {})

@@ -39,6 +39,7 @@ import numpy as np
 from pydantic import Field
 
 from ..constants import constant
+from ..engines.arm import CheckedArms
 from ..exceptions import InvalidParameter, NoSymbolicForm
 from ..schema import register
 from .adaptive import AdaptiveConfig, AdaptiveController, adaptive_arguments
@@ -145,8 +146,6 @@ class CompositeAdaptiveController(AdaptiveController):
         true parameters), P(0) = 0, G(0) = 0 (the filtered power and dissipation start
         together)."""
         if self._energy_function is None:
-            from ..engines.arm import CheckedArms
-
             arm = CheckedArms((self.model,))(self.model)
             qs, vs = ca.SX.sym("q", self.model.nq), ca.SX.sym("v", self.model.nv)
             E0, E1 = self._energy_terms(arm, qs, vs)

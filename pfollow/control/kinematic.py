@@ -7,6 +7,7 @@ from typing import Any
 import casadi as ca
 
 from ..constants import constant
+from ..engines.evaluators import KinematicFunction
 from ..exceptions import InvalidParameter, literal
 from ..interface import Arm, KinematicReference, ReferenceExpressions, point_outputs
 from ..model.robot import Robot
@@ -104,8 +105,6 @@ class KinematicStage:
     def evaluator(self):
         """This stage's :class:`~pfollow.engines.evaluators.KinematicFunction`, built on
         first use and again after a gain changes."""
-        from ..engines.evaluators import KinematicFunction
-
         if self._evaluator is None or self._evaluator[0] != revision(self):
             self._evaluator = (revision(self), KinematicFunction(self, {}))
         return self._evaluator[1]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..engines.evaluators import ControllerFunctions
 from .base import ControlOutput, DynamicController
 from .gains import revision
 from .kinematic import KinematicController
@@ -63,8 +64,6 @@ class PathFollowingController:
     def evaluator(self):
         """Both stages' :class:`~pfollow.engines.evaluators.ControllerFunctions`, built on
         first use and again after a gain of either stage changes."""
-        from ..engines.evaluators import ControllerFunctions
-
         key = (revision(self.kinematic), revision(self.dynamic))
         if self._evaluator is None or self._evaluator[0] != key:
             self._evaluator = (key, ControllerFunctions(self))

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import casadi as ca
 
+from ..exceptions import InvalidParameter
 from ..interface import KINEMATIC_OUTPUTS, ReferenceExpressions, output_shape
 
 OUTPUT_NAMES = (*(o.name for o in KINEMATIC_OUTPUTS), "converged")
@@ -70,8 +71,6 @@ def affine_parts(exprs: list, x) -> tuple[list, list]:
     """(values at x = 0, slopes d/dx) of ``exprs``, each affine in the SX symbol ``x``, by one
     forward sweep of automatic differentiation over all of them (they share the graph).
     Raises :class:`InvalidParameter` (``timing``) where one is not affine in x."""
-    from ..exceptions import InvalidParameter
-
     exprs = [ca.SX(e) for e in exprs]
     flat = ca.vertcat(*[ca.vec(e) for e in exprs])
     slope = ca.jtimes(flat, x, ca.DM(1.0))

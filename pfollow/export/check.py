@@ -18,7 +18,7 @@ from string import Template
 import numpy as np
 
 from ..engines.codegen import find_compiler
-from ..exceptions import EngineError
+from ..exceptions import EngineError, InvalidParameter
 from .writer import Export
 
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2")
@@ -98,8 +98,6 @@ def check_recording_matches(recording, experiment, source: str = "--check") -> N
     """Raise :class:`~pfollow.exceptions.InvalidParameter` naming ``source`` when
     ``recording`` is not a run of ``experiment``'s configuration: another robot, estimates,
     path, timing law, controller or control period (the first that differs is named)."""
-    from ..exceptions import InvalidParameter
-
     mine = experiment.config.model_dump(mode="json")
     theirs = recording.config or {}
     if tuple(recording.estimate_names) != tuple(experiment.estimate_names):

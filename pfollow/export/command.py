@@ -44,9 +44,16 @@ def add_export_parser(sub, config_options) -> None:
 
 
 def cmd_export_c(args) -> int:
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from ..io.experiment import build_configured
+
+    # deferred, start-up: casadi, h5py, numpy ... only when used
     from ..io.recording import check_output_folder, load_recording
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .check import check_recording_matches, replay
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .writer import check_prefix, write_export
 
     check_prefix(args.prefix)

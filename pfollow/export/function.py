@@ -18,6 +18,7 @@ import numpy as np
 from ..constants import constant, lift_constants
 from ..engines.arm import CheckedArms
 from ..engines.cascade import all_finite, controller_function
+from ..exceptions import InvalidParameter, ProjectionError
 
 STATUS_BITS = {
     1: ("PROJECTION_NOT_CONVERGED", "the projection onto the path did not converge"),
@@ -89,8 +90,6 @@ def controller_export(
     bits 1 and 2. Raises :class:`~pfollow.exceptions.NoSymbolicForm` for a stage without a
     symbolic form and :class:`~pfollow.exceptions.ModelError` when the symbolic model of an
     arm disagrees with Pinocchio."""
-    from ..exceptions import InvalidParameter, ProjectionError
-
     if unhealthy_torque not in UNHEALTHY_TORQUES:
         raise InvalidParameter(
             f"--unhealthy-torque: {unhealthy_torque!r} is not one of {list(UNHEALTHY_TORQUES)}"

@@ -17,6 +17,8 @@ from string import Template
 import casadi as ca
 import numpy as np
 
+from .. import __version__
+from ..engines.arm import CheckedArms
 from ..exceptions import InvalidParameter
 from .function import HOLDING, STATUS_BITS, ControllerExport, controller_export
 
@@ -106,8 +108,6 @@ def write_export(
 def plant_function(experiment, name: str) -> ca.Function:
     """The simulated arm as (t, q, v, u) -> (q, v) one control period later (semi-implicit
     Euler, as the engines integrate), on the compiled engine's symbolic model."""
-    from ..engines.arm import CheckedArms
-
     sim = experiment.simulator
     robot = sim.plant.robot
     arm = CheckedArms((robot,))(robot)
@@ -176,8 +176,6 @@ def _work(function: ca.Function) -> dict:
 
 
 def _fields(ctl: ControllerExport, name: str, config: str) -> dict:
-    from .. import __version__
-
     P = name + "_"
     na, nc = len(ctl.initial_state), len(ctl.constants)
     defines = "\n".join(

@@ -7,8 +7,9 @@ size of Kd, frame names) are checked when the experiment is built
 
 from __future__ import annotations
 
+import reprlib
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal, Union, get_args
 
 import yaml
 from pydantic import (
@@ -378,8 +379,6 @@ def shown_value(value: Any, limit: int = 200) -> str:
 
 def reprlib_repr(value: Any) -> str:
     """A repr that stops early on big containers (so that a huge value costs no time)."""
-    import reprlib
-
     r = reprlib.Repr()
     r.maxlist = r.maxtuple = r.maxdict = r.maxset = 12
     r.maxstring = r.maxother = 200
@@ -433,8 +432,6 @@ def _fields_at(loc) -> list[str]:
 
 
 def _section_type(annotation, loc):
-    from typing import get_args
-
     candidates = [
         a for a in _flatten(annotation) if isinstance(a, type) and issubclass(a, BaseModel)
     ]
@@ -446,8 +443,6 @@ def _section_type(annotation, loc):
 
 
 def _flatten(annotation):
-    from typing import get_args
-
     args = get_args(annotation)
     if not args:
         return [annotation]

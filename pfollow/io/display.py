@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..engines.events import JOINT_EVENTS
+
 if TYPE_CHECKING:
     from ..simulation.engine_report import EngineReport
     from .record import RecordingData as Recording  # the record (recording.py presents it)
@@ -55,8 +57,6 @@ def summary_lines(rec: Recording) -> list[str]:
     """The run's summary as ``pfollow run`` prints it: status and speed, the final path
     errors, the engine, the joint events, the path's end, each estimate against its true
     value, the estimates' physical consistency."""
-    from ..engines.events import JOINT_EVENTS
-
     e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
     lines = [
         f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "
@@ -103,8 +103,9 @@ def _summary_png(rec: Recording) -> bytes:
     """One row of the summary: the path, e_s, e2, e3 and the estimate errors (the panels of
     :func:`pfollow.io.plotting.plot_recordings`' summary sheet without the torques), as a
     small PNG for the HTML summary."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # deferred, start-up: matplotlib.figure only when used
 
+    # deferred, start-up: matplotlib only when used
     from .plotting import labelled, plot_error, plot_estimate_errors, plot_path
 
     runs = labelled([rec])
@@ -141,6 +142,7 @@ def recording_html(rec: Recording, figure: bool = True) -> str:
         html.escape(_error_line(rec, e).strip()),
     ]
     if rec.estimate_names and len(rec.t):
+        # deferred, start-up: casadi only when used
         from ..simulation.excitation import parameter_unit
 
         rows = [
@@ -195,6 +197,7 @@ def show(rec: Recording, fps: float = 25.0, speed: float = 1.0, height: int = IN
     """The recording's viewer page inline (:class:`InlineView`): in Jupyter the robot, the
     path and the tool's trace, animated; ``rec.show()`` calls it. The page embeds at most
     :data:`pfollow.io.viewer.MAX_FRAMES` animation frames (a long run plays faster)."""
+    # deferred, start-up: casadi, pinocchio, pydantic ... only when used
     from .viewer import static_page
 
     return InlineView(static_page(rec, fps=fps, speed=speed), height)

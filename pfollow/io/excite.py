@@ -10,7 +10,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..exceptions import PfollowError
+from ..exceptions import InvalidParameter, PfollowError
+from ..interrupts import interrupts_now
 
 if TYPE_CHECKING:  # the command line's start-up imports this module: nothing heavy at the top
     from ..model.excitation_design import ExcitationDesign
@@ -41,8 +42,12 @@ def _source(source: str, frame: str | None, locked: dict[str, float], package_di
     """(robot section, plant section, controller section or None, the model, the source
     experiment's config or None) of ``source``: an experiment configuration, a URDF file or an
     example-robot-data name."""
-    from ..model.robot import Robot
+    from ..model.robot import Robot  # deferred, start-up: numpy, pinocchio only when used
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .config import load_config
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .experiment import load_robot
 
     if Path(source).suffix in CONFIG_SUFFIXES:
@@ -102,7 +107,7 @@ def excitation_config(
     integrated by RK4 at ``dt`` [s] under continuous control, every sample recorded.
     ``compare``: also the same measure on the source configuration's own path-following run
     of the same duration."""
-    from ..exceptions import InvalidParameter
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from ..model.excitation_design import design_excitation
 
     if not (isinstance(periods, int) and periods >= 1):
@@ -152,7 +157,10 @@ def excitation_config(
 def _check_runs(config: dict[str, Any]) -> None:
     """Refuse a configuration that ``pfollow run`` would refuse (a step, a gain or a length
     out of range), by building its experiment as a run does: one line naming the key."""
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .config import ConfigError, parse_config
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .experiment import build_experiment
 
     try:
@@ -165,10 +173,15 @@ def _path_condition_number(source: str, model: Robot, duration: float) -> float 
     """The design's measure (cond of the base regressor, unit-norm columns) on the source
     configuration's own run over ``duration`` [s], from its recorded motion (None if the run
     fails)."""
-    import numpy as np
+    import numpy as np  # deferred, start-up: numpy only when used
 
+    # deferred, start-up: numpy, pinocchio, scipy only when used
     from ..model.identifiability import base_parameters
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from ..model.identification import MotionSamples, condition_number, motion_regressor
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .experiment import build_configured
 
     experiment = build_configured(source, [f"simulation.duration={duration!r}"])
@@ -181,7 +194,7 @@ def _path_condition_number(source: str, model: Robot, duration: float) -> float 
 
 
 def _yaml_text(made: ExcitationConfig, source: str) -> str:
-    import yaml
+    import yaml  # deferred, start-up: yaml only when used
 
     d = made.design
     lines = [
@@ -259,12 +272,12 @@ def _locks(items: list[str]) -> dict[str, float]:
 
 
 def cmd_excite(args) -> int:
+    # deferred, start-up: casadi, h5py, numpy ... only when used
     from .recording import check_output_path, write_atomically
 
     out = check_output_path(args.output)
     if out.suffix not in CONFIG_SUFFIXES:
         raise ExciteError(f"-o {args.output}: the configuration is written as .yaml or .yml")
-    from ..interrupts import interrupts_now
 
     interrupts_now()  # Ctrl-C from here ends the design at once, nothing written
     made = excitation_config(

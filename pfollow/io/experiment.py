@@ -37,10 +37,12 @@ from ..path.curves import (
 )
 from ..path.timing import TimingLaw
 from ..planning.feasibility import SINGULARITY_THRESHOLD, PathPlan, default_limits, plan_path
+from ..progress import progress_bar
 from ..schema import BuildContext
+from ..simulation.excitation import excitation_of
 from ..simulation.simulator import SimulationResult, Simulator
 from .builders import build_curve, config_keys, load_robot, plant_robot
-from .config import ConfigError, ExperimentConfig, TrajectoryConfig
+from .config import ConfigError, ExperimentConfig, TrajectoryConfig, load_config, parse_config
 from .keys import PARAMETER_KEYS
 
 
@@ -146,7 +148,6 @@ class Experiment:
         sim = self.config.simulation
         if progress != "auto":
             return self._run(progress)
-        from ..progress import progress_bar
 
         fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]"
         with progress_bar(sim.duration, self.name, "s", bar_format=fmt) as bar:
@@ -182,7 +183,7 @@ class ExperimentResult(SimulationResult):
     def recording(self):
         """This result as a :class:`~pfollow.io.recording.Recording` (names, units, the true
         parameters and the configuration from :attr:`experiment`)."""
-        from .recording import recording_from_result
+        from .recording import recording_from_result  # deferred, start-up: h5py only when used
 
         return recording_from_result(self, self.experiment)
 
@@ -375,8 +376,6 @@ def build_plant(config: ExperimentConfig, model: Robot, base_dir: str | Path = "
 def build_configured(config_path: str | Path, overrides: list[str]) -> Experiment:
     """The experiment of the config file ``config_path`` with its ``--set`` overrides;
     errors name the config file (the commands' way to build)."""
-    from .config import load_config
-
     config = load_config(config_path, overrides)
     try:
         return build_experiment(config, Path(config_path).parent)
@@ -388,9 +387,6 @@ def excitation(recording, window: float | None = None, experiment: Experiment | 
     """The excitation of ``recording``'s unknown parameters
     (:func:`pfollow.simulation.excitation.excitation_of`) over windows of ``window`` seconds;
     ``experiment`` is the run's, rebuilt from the recording's configuration when not given."""
-    from ..simulation.excitation import excitation_of
-    from .config import parse_config
-
     if experiment is None:
         experiment = build_experiment(parse_config(recording.config, "recording"), "/")
     return excitation_of(recording, experiment, window)

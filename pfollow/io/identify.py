@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..exceptions import InvalidParameter, ModelError
+from ..extras import require_extra
+from ..interrupts import interrupts_now
 
 if TYPE_CHECKING:  # the command line's start-up imports this module: nothing heavy at the top
     from ..model.consistent import ConsistentIdentification
@@ -75,7 +77,7 @@ class IdentificationReport:
     def body_table(self) -> str:
         """Each body's mass [kg] and centre of mass [m] (its joint's frame) of the consistent
         estimate, the URDF's and, where known, the truth; and lambda_min of its pseudo-inertia."""
-        import numpy as np
+        import numpy as np  # deferred, start-up: numpy only when used
 
         def mass_com(pi):
             body = np.asarray(pi).reshape(-1, 10)
@@ -140,8 +142,13 @@ class IdentificationReport:
 
 def _robots(rec: Recording, source: str):
     """(model, plant robot) that a recording names (its resolved configuration)."""
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .config import ConfigError, parse_config
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .experiment import build_plant, load_robot
+
+    # deferred, start-up: casadi, h5py, numpy ... only when used
     from .recording import RecordingError
 
     try:
@@ -169,10 +176,15 @@ def identify_recordings(
     standard parameters, physically consistent (:func:`pfollow.model.identify_consistent`).
     Recordings of different robots, without samples or unevenly spaced are refused, naming
     the file."""
-    import numpy as np
+    import numpy as np  # deferred, start-up: numpy only when used
 
+    # deferred, start-up: numpy, pinocchio, scipy only when used
     from ..model.identifiability import base_parameters
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from ..model.identification import filtered_motion, identify_base
+
+    # deferred, start-up: casadi, h5py, numpy ... only when used
     from .recording import Recording, RecordingError, load_recording
 
     if not recordings:
@@ -212,10 +224,12 @@ def identify_recordings(
     )
     if not consistent:
         return report
-    from dataclasses import replace
 
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from ..model.consistent import identify_consistent
-    from ..model.inertia import body_names
+    from ..model.inertia import body_names  # deferred, start-up: numpy, pinocchio only when used
+
+    # deferred, start-up: numpy, pinocchio only when used
     from ..model.urdf_inertials import body_parts
 
     try:
@@ -278,7 +292,7 @@ def add_identify_parser(sub) -> None:
 
 
 def cmd_identify(args) -> int:
-    from ..extras import require_extra
+    # deferred, start-up: casadi, h5py, numpy ... only when used
     from .recording import check_output_folder, check_output_path, write_atomically
 
     consistent = args.consistent or args.urdf_out is not None
@@ -286,7 +300,6 @@ def cmd_identify(args) -> int:
         require_extra("consistent identification (--consistent, --urdf-out)", "identify")
     out = check_output_folder(Path(args.output))
     urdf_out = None if args.urdf_out is None else check_output_path(args.urdf_out)
-    from ..interrupts import interrupts_now
 
     interrupts_now()  # Ctrl-C from here ends the identification at once, nothing written
     report = identify_recordings(
@@ -319,6 +332,7 @@ def cmd_identify(args) -> int:
 def write_identified_urdf(report: IdentificationReport) -> bytes:
     """The URDF of the report's robot with the consistent estimate's inertias
     (:func:`pfollow.model.urdf_inertials.urdf_with_inertials`), as bytes."""
+    # deferred, start-up: numpy, pinocchio only when used
     from ..model.urdf_inertials import urdf_with_inertials
 
     if report.consistent is None:

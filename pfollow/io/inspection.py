@@ -18,7 +18,7 @@ import pinocchio as pin
 from ..exceptions import InvalidInertia, ModelError
 from ..model.inertia import body_names, check_inertia, check_urdf_inertials
 from ..model.meshes import resolve_mesh
-from ..model.robot import check_arm
+from ..model.robot import Robot, check_arm
 from ..model.urdf_files import locate_urdf
 from ..model.urdf_native import native_call
 
@@ -131,7 +131,7 @@ def _captured_log(name: str):
 
 def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
     """Inspect the URDF file or example-robot-data robot ``robot``."""
-    import yourdfpy
+    import yourdfpy  # deferred, start-up: yourdfpy only when used
 
     urdf, dirs = locate_urdf(robot)
     dirs = [*package_dirs, *dirs]
@@ -215,8 +215,7 @@ def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
 def identifiability_report(robot: str, package_dirs: list[str] = ()) -> str:
     """The base parameters of ``robot`` (:func:`pfollow.model.identifiability.base_parameters`)
     as text: the rank, each identifiable combination, the parameters that act in none."""
-    from ..model.identifiability import base_parameters
-    from ..model.robot import Robot
+    from ..model.identifiability import base_parameters  # deferred, start-up: scipy only when used
 
     urdf, dirs = locate_urdf(robot)
     model = native_call(f"{urdf}: not a valid URDF", lambda: pin.buildModelFromUrdf(str(urdf)))

@@ -26,6 +26,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from .recording import OutputError, Recording, check_output_path, write_atomically
 
@@ -96,8 +97,6 @@ def _array(labels: list[str], values: np.ndarray) -> dict:
 
 def _quaternion(R: np.ndarray) -> dict:
     """(x, y, z, w) of a rotation matrix (Pinocchio's, unit and with w >= 0)."""
-    import pinocchio as pin
-
     x, y, z, w = pin.Quaternion(np.asarray(R, float)).normalized().coeffs()
     if w < 0:
         x, y, z, w = -x, -y, -z, -w
@@ -120,7 +119,7 @@ def write_mcap(rec: Recording, target: str | Path) -> Path:
     """Write ``rec`` (a :class:`~pfollow.io.recording.Recording`) as MCAP with ROS 2 messages
     at ``target`` (the module's topics). Raises :class:`OutputError` when it cannot be
     written; nothing is left behind then."""
-    from mcap_ros2.writer import Writer
+    from mcap_ros2.writer import Writer  # deferred, start-up: mcap_ros2.writer only when used
 
     target = check_output_path(target)  # a file name, in a folder that takes a write
     q = _joint_positions(rec)

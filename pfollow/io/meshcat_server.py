@@ -17,14 +17,16 @@ PORT_IN_USE = 3
 
 
 def _bridge(port: int | None):
-    import tornado.ioloop
+    import tornado.ioloop  # deferred, start-up: tornado.ioloop only when used
+
+    # deferred, start-up: meshcat.servers.tree only when used
     from meshcat.servers.tree import SceneTree
     from meshcat.servers.zmqserver import (
         DEFAULT_FILESERVER_PORT,
         DEFAULT_ZMQ_PORT,
         ZMQWebSocketBridge,
         find_available_port,
-    )
+    )  # deferred, start-up: meshcat.servers.zmqserver only when used
 
     class LoopbackBridge(ZMQWebSocketBridge):
         def __init__(self, port):  # the parent's __init__, bound to HOST

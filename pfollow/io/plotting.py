@@ -115,7 +115,7 @@ def plot_tracking_error(runs: Runs, ax) -> None:
 def estimate_units(runs: Runs) -> list[str]:
     """The units of the runs' estimates, in order of appearance (kg, kg m, kg m^2, N m; an
     estimate whose unit is not known by its name under "")."""
-    from ..simulation.excitation import parameter_unit
+    from ..simulation.excitation import parameter_unit  # deferred, start-up: casadi only when used
 
     units: list[str] = []
     for _, rec in runs:
@@ -129,7 +129,7 @@ def estimate_units(runs: Runs) -> list[str]:
 def plot_estimate_errors(runs: Runs, ax, unit: str | None = None) -> None:
     """a_hat - a for each unknown parameter of the unit ``unit`` (Figs. 5, 7, 10; all of them
     when None), labelled by parameter (and run, when several)."""
-    from ..simulation.excitation import parameter_unit
+    from ..simulation.excitation import parameter_unit  # deferred, start-up: casadi only when used
 
     drawn = 0
     for label, rec in runs:
@@ -272,7 +272,7 @@ def plot_excitation(ex, out_dir: str | Path, title: str = "") -> list[Path]:
     against time, their ratio, and the estimate errors below them; ``direction.png``: the
     least excited direction of the whole run's W, by parameter. ``ex`` is an
     :class:`~pfollow.simulation.excitation.Excitation`."""
-    from ..simulation.excitation import short_name
+    from ..simulation.excitation import short_name  # deferred, start-up: casadi only when used
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -17,11 +17,14 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from .. import __version__
 from ..engines.events import JOINT_EVENTS
 from ..engines.series import RECORDED
 from ..exceptions import InvalidParameter, PfollowError
 from ..model.consistency import Consistency
 from ..simulation.engine_report import EngineReport
+from .config import ConfigError, safe_yaml
+from .display import recording_html, show, summary_lines
 from .record import RecordingData
 
 FORMAT_VERSION = 1
@@ -150,31 +153,23 @@ class Recording(RecordingData):
 
     def plot(self, out_dir: str | Path) -> list[Path]:
         """Write the standard figures to ``out_dir`` (see :mod:`pfollow.io.plotting`)."""
-        from .plotting import plot_recording
+        from .plotting import plot_recording  # deferred, start-up: matplotlib only when used
 
         return plot_recording(self, out_dir)
 
     def show(self, fps: float = 25.0, speed: float = 1.0):
         """The viewer page inline in a notebook (:func:`pfollow.io.display.show`)."""
-        from .display import show
-
         return show(self, fps=fps, speed=speed)
 
     def __repr__(self) -> str:
-        from .display import summary_lines
-
         return "\n".join(["<Recording>", *summary_lines(self)])
 
     def _repr_html_(self) -> str:
-        from .display import recording_html
-
         return recording_html(self)
 
 
 def recording_from_result(result, experiment) -> Recording:
     """Pack a :class:`SimulationResult` of an :class:`Experiment` as a :class:`Recording`."""
-    from .. import __version__
-
     model = experiment.model.model
     joints = [model.names[j] for j in range(1, model.njoints)]
     units = experiment.model.velocity_units
@@ -485,8 +480,6 @@ def _attribute(attrs: dict, key: str, kind: type, path: Path):
 
 
 def _config_attribute(attrs: dict, path: Path) -> dict:
-    from .config import ConfigError, safe_yaml
-
     text = _attribute(attrs, "config", str, path)
     if text is None:
         return {}

@@ -26,6 +26,7 @@ import pinocchio as pin
 from ..exceptions import PfollowError
 from ..model.robot import Robot
 from ..path.curves import Curve
+from .builders import build_curve, load_robot
 from .config import ConfigError, parse_config
 
 if TYPE_CHECKING:  # a type only: Recording.show() reaches this module through display
@@ -83,7 +84,7 @@ class MeshcatServer:
 
     def visualizer(self):
         """A ``meshcat.Visualizer`` connected to this server."""
-        import meshcat
+        import meshcat  # deferred, start-up: meshcat only when used
 
         with contextlib.redirect_stdout(io.StringIO()):  # it prints the URL itself
             return meshcat.Visualizer(zmq_url=self.zmq_url)
@@ -120,8 +121,6 @@ def _check_port_free(port: int) -> None:
 def scene_inputs(rec: Recording) -> tuple[Robot, Curve | None]:
     """The robot and the path a recording names (its resolved configuration; no path for a
     joint trajectory)."""
-    from .builders import build_curve, load_robot
-
     source = rec.path or "recording"
     if len(rec.t) == 0:
         raise ViewerError(
@@ -170,9 +169,13 @@ def build_scene(
     """Draw the recording into the Meshcat visualizer ``vis`` and return its animation: the
     path (for a joint trajectory, the tool's desired trace p(q_d(t)) instead, and no foot
     point), the tool's trace, the arm."""
-    from meshcat import geometry as g
-    from meshcat.animation import Animation
+    from meshcat import geometry as g  # deferred, start-up: meshcat only when used
+    from meshcat.animation import Animation  # deferred, start-up: meshcat.animation only when used
+
+    # deferred, start-up: pinocchio.visualize only when used
     from pinocchio.visualize import MeshcatVisualizer
+
+    # deferred, start-up: pinocchio.visualize.meshcat_visualizer only when used
     from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
 
     if not (fps > 0 and speed > 0):
@@ -283,7 +286,7 @@ def serve(
         build_scene(vis, rec, robot, curve, fps=fps, speed=speed)
         announce(f"pfollow: viewer at {server.web_url} (Ctrl-C to stop)")
         if open_browser:
-            import webbrowser
+            import webbrowser  # deferred, start-up: webbrowser only when used
 
             webbrowser.open(server.web_url, new=2)
         while server.process is not None and server.process.poll() is None:

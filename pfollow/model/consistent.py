@@ -90,7 +90,7 @@ def identify_consistent(
     :class:`InvalidParameter` for too few samples, :class:`PfollowError` when the solver
     fails."""
     require_extra("consistent identification", "identify", IDENTIFY_PACKAGES)
-    import cvxpy as cp
+    import cvxpy as cp  # deferred, the identify extra may be missing; start-up
 
     friction = tuple(friction)
     nb, nv = robot.model.njoints - 1, robot.nv

@@ -83,7 +83,7 @@ def design_excitation(
     ``starts`` random starts (``seed``). Raises :class:`InvalidParameter` for bad arguments,
     an arm with continuous joints or without velocity and effort limits, and limits that no
     start can keep (``limits``)."""
-    from scipy.optimize import minimize
+    from scipy.optimize import minimize  # deferred, start-up: scipy.optimize only when used
 
     if robot.nq != robot.nv:
         raise InvalidParameter(

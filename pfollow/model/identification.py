@@ -79,7 +79,7 @@ def filtered_motion(
     """v and u through the same zero-phase Butterworth low-pass of ``cutoff`` [Hz], the
     acceleration by central differences of the filtered v, ``edge`` samples cut at each end
     (default: three periods of the cutoff). ``t`` must be evenly spaced [s]."""
-    from scipy.signal import butter, filtfilt
+    from scipy.signal import butter, filtfilt  # deferred, start-up: scipy.signal only when used
 
     t, q, v, u = (np.asarray(x, dtype=float) for x in (t, q, v, u))
     if t.ndim != 1 or len(t) < 3 or not (len(q) == len(v) == len(u) == len(t)):

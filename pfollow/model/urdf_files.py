@@ -19,6 +19,7 @@ __all__ = ["example_urdf", "locate_urdf", "lock_reference"]
 def example_urdf(name: str) -> tuple[Path, list[str]]:
     """The URDF of an example-robot-data robot and the package directory its
     ``package://example-robot-data/...`` mesh URIs resolve from."""
+    # deferred, start-up: example_robot_data.robots_loader only when used
     from example_robot_data.robots_loader import ROBOTS, RobotLoader, getModelPath
 
     if name not in ROBOTS:

@@ -30,8 +30,10 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+import pinocchio as pin
 from pydantic import Field
 
+from ..engines.codegen import cache_dir
 from ..exceptions import InvalidParameter
 from ..model.limits import JointLimits, joint_limits
 from ..path.curves import project
@@ -98,7 +100,7 @@ class _HermitePath:
     of q, dq/ds and d2q/ds2 at the walk's points (exact at them, the derivatives too)."""
 
     def __init__(self, path: JointPath):
-        from scipy.interpolate import BPoly  # here: scipy.interpolate costs start-up time
+        from scipy.interpolate import BPoly  # deferred, start-up: scipy.interpolate
 
         y = np.stack([path.q, path.dq_ds, path.d2q_ds2], axis=1)
         self._q = BPoly.from_derivatives(path.s, y)
@@ -146,10 +148,9 @@ def solve_time_optimal(
     the grid of its points) within ``limits`` times their margins, checked at the control
     period ``dt`` [s]. Raises :class:`InvalidParameter` naming ``start_speed`` or
     ``end_speed`` when toppra finds no feasible profile (with the largest it could take)."""
-    import pinocchio as pin
-    import toppra
-    import toppra.algorithm
-    import toppra.constraint as tc
+    import toppra  # deferred, start-up: toppra only when used
+    import toppra.algorithm  # deferred, start-up: toppra.algorithm only when used
+    import toppra.constraint as tc  # deferred, start-up: toppra.constraint only when used
 
     toppra.setup_logging("CRITICAL")
     t0 = time.perf_counter()
@@ -248,8 +249,6 @@ def _profile(s: np.ndarray, sd: np.ndarray) -> PiecewiseQuadratic:
 def _control_rate_check(timing, hermite, robot, limits, dt, margins) -> dict[str, float]:
     """The largest ratio to each margin-scaled limit (not rescaled: the limits the profile
     must keep), sampled every dt along the profile (at most :data:`MAX_CHECK_SAMPLES`)."""
-    import pinocchio as pin
-
     period = max(dt, timing.duration / MAX_CHECK_SAMPLES)
     times = np.r_[np.arange(0.0, timing.duration, period), timing.duration]
     s, sd, sdd = timing.sample(times)
@@ -406,8 +405,6 @@ def _key(path: JointPath, limits: JointLimits, dt, margins, start_speed, end_spe
 
 
 def _cache_file(key: str) -> Path:
-    from ..engines.codegen import cache_dir
-
     return cache_dir() / "time_optimal" / f"{key}.npz"
 
 

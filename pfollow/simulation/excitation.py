@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..constants import lift_constants
 from ..exceptions import InvalidParameter
 
 EXCITED_RATIO = 1e-8
@@ -188,9 +189,8 @@ def regressor_along(experiment, recording) -> np.ndarray:
     ``recording`` (N x nv x k), the reference recomputed from the recorded (t, q, v) and
     foot point by the stages' expressions on the symbolic arm, mapped over all samples in
     one call."""
-    from ..constants import lift_constants
-    from ..engines.arm import CheckedArms
-    from ..engines.cascade import controller_function
+    from ..engines.arm import CheckedArms  # deferred, start-up: pinocchio only when used
+    from ..engines.cascade import controller_function  # deferred, start-up: pydantic only when used
 
     ctl = experiment.simulator.controller
     par = ctl.dynamic.parametrization

@@ -12,14 +12,19 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ..control import PathFollowingController
+from ..engines.compiled import CompiledEngine
 from ..engines.events import JOINT_EVENTS
 from ..engines.loop import LoopSettings
+from ..engines.pinocchio import PinocchioEngine
 from ..engines.rows import split_rows
 from ..engines.series import RECORDED, width, with_recorded_series
 from ..engines.stability import DampingBound, damping_bound
 from ..exceptions import (
     InvalidParameter,
+    ModelError,
+    NoSymbolicForm,
     PfollowError,
+    ProjectionError,
     SimulationError,
 )
 from ..model.plant import Plant
@@ -288,8 +293,6 @@ class Simulator:
         on first use (the compiled engine hands over to it where native code cannot say
         why a step failed)."""
         if self._pinocchio is None:
-            from ..engines.pinocchio import PinocchioEngine
-
             self._pinocchio = PinocchioEngine(self.loop_settings())
         return self._pinocchio
 
@@ -319,9 +322,6 @@ class Simulator:
         if self.engine == "pinocchio" or self._fallback:
             return None
         if self._compiled is None:
-            from ..engines.compiled import CompiledEngine
-            from ..exceptions import ModelError, NoSymbolicForm
-
             try:
                 self._compiled = CompiledEngine(self.loop_settings(), self.pinocchio_engine)
             except (NoSymbolicForm, ModelError) as exc:
@@ -332,8 +332,6 @@ class Simulator:
         return self._compiled
 
     def _run_compiled(self, engine, q, v, a, s0, n_steps, record_every, progress):
-        from ..exceptions import ProjectionError
-
         wall0 = time.perf_counter()
         kinematic = self.controller.kinematic  # the first foot point as the pinocchio engine
         try:  # finds it, with its sampled fallback, on the controller's model

@@ -5,7 +5,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from ..exceptions import InvalidParameter
+from ..interrupts import interrupts_now
 from ..io.exit_status import EXIT_INTERRUPTED
+from .extra import require_study
 
 
 def add_sweep_parser(sub) -> None:
@@ -49,10 +52,10 @@ def _cluster_options(parser, folder: str, resume: str) -> None:
 
 
 def cmd_sweep(args) -> int:
-    from ..exceptions import InvalidParameter
-    from ..interrupts import interrupts_now
-    from .extra import require_study
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .spec import load_sweep_file
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .sweep import load_sweep, run_sweep
 
     require_study("pfollow sweep")
@@ -92,9 +95,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_tune(args) -> int:
-    from ..exceptions import InvalidParameter
-    from ..interrupts import interrupts_now
-    from .extra import require_study
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .tune import load_tune_file, run_tuning
 
     require_study("pfollow tune")
@@ -129,10 +130,11 @@ def cmd_tune(args) -> int:
 def _study_options(args, folder: Path) -> Path:
     """The output folder (checked writable, created) after the scheduler's address is checked
     to be one (tcp://HOST:PORT), both before a cluster starts."""
-    from ..exceptions import InvalidParameter
+    # deferred, start-up: casadi, h5py, numpy ... only when used
     from ..io.recording import check_output_folder
 
     if args.scheduler is not None:
+        # deferred, the study extra may be missing; start-up
         from distributed.comm import parse_address, parse_host_port
 
         try:

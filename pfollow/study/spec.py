@@ -14,11 +14,13 @@ keep: summary                          # summary | recordings
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 from pathlib import Path
 from typing import Any, Literal
 
+import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..io.config import ConfigError, apply_overrides, parse_config, read_yaml
@@ -182,8 +184,6 @@ def with_absolute_paths(config: dict[str, Any], base_dir: Path) -> dict[str, Any
     """A copy of the configuration mapping with its file names (``robot.urdf``,
     ``robot.package_dirs``, a spline's ``path.points`` file) made absolute from
     ``base_dir``, so that it reads the same files wherever it is written."""
-    import copy
-
     data = copy.deepcopy(config)
 
     def absolute(name: str) -> str:
@@ -214,8 +214,6 @@ def with_values(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
     """A deep copy of the configuration mapping ``base`` with the dotted keys set. A key may
     end in ``[i]`` to set one entry of a list (``controller.dynamic.initial_estimates[0]``);
     the list must be in the base configuration."""
-    import copy
-
     data = copy.deepcopy(base)
     plain = {}
     for key, value in values.items():
@@ -238,6 +236,4 @@ def with_values(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
 
 
 def _yaml(value: Any) -> str:
-    import yaml
-
     return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()

@@ -10,6 +10,7 @@ mid-run has its point re-run elsewhere by Dask.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import math
@@ -25,9 +26,14 @@ from typing import Any, NamedTuple
 
 import yaml
 
+from .. import __version__
 from ..exceptions import InvalidParameter, PfollowError
-from ..io.config import ConfigError
+from ..io.config import ConfigError, parse_config
+from ..io.display import sweep_html
+from ..io.experiment import build_experiment
+from ..progress import progress_bar
 from .extra import require_study
+from .metrics import metric_values
 from .points import sweep_points
 from .spec import Sweep, with_values
 
@@ -75,8 +81,6 @@ class SweepSummary(NamedTuple):
     and points the cluster lost (``error``, run again by a resume)."""
 
     def _repr_html_(self) -> str:
-        from ..io.display import sweep_html
-
         return sweep_html(self)
 
     def not_complete(self) -> str:
@@ -106,10 +110,8 @@ def run_values(
     folder: str,
 ) -> dict[str, Any]:  # fmt: skip
     """Run the configuration ``base`` with the dotted keys ``values`` set; its row."""
-    from ..io.config import parse_config
-    from ..io.experiment import build_experiment
+    # deferred, start-up: h5py only when used
     from ..io.recording import recording_from_result, save_recording
-    from .metrics import metric_values
 
     row: dict[str, Any] = {"point": index, **{k: _cell(v) for k, v in values.items()}}
     started = time.perf_counter()
@@ -182,8 +184,6 @@ def _same_values(row: dict, values: dict) -> bool:
 def study_identity(sweep: Sweep) -> str:
     """A hash of the resolved study (its axes, metrics and base configuration): a folder's
     rows belong to the study whose identity its about.json records."""
-    import hashlib
-
     data = {"spec": sweep.spec.model_dump(mode="json"), "base": sweep.base}
     text = json.dumps(data, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -231,7 +231,6 @@ def run_sweep(
     ``announce`` receives the cluster's description."""
     if progress is not None:
         return _run_sweep(sweep, folder, workers, scheduler, resume, progress, announce)
-    from ..progress import progress_bar
 
     with progress_bar(None, "sweep", "run") as bar:
         update = (lambda done, total: None) if bar is None else _updater(bar)
@@ -312,7 +311,9 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
     ``scheduler``, else of a new local cluster of ``workers`` processes (one per core by
     default) on 127.0.0.1."""
     require_study("a study on Dask")
-    import dask
+    import dask  # deferred, the study extra may be missing; start-up
+
+    # deferred, the study extra may be missing; start-up
     from distributed import Client, LocalCluster
 
     cluster = None
@@ -358,10 +359,10 @@ def _preload() -> list[str]:
     """Import what a run needs on a worker (a second and more), as the cluster starts
     rather than inside the first run; the worker's settings that slow a run
     (:data:`LOCAL_WORKER_CONFIG`), by name."""
-    import dask
+    import dask  # deferred, the study extra may be missing; start-up
 
+    # deferred, start-up: h5py only when used
     from ..io import experiment, recording  # noqa: F401
-    from . import metrics  # noqa: F401
 
     slow = []
     if dask.config.get("distributed.worker.profile.enabled", False):
@@ -395,7 +396,7 @@ def _as_completed(client, futures: list, address: str):
     """The futures as they finish; while none finishes for :data:`WORKERLESS_NOTICE` seconds
     and the scheduler has no worker, say so once on stderr (the sweep waits for a worker to
     join: Ctrl-C stops it, and --resume goes on later)."""
-    from distributed import wait
+    from distributed import wait  # deferred, the study extra may be missing; start-up
 
     pending, told = set(futures), False
     while pending:
@@ -428,7 +429,7 @@ def write_table(folder: Path, rows: dict[int, dict]) -> None:
     file written whole to a temporary name and renamed (a crash never leaves half a table).
     During a sweep it is rewritten every :data:`TABLE_INTERVAL` seconds, so that after a
     kill -9 it is at most that far behind the log."""
-    import pandas as pd
+    import pandas as pd  # deferred, the study extra may be missing; start-up
 
     frame = pd.DataFrame([rows[i] for i in sorted(rows)])
     _atomic(folder / TABLE[0], lambda path: frame.to_csv(path, index=False))
@@ -454,7 +455,7 @@ def load_sweep(folder: str | Path):
     """The results of the sweep in ``folder`` as a pandas DataFrame, a row per finished run
     (from its log, so that a sweep still running or interrupted reads as far as it got)."""
     require_study("reading a sweep", ("pandas", "pyarrow"))
-    import pandas as pd
+    import pandas as pd  # deferred, the study extra may be missing; start-up
 
     folder = Path(folder)
     rows = finished_points(folder)
@@ -464,8 +465,6 @@ def load_sweep(folder: str | Path):
 
 
 def _describe_sweep(sweep: Sweep, folder: Path) -> None:
-    from .. import __version__
-
     (folder / "sweep.yaml").write_text(
         yaml.safe_dump(sweep.spec.model_dump(mode="json"), sort_keys=False)
     )

@@ -27,6 +27,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from contextlib import ExitStack
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
@@ -36,9 +37,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..exceptions import PfollowError
 from ..io.config import ConfigError, parse_config, read_yaml
+from ..progress import progress_bar
 from .extra import require_study
 from .metrics import METRICS
 from .spec import read_base, with_absolute_paths, with_values
+from .sweep import run_values, session
 
 
 class SearchKey(BaseModel):
@@ -76,7 +79,7 @@ class SearchKey(BaseModel):
         return self
 
     def distribution(self):
-        import optuna
+        import optuna  # deferred, the study extra may be missing; start-up
 
         if self.choice is not None:
             return optuna.distributions.CategoricalDistribution(self.choice)
@@ -227,7 +230,9 @@ def _storage(path: Path):
     SQLite one costs about a second (alembic loads every migration of optuna's schema)."""
     if path.name == LEGACY_DATABASE:
         return f"sqlite:///{path}"
-    from optuna.storages import JournalStorage
+    from optuna.storages import JournalStorage  # deferred, the study extra may be missing; start-up
+
+    # deferred, the study extra may be missing; start-up
     from optuna.storages.journal import JournalFileBackend
 
     return JournalStorage(JournalFileBackend(str(path)))
@@ -244,10 +249,8 @@ def run_tuning(
     """Run the study to ``trials`` finished trials, ``len(workers)`` at a time on the
     cluster; write best.yaml and the figures."""
     require_study("a tuning")
-    import optuna
-    from distributed import wait
-
-    from .sweep import run_values, session
+    import optuna  # deferred, the study extra may be missing; start-up
+    from distributed import wait  # deferred, the study extra may be missing; start-up
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     folder = Path(folder)
@@ -290,7 +293,6 @@ def run_tuning(
         if announce is not None:
             announce(info)
         width = max(1, len(client.scheduler_info()["workers"]))
-        from ..progress import progress_bar
 
         bar = stack.enter_context(progress_bar(spec.trials, "tuning", "trial", initial=finished))
         try:
@@ -329,7 +331,7 @@ def run_tuning(
 
 def _finish(study, trial, future, spec: TuneSpec, log) -> None:
     """Tell the study a finished trial's objective and constraint violations."""
-    import optuna
+    import optuna  # deferred, the study extra may be missing; start-up
 
     try:
         row = future.result()
@@ -351,7 +353,7 @@ def _finish(study, trial, future, spec: TuneSpec, log) -> None:
 
 def _best(study):
     """The best trial whose constraints all hold, or None."""
-    import optuna
+    import optuna  # deferred, the study extra may be missing; start-up
 
     feasible = [
         t for t in study.get_trials(states=[optuna.trial.TrialState.COMPLETE])
@@ -364,9 +366,10 @@ def _best(study):
 
 
 def _figures(study, folder: Path) -> None:
-    import warnings
-
+    # deferred, start-up: matplotlib.pyplot only when used
     import matplotlib.pyplot as plt  # optuna draws with pyplot, on whatever backend is set
+
+    # deferred, the study extra may be missing; start-up
     from optuna.visualization.matplotlib import plot_optimization_history, plot_param_importances
 
     figures = {"history.png": plot_optimization_history, "importances.png": plot_param_importances}

@@ -68,6 +68,7 @@ class Parametrization(ABC):
     def torque(self, q, v, v_ref, a_ref, a_hat) -> tuple[np.ndarray, np.ndarray]:
         """(tau_known + Y1 a_hat, Y1): :meth:`symbolic_torque` and its Jacobian in a_hat on
         Pinocchio's numbers at (q, v, v_ref, a_ref)."""
+        # deferred, start-up: model/ loads no engine (the one import back up, extending.md)
         from ...engines.evaluators import evaluate_measured
 
         def expressions(arm, qs, vs, vr, ar, a):

@@ -23,7 +23,7 @@ class BaseParametrization(StandardParameters):
     """
 
     def __init__(self, model: Robot, names: Sequence[str] | str):
-        from ..identifiability import base_parameters
+        from ..identifiability import base_parameters  # deferred, start-up: scipy only when used
 
         unknown = StandardParameters(model, names).estimate_names
         self.base = base_parameters(model, list(unknown))

@@ -60,7 +60,7 @@ class Spline(Curve):
         self.points = pts
         u = np.concatenate(([0.0], np.cumsum(chords)))
         self.degree = 5 if len(pts) >= 6 else 3
-        from scipy.interpolate import make_interp_spline  # here: it costs start-up time
+        from scipy.interpolate import make_interp_spline  # deferred, start-up: scipy.interpolate
 
         self._g = make_interp_spline(u, pts, k=self.degree)
         # sub-intervals on which one Gauss-Legendre rule is exact to round-off: where the speed
@@ -84,6 +84,7 @@ class Spline(Curve):
         grid = np.unique(
             np.concatenate([np.linspace(a, b, n) for a, b in itertools.pairwise(s_points)])
         )
+        # deferred, start-up: scipy.interpolate
         from scipy.interpolate import make_interp_spline
 
         for _ in range(MAX_REFINEMENTS):

@@ -21,7 +21,7 @@ def tabulated(name: str, grid: np.ndarray, values: np.ndarray) -> Callable[[Any]
     ``grid`` (N values of s), as a function of a CasADi SX expression s (:func:`bspline`)."""
     grid = np.asarray(grid, dtype=float)
     values = np.asarray(values, dtype=float)
-    from scipy.interpolate import make_interp_spline  # here: it costs start-up time
+    from scipy.interpolate import make_interp_spline  # deferred, start-up: scipy.interpolate
 
     return bspline(name, make_interp_spline(grid, values, k=DEGREE))
 

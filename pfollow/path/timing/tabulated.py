@@ -10,6 +10,8 @@ import numpy as np
 if TYPE_CHECKING:
     from scipy.interpolate import BSpline
 
+import casadi as ca
+
 from ...exceptions import InvalidParameter
 from ..curves.table import bspline
 from .base import TimingLaw
@@ -69,7 +71,7 @@ class PiecewiseQuadratic(TimingLaw):
         """The degree-2 B-spline equal to s_d on [t_0, t_N]: knots at the table's knots, its
         coefficients fitted by least squares to two samples per interval (exact to
         round-off, since s_d lies in the spline's space)."""
-        from scipy.interpolate import make_lsq_spline  # here: it costs start-up time
+        from scipy.interpolate import make_lsq_spline  # deferred, start-up: scipy.interpolate
 
         knots = np.r_[self.t[0], self.t[0], self.t, self.t[-1], self.t[-1]]
         mid = 0.5 * (self.t[1:] + self.t[:-1])
@@ -77,8 +79,6 @@ class PiecewiseQuadratic(TimingLaw):
         return make_lsq_spline(x, self.sample(x)[0], knots, k=2)
 
     def expression(self, t):
-        import casadi as ca
-
         if self._spline is None:
             self._spline = bspline("pfollow_timing_table", self.spline())
         t0, t1 = self.t[0], self.t[-1]
