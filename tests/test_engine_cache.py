@@ -112,5 +112,11 @@ def test_the_key_names_every_file_and_refuses_a_robot_without_one(tmp_path):
     moved.write_text(RTR_URDF.read_text() + "\n")
     exp2, _ = _run(_config(moved, duration=0.01))
     assert engine_key(exp2.config, ".", (exp2.model, exp2.plant.robot)) != key
+    renamed = _config(duration=0.01)
+    renamed["name"], renamed["output"] = "another", {"record_every": 5, "compression": "gzip"}
+    exp3, _ = _run(renamed)
+    assert engine_key(exp3.config, ".", (exp3.model, exp3.plant.robot)) == key
+    longer, _ = _run(_config(duration=0.02))
+    assert engine_key(longer.config, ".", (longer.model, longer.plant.robot)) != key
     exp.model.urdf_path = None
     assert engine_key(exp.config, ".", (exp.model, exp.plant.robot)) == ""

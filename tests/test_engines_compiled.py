@@ -113,7 +113,8 @@ def test_failures_are_the_same(case):
 
 def test_cache_and_concurrent_builds(tmp_path):
     """Two processes building the same function at once both succeed, leave one library
-    and no temporary files; a third loads it from the cache."""
+    and no temporary files (the compiler's probe, written by both, is one file); a third
+    loads it from the cache."""
     code = (
         "import casadi as ca, sys; from pfollow.engines.codegen import build; "
         "x = ca.SX.sym('x'); b = build(ca.Function('pfollow_t', [x], [ca.sin(x) * 2]), True); "
@@ -127,7 +128,8 @@ def test_cache_and_concurrent_builds(tmp_path):
     outs = [p.communicate(timeout=120)[0].split() for p in procs]
     assert all(p.returncode == 0 for p in procs)
     assert all(abs(float(o[1]) - 2 * np.sin(0.5)) < 1e-15 for o in outs)
-    assert [f.name for f in tmp_path.iterdir() if not f.name.endswith(".so")] == []
+    kept = {"toolchains.json"}  # the compiler's -march=native probe, kept once
+    assert {f.name for f in tmp_path.iterdir() if not f.name.endswith(".so")} <= kept
     assert len(list(tmp_path.glob("pfollow_t-*.so"))) == 1
     third = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert third.stdout.split()[0] == "True"

@@ -235,10 +235,12 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
 
 def engine_key(config: ExperimentConfig, base_dir: str | Path, robots) -> str:
     """Every input of an experiment's trace, for the engine cache
-    (:mod:`pfollow.engines.engine_cache`): the resolved configuration, and the contents of
-    every file it names (a string of it that is a file, relative to ``base_dir`` or not) and
-    of the ``robots``' URDFs. Empty (nothing cached) when a robot has no URDF file."""
-    dump = config.model_dump(mode="json")
+    (:mod:`pfollow.engines.engine_cache`): the resolved configuration but its ``name``,
+    ``description`` and ``output`` (which no stage reads; the engine keys each recording
+    interval itself), and the contents of every file it names (a string of it that is a
+    file, relative to ``base_dir`` or not) and of the ``robots``' URDFs. Empty (nothing
+    cached) when a robot has no URDF file."""
+    dump = config.model_dump(mode="json", exclude={"name", "description", "output"})
     h = hashlib.sha256(json.dumps(dump, sort_keys=True).encode())
     files = {r.urdf_path for r in robots}
     if None in files:
