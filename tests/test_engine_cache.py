@@ -94,6 +94,11 @@ def test_the_virtual_machine_keeps_its_function_too(cache):
     assert cold.engine.backend == warm.engine.backend == "casadi-vm"
     assert cold.engine.traced and not warm.engine.traced
     np.testing.assert_array_equal(warm.u, cold.u)
+    data["controller"]["dynamic"]["Kd"] = [20.0, 20.0, 20.0]  # another entry, the same code
+    _, other = _run(data)
+    assert other.engine.traced and not np.array_equal(other.u, cold.u)
+    assert len(list((cache / "engines").glob("*.json"))) == 2
+    assert len(list((cache / "engines").glob("*.casadi"))) == 1
 
 
 def test_a_simulator_built_in_python_keeps_nothing(cache):

@@ -43,7 +43,14 @@ from ..interrupts import interruptible, raise_held
 from .arm import CheckedArms
 from .cascade import all_finite, controller_function
 from .codegen import Build, build, find_compiler, toolchain
-from .engine_cache import CachedChunk, CachedEngine, engine_digest, load_engine, store_function
+from .engine_cache import (
+    CachedChunk,
+    CachedEngine,
+    engine_digest,
+    load_engine,
+    load_function,
+    store_function,
+)
 from .events import JOINT_EVENTS
 from .loop import LoopSettings, count_events, diverged, euler_step, rk4_step, warm_start
 from .rows import BufferedFunction, row, row_shapes, split_rows
@@ -333,8 +340,8 @@ class CompiledEngine:
             if found.backend == "c":
                 function = ca.external("pfollow_chunk", found.file)
             else:
-                function = ca.Function.load(found.file)
-        except RuntimeError:  # a library or file that no longer loads: build anew
+                function = load_function(found.file)
+        except (RuntimeError, OSError):  # a library or file that no longer loads: build anew
             return None
         took = time.perf_counter() - t0
         return Build(function, found.backend, found.compiler, found.flags, took, True, found.file)
@@ -345,7 +352,7 @@ class CompiledEngine:
             return
         file = built.library
         if built.backend != "c":
-            file = store_function(self._digest, key, built.function)
+            file = store_function(built.function)
         if not file:
             return
         entry = self._cached or CachedEngine(

@@ -9,7 +9,9 @@ adds what it knows itself (pfollow's own source, the versions of the libraries t
 and evaluate, the step, integrator and control mode, the compiler and its flags) and keeps,
 under the hash of all of it, what a run needs from the trace: the state's layout, the
 constants' values, the model check's mismatches, and per chunk shape the compiled library
-(or, without a compiler, the serialised function for CasADi's virtual machine).
+(or, without a compiler, the serialised function for CasADi's virtual machine, kept by its
+content: about 7 MB for the paper's run, one file for every configuration of the same
+structure, since the numbers are inputs).
 
 Without a key nothing is kept: a :class:`~pfollow.Simulator` built in Python from objects
 has no description of them that could not go stale, and traces as before. An entry that
@@ -34,7 +36,15 @@ import pinocchio
 
 from .codegen import cache_dir
 
-__all__ = ["CachedChunk", "CachedEngine", "engine_digest", "load_engine", "source_fingerprint"]
+__all__ = [
+    "CachedChunk",
+    "CachedEngine",
+    "engine_digest",
+    "load_engine",
+    "load_function",
+    "source_fingerprint",
+    "store_function",
+]
 
 FORMAT = "pfollow-engine-1"
 """The entries' format; a change makes every older entry a miss."""
@@ -130,18 +140,28 @@ def load_engine(digest: str) -> CachedEngine | None:
     return entry if entry.digest == digest else None
 
 
-def store_function(digest: str, shape: tuple[int, int], function: ca.Function) -> str:
-    """Serialise a VM function next to the entry; its file name (empty if not writable)."""
-    target = _entry_file(digest).with_name(f"{digest}-{shape[0]}-{shape[1]}.casadi")
+def store_function(function: ca.Function) -> str:
+    """Serialise a VM function into the cache by its content (one file per distinct function,
+    however many configurations share it: their numbers are inputs); its file name, empty if
+    it cannot be written."""
+    text = function.serialize()
+    target = _entry_file(hashlib.sha256(text.encode()).hexdigest()[:32]).with_suffix(".casadi")
+    if target.is_file():
+        return str(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".casadi")
-        os.close(fd)
-        function.save(tmp)
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
         os.replace(tmp, target)
-    except (OSError, RuntimeError):
+    except OSError:
         return ""
     return str(target)
+
+
+def load_function(file: str) -> ca.Function:
+    """A function :func:`store_function` kept (RuntimeError or OSError if it cannot)."""
+    return ca.Function.deserialize(Path(file).read_text())
 
 
 def _shape(shape: tuple[int, int]) -> str:
