@@ -5,6 +5,9 @@ is traced and checked again while its C, whose numbers are inputs, comes from th
 against a floor measured alternately in the same run: a Python that imports what any
 pfollow command needs (numpy, Pinocchio, CasADi, pydantic, PyYAML, h5py) and does nothing.
 These machines are shared and noisy: compare the ratios and the minima, not one run.
+The commands run from a temporary folder (so ``-m pfollow`` is the installed package, as a
+user runs it) with Python's bytecode cache on (``PYTHONDONTWRITEBYTECODE`` dropped: without
+it every module is compiled from source at every start, 0.15-0.2 s).
 
 Goals (issue 19): --help 0.2 s, check 0.4 s, a warm run 0.5 s.
 
@@ -40,9 +43,9 @@ def commands(out: Path) -> dict[str, list[str]]:
     }
 
 
-def timed(cmd: list[str], env: dict) -> float:
+def timed(cmd: list[str], env: dict, cwd: str) -> float:
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=cwd)
     took = time.perf_counter() - t0
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed: {proc.stderr.strip()[-300:]}")
@@ -56,14 +59,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "PFOLLOW_CACHE_DIR": str(Path(tmp) / "cache")}
         env["PFOLLOW_PROGRESS"] = "0"
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
         cmds = commands(Path(tmp) / "r.h5")
-        timed(cmds["pfollow run, warm"], env)  # the first build: the cache is filled
+        for cmd in cmds.values():  # the first build fills the cache; bytecode is written
+            timed(cmd, env, tmp)
         times: dict[str, list[float]] = {name: [] for name in cmds}
         for k in range(args.repeats):
             for name, cmd in cmds.items():
                 if name.endswith("traced"):
                     cmd = [*cmd, "--set", f"controller.kinematic.Kp={1.0 + 0.01 * (k + 1)}"]
-                times[name].append(timed(cmd, env))
+                times[name].append(timed(cmd, env, tmp))
     floor = min(times["floor (imports only)"])
     print(f"{'command':28s} {'min [s]':>8s} {'median':>8s} {'min / floor':>12s} {'goal':>6s}")
     for name, ts in times.items():

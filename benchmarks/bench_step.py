@@ -116,8 +116,8 @@ def first_builds() -> None:
                     total = time.perf_counter() - t0
                     info = result.engine
                     print(
-                        f"{label:18s} {attempt:15s}: trace {info['symbolic_time']:5.2f} s, "
-                        f"build {info['build_time']:5.2f} s, run {result.wall_time:5.3f} s "
+                        f"{label:18s} {attempt:15s}: trace {info.symbolic_time:5.2f} s, "
+                        f"build {info.build_time:5.2f} s, run {result.wall_time:5.3f} s "
                         f"({result.status}; {total:5.2f} s in all)"
                     )
         finally:
