@@ -124,6 +124,16 @@ class CompiledEngine:
         pinocchio: gives the :class:`~pfollow.engines.pinocchio.PinocchioEngine` of the same
             settings, which a step the native code refuses is handed to.
         chunk_steps: about how many steps one call computes.
+
+    With a :attr:`~pfollow.engines.loop.LoopSettings.cache_key`, an engine built before for
+    the same key comes from the engine cache (:mod:`pfollow.engines.engine_cache`): nothing
+    is traced, checked or generated unless a run asks for a chunk shape it has not built.
+
+    Attributes:
+        check: the largest relative mismatch with Pinocchio per quantity, over every arm
+            (from the cache: as measured when the step was traced).
+        constants: the values of the step's ``constants`` input.
+        symbolic_time: seconds spent tracing the step and checking the model [s].
     """
 
     def __init__(
@@ -153,12 +163,10 @@ class CompiledEngine:
             self.layout = _Layout(robot.nq, robot.nv, ctl.state_size)
             self.estimates = len(ctl.estimate_names)
             self._step = self._step_functions(arm)
-        """The largest relative mismatch with Pinocchio per quantity, over every arm."""
         self.row_shapes = row_shapes(self.layout.nq, self.layout.nv, self.estimates)
         """Each recorded field's per-sample shape, in row order."""
         self.row_width = sum(math.prod(shape) for shape in self.row_shapes.values())
         self.symbolic_time = time.perf_counter() - t0 if self.traced else 0.0
-        """Seconds spent tracing the step and checking the model [s]."""
         self._blocks: dict[tuple[int, int], Build] = {}
 
     def _cache_entry(self) -> tuple[str, CachedEngine | None]:
@@ -214,7 +222,6 @@ class CompiledEngine:
         if self._cached is not None and not np.array_equal(constants, self.constants):
             raise EngineError("the engine cache's constants differ from the trace's")
         self.constants = constants
-        """The values of the step's ``constants`` input."""
         return (
             ca.Function("pfollow_step", [X, P], [X_next, sample], {"cse": True}),
             ca.Function("pfollow_advance", [X, P], [X_next], {"cse": True}),
