@@ -3,6 +3,7 @@ tmpfs, which root cannot bypass), signals during start-up, a closed pipe. Each t
 command line as a subprocess and checks what the user sees and what is kept."""
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -99,16 +100,25 @@ def test_a_name_that_cannot_be_a_file_name_is_refused(tmp_path):
     assert out.returncode == 2 and "expected a file name" in out.stderr
 
 
+@pytest.fixture(scope="module")
+def code_cache(tmp_path_factory):
+    """A cache directory that keeps the compiled code between the cases but not the engine
+    cache's entries, so that every run traces its step (the phase CasADi is exposed in)."""
+    return tmp_path_factory.mktemp("cache")
+
+
 @pytest.mark.parametrize("delay", [0.1, 0.2, 0.3, 0.45, 0.55, 0.6, 0.65])
-def test_ctrl_c_during_start_up_is_one_line(delay, tmp_path):
+def test_ctrl_c_during_start_up_is_one_line(delay, tmp_path, code_cache):
     """At any moment of start-up (imports, loading the robot, tracing, building): CPython can
     swallow a KeyboardInterrupt raised inside an import or turn it into an ImportError, and
     CasADi swallows one raised inside its conversion of an argument, so the command line
     defers SIGINT until start-up is done and holds it while the run builds, until its loop
     is about to start."""
+    shutil.rmtree(code_cache / "engines", ignore_errors=True)
     proc = subprocess.Popen(
         [sys.executable, "-m", "pfollow.cli", "run", str(CONFIG), "-o", tmp_path / "r.h5"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "PFOLLOW_CACHE_DIR": str(code_cache)},
     )  # fmt: skip
     time.sleep(delay)
     os.kill(proc.pid, signal.SIGINT)

@@ -50,8 +50,9 @@ def _targets(module: str, node: ast.Import | ast.ImportFrom, package: bool) -> l
 
 
 def _imports():
-    """(module, target, deferred, the statement's lines) for every import of a pfollow module
-    (those under ``if TYPE_CHECKING`` left out), and every import inside a function."""
+    """(module, target, deferred) for every import of a pfollow module
+    (those under ``if TYPE_CHECKING`` left out), and (module, line, the statement's lines and
+    the comment above it) for every import inside a function."""
     found, in_functions = [], []
     for module, path in MODULES.items():
         source = path.read_text()
@@ -68,7 +69,10 @@ def _imports():
                 for sub in ast.walk(node):
                     if isinstance(sub, ast.Import | ast.ImportFrom):
                         deferred.add(id(sub))
-                        text = lines[sub.lineno - 2 : sub.end_lineno]
+                        first = sub.lineno - 1  # and the comment lines right above it
+                        while first > 0 and lines[first - 1].strip().startswith("#"):
+                            first -= 1
+                        text = lines[first : sub.end_lineno]
                         in_functions.append((module, sub.lineno, text))
         for node in ast.walk(tree):
             if isinstance(node, ast.Import | ast.ImportFrom) and id(node) not in skipped:

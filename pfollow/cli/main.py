@@ -12,8 +12,6 @@ from ..exceptions import PfollowError, PfollowWarning
 from ..interrupts import defer_interrupt, forget_deferred, interrupts_now
 from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
 from ..io.keys import PARAMETER_KEYS
-from .commands import silence_stdout
-from .parser import build_parser
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_USAGE", "main"]
 
@@ -25,6 +23,10 @@ def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _show_warning
     previous = signal.signal(signal.SIGINT, defer_interrupt)
     try:
+        # deferred, start-up: the parser and the commands load once Ctrl-C is deferred (an
+        # interrupt inside an import would be a traceback, or an ImportError)
+        from .parser import build_parser
+
         args = build_parser().parse_args(argv)
         status = args.func(args)
         interrupts_now()  # a Ctrl-C during a short command ends it as one during a long one
@@ -40,6 +42,8 @@ def main(argv: list[str] | None = None) -> int:
         print("pfollow: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. piped into head: the reader left, end quietly
+        from .commands import silence_stdout  # deferred, start-up: loaded with the parser
+
         silence_stdout()
         return 0
     except OSError as exc:  # a file or folder that cannot be read or written where a command

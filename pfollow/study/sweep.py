@@ -329,14 +329,17 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
     else:
         # the workers ignore SIGINT (inherited through their start): a terminal's Ctrl-C goes
         # to the whole process group, and the client alone acts on it; the workers end when
-        # the cluster closes, without a KeyboardInterrupt traceback each
+        # the cluster closes, without a KeyboardInterrupt traceback each. Their logs show only
+        # CRITICAL: as the cluster closes, a worker whose heartbeat meets the closed
+        # scheduler logs an ERROR with a traceback (a race of the shutdown, nothing lost); a
+        # run's own failure is its row's error, and a lost worker the nanny's warning
         ignored = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             with dask.config.set(LOCAL_WORKER_CONFIG):
                 cluster = LocalCluster(
                     n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                     processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                    silence_logs=logging.ERROR,
+                    silence_logs=logging.CRITICAL,
                 )  # fmt: skip
         finally:
             signal.signal(signal.SIGINT, ignored)
