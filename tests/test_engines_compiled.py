@@ -200,7 +200,8 @@ def test_ctrl_c_keeps_what_the_compiled_engine_simulated(tmp_path):
     rec = load_recording(rec_path)
     assert rec.status == "interrupted" and rec.engine.name == "compiled"
     assert rec.engine.backend == "c" and isinstance(rec.engine.cached, bool)
-    assert rec.engine.build_time > 0.0 and rec.engine.symbolic_time > 0.0
+    assert rec.engine.build_time > 0.0  # loading, at least
+    assert (rec.engine.symbolic_time > 0.0) == rec.engine.traced  # 0 when the cache had it
     assert 0.0 <= rec.engine.model_mismatch < 1e-12
     assert 1.0 < rec.t[-1] < 20000
 
