@@ -231,3 +231,19 @@ def test_other_gains_and_payload_reuse_the_built_code(tmp_path, monkeypatch):
     assert np.abs(b.q - a.q).max() > 1e-3  # other numbers, another run
     for key in ("q", "v", "a_hat", "u"):
         np.testing.assert_allclose(getattr(b, key), getattr(ref, key), rtol=0, atol=1e-8)
+
+
+def test_a_cache_write_that_fails_leaves_nothing(tmp_path):
+    """A cache file is whole or absent: a write that fails midway (a full disk) leaves
+    neither the target nor its temporary file; one that succeeds leaves the target alone."""
+    from pfollow.engines.codegen import keep_in_cache
+
+    def full_disk(f):
+        f.write(b"half a file")
+        raise OSError(28, "No space left on device")
+
+    assert keep_in_cache(tmp_path / "entry.json", full_disk) is False
+    assert list(tmp_path.iterdir()) == []
+    assert keep_in_cache(tmp_path / "entry.json", lambda f: f.write(b"{}")) is True
+    assert [p.name for p in tmp_path.iterdir()] == ["entry.json"]
+    assert (tmp_path / "entry.json").read_bytes() == b"{}"

@@ -20,8 +20,10 @@ import shutil
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO
 
 import casadi as ca
 
@@ -67,6 +69,25 @@ def cache_dir() -> Path:
         return Path(env)
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "pfollow"
+
+
+def keep_in_cache(target: Path, write: Callable[[IO[bytes]], object]) -> bool:
+    """Write a cache file atomically: ``write(f)`` into a temporary file beside ``target``,
+    then renamed onto it, so that a reader never sees half a file and two writers leave one.
+    A cache that cannot be written (read-only, full) is skipped, its temporary file removed;
+    whether ``target`` was written."""
+    tmp = None
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".", suffix=target.suffix)
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.replace(tmp, target)
+    except OSError:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        return False
+    return True
 
 
 def find_compiler() -> str | None:
@@ -128,15 +149,7 @@ def _read_probes() -> dict:
 
 
 def _write_probes(data: dict) -> None:
-    folder = cache_dir()
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".json")
-        with os.fdopen(fd, "w") as f:
-            json.dump(data, f)
-        os.replace(tmp, folder / "toolchains.json")
-    except OSError:
-        return
+    keep_in_cache(cache_dir() / "toolchains.json", lambda f: f.write(json.dumps(data).encode()))
 
 
 def _ask_native(cc: str) -> tuple[str, str]:

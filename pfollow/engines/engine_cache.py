@@ -24,9 +24,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-import os
 import sys
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -34,7 +32,7 @@ import casadi as ca
 import numpy as np
 import pinocchio
 
-from .codegen import cache_dir
+from .codegen import cache_dir, keep_in_cache
 
 __all__ = [
     "CachedChunk",
@@ -118,15 +116,8 @@ class CachedEngine:
 
     def save(self) -> None:
         """Write atomically; a cache that cannot be written is skipped."""
-        target = _entry_file(self.digest)
-        try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".json")
-            with os.fdopen(fd, "w") as f:
-                json.dump(asdict(self), f)
-            os.replace(tmp, target)
-        except OSError:
-            return
+        text = json.dumps(asdict(self)).encode()
+        keep_in_cache(_entry_file(self.digest), lambda f: f.write(text))
 
 
 def load_engine(digest: str) -> CachedEngine | None:
@@ -144,19 +135,11 @@ def store_function(function: ca.Function) -> str:
     """Serialise a VM function into the cache by its content (one file per distinct function,
     however many configurations share it: their numbers are inputs); its file name, empty if
     it cannot be written."""
-    text = function.serialize()
-    target = _entry_file(hashlib.sha256(text.encode()).hexdigest()[:32]).with_suffix(".casadi")
-    if target.is_file():
+    text = function.serialize().encode()
+    target = _entry_file(hashlib.sha256(text).hexdigest()[:32]).with_suffix(".casadi")
+    if target.is_file() or keep_in_cache(target, lambda f: f.write(text)):
         return str(target)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".casadi")
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, target)
-    except OSError:
-        return ""
-    return str(target)
+    return ""
 
 
 def load_function(file: str) -> ca.Function:

@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
-import tempfile
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -33,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 from pydantic import Field
 
-from ..engines.codegen import cache_dir
+from ..engines.codegen import cache_dir, keep_in_cache
 from ..exceptions import InvalidParameter
 from ..model.limits import JointLimits, joint_limits
 from ..path.curves import project
@@ -420,24 +418,19 @@ def _load(key: str) -> TimeOptimalProfile | None:
 
 def _store(key: str, profile: TimeOptimalProfile) -> None:
     """Save atomically (a temporary file renamed); a cache that cannot be written is skipped."""
-    target = _cache_file(key)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".npz")
-        with os.fdopen(fd, "wb") as f:
-            np.savez(
-                f,
-                t=profile.timing.t,
-                s=profile.timing.s,
-                s_dot=profile.timing.s_dot,
-                grid=profile.grid,
-                scale=profile.limit_scale,
-                worst_names=np.array(list(profile.worst)),
-                worst=np.array(list(profile.worst.values()), dtype=float),
-            )
-        os.replace(tmp, target)
-    except OSError:
-        return
+    keep_in_cache(
+        _cache_file(key),
+        lambda f: np.savez(
+            f,
+            t=profile.timing.t,
+            s=profile.timing.s,
+            s_dot=profile.timing.s_dot,
+            grid=profile.grid,
+            scale=profile.limit_scale,
+            worst_names=np.array(list(profile.worst)),
+            worst=np.array(list(profile.worst.values()), dtype=float),
+        ),
+    )
 
 
 JointLimitSpec = Literal["urdf", "none"] | list[float]
