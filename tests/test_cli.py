@@ -33,6 +33,24 @@ def test_the_parser_imports_nothing_heavy():
     assert done.returncode == 0 and done.stdout.strip() == "[]", (done.stdout, done.stderr)
 
 
+def test_a_command_collects_garbage_rarely_and_restores_the_collector():
+    """A command's imports leave some 10^5 long-lived objects; at Python's default threshold
+    the collector walked them about 120 times before ``check`` began (0.03-0.04 s). During
+    :func:`pfollow.cli.main.main` it runs a hundred times more rarely, and afterwards the
+    previous thresholds are back."""
+    code = (
+        "import gc, sys; before = gc.get_threshold(); runs = []; "
+        "gc.callbacks.append(lambda phase, info: runs.append(1) if phase == 'start' else None); "
+        "from pfollow.cli.main import main; "
+        f"status = main(['check', {str(CONFIG)!r}]); "
+        "print(status, len(runs), gc.get_threshold() == before, file=sys.stderr)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    status, runs, restored = done.stderr.split()[-3:]
+    assert (status, restored) == ("0", "True"), done.stderr
+    assert int(runs) <= 5, f"{runs} collections during the command (about 120 at 700)"
+
+
 def test_check_prints_resolved_config():
     out = pfollow("check", CONFIG, "--set", "simulation.duration=7")
     assert out.returncode == 0

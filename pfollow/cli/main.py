@@ -4,6 +4,7 @@ status."""
 
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 import warnings
@@ -15,6 +16,13 @@ from ..io.keys import PARAMETER_KEYS
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_USAGE", "main"]
 
+COMMAND_GC_THRESHOLD = 100_000
+"""The cyclic garbage collector's first threshold during a command (Python's default: 700).
+A command's imports allocate some 10^5 objects that live as long as the process, and at the
+default the collector walks them about 130 times before the command starts: 0.03-0.04 s of a
+0.6-s ``pfollow check`` (docs/performance.md). Collections still run, a hundred times more
+rarely; the previous thresholds come back when :func:`main` returns."""
+
 
 def main(argv: list[str] | None = None) -> int:
     """The command line. Heavy modules load inside, so Ctrl-C at any point, start-up
@@ -22,6 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     warnings.showwarning = _show_warning
     previous = signal.signal(signal.SIGINT, defer_interrupt)
+    thresholds = gc.get_threshold()
+    gc.set_threshold(COMMAND_GC_THRESHOLD, *thresholds[1:])
     try:
         # deferred, start-up: the parser and the commands load once Ctrl-C is deferred (an
         # interrupt inside an import would be a traceback, or an ImportError)
@@ -54,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         forget_deferred()
         signal.signal(signal.SIGINT, previous)
+        gc.set_threshold(*thresholds)
 
 
 def _os_error(exc: OSError) -> str:
