@@ -87,3 +87,36 @@ def _array(buffers: dict, name: str, size: tuple[int, int]) -> np.ndarray:
     elif arr.shape != shape:
         raise ValueError(f"buffer {name!r} has shape {arr.shape}, the function needs {shape}")
     return arr
+
+
+def evaluate_samples(function: ca.Function, samples: np.ndarray, chunk: int = 1024):
+    """``function`` (one scalar input, scalar outputs) at each of ``samples``: one array per
+    output, as long as ``samples``, equal to the bit to one ``function.map(len(samples))``.
+
+    A map of ``chunk`` copies runs in place on numpy buffers (:class:`BufferedFunction`), a
+    chunk at a time: a map over all 10^5 samples of a run took longer to build (13 ms) than
+    to run, and its call converted every value through a DM."""
+    if function.n_in() != 1 or any(
+        function.size_in(0) != (1, 1) or function.size_out(k) != (1, 1)
+        for k in range(function.n_out())
+    ):
+        raise ValueError(f"{function.name()}: evaluate_samples needs scalars in and out")
+    samples = np.asarray(samples, dtype=float).ravel()
+    n = len(samples)
+    outputs = [np.empty(n) for _ in range(function.n_out())]
+    if n == 0:
+        return outputs
+    width = min(chunk, n)
+    mapped = function.map(width)
+    buffers: dict[str, np.ndarray] = {}
+    evaluate = BufferedFunction(mapped, buffers)
+    x = buffers[mapped.name_in(0)].reshape(-1)  # views: (width, 1), or (1,) for one copy
+    results = [buffers[mapped.name_out(k)].reshape(-1) for k in range(mapped.n_out())]
+    for start in range(0, n, width):
+        part = samples[start : start + width]
+        x[: len(part)] = part
+        x[len(part) :] = part[-1]  # the last chunk's spare copies repeat its last sample
+        evaluate()
+        for out, res in zip(outputs, results, strict=True):
+            out[start : start + len(part)] = res[: len(part)]
+    return outputs

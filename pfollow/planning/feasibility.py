@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ..control.kinematic import KinematicStage
+from ..engines.rows import evaluate_samples
 from ..exceptions import InvalidParameter, ProjectionError
 from ..model.limits import JointLimits, joint_limits, per_joint_limits
 from ..path.curves import project
@@ -341,17 +342,16 @@ def _timing_samples(stage: KinematicStage, duration: float, dt: float):
     times = np.linspace(0.0, duration, max(n, 2))
     t = ca.SX.sym("t")
     f = ca.Function("pfollow_plan_timing", [t], [stage.symbolic_planned_arc_length(t).s])
-    return times, np.asarray(f.map(len(times))(times), dtype=float).ravel()
+    (s_d,) = evaluate_samples(f, times)
+    return times, s_d
 
 
 def _timing_rates(stage: KinematicStage, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     t = ca.SX.sym("t")
     sample = stage.symbolic_planned_arc_length(t)
     f = ca.Function("pfollow_plan_rates", [t], [sample.s_dot, sample.s_ddot])
-    if len(times) == 0:
-        return np.zeros(0), np.zeros(0)
-    out = f.map(len(times))(times)
-    return np.asarray(out[0], float).ravel(), np.asarray(out[1], float).ravel()
+    s_dot, s_ddot = evaluate_samples(f, times)
+    return s_dot, s_ddot
 
 
 def _first_times(s: np.ndarray, times: np.ndarray, s_d: np.ndarray) -> np.ndarray:
