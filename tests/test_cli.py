@@ -41,9 +41,9 @@ def test_a_command_collects_garbage_rarely_and_restores_the_collector():
     code = (
         "import gc, sys; before = gc.get_threshold(); runs = []; "
         "gc.callbacks.append(lambda phase, info: runs.append(1) if phase == 'start' else None); "
-        "from pfollow.cli.main import main; "
+        "from pfollow.cli.main import main; imported = len(runs); "
         f"status = main(['check', {str(CONFIG)!r}]); "
-        "print(status, len(runs), gc.get_threshold() == before, file=sys.stderr)"
+        "print(status, len(runs) - imported, gc.get_threshold() == before, file=sys.stderr)"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     status, runs, restored = done.stderr.split()[-3:]
