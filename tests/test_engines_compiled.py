@@ -128,7 +128,8 @@ def test_cache_and_concurrent_builds(tmp_path):
     outs = [p.communicate(timeout=120)[0].split() for p in procs]
     assert all(p.returncode == 0 for p in procs)
     assert all(abs(float(o[1]) - 2 * np.sin(0.5)) < 1e-15 for o in outs)
-    kept = {"toolchains.json"}  # the compiler's -march=native probe, kept once
+    # the compiler's -march=native probe, kept once; the stamp of the folder's last pruning
+    kept = {"toolchains.json", "pruned-at"}
     assert {f.name for f in tmp_path.iterdir() if not f.name.endswith(".so")} <= kept
     assert len(list(tmp_path.glob("pfollow_t-*.so"))) == 1
     third = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
@@ -236,7 +237,7 @@ def test_other_gains_and_payload_reuse_the_built_code(tmp_path, monkeypatch):
 def test_a_cache_write_that_fails_leaves_nothing(tmp_path):
     """A cache file is whole or absent: a write that fails midway (a full disk) leaves
     neither the target nor its temporary file; one that succeeds leaves the target alone."""
-    from pfollow.engines.codegen import keep_in_cache
+    from pfollow.cache import keep_in_cache
 
     def full_disk(f):
         f.write(b"half a file")

@@ -9,6 +9,7 @@ import signal
 import sys
 import warnings
 
+from ..cache import cache_limit
 from ..exceptions import PfollowError, PfollowWarning
 from ..interrupts import defer_interrupt, forget_deferred, interrupts_now
 from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
@@ -38,6 +39,7 @@ def main(argv: list[str] | None = None) -> int:
         from .parser import build_parser
 
         args = build_parser().parse_args(argv)
+        cache_limit()  # a bad $PFOLLOW_CACHE_MB is refused before the command does anything
         status = args.func(args)
         interrupts_now()  # a Ctrl-C during a short command ends it as one during a long one
         return status

@@ -20,13 +20,12 @@ import shutil
 import subprocess
 import tempfile
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
 
 import casadi as ca
 
+from ..cache import cache_dir, keep_in_cache, mark_used, prune_now
 from ..exceptions import EngineError
 from ..progress import progress_bar
 
@@ -60,34 +59,6 @@ class Build:
     generating (to hash it) and loading."""
     cached: bool = False
     library: str = ""
-
-
-def cache_dir() -> Path:
-    """``$PFOLLOW_CACHE_DIR``, else ``$XDG_CACHE_HOME/pfollow``, else ``~/.cache/pfollow``."""
-    env = os.environ.get("PFOLLOW_CACHE_DIR")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "pfollow"
-
-
-def keep_in_cache(target: Path, write: Callable[[IO[bytes]], object]) -> bool:
-    """Write a cache file atomically: ``write(f)`` into a temporary file beside ``target``,
-    then renamed onto it, so that a reader never sees half a file and two writers leave one.
-    A cache that cannot be written (read-only, full) is skipped, its temporary file removed;
-    whether ``target`` was written."""
-    tmp = None
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".", suffix=target.suffix)
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.replace(tmp, target)
-    except OSError:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-        return False
-    return True
 
 
 def find_compiler() -> str | None:
@@ -232,6 +203,9 @@ def build(function: ca.Function, use_compiler: bool | None = None) -> Build:
                 tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or [""]
                 raise EngineError(f"compiling the generated code with {cc} failed: {tail[0]}")
             os.replace(out, library)
+        prune_now(keep=(library,))
+    else:
+        mark_used(library)
     loaded = ca.external(name, str(library))
     return Build(
         loaded,

@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 import pinocchio
 
-from .codegen import cache_dir, keep_in_cache
+from ..cache import cache_dir, keep_in_cache, mark_used
 
 __all__ = [
     "CachedChunk",
@@ -111,8 +111,12 @@ class CachedEngine:
         return CachedEngine(**{**asdict(self), "chunks": chunks})
 
     def chunk(self, shape: tuple[int, int]) -> CachedChunk | None:
+        """The chunk of ``shape`` if its file is still there (marked used), else None."""
         found = self.chunks.get(_shape(shape))
-        return found if found is not None and Path(found.file).is_file() else None
+        if found is None or not Path(found.file).is_file():
+            return None
+        mark_used(found.file)
+        return found
 
     def save(self) -> None:
         """Write atomically; a cache that cannot be written is skipped."""
@@ -128,7 +132,10 @@ def load_engine(digest: str) -> CachedEngine | None:
         entry = CachedEngine(**raw, chunks=chunks)
     except (OSError, ValueError, TypeError, KeyError, AttributeError):
         return None
-    return entry if entry.digest == digest else None
+    if entry.digest != digest:
+        return None
+    mark_used(_entry_file(digest))
+    return entry
 
 
 def store_function(function: ca.Function) -> str:
@@ -137,7 +144,10 @@ def store_function(function: ca.Function) -> str:
     it cannot be written."""
     text = function.serialize().encode()
     target = _entry_file(hashlib.sha256(text).hexdigest()[:32]).with_suffix(".casadi")
-    if target.is_file() or keep_in_cache(target, lambda f: f.write(text)):
+    if target.is_file():
+        mark_used(target)
+        return str(target)
+    if keep_in_cache(target, lambda f: f.write(text)):
         return str(target)
     return ""
 

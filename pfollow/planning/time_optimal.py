@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 from pydantic import Field
 
-from ..engines.codegen import cache_dir, keep_in_cache
+from ..cache import cache_dir, keep_in_cache, mark_used
 from ..exceptions import InvalidParameter
 from ..model.limits import JointLimits, joint_limits
 from ..path.curves import project
@@ -411,9 +411,11 @@ def _load(key: str) -> TimeOptimalProfile | None:
         with np.load(_cache_file(key)) as f:
             timing = PiecewiseQuadratic(f["t"], f["s"], f["s_dot"])
             worst = dict(zip(f["worst_names"].tolist(), f["worst"].tolist(), strict=True))
-            return TimeOptimalProfile(timing, f["grid"], float(f["scale"]), worst, 0.0)
+            profile = TimeOptimalProfile(timing, f["grid"], float(f["scale"]), worst, 0.0)
     except (OSError, KeyError, ValueError, InvalidParameter):
         return None
+    mark_used(_cache_file(key))
+    return profile
 
 
 def _store(key: str, profile: TimeOptimalProfile) -> None:

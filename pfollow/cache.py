@@ -1,0 +1,212 @@
+"""The cache folder: where pfollow keeps what it built (compiled libraries, traced engines,
+time-optimal profiles, the compiler probe), how it writes there, and the bound on its size.
+
+Every file is written atomically (:func:`keep_in_cache`) and marked when it is used again
+(:func:`mark_used`), so the folder can be pruned least recently used first
+(:func:`prune_cache`) once it outgrows ``$PFOLLOW_CACHE_MB`` megabytes (default
+:data:`DEFAULT_CACHE_MB`); pruning also removes the temporary files and build folders that a
+killed writer left behind. A reader treats a missing file as a miss and builds again, so
+pruning never loses more than time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+import time
+import warnings
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO
+
+from .exceptions import InvalidParameter, PfollowWarning
+
+__all__ = [
+    "CACHE_SIZE_VARIABLE",
+    "DEFAULT_CACHE_MB",
+    "PRUNE_INTERVAL_S",
+    "PRUNE_STAMP",
+    "STALE_TEMPORARY_S",
+    "Pruned",
+    "cache_dir",
+    "cache_limit",
+    "keep_in_cache",
+    "mark_used",
+    "prune_cache",
+    "prune_now",
+]
+
+CACHE_SIZE_VARIABLE = "PFOLLOW_CACHE_MB"
+"""The environment variable that bounds the cache folder [MB]."""
+DEFAULT_CACHE_MB = 2048.0
+"""The bound when the variable is not set [MB]: a few hundred configurations' engines."""
+PRUNE_INTERVAL_S = 600.0
+"""A write prunes the folder if it was last pruned longer ago than this [s] (a stamp file in
+it says when): a pruning stats every file (20 ms for 2000), a write only the stamp. Between
+two prunings the folder may outgrow its bound by what ten minutes wrote."""
+PRUNE_STAMP = "pruned-at"
+"""The stamp file whose modification time is the folder's last pruning."""
+STALE_TEMPORARY_S = 3600.0
+"""A temporary file or build folder (a name starting with ".") older than this [s] belongs to
+a writer that was killed: a build takes seconds to minutes."""
+
+
+def cache_dir() -> Path:
+    """``$PFOLLOW_CACHE_DIR``, else ``$XDG_CACHE_HOME/pfollow``, else ``~/.cache/pfollow``."""
+    env = os.environ.get("PFOLLOW_CACHE_DIR")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "pfollow"
+
+
+def cache_limit() -> int:
+    """The bound on the cache folder's size [bytes], from ``$PFOLLOW_CACHE_MB``
+    (:class:`~pfollow.exceptions.InvalidParameter` naming it if it is not a number > 0)."""
+    text = os.environ.get(CACHE_SIZE_VARIABLE, "").strip()
+    if not text:
+        return int(DEFAULT_CACHE_MB * 1e6)
+    try:
+        megabytes = float(text)
+    except ValueError:
+        megabytes = float("nan")
+    if not (megabytes > 0 and megabytes < float("inf")):
+        raise InvalidParameter(
+            f"{text!r} is not a size in megabytes > 0 (unset: {DEFAULT_CACHE_MB:g})",
+            name=CACHE_SIZE_VARIABLE,
+        )
+    return int(megabytes * 1e6)
+
+
+def keep_in_cache(target: Path, write: Callable[[IO[bytes]], object]) -> bool:
+    """Write a cache file atomically: ``write(f)`` into a temporary file beside ``target``,
+    then renamed onto it, so that a reader never sees half a file and two writers leave one;
+    then prune the folder (:func:`prune_now`, ``target`` kept). A cache that cannot be
+    written (read-only, full) is skipped, its temporary file removed; whether ``target`` was
+    written."""
+    tmp = None
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".", suffix=target.suffix)
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.replace(tmp, target)
+    except OSError:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+        return False
+    prune_now(keep=(target,))
+    return True
+
+
+def prune_now(keep: Iterable[Path] = ()) -> Pruned | None:
+    """:func:`prune_cache` after a write (``keep``: what was just written), if the folder was
+    last pruned more than :data:`PRUNE_INTERVAL_S` ago; None if not pruned. An invalid
+    ``$PFOLLOW_CACHE_MB`` is a warning here, not an error: what was written stays, only the
+    pruning is skipped (the command line refuses the variable at its start)."""
+    stamp = cache_dir() / PRUNE_STAMP
+    try:
+        if time.time() - stamp.stat().st_mtime < PRUNE_INTERVAL_S:
+            return None
+    except OSError:  # never pruned (or the stamp unreadable): prune
+        pass
+    try:
+        limit = cache_limit()
+    except InvalidParameter as exc:
+        warnings.warn(f"{exc}; the cache is not pruned", PfollowWarning, stacklevel=2)
+        return None
+    with contextlib.suppress(OSError):
+        stamp.touch()
+    return prune_cache(limit, keep=(*keep, stamp))
+
+
+def mark_used(path: str | Path) -> None:
+    """Mark a cache file as just used (its modification time), so that pruning removes it
+    after those used longer ago; a file that cannot be marked is left as it is."""
+    with contextlib.suppress(OSError):
+        os.utime(path)
+
+
+@dataclass(frozen=True)
+class Pruned:
+    """What :func:`prune_cache` did."""
+
+    removed: int
+    """Files removed: the least recently used, and stale temporaries."""
+    freed: int
+    """Their size [bytes]."""
+    kept: int
+    """The size of what is left [bytes]."""
+
+
+def prune_cache(
+    limit: int | None = None, keep: Iterable[Path] = (), now: float | None = None
+) -> Pruned:
+    """Bring the cache folder under ``limit`` bytes (default :func:`cache_limit`): remove
+    temporary files and build folders older than :data:`STALE_TEMPORARY_S`, then files least
+    recently used first (:func:`mark_used`) until the rest fits, never those in ``keep``.
+    Files that vanish meanwhile (another process pruning) are skipped."""
+    limit = cache_limit() if limit is None else limit
+    now = time.time() if now is None else now
+    root = cache_dir()
+    kept_paths = {Path(p).resolve() for p in keep}
+    removed = freed = 0
+    files: list[tuple[float, int, Path]] = []
+    for entry, stat in _entries(root):
+        if entry.name.startswith("."):
+            if now - stat.st_mtime > STALE_TEMPORARY_S:
+                size = _size(entry)
+                if _remove(entry):
+                    removed, freed = removed + 1, freed + size
+            continue
+        if entry.is_file(follow_symlinks=False):
+            files.append((stat.st_mtime, stat.st_size, Path(entry.path)))
+    total = sum(size for _, size, _ in files)
+    for _, size, path in sorted(files):
+        if total <= limit:
+            break
+        if path.resolve() in kept_paths:
+            continue
+        if _remove(path):
+            removed, freed, total = removed + 1, freed + size, total - size
+    return Pruned(removed, freed, total)
+
+
+def _entries(root: Path):
+    """(entry, its stat) for every file and folder under ``root``, not inside hidden ones."""
+    try:
+        scan = list(os.scandir(root))
+    except OSError:
+        return
+    for entry in scan:
+        try:
+            stat = entry.stat(follow_symlinks=False)
+        except OSError:
+            continue
+        if entry.is_dir(follow_symlinks=False) and not entry.name.startswith("."):
+            yield from _entries(Path(entry.path))
+        else:
+            yield entry, stat
+
+
+def _size(entry: os.DirEntry) -> int:
+    try:
+        if not entry.is_dir(follow_symlinks=False):
+            return entry.stat(follow_symlinks=False).st_size
+        return sum(p.stat().st_size for p in Path(entry.path).rglob("*") if p.is_file())
+    except OSError:
+        return 0
+
+
+def _remove(path: os.DirEntry | Path) -> bool:
+    try:
+        if os.path.isdir(path) and not os.path.islink(path):
+            shutil.rmtree(path)
+        else:
+            os.unlink(path)
+    except OSError:
+        return False
+    return True

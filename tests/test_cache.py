@@ -1,0 +1,127 @@
+"""The cache folder (pfollow/cache.py): atomic writes, least-recently-used pruning to the
+bound of $PFOLLOW_CACHE_MB, the temporaries a killed writer leaves, and the variable's
+errors; then a real compiled run whose entry was pruned builds again and agrees."""
+
+import os
+import time
+
+import numpy as np
+import pytest
+from conftest import PAPER_CONFIGS, pfollow
+
+from pfollow.cache import (
+    CACHE_SIZE_VARIABLE,
+    PRUNE_INTERVAL_S,
+    PRUNE_STAMP,
+    STALE_TEMPORARY_S,
+    cache_dir,
+    cache_limit,
+    keep_in_cache,
+    mark_used,
+    prune_cache,
+)
+from pfollow.exceptions import InvalidParameter, PfollowWarning
+
+
+@pytest.fixture
+def folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("PFOLLOW_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv(CACHE_SIZE_VARIABLE, raising=False)
+    return tmp_path / "cache"
+
+
+def _file(path, size: int, age: float):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(b"x" * size)
+    then = time.time() - age
+    os.utime(path, (then, then))
+    return path
+
+
+def test_the_folder_follows_the_environment(folder):
+    assert cache_dir() == folder
+
+
+def test_pruning_removes_the_least_recently_used_first(folder):
+    old = _file(folder / "engines" / "old.json", 400, age=300)
+    middle = _file(folder / "lib-b.so", 400, age=200)
+    new = _file(folder / "time_optimal" / "new.npz", 400, age=100)
+    mark_used(old)  # used just now: the oldest is now ``middle``
+    pruned = prune_cache(limit=900)
+    assert (old.exists(), middle.exists(), new.exists()) == (True, False, True)
+    assert (pruned.removed, pruned.freed, pruned.kept) == (1, 400, 800)
+    assert prune_cache(limit=900).removed == 0  # under the bound: nothing more
+
+
+def test_pruning_keeps_what_was_just_written_and_stale_temporaries_go(folder):
+    kept = _file(folder / "a.so", 1000, age=1000)
+    _file(folder / "b.so", 10, age=10)
+    stale = _file(folder / "engines" / ".tmp123.json", 5, age=STALE_TEMPORARY_S + 60)
+    build = folder / ".build-xyz"
+    _file(build / "lib.so", 5, age=STALE_TEMPORARY_S + 60)
+    os.utime(build, (time.time() - STALE_TEMPORARY_S - 60,) * 2)
+    writing = _file(folder / ".tmp456.so", 5, age=1.0)  # a writer at work
+    pruned = prune_cache(limit=100, keep=[kept])
+    assert kept.exists() and not (folder / "b.so").exists()
+    assert not stale.exists() and not build.exists() and writing.exists()
+    assert pruned.removed == 3
+
+
+def test_a_write_prunes_the_folder_to_its_bound_at_most_every_interval(folder, monkeypatch):
+    monkeypatch.setenv(CACHE_SIZE_VARIABLE, "0.001")  # 1000 bytes
+    first = _file(folder / "first.json", 600, age=100)
+    target = folder / "engines" / "second.json"
+    assert keep_in_cache(target, lambda f: f.write(b"y" * 600)) is True
+    assert target.read_bytes() == b"y" * 600 and not first.exists()
+    third = folder / "third.json"  # within the interval: written, nothing pruned
+    assert keep_in_cache(third, lambda f: f.write(b"z" * 600)) is True
+    assert target.exists() and third.exists()
+    stamp = folder / PRUNE_STAMP  # the interval over: the next write prunes again
+    then = time.time() - PRUNE_INTERVAL_S - 1
+    os.utime(stamp, (then, then))
+    assert keep_in_cache(folder / "fourth.json", lambda f: f.write(b"w" * 10)) is True
+    assert stamp.exists() and (folder / "fourth.json").exists()
+    assert sum(p.stat().st_size for p in folder.rglob("*") if p.is_file()) <= 1000
+
+
+@pytest.mark.parametrize("value", ["abc", "0", "-5", "nan", "inf"])
+def test_a_bad_bound_is_an_error_naming_the_variable(folder, monkeypatch, value):
+    monkeypatch.setenv(CACHE_SIZE_VARIABLE, value)
+    with pytest.raises(InvalidParameter, match=f"{CACHE_SIZE_VARIABLE}: '{value}'") as info:
+        cache_limit()
+    assert info.value.names == (CACHE_SIZE_VARIABLE,)
+    # a write still happens; only the pruning is skipped, with a warning
+    with pytest.warns(PfollowWarning, match="not pruned"):
+        assert keep_in_cache(folder / "x.json", lambda f: f.write(b"{}")) is True
+
+
+def test_the_command_line_refuses_a_bad_bound_in_one_line(folder):
+    out = pfollow("check", PAPER_CONFIGS / "non_adaptive.yaml", env={CACHE_SIZE_VARIABLE: "lots"})
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == [
+        f"pfollow: error: {CACHE_SIZE_VARIABLE}: 'lots' is not a size in megabytes > 0 "
+        "(unset: 2048)"
+    ]
+
+
+def test_a_pruned_engine_builds_again_and_agrees(folder):
+    """A real compiled run, its cache pruned to nothing, then run again: traced and built
+    anew, the same trajectory to the bit."""
+    from pfollow.io.config import load_config
+    from pfollow.io.experiment import build_experiment
+
+    config = load_config(
+        PAPER_CONFIGS / "linear_one_param.yaml",
+        ["simulation.duration=0.5", "simulation.engine=compiled"],
+    )
+
+    def run():
+        return build_experiment(config, PAPER_CONFIGS).run(progress=None)
+
+    first = run()
+    assert any(folder.rglob("*.json"))
+    assert prune_cache(limit=1).kept == 0  # everything goes
+    second = run()
+    assert second.engine.traced  # nothing was left to reuse
+    np.testing.assert_array_equal(first.q, second.q)
+    np.testing.assert_array_equal(first.u, second.u)
