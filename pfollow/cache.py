@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -27,6 +28,7 @@ from .exceptions import InvalidParameter, PfollowWarning
 __all__ = [
     "CACHE_SIZE_VARIABLE",
     "DEFAULT_CACHE_MB",
+    "OWN_FILES",
     "PRUNE_INTERVAL_S",
     "PRUNE_STAMP",
     "STALE_TEMPORARY_S",
@@ -50,8 +52,8 @@ two prunings the folder may outgrow its bound by what ten minutes wrote."""
 PRUNE_STAMP = "pruned-at"
 """The stamp file whose modification time is the folder's last pruning."""
 STALE_TEMPORARY_S = 3600.0
-"""A temporary file or build folder (a name starting with ".") older than this [s] belongs to
-a writer that was killed: a build takes seconds to minutes."""
+"""A temporary file or build folder (:data:`TEMPORARY`) older than this [s] belongs to a
+writer that was killed: a build takes seconds to minutes."""
 
 
 def cache_dir() -> Path:
@@ -90,7 +92,7 @@ def keep_in_cache(target: Path, write: Callable[[IO[bytes]], object]) -> bool:
     tmp = None
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".", suffix=target.suffix)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".pfollow-", suffix=target.suffix)
         with os.fdopen(fd, "wb") as f:
             write(f)
         os.replace(tmp, target)
@@ -145,24 +147,24 @@ class Pruned:
 def prune_cache(
     limit: int | None = None, keep: Iterable[Path] = (), now: float | None = None
 ) -> Pruned:
-    """Bring the cache folder under ``limit`` bytes (default :func:`cache_limit`): remove
-    temporary files and build folders older than :data:`STALE_TEMPORARY_S`, then files least
-    recently used first (:func:`mark_used`) until the rest fits, never those in ``keep``.
-    Files that vanish meanwhile (another process pruning) are skipped."""
+    """Bring pfollow's files in the cache folder under ``limit`` bytes (default
+    :func:`cache_limit`): remove its temporary files and build folders older than
+    :data:`STALE_TEMPORARY_S`, then its files least recently used first (:func:`mark_used`)
+    until the rest fits, never those in ``keep``. Only names that pfollow writes
+    (:data:`OWN_FILES`) are counted or removed, so a folder shared with other files loses
+    none of them. Files that vanish meanwhile (another process pruning) are skipped."""
     limit = cache_limit() if limit is None else limit
     now = time.time() if now is None else now
-    root = cache_dir()
     kept_paths = {Path(p).resolve() for p in keep}
     removed = freed = 0
     files: list[tuple[float, int, Path]] = []
-    for entry, stat in _entries(root):
-        if entry.name.startswith("."):
+    for entry, stat, temporary in _own_entries(cache_dir()):
+        if temporary:
             if now - stat.st_mtime > STALE_TEMPORARY_S:
                 size = _size(entry)
                 if _remove(entry):
                     removed, freed = removed + 1, freed + size
-            continue
-        if entry.is_file(follow_symlinks=False):
+        elif entry.is_file(follow_symlinks=False):
             files.append((stat.st_mtime, stat.st_size, Path(entry.path)))
     total = sum(size for _, size, _ in files)
     for _, size, path in sorted(files):
@@ -175,21 +177,36 @@ def prune_cache(
     return Pruned(removed, freed, total)
 
 
-def _entries(root: Path):
-    """(entry, its stat) for every file and folder under ``root``, not inside hidden ones."""
-    try:
-        scan = list(os.scandir(root))
-    except OSError:
-        return
-    for entry in scan:
+OWN_FILES = {
+    "": re.compile(r"[A-Za-z_]\w*-[0-9a-f]{20}\.so|toolchains\.json|pruned-at"),
+    "engines": re.compile(r"[0-9a-f]{32}(-\d+-\d+)?\.(json|casadi)"),
+    "time_optimal": re.compile(r"[0-9a-f]{32}\.npz"),
+}
+"""The names pfollow writes, per folder of the cache ("" the folder itself): compiled
+libraries by the hash of their source, the compiler probe and the pruning stamp; traced
+engines and their VM functions; time-optimal profiles."""
+TEMPORARY = re.compile(r"\.pfollow-.*|\.build-.*|\.[a-z0-9_]{8}\.(json|casadi|npz|so)")
+"""Temporary files and build folders (:func:`keep_in_cache`, :func:`pfollow.engines.codegen.
+build`; the last two forms are those of earlier versions)."""
+
+
+def _own_entries(root: Path):
+    """(entry, its stat, whether a temporary) for pfollow's own files and temporaries in the
+    cache folder and its own subfolders."""
+    for folder, names in OWN_FILES.items():
         try:
-            stat = entry.stat(follow_symlinks=False)
+            scan = list(os.scandir(root / folder if folder else root))
         except OSError:
             continue
-        if entry.is_dir(follow_symlinks=False) and not entry.name.startswith("."):
-            yield from _entries(Path(entry.path))
-        else:
-            yield entry, stat
+        for entry in scan:
+            temporary = TEMPORARY.fullmatch(entry.name) is not None
+            if not (temporary or names.fullmatch(entry.name)):
+                continue
+            try:
+                stat = entry.stat(follow_symlinks=False)
+            except OSError:
+                continue
+            yield entry, stat, temporary
 
 
 def _size(entry: os.DirEntry) -> int:

@@ -2,6 +2,7 @@
 bound of $PFOLLOW_CACHE_MB, the temporaries a killed writer leaves, and the variable's
 errors; then a real compiled run whose entry was pruned builds again and agrees."""
 
+import hashlib
 import os
 import time
 
@@ -42,10 +43,15 @@ def test_the_folder_follows_the_environment(folder):
     assert cache_dir() == folder
 
 
+def _name(tag: str, digits: int = 32) -> str:
+    """A hash-like name, as pfollow names its files."""
+    return hashlib.sha256(tag.encode()).hexdigest()[:digits]
+
+
 def test_pruning_removes_the_least_recently_used_first(folder):
-    old = _file(folder / "engines" / "old.json", 400, age=300)
-    middle = _file(folder / "lib-b.so", 400, age=200)
-    new = _file(folder / "time_optimal" / "new.npz", 400, age=100)
+    old = _file(folder / "engines" / f"{_name('old')}.json", 400, age=300)
+    middle = _file(folder / f"pfollow_chunk-{_name('b', 20)}.so", 400, age=200)
+    new = _file(folder / "time_optimal" / f"{_name('new')}.npz", 400, age=100)
     mark_used(old)  # used just now: the oldest is now ``middle``
     pruned = prune_cache(limit=900)
     assert (old.exists(), middle.exists(), new.exists()) == (True, False, True)
@@ -54,33 +60,51 @@ def test_pruning_removes_the_least_recently_used_first(folder):
 
 
 def test_pruning_keeps_what_was_just_written_and_stale_temporaries_go(folder):
-    kept = _file(folder / "a.so", 1000, age=1000)
-    _file(folder / "b.so", 10, age=10)
-    stale = _file(folder / "engines" / ".tmp123.json", 5, age=STALE_TEMPORARY_S + 60)
-    build = folder / ".build-xyz"
+    kept = _file(folder / f"pfollow_a-{_name('a', 20)}.so", 1000, age=1000)
+    other = _file(folder / f"pfollow_b-{_name('b', 20)}.so", 10, age=10)
+    old = time.time() - STALE_TEMPORARY_S - 60
+    stale = _file(folder / "engines" / ".pfollow-k2j4h5g6.json", 5, age=STALE_TEMPORARY_S + 60)
+    build = folder / ".pfollow-build-xyz"
     _file(build / "lib.so", 5, age=STALE_TEMPORARY_S + 60)
-    os.utime(build, (time.time() - STALE_TEMPORARY_S - 60,) * 2)
-    writing = _file(folder / ".tmp456.so", 5, age=1.0)  # a writer at work
+    os.utime(build, (old, old))
+    writing = _file(folder / ".pfollow-a1b2c3d4.so", 5, age=1.0)  # a writer at work
     pruned = prune_cache(limit=100, keep=[kept])
-    assert kept.exists() and not (folder / "b.so").exists()
+    assert kept.exists() and not other.exists()
     assert not stale.exists() and not build.exists() and writing.exists()
     assert pruned.removed == 3
 
 
+def test_pruning_touches_nothing_but_pfollows_own_files(folder):
+    """A cache folder shared with other files (``PFOLLOW_CACHE_DIR=/tmp``) loses none of
+    them, however old and whatever the bound."""
+    foreign = [
+        _file(folder / "notes.txt", 5000, age=10**6),
+        _file(folder / "lib.so", 5000, age=10**6),
+        _file(folder / ".hidden" / "x.json", 5000, age=10**6),
+        _file(folder / "mine" / f"{_name('m')}.json", 5000, age=10**6),
+        _file(folder / "engines" / "readme.json", 5000, age=10**6),
+    ]
+    ours = _file(folder / "engines" / f"{_name('e')}.json", 10, age=10)
+    pruned = prune_cache(limit=1)
+    assert all(p.exists() for p in foreign) and not ours.exists()
+    assert (pruned.removed, pruned.kept) == (1, 0)
+
+
 def test_a_write_prunes_the_folder_to_its_bound_at_most_every_interval(folder, monkeypatch):
     monkeypatch.setenv(CACHE_SIZE_VARIABLE, "0.001")  # 1000 bytes
-    first = _file(folder / "first.json", 600, age=100)
-    target = folder / "engines" / "second.json"
+    first = _file(folder / "engines" / f"{_name('1')}.json", 600, age=100)
+    target = folder / "engines" / f"{_name('2')}.json"
     assert keep_in_cache(target, lambda f: f.write(b"y" * 600)) is True
     assert target.read_bytes() == b"y" * 600 and not first.exists()
-    third = folder / "third.json"  # within the interval: written, nothing pruned
+    third = folder / "engines" / f"{_name('3')}.json"  # within the interval: nothing pruned
     assert keep_in_cache(third, lambda f: f.write(b"z" * 600)) is True
     assert target.exists() and third.exists()
     stamp = folder / PRUNE_STAMP  # the interval over: the next write prunes again
     then = time.time() - PRUNE_INTERVAL_S - 1
     os.utime(stamp, (then, then))
-    assert keep_in_cache(folder / "fourth.json", lambda f: f.write(b"w" * 10)) is True
-    assert stamp.exists() and (folder / "fourth.json").exists()
+    fourth = folder / "engines" / f"{_name('4')}.json"
+    assert keep_in_cache(fourth, lambda f: f.write(b"w" * 10)) is True
+    assert stamp.exists() and fourth.exists()
     assert sum(p.stat().st_size for p in folder.rglob("*") if p.is_file()) <= 1000
 
 
@@ -92,7 +116,7 @@ def test_a_bad_bound_is_an_error_naming_the_variable(folder, monkeypatch, value)
     assert info.value.names == (CACHE_SIZE_VARIABLE,)
     # a write still happens; only the pruning is skipped, with a warning
     with pytest.warns(PfollowWarning, match="not pruned"):
-        assert keep_in_cache(folder / "x.json", lambda f: f.write(b"{}")) is True
+        assert keep_in_cache(folder / "toolchains.json", lambda f: f.write(b"{}")) is True
 
 
 def test_the_command_line_refuses_a_bad_bound_in_one_line(folder):

@@ -191,7 +191,7 @@ def build(function: ca.Function, use_compiler: bool | None = None) -> Build:
     cached = library.is_file()
     if not cached:
         folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+        with tempfile.TemporaryDirectory(dir=folder, prefix=".pfollow-build-") as tmp:
             src = Path(tmp) / f"{name}.c"
             src.write_text(source)
             out = Path(tmp) / "lib.so"
