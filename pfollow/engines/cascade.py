@@ -45,25 +45,25 @@ def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, ReferenceE
 
 
 def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
-    """The cascade of ``controller`` as one function on symbolic arms: (t, q, v, a, s_hint,
+    """The cascade of ``controller`` as one function on symbolic arms: (t, q, v, x, s_hint,
     constants) -> the kinematic stage's :data:`OUTPUT_NAMES`, ``u`` and ``x_rate`` (the rate
-    of the controller's state, input ``a``) by name. ``arm_of(robot)`` gives the arm of each
-    stage's robot; ``constants`` are the configuration's numbers that ``lifted`` (a
-    :class:`~pfollow.constants.LiftedConstants` being recorded) holds once the controller is
-    traced."""
+    of the controller's state x: the estimates, then the law's internal states) by name.
+    ``arm_of(robot)`` gives the arm of each stage's robot; ``constants`` are the
+    configuration's numbers that ``lifted`` (a :class:`~pfollow.constants.LiftedConstants`
+    being recorded) holds once the controller is traced."""
     kinematic, dynamic = controller.kinematic, controller.dynamic
     nq, nv, k = kinematic.robot.nq, kinematic.robot.nv, controller.state_size
     t, hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
-    q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a", k)
+    q, v, x = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
     outs, ref = kinematic_outputs(kinematic, arm_of(kinematic.robot), t, q, v, hint)
     n_law = dynamic.n_states
-    u, rate = dynamic.symbolic(arm_of(dynamic.model), q, v, ref, a[:n_law])
+    u, rate = dynamic.symbolic(arm_of(dynamic.model), q, v, ref, x[:n_law])
     if kinematic.timing.state_names:
-        outs, u, rate = governed(kinematic.timing, outs, u, rate, a[n_law:])
+        outs, u, rate = governed(kinematic.timing, outs, u, rate, x[n_law:])
     outs.update(u=u, x_rate=ca.reshape(rate, k, 1))
     return ca.Function(
-        "pfollow_controller", [t, q, v, a, hint, lifted.symbols], list(outs.values()),
-        ["t", "q", "v", "a", "s_hint", "constants"], list(outs),
+        "pfollow_controller", [t, q, v, x, hint, lifted.symbols], list(outs.values()),
+        ["t", "q", "v", "x", "s_hint", "constants"], list(outs),
     )  # fmt: skip
 
 

@@ -1,7 +1,7 @@
 """The compiled engine: the whole closed loop as one CasADi function, run in chunks.
 
 One *step* evaluates the controller (projection by a fixed number of Newton iterations,
-kinematic stage, dynamic stage) and the plant, and advances (q, v, a_hat) by the configured
+kinematic stage, dynamic stage) and the plant, and advances (q, v, x) by the configured
 integrator, exactly as :class:`~pfollow.Simulator` does. A *block* records one sample and
 takes ``record_every`` steps; a *chunk* is a fixed number of blocks (``mapaccum``), one call of
 the generated code. Between chunks Python updates the progress bar and sees Ctrl-C, so an
@@ -78,7 +78,7 @@ class _Layout:
     k: int
 
     def slices(self) -> dict[str, slice]:
-        names = [("q", self.nq), ("v", self.nv), ("a", self.k), ("s", 1), ("i", 1), ("n", 1)]
+        names = [("q", self.nq), ("v", self.nv), ("x", self.k), ("s", 1), ("i", 1), ("n", 1)]
         names += [("status", 1)]
         for event in JOINT_EVENTS:
             names += [(f"{event.flags}_count", self.nv), (f"{event.flags}_start", self.nv)]
@@ -237,46 +237,46 @@ class CompiledEngine:
         plant_arm = arm(plant.robot)
         tol = settings.controller.kinematic.singular_tolerance
         X = ca.SX.sym("X", lay.size)
-        q, v, a, s_hint = X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]]
+        q, v, x, s_hint = X[sl["q"]], X[sl["v"]], X[sl["x"]], X[sl["s"]]
         i, n, status = X[sl["i"]], X[sl["n"]], X[sl["status"]]
         dt = settings.dt
         t = i * dt
 
-        def evaluate(tt, qq, vv, aa, hint):
-            args = {"t": tt, "q": qq, "v": vv, "a": aa, "s_hint": hint}
+        def evaluate(tt, qq, vv, xx, hint):
+            args = {"t": tt, "q": qq, "v": vv, "x": xx, "s_hint": hint}
             out = controller.call({**args, "constants": controller_constants}, True, False)
             bad_jacobian = out["margin_jacobian"] < tol
             code = (1 - out["converged"]) + 2 * bad_jacobian + 4 * (out["margin_path"] < tol)
             return out["s"], out, code
 
-        s, out, code = evaluate(t, q, v, a, s_hint)
+        s, out, code = evaluate(t, q, v, x, s_hint)
         u, rate, s_dot = out["u"], out["x_rate"], out["s_dot"]
         code = code + 8 * (1 - all_finite(ca.vertcat(u, rate)))
         acc = plant.symbolic(plant_arm, t, q, v, u)
         flags = plant.symbolic_event_flags(q, u)
 
         if settings.integrator == "euler":
-            q_new, v_new, a_new = euler_step(dt, q, v, a, acc, rate, plant_arm.integrate)
+            q_new, v_new, x_new = euler_step(dt, q, v, x, acc, rate, plant_arm.integrate)
         else:
             sampled = settings.control == "sampled"
             codes = []
 
-            def slopes(tt, qq, vv, aa):
+            def slopes(tt, qq, vv, xx):
                 uu, rr = u, rate
                 if not sampled:
-                    _, o, c = evaluate(tt, qq, vv, aa, warm_start(s, s_dot, tt - t))
+                    _, o, c = evaluate(tt, qq, vv, xx, warm_start(s, s_dot, tt - t))
                     uu, rr = o["u"], o["x_rate"]
                     codes.append(c)
                 return plant.symbolic(plant_arm, tt, qq, vv, uu), rr
 
-            q_new, v_new, a_new = rk4_step(dt, t, q, v, a, acc, rate, slopes, plant_arm.integrate)
+            q_new, v_new, x_new = rk4_step(dt, t, q, v, x, acc, rate, slopes, plant_arm.integrate)
             for c in codes:  # a stage the controller refuses is a failed step
                 code = ca.if_else(code == 0, c, code)
 
         active = ca.logic_and(status == 0, i <= n)
         evaluated_ok = ca.logic_and(active, code == 0)
         stepping = ca.logic_and(evaluated_ok, i < n)
-        step_bad = diverged(q_new, v_new, a_new)
+        step_bad = diverged(q_new, v_new, x_new)
         advance = ca.logic_and(stepping, step_bad == 0)
         counters = []
         for event in JOINT_EVENTS:
@@ -295,7 +295,7 @@ class CompiledEngine:
             return ca.if_else(advance, new, old)
 
         X_next = ca.vertcat(
-            moved(q_new, q), moved(v_new, v), moved(a_new, a),
+            moved(q_new, q), moved(v_new, v), moved(x_new, x),
             moved(warm_start(s, s_dot, dt), s_hint),
             i + ca.logic_or(advance, done),
             n,
@@ -303,7 +303,7 @@ class CompiledEngine:
             *[moved(new, X[sl[name]]) for name, new in counters],
         )  # fmt: skip
         parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v}
-        parts["a_hat"] = a[: self.estimates]
+        parts["a_hat"] = x[: self.estimates]
         for output in RECORDED_OUTPUTS:  # a matrix row by row
             if len(output.shape) == 2:
                 parts[output.name] = ca.reshape(out[output.name].T, -1, 1)
@@ -375,14 +375,15 @@ class CompiledEngine:
         self,
         q: np.ndarray,
         v: np.ndarray,
-        a_hat: np.ndarray,
+        x: np.ndarray,
         s_hint: float,
         n_steps: int,
         record_every: int,
         progress: Callable[[float], None] | None = None,
     ) -> EngineRun:
-        """Simulate ``n_steps`` steps from (q, v, a_hat), the first foot point near
-        ``s_hint``, recording every ``record_every``-th step."""
+        """Simulate ``n_steps`` steps from (q, v, x) (x: the controller's state, the estimates
+        then the law's internal states), the first foot point near ``s_hint``, recording every
+        ``record_every``-th step."""
         lay = self.layout
         sl = lay.slices()
         blocks = max(1, self.chunk_steps // record_every)
@@ -390,7 +391,7 @@ class CompiledEngine:
         chunk = self._block_function(record_every, blocks)
         build_seconds = time.perf_counter() - started
         X = np.zeros(lay.size)
-        X[sl["q"]], X[sl["v"]], X[sl["a"]] = q, v, a_hat
+        X[sl["q"]], X[sl["v"]], X[sl["x"]] = q, v, x
         X[sl["s"]], X[sl["i"]], X[sl["n"]] = s_hint, 0.0, n_steps
         for event in JOINT_EVENTS:
             X[sl[f"{event.flags}_start"]] = -1.0
@@ -457,13 +458,13 @@ class CompiledEngine:
             start[start < 0] = math.nan
         until = (i // record_every + 1) * record_every
         out = self.pinocchio().run(
-            X[sl["q"]], X[sl["v"]], X[sl["a"]], float(X[sl["s"]][0]), n, record_every,
+            X[sl["q"]], X[sl["v"]], X[sl["x"]], float(X[sl["s"]][0]), n, record_every,
             first=i, until=until, counters=(counts, starts),
         )  # fmt: skip
         if out.status == "interrupted":
             raise KeyboardInterrupt
-        q, v, a, s_hint, i = out.state
-        X[sl["q"]], X[sl["v"]], X[sl["a"]], X[sl["s"]] = q, v, a, s_hint
+        q, v, x, s_hint, i = out.state
+        X[sl["q"]], X[sl["v"]], X[sl["x"]], X[sl["s"]] = q, v, x, s_hint
         X[sl["i"]], X[sl["status"]] = i, 0.0
         for e in JOINT_EVENTS:
             X[sl[f"{e.flags}_count"]] = out.event_steps[e.flags]
@@ -480,9 +481,9 @@ class CompiledEngine:
             return NonFiniteState(t + dt, STEP_HEALTH_BITS[16], self.settings.likely_cause())
         if code == 8:
             return NonFiniteState(t, STEP_HEALTH_BITS[8])
-        q, v, a = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["a"]].copy()
+        q, v, x = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["x"]].copy()
         try:
-            self.pinocchio().evaluate(t, q, v, a, float(X[sl["s"]][0]))
+            self.pinocchio().evaluate(t, q, v, x, float(X[sl["s"]][0]))
         except PfollowError as exc:
             return as_simulation_error(exc, t)
         reasons = "; ".join(msg for bit, msg in STEP_HEALTH_BITS.items() if code & bit)

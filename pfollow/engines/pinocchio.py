@@ -48,7 +48,7 @@ class StepOutcome(NamedTuple):
     event_steps: dict[str, np.ndarray]
     event_start: dict[str, np.ndarray]
     state: tuple
-    """(q, v, a_hat, s_hint, next step index) where the run stopped."""
+    """(q, v, x, s_hint, next step index) where the run stopped (x: the controller's state)."""
 
 
 class PinocchioEngine:
@@ -90,28 +90,29 @@ class PinocchioEngine:
         (:func:`~pfollow.engines.loop.diverged`), as one function."""
         q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
         acc, rate = ca.SX.sym("acceleration", robot.nv), ca.SX.sym("x_rate", k)
-        a = ca.SX.sym("x", k)
+        x = ca.SX.sym("x", k)
         slots = joint_slots(robot.model)
-        q_next, v_next, a_next = euler_step(
-            self.settings.dt, q, v, a, acc, rate, lambda x, dx: integrate(slots, x, dx)
+        q_next, v_next, x_next = euler_step(
+            self.settings.dt, q, v, x, acc, rate, lambda y, dy: integrate(slots, y, dy)
         )
-        healthy = 1 - diverged(q_next, v_next, a_next)
-        inputs = {"q": q, "v": v, "x": a, "acceleration": acc, "x_rate": rate}
-        outputs = {"q_next": q_next, "v_next": v_next, "x_next": a_next, "healthy": healthy}
+        healthy = 1 - diverged(q_next, v_next, x_next)
+        inputs = {"q": q, "v": v, "x": x, "acceleration": acc, "x_rate": rate}
+        outputs = {"q_next": q_next, "v_next": v_next, "x_next": x_next, "healthy": healthy}
         fn = named_function("pfollow_euler", inputs, outputs)
         return buffered(fn, self.buffers, self.settings.use_compiler)
 
-    def _check(self, t: float, q, v, a) -> None:
+    def _check(self, t: float, q, v, x) -> None:
         """Raise the typed error of a diverged state (:func:`~pfollow.engines.loop.check_state`)."""
-        check_state(self.settings.plant.robot, t, q, v, a, self.settings.likely_cause)
+        check_state(self.settings.plant.robot, t, q, v, x, self.settings.likely_cause)
 
     # ------------------------------------------------------------- evaluation
-    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, a_hat, s_hint: float) -> None:
-        """The controller and the plant's applied torque at (t, q, v, a_hat), the foot point
-        found from ``s_hint``; the results are in :attr:`buffers` (``u``, ``a_hat_rate``,
+    def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, x, s_hint: float) -> None:
+        """The controller and the plant's applied torque at (t, q, v, x) (x: the controller's
+        state, the estimates then the law's internal states), the foot point found from
+        ``s_hint``; the results are in :attr:`buffers` (``u``, ``x_rate``,
         ``applied_torque``, the event flags and :data:`KINEMATIC_OUTPUTS`). Raises the typed
         error of a lost projection, a singular configuration or a non-finite command."""
-        self.controller.evaluate(t, q, v, a_hat, s_hint)
+        self.controller.evaluate(t, q, v, x, s_hint)
 
     def _acceleration(self, t, q, v) -> np.ndarray:
         """The plant's acceleration under the command in the ``u`` buffer."""
@@ -122,22 +123,22 @@ class PinocchioEngine:
         self._plant()
         return pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
 
-    def step(self, t: float, q, v, a) -> tuple:
-        """One step from the evaluated state (t, q, v, a): (q, v, a) after it."""
+    def step(self, t: float, q, v, x) -> tuple:
+        """One step from the evaluated state (t, q, v, x): (q, v, x) after it."""
         settings, B = self.settings, self.buffers
         dt = settings.dt
-        if settings.integrator == "euler":  # q, v, a_hat and the rate are in the buffers
+        if settings.integrator == "euler":  # q, v, x and the rate are in the buffers
             B["acceleration"][:] = pin.aba(
                 self._plant_model, self._plant_data, q, v, B["applied_torque"]
             )
             self._euler()
-            q_new, v_new, a_new = B["q_next"].copy(), B["v_next"].copy(), B["x_next"].copy()
+            q_new, v_new, x_new = B["q_next"].copy(), B["v_next"].copy(), B["x_next"].copy()
             if not B["healthy"][0]:
-                self._check(t + dt, q_new, v_new, a_new)
-            return q_new, v_new, a_new
-        return self._step_rk4(t, q, v, a)
+                self._check(t + dt, q_new, v_new, x_new)
+            return q_new, v_new, x_new
+        return self._step_rk4(t, q, v, x)
 
-    def _step_rk4(self, t: float, q, v, a) -> tuple:
+    def _step_rk4(self, t: float, q, v, x) -> tuple:
         """Classical Runge-Kutta (:func:`~pfollow.engines.loop.rk4_step`); under sampled
         control u and the estimate rate are held over the step, under continuous control the
         controller is evaluated at every stage (its foot point warm-started along the
@@ -148,25 +149,25 @@ class PinocchioEngine:
         sampled = settings.control == "sampled"
         s, s_dot = float(B["s"][0]), float(B["s_dot"][0])
 
-        def slopes(tt, qq, vv, aa):
+        def slopes(tt, qq, vv, xx):
             if sampled:
                 B["u"][:] = u
                 return self._acceleration(tt, qq, vv), rate
-            self.evaluate(tt, qq, vv, aa, warm_start(s, s_dot, tt - t))
+            self.evaluate(tt, qq, vv, xx, warm_start(s, s_dot, tt - t))
             acc_ = pin.aba(self._plant_model, self._plant_data, qq, vv, B["applied_torque"])
             return acc_.copy(), B["x_rate"].copy()
 
         integrate_ = settings.plant.robot.integrate
-        q_new, v_new, a_new = rk4_step(settings.dt, t, q, v, a, acc, rate, slopes, integrate_)
-        self._check(t + settings.dt, q_new, v_new, a_new)
-        return q_new, v_new, a_new
+        q_new, v_new, x_new = rk4_step(settings.dt, t, q, v, x, acc, rate, slopes, integrate_)
+        self._check(t + settings.dt, q_new, v_new, x_new)
+        return q_new, v_new, x_new
 
     # ------------------------------------------------------------------ running
     def run(
         self,
         q: np.ndarray,
         v: np.ndarray,
-        a_hat: np.ndarray,
+        x: np.ndarray,
         s_hint: float,
         n_steps: int,
         record_every: int,
@@ -176,7 +177,7 @@ class PinocchioEngine:
         counters: tuple[dict, dict] | None = None,
     ) -> StepOutcome:
         """Steps ``first`` ... ``n_steps`` (the last evaluated, not advanced) from (q, v,
-        a_hat), the first foot point near ``s_hint``, recording every ``record_every``-th
+        x), the first foot point near ``s_hint``, recording every ``record_every``-th
         step; stop before step ``until`` if given. ``counters``: the event step counts and
         first times so far (per event, per joint), continued."""
         B = self.buffers
@@ -199,7 +200,7 @@ class PinocchioEngine:
             pos += math.prod(shape)
         n_rec = 0
         status, error = "complete", None
-        q, v, a = np.array(q, float), np.array(v, float), np.array(a_hat, float)
+        q, v, x = np.array(q, float), np.array(v, float), np.array(x, float)
         i = first
         t = i * dt
         raise_held()  # a Ctrl-C while the functions were built ends the run here
@@ -207,14 +208,14 @@ class PinocchioEngine:
             with interruptible():
                 while i <= last:
                     t = i * dt
-                    self.evaluate(t, q, v, a, s_hint)
+                    self.evaluate(t, q, v, x, s_hint)
                     if i % record_every == 0:
                         out = table[n_rec]
                         out[0] = 1.0
                         out[cols["t"]] = t
                         out[cols["q"]] = q
                         out[cols["v"]] = v
-                        out[cols["a_hat"]] = a[: self.estimates]
+                        out[cols["a_hat"]] = x[: self.estimates]
                         out[cols["u"]] = B["u"]
                         for output in RECORDED_OUTPUTS:  # a matrix row by row
                             value = B[output.name]
@@ -233,7 +234,7 @@ class PinocchioEngine:
                                 counts[name], starts[name], B[name], t, NUMERIC
                             )
                     s_now, s_dot = float(B["s"][0]), float(B["s_dot"][0])
-                    q, v, a = self.step(t, q, v, a)
+                    q, v, x = self.step(t, q, v, x)
                     s_hint = warm_start(s_now, s_dot, dt)
                     i += 1
         except PfollowError as exc:
@@ -243,4 +244,4 @@ class PinocchioEngine:
         except KeyboardInterrupt:
             status = "interrupted"
         first = {name: np.where(start < 0, math.nan, start) for name, start in starts.items()}
-        return StepOutcome(table[:n_rec], status, error, counts, first, (q, v, a, s_hint, i))
+        return StepOutcome(table[:n_rec], status, error, counts, first, (q, v, x, s_hint, i))

@@ -102,10 +102,10 @@ def controller_export(
     nq, nv, k = robot.nq, robot.nv, ctl.state_size
     task = ctl.kinematic.task_dimension
     t, hint, period = ca.SX.sym("t"), ca.SX.sym("s_hint"), ca.SX.sym("period")
-    q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
+    q, v, x = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
     with lift_constants() as lifted:
         cascade = controller_function(ctl, arm_of, lifted)
-        args = {"t": t, "q": q, "v": v, "a": a, "s_hint": hint, "constants": lifted.symbols}
+        args = {"t": t, "q": q, "v": v, "x": x, "s_hint": hint, "constants": lifted.symbols}
         out = cascade.call(args, True, False)
         limited = ca.DM(0)
         u_unhealthy = ca.DM.zeros(nv)
@@ -123,7 +123,7 @@ def controller_export(
     P = lifted.symbols
     u, rate, s, s_dot = out["u"], out["x_rate"], out["s"], out["s_dot"]
     tol = ctl.kinematic.singular_tolerance
-    input_ok = all_finite(ca.vertcat(t, q, v, a, hint, P, period))
+    input_ok = all_finite(ca.vertcat(t, q, v, x, hint, P, period))
     output_ok = all_finite(ca.vertcat(u, rate))
     ill = ca.logic_or(out["margin_jacobian"] < tol, out["margin_path"] < tol)
     step = s_dot * period  # the foot point's predicted move, trusted within the window
@@ -137,7 +137,7 @@ def controller_export(
             ca.if_else(ca.logic_or(1 - out["converged"], ill), u_unhealthy, u),
             ca.DM.zeros(nv),
         ),
-        "x_next": ca.if_else(hold, a, a + period * rate),
+        "x_next": ca.if_else(hold, x, x + period * rate),
         "x_rate": ca.if_else(output_ok, rate, ca.DM.zeros(k)),
         "s_hint_next": ca.if_else(
             ca.logic_and(ca.logic_and(input_ok, output_ok), all_finite(ca.vertcat(s, s_dot))),
@@ -155,7 +155,7 @@ def controller_export(
         "task_error": out["task_error"],
         "status": status,
     }
-    inputs = {"t": t, "q": q, "v": v, "x": a, "s_hint": hint, "constants": P}
+    inputs = {"t": t, "q": q, "v": v, "x": x, "s_hint": hint, "constants": P}
     inputs["period"] = period
     function = ca.Function(
         name, list(inputs.values()), [ca.densify(ca.SX(x)) for x in outputs.values()],

@@ -260,20 +260,20 @@ class Simulator:
         nq, nv = robot.nq, robot.nv
         q = _vector(q0, nq, "q0")
         v = np.zeros(nv) if v0 is None else _vector(v0, nv, "v0")
-        a = self.controller.initial_estimates() if a_hat0 is None else np.asarray(a_hat0, float)
+        a_hat = self.controller.initial_estimates() if a_hat0 is None else np.asarray(a_hat0, float)
         k = len(self.controller.estimate_names)
-        if a.shape != (k,):
-            raise InvalidParameter(f"expected {k} values, got {a.shape}", name="a_hat0")
-        a = self.controller.initial_state(q, v, a)  # the law's internal states after a_hat
+        if a_hat.shape != (k,):
+            raise InvalidParameter(f"expected {k} values, got {a_hat.shape}", name="a_hat0")
+        x = self.controller.initial_state(q, v, a_hat)  # the law's internal states after a_hat
         record_every = max(1, int(record_every))
         n_steps, _, _ = self.plan(duration, record_every)
         record_every = min(record_every, n_steps + 1)  # past the run's end: only t = 0
         compiled = self.compiled_engine()
         if compiled is not None:
-            return self._run_compiled(compiled, q, v, a, s0, n_steps, record_every, progress)
+            return self._run_compiled(compiled, q, v, x, s0, n_steps, record_every, progress)
         engine = self.pinocchio_engine()
         wall0 = time.perf_counter()
-        run = engine.run(q, v, a, float(s0), n_steps, record_every, progress)
+        run = engine.run(q, v, x, float(s0), n_steps, record_every, progress)
         wall = time.perf_counter() - wall0
         samples = split_rows(run.rows, engine.shapes)
         builds = engine.builds
@@ -331,14 +331,14 @@ class Simulator:
                 return None
         return self._compiled
 
-    def _run_compiled(self, engine, q, v, a, s0, n_steps, record_every, progress):
+    def _run_compiled(self, engine, q, v, x, s0, n_steps, record_every, progress):
         wall0 = time.perf_counter()
         kinematic = self.controller.kinematic  # the first foot point as the pinocchio engine
         try:  # finds it, with its sampled fallback, on the controller's model
             s_hint = kinematic.search_foot_point(kinematic.robot.tool_position(q), s0)
         except ProjectionError:
             s_hint = s0
-        run = engine.run(q, v, np.asarray(a, float), s_hint, n_steps, record_every, progress)
+        run = engine.run(q, v, np.asarray(x, float), s_hint, n_steps, record_every, progress)
         build = run.build
         info = EngineReport(
             name="compiled",
