@@ -80,11 +80,14 @@ class DynamicController(ABC):
         """z(0) at the initial state (q, v) (empty without :attr:`state_names`)."""
         return np.zeros(len(self.state_names))
 
-    def symbolic(self, arm: Arm, q, v, ref: ReferenceExpressions, a_hat) -> tuple:
-        """(u, d a_hat/dt) as CasADi expressions: :meth:`symbolic_model_torque` minus
-        Kd e_dot [minus (P J)^T e_xi]. ``arm`` is the SymbolicArm of :attr:`model`."""
+    def symbolic(self, arm: Arm, q, v, ref: ReferenceExpressions, x) -> tuple:
+        """(u, d x/dt) as CasADi expressions for the law's state x (:attr:`n_states`):
+        :meth:`symbolic_model_torque` minus Kd e_dot [minus (P J)^T e_xi]. Here x is the
+        estimates a_hat alone; a law with internal states (:attr:`state_names`) overrides
+        this, splits x = (a_hat, z) and returns the rate of both. ``arm`` is the arm of
+        :attr:`model` (:class:`~pfollow.interface.Arm`)."""
         e_dot = v - ref.theta_dot_ref
-        tau, rate = self.symbolic_model_torque(arm, q, v, ref, a_hat, e_dot)
+        tau, rate = self.symbolic_model_torque(arm, q, v, ref, x, e_dot)
         u = tau - constant(self.Kd, "Kd") @ e_dot
         if self.backstepping:
             u = u - ref.task_jacobian.T @ ref.task_error

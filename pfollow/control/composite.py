@@ -119,13 +119,13 @@ class CompositeAdaptiveController(AdaptiveController):
             )
         return D[list(self._dissipative)] if self._dissipative else ca.SX.zeros(0)
 
-    def symbolic(self, arm, q, v, ref, a_hat) -> tuple:
+    def symbolic(self, arm, q, v, ref, x) -> tuple:
         """(u, d x / dt) for the state x = (a_hat, F, F0, P, G): the module's law, with G the
         filtered dissipation regressor of the friction estimates (empty without them)."""
         k, d = self.n_estimates, len(self._dissipative)
-        a, F, F0, P = a_hat[:k], a_hat[k : 2 * k], a_hat[2 * k], a_hat[2 * k + 1]
-        G = a_hat[2 * k + 2 : 2 * k + 2 + d]
-        u, rate = super().symbolic(arm, q, v, ref, a)
+        a_hat, F, F0, P = x[:k], x[k : 2 * k], x[2 * k], x[2 * k + 1]
+        G = x[2 * k + 2 : 2 * k + 2 + d]
+        u, rate = super().symbolic(arm, q, v, ref, a_hat)
         E0, E1 = self._energy_terms(arm, q, v)
         lam = constant(self.filter_bandwidth, "filter_bandwidth")
         kappa = constant(self.prediction_gain, "prediction_gain")
@@ -134,7 +134,7 @@ class CompositeAdaptiveController(AdaptiveController):
             phi = ca.SX(phi)
             for n, i in enumerate(self._dissipative):
                 phi[i] = phi[i] + G[n]
-        eps = lam * (E0 - F0) + ca.dot(phi, a) - P
+        eps = lam * (E0 - F0) + ca.dot(phi, a_hat) - P
         rate = rate - kappa * (constant(self.Gamma, "Gamma") @ phi) * eps
         filters = [lam * (E1 - F), lam * (E0 - F0), lam * (ca.dot(v, u) - P)]
         if d:

@@ -275,15 +275,15 @@ class DynamicFunction:
         nv, n_law = robot.nv, dynamic.n_states
         k = n_law + timing_states
         t = ca.SX.sym("t")
-        q, v, a = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
+        q, v, x = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
         ref, ref_symbols = reference_symbols(nv, task_dimension)
         if timing_states:  # a governed law's (s_d, s_d') follow the law's states
             ref_symbols["s_ddot_d"] = ca.SX.sym("s_ddot_d")
         arm = MeasuredArm(robot, q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
         with lift_constants() as lifted:
-            u, rate = dynamic.symbolic(arm, q, v, ref, a[:n_law])
+            u, rate = dynamic.symbolic(arm, q, v, ref, x[:n_law])
             if timing_states:
-                rate = ca.vertcat(rate, a[n_law + 1], ref_symbols["s_ddot_d"])
+                rate = ca.vertcat(rate, x[n_law + 1], ref_symbols["s_ddot_d"])
             outputs = {
                 "u": u,
                 "x_rate": ca.reshape(rate, k, 1),
@@ -295,7 +295,7 @@ class DynamicFunction:
                 outputs.update(flags)
                 outputs["any_event"] = ca.sum1(ca.vertcat(*flags.values()))
         used = arm.used([u, rate], DYNAMIC_QUANTITIES)
-        inputs = {"t": t, "q": q, "v": v, "x": a, **ref_symbols}
+        inputs = {"t": t, "q": q, "v": v, "x": x, **ref_symbols}
         inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
         self.uses_regressor = "Y_plus" in used or "Y_minus" in used
         """Whether the kinematic function must leave (v +- v_ref)/2 for the regressor."""
