@@ -202,7 +202,7 @@ def regressor_along(experiment, recording) -> np.ndarray:
     t, s = ca.SX.sym("t"), ca.SX.sym("s")
     q, v, a = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("a", k)
     x = ca.vertcat(a, ca.DM.zeros(ctl.state_size - k))  # a law's internal states: unused
-    out = cascade.call({"t": t, "q": q, "v": v, "a": x, "s_hint": s, "constants": lifted.values})
+    out = cascade.call({"t": t, "q": q, "v": v, "x": x, "s_hint": s, "constants": lifted.values})
     tau = par.symbolic_torque(arm_of(ctl.dynamic.model), q, v, out["theta_dot_ref"],
                               out["theta_ddot_ref"], a)  # fmt: skip
     Y1 = ca.jacobian(tau, a)
