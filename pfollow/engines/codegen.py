@@ -155,25 +155,33 @@ def compiler_flags(cc: str) -> tuple[str, ...]:
     return (*NATIVE_FLAGS, *CFLAGS) if native_target(cc) else CFLAGS
 
 
+def _compiler(use_compiler: bool | None) -> str | None:
+    """The compiler :func:`build` uses (None: the virtual machine); :class:`EngineError` when
+    ``use_compiler`` is True and none is found."""
+    cc = find_compiler() if use_compiler is not False else None
+    if cc is None and use_compiler:
+        raise EngineError("no C compiler found (cc, gcc or clang; or set $CC)")
+    return cc
+
+
+def _compiler_toolchain(cc: str) -> str:
+    """The compiler's version, target and flags, as one string."""
+    target = _native_probe(cc)[1] if native_target(cc) else ""
+    return "\0".join((_compiler_version(cc), target, *compiler_flags(cc)))
+
+
 def toolchain(use_compiler: bool | None = None) -> str:
     """What :func:`build` would build with: the compiler, its version, flags and target, or
     ``casadi-vm`` (a key of :mod:`pfollow.engines.engine_cache`)."""
-    cc = find_compiler() if use_compiler is not False else None
-    if cc is None:
-        if use_compiler:
-            raise EngineError("no C compiler found (cc, gcc or clang; or set $CC)")
-        return "casadi-vm"
-    target = _native_probe(cc)[1] if native_target(cc) else ""
-    return "\0".join((_compiler_version(cc), target, *compiler_flags(cc)))
+    cc = _compiler(use_compiler)
+    return "casadi-vm" if cc is None else _compiler_toolchain(cc)
 
 
 def build(function: ca.Function, use_compiler: bool | None = None) -> Build:
     """``function`` as generated C when a compiler is found (or ``use_compiler`` is True,
     which raises :class:`EngineError` without one), else on the virtual machine."""
-    cc = find_compiler() if use_compiler is not False else None
+    cc = _compiler(use_compiler)
     if cc is None:
-        if use_compiler:
-            raise EngineError("no C compiler found (cc, gcc or clang; or set $CC)")
         return Build(function, "casadi-vm")
     t0 = time.perf_counter()
     name = function.name()
@@ -183,8 +191,7 @@ def build(function: ca.Function, use_compiler: bool | None = None) -> Build:
         source = gen.dump()
     version = _compiler_version(cc)
     flags = compiler_flags(cc)
-    target = _native_probe(cc)[1] if native_target(cc) else ""
-    key = "\0".join((source, version, target, *flags))
+    key = "\0".join((source, _compiler_toolchain(cc)))  # the library is named by both
     digest = hashlib.sha256(key.encode()).hexdigest()[:20]
     folder = cache_dir()
     library = folder / f"{name}-{digest}.so"
