@@ -218,12 +218,13 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Ex
     if config.controller.dynamic.Kd is None:  # the resolved config names the value used
         config.controller.dynamic.Kd = dynamic.Kd.tolist()
     controller = PathFollowingController(kinematic, dynamic)
+    # the pinocchio engine keeps nothing: no key to hash (the config, the URDFs)
+    key = "" if sim.engine == "pinocchio" else engine_key(config, base_dir, (model, plant.robot))
     with config_keys("simulation", record_every="output.record_every"):
         use_compiler = {"auto": None, "required": True, "none": False}[sim.compiler]
         simulator = Simulator(
             plant, controller, sim.dt, sim.integrator, sim.control, engine=sim.engine,
-            use_compiler=use_compiler,
-            cache_key=engine_key(config, base_dir, (model, plant.robot)),
+            use_compiler=use_compiler, cache_key=key,
         )  # fmt: skip
         simulator.plan(sim.duration, config.output.record_every)
     experiment = Experiment(
