@@ -5,6 +5,7 @@ errors; then a real compiled run whose entry was pruned builds again and agrees.
 import hashlib
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -149,3 +150,25 @@ def test_a_pruned_engine_builds_again_and_agrees(folder):
     assert second.engine.traced  # nothing was left to reuse
     np.testing.assert_array_equal(first.q, second.q)
     np.testing.assert_array_equal(first.u, second.u)
+
+
+def test_every_writer_names_its_files_as_pruning_knows_them(folder):
+    """The names that OWN_FILES recognises are those the writers produce: a VM function of
+    the engine cache, a time-optimal profile, a compiled library and the compiler probe (a
+    writer renamed without OWN_FILES would leave its files unpruned for ever)."""
+    import casadi as ca
+
+    from pfollow.engines.codegen import _write_probes, build
+    from pfollow.engines.engine_cache import store_function
+    from pfollow.planning.time_optimal import _cache_file
+
+    x = ca.SX.sym("x")
+    function = ca.Function("pfollow_cache_test", [x], [2 * x])
+    written = [Path(store_function(function)), Path(build(function, True).library)]
+    profile = _cache_file(_name("profile"))
+    written.append(_file(profile, 10, age=0))
+    _write_probes({"a compiler": ["a processor", "its flags"]})  # the -march=native probe
+    written.append(folder / "toolchains.json")
+    assert all(p.is_file() for p in written), written
+    pruned = prune_cache(limit=1)
+    assert not any(p.exists() for p in written) and pruned.kept == 0
