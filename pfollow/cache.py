@@ -12,6 +12,7 @@ pruning never loses more than time.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import re
 import shutil
@@ -75,12 +76,13 @@ def cache_limit() -> int:
         megabytes = float(text)
     except ValueError:
         megabytes = float("nan")
-    if not (megabytes > 0 and megabytes < float("inf")):
+    size = megabytes * 1e6  # infinite for 1e308 MB: refused as such
+    if not (megabytes > 0 and math.isfinite(size)):
         raise InvalidParameter(
             f"{text!r} is not a size in megabytes > 0 (unset: {DEFAULT_CACHE_MB:g})",
             name=CACHE_SIZE_VARIABLE,
         )
-    return int(megabytes * 1e6)
+    return int(size)
 
 
 def keep_in_cache(target: Path, write: Callable[[IO[bytes]], object]) -> bool:

@@ -109,7 +109,7 @@ def test_a_write_prunes_the_folder_to_its_bound_at_most_every_interval(folder, m
     assert sum(p.stat().st_size for p in folder.rglob("*") if p.is_file()) <= 1000
 
 
-@pytest.mark.parametrize("value", ["abc", "0", "-5", "nan", "inf"])
+@pytest.mark.parametrize("value", ["abc", "0", "-5", "nan", "inf", "1e308"])
 def test_a_bad_bound_is_an_error_naming_the_variable(folder, monkeypatch, value):
     monkeypatch.setenv(CACHE_SIZE_VARIABLE, value)
     with pytest.raises(InvalidParameter, match=f"{CACHE_SIZE_VARIABLE}: '{value}'") as info:
