@@ -49,6 +49,7 @@ from .io.recording import RecordingError as RecordingError
 from .io.recording import check_output_path as check_output_path
 from .io.recording import load_recording as load_recording
 from .io.recording import save_recording as save_recording
+from .io.recording import seal_recording as seal_recording
 from .model.consistent import identify_consistent as identify_consistent
 from .model.disturbances import CoulombFriction as CoulombFriction
 from .model.disturbances import Disturbance as Disturbance

@@ -1,3 +1,4 @@
+import contextlib
 import os
 import subprocess
 import sys
@@ -65,3 +66,17 @@ def pfollow(*args, timeout=120, env: dict | None = None) -> subprocess.Completed
         timeout=timeout,
         env={**os.environ, **(env or {})},
     )
+
+
+@contextlib.contextmanager
+def edited_recording(path):
+    """A recording opened with h5py for an edit made on purpose (a test of what the readers
+    check beneath the seal), sealed again when the edit is done
+    (:func:`pfollow.io.recording.seal_recording`)."""
+    import h5py
+
+    from pfollow.io.recording import seal_recording
+
+    with h5py.File(path, "a") as f:
+        yield f
+    seal_recording(path)

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import PAPER_CONFIGS, pfollow
+from conftest import PAPER_CONFIGS, edited_recording, pfollow
 
 from pfollow.exceptions import InvalidParameter
 from pfollow.io.config import load_config
@@ -119,7 +119,6 @@ def test_the_estimates_converge_along_the_excited_directions_only():
 def test_excitation_refuses_a_foreign_recording_and_a_file_as_output(tmp_path):
     """A recording whose estimates are not its configuration's unknowns (edited config), and
     -o naming a file: one line each, exit status 2, before any computation."""
-    import h5py
 
     rec = tmp_path / "r.h5"
     done = pfollow("run", PAPER_CONFIGS / "linear_one_param.yaml", "-o", rec, "--quiet",
@@ -129,7 +128,7 @@ def test_excitation_refuses_a_foreign_recording_and_a_file_as_output(tmp_path):
     a_file.write_text("")
     out = pfollow("excitation", rec, "-o", a_file)
     assert out.returncode == 2 and "is a file, not a folder" in out.stderr
-    with h5py.File(rec, "r+") as f:  # the same run, its config now with two unknowns
+    with edited_recording(rec) as f:  # the same run, its config now with two unknowns
         import yaml
 
         key = "config" if "config" in f.attrs else None

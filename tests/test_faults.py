@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import PAPER_CONFIGS, pfollow
+from conftest import PAPER_CONFIGS, edited_recording, pfollow
 
 from pfollow.io.recording import load_recording
 
@@ -190,7 +190,6 @@ def test_a_run_with_0_or_1_samples_has_a_summary_figures_and_a_page(tmp_path, sa
 
 
 def test_damaged_recordings_are_one_line_in_every_reader(tmp_path):
-    import h5py
     import yaml
 
     good = tmp_path / "good.h5"
@@ -207,7 +206,7 @@ def test_damaged_recordings_are_one_line_in_every_reader(tmp_path):
     }.items():
         path = tmp_path / f"{name}.h5"
         path.write_bytes(good.read_bytes())
-        with h5py.File(path, "a") as f:
+        with edited_recording(path) as f:
             edit(f)
         cases[name] = path
     for reader in (["plot"], ["export-html", "-o", str(tmp_path / "x.html")]):
@@ -217,6 +216,36 @@ def test_damaged_recordings_are_one_line_in_every_reader(tmp_path):
     out = pfollow("export-html", cases["other-robot"], "-o", tmp_path / "x.html")
     assert out.returncode == 2 and "dataset 'q' has 3 columns" in out.stderr
     assert "nq = 6" in out.stderr and len(out.stderr.strip().splitlines()) == 1
+
+
+def test_every_reader_refuses_a_recording_whose_bytes_changed(tmp_path):
+    """Bytes overwritten in the middle of a recording (its series, HDF5's superblock intact):
+    every command that reads recordings refuses it in one line, exit status 2, before any
+    work (the seal, pfollow.io.recording.check_seal)."""
+    from fuzz_cases import run_cli
+
+    good = tmp_path / "good.h5"
+    assert pfollow("run", CONFIG, *SHORT, "-o", good).returncode == 0
+    data = bytearray(good.read_bytes())
+    middle = len(data) // 2
+    data[middle : middle + 4000] = bytes(4000)
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(bytes(data))
+    out = tmp_path / "out"
+    for argv in (
+        ["plot", bad, "-o", out / "figures"],
+        ["view", bad],
+        ["export-html", bad, "-o", out / "page.html"],
+        ["export-mcap", bad, "-o", out / "run.mcap"],
+        ["identify", bad, "-o", out / "identified"],
+        ["excitation", bad, "-o", out / "excitation"],
+        ["export-c", CONFIG, "-o", out / "c", "--check", bad],
+    ):
+        outcome = run_cli([str(a) for a in argv])
+        lines = outcome.stderr.strip().splitlines()
+        assert outcome.status == 2 and len(lines) == 1, (argv[0], outcome)
+        assert "bad.h5: damaged recording" in lines[0], (argv[0], lines)
+    assert not out.exists() or not any(out.rglob("*.*"))
 
 
 # ------------------------------------------------------------------ runs (hardening, round 2)

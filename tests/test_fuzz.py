@@ -9,8 +9,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-import h5py
 import pytest
+from conftest import edited_recording
 from fuzz_cases import (
     check_config_case,
     config_texts,
@@ -71,7 +71,7 @@ def test_damaged_recordings_are_read_or_refused_in_one_line(good_recording, dama
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "damaged.h5"
         shutil.copy(good_recording, path)
-        with h5py.File(path, "a") as f:
+        with edited_recording(path) as f:
             damage(f)
         for outcome in read_recording_case(path, Path(folder), ("export-html",)):
             assert not [p for p in problems(outcome) if not p.startswith("took")], outcome.stderr

@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import ROOT
+from conftest import ROOT, edited_recording
 
 from pfollow.exceptions import InvalidParameter
 from pfollow.io.config import load_config
@@ -117,11 +117,9 @@ def test_the_report_sees_the_standard_estimate_leave_and_log_cholesky_stay(tmp_p
 
 
 def test_a_damaged_consistency_attribute_is_refused(tmp_path):
-    import h5py
-
     exp, res = run("ur5_payload", 0.1)
     path = save_recording(recording_from_result(res, exp), tmp_path / "r.h5")
-    with h5py.File(path, "a") as f:
+    with edited_recording(path) as f:
         f.attrs["estimate_consistency"] = "[1, 2"
     with pytest.raises(RecordingError, match="estimate_consistency"):
         load_recording(path)

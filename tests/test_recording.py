@@ -3,7 +3,7 @@
 import h5py
 import numpy as np
 import pytest
-from conftest import paper_config_dict
+from conftest import edited_recording, paper_config_dict
 
 from pfollow.io.config import parse_config
 from pfollow.io.experiment import build_experiment
@@ -86,12 +86,68 @@ def test_truncated_and_foreign_files(tmp_path):
         f["x"] = [1, 2]
     with pytest.raises(RecordingError, match="not a pfollow recording"):
         load_recording(tmp_path / "other.h5")
-    with h5py.File(path, "a") as f:
+    with edited_recording(path) as f:
         del f["xi"]
     with pytest.raises(RecordingError, match="missing datasets.*xi"):
         load_recording(path)
     with pytest.raises(RecordingError, match="not found"):
         load_recording(tmp_path / "none.h5")
+
+
+def _flipped(data: bytes, offset: int, size: int = 64) -> bytes:
+    """``data`` with ``size`` bytes from ``offset`` changed (each XOR 0x5A)."""
+    changed = bytearray(data)
+    end = min(offset + size, len(data))
+    changed[offset:end] = bytes(b ^ 0x5A for b in changed[offset:end])
+    return bytes(changed)
+
+
+@pytest.mark.parametrize("compression, cases", [("none", 400), ("gzip", 100)])
+def test_bytes_changed_anywhere_are_refused(tmp_path, compression, cases):
+    """The seal covers every byte of the file: 64 bytes changed at offsets spread over the
+    whole recording (the seal, the superblock, the attributes, the series) are each refused
+    in one line naming the file, whatever the compression; the untouched file reads."""
+    exp = _experiment(duration=0.5)
+    exp.config.output.compression = compression
+    path = save_recording(exp.run().recording(), tmp_path / "good.h5")
+    data = path.read_bytes()
+    assert len(load_recording(path).t) == 51
+    bad = tmp_path / "bad.h5"
+    offsets = np.unique(np.linspace(0, len(data) - 1, cases).astype(int))
+    for offset in offsets:
+        bad.write_bytes(_flipped(data, int(offset)))
+        with pytest.raises(RecordingError, match="bad.h5: damaged recording") as info:
+            load_recording(bad)
+        assert "\n" not in str(info.value)
+    bad.write_bytes(data[:-1])  # one byte short
+    with pytest.raises(RecordingError, match="damaged recording"):
+        load_recording(bad)
+
+
+def test_a_format_1_file_reads_and_a_file_without_its_seal_is_refused(tmp_path):
+    """A recording of format 1 (before the seal: no user block) reads as before; a format-2
+    file without its seal (cut at the front, or the seal wiped to zeros) is refused; sealing
+    anew is only for sealed files."""
+    from pfollow.io.recording import SEAL_SIZE, seal_recording
+
+    exp = _experiment(duration=0.2)
+    path = save_recording(exp.run().recording(), tmp_path / "good.h5")
+    data = path.read_bytes()
+    old = tmp_path / "old.h5"
+    old.write_bytes(data[SEAL_SIZE:])  # HDF5's addresses count from the superblock
+    with pytest.raises(RecordingError, match="damaged recording: format 2 without its seal"):
+        load_recording(old)  # a format-2 file cut at the front
+    with h5py.File(old, "a") as f:
+        f.attrs["format_version"] = 1
+    a, b = load_recording(path), load_recording(old)
+    for key in ("t", "q", "u", "xi", "rotation", "a_hat"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+    with pytest.raises(RecordingError, match="not a sealed recording"):
+        seal_recording(old)
+    wiped = tmp_path / "wiped.h5"
+    wiped.write_bytes(bytes(SEAL_SIZE) + data[SEAL_SIZE:])
+    with pytest.raises(RecordingError, match="wiped.h5: damaged recording"):
+        load_recording(wiped)
 
 
 @pytest.fixture(scope="module")
@@ -140,7 +196,7 @@ def test_damaged_recordings_name_what_is_wrong(good_recording, tmp_path, damage,
     assert len(load_recording(good_recording).t) == 6
     path = tmp_path / "bad.h5"
     path.write_bytes(good_recording.read_bytes())
-    with h5py.File(path, "a") as f:
+    with edited_recording(path) as f:
         damage(f)
     with pytest.raises(RecordingError, match=message):
         load_recording(path)

@@ -10,7 +10,7 @@ from pathlib import Path
 import browser
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, edited_recording
 
 from pfollow.io.config import load_config
 from pfollow.io.experiment import build_experiment
@@ -197,12 +197,11 @@ def test_port_in_use_is_one_line_exit_2(rtr_recording):
 def test_recording_without_its_robot(rtr_recording, tmp_path):
     import shutil
 
-    import h5py
     import yaml
 
     copy = tmp_path / "moved.h5"
     shutil.copy(rtr_recording, copy)
-    with h5py.File(copy, "a") as f:
+    with edited_recording(copy) as f:
         config = yaml.safe_load(f.attrs["config"])
         config["robot"]["urdf"] = str(tmp_path / "gone.urdf")
         f.attrs["config"] = yaml.safe_dump(config)

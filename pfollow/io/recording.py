@@ -8,6 +8,7 @@ import io
 import math
 import os
 import tempfile
+import zlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO
@@ -27,7 +28,18 @@ from .config import ConfigError, safe_yaml
 from .display import recording_html, show, summary_lines
 from .record import RecordingData
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""2: the file is sealed (:data:`SEAL_SIZE`); 1: no seal (read without the check)."""
+
+SEAL_SIZE = 512
+"""The HDF5 user block that opens a sealed recording (format 2): ``pfollow-recording`` and the
+CRC-32 of every byte after the block, in hex, on two lines, zeros to the end. HDF5 ignores a
+user block; :func:`load_recording` recomputes the CRC over the whole file and refuses a file
+whose bytes changed anywhere (its series, attributes, metadata or the seal itself)."""
+
+SEAL_MAGIC = b"pfollow-recording\ncrc32 "
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+_CHUNK = 1 << 24
 
 OPTIONAL_SERIES = ("orientation_error",)
 """Datasets with one row per sample that older recordings may lack (read as zeros)."""
@@ -271,7 +283,7 @@ def _hdf5_bytes(recording: Recording, compression: str = "none") -> bytes:
     packed = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
     filters = packed if compression == "gzip" else {}
     buffer = io.BytesIO()
-    with h5py.File(buffer, "w") as f:
+    with h5py.File(buffer, "w", userblock_size=SEAL_SIZE) as f:
         for key in (*SERIES, *OPTIONAL_SERIES):
             data = getattr(recording, key)
             if data is None:
@@ -307,7 +319,61 @@ def _hdf5_bytes(recording: Recording, compression: str = "none") -> bytes:
         attrs["pfollow_version"] = recording.pfollow_version
         attrs["pinocchio_version"] = recording.pinocchio_version
         attrs["created"] = recording.created
+    with buffer.getbuffer() as view:
+        seal = _seal(zlib.crc32(view[SEAL_SIZE:]))
+    buffer.seek(0)
+    buffer.write(seal)
     return buffer.getvalue()
+
+
+def _seal(crc: int) -> bytes:
+    """The user block of a recording whose bytes after it have the CRC-32 ``crc``."""
+    return (SEAL_MAGIC + b"%08x\n" % crc).ljust(SEAL_SIZE, b"\0")
+
+
+def _file_crc(f: IO[bytes]) -> int:
+    """The CRC-32 of what is left of ``f``, read a chunk at a time."""
+    crc = 0
+    while chunk := f.read(_CHUNK):
+        crc = zlib.crc32(chunk, crc)
+    return crc
+
+
+def check_seal(path: Path) -> bool:
+    """Check the seal of the recording at ``path``: True for a sealed file whose bytes are
+    those it was written with, False for an unsealed one (format 1, or not a recording: the
+    reader's own checks decide); raises :class:`RecordingError` if bytes changed anywhere
+    (the series, the attributes, the file's metadata, the seal) or the file was cut short."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(SEAL_SIZE + len(HDF5_SIGNATURE))
+            behind = head[SEAL_SIZE:] == HDF5_SIGNATURE  # HDF5 after a user block
+            if head.startswith(HDF5_SIGNATURE) or not (behind or head.startswith(SEAL_MAGIC)):
+                return False  # no user block (format 1), or a foreign file
+            f.seek(SEAL_SIZE)
+            sealed = head[:SEAL_SIZE] == _seal(_file_crc(f))
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read the recording ({_why(exc)})") from None
+    if not sealed:
+        raise RecordingError(
+            f"{path}: damaged recording: its bytes do not match the checksum written with it "
+            "(changed or cut short since it was written); it is not read"
+        )
+    return True
+
+
+def seal_recording(path: str | Path) -> Path:
+    """Seal again a recording edited on purpose in place (with h5py): its checksum is
+    recomputed over the file as it is now, so that readers take it. A file without a seal
+    (format 1) gains none: its layout has no room for one."""
+    path = Path(path)
+    with open(path, "r+b") as f:
+        if not f.read(SEAL_SIZE).startswith(SEAL_MAGIC):
+            raise RecordingError(f"{path}: not a sealed recording (format {FORMAT_VERSION})")
+        seal = _seal(_file_crc(f))
+        f.seek(0)
+        f.write(seal)
+    return path
 
 
 SHAPES = {
@@ -335,15 +401,24 @@ ATTRIBUTES = {"status": str, "message": str, "wall_time": float, "pfollow_versio
 
 def load_recording(path: str | Path) -> Recording:
     """Read a recording written by :func:`save_recording` (or ``pfollow run``). Everything
-    read is validated (:data:`SHAPES`, attribute types, the config a YAML mapping): a damaged
-    file raises :class:`RecordingError` naming the dataset or attribute that is wrong."""
+    read is validated: first the seal (:func:`check_seal`: a file whose bytes changed anywhere
+    since it was written is refused), then :data:`SHAPES`, attribute types, the config a YAML
+    mapping; a damaged file raises :class:`RecordingError` naming the file and, where the
+    seal holds (an edit made on purpose and sealed again, :func:`seal_recording`, or a
+    format-1 file), the dataset or attribute that is wrong."""
     path = Path(path)
     if not path.is_file():
         raise RecordingError(f"{path}: recording not found")
+    sealed = check_seal(path)
     try:
         with h5py.File(path, "r") as f:
             if f.attrs.get("format") != "pfollow-recording":
                 raise RecordingError(f"{path}: not a pfollow recording (no 'format' attribute)")
+            version = f.attrs.get("format_version")
+            if not sealed and not (isinstance(version, int | np.integer) and version < 2):
+                raise RecordingError(
+                    f"{path}: damaged recording: format {version} without its seal"
+                )
             missing = [k for k in (*SERIES, "a_true", NAMES["estimate_names"]) if k not in f]
             if missing:
                 raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
