@@ -1,5 +1,7 @@
 """Configuration: schema validation, overrides, safe loading; each bad input, one clear error."""
 
+from pathlib import Path
+
 import pytest
 from conftest import PAPER_CONFIGS, paper_config_dict, write_config
 
@@ -17,6 +19,24 @@ def test_shipped_configs_build(path):
     exp = build_experiment(load_config(path), path.parent)
     assert exp.name == path.stem
     assert exp.config.simulation.duration == 100.0
+
+
+def test_a_loaded_config_resolves_its_files_against_its_own_folder(tmp_path):
+    """``build_experiment(load_config(path))`` reads the files the config names relative to
+    the config's folder, not the working folder (the example names ../../urdf/rtr.urdf,
+    which from the repository's root is /urdf/rtr.urdf); an explicit folder still wins, and
+    a config made in Python resolves against the working folder."""
+    from conftest import ROOT
+
+    path = ROOT / "configs" / "examples" / "rtr_time_optimal.yaml"
+    config = load_config(path, ["simulation.duration=0.5"])
+    assert config.folder == path.parent and config.folder.is_absolute()
+    assert config.model_copy(deep=True).folder == path.parent
+    exp = build_experiment(config)
+    assert Path(exp.model.urdf_path).resolve() == (ROOT / "urdf" / "rtr.urdf").resolve()
+    with pytest.raises(ConfigError, match="robot.urdf: file .*rtr.urdf' not found"):
+        build_experiment(load_config(path), tmp_path)
+    assert parse_config(read_yaml(path)).folder is None
 
 
 def test_paper_values(tmp_path):

@@ -15,6 +15,7 @@ import yaml
 from pydantic import (
     BaseModel,
     Field,
+    PrivateAttr,
     ValidationError,
     field_validator,
     model_validator,
@@ -192,6 +193,14 @@ class ExperimentConfig(Section):
     plant: PlantConfig = PlantConfig()
     simulation: SimulationConfig
     output: OutputConfig = OutputConfig()
+    _folder: Path | None = PrivateAttr(default=None)
+
+    @property
+    def folder(self) -> Path | None:
+        """The folder of the file the configuration was read from (:func:`load_config`), an
+        absolute path, against which its relative file names resolve; None for one made in
+        Python (:func:`parse_config`), whose names resolve against the working folder."""
+        return self._folder
 
     @model_validator(mode="after")
     def _one_reference(self):
@@ -320,11 +329,15 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> ExperimentCo
 
 
 def load_config(path: str | Path, overrides: list[str] = ()) -> ExperimentConfig:
-    """Read, override and validate the YAML configuration at ``path``."""
+    """Read, override and validate the YAML configuration at ``path``; the configuration
+    remembers the file's folder (:attr:`ExperimentConfig.folder`), so that
+    :func:`~pfollow.io.experiment.build_experiment` resolves its relative file names (the
+    URDF, a spline's points) against it, wherever the caller's working folder is."""
     data = apply_overrides(read_yaml(path), list(overrides))
     config = parse_config(data, str(path))
     if config.name is None:
         config.name = Path(path).stem
+    config._folder = Path(path).absolute().parent
     return config
 
 

@@ -194,10 +194,12 @@ class ExperimentResult(SimulationResult):
         return self.recording()._repr_html_()
 
 
-def build_experiment(config: ExperimentConfig, base_dir: str | Path = ".") -> Experiment:
-    """Build an :class:`Experiment`. Relative file names resolve against ``base_dir`` (the
-    config file's folder). Invalid values raise :class:`ConfigError` naming the key."""
-    base_dir = Path(base_dir)
+def build_experiment(config: ExperimentConfig, base_dir: str | Path | None = None) -> Experiment:
+    """Build an :class:`Experiment`. Relative file names resolve against ``base_dir``; by
+    default the folder of the file the configuration was read from
+    (:attr:`ExperimentConfig.folder`), else (a configuration made in Python) the working
+    folder. Invalid values raise :class:`ConfigError` naming the key."""
+    base_dir = Path(base_dir if base_dir is not None else config.folder or ".")
     model = load_robot(config, base_dir)
     kinematic: KinematicStage
     if config.trajectory is not None:
