@@ -36,7 +36,7 @@ def test_the_designed_run_identifies_the_base_parameters(example, tmp_path):
     parameter of the payload plant within 1 % of its value, or within 3 standard deviations
     where the noise allows no better (the truth's zeros and the smallest combinations)."""
     source = EXAMPLES / f"{example}.yaml"
-    made = excitation_config(str(source), "excite", periods=2, starts=2, seed=1, compare=True)
+    made = excitation_config(str(source), "excite", periods=2, starts=1, seed=1, compare=True)
     assert made.design.condition_number * 10 < made.helix_condition_number
     path = tmp_path / "excite.yaml"
     path.write_text(yaml.safe_dump(made.config, sort_keys=False))
@@ -65,7 +65,7 @@ def test_the_workflow_makes_the_path_error_fall(tmp_path):
     source = EXAMPLES / "ur5_payload.yaml"
     config, rec, urdf = tmp_path / "excite.yaml", tmp_path / "excite.h5", tmp_path / "id.urdf"
     steps = [
-        ("excite", str(source), "-o", str(config), "--periods", "2", "--starts", "2"),
+        ("excite", str(source), "-o", str(config), "--periods", "2", "--starts", "1"),
         ("run", str(config), "-o", str(rec)),
         ("identify", str(rec), "-o", str(tmp_path / "id"), "--urdf-out", str(urdf)),
     ]

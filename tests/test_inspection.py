@@ -175,13 +175,14 @@ def test_urdfdom_messages_are_captured_into_the_one_line(tmp_path):
     assert done.returncode == 2 and len(lines) == 1 and "Two root links found" in lines[0]
 
 
-def test_a_50_mb_urdf_is_inspected_without_lxmls_complaints_on_stderr(tmp_path):
-    """A 50 MB comment makes lxml refuse the file, and yourdfpy logs that before it parses
-    the file another way; the inspection is sound, and stderr stays empty."""
+def test_a_urdf_past_libxml2s_size_limit_is_inspected_without_lxmls_complaints(tmp_path):
+    """A 12 MB comment (past libxml2's 10 MB limit on one text node; a 50 MB one took four
+    times as long to say the same) makes lxml refuse the file, and yourdfpy logs that before
+    it parses the file another way; the inspection is sound, and stderr stays empty."""
     text = RTR_URDF.read_text()
     end = text.rindex("</robot>")
     path = tmp_path / "big.urdf"
-    path.write_text(text[:end] + "<!--" + "x" * 50_000_000 + "-->" + text[end:])
+    path.write_text(text[:end] + "<!--" + "x" * 12_000_000 + "-->" + text[end:])
     out = subprocess.run(
         [sys.executable, "-m", "pfollow.cli", "inspect", str(path)],
         capture_output=True, text=True, timeout=120,

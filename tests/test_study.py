@@ -1,13 +1,16 @@
 """Sweeps: the sweep file, its points, the metrics, and runs on real local Dask clusters (and
 one started separately with ``dask scheduler`` / ``dask worker`` on loopback)."""
 
+import contextlib
 import json
 import math
 import os
+import queue
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -614,11 +617,21 @@ def test_a_sweep_without_workers_says_so_and_stops_on_ctrl_c(tmp_path):
         path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.2, 0.4]}})
         cmd = [sys.executable, "-m", "pfollow.cli", "sweep", str(path), "-o",
                str(tmp_path / "out"), "--scheduler", address]  # fmt: skip
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(WORKERLESS_NOTICE + 8)  # start-up, the connection, then the notice
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        lines: queue.Queue = queue.Queue()
+        reader = threading.Thread(target=lambda: [lines.put(x) for x in proc.stderr], daemon=True)
+        reader.start()
+        seen, deadline = [], time.monotonic() + WORKERLESS_NOTICE + 30
+        while not any("no worker is connected" in x for x in seen):  # the notice, then Ctrl-C
+            assert time.monotonic() < deadline and proc.poll() is None, seen
+            with contextlib.suppress(queue.Empty):
+                seen.append(lines.get(timeout=0.2))
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
-        assert "no worker is connected" in err, err
+        proc.wait(timeout=60)
+        reader.join(timeout=30)  # the last lines
+        while not lines.empty():
+            seen.append(lines.get())
+        err = "".join(seen)
         assert proc.returncode == 130 and "Traceback" not in err, err
     finally:
         scheduler.terminate()
