@@ -178,12 +178,23 @@ DAMAGES = {
     "config a number": (_set_attr("config", 3.5), "attribute 'config' is '3.5'; expected a str"),
     "wall_time text": (_set_attr("wall_time", "soon"), "attribute 'wall_time' is 'soon'; expected"),
     "path_range short": (_set_attr("path_range", [1.0]), "'path_range' is not two numbers"),
-    "q too wide": (_replace("q", np.zeros((6, 1))), "dataset 'q' has shape"),
-    "q 1-D": (_replace("q", np.zeros(6)), "dataset 'q' has shape .6,., expected .Nxnq."),
-    "u wrong width": (_replace("u", np.zeros((6, 2))), "dataset 'u' has shape .6, 2."),
+    "q too wide": (
+        _replace("q", np.zeros((6, 1))),
+        "dataset 'q' holds 6 rows of 1 number; "
+        "expected 6 rows .one per sample. of at least 3 numbers .one per joint.$",
+    ),
+    "q 1-D": (_replace("q", np.zeros(6)), "dataset 'q' holds 6 numbers; expected 6 rows"),
+    "u wrong width": (
+        _replace("u", np.zeros((6, 2))),
+        "'u' holds 6 rows of 2 numbers; "
+        "expected 6 rows .one per sample. of 3 numbers .one per joint.",
+    ),
     "t shorter": (_replace("t", np.zeros(4)), "datasets have different lengths"),
     "rotation flat": (_replace("rotation", np.zeros((6, 9))), "dataset 'rotation'"),
-    "a_true long": (_replace("a_true", np.zeros(4)), "dataset 'a_true' has shape .4,."),
+    "a_true long": (
+        _replace("a_true", np.zeros(4)),
+        "'a_true' holds 4 numbers; expected 1 number .one per unknown parameter.",
+    ),
     "q text": (_replace("q", np.array([b"x"] * 6)), "dataset 'q' does not hold numbers"),
     "units unknown": (_replace("joint_units", np.array([b"deg"] * 3)), "holds .'deg'."),
     "names numbers": (_replace("joint_names", np.zeros(3)), "'joint_names' is not a list"),

@@ -444,10 +444,9 @@ def load_recording(path: str | Path) -> Recording:
                 detail = "truncated recording, datasets have different lengths"
             else:
                 detail = "wrong shape"
-            want = "x".join(str(d) for d in SHAPES[key])
             raise RecordingError(
-                f"{path}: {detail}: dataset {key!r} has shape {array.shape}, expected ({want}) "
-                f"with N = {sizes['N']}, nq = {sizes['nq']}, nv = {sizes['nv']}, k = {sizes['k']}"
+                f"{path}: {detail}: dataset {key!r} holds {_held(array.shape)}; expected "
+                f"{_expected(SHAPES[key], sizes)}"
             )
     may_be_nan = {event.start for event in JOINT_EVENTS}  # NaN: never flagged
     config = _config_attribute(attrs, path)
@@ -494,6 +493,47 @@ def load_recording(path: str | Path) -> Recording:
         engine=engine,
         **{key: value for key, value in scalars.items() if value is not None},
         path=path,
+    )
+
+
+_DIMENSIONS = {"N": "one per sample", "nv": "one per joint", "nq": "the configuration's values",
+               "k": "one per unknown parameter"}  # fmt: skip
+
+
+def _count_of_numbers(count: str) -> str:
+    return f"{count} number" if count == "1" else f"{count} numbers"
+
+
+def _held(shape: tuple[int, ...]) -> str:
+    """A dataset's shape in words: 'one number', '6 numbers', '6 rows of 2 numbers', ..."""
+    if not shape:
+        return "one number"
+    if len(shape) == 1:
+        return _count_of_numbers(str(shape[0]))
+    return f"{shape[0]} rows of {_count_of_numbers(' x '.join(str(d) for d in shape[1:]))}"
+
+
+def _expected(spec: tuple, sizes: dict[str, int]) -> str:
+    """What :data:`SHAPES` asks, in words with the recording's own sizes: '301 rows (one per
+    sample) of 3 numbers (one per joint)'; nq, where q itself is malformed, as 'at least one
+    per joint'."""
+    counts, why = [], []
+    for d in spec:
+        if not isinstance(d, str):
+            counts.append(str(d))
+        elif d == "nq" and sizes["nq"] < 0:
+            counts.append(f"at least {sizes['nv']}")
+            why.append(_DIMENSIONS["nv"])
+        else:
+            counts.append(str(sizes[d]))
+            why.append(_DIMENSIONS[d])
+    if len(spec) == 1:
+        return f"{_count_of_numbers(counts[0])}{f' ({why[0]})' if why else ''}"
+    row = f" ({why[0]})" if spec[0] == "N" else ""
+    inner = [w for d, w in zip([d for d in spec if isinstance(d, str)], why, strict=True)
+             if d != "N"]  # fmt: skip
+    return f"{counts[0]} rows{row} of {_count_of_numbers(' x '.join(counts[1:]))}" + (
+        f" ({', '.join(inner)})" if inner else ""
     )
 
 
