@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextvars
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -59,7 +60,7 @@ class LiftedConstants:
     @property
     def symbols(self) -> ca.SX:
         """Every lifted entry as one column (the traced function's extra input)."""
-        entries = [x for s in self._symbols for x in s.nonzeros()]
+        entries: list[Any] = [x for s in self._symbols for x in s.nonzeros()]
         return ca.vertcat(*entries) if entries else ca.SX(0, 1)
 
     @property

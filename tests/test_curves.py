@@ -300,3 +300,17 @@ def test_symbolic_derivatives_extend_a_finite_curve():
     for sv in (-0.7, 0.0, 0.4, line.s_max, line.s_max + 1.3):
         for got, ref in zip(f(sv), line.derivatives(sv, 3), strict=True):
             np.testing.assert_allclose(np.asarray(got, float).ravel(), ref, atol=1e-15)
+
+
+def test_a_csv_of_points_reads_its_header_and_refuses_a_bad_row(tmp_path):
+    """A header row is skipped; a later row that is not three numbers is refused naming
+    ``points``, the file and the row (it raised TypeError: the file's path was given as the
+    parameter's name)."""
+    good = tmp_path / "points.csv"
+    good.write_text("x,y,z\n0,0,0\n1,1,0\n2,0,0\n3,1,0.5\n")
+    assert Spline.from_csv(good).s_max > 3.0
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x,y,z\n0,0,0\n1,a,0\n2,0,0\n3,1,0\n")
+    with pytest.raises(InvalidParameter, match=r"bad.csv': row 3 is not three numbers") as info:
+        Spline.from_csv(bad)
+    assert info.value.names == ("points",)

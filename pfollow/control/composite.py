@@ -77,7 +77,7 @@ class CompositeAdaptiveController(AdaptiveController):
             *(f"filter.E1[{n}]" for n in self.estimate_names), "filter.E0", "filter.power",
             *(f"filter.dissipation[{self.estimate_names[i]}]" for i in self._dissipative),
         )  # fmt: skip
-        self._energy_function = None
+        self._energy_function: ca.Function | None = None
         self.initial_internal_state(self.model.neutral(), np.zeros(self.model.nv))  # checks
 
     def _energy_terms(self, arm, q, v) -> tuple:

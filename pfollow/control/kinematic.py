@@ -80,7 +80,12 @@ class KinematicStage:
         self.Kp = gain_matrix(Kp, self.task_dimension, "Kp")
         self.offsets = (float(offsets[0]), float(offsets[1]))
         self.singular_tolerance = float(singular_tolerance)
-        self._evaluator = None
+        self._evaluator: tuple[int, KinematicFunction] | None = None
+
+    def symbolic(self, arm: Arm, t, q, v, s) -> ReferenceExpressions:
+        """Every output of :data:`~pfollow.interface.KINEMATIC_OUTPUTS` at time t, state
+        (q, v) and foot point s, as CasADi expressions on ``arm``: each task gives its own."""
+        raise NotImplementedError(f"{type(self).__name__} gives no symbolic outputs")
 
     def symbolic_desired_arc_length(self, t) -> TimingSample:
         """s_d(t) and its derivatives as CasADi expressions of the symbol t, held at an end

@@ -7,21 +7,23 @@ import numpy as np
 from ..engines.evaluators import ControllerFunctions
 from .base import ControlOutput, DynamicController
 from .gains import revision
-from .kinematic import KinematicController
+from .kinematic import KinematicStage
 
 
 class PathFollowingController:
     """Kinematic stage plus dynamic stage.
 
     Args:
-        kinematic: produces theta_dot_ref, theta_ddot_ref (eq. 27).
+        kinematic: produces theta_dot_ref, theta_ddot_ref (eq. 27; any
+            :class:`~pfollow.control.kinematic.KinematicStage`: a path task, a pose task or a
+            joint trajectory).
         dynamic: realises them with torques (eqs. 32, 36-37 or 49).
     """
 
-    def __init__(self, kinematic: KinematicController, dynamic: DynamicController):
+    def __init__(self, kinematic: KinematicStage, dynamic: DynamicController):
         self.kinematic = kinematic
         self.dynamic = dynamic
-        self._evaluator = None
+        self._evaluator: tuple[tuple[int, int], ControllerFunctions] | None = None
 
     @property
     def estimate_names(self) -> tuple[str, ...]:

@@ -15,6 +15,7 @@ expression gives the controller's model (pi = its estimate) and the plant (its t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -94,8 +95,8 @@ class SymbolicArm:
         self.slots = joint_slots(model)
 
     # ------------------------------------------------------------- kinematics
-    def _joint_motion(self, joint: _Joint, q) -> tuple[ca.SX, ca.SX]:
-        """(R, p) of the joint's own motion at its configuration."""
+    def _joint_motion(self, joint: _Joint, q) -> tuple[Any, Any]:
+        """(R, p) of the joint's own motion at its configuration (SX, or DM where constant)."""
         if joint.kind == "prismatic":
             return ca.DM.eye(3), ca.DM(joint.axis) * q[joint.idx_q]
         if joint.kind == "revolute":
@@ -163,7 +164,9 @@ class SymbolicArm:
         """M(q) a + C(q, v) v [+ D(q)] for standard parameters ``pi`` (10 per body)."""
         local = self._local_placements(q)
         n = len(self.joints)
-        vel, acc, force = [None] * n, [None] * n, [None] * n
+        vel: list[Any] = [None] * n  # (linear, angular) of each body, filled in order
+        acc: list[Any] = [None] * n
+        force: list[Any] = [None] * n
         a0 = -ca.DM(self.gravity) if gravity else ca.DM.zeros(3)
         for i, joint in enumerate(self.joints):
             R, p = local[i]
@@ -192,7 +195,7 @@ class SymbolicArm:
                 ca.cross(mc, a_lin) + Ibar @ a_ang + ca.cross(v_ang, h_ang) + ca.cross(v_lin, h_lin)
             )
             force[i] = [f_lin, f_ang]
-        tau = [None] * self.nv
+        tau: list[Any] = [None] * self.nv
         for i in reversed(range(n)):
             joint = self.joints[i]
             S_lin, S_ang = self._subspace(joint)
@@ -242,7 +245,7 @@ class SymbolicArm:
         and -g . (sum of each body's m p + R (m c)), Pinocchio's conventions."""
         zero = ca.DM.zeros(self.nv)
         kinetic = 0.5 * ca.dot(v, self.rnea(q, zero, v, pi) - self.rnea(q, zero, zero, pi))
-        moment = ca.DM.zeros(3)
+        moment: Any = ca.DM.zeros(3)
         for i, (R, p) in enumerate(self.placements(q)):
             m, mc, _ = _inertia(pi[10 * i : 10 * i + 10])
             moment = moment + m * p + R @ mc
@@ -268,8 +271,8 @@ def _inertia(p) -> tuple[ca.SX, ca.SX, ca.SX]:
 def _spd_solve(M, b):
     """M^-1 b for a symmetric positive definite M, by an unpivoted LDL^T factorisation."""
     n = M.shape[0]
-    L = [[None] * n for _ in range(n)]
-    d = [None] * n
+    L: list[list[Any]] = [[None] * n for _ in range(n)]
+    d: list[Any] = [None] * n
     for j in range(n):
         dj = M[j, j]
         for k in range(j):
@@ -280,13 +283,13 @@ def _spd_solve(M, b):
             for k in range(j):
                 lij = lij - L[i][k] * L[j][k] * d[k]
             L[i][j] = lij / dj
-    y = [None] * n
+    y: list[Any] = [None] * n
     for i in range(n):
         yi = b[i]
         for k in range(i):
             yi = yi - L[i][k] * y[k]
         y[i] = yi
-    x = [None] * n
+    x: list[Any] = [None] * n
     for i in reversed(range(n)):
         xi = y[i] / d[i]
         for k in range(i + 1, n):

@@ -175,8 +175,10 @@ class CompiledEngine:
         s = self.settings
         if not s.cache_key:
             return "", None
-        loop = {"dt": float(s.dt).hex(), "integrator": s.integrator, "control": s.control}
-        loop["chunk_steps"] = self.chunk_steps
+        loop: dict[str, str | int] = {
+            "dt": float(s.dt).hex(), "integrator": s.integrator, "control": s.control,
+            "chunk_steps": self.chunk_steps,
+        }  # fmt: skip
         digest = engine_digest(s.cache_key, loop, toolchain(self.use_compiler))
         return digest, load_engine(digest)
 
@@ -330,9 +332,9 @@ class CompiledEngine:
             maybe = ca.Function.if_else("pfollow_maybe", busy, idle)
             sl = self.layout.slices()
             active = ca.logic_and(X[sl["status"]] == 0, X[sl["i"]] <= X[sl["n"]])
-            block = ca.Function("pfollow_block", [X, P], maybe(active, X, P))
+            block = ca.Function("pfollow_block", [X, P], list(maybe(active, X, P)))
             blocks_out = block.mapaccum("pfollow_blocks", blocks)(X, ca.repmat(P, 1, blocks))
-            chunk = ca.Function("pfollow_chunk", [X, P], blocks_out)
+            chunk = ca.Function("pfollow_chunk", [X, P], list(blocks_out))
             self._blocks[key] = built = build(chunk, self.use_compiler)
             self._keep(key, built)
         return self._blocks[key]

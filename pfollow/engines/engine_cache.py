@@ -61,7 +61,8 @@ def source_fingerprint() -> str:
 
 
 def _versions() -> str:
-    return f"python {sys.version}; casadi {ca.__version__}; numpy {np.__version__}; " + (
+    casadi_version = ca.__version__  # type: ignore[attr-defined]  # (not in casadi's stubs)
+    return f"python {sys.version}; casadi {casadi_version}; numpy {np.__version__}; " + (
         f"pinocchio {pinocchio.__version__}"
     )
 

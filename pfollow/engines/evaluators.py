@@ -356,7 +356,7 @@ class ControllerFunctions:
         if controller.kinematic.robot is controller.dynamic.model:
             self.kinematic.share_pass(self.dynamic)
         self._law_states = controller.dynamic.n_states
-        self.governor = None
+        self.governor: BufferedFunction | None = None
         """A governed timing law's s_d'' as a function of the torque's two parts
         (:meth:`evaluate`), None for a law of time alone."""
         if timing.state_names:
@@ -382,9 +382,9 @@ class ControllerFunctions:
             self.kinematic.evaluate(t, q, v, s_hint)
             self.dynamic.evaluate(t, q, v, x)
             return
-        self._evaluate_governed(t, q, v, x, s_hint)
+        self._evaluate_governed(self.governor, t, q, v, x, s_hint)
 
-    def _evaluate_governed(self, t, q, v, x, s_hint) -> None:
+    def _evaluate_governed(self, governor: BufferedFunction, t, q, v, x, s_hint) -> None:
         """The stages with a governed timing law (:mod:`pfollow.planning.governor`): the
         kinematic stage at s_d'' = 0 and its slope d theta_ddot_ref / d s_d''; the dynamic
         stage at s_d'' = 0 and 1, whose torques give u = u0 + b s_d'' (exact: the law is
@@ -400,7 +400,7 @@ class ControllerFunctions:
         B["theta_ddot_ref"][:] = a_ref + slope
         self.dynamic.evaluate(t, q, v, x)
         B["governor_slope"][:] = B["u"] - B["governor_u0"]
-        self.governor()  # writes s_d'' into the buffer the stages read
+        governor()  # writes s_d'' into the buffer the stages read
         B["theta_ddot_ref"][:] = a_ref + slope * B["s_ddot_d"][0]
         self.dynamic.evaluate(t, q, v, x)
 

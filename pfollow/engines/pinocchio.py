@@ -243,5 +243,5 @@ class PinocchioEngine:
             status, error = "failed", NonFiniteState(t, f"numerical failure ({exc})")
         except KeyboardInterrupt:
             status = "interrupted"
-        first = {name: np.where(start < 0, math.nan, start) for name, start in starts.items()}
-        return StepOutcome(table[:n_rec], status, error, counts, first, (q, v, x, s_hint, i))
+        first_times = {name: np.where(start < 0, math.nan, start) for name, start in starts.items()}
+        return StepOutcome(table[:n_rec], status, error, counts, first_times, (q, v, x, s_hint, i))

@@ -67,12 +67,13 @@ class BufferedFunction:
         self.function = function
         self.build = build
         self._buffer, self._trigger = function.buffer()
+        # (casadi's stubs ask for a size in bytes that its wrapper reads from the memoryview)
         for k in range(function.n_in()):
             arr = _array(buffers, function.name_in(k), function.size_in(k))
-            self._buffer.set_arg(k, memoryview(arr))
+            self._buffer.set_arg(k, memoryview(arr))  # type: ignore[call-arg, arg-type]
         for k in range(function.n_out()):
             arr = _array(buffers, function.name_out(k), function.size_out(k))
-            self._buffer.set_res(k, memoryview(arr))
+            self._buffer.set_res(k, memoryview(arr))  # type: ignore[call-arg, arg-type]
 
     def __call__(self) -> None:
         self._trigger()

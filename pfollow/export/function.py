@@ -11,6 +11,7 @@ user can change them at run time without regenerating the code.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -107,8 +108,8 @@ def controller_export(
         cascade = controller_function(ctl, arm_of, lifted)
         args = {"t": t, "q": q, "v": v, "x": x, "s_hint": hint, "constants": lifted.symbols}
         out = cascade.call(args, True, False)
-        limited = ca.DM(0)
-        u_unhealthy = ca.DM.zeros(nv)
+        limited: Any = ca.DM(0)  # (SX once limits apply)
+        u_unhealthy: Any = ca.DM.zeros(nv)
         if plant.torque_limits is not None:
             limit = constant(plant.torque_limits, "torque_limits")
             limited = ca.mmax(ca.fabs(out["u"]) > limit)

@@ -100,6 +100,8 @@ def plant_robot(config: ExperimentConfig, model: Robot, base_dir: str | Path) ->
 def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
     """The path of ``config``, placed and with its frame (``path.frame``)."""
     pc = config.path
+    if pc is None:
+        raise ConfigError("path: required key is missing (a joint trajectory has no path)")
     with config_keys("path"):
         curve = schema.kinds("path")[pc.kind].build(pc, BuildContext(Path(base_dir)))
         if not _is_identity(pc.origin, pc.rotation):

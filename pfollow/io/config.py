@@ -8,8 +8,9 @@ size of Kd, frame names) are checked when the experiment is built
 from __future__ import annotations
 
 import reprlib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union, get_args
+from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias, Union, get_args
 
 import yaml
 from pydantic import (
@@ -64,9 +65,14 @@ def _union(family: str):
     return Annotated[Union[members], Field(discriminator="kind")]  # noqa: UP007 - a runtime tuple
 
 
-PathConfig = _union("path")
-TimingConfig = _union("timing")
-DynamicConfig = _union("controller.dynamic")
+if TYPE_CHECKING:  # the kinds registered at run time: a checker sees any section
+    PathConfig: TypeAlias = Any
+    TimingConfig: TypeAlias = Any
+    DynamicConfig: TypeAlias = Any
+else:
+    PathConfig = _union("path")
+    TimingConfig = _union("timing")
+    DynamicConfig = _union("controller.dynamic")
 KIND_NAMES = frozenset(schema.all_kind_names())
 """Every registered ``kind``: pydantic puts them in error locations, which skip them."""
 
@@ -176,7 +182,7 @@ class SimulationConfig(Section):
 
 class OutputConfig(Section):
     path: str | None = None
-    record_every: int = Field(1, ge=1)
+    record_every: int = Field(default=1, ge=1)
     compression: Literal["none", "gzip"] = "none"
 
 
@@ -328,7 +334,7 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> ExperimentCo
         raise ConfigError(f"{source}: {_describe(exc, data)}") from None
 
 
-def load_config(path: str | Path, overrides: list[str] = ()) -> ExperimentConfig:
+def load_config(path: str | Path, overrides: Sequence[str] = ()) -> ExperimentConfig:
     """Read, override and validate the YAML configuration at ``path``; the configuration
     remembers the file's folder (:attr:`ExperimentConfig.folder`), so that
     :func:`~pfollow.io.experiment.build_experiment` resolves its relative file names (the

@@ -59,13 +59,13 @@ def _source(source: str, frame: str | None, locked: dict[str, float], package_di
         config = load_config(source)
         model = load_robot(config, Path(source).parent)
         data = config.model_dump(mode="json")  # (what dump_config writes)
-        robot = {k: v for k, v in data["robot"].items() if v not in (None, [], {})}
+        robot: dict[str, Any] = {k: v for k, v in data["robot"].items() if v not in (None, [], {})}
         return robot, data.get("plant"), data["controller"], model, config
     if frame is None:
         raise ExciteError(
             f"--frame: give the tool frame of {source!r} (pfollow inspect lists them)"
         )
-    robot: dict[str, Any] = {"frame": frame}
+    robot = {"frame": frame}
     if Path(source).suffix == ".urdf" or Path(source).exists():
         path = Path(source).resolve()
         robot["urdf"] = str(path)

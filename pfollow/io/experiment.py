@@ -302,7 +302,8 @@ def _trajectory_stage(
                 "controller.kinematic.Kp applies"
             )
     with config_keys("trajectory"):
-        trajectory = FourierTrajectory(tc.period, tc.centre, tc.a, tc.b)
+        coefficients = (np.asarray(x, dtype=float) for x in (tc.centre, tc.a, tc.b))
+        trajectory = FourierTrajectory(tc.period, *coefficients)
     with config_keys("controller.kinematic", trajectory="trajectory.centre"):
         return JointTrajectoryController(model, trajectory, Kp=kin_cfg.Kp)
 
@@ -325,6 +326,8 @@ def initial_configuration(robot: Robot, values) -> np.ndarray:
 
 def _timing(config: ExperimentConfig) -> TimingLaw:
     tc = config.timing
+    if tc is None:
+        raise ConfigError("timing: required key is missing (a path is timed by a timing law)")
     with config_keys("timing"):
         return schema.kinds("timing")[tc.kind].build(tc, BuildContext(Path(".")))
 

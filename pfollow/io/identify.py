@@ -83,7 +83,10 @@ class IdentificationReport:
             body = np.asarray(pi).reshape(-1, 10)
             return body[:, 0], body[:, 1:4] / np.where(body[:, :1] > 0, body[:, :1], np.inf)
 
-        columns = [("consistent", self.consistent.standard), ("URDF", self.urdf_standard)]
+        consistent = self.consistent
+        if consistent is None:
+            return ""
+        columns = [("consistent", consistent.standard), ("URDF", self.urdf_standard)]
         if self.true_standard is not None:
             columns.append(("true", self.true_standard))
         head = "| body | " + " | ".join(f"{n} m [kg] | {n} c [m]" for n, _ in columns)
@@ -93,13 +96,13 @@ class IdentificationReport:
             cells = [name]
             for m, c in parts:
                 cells += [f"{m[b]:.6g}", "(" + ", ".join(f"{x:.4g}" for x in c[b]) + ")"]
-            cells.append(f"{self.consistent.margins[b]:.3g}")
+            cells.append(f"{consistent.margins[b]:.3g}")
             rows.append("| " + " | ".join(cells) + " |")
         return "\n".join(rows)
 
     def to_dict(self) -> dict:
         r = self.result
-        out = {
+        out: dict[str, Any] = {
             "sources": self.sources,
             "condition_number": r.condition_number,
             "samples": r.rows,

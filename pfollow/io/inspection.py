@@ -8,6 +8,7 @@ yourdfpy's forward kinematics to check Pinocchio's on every example robot.
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -129,7 +130,12 @@ def _captured_log(name: str):
         logger.propagate = propagate
 
 
-def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
+def _vector3(values) -> tuple[float, float, float]:
+    x, y, z = (float(v) for v in values)
+    return x, y, z
+
+
+def inspect_robot(robot: str, package_dirs: Sequence[str] = ()) -> Inspection:
     """Inspect the URDF file or example-robot-data robot ``robot``."""
     import yourdfpy  # deferred, start-up: yourdfpy only when used
 
@@ -155,7 +161,7 @@ def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
                 j.type,
                 j.parent,
                 j.child,
-                None if j.axis is None or j.type == "fixed" else tuple(float(x) for x in j.axis),
+                None if j.axis is None or j.type == "fixed" else _vector3(j.axis),
                 None if lim is None or lim.lower is None else float(lim.lower),
                 None if lim is None or lim.upper is None else float(lim.upper),
                 None if lim is None or lim.effort is None else float(lim.effort),
@@ -212,7 +218,7 @@ def inspect_robot(robot: str, package_dirs: list[str] = ()) -> Inspection:
     return Inspection(urdf, model.nq, model.nv, joints, bodies, frames, meshes, problems)
 
 
-def identifiability_report(robot: str, package_dirs: list[str] = ()) -> str:
+def identifiability_report(robot: str, package_dirs: Sequence[str] = ()) -> str:
     """The base parameters of ``robot`` (:func:`pfollow.model.identifiability.base_parameters`)
     as text: the rank, each identifiable combination, the parameters that act in none."""
     from ..model.identifiability import base_parameters  # deferred, start-up: scipy only when used

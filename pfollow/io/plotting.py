@@ -3,7 +3,7 @@ Plots compute nothing: every curve is a series of a :class:`~pfollow.io.recordin
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -210,7 +210,7 @@ def plot_recordings(recs: Sequence[Recording], out_dir: str | Path) -> list[Path
     written = []
     joints = same_robot(runs)
     six_d = any(_six_d(rec) for _, rec in runs)
-    units = estimate_units(runs) or [None]
+    units: list[str | None] = [*estimate_units(runs)] or [None]
 
     def save(fig, name):
         fig.suptitle(_title(runs), fontsize=10)
@@ -250,7 +250,7 @@ def plot_recordings(recs: Sequence[Recording], out_dir: str | Path) -> list[Path
         plot_orientation_error(runs, fig.subplots())
         save(fig, "orientation.png")
 
-    panels = [lambda ax, i=i: plot_error(runs, ax, i) for i in range(3)]
+    panels: list[Callable[..., None]] = [lambda ax, i=i: plot_error(runs, ax, i) for i in range(3)]
     if tracking:
         panels = [lambda ax: plot_tracking_error(runs, ax)]
     panels += [lambda ax, u=u: plot_estimate_errors(runs, ax, u) for u in units]

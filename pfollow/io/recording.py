@@ -11,7 +11,7 @@ import tempfile
 import zlib
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import h5py
 import numpy as np
@@ -422,8 +422,8 @@ def load_recording(path: str | Path) -> Recording:
             missing = [k for k in (*SERIES, "a_true", NAMES["estimate_names"]) if k not in f]
             if missing:
                 raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
-            names = {k: _names(f, dataset, path) for k, dataset in NAMES.items()}
-            arrays = {k: _numbers(f, k, path) for k in SHAPES if k in f}
+            names: dict[str, Any] = {k: _names(f, dataset, path) for k, dataset in NAMES.items()}
+            arrays: dict[str, Any] = {k: _numbers(f, k, path) for k in SHAPES if k in f}
             attrs = {k: f.attrs[k] for k in f.attrs}
     except RecordingError:
         raise

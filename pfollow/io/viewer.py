@@ -18,7 +18,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import IO, TYPE_CHECKING, cast
 
 import numpy as np
 import pinocchio as pin
@@ -64,11 +64,12 @@ class MeshcatServer:
         self.process = subprocess.Popen(
             args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
         )
+        out, errors = cast(IO[str], self.process.stdout), cast(IO[str], self.process.stderr)
         deadline = time.monotonic() + timeout
         while not (self.zmq_url and self.web_url):
-            line = self.process.stdout.readline()
+            line = out.readline()
             if not line:
-                err = self.process.stderr.read().strip().splitlines()
+                err = errors.read().strip().splitlines()
                 self.process.wait()
                 raise ViewerError(
                     f"the Meshcat server did not start: {err[-1] if err else 'no output'}"

@@ -128,8 +128,8 @@ def check_urdf_inertials(path: str | Path) -> None:
             elem = inertial.find(tag)
             text = None if elem is None else elem.get(attr)
             try:
-                value = float(text)
-            except (TypeError, ValueError):
+                value = math.nan if text is None else float(text)
+            except ValueError:
                 value = math.nan
             if not math.isfinite(value):
                 raise InvalidInertia(

@@ -43,7 +43,7 @@ class Plant:
         self.position_limits = _position_limits(robot, joint_limits)
         """(joint's q index, lower, upper) per velocity coordinate with finite limits in the
         URDF, else None; None when not watched."""
-        self._function = None
+        self._function: ca.Function | None = None
 
     @property
     def events(self) -> tuple[str, ...]:

@@ -442,9 +442,9 @@ def _events(plan: PathPlan, pieces, times, s_d) -> tuple[PlanEvent, ...]:
             if hits.size and (kind not in first or hits[0] < first[kind][0]):
                 k = int(order[hits[0]])
                 first[kind] = (int(hits[0]), float(values[k]), float(bound))
-        for kind, (pos, value, bound) in first.items():
+        for kind, (pos, value, crossed) in first.items():
             s, t = at(int(order[pos]))
-            events.append(PlanEvent(kind, s, t, value, bound, joint))
+            events.append(PlanEvent(kind, s, t, value, crossed, joint))
     return tuple(
         sorted(events, key=lambda e: (math.inf if e.t is None else e.t, abs(e.s - plan.s_start)))
     )

@@ -41,7 +41,13 @@ from ..constants import constant
 from ..exceptions import InvalidParameter
 from ..path.timing import TimingSample
 from ..schema import register
-from .time_optimal import JointLimitSpec, TimeOptimal, TimeOptimalTiming, _number
+from .time_optimal import (
+    JointLimitSpec,
+    TimeOptimal,
+    TimeOptimalProfile,
+    TimeOptimalTiming,
+    _number,
+)
 
 __all__ = ["Governed"]
 
@@ -109,7 +115,7 @@ class Governed(TimeOptimal):
         self.acceleration_symbol = ca.SX.sym("s_d_ddot")
         """s_d'' as the symbol :meth:`symbolic` is written in (the governor's choice)."""
         self._clock = ca.SX.sym("t_state")
-        self._ceiling = None
+        self._ceiling: ca.Function | None = None
 
     # ------------------------------------------------------------ the timing law
     def prepare(self, stage, q0, s0_hint: float = 0.0, dt: float = 1e-3) -> None:
@@ -137,24 +143,24 @@ class Governed(TimeOptimal):
 
     def planned(self, t) -> TimingSample:
         """The offline time-optimal profile (s_d as planned: at most as fast)."""
-        self._require_profile()
-        return self.profile.timing.symbolic(t)
+        return self._solved().timing.symbolic(t)
 
     def at_time(self, expressions: list, t) -> list:
         return ca.substitute([ca.SX(x) for x in expressions], [self._clock], [t])
 
-    def _require_profile(self) -> None:
+    def _solved(self) -> TimeOptimalProfile:
+        """The offline profile, once :meth:`prepare` has solved it."""
         if self.profile is None or self.limits is None:
             raise InvalidParameter(
                 "the governed law is solved for an arm and a path first "
                 "(Governed.prepare(stage, q0))",
                 name="timing",
             )
+        return self.profile
 
     def initial_state(self) -> np.ndarray:
         """(s_d(0), s_d'(0)): the offline profile's start and ``start_speed``."""
-        self._require_profile()
-        return np.array([float(self.profile.grid[0]), self.start_speed])
+        return np.array([float(self._solved().grid[0]), self.start_speed])
 
     # ------------------------------------------------------------ the governor
     def _ceiling_at(self, s) -> tuple:
@@ -162,9 +168,10 @@ class Governed(TimeOptimal):
         its path acceleration d(v^2/2)/ds, from v^2 linear in s between the grid's points
         (exact for constant acceleration in time); the end's speed and no acceleration
         outside the profile. One call of :meth:`_ceiling_function`."""
-        if self._ceiling is None:
-            self._ceiling = self._ceiling_function()
-        speed, acceleration = self._ceiling.call([s], False, True)  # a call, not inlined
+        ceiling = self._ceiling
+        if ceiling is None:
+            ceiling = self._ceiling = self._ceiling_function()
+        speed, acceleration = ceiling.call([s], False, True)  # a call, not inlined
         return speed, acceleration
 
     def _ceiling_function(self) -> ca.Function:
@@ -172,7 +179,7 @@ class Governed(TimeOptimal):
         is found by arithmetic and its two numbers (v^2 at its first point and its slope) are
         read from tables by that index: two array reads in the generated code (an
         interpolant's general lookup cost about a tenth of a compiled RTR step)."""
-        timing = self.profile.timing
+        timing = self._solved().timing
         grid = np.asarray(timing.s, dtype=float)
         lo, hi, n = float(grid[0]), float(grid[-1]), len(grid) - 1
         step = np.diff(grid)
@@ -196,8 +203,10 @@ class Governed(TimeOptimal):
     def symbolic_acceleration(self, u0, b, s, s_dot):
         """The governor's s_d'' [m/s^2] for the torque u = u0 + b s_d'' [N m, N] at the
         timing state (s, s_dot) [m, m/s], as CasADi expressions (steps 2-4 of the module)."""
-        self._require_profile()
-        limit = constant(self.limits.torque, "timing.torque_limits")
+        self._solved()
+        limits = self.limits
+        torque = None if limits is None else limits.torque
+        limit = constant(torque, "timing.torque_limits")
         limit = constant(self.online_margin, "timing.online_margin") * limit
         relevant = ca.fabs(b) > SLOPE_FLOOR
         inverse = 1.0 / ca.if_else(relevant, b, 1.0)  # one division per joint, not two

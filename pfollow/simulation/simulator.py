@@ -191,8 +191,8 @@ class Simulator:
         self.engine = engine
         self.use_compiler = use_compiler
         self.cache_key = cache_key
-        self._compiled = None
-        self._pinocchio = None
+        self._compiled: CompiledEngine | None = None
+        self._pinocchio: PinocchioEngine | None = None
         self._fallback = ""
         self._damping_bound: DampingBound | None = None
         self.failure_cause: Callable[[float], str | None] | None = None
@@ -241,7 +241,7 @@ class Simulator:
 
     def run(
         self,
-        q0: Sequence[float],
+        q0: Sequence[float] | np.ndarray,
         duration: float,
         v0: Sequence[float] | None = None,
         a_hat0: Sequence[float] | None = None,

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -14,19 +15,19 @@ from .spec import Axis, SweepSpec
 
 def axis_values(axis: Axis) -> list[Any]:
     """The values of one axis, in order (reproducible: a random axis has its own seed)."""
-    kind = axis.kind
-    if kind == "grid":
+    if axis.grid is not None:  # (exactly one kind is given: Axis checks it)
         return list(axis.grid)
     rng = np.random.default_rng(axis.seed)
-    n = axis.samples
-    if kind == "uniform":
+    n = axis.samples or 0  # (required by Axis with every random kind)
+    if axis.uniform is not None:
         return rng.uniform(*axis.uniform, n).tolist()
-    if kind == "log_uniform":
+    if axis.log_uniform is not None:
         low, high = np.log(axis.log_uniform)
         return np.exp(rng.uniform(low, high, n)).tolist()
-    if kind == "normal":
+    if axis.normal is not None:
         return rng.normal(*axis.normal, n).tolist()
-    return [axis.choice[i] for i in rng.integers(0, len(axis.choice), n)]
+    choice = axis.choice or []
+    return [choice[i] for i in rng.integers(0, len(choice), n)]
 
 
 def sweep_points(spec: SweepSpec) -> list[dict[str, Any]]:
@@ -38,7 +39,7 @@ def sweep_points(spec: SweepSpec) -> list[dict[str, Any]]:
         lengths = {k: len(v) for k, v in zip(keys, values, strict=True)}
         if len(set(lengths.values())) != 1:
             raise ConfigError(f"combine: zip needs axes of one length, got {lengths}")
-        combos = zip(*values, strict=True)
+        combos: Iterable[tuple[Any, ...]] = zip(*values, strict=True)
     else:
         combos = itertools.product(*values)
     return [dict(zip(keys, combo, strict=True)) for combo in combos]

@@ -143,7 +143,7 @@ def point_count(spec: SweepSpec) -> int:
     """How many points the sweep has, from the axes' lengths alone (a product is not built to
     be counted); for ``zip``, the common length (a mismatch is refused when the points are
     made)."""
-    lengths = [len(a.grid) if a.kind == "grid" else int(a.samples) for a in spec.axes.values()]
+    lengths = [len(a.grid) if a.grid is not None else a.samples or 0 for a in spec.axes.values()]
     if spec.combine == "zip":
         return max(lengths, default=0)
     return math.prod(lengths)

@@ -163,7 +163,9 @@ def finished_points(
             row = json.loads(line) if line.strip() else None
         except json.JSONDecodeError:
             continue  # a line cut by a crash: that point runs again
-        index = row.get("point") if isinstance(row, dict) else None
+        if not isinstance(row, dict):
+            continue
+        index = row.get("point")
         if isinstance(index, bool) or not isinstance(index, int) or index < 0:
             continue
         if not isinstance(row.get("status"), str):  # every row says how its run ended
@@ -346,7 +348,10 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
         client = Client(cluster)
     settings = client.run(_preload)
     scheduler_info = client.scheduler_info()
-    info = f"{client.scheduler.address}, {len(scheduler_info['workers'])} workers"
+    address = (
+        scheduler_info.get("address", "") if client.scheduler is None else client.scheduler.address
+    )
+    info = f"{address}, {len(scheduler_info['workers'])} workers"
     if "dashboard" in scheduler_info.get("services", {}) and client.dashboard_link:
         info += f", dashboard {client.dashboard_link}"  # only where the scheduler serves one
     slow = list(dict.fromkeys(name for worker in settings.values() for name in worker))

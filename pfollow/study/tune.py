@@ -28,6 +28,7 @@ import json
 import math
 import time
 import warnings
+from collections.abc import Callable
 from contextlib import ExitStack
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
@@ -83,7 +84,7 @@ class SearchKey(BaseModel):
 
         if self.choice is not None:
             return optuna.distributions.CategoricalDistribution(self.choice)
-        low, high = self.uniform or self.log_uniform
+        low, high = self.uniform or self.log_uniform or (0.0, 0.0)  # (one is given: checked)
         log = self.log_uniform is not None
         if self.integer:
             return optuna.distributions.IntDistribution(int(low), int(high), log=log)
@@ -119,7 +120,11 @@ class Constraint(BaseModel):
             return 0.0 if value == self.equals else 1.0
         if not isinstance(value, int | float) or math.isnan(value):
             return 1.0
-        return value - self.at_most if self.at_most is not None else self.at_least - value
+        if self.at_most is not None:
+            return value - self.at_most
+        if self.at_least is not None:
+            return self.at_least - value
+        return 0.0  # (unreachable: a constraint gives exactly one of the three)
 
 
 class TuneSpec(BaseModel):
@@ -163,7 +168,7 @@ def load_tune_file(path: str | Path) -> Tuning:
     for i, c in enumerate(spec.constraints):
         _check_metric(c.metric, f"{path}: constraints.{i}.metric")
     base, base_dir = read_base(spec.base, spec.fixed, path)
-    ends = {k: (list(s.choice) if s.choice else list(s.uniform or s.log_uniform))
+    ends = {k: (list(s.choice) if s.choice else list(s.uniform or s.log_uniform or ()))
             for k, s in spec.search.items()}  # fmt: skip
     low = {k: values[0] for k, values in ends.items()}
     parse_config(with_values(base, low), f"{path} (search at its low ends)")
@@ -281,7 +286,8 @@ def run_tuning(
     distributions = {k: s.distribution() for k, s in spec.search.items()}
     finished = sum(1 for t in study.trials if "status" in t.user_attrs)
     started = time.perf_counter()
-    status, ran, pending = "complete", 0, {}
+    status, ran = "complete", 0
+    pending: dict[Any, Any] = {}  # future -> its optuna trial
     with ExitStack() as stack:
         try:
             client, info = stack.enter_context(session(workers, scheduler))
@@ -298,12 +304,12 @@ def run_tuning(
         try:
             while finished + ran + len(pending) < spec.trials or pending:
                 while len(pending) < width and finished + ran + len(pending) < spec.trials:
-                    trial = study.ask(distributions)
+                    asked = study.ask(distributions)
                     future = client.submit(
-                        run_values, trial.number, dict(trial.params), tuning.base,
+                        run_values, asked.number, dict(asked.params), tuning.base,
                         tuning.base_dir, list(METRICS), "summary", str(folder), pure=False,
                     )  # fmt: skip
-                    pending[future] = trial
+                    pending[future] = asked
                 done, _ = wait(list(pending), return_when="FIRST_COMPLETED")
                 for future in done:
                     _finish(study, pending.pop(future), future, spec, log)
@@ -372,7 +378,9 @@ def _figures(study, folder: Path) -> None:
     # deferred, the study extra may be missing; start-up
     from optuna.visualization.matplotlib import plot_optimization_history, plot_param_importances
 
-    figures = {"history.png": plot_optimization_history, "importances.png": plot_param_importances}
+    figures: dict[str, Callable[..., Any]] = {
+        "history.png": plot_optimization_history, "importances.png": plot_param_importances,
+    }  # fmt: skip
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for name, plot in figures.items():

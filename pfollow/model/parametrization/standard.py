@@ -47,16 +47,16 @@ class StandardParameters(Parametrization):
             raise InvalidParameter(f"parameters listed twice in {list(names)}", name="names")
         super().__init__(model, expanded)
         self.index = np.array([all_names.index(n) for n in expanded], dtype=int)
-        scales = np.ones(len(expanded)) if scales is None else np.asarray(scales, dtype=float)
+        factors = np.ones(len(expanded)) if scales is None else np.asarray(scales, dtype=float)
         if (
-            scales.shape != (len(expanded),)
-            or np.any(scales == 0)
-            or not np.all(np.isfinite(scales))
+            factors.shape != (len(expanded),)
+            or np.any(factors == 0)
+            or not np.all(np.isfinite(factors))
         ):
             raise InvalidParameter(
                 f"{scales!r} must be {len(expanded)} non-zero numbers", name="scales"
             )
-        self.scales = scales
+        self.scales = factors
         pi = model.standard_parameters.copy()
         pi[self.index] = 0.0
         self._pi_known = pi

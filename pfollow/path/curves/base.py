@@ -25,17 +25,18 @@ from ...exceptions import InvalidParameter
 
 
 class PathPoint(NamedTuple):
-    """The path and its moving frame at one arc length."""
+    """The path and its moving frame at one arc length, as numbers (floats, numpy arrays) or
+    as CasADi expressions (a curve's ``point``): the fields are typed ``Any`` for that."""
 
-    s: float
+    s: Any
     """Arc length [m]."""
-    position: np.ndarray
-    """r(s) in the world frame [m]."""
-    rotation: np.ndarray
-    """Q(s) = [T, U1, U2] as columns; [T, N, B] for Serret-Frenet."""
-    curvatures: tuple[float, float, float]
+    position: Any
+    """r(s) in the world frame [m], 3 values."""
+    rotation: Any
+    """Q(s) = [T, U1, U2] as columns (3 x 3); [T, N, B] for Serret-Frenet."""
+    curvatures: tuple[Any, Any, Any]
     """(k_a, k_b, k_c) of Omega [1/m]; (c, 0, tau) for Serret-Frenet."""
-    curvature_rates: tuple[float, float, float]
+    curvature_rates: tuple[Any, Any, Any]
     """d/ds of ``curvatures`` [1/m^2]."""
 
 
@@ -182,8 +183,8 @@ class Curve(ABC):
         rotation = ca.horzcat(T, N, B)
         beyond = ca.logic_or(s < self.s_min, s > self.s_max)
         k = (ca.if_else(beyond, 0.0, c), ca.SX(0.0), ca.if_else(beyond, 0.0, tau))
-        dk = tuple(ca.jacobian(x, s) for x in k)
-        return PathPoint(s, r, rotation, k, dk)
+        dk0, dk1, dk2 = (ca.jacobian(x, s) for x in k)
+        return PathPoint(s, r, rotation, k, (dk0, dk1, dk2))
 
     def check_frame(self, samples: int = 400) -> None:
         """Raise :class:`InvalidParameter` if the frame is undefined somewhere on the curve

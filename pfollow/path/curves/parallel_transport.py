@@ -81,11 +81,11 @@ class ParallelTransport(Curve):
         for grid in (np.r_[forward, hi], np.r_[self.s_ref, backward, lo]):
             grid = grid[(grid >= lo) & (grid <= hi)]
             r, t = self.curve.derivatives_at(grid, 1)
-            normals = [m0]
+            carried = [m0]
             for j in range(1, len(grid)):
-                normals.append(_reflect(r[j - 1], t[j - 1], normals[-1], r[j], t[j]))
+                carried.append(_reflect(r[j - 1], t[j - 1], carried[-1], r[j], t[j]))
             parts_s.append(grid)
-            parts_m.append(np.array(normals))
+            parts_m.append(np.array(carried))
         s = np.r_[parts_s[1][:0:-1], parts_s[0]]
         normals = np.vstack((parts_m[1][:0:-1], parts_m[0]))
         order = np.argsort(s, kind="stable")

@@ -65,11 +65,12 @@ class Spline(Curve):
         self._g = make_interp_spline(u, pts, k=self.degree)
         # sub-intervals on which one Gauss-Legendre rule is exact to round-off: where the speed
         # |g'| nearly vanishes (the spline overshoots) its square root bends sharply
-        knots, lengths = [u[0]], []
+        knots: list[float] = [u[0]]
+        lengths: list[float] = []
         for a, b in itertools.pairwise(u):
             self._subdivide(a, b, knots, lengths)
         self._knots = np.array(knots)
-        self._s_knots = np.concatenate(([0.0], np.cumsum(lengths)))
+        self._s_knots = np.concatenate((np.zeros(1), np.cumsum(lengths)))
         self.s_min, self.s_max = 0.0, float(self._s_knots[-1])
         self.projection_window = max(self.s_max / 4, 1.0)
         self._r = tabulated("pfollow_spline", *self._table(u))
@@ -120,7 +121,8 @@ class Spline(Curve):
                     if i == 0:
                         continue  # header
                     raise InvalidParameter(
-                        f"row {i + 1} is not three numbers: {row}", name=path
+                        f"CSV file {str(path)!r}: row {i + 1} is not three numbers: {row}",
+                        name="points",
                     ) from None
         return cls(rows)
 

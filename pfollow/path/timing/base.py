@@ -11,13 +11,14 @@ import numpy as np
 
 
 class TimingSample(NamedTuple):
-    """s_d and its time derivatives at one instant."""
+    """s_d and its time derivatives at one instant, as floats or as CasADi expressions (a
+    law's ``symbolic``)."""
 
-    s: float
+    s: Any
     """s_d(t) [m]."""
-    s_dot: float
+    s_dot: Any
     """ds_d/dt [m/s]."""
-    s_ddot: float
+    s_ddot: Any
     """d^2 s_d/dt^2 [m/s^2]."""
 
 
