@@ -42,8 +42,9 @@ from ..schema import BuildContext
 from ..simulation.excitation import excitation_of
 from ..simulation.simulator import SimulationResult, Simulator
 from .builders import build_curve, config_keys, load_robot, plant_robot
-from .config import ConfigError, ExperimentConfig, TrajectoryConfig, load_config, parse_config
+from .config import ConfigError, ExperimentConfig, TrajectoryConfig, load_config
 from .keys import PARAMETER_KEYS
+from .recorded_files import recorded_config
 
 
 @dataclass
@@ -396,5 +397,8 @@ def excitation(recording, window: float | None = None, experiment: Experiment | 
     (:func:`pfollow.simulation.excitation.excitation_of`) over windows of ``window`` seconds;
     ``experiment`` is the run's, rebuilt from the recording's configuration when not given."""
     if experiment is None:
-        experiment = build_experiment(parse_config(recording.config, "recording"), "/")
+        source = str(recording.path or "recording")
+        experiment = build_experiment(
+            recorded_config(recording.config, recording.files, source), "/"
+        )
     return excitation_of(recording, experiment, window)

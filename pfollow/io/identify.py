@@ -146,16 +146,19 @@ class IdentificationReport:
 def _robots(rec: Recording, source: str):
     """(model, plant robot) that a recording names (its resolved configuration)."""
     # deferred, start-up: casadi, numpy, pinocchio ... only when used
-    from .config import ConfigError, parse_config
+    from .config import ConfigError
 
     # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from .experiment import build_plant, load_robot
+
+    # deferred, start-up: the configuration's schema only when used
+    from .recorded_files import recorded_config
 
     # deferred, start-up: casadi, h5py, numpy ... only when used
     from .recording import RecordingError
 
     try:
-        config = parse_config(rec.config, source)
+        config = recorded_config(rec.config, rec.files, source)
         model = load_robot(config, "/")
         return model, build_plant(config, model).robot
     except ConfigError as exc:

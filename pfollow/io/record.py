@@ -45,6 +45,10 @@ class RecordingData:
     joint_units: list[str]
     """Units of each joint's coordinate: "rad" or "m"."""
     config: dict = field(default_factory=dict)
+    files: dict[str, str] = field(default_factory=dict)
+    """{path: text} of each URDF file the configuration names, as the run read it
+    (:mod:`pfollow.io.recorded_files`): the readers rebuild the robots from it when a file
+    moved or changed."""
     saturated: np.ndarray | None = None
     """(N, n) whether each joint's command exceeded its torque limit; None without limits."""
     saturation_time: np.ndarray | None = None

@@ -27,6 +27,7 @@ from ..simulation.engine_report import EngineReport
 from .config import ConfigError, safe_yaml
 from .display import recording_html, show, summary_lines
 from .record import RecordingData
+from .recorded_files import urdf_files
 
 FORMAT_VERSION = 2
 """2: the file is sealed (:data:`SEAL_SIZE`); 1: no seal (read without the check)."""
@@ -187,13 +188,15 @@ def recording_from_result(result, experiment) -> Recording:
     units = experiment.model.velocity_units
     curve = experiment.curve  # (none for a joint trajectory: the default, unbounded)
     path_range = (-np.inf, np.inf) if curve is None else (float(curve.s_min), float(curve.s_max))
+    config = experiment.config.model_dump(mode="json")  # (what dump_config writes)
     return Recording(
         **{key: getattr(result, key) for key in (*SERIES, *OPTIONAL_SERIES)},
         a_true=experiment.a_true,
         estimate_names=list(experiment.estimate_names),
         joint_names=joints,
         joint_units=units,
-        config=experiment.config.model_dump(mode="json"),  # (what dump_config writes)
+        config=config,
+        files=urdf_files(config),
         path_range=path_range,
         **{
             key: getattr(result, key)
@@ -296,6 +299,10 @@ def _hdf5_bytes(recording: Recording, compression: str = "none") -> bytes:
             f.create_dataset(
                 dataset, data=np.array(getattr(recording, key), dtype=object), dtype=strings
             )
+        files = f.create_group("files")
+        for i, (name, text) in enumerate(sorted(recording.files.items())):
+            files.create_dataset(str(i), data=text, dtype=strings)
+            files[str(i)].attrs["path"] = name
         attrs = f.attrs
         attrs["format"] = "pfollow-recording"
         attrs["format_version"] = FORMAT_VERSION
@@ -423,6 +430,7 @@ def load_recording(path: str | Path) -> Recording:
             if missing:
                 raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
             names: dict[str, Any] = {k: _names(f, dataset, path) for k, dataset in NAMES.items()}
+            files = _files(f, path)
             arrays: dict[str, Any] = {k: _numbers(f, k, path) for k in SHAPES if k in f}
             attrs = {k: f.attrs[k] for k in f.attrs}
     except RecordingError:
@@ -488,6 +496,7 @@ def load_recording(path: str | Path) -> Recording:
         **arrays,
         **names,
         config=config,
+        files=files,
         path_range=_path_range(attrs, path),
         consistency=_consistency_attribute(attrs, path),
         engine=engine,
@@ -535,6 +544,23 @@ def _expected(spec: tuple, sizes: dict[str, int]) -> str:
     return f"{counts[0]} rows{row} of {_count_of_numbers(' x '.join(counts[1:]))}" + (
         f" ({', '.join(inner)})" if inner else ""
     )
+
+
+def _files(f, path: Path) -> dict[str, str]:
+    """The group ``files``: {its datasets' ``path`` attribute: their text}; empty in a file
+    written before recordings carried them."""
+    if "files" not in f:
+        return {}
+    group, out = f["files"], {}
+    for key in group if isinstance(group, h5py.Group) else [None]:
+        node = None if key is None else group[key]
+        name = None if node is None else node.attrs.get("path")
+        if not (isinstance(node, h5py.Dataset) and node.shape == () and node.dtype.kind == "O"
+                and isinstance(name, str)):  # fmt: skip
+            raise RecordingError(f"{path}: group 'files' is not a set of texts with their paths")
+        text = node[()]
+        out[name] = text.decode("utf-8", errors="replace") if isinstance(text, bytes) else text
+    return out
 
 
 def _consistency_attribute(attrs: dict, path: Path) -> dict:

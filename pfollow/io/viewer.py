@@ -27,7 +27,8 @@ from ..exceptions import PfollowError
 from ..model.robot import Robot
 from ..path.curves import Curve
 from .builders import build_curve, load_robot
-from .config import ConfigError, parse_config
+from .config import ConfigError
+from .recorded_files import recorded_config
 
 if TYPE_CHECKING:  # a type only: Recording.show() reaches this module through display
     from .record import RecordingData as Recording  # the record (recording.py presents it)
@@ -129,7 +130,7 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve | None]:
             f"{rec.message})"
         )
     try:
-        config = parse_config(rec.config, str(source))
+        config = recorded_config(rec.config, rec.files, str(source))
         robot = load_robot(config, "/")
         curve = None if config.trajectory is not None else build_curve(config, "/")
     except ConfigError as exc:
