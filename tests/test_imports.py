@@ -12,7 +12,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "pfollow"
 
 LAYERS = {
     "exceptions": 0, "cache": 0, "constants": 0, "schema": 0, "interrupts": 0, "progress": 0,
-    "validation": 0, "extras": 0, "path": 1, "interface": 2, "model": 3, "engines": 4,
+    "validation": 0, "extras": 0, "rotation": 0, "files": 0, "path": 1, "interface": 2,
+    "model": 3, "engines": 4,
     "control": 5, "planning": 6, "simulation": 6, "io": 7, "export": 8, "study": 8, "cli": 9,
     "__main__": 9,
 }  # fmt: skip

@@ -93,24 +93,3 @@ def test_joint_count_must_match_the_task(ur5):
         PoseKinematicController(reduced, HELIX, ConstantSpeed(0.05))
     with pytest.raises(InvalidParameter, match="^orientation: "):
         PoseKinematicController(ur5, HELIX, ConstantSpeed(0.05), orientation="free")
-
-
-@pytest.mark.parametrize("angle", [2.0, 0.3, 1e-3, 1e-7, 0.0])
-def test_symbolic_log3_and_its_derivative_are_pinocchios(angle, rng):
-    """log3 and d log3 (R exp3(e delta)) / de = Jlog3(R) delta, at the identity too (where
-    theta / sin(theta) is 0 / 0 and the symbolic form uses its series)."""
-    import casadi as ca
-
-    from pfollow.control.pose import log3
-
-    R = ca.SX.sym("R", 3, 3)
-    f = ca.Function("f", [R], [log3(R), ca.jacobian(log3(R), ca.vec(R))])
-    for _ in range(5):
-        axis = rng.normal(size=3)
-        R0 = pin.exp3(angle * axis / np.linalg.norm(axis))
-        delta = rng.normal(size=3)
-        value, jac = (np.asarray(x) for x in f(R0))
-        np.testing.assert_allclose(value.ravel(), pin.log3(R0), atol=1e-13)
-        dR = R0 @ pin.skew(delta)
-        along = jac @ dR.reshape(-1, order="F")
-        np.testing.assert_allclose(along, pin.Jlog3(R0) @ delta, atol=1e-9)

@@ -10,6 +10,7 @@ from ..interface import Arm, ReferenceExpressions, point_outputs
 from ..model.robot import Robot
 from ..path.curves import Curve, rotation_matrix
 from ..path.timing import TimingLaw
+from ..rotation import log3
 from .kinematic import (
     ORTHOGONAL,
     KinematicStage,
@@ -80,8 +81,9 @@ class PoseKinematicController(KinematicStage):
 
     def symbolic(self, arm: Arm, t, q, v, s) -> ReferenceExpressions:
         """The 6-D task as CasADi expressions of t, q, v and the foot point s (as
-        :meth:`KinematicController.symbolic`). e_R = log3(R_d^T R) (:func:`log3`); the task
-        Jacobian A = d chi / dt / v by automatic differentiation (the orientation rows are the
+        :meth:`KinematicController.symbolic`). e_R = log3(R_d^T R)
+        (:func:`pfollow.rotation.log3`); the task Jacobian A = d chi / dt / v by automatic
+        differentiation (the orientation rows are the
         Jacobian in v of d e_R / dt = ``arm.time_derivative(e_R)``, which equals the closed form
         Jlog3(R_e) R^T (omega - omega_d)), and theta_ddot_ref exactly, by automatic
         differentiation along the motion."""
@@ -120,21 +122,3 @@ class PoseKinematicController(KinematicStage):
             margin_jacobian=jacobian_ratio(A),
             margin_path=h,
         )
-
-
-def log3(R) -> ca.SX:
-    """log3 of a rotation matrix as a CasADi expression: theta n, the rotation vector [rad].
-
-    theta / sin(theta) times the axial vector of (R - R^T) / 2; near the identity, where
-    theta / sin(theta) is 0 / 0, its series 1 + x/3 + 2 x^2/15 in x = 1 - cos(theta) (error
-    O(x^3), below 1e-13 for x < 1e-4), so that the value and its derivatives are exact there
-    too. (At theta = pi the axis is undefined, as for any log3; the task does not go there.)
-    """
-    c = ca.fmin(ca.fmax(0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0), -1.0), 1.0)
-    x = 1.0 - c
-    theta = ca.acos(c)
-    small = x < 1e-4
-    safe = ca.if_else(small, 1.0, theta / ca.sin(ca.if_else(small, 1.0, theta)))
-    factor = ca.if_else(small, 1.0 + x / 3.0 + 2.0 * x**2 / 15.0, safe)
-    axial = 0.5 * ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
-    return factor * axial

@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from ..exceptions import ModelError, UnsupportedRobot, literal
 from ..model.robot import SUPPORTED_JOINTS, Robot, polarised
+from ..rotation import axis_rotation
 from .joints import configuration_rate, integrate, joint_slots
 
 
@@ -35,18 +36,6 @@ class _Joint:
     axis: np.ndarray  # unit axis in the joint frame
     idx_q: int
     idx_v: int
-
-
-def _skew(x) -> ca.SX:
-    return ca.vertcat(
-        ca.horzcat(0, -x[2], x[1]), ca.horzcat(x[2], 0, -x[0]), ca.horzcat(-x[1], x[0], 0)
-    )
-
-
-def _axis_rotation(axis: np.ndarray, cos, sin) -> ca.SX:
-    """Rodrigues' rotation about a unit ``axis`` by the angle with (cos, sin)."""
-    K = _skew(ca.DM(axis))
-    return ca.DM.eye(3) + sin * K + (1 - cos) * (K @ K)
 
 
 class SymbolicArm:
@@ -103,7 +92,7 @@ class SymbolicArm:
             c, s = ca.cos(q[joint.idx_q]), ca.sin(q[joint.idx_q])
         else:  # continuous: q holds (cos, sin)
             c, s = q[joint.idx_q], q[joint.idx_q + 1]
-        return _axis_rotation(joint.axis, c, s), ca.DM.zeros(3)
+        return axis_rotation(joint.axis, c, s), ca.DM.zeros(3)
 
     def _local_placements(self, q) -> list[tuple[ca.SX, ca.SX]]:
         """liMi: each joint frame in its parent's, (R, p) with x_parent = R x + p."""

@@ -28,6 +28,7 @@ import numpy as np
 from ..constants import lifted_value
 from ..exceptions import NoSymbolicForm
 from ..model.robot import Robot
+from ..rotation import skew
 from .joints import configuration_rate, joint_slots
 
 KINEMATIC_QUANTITIES = ("p", "R", "J", "J_dot")
@@ -43,12 +44,6 @@ SYMBOL_NAMES = {
     "E": "energy_regressor",
 }  # fmt: skip
 """The name of each quantity's symbol (a function input of the pinocchio engine)."""
-
-
-def _skew(x) -> ca.SX:
-    return ca.vertcat(
-        ca.horzcat(0, -x[2], x[1]), ca.horzcat(x[2], 0, -x[0]), ca.horzcat(-x[1], x[0], 0)
-    )
 
 
 def _constant(x) -> np.ndarray | None:
@@ -131,7 +126,7 @@ class MeasuredArm:
         self._at_state(q, v)
         sym = self.symbols
         J = sym["J"]
-        R_dot = _skew(J[3:, :] @ v) @ sym["R"]
+        R_dot = skew(J[3:, :] @ v) @ sym["R"]
         x = ca.vertcat(t, q, s, sym["p"], ca.vec(sym["R"]), ca.vec(J))
         dx = ca.vertcat(
             1.0, self.configuration_rate(q, v), s_dot, J[:3, :] @ v, ca.vec(R_dot),
