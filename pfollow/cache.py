@@ -16,7 +16,6 @@ import math
 import os
 import re
 import shutil
-import tempfile
 import time
 import warnings
 from collections.abc import Callable, Iterable
@@ -25,6 +24,7 @@ from pathlib import Path
 from typing import IO
 
 from .exceptions import InvalidParameter, PfollowWarning
+from .files import write_atomically
 
 __all__ = [
     "CACHE_SIZE_VARIABLE",
@@ -86,21 +86,14 @@ def cache_limit() -> int:
 
 
 def keep_in_cache(target: Path, write: Callable[[IO[bytes]], object]) -> bool:
-    """Write a cache file atomically: ``write(f)`` into a temporary file beside ``target``,
-    then renamed onto it, so that a reader never sees half a file and two writers leave one;
-    then prune the folder (:func:`prune_now`, ``target`` kept). A cache that cannot be
-    written (read-only, full) is skipped, its temporary file removed; whether ``target`` was
-    written."""
-    tmp = None
+    """Write a cache file atomically (:func:`pfollow.files.write_atomically`: a reader never
+    sees half a file, and two writers leave one); then prune the folder (:func:`prune_now`,
+    ``target`` kept). A cache that cannot be written (read-only, full) is skipped, its
+    temporary file removed; whether ``target`` was written."""
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".pfollow-", suffix=target.suffix)
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.replace(tmp, target)
+        write_atomically(target, write)
     except OSError:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
         return False
     prune_now(keep=(target,))
     return True
@@ -188,8 +181,11 @@ OWN_FILES = {
 libraries by the hash of their source, the compiler probe and the pruning stamp; traced
 engines and their VM functions; time-optimal profiles."""
 TEMPORARY = re.compile(r"\.pfollow-.*|\.build-.*|\.[a-z0-9_]{8}\.(json|casadi|npz|so)")
-"""Temporary files and build folders (:func:`keep_in_cache`, :func:`pfollow.engines.codegen.
-build`; the last two forms are those of earlier versions)."""
+"""Build folders (:func:`pfollow.engines.codegen.build`) and the temporary files of earlier
+versions' writers."""
+PART = re.compile(r"\.(?P<target>.+)\.[a-z0-9_]{8}\.part")
+"""A temporary file of :func:`pfollow.files.write_atomically`: ``.<target>.<random>.part``,
+pfollow's own where ``target`` is (:data:`OWN_FILES`)."""
 
 
 def _own_entries(root: Path):
@@ -201,7 +197,10 @@ def _own_entries(root: Path):
         except OSError:
             continue
         for entry in scan:
-            temporary = TEMPORARY.fullmatch(entry.name) is not None
+            part = PART.fullmatch(entry.name)
+            temporary = TEMPORARY.fullmatch(entry.name) is not None or (
+                part is not None and names.fullmatch(part["target"]) is not None
+            )
             if not (temporary or names.fullmatch(entry.name)):
                 continue
             try:

@@ -69,10 +69,14 @@ def test_pruning_keeps_what_was_just_written_and_stale_temporaries_go(folder):
     _file(build / "lib.so", 5, age=STALE_TEMPORARY_S + 60)
     os.utime(build, (old, old))
     writing = _file(folder / ".pfollow-a1b2c3d4.so", 5, age=1.0)  # a writer at work
+    entry = f"{_name('e', 32)}.json"  # pfollow.files.write_atomically's: .<target>.<8>.part
+    part = _file(folder / "engines" / f".{entry}.k2j4_5g6.part", 5, age=STALE_TEMPORARY_S + 60)
+    foreign = _file(folder / "engines" / ".notes.txt.k2j4_5g6.part", 5, age=10**6)
     pruned = prune_cache(limit=100, keep=[kept])
     assert kept.exists() and not other.exists()
     assert not stale.exists() and not build.exists() and writing.exists()
-    assert pruned.removed == 3
+    assert not part.exists() and foreign.exists()
+    assert pruned.removed == 4
 
 
 def test_pruning_touches_nothing_but_pfollows_own_files(folder):

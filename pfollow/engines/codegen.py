@@ -27,6 +27,7 @@ import casadi as ca
 
 from ..cache import cache_dir, keep_in_cache, mark_used, prune_now
 from ..exceptions import EngineError
+from ..files import write_atomically
 from ..progress import progress_bar
 
 CFLAGS = ("-O2", "-fno-math-errno", "-fPIC", "-shared", "-Wl,-Bsymbolic")
@@ -209,7 +210,7 @@ def build(function: ca.Function, use_compiler: bool | None = None) -> Build:
             if proc.returncode != 0:
                 tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or [""]
                 raise EngineError(f"compiling the generated code with {cc} failed: {tail[0]}")
-            os.replace(out, library)
+            write_atomically(library, lambda f: f.write(out.read_bytes()))
         prune_now(keep=(library,))
     else:
         mark_used(library)

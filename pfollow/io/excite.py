@@ -273,7 +273,7 @@ def _locks(items: list[str]) -> dict[str, float]:
 
 def cmd_excite(args) -> int:
     # deferred, start-up: casadi, h5py, numpy ... only when used
-    from .recording import check_output_path, write_atomically
+    from .recording import check_output_path, write_output
 
     out = check_output_path(args.output)
     if out.suffix not in CONFIG_SUFFIXES:
@@ -286,7 +286,7 @@ def cmd_excite(args) -> int:
         args.kd, args.compare,
     )  # fmt: skip
     text = _yaml_text(made, args.source)
-    write_atomically(out, lambda f: f.write(text.encode()), "the configuration")
+    write_output(out, lambda f: f.write(text.encode()), "the configuration")
     d = made.design
     print(f"condition number {d.condition_number:.4g} (best start {d.start_condition_number:.4g}); "
           f"peaks: position {d.peaks['position']:.0%}, velocity {d.peaks['velocity']:.0%}, "

@@ -299,7 +299,7 @@ def add_identify_parser(sub) -> None:
 
 def cmd_identify(args) -> int:
     # deferred, start-up: casadi, h5py, numpy ... only when used
-    from .recording import check_output_folder, check_output_path, write_atomically
+    from .recording import check_output_folder, check_output_path, write_output
 
     consistent = args.consistent or args.urdf_out is not None
     if consistent:  # before any work
@@ -314,7 +314,7 @@ def cmd_identify(args) -> int:
     )  # fmt: skip
     if urdf_out is not None:
         written = write_identified_urdf(report)
-        write_atomically(urdf_out, lambda f: f.write(written), "the URDF")
+        write_output(urdf_out, lambda f: f.write(written), "the URDF")
     (out / "identification.json").write_text(json.dumps(report.to_dict(), indent=2))
     (out / "identification.md").write_text(report.table() + "\n")
     r = report.result

@@ -17,7 +17,7 @@ base frame):
   a_hat - a, labelled by parameter (adaptive runs only).
 
 The file is written under a temporary name beside the target and renamed when complete
-(:func:`~pfollow.io.recording.write_atomically`, as a recording is), so a failure leaves no
+(:func:`~pfollow.io.recording.write_output`, as a recording is), so a failure leaves no
 half-written file.
 """
 
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .recording import OutputError, Recording, check_output_path, write_atomically
+from .recording import OutputError, Recording, check_output_path, write_output
 
 __all__ = ["MESSAGE_DEFINITIONS", "TOPICS", "write_mcap"]
 
@@ -123,7 +123,7 @@ def write_mcap(rec: Recording, target: str | Path) -> Path:
 
     target = check_output_path(target)  # a file name, in a folder that takes a write
     q = _joint_positions(rec)
-    return write_atomically(target, lambda f: _write(rec, q, Writer(f)), "the MCAP file")
+    return write_output(target, lambda f: _write(rec, q, Writer(f)), "the MCAP file")
 
 
 def _write(rec: Recording, q: np.ndarray, writer) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import datetime as _dt
 import io
 import math
@@ -22,6 +21,7 @@ from .. import __version__
 from ..engines.events import JOINT_EVENTS
 from ..engines.series import RECORDED
 from ..exceptions import InvalidParameter, PfollowError
+from ..files import write_atomically
 from ..model.consistency import Consistency
 from ..simulation.engine_report import EngineReport
 from .config import ConfigError, safe_yaml
@@ -242,41 +242,19 @@ def save_recording(recording: Recording, path: str | Path, compression: str | No
         raise InvalidParameter(f"{compression!r} is not one of {COMPRESSIONS}", name="compression")
     path = check_output_path(path)
     data = _hdf5_bytes(recording, compression)
-    write_atomically(path, lambda f: f.write(data), "the recording")
+    write_output(path, lambda f: f.write(data), "the recording")
     recording.path = path
     return path
 
 
-def write_atomically(path: Path, write: Callable[[IO[bytes]], object], what: str) -> Path:
-    """``write(f)`` into a temporary file of this writer's own beside ``path``
-    (``.<name>.<random>.part``, so two writers of one path never share it), synced and renamed
-    to ``path``: a file that exists is never half-written. Any failure removes the ``.part``;
-    an OSError (a read-only or full file system) becomes :class:`OutputError` naming
-    ``path`` and ``what`` is written; anything else is raised as it is."""
-    tmp = None
+def write_output(path: Path, write: Callable[[IO[bytes]], object], what: str) -> Path:
+    """A command's output file, written whole or not at all
+    (:func:`pfollow.files.write_atomically`); an OSError (a read-only or full file system)
+    becomes :class:`OutputError` naming ``path`` and ``what`` is written."""
     try:
-        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-        tmp = Path(name)
-        os.chmod(tmp, 0o666 & ~_umask())  # as open() would create it, not mkstemp's 0600
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException as exc:
-        if tmp is not None:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
-        if isinstance(exc, OSError):
-            raise OutputError(f"{path}: cannot write {what} ({_why(exc)})") from None
-        raise
-    return path
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+        return write_atomically(path, write)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write {what} ({_why(exc)})") from None
 
 
 def _hdf5_bytes(recording: Recording, compression: str = "none") -> bytes:

@@ -28,6 +28,7 @@ import yaml
 
 from .. import __version__
 from ..exceptions import InvalidParameter, PfollowError
+from ..files import write_atomically
 from ..io.config import ConfigError, parse_config
 from ..io.display import sweep_html
 from ..io.experiment import build_experiment
@@ -440,19 +441,13 @@ def write_table(folder: Path, rows: dict[int, dict]) -> None:
     import pandas as pd  # deferred, the study extra may be missing; start-up
 
     frame = pd.DataFrame([rows[i] for i in sorted(rows)])
-    _atomic(folder / TABLE[0], lambda path: frame.to_csv(path, index=False))
+    write_atomically(folder / TABLE[0], lambda f: frame.to_csv(f, index=False))
     for column in frame.columns:  # Parquet wants one type a column: mixed ones as JSON
         values = [v for v in frame[column] if v is not None and not _is_nan(v)]
         if len({type(v) for v in values}) > 1 or any(isinstance(v, list | dict) for v in values):
             frame[column] = [v if v is None or isinstance(v, str) else json.dumps(v)
                              for v in frame[column]]  # fmt: skip
-    _atomic(folder / TABLE[1], lambda path: frame.to_parquet(path, index=False))
-
-
-def _atomic(path: Path, write: Callable[[Path], None]) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.part")
-    write(tmp)
-    os.replace(tmp, path)
+    write_atomically(folder / TABLE[1], lambda f: frame.to_parquet(f, index=False))
 
 
 def _is_nan(value) -> bool:
