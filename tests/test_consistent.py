@@ -47,9 +47,10 @@ def test_the_payload_plant_with_noise_and_friction(ur5_plant):
     model, plant, known = ur5_plant
     t, q, v, a = _multisine(model)
     viscous, coulomb = np.array([2.0, 1.5, 1.0]), np.array([1.0, 0.8, 0.5])
-    u = _torques(plant.model, q, v, a) + np.array([
-        ViscousFriction(viscous, 3)(0.0, x, y) + CoulombFriction(coulomb, 3, smoothing=0.05)(
-            0.0, x, y) for x, y in zip(q, v, strict=True)])  # fmt: skip
+    laws = (ViscousFriction(viscous, 3), CoulombFriction(coulomb, 3, smoothing=0.05))
+    u = _torques(plant.model, q, v, a) + np.array(
+        [sum(law(0.0, x, y) for law in laws) for x, y in zip(q, v, strict=True)]
+    )
     rng = np.random.default_rng(7)
     q = q + rng.normal(0, 1e-5, q.shape)
     v = v + rng.normal(0, 1e-3, v.shape)

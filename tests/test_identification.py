@@ -180,8 +180,8 @@ def test_friction_is_identified_with_the_base_parameters(ur5_plant):
     data = plant.model.createData()
     rigid = np.array([pin.rnea(plant.model, data, *x) for x in zip(q, v, a, strict=True)])
     viscous, coulomb = np.array([2.0, 1.5, 1.0]), np.array([1.0, 0.8, 0.5])
-    friction = np.array([ViscousFriction(viscous, 3)(0.0, x, y) + CoulombFriction(
-        coulomb, 3, smoothing=0.05)(0.0, x, y) for x, y in zip(q, v, strict=True)])  # fmt: skip
+    laws = (ViscousFriction(viscous, 3), CoulombFriction(coulomb, 3, smoothing=0.05))
+    friction = np.array([sum(law(0.0, x, y) for law in laws) for x, y in zip(q, v, strict=True)])
     u = rigid + friction  # the command that overcomes the friction (the plant subtracts it)
     base = base_parameters(model)
     motion = filtered_motion(t, q, v, u, cutoff=10.0)
