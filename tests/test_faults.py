@@ -303,7 +303,10 @@ def test_a_signal_after_the_simulation_keeps_the_finished_run(tmp_path):
     simulation, recording and saving): a run that had started simulating is always saved,
     complete or interrupted, and the command exits 130 (0 if the signal came after it; killed
     by it only once the interpreter is shutting down, everything saved)."""
-    long_run = ("run", LINEAR, "--quiet", "--set", "simulation.duration=1000", "--set",
+    # 2000 s: its loop (about 1 s) outlasts the start-up, so that the earliest moment
+    # (0.55 of the whole) lands in the loop, not in the start-up, where SIGTERM kills a run
+    # that has simulated nothing (with 1000 s it did on a busy CI machine)
+    long_run = ("run", LINEAR, "--quiet", "--set", "simulation.duration=2000", "--set",
                 "simulation.integrator=euler", "--set", "simulation.control=sampled")  # fmt: skip
     warm = tmp_path / "warm.h5"
     start = time.perf_counter()
