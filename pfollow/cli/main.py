@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         print("pfollow: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # e.g. piped into head: the reader left, end quietly
-        from .commands import silence_stdout  # deferred, start-up: loaded with the parser
+        from .common import silence_stdout  # deferred, start-up: loaded with the parser
 
         silence_stdout()
         return 0

@@ -11,13 +11,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..exceptions import InvalidParameter, PfollowError
-from ..interrupts import interrupts_now
 
 if TYPE_CHECKING:  # the command line's start-up imports this module: nothing heavy at the top
     from ..model.excitation_design import ExcitationDesign
     from ..model.robot import Robot
 
-__all__ = ["ExcitationConfig", "ExciteError", "add_excite_parser", "excitation_config"]
+__all__ = [
+    "CONFIG_SUFFIXES",
+    "ExcitationConfig",
+    "ExciteError",
+    "excitation_config",
+    "excitation_text",
+]
 
 CONFIG_SUFFIXES = (".yaml", ".yml")
 
@@ -193,7 +198,9 @@ def _path_condition_number(source: str, model: Robot, duration: float) -> float 
     return condition_number(base_parameters(model).regressor(motion_regressor(model, motion)))
 
 
-def _yaml_text(made: ExcitationConfig, source: str) -> str:
+def excitation_text(made: ExcitationConfig, source: str) -> str:
+    """The configuration ``made`` as the YAML text ``pfollow excite`` writes: a header of
+    comments (what it is, its condition number, the limits it uses) over the configuration."""
     import yaml  # deferred, start-up: yaml only when used
 
     d = made.design
@@ -214,84 +221,3 @@ def _yaml_text(made: ExcitationConfig, source: str) -> str:
             f"{made.helix_condition_number:.4g}"
         )
     return "\n".join(lines) + "\n" + yaml.safe_dump(made.config, sort_keys=False)
-
-
-def add_excite_parser(sub) -> None:
-    p = sub.add_parser(
-        "excite",
-        help="design an exciting joint trajectory for identification, as a run's config",
-        description="Design a periodic joint trajectory (a finite Fourier series) that "
-        "minimises the condition number of SOURCE's base regressor within its URDF position, "
-        "velocity and effort limits, and write it as a configuration that 'pfollow run' "
-        "executes (the dynamic law tracking the trajectory) and whose recording 'pfollow "
-        "identify' reads. SOURCE is an experiment configuration (its robot and plant are "
-        "kept), a URDF file or an example-robot-data name (with --frame).",
-        epilog="example: pfollow excite configs/examples/ur5_payload.yaml -o excite.yaml",
-    )
-    p.add_argument("source", help="an experiment config, a URDF file or an example robot")
-    p.add_argument("-o", "--output", required=True, help="the configuration to write (.yaml)")
-    p.add_argument("--frame", help="the tool frame (for a robot SOURCE)")
-    p.add_argument(
-        "--lock",
-        action="append",
-        default=[],
-        metavar="JOINT=VALUE",
-        help="lock a joint at a value [rad, m] (for a robot SOURCE; repeatable)",
-    )
-    p.add_argument("--package-dir", action="append", default=[],
-                   help="where package:// mesh URIs resolve (repeatable)")  # fmt: skip
-    p.add_argument("--period", type=float, default=10.0, help="the period [s] (default 10)")
-    p.add_argument("--harmonics", type=int, default=5, help="harmonics (default 5)")
-    p.add_argument("--periods", type=int, default=3, help="periods run (default 3)")
-    p.add_argument("--margin", type=float, default=0.9,
-                   help="fraction of each limit used at most (default 0.9)")  # fmt: skip
-    p.add_argument("--starts", type=int, default=3, help="random starts (default 3)")
-    p.add_argument("--seed", type=int, default=0, help="the starts' seed (default 0)")
-    p.add_argument("--dt", type=float, default=1e-3, help="control period [s] (default 1e-3)")
-    p.add_argument("--kp", type=float, default=10.0,
-                   help="joint-space gain Kp of theta_dot_ref [1/s] (default 10)")  # fmt: skip
-    p.add_argument("--kd", type=float, default=None,
-                   help="the law's damping Kd (default: the source's, else the law's own, "
-                   "in proportion to the arm's mass matrix)")  # fmt: skip
-    p.add_argument("--compare", action="store_true",
-                   help="also the condition number of the source's own path run")  # fmt: skip
-    p.set_defaults(func=cmd_excite)
-
-
-def _locks(items: list[str]) -> dict[str, float]:
-    locked = {}
-    for item in items:
-        joint, sep, value = item.partition("=")
-        try:
-            if not sep or not joint:
-                raise ValueError
-            locked[joint] = float(value)
-        except ValueError:
-            raise ExciteError(f"--lock {item!r}: expected JOINT=VALUE, VALUE a number") from None
-    return locked
-
-
-def cmd_excite(args) -> int:
-    # deferred, start-up: casadi, h5py, numpy ... only when used
-    from .recording import check_output_path, write_output
-
-    out = check_output_path(args.output)
-    if out.suffix not in CONFIG_SUFFIXES:
-        raise ExciteError(f"-o {args.output}: the configuration is written as .yaml or .yml")
-
-    interrupts_now()  # Ctrl-C from here ends the design at once, nothing written
-    made = excitation_config(
-        args.source, out.stem, args.frame, _locks(args.lock), args.package_dir, args.period,
-        args.harmonics, args.periods, args.margin, args.starts, args.seed, args.dt, args.kp,
-        args.kd, args.compare,
-    )  # fmt: skip
-    text = _yaml_text(made, args.source)
-    write_output(out, lambda f: f.write(text.encode()), "the configuration")
-    d = made.design
-    print(f"condition number {d.condition_number:.4g} (best start {d.start_condition_number:.4g}); "
-          f"peaks: position {d.peaks['position']:.0%}, velocity {d.peaks['velocity']:.0%}, "
-          f"torque {d.peaks['torque']:.0%}")  # fmt: skip
-    if made.helix_condition_number is not None:
-        print(f"the source's own run of the same duration: {made.helix_condition_number:.4g}")
-    print(f"written: {out} (run it: pfollow run {out})")
-    return 0

@@ -4,15 +4,12 @@ plant, the true ones."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..exceptions import InvalidParameter, ModelError
-from ..extras import require_extra
-from ..interrupts import interrupts_now
 
 if TYPE_CHECKING:  # the command line's start-up imports this module: nothing heavy at the top
     from ..model.consistent import ConsistentIdentification
@@ -21,7 +18,6 @@ if TYPE_CHECKING:  # the command line's start-up imports this module: nothing he
 
 __all__ = [
     "IdentificationReport",
-    "add_identify_parser",
     "identify_recordings",
     "write_identified_urdf",
 ]
@@ -251,88 +247,6 @@ def identify_recordings(
         urdf_standard=model.standard_parameters,
         true_standard=plant.standard_parameters if simulated else None,
     )  # fmt: skip
-
-
-def add_identify_parser(sub) -> None:
-    p = sub.add_parser(
-        "identify",
-        help="identify a robot's base parameters from recordings (least squares)",
-        description="Least-squares identification of the base parameters from recordings of "
-        "q, v and u (v and u through the same zero-phase low-pass, the acceleration from the "
-        "filtered v): each estimate with its standard deviation against the URDF's value, "
-        "the condition number, the torque prediction error on a validation recording.",
-        epilog="example: pfollow identify runs/a.h5 runs/b.h5 --validate runs/c.h5 -o ident",
-    )
-    p.add_argument("recording", nargs="+", help="HDF5 recordings written by 'pfollow run'")
-    p.add_argument("--validate", help="a recording not used, to check the prediction")
-    p.add_argument(
-        "--friction",
-        nargs="+",
-        choices=("viscous", "coulomb"),
-        default=[],
-        help="also identify each joint's viscous and/or Coulomb friction",
-    )
-    p.add_argument(
-        "--smoothing",
-        type=float,
-        default=None,
-        help="Coulomb friction as tanh(v / EPS) [rad/s, m/s] (default: the "
-        "recorded plant's smoothing, else sign(v))",
-    )
-    p.add_argument(
-        "--consistent",
-        action="store_true",
-        help="also every body's standard parameters, physically consistent (a conic "
-        "problem; needs the 'identify' extra)",
-    )
-    p.add_argument(
-        "--urdf-out",
-        metavar="FILE",
-        help="write the robot's URDF with the consistent estimate's inertias (implies "
-        "--consistent)",
-    )
-    p.add_argument("--cutoff", type=float, default=DEFAULT_CUTOFF,
-                   help=f"the low-pass's cutoff [Hz] (default {DEFAULT_CUTOFF:g})")  # fmt: skip
-    p.add_argument("-o", "--output", required=True, help="folder for identification.json")
-    p.set_defaults(func=cmd_identify)
-
-
-def cmd_identify(args) -> int:
-    # deferred, start-up: casadi, h5py, numpy ... only when used
-    from .recording import check_output_folder, check_output_path, write_output
-
-    consistent = args.consistent or args.urdf_out is not None
-    if consistent:  # before any work
-        require_extra("consistent identification (--consistent, --urdf-out)", "identify")
-    out = check_output_folder(Path(args.output))
-    urdf_out = None if args.urdf_out is None else check_output_path(args.urdf_out)
-
-    interrupts_now()  # Ctrl-C from here ends the identification at once, nothing written
-    report = identify_recordings(
-        args.recording, args.validate, args.cutoff, friction=args.friction,
-        smoothing=args.smoothing, consistent=consistent,
-    )  # fmt: skip
-    if urdf_out is not None:
-        written = write_identified_urdf(report)
-        write_output(urdf_out, lambda f: f.write(written), "the URDF")
-    (out / "identification.json").write_text(json.dumps(report.to_dict(), indent=2))
-    (out / "identification.md").write_text(report.table() + "\n")
-    r = report.result
-    print(f"{len(r.names)} base parameters from {r.rows} samples of {len(report.sources)} "
-          f"recording(s); condition number {r.condition_number:.4g}")  # fmt: skip
-    print(report.table())
-    if report.validation is not None:
-        shown = ", ".join(
-            f"{n} {x:.3g}" for n, x in zip(report.joint_names, report.validation, strict=True)
-        )
-        print(f"validation: relative RMS torque error per joint: {shown}")
-    if report.consistent is not None:
-        c = report.consistent
-        print(f"consistent: every body physical (lambda_min(J) >= {c.margins.min():.3g}), "
-              f"residual {c.fit_ratio:.6g} x the least squares'")  # fmt: skip
-    extra = "" if urdf_out is None else f", {urdf_out}"
-    print(f"written: {out / 'identification.json'}, {out / 'identification.md'}{extra}")
-    return 0
 
 
 def write_identified_urdf(report: IdentificationReport) -> bytes:

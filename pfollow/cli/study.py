@@ -1,4 +1,5 @@
-"""``pfollow sweep``: the command line of a sweep (the parser is in :mod:`pfollow.cli`)."""
+"""``pfollow sweep`` and ``tune``: studies on a Dask cluster (:mod:`pfollow.study`, the
+``study`` extra). Each command's parser beside its handler."""
 
 from __future__ import annotations
 
@@ -8,10 +9,11 @@ from pathlib import Path
 from ..exceptions import InvalidParameter
 from ..interrupts import interrupts_now
 from ..io.exit_status import EXIT_INTERRUPTED
-from .extra import require_study
+from ..study.extra import require_study
 
 
-def add_sweep_parser(sub) -> None:
+def add_study(sub) -> None:
+    """``pfollow sweep`` and ``pfollow tune``."""
     sweep = sub.add_parser(
         "sweep",
         help="run every point of a sweep file, on a local or a remote Dask cluster",
@@ -53,10 +55,10 @@ def _cluster_options(parser, folder: str, resume: str) -> None:
 
 def cmd_sweep(args) -> int:
     # deferred, start-up: casadi, numpy, pinocchio ... only when used
-    from .spec import load_sweep_file
+    from ..study.spec import load_sweep_file
 
     # deferred, start-up: casadi, numpy, pinocchio ... only when used
-    from .sweep import load_sweep, run_sweep
+    from ..study.sweep import load_sweep, run_sweep
 
     require_study("pfollow sweep")
     if args.workers is not None and args.workers < 1:
@@ -96,7 +98,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_tune(args) -> int:
     # deferred, start-up: casadi, numpy, pinocchio ... only when used
-    from .tune import load_tune_file, run_tuning
+    from ..study.tune import load_tune_file, run_tuning
 
     require_study("pfollow tune")
     if args.workers is not None and args.workers < 1:

@@ -1,15 +1,18 @@
-"""``pfollow export-c``: the command line of an export (the parser is in :mod:`pfollow.cli`)."""
+"""``pfollow export-c``: the controller as C99 for a robot (:mod:`pfollow.export`). Its
+parser beside its handler."""
 
 from __future__ import annotations
 
 import math
+
+from .common import config_options
 
 EXIT_DISAGREES = 1
 CHECK_TOLERANCE = 1e-9
 """Largest difference in torque [N m, N] and estimate that ``--check`` accepts."""
 
 
-def add_export_parser(sub, config_options) -> None:
+def add_export_c(sub) -> None:
     export = sub.add_parser(
         "export-c",
         help="write the configured controller as a C99 library for a robot's control loop",
@@ -45,16 +48,16 @@ def add_export_parser(sub, config_options) -> None:
 
 def cmd_export_c(args) -> int:
     # deferred, start-up: casadi, numpy, pinocchio ... only when used
+    from ..export.check import check_recording_matches, replay
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
+    from ..export.writer import check_prefix, write_export
+
+    # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from ..io.experiment import build_configured
 
     # deferred, start-up: casadi, h5py, numpy ... only when used
     from ..io.recording import check_output_folder, load_recording
-
-    # deferred, start-up: casadi, numpy, pinocchio ... only when used
-    from .check import check_recording_matches, replay
-
-    # deferred, start-up: casadi, numpy, pinocchio ... only when used
-    from .writer import check_prefix, write_export
 
     check_prefix(args.prefix)
     check_output_folder(args.output)
