@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from ..exceptions import PfollowError
+from ..files import write_atomically
 from ..interrupts import hold_until_loop, interrupts_now, loop_ended, reset, running
 from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
 from ..io.keys import PARAMETER_KEYS
@@ -316,9 +317,8 @@ def cmd_plan(args) -> int:
         raise ConfigError(f"{args.config}: {exc.render(PARAMETER_KEYS)}") from exc
     out = check_output_folder(Path(args.output) if args.output else Path("plans") / experiment.name)
     try:
-        tmp = out / ".plan.json.part"
-        tmp.write_text(json.dumps(plan.to_dict(), allow_nan=False))
-        tmp.replace(out / "plan.json")
+        text = json.dumps(plan.to_dict(), allow_nan=False).encode()
+        write_atomically(out / "plan.json", lambda f: f.write(text))
         figures = plot_plan(plan, out, experiment.name)
     except OSError as exc:
         raise OutputError(f"{out}: cannot write the plan ({exc.strerror or exc})") from exc
