@@ -128,9 +128,17 @@ def test_bad_input_returns_a_status_under_sanitizers(tmp_path):
     assert status["healthy"] == 0
     for name in ("nan q", "inf v", "nan t", "nan estimate", "nan hint"):
         assert status[name] & 4, name  # non-finite input
-    assert status["far off"] != 0 and status["huge speed"] != 0
+    # the exact words: 1 the projection, 4 a non-finite input, 16 a non-finite output (a NaN
+    # input makes the torque NaN too; 1e300 rad/s makes C(q, v) v overflow)
+    assert {name: int(word) for name, word in status.items()} == {
+        "healthy": 0, "nan q": 1 | 4 | 16, "inf v": 4 | 16, "nan t": 4 | 16,
+        "nan estimate": 4 | 16, "nan hint": 1 | 4 | 16, "far off": 1, "huge speed": 16,
+    }  # fmt: skip
     assert np.all(np.isfinite(u))
-    bad = [i for i, name in enumerate(cases) if status[name] & (1 | 2 | 4 | 16)]
+    header = (export.folder / "pfollow.h").read_text()
+    holding = int(re.search(r"#define pfollow_HOLDING (\d+)u", header).group(1))
+    assert holding == 1 | 2 | 4 | 16  # the bits that hold the state, as the header says
+    bad = [i for i, name in enumerate(cases) if status[name] & holding]
     held = rows[bad, 7]
     np.testing.assert_array_equal(a_next[bad][np.isfinite(held)], held[np.isfinite(held)])
     assert set(STATUS_BITS) == {1, 2, 4, 8, 16}
