@@ -44,6 +44,34 @@ def test_round_trip(tmp_path):
         assert "config" in f.attrs and "status" in f.attrs and "wall_time" in f.attrs
 
 
+def test_every_series_of_a_pose_task_round_trips_bit_for_bit(tmp_path):
+    """The UR5's 6-D task with torque and position limits watched: every recorded series
+    (the table's, s and s_d), the events' flags and times and the engine's report come back
+    equal to the bit, columns in their order; the orientation error is not zero (a 6-D run),
+    so a series dropped or read as its default would show."""
+    from conftest import ROOT
+
+    from pfollow.engines.events import JOINT_EVENTS
+    from pfollow.engines.series import RECORDED
+    from pfollow.io.config import load_config
+
+    path = ROOT / "configs" / "examples" / "ur5_pose_payload.yaml"
+    exp = build_experiment(load_config(path, ["simulation.duration=0.3"]))
+    result = exp.run()
+    assert result.ok and np.abs(result.orientation_error).max() > 1e-4
+    rec = load_recording(save_recording(recording_from_result(result, exp), tmp_path / "r.h5"))
+    for key in (*(sr.name for sr in RECORDED), "s", "s_d"):
+        np.testing.assert_array_equal(getattr(rec, key), getattr(result, key), err_msg=key)
+    assert not np.array_equal(rec.u[:, 0], rec.u[:, 1])  # (so that swapped columns show)
+    for event in JOINT_EVENTS:
+        flags = getattr(result, event.flags)
+        if flags is not None:
+            np.testing.assert_array_equal(getattr(rec, event.flags), flags)
+            for key in (event.time, event.start):
+                np.testing.assert_array_equal(getattr(rec, key), getattr(result, key))
+    assert rec.engine == result.engine and rec.estimate_names == list(exp.estimate_names)
+
+
 def test_compression_is_the_configs_and_reads_the_same(tmp_path):
     """output.compression: none (the default) stores the series plain, gzip with shuffle;
     both read back bit for bit; another name is refused naming the parameter."""
