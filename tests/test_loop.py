@@ -27,18 +27,19 @@ def _add(q, dq):
 
 
 def test_rk4_is_the_classical_method_on_the_harmonic_oscillator():
-    """q'' = -q: one RK4 step of (q, v) multiplies it by the degree-4 Taylor polynomial of
-    exp(h A), A = [[0, 1], [-1, 0]]; a, with a' = q, rides along."""
+    """q'' = -q with a' = q (the controller's state driven by the arm's): one RK4 step of
+    (q, v, a) multiplies it by the degree-4 Taylor polynomial of exp(h A),
+    A = [[0, 1, 0], [-1, 0, 0], [1, 0, 0]], in every component, the state's rate too."""
     h = 0.1
-    A = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    A = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
     T = sum(np.linalg.matrix_power(h * A, k) / math.factorial(k) for k in range(5))
-    q, v, a = np.array([0.7]), np.array([-0.2]), np.array([0.0])
+    q, v, a = np.array([0.7]), np.array([-0.2]), np.array([0.4])
 
     def slopes(t, qq, vv, aa):
         return -qq, qq
 
-    q1, v1, _ = rk4_step(h, 0.0, q, v, a, -q, q, slopes, _add)
-    np.testing.assert_allclose(np.r_[q1, v1], T @ [0.7, -0.2], rtol=0, atol=1e-15)
+    q1, v1, a1 = rk4_step(h, 0.0, q, v, a, -q, q, slopes, _add)
+    np.testing.assert_allclose(np.r_[q1, v1, a1], T @ [0.7, -0.2, 0.4], rtol=0, atol=1e-15)
 
 
 def test_euler_is_semi_implicit():
