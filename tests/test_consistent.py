@@ -71,6 +71,26 @@ def test_the_payload_plant_with_noise_and_friction(ur5_plant):
     np.testing.assert_allclose(found.friction, np.r_[viscous, coulomb], rtol=0.02)
 
 
+def test_friction_stays_nonnegative_on_a_frictionless_arm(ur5_plant):
+    """The payload plant without friction, with noise: least squares puts some friction
+    coefficients below zero (noise has no sign); the consistent estimate keeps every one
+    >= 0 (its constraint), to the solver's tolerance."""
+    model, plant, known = ur5_plant
+    t, q, v, a = _multisine(model)
+    u = _torques(plant.model, q, v, a)
+    rng = np.random.default_rng(7)
+    q = q + rng.normal(0, 1e-5, q.shape)
+    v = v + rng.normal(0, 1e-3, v.shape)
+    u = u + rng.normal(0, 0.05, u.shape)
+    motion = filtered_motion(t, q, v, u)
+    kinds = ("viscous", "coulomb")
+    base = base_parameters(model)
+    plain = identify_base(model, [motion], base, friction=kinds, smoothing=0.05)
+    assert plain.estimate[base.rank :].min() < -1e-4  # the constraint has work to do
+    found = identify_consistent(model, [motion], friction=kinds, smoothing=0.05, known=known)
+    assert found.friction.min() >= -1e-9, found.friction
+
+
 def test_a_plant_no_physical_robot_is_gives_way_and_stays_physical(ur5_plant):
     """Torques of a forearm whose rotational inertia is reversed (no mass distribution has
     it): least squares fits them exactly, the consistent estimate cannot, and its bodies are
