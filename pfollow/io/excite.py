@@ -112,29 +112,61 @@ def excitation_config(
     integrated by RK4 at ``dt`` [s] under continuous control, every sample recorded.
     ``compare``: also the same measure on the source configuration's own path-following run
     of the same duration."""
+    import numpy as np  # deferred, start-up: numpy only when used
+
     # deferred, start-up: casadi, numpy, pinocchio ... only when used
     from ..model.excitation_design import design_excitation
+
+    # deferred, start-up: numpy only when used
+    from ..model.fourier_trajectory import FourierTrajectory
 
     if not (isinstance(periods, int) and periods >= 1):
         raise InvalidParameter(f"{periods!r} must be a whole number >= 1", name="periods")
     robot, plant, controller, model, source_config = _source(
         source, frame, dict(locked or {}), list(package_dirs or [])
     )
-    design = design_excitation(model, period, harmonics, margin=margin, starts=starts,
-                               seed=seed)  # fmt: skip
-    trajectory = design.trajectory
-    q0 = trajectory.sample(0.0)[0][0]
     if Kd is None:  # the source's; else none given: the law's default, Kd in proportion to M
         Kd = None if controller is None else controller.get("dynamic", {}).get("Kd")
+    # the run's own settings (dt, Kp, Kd, the duration) checked before the design's seconds,
+    # on a trajectory at rest at the neutral configuration
+    at_rest = FourierTrajectory(
+        period, model.neutral(), np.zeros((model.nv, harmonics)), np.zeros((model.nv, harmonics))
+    )
+    _check_runs(_run_config(name, "", robot, plant, at_rest, Kp, Kd, periods, dt))
+    design = design_excitation(model, period, harmonics, margin=margin, starts=starts,
+                               seed=seed)  # fmt: skip
+    description = (
+        f"excitation by design (Swevers et al. 1997): {harmonics} harmonics of "
+        f"{period:g} s, cond {design.condition_number:.4g} (unit-norm columns)"
+    )
+    config = _run_config(name, description, robot, plant, design.trajectory, Kp, Kd, periods, dt)
+    _check_runs(config)
+    helix = None
+    if compare and source_config is not None and source_config.path is not None:
+        helix = _path_condition_number(source, model, periods * period)
+    return ExcitationConfig(config, design, helix)
+
+
+def _run_config(
+    name: str,
+    description: str,
+    robot: dict,
+    plant: dict | None,
+    trajectory,
+    Kp: float,
+    Kd: float | None,
+    periods: int,
+    dt: float,
+) -> dict[str, Any]:
+    """The configuration of the run that tracks ``trajectory`` (a FourierTrajectory) from its
+    start, ``periods`` times, by the non-adaptive law (as YAML would hold it)."""
+    q0 = trajectory.sample(0.0)[0][0]
     dynamic: dict[str, Any] = {"kind": "non_adaptive"}
     if Kd is not None:
         dynamic["Kd"] = Kd
     config: dict[str, Any] = {
         "name": name,
-        "description": (
-            f"excitation by design (Swevers et al. 1997): {harmonics} harmonics of "
-            f"{period:g} s, cond {design.condition_number:.4g} (unit-norm columns)"
-        ),
+        "description": description,
         "robot": robot,
         "trajectory": {"kind": "fourier", **trajectory.to_dict()},
         "controller": {
@@ -142,7 +174,7 @@ def excitation_config(
             "dynamic": dynamic,
         },
         "simulation": {
-            "duration": periods * period,
+            "duration": periods * trajectory.period,
             "dt": dt,
             "integrator": "rk4",  # (with a held command, see docs/identification.md)
             "control": "continuous",
@@ -152,11 +184,7 @@ def excitation_config(
     }
     if plant is not None:
         config["plant"] = plant
-    _check_runs(config)
-    helix = None
-    if compare and source_config is not None and source_config.path is not None:
-        helix = _path_condition_number(source, model, periods * period)
-    return ExcitationConfig(config, design, helix)
+    return config
 
 
 def _check_runs(config: dict[str, Any]) -> None:
