@@ -107,6 +107,10 @@ class Output(NamedTuple):
     recorded: bool = False
     """Whether every recording holds it as a series
     (:data:`pfollow.engines.series.RECORDED`)."""
+    default: float | None = None
+    """The value (each entry) of a stage that does not compute it, or None: every stage must
+    give it. A new output with a default is one line here and its expression in the stages
+    that compute it; a recording written before it existed reads it as NaN."""
 
 
 KINEMATIC_OUTPUTS = (
@@ -128,7 +132,7 @@ KINEMATIC_OUTPUTS = (
     Output("task_jacobian", ("task", "nv"), "-",
            "d(task)/dt = task_jacobian v (P J = G^-1 Q^T J, eq. 25, for the position task)"),
     Output("orientation_error", (3,), "rad", "log3(R_d^T R) of a 6-D task, zeros otherwise",
-           True),
+           True, 0.0),
     Output("margin_jacobian", (), "-", "scale-free distance from a singular Jacobian (0 at it)"),
     Output("margin_path", (), "-", "scale-free distance from a singular P (0 at it)"),
 )  # fmt: skip
@@ -150,21 +154,32 @@ def output_shape(output: Output, nv: int, task: int) -> tuple[int, ...]:
 
 class StageOutputs:
     """The kinematic stage's outputs by name, one attribute per line of ``table``
-    (:data:`KINEMATIC_OUTPUTS`): ``ref.theta_dot_ref``, ``ref.xi``, ... Constructed with every
-    one of them by keyword, no other; read-only."""
+    (:data:`KINEMATIC_OUTPUTS`): ``ref.theta_dot_ref``, ``ref.xi``, ... Constructed by
+    keyword with every output, but those with a ``default`` (filled in, to their shape: the
+    joints from ``theta_dot_ref``, the task from ``task_error``), and no other; read-only."""
 
     table: tuple[Output, ...] = KINEMATIC_OUTPUTS
 
     def __init__(self, **values: Any):
         names = [o.name for o in self.table]
-        missing = [n for n in names if n not in values]
+        missing = [o.name for o in self.table if o.name not in values and o.default is None]
         extra = sorted(set(values) - set(names))
         if missing or extra:
             raise TypeError(
                 f"{type(self).__name__}: missing outputs {missing}, unknown {extra}; the "
                 f"outputs are {names} (KINEMATIC_OUTPUTS)"
             )
+        defaulted = [o for o in self.table if o.name not in values]
+        if defaulted:
+            nv, task = (_count(values[n]) for n in ("theta_dot_ref", "task_error"))
+            for o in defaulted:
+                values[o.name] = self._filled(output_shape(o, nv, task), float(o.default or 0))
         self.__dict__.update({n: values[n] for n in names})
+
+    @staticmethod
+    def _filled(shape: tuple[int, ...], value: float) -> Any:
+        """An output of ``shape`` whose every entry is ``value`` (a default), as numbers."""
+        return value if shape == () else np.full(shape, value)
 
     if TYPE_CHECKING:
 
@@ -192,6 +207,11 @@ class StageOutputs:
         return f"{type(self).__name__}({', '.join(self.__dict__)})"
 
 
+def _count(value: Any) -> int:
+    """The number of entries of an output (a CasADi expression or numbers)."""
+    return int(value.numel()) if isinstance(value, ca.SX | ca.MX | ca.DM) else int(np.size(value))
+
+
 def point_outputs(point: PathPoint) -> dict[str, Any]:
     """The outputs of a path point (s, r, rotation, curvatures, curvature_rates), as CasADi
     expressions."""
@@ -204,6 +224,10 @@ def point_outputs(point: PathPoint) -> dict[str, Any]:
 
 class ReferenceExpressions(StageOutputs):
     """The kinematic stage's outputs as CasADi expressions (its ``symbolic``)."""
+
+    @staticmethod
+    def _filled(shape: tuple[int, ...], value: float) -> Any:
+        return ca.DM(np.full(shape or (1,), value).reshape(shape[0] if shape else 1, -1))
 
     @property
     def point(self) -> PathPoint:

@@ -113,36 +113,56 @@ def test_both_engines_run_the_new_dynamic_law():
     )  # fmt: skip
 
 
-NEW_OUTPUT = """    Output("tool_speed", (), "m/s", "the tool's speed |J v|", True),
+NEW_OUTPUT = """    Output("tool_speed", (), "m/s", "the tool's speed |J v|", True, float("nan")),
 """
 NEW_EXPRESSION = "            tool_speed=ca.norm_2(J @ v),\n"
 RUN_WITH_THE_NEW_OUTPUT = f"""
-import numpy as np, pfollow
-from pfollow.io.experiment import build_configured
+import sys, numpy as np, pfollow, yaml
+from pfollow.io.config import parse_config
+from pfollow.io.experiment import build_configured, build_experiment
 from pfollow.io.recording import load_recording, save_recording
-for engine in ("pinocchio", "compiled"):
-    e = build_configured({str(RTR_URDF.parents[1] / "configs/paper/linear_one_param.yaml")!r},
-                         ["simulation.duration=2", f"simulation.engine={{engine}}"])
-    ref = e.controller.kinematic.reference(0.0, e.q0, np.array([0.1, 0.2, 0.3]), 0.0)
-    J = e.model.jacobian_position_world_aligned(e.q0)
-    assert abs(ref.tool_speed - np.linalg.norm(J @ [0.1, 0.2, 0.3])) < 1e-12
-    result = e.run(progress=None)
-    assert result.engine.name == engine, result.engine
-    speed = [np.linalg.norm(e.model.jacobian_position_world_aligned(q) @ v)
-             for q, v in zip(result.q, result.v)]
-    assert np.abs(result.tool_speed - speed).max() < 1e-12, engine
-    rec = load_recording(save_recording(result.recording(), f"run_{{engine}}.h5"))
-    assert np.array_equal(rec.tool_speed, result.tool_speed)
+from pfollow.model.fourier_trajectory import FourierTrajectory
+ROOT = {str(RTR_URDF.parents[1])!r}
+older = load_recording(sys.argv[1])  # written before the output existed: NaN
+assert older.tool_speed.shape == (len(older.t),) and np.isnan(older.tool_speed).all()
+trajectory = yaml.safe_load(open(ROOT + "/configs/examples/ur5_payload.yaml"))
+del trajectory["path"], trajectory["timing"]
+q0 = trajectory["simulation"]["q0"]
+moving = FourierTrajectory.at_rest(2.0, q0, 0.1 * np.ones((3, 2)), 0.1 * np.ones((3, 2)))
+trajectory["trajectory"] = {{"kind": "fourier", **moving.to_dict()}}
+trajectory["simulation"]["q0"] = moving.sample(0.0)[0][0].tolist()
+trajectory["controller"]["kinematic"] = {{"Kp": 5.0}}
+stages = {{
+    "path": lambda sets: build_configured(ROOT + "/configs/paper/linear_one_param.yaml", sets),
+    "pose": lambda sets: build_configured(ROOT + "/configs/examples/ur5_pose_payload.yaml", sets),
+    "trajectory": lambda sets: build_experiment(parse_config(
+        __import__("pfollow.io.config", fromlist=["x"]).apply_overrides(trajectory, sets))),
+}}
+for kind, build in stages.items():
+    for engine in ("pinocchio", "compiled"):
+        e = build(["simulation.duration=0.5", f"simulation.engine={{engine}}"])
+        result = e.run(progress=None)
+        assert result.ok and result.engine.name == engine, (kind, engine, result.message)
+        if kind == "path":  # the stage that computes it: |J v| on Pinocchio
+            speed = [np.linalg.norm(e.model.jacobian_position_world_aligned(q) @ v)
+                     for q, v in zip(result.q, result.v)]
+            assert np.abs(result.tool_speed - speed).max() < 1e-12, engine
+        else:  # the others: the table's default
+            assert np.isnan(result.tool_speed).all(), (kind, engine)
+        rec = load_recording(save_recording(result.recording(), f"run_{{kind}}_{{engine}}.h5"))
+        np.testing.assert_array_equal(rec.tool_speed, result.tool_speed)
 print("ok", pfollow.__file__)
 """
 
 
 def test_a_new_kinematic_output_is_one_line_and_its_expression(tmp_path):
     """docs/extending.md's recipe, on a copy of the package: one line in
-    interface.KINEMATIC_OUTPUTS and its expression in the position task's ``symbolic``, and
-    the symbolic and numeric records, both engines' buffers and rows, the SimulationResult
-    and the recording file carry it (the value checked against |J v| on Pinocchio). Without
-    the expression, the stage's record refuses to be built."""
+    interface.KINEMATIC_OUTPUTS (with a default) and its expression in the position task's
+    ``symbolic`` alone. Every registered stage kind (path, pose, joint trajectory) then runs
+    on both engines: the position task's records, buffers, rows, result and recording file
+    carry the value (checked against |J v| on Pinocchio), the others the table's default
+    (NaN), and a recording written before the line existed reads it as NaN. Without a
+    default and without the expression, the stage's record refuses to be built."""
     import shutil
     import subprocess
     import sys
@@ -153,21 +173,31 @@ def test_a_new_kinematic_output_is_one_line_and_its_expression(tmp_path):
     shutil.copytree(package, copy, ignore=shutil.ignore_patterns("__pycache__"))
     env = {"PYTHONPATH": str(copy.parent), "PATH": "/usr/bin:/bin"}
 
-    def run():
-        return subprocess.run([sys.executable, "-c", RUN_WITH_THE_NEW_OUTPUT], cwd=tmp_path,
+    from pfollow.io.recording import recording_from_result, save_recording
+
+    older = tmp_path / "older.h5"  # a recording of the package before the new line
+    paper = RTR_URDF.parents[1] / "configs" / "paper" / "linear_one_param.yaml"
+    exp = pf.build_experiment(pf.load_config(paper, ["simulation.duration=0.2"]))
+    save_recording(recording_from_result(exp.run(progress=None), exp), older)
+
+    def run(script=RUN_WITH_THE_NEW_OUTPUT):
+        return subprocess.run([sys.executable, "-c", script, str(older)], cwd=tmp_path,
                               env=env, capture_output=True, text=True, timeout=300)  # fmt: skip
 
-    for name, anchor, line in (
-        ("interface.py", '    Output("margin_jacobian",', NEW_OUTPUT),
-        ("control/kinematic.py", "            margin_jacobian=jacobian_ratio(J),", NEW_EXPRESSION),
-    ):
-        path = copy / name
-        text = path.read_text()
-        assert text.count(anchor) == 1, (name, anchor)
-        path.write_text(text.replace(anchor, line + anchor))
-        if name == "interface.py":  # the line alone: the stage must give the expression
-            half = run()
-            assert half.returncode != 0 and "missing outputs ['tool_speed']" in half.stderr
+    interface = copy / "interface.py"
+    anchor = '    Output("margin_jacobian",'
+    text = interface.read_text()
+    assert text.count(anchor) == 1
+    required = NEW_OUTPUT.replace(', float("nan")),', "),")  # the line without a default
+    interface.write_text(text.replace(anchor, required + anchor))
+    half = run()  # then every stage must give the expression
+    assert half.returncode != 0 and "missing outputs ['tool_speed']" in half.stderr
+    interface.write_text(text.replace(anchor, NEW_OUTPUT + anchor))
+    stage = copy / "control" / "kinematic.py"
+    anchor = "            margin_jacobian=jacobian_ratio(J),"
+    text = stage.read_text()
+    assert text.count(anchor) == 1
+    stage.write_text(text.replace(anchor, NEW_EXPRESSION + anchor))
     done = run()
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.startswith("ok") and str(copy) in done.stdout

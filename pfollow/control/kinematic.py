@@ -227,7 +227,6 @@ class KinematicController(KinematicStage):
             p=p,
             task_error=e,
             task_jacobian=P_J,
-            orientation_error=ca.DM.zeros(3),
             margin_jacobian=jacobian_ratio(J),
             margin_path=self.kinematics.singularity_margin(coords),
         )

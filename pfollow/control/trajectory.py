@@ -116,7 +116,6 @@ class JointTrajectoryController(KinematicStage):
             curvature_rates=_nan(3),
             task_error=e,
             task_jacobian=ca.DM.eye(self.robot.nv),
-            orientation_error=ca.DM.zeros(3),
             margin_jacobian=ca.SX(1.0),
             margin_path=ca.SX(1.0),
         )

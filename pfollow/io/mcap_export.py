@@ -136,7 +136,7 @@ def _write(rec: Recording, q: np.ndarray, writer) -> None:
 
     names = list(rec.joint_names)
     error_labels = ["e_s", "e_2", "e_3"]
-    six_d = rec.orientation_error is not None and bool(np.any(rec.orientation_error))
+    six_d = rec.six_d
     if six_d:
         error_labels += ["e_R_x", "e_R_y", "e_R_z"]
     estimates = list(rec.estimate_names)

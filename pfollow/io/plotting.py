@@ -166,7 +166,7 @@ def plot_torques(runs: Runs, ax) -> None:
 def plot_orientation_error(runs: Runs, ax) -> None:
     """log3(R_d^T R) against time, for a 6-D task."""
     for k, (label, rec) in enumerate(runs):
-        if not _six_d(rec):
+        if not rec.six_d:
             continue
         for i, axis in enumerate("xyz"):
             text = f"$e_{{R,{axis}}}$" + ("" if len(runs) == 1 else f" {label}")
@@ -177,10 +177,6 @@ def plot_orientation_error(runs: Runs, ax) -> None:
     ax.set_ylabel(r"$\log_3(R_d^T R)$ [rad]")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-
-
-def _six_d(rec: Recording) -> bool:
-    return rec.orientation_error is not None and bool(np.any(rec.orientation_error))
 
 
 def _title(runs: Runs) -> str:
@@ -209,7 +205,7 @@ def plot_recordings(recs: Sequence[Recording], out_dir: str | Path) -> list[Path
     out.mkdir(parents=True, exist_ok=True)
     written = []
     joints = same_robot(runs)
-    six_d = any(_six_d(rec) for _, rec in runs)
+    six_d = any(rec.six_d for _, rec in runs)
     units: list[str | None] = [*estimate_units(runs)] or [None]
 
     def save(fig, name):

@@ -82,6 +82,14 @@ class RecordingData:
     path: Path | None = None
 
     @property
+    def six_d(self) -> bool:
+        """Whether the run's task had an orientation (``controller.kinematic.orientation``):
+        its ``orientation_error`` is then the task's, else zeros (or NaN, read from a file
+        written before the series existed)."""
+        kinematic = (self.config.get("controller") or {}).get("kinematic") or {}
+        return kinematic.get("orientation") is not None
+
+    @property
     def name(self) -> str:
         return str(self.config.get("name") or (self.path.stem if self.path else "run"))
 

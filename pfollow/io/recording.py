@@ -19,7 +19,7 @@ import yaml
 
 from .. import __version__
 from ..engines.events import JOINT_EVENTS
-from ..engines.series import RECORDED
+from ..engines.series import RECORDED, RECORDED_OUTPUTS
 from ..exceptions import InvalidParameter, PfollowError
 from ..files import write_atomically
 from ..model.consistency import Consistency
@@ -42,16 +42,16 @@ SEAL_MAGIC = b"pfollow-recording\ncrc32 "
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 _CHUNK = 1 << 24
 
-OPTIONAL_SERIES = ("orientation_error",)
-"""Datasets with one row per sample that older recordings may lack (read as zeros)."""
-
-SERIES = (
-    *(sr.name for sr in RECORDED if sr.name not in OPTIONAL_SERIES),
-    "s",
-    "s_d",
-)
+SERIES = (*(sr.name for sr in RECORDED), "s", "s_d")
 """Datasets with one row per recorded sample: the simulation's (:data:`pfollow.engines.series.
 RECORDED`) and the arc lengths s = xi_1, s_d = xi_d,1 written for convenience."""
+
+FIRST_SERIES = (
+    "t", "q", "v", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation", "a_hat", "s", "s_d",
+)  # fmt: skip
+"""The series every recording has held since format 1 (a file without one is truncated);
+written once, never edited: a series recorded since (a new line of the tables) reads as NaN
+from a file written before it."""
 
 PATH_SERIES = ("s", "s_d", "xi", "xi_d", "r", "rotation")
 """The series of the path, NaN throughout for a joint-trajectory run (the config's
@@ -190,7 +190,7 @@ def recording_from_result(result, experiment) -> Recording:
     path_range = (-np.inf, np.inf) if curve is None else (float(curve.s_min), float(curve.s_max))
     config = experiment.config.model_dump(mode="json")  # (what dump_config writes)
     return Recording(
-        **{key: getattr(result, key) for key in (*SERIES, *OPTIONAL_SERIES)},
+        **{key: getattr(result, key) for key in SERIES},
         a_true=experiment.a_true,
         estimate_names=list(experiment.estimate_names),
         joint_names=joints,
@@ -265,7 +265,7 @@ def _hdf5_bytes(recording: Recording, compression: str = "none") -> bytes:
     filters = packed if compression == "gzip" else {}
     buffer = io.BytesIO()
     with h5py.File(buffer, "w", userblock_size=SEAL_SIZE) as f:
-        for key in (*SERIES, *OPTIONAL_SERIES):
+        for key in SERIES:
             data = getattr(recording, key)
             if data is None:
                 continue
@@ -404,7 +404,8 @@ def load_recording(path: str | Path) -> Recording:
                 raise RecordingError(
                     f"{path}: damaged recording: format {version} without its seal"
                 )
-            missing = [k for k in (*SERIES, "a_true", NAMES["estimate_names"]) if k not in f]
+            needed = (*FIRST_SERIES, "a_true", NAMES["estimate_names"])
+            missing = [k for k in needed if k not in f]
             if missing:
                 raise RecordingError(f"{path}: truncated recording, missing datasets {missing}")
             names: dict[str, Any] = {k: _names(f, dataset, path) for k, dataset in NAMES.items()}
@@ -435,6 +436,8 @@ def load_recording(path: str | Path) -> Recording:
                 f"{_expected(SHAPES[key], sizes)}"
             )
     may_be_nan = {event.start for event in JOINT_EVENTS}  # NaN: never flagged
+    # an output a stage may leave at its default, when that default is NaN
+    may_be_nan.update(o.name for o in RECORDED_OUTPUTS if _not_finite(o.default))
     config = _config_attribute(attrs, path)
     if config.get("trajectory"):  # a joint trajectory has no path: its path series are NaN
         may_be_nan.update(PATH_SERIES)
@@ -466,10 +469,10 @@ def load_recording(path: str | Path) -> Recording:
             if attr in attrs
         }
     )
-    for series in RECORDED:  # an older file without an optional series: its zeros
+    for series in RECORDED:  # a file written before a series existed: NaN, not recorded
         if series.name not in arrays:
             shape = tuple(sizes[d] if isinstance(d, str) else d for d in series.shape)
-            arrays[series.name] = np.zeros((sizes["N"], *shape))
+            arrays[series.name] = np.full((sizes["N"], *shape), np.nan)
     return Recording(
         **arrays,
         **names,
@@ -522,6 +525,10 @@ def _expected(spec: tuple, sizes: dict[str, int]) -> str:
     return f"{counts[0]} rows{row} of {_count_of_numbers(' x '.join(counts[1:]))}" + (
         f" ({', '.join(inner)})" if inner else ""
     )
+
+
+def _not_finite(value: float | None) -> bool:
+    return value is not None and not math.isfinite(value)
 
 
 def _files(f, path: Path) -> dict[str, str]:
