@@ -80,27 +80,50 @@ def test_walk_of_the_pose_task_holds_the_orientation(ur5):
     np.testing.assert_allclose(path.dq_ds[k], dq, atol=1e-7)
 
 
-def test_plan_torque_is_the_inverse_dynamics_of_the_motion(rtr, rtr_stage):
-    """tau = rnea(q, q' s_d', q' s_d'' + q'' s_d'^2): against rnea on q(t) = q(s_d(t))
-    differentiated in time by finite differences (the quintic law accelerates and brakes)."""
-    plan = plan_path(rtr_stage, [0.2, -0.8, 1.3], 8.0, 1e-3, step=0.01)
-    functions = JointPathFunctions(rtr_stage)
-    law = rtr_stage.timing
-    checked = 0
+def _check_plan_torque(robot, stage, q0, duration: float, h: float = 1e-3) -> float:
+    """tau = rnea(q, q' s_d', q' s_d'' + q'' s_d'^2) along the plan of ``stage`` from ``q0``,
+    against rnea on q(t) = q(s_d(t)) differentiated in time by finite differences (step h
+    [s]: the projection's round-off over h^2 must stay below the tolerance); returns the
+    largest part of the torque that q'' s_d'^2 makes (what a wrong power would change)."""
+    plan = plan_path(stage, q0, duration, 1e-3, step=0.01)
+    functions = JointPathFunctions(stage)
+    law = stage.timing
+    checked, curved = 0, 0.0
     for k in range(5, len(plan.path) - 5, len(plan.path) // 7):
         t, q = plan.t[k], plan.path.q[k]
-        if not np.isfinite(t) or not 0.5 < t < 7.5:
+        if not np.isfinite(t) or not 0.5 < t < duration - 0.5:
             continue
 
         def q_of_t(x, q=q):
             return functions.solve(q, law(x).s)[0]
 
-        v = derivative(q_of_t, t, 1e-3)
-        a = derivative(lambda x, q_of_t=q_of_t: derivative(q_of_t, x, 1e-3), t, 1e-3)
+        v = derivative(q_of_t, t, h)
+        a = derivative(lambda x, q_of_t=q_of_t: derivative(q_of_t, x, h), t, h)
         np.testing.assert_allclose(plan.velocity[k], v, atol=1e-7)
-        np.testing.assert_allclose(plan.torque[k], rtr.inverse_dynamics(q, v, a), atol=1e-4)
+        np.testing.assert_allclose(plan.torque[k], robot.inverse_dynamics(q, v, a), atol=1e-4)
+        centripetal = plan.path.d2q_ds2[k] * plan.s_dot[k] ** 2
+        zero = np.zeros(robot.nv)
+        curved = max(curved, float(np.abs(
+            robot.inverse_dynamics(q, zero, centripetal) - robot.inverse_dynamics(q, zero, zero)
+        ).max()))  # fmt: skip
         checked += 1
     assert checked >= 4
+    return curved
+
+
+def test_plan_torque_is_the_inverse_dynamics_of_the_motion(rtr, rtr_stage):
+    """On the RTR's helix about its own axis (the quintic law accelerates and brakes)."""
+    _check_plan_torque(rtr, rtr_stage, [0.2, -0.8, 1.3], 8.0)
+
+
+def test_plan_torque_on_a_curved_joint_path():
+    """On the UR5's helix (three joints) at 0.5 m/s, whose joint path bends (q'' is not small,
+    unlike the RTR's about its axis), so that the q'' s_d'^2 term is checked, not just carried
+    (and s_d' is not 1, where s_d' and s_d'^2 agree)."""
+    sets = ["simulation.duration=8", "timing.speed=0.5"]
+    exp = build_configured(ROOT / "configs/examples/ur5_payload.yaml", sets)
+    curved = _check_plan_torque(exp.model, exp.controller.kinematic, exp.q0, 8.0, h=1e-2)
+    assert curved > 1e-3  # [N m]: what the term gives, well above the tolerance of 1e-4
 
 
 def test_plan_of_the_paper_run_is_feasible():

@@ -99,6 +99,52 @@ def test_profile_keeps_the_limits_between_grid_points(rtr, rtr_law):
     assert law.profile.worst["torque"] <= 1 + 1e-6
 
 
+def test_the_control_rate_check_on_a_curved_joint_path():
+    """The profile's check (its largest ratios to the margin-scaled limits, sampled at the
+    control rate) against the same ratios computed here on exact projections: v = q' s_d',
+    a = q' s_d'' + q'' s_d'^2, tau = rnea(q, v, a). On the UR5 example's own profile (whose
+    largest torque is at rest, against gravity), and at a constant 0.5 m/s along the same
+    bending joint path on the arm without gravity, where the torque is the motion's and the
+    q'' s_d'^2 term moves its ratio well beyond the tolerance."""
+    from pfollow.planning.time_optimal import MAX_CHECK_SAMPLES, _control_rate_check, _HermitePath
+
+    exp = build_configured(UR5_EXAMPLE, [])
+    law, stage, robot = exp.timing, exp.controller.kinematic, exp.model
+    functions = JointPathFunctions(stage)
+    profile = law.profile.timing
+    path = walk_path(functions, exp.q0, float(profile.s[0]), float(profile.s[-1]), 0.01)
+    dt = exp.config.simulation.dt
+    lo, hi = float(profile.s[0]), float(profile.s[-1])
+    steady = PiecewiseQuadratic(np.array([0.0, (hi - lo) / 0.5]), np.array([lo, hi]),
+                                np.array([0.5, 0.5]))  # fmt: skip
+
+    def ratios(timing, power: int) -> tuple[float, float]:
+        period = max(dt, timing.duration / MAX_CHECK_SAMPLES)
+        times = np.r_[np.arange(0.0, timing.duration, period), timing.duration]
+        s, sd, sdd = timing.sample(times)
+        s = np.clip(s, lo, hi)
+        speed, torque = 0.0, 0.0
+        for k in range(len(times)):
+            q, _ = functions.solve(path.q[max(np.searchsorted(path.s, s[k]) - 1, 0)], s[k])
+            d1, d2, _ = functions.rates(q, s[k])
+            v = d1 * sd[k]
+            tau = robot.inverse_dynamics(q, v, d1 * sdd[k] + d2 * sd[k] ** power)
+            speed = max(speed, np.max(np.abs(v) / (law.margins[0] * law.limits.velocity)))
+            torque = max(torque, np.max(np.abs(tau) / (law.margins[2] * law.limits.torque)))
+        return speed, torque
+
+    worst = law.profile.worst
+    assert (worst["velocity"], worst["torque"]) == pytest.approx(ratios(profile, 2), rel=1e-5)
+    weightless = robot.model.copy()
+    weightless.gravity.linear[:] = 0.0
+    robot = pf.Robot(weightless, robot.frame)
+    check = _control_rate_check(steady, _HermitePath(path), robot, law.limits, dt, law.margins)
+    exact, wrong = ratios(steady, 2), ratios(steady, 1)
+    # (the interpolant's second derivative between the walk's points: 5e-5 of the torque)
+    assert (check["velocity"], check["torque"]) == pytest.approx(exact, rel=1e-3)
+    assert abs(wrong[1] - exact[1]) > 5e-3 * exact[1]  # the term is seen, five times over
+
+
 @pytest.mark.parametrize("config", [RTR_EXAMPLE, UR5_EXAMPLE], ids=["rtr", "ur5"])
 def test_closed_loop_within_limits_on_both_engines(config):
     """The shipped examples, plant = model, every control sample recorded: the torque and the
