@@ -254,3 +254,17 @@ def test_plan_of_a_range(tmp_path):
     plan = experiment.plan(s_range=(2.0, 4.0))
     assert plan.path.s[0] == pytest.approx(2.0) and plan.path.s[-1] == pytest.approx(4.0)
     assert plan.feasible and np.all(np.diff(plan.path.s) > 0)
+
+
+def test_each_point_of_the_path_is_timed_up_to_the_last_sample():
+    """The first time s_d reaches each s, linear between samples: the run's very last sample
+    reaches its own s (a limit crossed in the final period is timed and reported), beyond it
+    NaN, behind s_d(0) by the running minimum, and a pause (s_d constant) keeps the first."""
+    from pfollow.planning.feasibility import _first_times
+
+    times = np.array([0.0, 1.0, 2.0, 3.0])
+    s_d = np.array([0.0, 1.0, 1.0, 2.0])  # still between t = 1 and 2
+    s = np.array([-0.5, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5])
+    t = _first_times(s, times, s_d)
+    np.testing.assert_array_equal(t[1:6], [0.0, 0.5, 1.0, 2.5, 3.0])
+    assert np.isnan(t[0]) and np.isnan(t[6])  # never reached
