@@ -45,8 +45,9 @@ MUTATIONS = (
     Mutation("export: HOLDING without 16", "pfollow/export/function.py",
              "HOLDING = 1 | 2 | 4 | 16", "HOLDING = 1 | 2 | 4", "tests/test_export.py"),
     Mutation("recording: orientation_error not saved", "pfollow/io/recording.py",
-             "        for key in (*SERIES, *OPTIONAL_SERIES):\n            data = getattr",
-             "        for key in SERIES:\n            data = getattr", "tests/test_recording.py"),
+             "        for key in SERIES:\n            data = getattr",
+             "        for key in (k for k in SERIES if k != 'orientation_error'):\n"
+             "            data = getattr", "tests/test_recording.py"),
     Mutation("recording: torque columns swapped", "pfollow/io/recording.py",
              "            data = np.asarray(data, dtype=float)\n",
              "            data = np.asarray(data, dtype=float)\n"
