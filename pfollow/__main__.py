@@ -1,8 +1,8 @@
-"""``python -m pfollow``: the command line (:func:`pfollow.cli.main`)."""
+"""``python -m pfollow``: the command line (:func:`pfollow.cli.entry`)."""
 
 import sys
 
-from .cli import main
+from .cli import entry
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

@@ -7,7 +7,7 @@ import sys
 import time
 
 import pytest
-from conftest import PAPER_CONFIGS, paper_config_dict, pfollow, write_config
+from conftest import PAPER_CONFIGS, ROOT, paper_config_dict, pfollow, write_config
 
 from pfollow.io.recording import load_recording
 
@@ -144,3 +144,20 @@ def test_ctrl_c_keeps_what_was_simulated(tmp_path):
     rec = load_recording(rec_path)
     assert rec.status == "interrupted"
     assert 0.1 < rec.t[-1] < 90 and len(rec.t) > 10
+
+
+def test_ctrl_c_after_the_command_ends_the_process_quietly():
+    """The entry point flushes the command's output, and a Ctrl-C once the command is over
+    (while the interpreter shuts down, where a KeyboardInterrupt is a traceback from
+    threading._shutdown) ends the process at once: exit status 130, the output kept, no
+    traceback. Here the signal is sent right after the command returns, deterministically."""
+    code = (
+        "import os, signal, sys, time; from pfollow.cli.main import entry; "
+        f"sys.argv = ['pfollow', 'inspect', {str(ROOT / 'urdf' / 'rtr.urdf')!r}]; "
+        "status = entry(); os.kill(os.getpid(), signal.SIGINT); time.sleep(5); "
+        "print('not reached')"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 130, (done.returncode, done.stderr)
+    assert "joint2: prismatic" in done.stdout and "not reached" not in done.stdout
+    assert done.stderr == ""

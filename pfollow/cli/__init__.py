@@ -1,7 +1,8 @@
 """The ``pfollow`` command line, the top of the house: the entry point (:mod:`.main`), its
-parser (:mod:`.parser`) and the commands that live beside it (:mod:`.commands`); each other
-command lives with what it drives (export/, study/, io/identify.py, io/excite.py)."""
+parser (:mod:`.parser`) and every command, a module per family, each command's parser beside
+its handler (:mod:`.run`, :mod:`.recordings`, :mod:`.identification`, :mod:`.study`,
+:mod:`.export`, :mod:`.robot`)."""
 
-from .main import main
+from .main import entry, main
 
-__all__ = ["main"]
+__all__ = ["entry", "main"]

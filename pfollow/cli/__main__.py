@@ -1,7 +1,7 @@
-"""``python -m pfollow.cli``: the command line (:func:`pfollow.cli.main`)."""
+"""``python -m pfollow.cli``: the command line (:func:`pfollow.cli.entry`)."""
 
 import sys
 
-from .main import main
+from .main import entry
 
-sys.exit(main())
+sys.exit(entry())

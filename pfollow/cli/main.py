@@ -1,10 +1,12 @@
-"""The ``pfollow`` command line: the entry point, which runs a command
-(:mod:`.parser`, :mod:`.commands`) and turns every library error into one line and an exit
+"""The ``pfollow`` command line: the entry point, which runs a command (:mod:`.parser`, the
+command families' modules) and turns every library error into one line and an exit
 status."""
 
 from __future__ import annotations
 
+import contextlib
 import gc
+import os
 import signal
 import sys
 import warnings
@@ -15,7 +17,7 @@ from ..interrupts import defer_interrupt, forget_deferred, interrupts_now
 from ..io.exit_status import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE
 from ..io.keys import PARAMETER_KEYS
 
-__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_USAGE", "main"]
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_USAGE", "entry", "main"]
 
 COMMAND_GC_THRESHOLD = 100_000
 """The cyclic garbage collector's first threshold during a command (Python's default: 700).
@@ -67,6 +69,24 @@ def main(argv: list[str] | None = None) -> int:
         forget_deferred()
         signal.signal(signal.SIGINT, previous)
         gc.set_threshold(*thresholds)
+
+
+def entry() -> int:
+    """The console script's and ``python -m pfollow``'s :func:`main`, then, its output
+    flushed, a Ctrl-C while the interpreter shuts down ends the process at once with
+    exit status 130: the command is over and what it wrote is saved, and a KeyboardInterrupt
+    there is a traceback from the interpreter's own shutdown (``threading._shutdown``).
+    (:func:`main` itself restores the caller's handler, for a command run in process.)"""
+    status = main()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    signal.signal(signal.SIGINT, _exit_interrupted)
+    return status
+
+
+def _exit_interrupted(signum, frame) -> None:
+    os._exit(EXIT_INTERRUPTED)
 
 
 def _os_error(exc: OSError) -> str:
