@@ -33,6 +33,7 @@ import numpy as np
 
 from pfollow.io.config import apply_overrides, parse_config, read_yaml
 from pfollow.io.experiment import build_experiment
+from pfollow.io.identify import recorded_acceleration
 from pfollow.io.recording import load_recording
 from pfollow.model.identifiability import base_parameters
 from pfollow.model.identification import filtered_motion, identify_base
@@ -57,6 +58,8 @@ class Outcome:
     runs: dict  # "nominal" / "identified" -> (t, |(e2, e3)|)
     excite_t: np.ndarray
     excite_q: np.ndarray
+    seeds: dict  # "designed" / "helix" -> (largest error / largest per seed, z per seed)
+    noise_free: dict  # "designed" / "helix" -> largest error / largest, no noise
 
 
 def pfollow(*args: str, env: dict | None = None) -> tuple[float, str]:
@@ -68,12 +71,33 @@ def pfollow(*args: str, env: dict | None = None) -> tuple[float, str]:
     return time.perf_counter() - t0, done.stdout
 
 
-def noisy_least_squares(rec, model, seed: int = 3):
-    noise = np.random.default_rng(seed)
-    q = rec.q + noise.normal(0, 1e-5, rec.q.shape)
-    v = rec.v + noise.normal(0, 1e-3, rec.v.shape)
-    u = rec.u + noise.normal(0, 0.05, rec.u.shape)
-    return identify_base(model, [filtered_motion(rec.t, q, v, u)], base_parameters(model))
+SEEDS = range(10)
+"""The noise draws over which the figures are given as median and range."""
+
+
+def noisy_least_squares(rec, model, seed: int | None = 3):
+    """Least squares on the recording with noise of 1e-5 rad on q, 1e-3 rad/s on v and
+    0.05 N m on u (none with ``seed`` None), by the recording's own acceleration scheme."""
+    q, v, u = rec.q, rec.v, rec.u
+    if seed is not None:
+        noise = np.random.default_rng(seed)
+        q = q + noise.normal(0, 1e-5, q.shape)
+        v = v + noise.normal(0, 1e-3, v.shape)
+        u = u + noise.normal(0, 0.05, u.shape)
+    motion = filtered_motion(rec.t, q, v, u, acceleration=recorded_acceleration(rec.config),
+                             robot=model)  # fmt: skip
+    return identify_base(model, [motion], base_parameters(model))
+
+
+def over_seeds(rec, model, truth) -> tuple[np.ndarray, np.ndarray]:
+    """Per seed of :data:`SEEDS`: the largest error / the largest parameter, and every
+    parameter's error / its standard deviation."""
+    errors, z = [], []
+    for seed in SEEDS:
+        found = noisy_least_squares(rec, model, seed)
+        errors.append(np.abs(found.estimate - truth).max() / np.abs(truth).max())
+        z.append((found.estimate - truth) / found.std)
+    return np.array(errors), np.array(z)
 
 
 def path_run(source: Path, overrides: list[str]):
@@ -103,6 +127,12 @@ def workflow(arm: str, tmp: Path) -> Outcome:
     base = base_parameters(model)
     truth = base.values(plant.standard_parameters)
     found, on_helix = noisy_least_squares(rec, model), noisy_least_squares(helix, model)
+    seeds = {"designed": over_seeds(rec, model, truth), "helix": over_seeds(helix, model, truth)}
+    noise_free = {
+        name: np.abs(noisy_least_squares(r, model, None).estimate - truth).max()
+        / np.abs(truth).max()
+        for name, r in (("designed", rec), ("helix", helix))
+    }
     urdf = tmp / f"{arm}_identified.urdf"
     identify_time, _ = pfollow("identify", str(rec_path), "-o", str(tmp / "id"), "--urdf-out",
                                str(urdf))  # fmt: skip
@@ -116,7 +146,7 @@ def workflow(arm: str, tmp: Path) -> Outcome:
     }
     return Outcome(arm, excite_time, design_cond, helix_cond, list(found.names), truth,
                    found.estimate, found.std, on_helix.estimate, identify_time, runs, rec.t,
-                   rec.q)  # fmt: skip
+                   rec.q, seeds, noise_free)  # fmt: skip
 
 
 def report(o: Outcome) -> None:
@@ -143,6 +173,14 @@ def report(o: Outcome) -> None:
         print(
             f"{label}: largest error {np.abs(est - o.truth).max() / biggest:.2e} of the "
             "largest parameter"
+        )
+    for label, (errors, z) in o.seeds.items():
+        print(
+            f"{label}, {len(errors)} noise seeds: largest error / largest parameter median "
+            f"{np.median(errors):.2e} (range {errors.min():.2e} to {errors.max():.2e}); "
+            f"error / std: RMS {np.sqrt(np.mean(z**2)):.2f}, {np.mean(np.abs(z) < 2):.0%} "
+            f"within 2, worst per seed {np.abs(z).max(axis=1).min():.2f} to "
+            f"{np.abs(z).max(axis=1).max():.2f}; without noise {o.noise_free[label]:.2e}"
         )
     for name, (t, e) in o.runs.items():
         print(

@@ -3,7 +3,8 @@ recordings at 1 kHz (configs/examples/ur5_payload.yaml at three path speeds, eve
 recorded), the whole command (start-up, loading, filtering, the regressor, least squares,
 writing) and the library call alone, against the goal of 5 s; the same with --consistent and
 --urdf-out (goal 30 s); then the recovered base parameters against the truth (the plant with
-its 2 kg payload), least squares' and the consistent estimate's.
+its 2 kg payload), least squares' and the consistent estimate's, by the recordings' own
+acceleration scheme (forward: the Euler step) and, for comparison, by the others.
 
 Run: python benchmarks/identify.py
 """
@@ -51,6 +52,10 @@ def main() -> int:
         cmd = [*cmd, "--urdf-out", str(Path(tmp) / "identified.urdf")]
         subprocess.run(cmd, check=True, capture_output=True)
         consistent_command = time.perf_counter() - t0
+        schemes = {}
+        for scheme in ("midpoint", "central"):
+            other = identify_recordings(paths[:2], paths[2], acceleration=scheme)
+            schemes[scheme] = abs(other.result.estimate - other.truth).max()
     print(f"identify_recordings, 2 recordings + 1 to validate (90,000 samples): {library:.2f} s")
     print(f"identify_recordings, 3 recordings: {three:.2f} s")
     print(f"pfollow identify as a user runs it (start-up included): {command:.2f} s (goal 5 s)")
@@ -66,6 +71,8 @@ def main() -> int:
           f"consistent {abs(report.consistent_base - truth).max():.4g} (largest true value "
           f"{abs(truth).max():.4g}); the consistent residual is "
           f"{report.consistent.fit_ratio:.4g} x the least squares'")  # fmt: skip
+    for scheme, error in schemes.items():
+        print(f"the {scheme} scheme instead (half a sample off): largest error {error:.4g}")
     return 0
 
 

@@ -35,6 +35,20 @@ class Mutation(NamedTuple):
 
 
 MUTATIONS = (
+    Mutation("identification: u filtered, the regressor not",
+             "pfollow/model/identification.py",
+             "    rows = motion.kept(np.concatenate([Y, F], axis=2), stride)",
+             "    rows = np.concatenate([Y, F], axis=2)[motion.edge : n - motion.edge : stride]",
+             "tests/test_identification.py"),
+    Mutation("identification: the forward scheme half a sample late",
+             "pfollow/model/identification.py",
+             "        samples = (t[:-1], q[:-1], v[:-1], forward, u[:-1])",
+             "        samples = (t[1:], q[1:], v[1:], forward, u[1:])",
+             "tests/test_identification.py"),
+    Mutation("identification: white-noise deviations (no lags)",
+             "pfollow/model/identification.py",
+             "    lags = [math.ceil(m.edge / stride) for m in motions]",
+             "    lags = [0 for m in motions]", "tests/test_identification.py"),
     Mutation("gain with a zero entry accepted", "pfollow/validation.py",
              "        if np.any(arr <= 0.0):\n            raise InvalidParameter(f\"all entries",
              "        if np.any(arr < 0.0):\n            raise InvalidParameter(f\"all entries",

@@ -16,7 +16,7 @@ from test_study_extra import _without
 from pfollow.model.consistent import IDENTIFY_PACKAGES, identify_consistent
 from pfollow.model.disturbances import CoulombFriction, ViscousFriction
 from pfollow.model.identifiability import base_parameters
-from pfollow.model.identification import filtered_motion, identify_base
+from pfollow.model.identification import filtered_motion, identify_base, motion_regressor
 from pfollow.model.pseudo_inertia import pseudo_inertia
 from pfollow.model.urdf_inertials import body_parts
 
@@ -42,8 +42,9 @@ def _torques(model_of_truth, q, v, a):
 def test_the_payload_plant_with_noise_and_friction(ur5_plant):
     """Noise on q, v, u as in test_identification and the plant's friction (viscous 2, 1.5,
     1 N m s/rad; Coulomb 1, 0.8, 0.5 N m): the consistent estimate's base parameters as near
-    the truth as least squares' (within 1 % of the largest), its residual the least squares'
-    (the truth is physical), every body's part strictly physical, the friction within 2 %."""
+    the truth as least squares' (within 1 % of the largest), its residual at least the least
+    squares' and at most the truth's (which is physical; 1.00035 and 1.0021 of it), every
+    body's part strictly physical, the friction within 2 %."""
     model, plant, known = ur5_plant
     t, q, v, a = _multisine(model)
     viscous, coulomb = np.array([2.0, 1.5, 1.0]), np.array([1.0, 0.8, 0.5])
@@ -64,7 +65,14 @@ def test_the_payload_plant_with_noise_and_friction(ur5_plant):
     scale = np.abs(truth).max()
     assert np.abs(base.values(found.standard) - truth).max() < 0.01 * scale
     assert np.abs(base.values(found.standard) - plain.estimate[: base.rank]).max() < 0.01 * scale
-    assert 1.0 <= found.fit_ratio < 1.0 + 1e-4
+    A = motion_regressor(model, motion, 5, kinds, 0.05)
+    u_rows = motion.torques(5).reshape(-1)
+    true_x = np.r_[plant.standard_parameters, viscous, coulomb]
+    best = u_rows - A @ np.r_[
+        np.linalg.lstsq(A, u_rows, rcond=None)[0]
+    ]  # the standard stack's least squares: the same residual as the base one's
+    truth_ratio = np.linalg.norm(u_rows - A @ true_x) / np.linalg.norm(best)
+    assert 1.0 <= found.fit_ratio <= truth_ratio
     assert np.all(found.margins > 1e-5)
     parts = found.standard.reshape(-1, 10) - known
     assert np.all(np.linalg.eigvalsh(pseudo_inertia(parts))[:, 0] > 1e-5)

@@ -1,6 +1,8 @@
-"""Offline identification (pfollow.model.identification, pfollow identify): the filter's
-derivative against a closed form, the base parameters of a simulated plant recovered from a
-known multi-sine motion with noise on q, v and u, unexcited directions named, bad input."""
+"""Offline identification (pfollow.model.identification, pfollow identify): the low-pass and
+the acceleration schemes against closed forms, the base parameters of a simulated plant
+recovered from a known multi-sine motion with noise on q, v and u (standard deviations that
+hold over ten noise seeds), a noise-free run of pfollow recovered to round-off, unexcited
+directions named, bad input."""
 
 import numpy as np
 import pinocchio as pin
@@ -20,19 +22,38 @@ def test_the_command_lines_default_cutoff_is_the_librarys():
     assert identify.DEFAULT_CUTOFF == identification.DEFAULT_CUTOFF
 
 
-def test_the_filtered_derivative_is_the_acceleration():
-    """v = sin(2 pi t) at 1 kHz with noise: the zero-phase filter keeps amplitude and phase
-    at 1 Hz (no lag), and the central difference of the filtered v is 2 pi cos(2 pi t)."""
+def test_the_low_pass_keeps_the_motion_band():
+    """v = sin(2 pi t) at 1 kHz with noise of 1e-3: the zero-phase filter keeps amplitude and
+    phase at 1 Hz (a lag of one sample would cost 6e-3) and leaves the noise in its band (1.4e-4
+    RMS, peaks 3.5e-3 unfiltered); the rows kept start after its memory."""
     rng = np.random.default_rng(1)
     t = np.arange(0.0, 5.0, 1e-3)
     v = np.sin(2 * np.pi * t)[:, None]
     noisy = v + rng.normal(0.0, 1e-3, v.shape)
-    m = filtered_motion(t, v, noisy, 3.0 * v, cutoff=10.0)
-    inner = np.s_[:]
-    np.testing.assert_allclose(m.v[inner, 0], np.sin(2 * np.pi * m.t), atol=2e-3)
-    np.testing.assert_allclose(m.a[inner, 0], 2 * np.pi * np.cos(2 * np.pi * m.t), atol=0.05)
-    np.testing.assert_allclose(m.u[:, 0], 3.0 * np.sin(2 * np.pi * m.t), atol=1e-3)
-    assert m.t[0] > 0.2 and m.t[-1] < 4.8  # the filter's transients are cut
+    m = filtered_motion(t, v, noisy, 3.0 * noisy, cutoff=10.0)
+    np.testing.assert_allclose(m.kept(m.v)[:, 0], np.sin(2 * np.pi * m.times), atol=1e-3)
+    np.testing.assert_allclose(m.torques()[:, 0], 3.0 * np.sin(2 * np.pi * m.times), atol=3e-3)
+    assert m.edge == 300 and m.times[0] == pytest.approx(0.301)  # central: from the 2nd sample
+
+
+@pytest.mark.parametrize("scheme", ["forward", "midpoint", "central"])
+def test_each_acceleration_scheme_against_its_closed_form(scheme):
+    """v = sin(w t): ``forward`` gives the mean acceleration of the step after each sample
+    (the semi-implicit Euler step's), at that sample; ``midpoint`` the same at the step's
+    midpoint, where it is w cos(w t) to O(h^2); ``central`` w cos(w t_k) to O(h^2). A scheme
+    evaluated half a sample off fails by w^2 h / 2 = 2e-2."""
+    h, w = 1e-3, 2 * np.pi
+    t = np.arange(0.0, 2.0, h)
+    v = np.sin(w * t)[:, None]
+    m = filtered_motion(t, v, v, v, acceleration=scheme)
+    if scheme == "forward":
+        np.testing.assert_allclose(m.t, t[:-1])
+        expected = (np.sin(w * (m.t + h)) - np.sin(w * m.t)) / h
+        np.testing.assert_allclose(m.a[:, 0], expected, atol=1e-9)
+    else:
+        np.testing.assert_allclose(m.t, t[:-1] + h / 2 if scheme == "midpoint" else t[1:-1])
+        np.testing.assert_allclose(m.a[:, 0], w * np.cos(w * m.t), atol=w**3 * h**2 / 6)
+        np.testing.assert_allclose(m.v[:, 0], np.sin(w * m.t), atol=w**2 * h**2 / 8)
 
 
 def _multisine(robot, duration=20.0, dt=1e-3, seed=0):
@@ -66,12 +87,12 @@ def test_the_base_parameters_of_a_payload_plant_are_recovered(ur5_plant, noise):
     """A well-excited motion of the UR5 (wrist locked) whose plant carries a 2 kg payload:
     the torques from Pinocchio's rnea on the plant, noise of 1e-5 rad on q, 1e-3 rad/s on v
     and 0.05 N m on u (an encoder, its differentiated speed, a current sensor). Every base
-    parameter within 4 standard deviations, or 1 % of the largest, of the truth; the URDF's
+    parameter within 4 standard deviations, or 1 % of the largest, of the truth; without noise
+    within 1e-6 of the largest (5.1e-7 measured: the central difference's O(h^2)); the URDF's
     values, which lack the payload, are not."""
     model, plant = ur5_plant
     t, q, v, a = _multisine(model)
-    data = plant.model.createData()
-    u = np.array([pin.rnea(plant.model, data, *x) for x in zip(q, v, a, strict=True)])
+    u = _torques(plant, q, v, a)
     if noise:
         rng = np.random.default_rng(7)
         q = q + rng.normal(0, 1e-5, q.shape)
@@ -82,10 +103,42 @@ def test_the_base_parameters_of_a_payload_plant_are_recovered(ur5_plant, noise):
     truth = base.values(plant.standard_parameters)
     error = np.abs(result.estimate - truth)
     scale = np.abs(truth).max()
-    tolerance = np.maximum(4 * result.std, 0.01 * scale) if noise else 2e-4 * scale
+    tolerance = np.maximum(4 * result.std, 0.01 * scale) if noise else 1e-6 * scale
     assert np.all(error <= tolerance), (result.names, error, tolerance)
     assert np.abs(result.model_values - truth).max() > 10 * tolerance.max()  # not the URDF's
     assert result.condition_number < 1e3
+
+
+def _torques(plant, q, v, a):
+    data = plant.model.createData()
+    return np.array([pin.rnea(plant.model, data, *x) for x in zip(q, v, a, strict=True)])
+
+
+def test_the_standard_deviations_hold_over_ten_noise_seeds(ur5_plant):
+    """The multi-sine with ten draws of the noise (1e-5 rad on q, 1e-3 rad/s on v, 0.05 N m
+    on u): the errors divided by their reported deviations are standard normal as far as 150
+    draws tell (RMS 0.92 measured, 0.7 to 1.3 allowed; 96 % within 2, 90 % asked), and each
+    parameter's spread over the seeds is the reported deviation (ratio 0.54 to 1.36 measured,
+    0.3 to 2 allowed). The white-noise deviations of ordinary least squares, which ignore the
+    filter's correlation, give an RMS of 1.6 and a worst |z| per seed of 2.1 to 4.3 here."""
+    model, plant = ur5_plant
+    t, q, v, a = _multisine(model)
+    u = _torques(plant, q, v, a)
+    base = base_parameters(model)
+    truth = base.values(plant.standard_parameters)
+    estimates, deviations = [], []
+    for seed in range(10):
+        rng = np.random.default_rng(100 + seed)
+        noisy = (q + rng.normal(0, 1e-5, q.shape), v + rng.normal(0, 1e-3, v.shape),
+                 u + rng.normal(0, 0.05, u.shape))  # fmt: skip
+        result = identify_base(model, [filtered_motion(t, *noisy)], base)
+        estimates.append(result.estimate)
+        deviations.append(result.std)
+    z = (np.array(estimates) - truth) / np.array(deviations)
+    assert 0.7 < np.sqrt(np.mean(z**2)) < 1.3, z
+    assert np.mean(np.abs(z) < 2.0) > 0.9, z
+    spread = np.std(estimates, axis=0, ddof=1) / np.mean(deviations, axis=0)
+    assert np.all((spread > 0.3) & (spread < 2.0)), spread
 
 
 def test_an_unexcited_direction_is_named(ur5_plant):
@@ -93,8 +146,7 @@ def test_an_unexcited_direction_is_named(ur5_plant):
     model, plant = ur5_plant
     t, q, v, a = _multisine(model, duration=6.0)
     q[:, 0], v[:, 0], a[:, 0] = 0.3, 0.0, 0.0
-    data = plant.model.createData()
-    u = np.array([pin.rnea(plant.model, data, *x) for x in zip(q, v, a, strict=True)])
+    u = _torques(plant, q, v, a)
     with pytest.raises(InvalidParameter, match=r"unexcited.*excite them \(pfollow excite") as info:
         identify_base(model, [filtered_motion(t, q, v, u)], base_parameters(model))
     assert info.value.names == ("recordings",)
@@ -136,20 +188,29 @@ def payload_runs(tmp_path_factory):
 
 
 def test_the_command(payload_runs, tmp_path):
-    """One 8-s recording of the payload run, another to validate: the gravity terms (which a
-    path-following run excites) to 3e-3 of the truth (an 8-s run, its start transient
-    included), the validation's torque error below 5 %."""
+    """One noise-free 8-s recording of the payload run (semi-implicit Euler, torques held,
+    every step recorded), another to validate: every base parameter to 1e-6 of the largest
+    (the recording's own scheme, ``forward``, makes u_k = Y_k beta exact; the filter, the same
+    on both sides, keeps it), the validation's torque error below 1e-6; the central scheme,
+    half a sample off, misses by more than 1e-3 of the largest."""
     import json
 
     a, b = payload_runs
-    proc = pfollow("identify", str(a), "--validate", str(b), "-o", str(tmp_path / "id"))
-    assert proc.returncode == 0, proc.stderr
-    report = json.loads((tmp_path / "id" / "identification.json").read_text())
-    rows = {row["name"]: row for row in report["base_parameters"]}
-    for name in ("forearm_link.mc_z", "forearm_link.mc_x"):
-        assert rows[name]["estimate"] == pytest.approx(rows[name]["true"], rel=3e-3)
-    assert max(report["validation_relative_rms"].values()) < 0.05
-    assert "condition number" in proc.stdout and (tmp_path / "id" / "identification.md").exists()
+
+    def errors(*options):
+        out = tmp_path / f"id{len(options)}"
+        proc = pfollow("identify", str(a), "--validate", str(b), "-o", str(out), *options)
+        assert proc.returncode == 0, proc.stderr
+        report = json.loads((out / "identification.json").read_text())
+        rows = report["base_parameters"]
+        largest = max(abs(row["true"]) for row in rows)
+        return max(abs(row["estimate"] - row["true"]) for row in rows) / largest, report, proc
+
+    error, report, proc = errors()
+    assert error < 1e-6
+    assert max(report["validation_relative_rms"].values()) < 1e-6
+    assert "condition number" in proc.stdout and (tmp_path / "id0" / "identification.md").exists()
+    assert errors("--acceleration", "central")[0] > 1e-3
 
 
 def test_the_command_refuses_other_robots_and_damaged_files(payload_runs, tmp_path):

@@ -13,7 +13,12 @@ from typing import IO
 from ..extras import require_extra
 from ..interrupts import interrupts_now
 from ..io.excite import CONFIG_SUFFIXES, ExciteError, excitation_config, excitation_text
-from ..io.identify import DEFAULT_CUTOFF, identify_recordings, write_identified_urdf
+from ..io.identify import (
+    ACCELERATIONS,
+    DEFAULT_CUTOFF,
+    identify_recordings,
+    write_identified_urdf,
+)
 
 __all__ = ["add_excitation", "add_excite", "add_identify"]
 
@@ -58,8 +63,8 @@ def add_identify(sub) -> None:
         "identify",
         help="identify a robot's base parameters from recordings (least squares)",
         description="Least-squares identification of the base parameters from recordings of "
-        "q, v and u (v and u through the same zero-phase low-pass, the acceleration from the "
-        "filtered v): each estimate with its standard deviation against the URDF's value, "
+        "q, v and u (the regressor where each torque acted, then its columns and u through "
+        "the same zero-phase low-pass): each estimate with its standard deviation against the URDF's value, "
         "the condition number, the torque prediction error on a validation recording.",
         epilog="example: pfollow identify runs/a.h5 runs/b.h5 --validate runs/c.h5 -o ident",
     )
@@ -93,6 +98,12 @@ def add_identify(sub) -> None:
     )
     p.add_argument("--cutoff", type=float, default=DEFAULT_CUTOFF,
                    help=f"the low-pass's cutoff [Hz] (default {DEFAULT_CUTOFF:g})")  # fmt: skip
+    p.add_argument(
+        "--acceleration", choices=ACCELERATIONS,
+        help="where the regressor is evaluated: forward (the Euler step), midpoint (a torque "
+        "held over each sample), central (a continuous torque); default: from each "
+        "recording's simulation section (a log without one: midpoint)",
+    )  # fmt: skip
     p.add_argument("-o", "--output", required=True, help="folder for identification.json")
     p.set_defaults(func=cmd_identify)
 
@@ -110,7 +121,7 @@ def cmd_identify(args) -> int:
     interrupts_now()  # Ctrl-C from here ends the identification at once, nothing written
     report = identify_recordings(
         args.recording, args.validate, args.cutoff, friction=args.friction,
-        smoothing=args.smoothing, consistent=consistent,
+        smoothing=args.smoothing, consistent=consistent, acceleration=args.acceleration,
     )  # fmt: skip
     if urdf_out is not None:
         written = write_identified_urdf(report)

@@ -76,16 +76,22 @@ def entry() -> int:
     flushed, a Ctrl-C while the interpreter shuts down ends the process at once with
     exit status 130: the command is over and what it wrote is saved, and a KeyboardInterrupt
     there is a traceback from the interpreter's own shutdown (``threading._shutdown``).
-    (:func:`main` itself restores the caller's handler, for a command run in process.)"""
-    status = main()
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(OSError, ValueError):
-            stream.flush()
+    (:func:`main` restores the caller's handler when it returns: installed first, this one
+    leaves no moment between the two where a Ctrl-C would meet Python's default handler.)"""
     signal.signal(signal.SIGINT, _exit_interrupted)
+    status = main()
+    _flush()
     return status
 
 
+def _flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError, RuntimeError):  # RuntimeError: reentrant
+            stream.flush()
+
+
 def _exit_interrupted(signum, frame) -> None:
+    _flush()
     os._exit(EXIT_INTERRUPTED)
 
 

@@ -24,6 +24,20 @@ __all__ = [
 
 DEFAULT_CUTOFF = 10.0
 """As :data:`pfollow.model.identification.DEFAULT_CUTOFF` (the parser's default) [Hz]."""
+ACCELERATIONS = ("forward", "midpoint", "central")
+"""As :data:`pfollow.model.identification.ACCELERATIONS` (the parser's choices)."""
+
+
+def recorded_acceleration(config: dict) -> str:
+    """The acceleration scheme under which a recording's torques acted
+    (:data:`pfollow.model.identification.ACCELERATIONS`), from its ``simulation`` section:
+    ``forward`` under the Euler integrator (its own step), ``midpoint`` for RK4 with a
+    sampled (held) torque, ``central`` for RK4 under continuous control; a recording that
+    names neither (a log of a real arm) is taken as held torques: ``midpoint``."""
+    simulation = config.get("simulation") or {}
+    if simulation.get("integrator") == "euler":
+        return "forward"
+    return "central" if simulation.get("control") == "continuous" else "midpoint"
 
 
 @dataclass(frozen=True)
@@ -169,6 +183,7 @@ def identify_recordings(
     friction: Sequence[str] = (),
     smoothing: float | None = None,
     consistent: bool = False,
+    acceleration: str | None = None,
 ) -> IdentificationReport:
     """The base parameters of the robot that ``recordings`` name, by least squares on their
     filtered motion and torques, with the ``friction`` coefficients of every joint
@@ -176,8 +191,9 @@ def identify_recordings(
     of the recorded plant's friction, else sign(v)); ``validation`` (a recording not used)
     gives the relative torque prediction error per joint; ``consistent``: also every body's
     standard parameters, physically consistent (:func:`pfollow.model.identify_consistent`).
-    Recordings of different robots, without samples or unevenly spaced are refused, naming
-    the file."""
+    ``acceleration``: the scheme (:data:`ACCELERATIONS`), by default each recording's own
+    (:func:`recorded_acceleration`). Recordings of different robots, without samples or
+    unevenly spaced are refused, naming the file."""
     import numpy as np  # deferred, start-up: numpy only when used
 
     # deferred, start-up: numpy, pinocchio, scipy only when used
@@ -202,7 +218,8 @@ def identify_recordings(
             )
     model, plant = _robots(loaded[0], sources[0])
     motions = [  # the validation's too, before any work: its refusal comes at once
-        filtered_motion(r.t, r.q, r.v, r.u, cutoff, source=s)
+        filtered_motion(r.t, r.q, r.v, r.u, cutoff, source=s, robot=model,
+                        acceleration=acceleration or recorded_acceleration(r.config))
         for r, s in zip(loaded, sources, strict=True)
     ]
     held_out = motions.pop() if validation is not None else None

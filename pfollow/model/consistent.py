@@ -96,7 +96,7 @@ def identify_consistent(
     nb, nv = robot.model.njoints - 1, robot.nv
     n_std, n_f = 10 * nb, len(friction) * nv
     A = np.vstack([motion_regressor(robot, m, stride, friction, smoothing) for m in motions])
-    u = np.concatenate([m.u[::stride].reshape(-1) for m in motions])
+    u = np.concatenate([m.torques(stride).reshape(-1) for m in motions])
     if A.shape[0] < 2 * (n_std + n_f) // 3:
         raise InvalidParameter(
             f"{A.shape[0] // nv} samples are too few for {nb} bodies' parameters; record longer",

@@ -2,24 +2,29 @@
 
 The inverse dynamics are linear in the standard parameters, tau = Y(q, q', q'') pi, and in the
 base parameters beta (:mod:`.identifiability`), tau = Y_1 beta. Given samples of q, v and the
-torque u at a fixed rate, beta follows by least squares on the stacked Y_1, once the
-acceleration is had:
+torque u at a fixed rate, beta follows by least squares, in three steps:
 
-- **Zero-phase filtering of v and u with the same filter.** v (and u) carry measurement noise;
-  differentiating v amplifies it by the sample rate. A Butterworth low-pass of order 4 run
-  forwards and backwards (``scipy.signal.filtfilt``: zero phase, squared magnitude) smooths v,
-  the acceleration is the central difference of the filtered v, and u passes through the very
-  same filter. The same filter on both sides of tau = Y beta keeps them consistent where the
-  dynamics vary: filtering u and not the regressor's inputs would lag one against the other;
-  and with zero phase, nothing lags (the filtered regressor of a causal filter would need the
-  filter inside Y, Gautier's way; zero phase needs none offline). The filter's transients at the
-  ends are cut (``edge`` samples each side).
-- Then, every ``stride``-th sample (the filtered signals are smooth at the cutoff: denser rows
-  add time, not information), Y_1 and u are stacked and solved by least squares
-  (``numpy.linalg.lstsq``). The standard deviations are those of ordinary least squares,
-  sigma^2 (W^T W)^-1 with sigma^2 the residual's variance, the noise taken white and equal on
-  every joint; the condition number is that of W, each column scaled to unit norm (so that it
-  measures the excitation, not the units).
+- **The acceleration where u acted** (:data:`ACCELERATIONS`), from differences of the raw v:
+  ``forward``, Y at (q_k, v_k) with (v_{k+1} - v_k) / h: the semi-implicit Euler step, under
+  which u_k = Y_k pi holds exactly; ``midpoint``, Y at the interval's midpoint with the same
+  mean acceleration: a torque held over each sample on a continuous arm (a real drive, RK4
+  under sampled control), second order in h; ``central``, Y at (q_k, v_k) with
+  (v_{k+1} - v_{k-1}) / 2h: a torque that varies continuously, second order. The wrong scheme
+  costs O(h) (2.5 % of the largest parameter on the UR5's helix at 1 kHz).
+- **The filtered regressor** (Gautier's parallel filtering): the same zero-phase low-pass
+  (a Butterworth of order 4 run forwards and backwards, ``scipy.signal.filtfilt``) applied to
+  every column of the stacked regressor and to u. A linear filter F keeps F[u] = F[Y] pi
+  exactly, where filtering the regressor's inputs instead (Y(q, Fv, (Fv)')) does not: Y is
+  nonlinear in q and v, and that bias was 11 % of the largest parameter on a noise-free run.
+  The noise that differencing v amplifies sits above the cutoff, where F removes it from the
+  acceleration columns (Y is linear in the acceleration). The filter's transients at the ends
+  are cut (``edge`` samples each side).
+- **Least squares** on every ``stride``-th filtered row (``numpy.linalg.lstsq``). The filtered
+  residual is correlated over the filter's memory and across joints, so the standard
+  deviations are the sandwich (A^-1 S A^-1, A = W^T W) with S the long-run covariance of the
+  scores W_k^T r_k, Newey and West's Bartlett weights over the filter's memory (``edge``
+  samples, in strided rows); the condition number is that of W, each column scaled to unit
+  norm (so that it measures the excitation, not the units).
 """
 
 from __future__ import annotations
@@ -36,8 +41,10 @@ from .parametrization.friction import FRICTION_KINDS
 from .robot import Robot
 
 __all__ = [
+    "ACCELERATIONS",
     "FRICTION_KINDS",
     "Identification",
+    "LowPass",
     "MotionSamples",
     "condition_number",
     "filtered_motion",
@@ -55,38 +62,98 @@ sits at the sample rate."""
 UNEXCITED_RATIO = 1e-6
 """A direction of the scaled W whose singular value is below this times the largest is
 unexcited: the data cannot tell its parameters apart."""
+ACCELERATIONS = ("forward", "midpoint", "central")
+"""Where the regressor is evaluated and with which acceleration (the module's first step):
+``forward`` (semi-implicit Euler), ``midpoint`` (a torque held over each sample on a
+continuous arm), ``central`` (a continuously varying torque)."""
+
+
+@dataclass(frozen=True)
+class LowPass:
+    """A zero-phase Butterworth low-pass of ``cutoff`` [Hz] at ``rate`` [Hz], run forwards and
+    backwards along the first axis (its squared magnitude, no phase)."""
+
+    cutoff: float
+    rate: float
+    order: int = FILTER_ORDER
+
+    def __post_init__(self) -> None:
+        nyquist = 0.5 * self.rate
+        if not (math.isfinite(self.cutoff) and 0 < self.cutoff < nyquist):
+            raise InvalidParameter(
+                f"{self.cutoff!r} Hz must be in (0, {nyquist:g}) Hz (the samples' Nyquist "
+                "frequency)",
+                name="cutoff",
+            )
+
+    @property
+    def memory(self) -> int:
+        """Samples over which its output is correlated, and its transient at each end: three
+        periods of the cutoff."""
+        return math.ceil(3.0 * self.rate / self.cutoff)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        from scipy.signal import butter, filtfilt  # deferred, start-up: scipy.signal when used
+
+        b, a = butter(self.order, 2.0 * self.cutoff / self.rate)
+        return np.asarray(filtfilt(b, a, x, axis=0))
 
 
 @dataclass(frozen=True)
 class MotionSamples:
-    """Filtered motion and torque, on a common time grid (:func:`filtered_motion`)."""
+    """Samples of a motion where the regressor is evaluated, and the torque that acted there
+    (:func:`filtered_motion`); with ``low_pass``, the regressor's columns and u go through it
+    and ``edge`` samples are cut at each end (:func:`motion_regressor`,
+    :meth:`torques`)."""
 
     t: np.ndarray
     """[s], (N,)."""
     q: np.ndarray
     """[rad, m], (N, nq)."""
     v: np.ndarray
-    """Filtered velocities [rad/s, m/s], (N, nv)."""
+    """Velocities [rad/s, m/s], (N, nv)."""
     a: np.ndarray
-    """Their central differences [rad/s^2, m/s^2], (N, nv)."""
+    """Accelerations [rad/s^2, m/s^2], (N, nv)."""
     u: np.ndarray
-    """Filtered torques [N m, N], (N, nv)."""
+    """Torques [N m, N], (N, nv), unfiltered."""
+    low_pass: LowPass | None = None
+    edge: int = 0
+
+    def kept(self, x: np.ndarray, stride: int = 1) -> np.ndarray:
+        """``x`` (samples first) through the low-pass, its ends cut, every ``stride``-th
+        sample."""
+        y = x if self.low_pass is None else self.low_pass(x)
+        return y[self.edge : len(y) - self.edge : stride]
+
+    def torques(self, stride: int = 1) -> np.ndarray:
+        """u as the least squares sees it: filtered, cut, strided [N m, N], (N', nv)."""
+        return self.kept(self.u, stride)
+
+    @property
+    def times(self) -> np.ndarray:
+        """t of the rows kept (stride 1) [s]."""
+        return self.t[self.edge : len(self.t) - self.edge]
 
 
 def filtered_motion(
-    t, q, v, u, cutoff: float = DEFAULT_CUTOFF, edge: int | None = None, source: str = "data"
-) -> MotionSamples:
-    """v and u through the same zero-phase Butterworth low-pass of ``cutoff`` [Hz], the
-    acceleration by central differences of the filtered v, ``edge`` samples cut at each end
-    (default: three periods of the cutoff). ``t`` must be evenly spaced [s]."""
-    from scipy.signal import butter, filtfilt  # deferred, start-up: scipy.signal only when used
-
+    t, q, v, u, cutoff: float = DEFAULT_CUTOFF, edge: int | None = None, source: str = "data",
+    acceleration: str = "central", robot: Robot | None = None,
+) -> MotionSamples:  # fmt: skip
+    """Samples of a motion ready for least squares: the ``acceleration`` scheme
+    (:data:`ACCELERATIONS`) on the raw samples, then a zero-phase Butterworth low-pass of
+    ``cutoff`` [Hz] for the regressor's columns and u, ``edge`` samples cut at each end after
+    it (default: its memory, three periods of the cutoff). ``t`` must be evenly spaced [s];
+``robot`` interpolates q for ``midpoint`` where q is not a vector (a continuous joint)."""
     t, q, v, u = (np.asarray(x, dtype=float) for x in (t, q, v, u))
     if t.ndim != 1 or len(t) < 3 or not (len(q) == len(v) == len(u) == len(t)):
         raise InvalidParameter(
             f"{source}: expected as many samples of t, q, v and u, at least 3; got "
             f"{len(t)}, {len(q)}, {len(v)}, {len(u)}",
             name="samples",
+        )
+    if acceleration not in ACCELERATIONS:
+        raise InvalidParameter(
+            f"{acceleration!r} is not one of {list(ACCELERATIONS)}", name="acceleration"
         )
     dt = np.diff(t)
     h = float(np.median(dt))
@@ -98,26 +165,39 @@ def filtered_motion(
             name="t",
             mentions=("record_every",),
         )  # fmt: skip
-    nyquist = 0.5 / h
-    if not (math.isfinite(cutoff) and 0 < cutoff < nyquist):
-        raise InvalidParameter(
-            f"{cutoff!r} Hz must be in (0, {nyquist:g}) Hz (the samples' Nyquist frequency)",
-            name="cutoff",
-        )
-    edge = math.ceil(3.0 / (cutoff * h)) if edge is None else int(edge)
-    if len(t) <= 2 * edge + 3 * (FILTER_ORDER + 1):
+    low_pass = LowPass(float(cutoff), 1.0 / h)
+    edge = low_pass.memory if edge is None else int(edge)
+    if len(t) <= 2 * edge + 3 * (FILTER_ORDER + 1) + 2:
         raise InvalidParameter(
             f"{source}: {len(t)} samples are too few for a {cutoff:g} Hz filter at "
             f"{1 / h:g} Hz (it cuts {edge} samples at each end); record longer or raise the "
             "cutoff",
             name="samples",
         )
-    b, a = butter(FILTER_ORDER, cutoff / nyquist)
-    v_f = filtfilt(b, a, v, axis=0)
-    u_f = filtfilt(b, a, u, axis=0)
-    acc = np.gradient(v_f, h, axis=0)
-    keep = slice(edge, len(t) - edge)
-    return MotionSamples(t[keep], q[keep], v_f[keep], acc[keep], u_f[keep])
+    forward = np.diff(v, axis=0) / h
+    if acceleration == "forward":
+        samples = (t[:-1], q[:-1], v[:-1], forward, u[:-1])
+    elif acceleration == "midpoint":
+        samples = (t[:-1] + 0.5 * h, _midpoints(q, v.shape[1], robot, source),
+                   0.5 * (v[:-1] + v[1:]), forward, u[:-1])  # fmt: skip
+    else:
+        samples = (t[1:-1], q[1:-1], v[1:-1], 0.5 * (forward[:-1] + forward[1:]), u[1:-1])
+    return MotionSamples(*samples, low_pass=low_pass, edge=edge)
+
+
+def _midpoints(q: np.ndarray, nv: int, robot: Robot | None, source: str) -> np.ndarray:
+    """The configurations halfway between successive samples of q."""
+    if q.shape[1] == nv and (robot is None or robot.euclidean):
+        return 0.5 * (q[:-1] + q[1:])
+    if robot is None:
+        raise InvalidParameter(
+            f"{source}: q has {q.shape[1]} columns for {nv} velocities (a continuous joint); "
+            "give the robot to interpolate it",
+            name="robot",
+        )
+    import pinocchio as pin  # deferred, start-up: pinocchio only when used
+
+    return np.array([pin.interpolate(robot.model, a, b, 0.5) for a, b in zip(q[:-1], q[1:])])
 
 
 @dataclass(frozen=True)
@@ -130,7 +210,8 @@ class Identification:
     estimate: np.ndarray
     """beta [the units of each combination's first term], then the friction coefficients."""
     std: np.ndarray
-    """Its standard deviation (ordinary least squares)."""
+    """Its standard deviation: the sandwich over the filter's memory (the module's third
+    step)."""
     model_values: np.ndarray
     """beta of the robot's own (URDF) parameters."""
     condition_number: float
@@ -146,14 +227,16 @@ class Identification:
     smoothing: float = 0.0
 
     def predict(self, robot: Robot, motion: MotionSamples) -> np.ndarray:
-        """The torques W(q, v, a) beta of ``motion`` (N x nv) [N m, N]."""
+        """The filtered torques W beta of ``motion`` (its rows kept, x nv) [N m, N]."""
         W = _stack(robot, self.base, motion, 1, self.friction, self.smoothing)
-        return (W @ self.estimate).reshape(len(motion.t), robot.nv)
+        return (W @ self.estimate).reshape(-1, robot.nv)
 
     def relative_rms(self, robot: Robot, motion: MotionSamples) -> np.ndarray:
-        """Per joint, RMS(u - W beta) / RMS(u) over ``motion`` (a recording not used)."""
-        error = motion.u - self.predict(robot, motion)
-        return np.sqrt(np.mean(error**2, axis=0)) / np.sqrt(np.mean(motion.u**2, axis=0))
+        """Per joint, RMS(u - W beta) / RMS(u) of the filtered torques of ``motion`` (a
+        recording not used)."""
+        u = motion.torques()
+        error = u - self.predict(robot, motion)
+        return np.sqrt(np.mean(error**2, axis=0)) / np.sqrt(np.mean(u**2, axis=0))
 
 
 def friction_columns(v: np.ndarray, friction: Sequence[str], smoothing: float) -> np.ndarray:
@@ -181,14 +264,17 @@ def motion_regressor(
     robot: Robot, motion: MotionSamples, stride: int = 1, friction: Sequence[str] = (),
     smoothing: float = 0.0,
 ) -> np.ndarray:  # fmt: skip
-    """The inverse dynamics regressor Y(q, v, a) of every ``stride``-th sample of ``motion``
-    stacked ((N nv) x n_parameters, standard parameters), then the ``friction`` columns
-    (:func:`friction_columns`)."""
-    rows = [
-        robot.inverse_dynamics_regressor(q, v, a)
-        for q, v, a in zip(motion.q[::stride], motion.v[::stride], motion.a[::stride], strict=True)
-    ]
-    return np.hstack([np.vstack(rows), friction_columns(motion.v[::stride], friction, smoothing)])
+    """The inverse dynamics regressor Y(q, v, a) of every sample of ``motion``, then the
+    ``friction`` columns (:func:`friction_columns`), each column through the motion's low-pass
+    (the filtered regressor), its ends cut and every ``stride``-th sample kept, stacked
+    ((N' nv) x (n_parameters + friction), standard parameters)."""
+    n, nv = motion.v.shape
+    Y = np.empty((n, nv, robot.n_parameters))
+    for k, (q, v, a) in enumerate(zip(motion.q, motion.v, motion.a, strict=True)):
+        Y[k] = robot.inverse_dynamics_regressor(q, v, a)
+    F = friction_columns(motion.v, friction, smoothing).reshape(n, nv, -1)
+    rows = motion.kept(np.concatenate([Y, F], axis=2), stride)
+    return rows.reshape(-1, rows.shape[2])
 
 
 def _stack(
@@ -230,8 +316,9 @@ def identify_base(
     too few samples, and for a stack that leaves directions unexcited (naming their largest
     terms)."""
     friction = tuple(friction)
-    W = np.vstack([_stack(robot, base, m, stride, friction, smoothing) for m in motions])
-    tau = np.concatenate([m.u[::stride].reshape(-1) for m in motions])
+    stacks = [_stack(robot, base, m, stride, friction, smoothing) for m in motions]
+    W = np.vstack(stacks)
+    tau = np.concatenate([m.torques(stride).reshape(-1) for m in motions])
     r = W.shape[1]
     if W.shape[0] < 2 * r:
         raise InvalidParameter(
@@ -256,9 +343,8 @@ def identify_base(
         )
     estimate, *_ = np.linalg.lstsq(W, tau, rcond=None)
     residual = tau - W @ estimate
-    dof = max(1, len(tau) - r)
-    sigma2 = float(residual @ residual) / dof
-    covariance = sigma2 * np.linalg.inv(W.T @ W)
+    lags = [math.ceil(m.edge / stride) for m in motions]
+    covariance = _sandwich(W, residual, [len(x) for x in stacks], robot.nv, lags)
     per_joint = residual.reshape(-1, robot.nv)
     return Identification(
         names=names,
@@ -274,3 +360,28 @@ def identify_base(
         friction=friction,
         smoothing=float(smoothing),
     )
+
+
+def _sandwich(
+    W: np.ndarray, residual: np.ndarray, sizes: Sequence[int], nv: int, lags: Sequence[int]
+) -> np.ndarray:
+    """The covariance of least squares' estimate when the residual is correlated across the
+    nv joints of a sample and over ``lags`` samples of each motion (the stack's ``sizes``
+    rows each): A^-1 S A^-1, A = W^T W, S = sum over lags l <= L of (1 - l / (L + 1))
+    (G_l + G_l^T) (G_0 once), G_l = sum_k g_k g_{k+l}^T of the scores g_k = W_k^T r_k
+    (Newey and West 1987: positive semi-definite by construction)."""
+    p = W.shape[1]
+    S = np.zeros((p, p))
+    start = 0
+    for size, lag in zip(sizes, lags, strict=True):
+        Wm = W[start : start + size].reshape(-1, nv, p)
+        rm = residual[start : start + size].reshape(-1, nv)
+        start += size
+        g = np.einsum("kjp,kj->kp", Wm, rm)
+        S += g.T @ g
+        for lag_k in range(1, min(lag, len(g) - 1) + 1):
+            weight = 1.0 - lag_k / (lag + 1.0)
+            G = g[:-lag_k].T @ g[lag_k:]
+            S += weight * (G + G.T)
+    A_inv = np.linalg.inv(W.T @ W)
+    return A_inv @ S @ A_inv
