@@ -159,6 +159,12 @@ def main() -> None:
         worst_v = max(r["velocity"].max() for r in ratios.values())
         full = build_configured(str(config), ["timing.torque_margin=1", "timing.velocity_margin=1"])
         full_ratios = limit_ratios(full.timing.limits, *_speeds_torques(full.run()))
+        smooth = build_configured(str(config), ["timing.torque_margin=1", "timing.velocity_margin=1",
+                                                "simulation.control=continuous"])  # fmt: skip
+        smooth_ratios = limit_ratios(smooth.timing.limits, *_speeds_torques(smooth.run()))
+        print(f"<!-- {name} at margins 1: max |u|/limit {full_ratios['torque'].max():.4f} "
+              f"sampled, {smooth_ratios['torque'].max():.4f} under continuous control (the "
+              "zero-order hold's share) -->", file=sys.stderr)  # fmt: skip
         print(f"| {name} | {t_opt:.4g} | {direct:.4g} | {t_opt / direct:.4f} | {worst_u:.3f} | "
               f"{worst_v:.3f} | {full.timing.profile.traversal_time:.4g} | "
               f"{full_ratios['torque'].max():.3f}, {full_ratios['velocity'].max():.3f} | "

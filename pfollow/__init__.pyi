@@ -93,6 +93,7 @@ from .simulation import Simulator as Simulator
 from .simulation.lyapunov import lyapunov_v1 as lyapunov_v1
 from .simulation.lyapunov import lyapunov_v2 as lyapunov_v2
 from .simulation.lyapunov import lyapunov_v3 as lyapunov_v3
+from .simulation.lyapunov import lyapunov_weighted as lyapunov_weighted
 from .study.spec import load_sweep_file as load_sweep_file
 from .study.sweep import (
     load_sweep as load_sweep,

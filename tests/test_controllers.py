@@ -20,6 +20,7 @@ from pfollow import (
     Simulator,
     StandardParameters,
     lyapunov_v2,
+    lyapunov_weighted,
     lyapunov_v3,
 )
 
@@ -193,6 +194,26 @@ def test_v2_needs_the_backstepping_term(rtr):
     V = lyapunov_v2(with_term, rtr)
     assert np.diff(V).max() < 1e-12 * V[0]
     assert V[-1] < 0.99 * V[0]
+
+
+def test_a_weighted_v_decreases_without_the_backstepping_term(rtr):
+    """Correction 4 completed: the paper's law without the backstepping term, on the run of
+    test_v2_needs_the_backstepping_term, where V2 rises. W = lambda V1 + e_dot^T M e_dot / 2
+    has W' = -lambda kp |e_xi|^2 + lambda e_xi^T P J e_dot - kd |e_dot|^2, negative definite
+    where lambda < 4 kp kd / ||P J||^2: with half that bound (||P J|| its largest along the
+    run) W never increases; with lambda eight times the bound it does."""
+    kin = _kin(rtr, 0.05)
+    v0 = _aligned_start(rtr, kin)
+    res = _simulate(rtr, ComputedTorque(rtr, Kd=1.0), kin, 0.5, v0=v0)
+    norms = [
+        np.linalg.norm(kin.reference(t, q, v, s).task_jacobian, 2)
+        for t, q, v, s in zip(res.t, res.q, res.v, res.xi[:, 0], strict=True)
+    ]
+    bound = 4 * 0.05 * 1.0 / max(norms) ** 2
+    W = lyapunov_weighted(res, rtr, 0.5 * bound)
+    assert np.diff(W).max() < 1e-12 * W[0]
+    assert W[-1] < 0.99 * W[0]
+    assert np.diff(lyapunov_weighted(res, rtr, 8 * bound)).max() > 0
 
 
 def test_v2_non_increasing_with_backstepping(rtr):

@@ -13,9 +13,11 @@ as small as the parameter vector whatever the number of samples. Two problems, i
    dissipates). Its optimum r* is the smallest residual any physical robot has.
 2. **The freedom the data leave**: the base parameters fix only combinations of pi; among all
    physical x whose residual is at most r* (1 + ``slack``), the one nearest the URDF's bodies
-   in the LogDet divergence of pseudo-inertias, sum_b tr(J0_b^-1 J_b) - log det J_b (+ const),
-   J0_b the URDF's (Lee, Wensing and Park, 2020: the Bregman divergence of -log det, zero at
-   J_b = J0_b, the same for a small link as for a large, infinite at the boundary of physical
+   in the LogDet divergence of pseudo-inertias, sum_b tr(J0_b^-1 J_b) - log det J_b, J0_b
+   the URDF's: the divergence D = tr(J0^-1 J) - log det(J0^-1 J) - 4 less the constant
+   log det J0 - 4 (an epsilon-constraint problem; Lee, Wensing and Park, 2020, whose
+   divergence this is, regularise the residual with it instead). D is the Bregman divergence
+   of -log det, zero at J_b = J0_b, the same for a small link as for a large, infinite at the boundary of physical
    bodies, so that the bodies returned are strictly physical: no rod, plate or point mass the
    data did not ask for).
 

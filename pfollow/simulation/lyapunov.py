@@ -2,7 +2,9 @@
 
 V1 = e_xi^T e_xi / 2 (eq. 30); V2 = V1 + e_dot^T M e_dot / 2 (eq. 34);
 V3 = V2 + a_tilde^T Gamma^-1 a_tilde / 2 (eq. 44), e_dot = v - theta_dot_ref,
-a_tilde = a_hat - a.
+a_tilde = a_hat - a; and the weighted W = lambda V1 + e_dot^T M e_dot / 2, which decreases
+without the backstepping term where lambda < 4 kp kd / ||P J||^2 (docs/theory.md,
+correction 4).
 """
 
 from __future__ import annotations
@@ -26,6 +28,12 @@ def lyapunov_v2(result: SimulationResult, robot: Robot) -> np.ndarray:
         [ed @ robot.mass_matrix(q) @ ed for q, ed in zip(result.q, e_dot, strict=True)]
     )
     return lyapunov_v1(result) + 0.5 * kinetic
+
+
+def lyapunov_weighted(result: SimulationResult, robot: Robot, weight: float) -> np.ndarray:
+    """W = ``weight`` V1 + e_dot^T M e_dot / 2 along the run, with M of ``robot`` (the true
+    arm) [m^2, with M's units for the second term]."""
+    return lyapunov_v2(result, robot) + (float(weight) - 1.0) * lyapunov_v1(result)
 
 
 def lyapunov_v3(result: SimulationResult, robot: Robot, a_true, Gamma) -> np.ndarray:
