@@ -16,6 +16,7 @@ from pfollow.io.experiment import build_experiment
 from pfollow.planning import Governed
 
 EXAMPLE = ROOT / "configs" / "examples" / "ur5_governed.yaml"
+SEGMENT = ROOT / "configs" / "examples" / "ur5_governed_line.yaml"
 RTR_ON_HELIX = np.array([0.0, -0.9949874377, 1.4706289057])
 LIMITS = [100.0, 800.0, 200.0]
 
@@ -63,39 +64,94 @@ def test_theta_ddot_ref_is_the_rate_along_the_governed_motion(governed_rtr, rng)
         np.testing.assert_allclose(a_ref, fd, rtol=1e-5, atol=1e-6)
 
 
+def _wanted(law, s, s_dot, lo):
+    """The governor's wanted acceleration (module docstring, step 3) in numpy."""
+    v_top, a_top = (float(y) for y in law._ceiling_at(ca.DM(s)))
+    end = float(law.profile.grid[-1])
+    D = min(law.deceleration, max(-0.5 * lo, 1e-3 * law.deceleration))
+    remaining, k_end = max(end - s, 0.0), 0.25 / law.dt
+    root, line = np.sqrt(2 * D * remaining), k_end * remaining
+    v_end, a_end = (line, -k_end * line) if line < root else (root, -D)
+    v_c, a_c = (v_top, a_top) if v_top < law.speed else (law.speed, 0.0)
+    terminal = v_end <= v_c
+    if terminal:
+        v_c, a_c = v_end, a_end
+    along = min(1.0, s_dot / v_c) if v_c > 1e-9 else 1.0
+    gain = k_end if terminal and line < root else law.speed_gain
+    wanted = a_c * along + gain * (v_c - s_dot)
+    if terminal and s_dot > v_end:
+        wanted = min(wanted, -s_dot**2 / (2 * max(end - s, 1e-9)))
+    return wanted
+
+
 def test_the_interval_problem(governed_rtr, rng):
-    """The chosen s_d'' against its definition, on random torques u = u0 + b s_d'': within
-    every joint's limit when an s_d'' can be (and then the wanted acceleration clipped to the
-    feasible interval), never making s_d' negative in one period."""
+    """The chosen s_d'' against its definition, on random torques u = u0 + b s_d'' and
+    states along the whole path, its end and past it: within every joint's limit when an
+    s_d'' can be (and then the wanted acceleration clipped to the feasible interval: nothing
+    is lost where the limits allow it), and always within the bounds by construction, |s_d''|
+    <= A and s_d' + dt s_d'' in [0, v_nom]."""
     law, _ = governed_rtr
     u0, b, zs = ca.SX.sym("u0", 3), ca.SX.sym("b", 3), ca.SX.sym("z", 2)
     f = ca.Function("g", [u0, b, zs], [law.symbolic_acceleration(u0, b, zs[0], zs[1])])
     lim = law.online_margin * np.asarray(LIMITS)
-    feasible = 0
-    for _ in range(300):
+    end = float(law.profile.grid[-1])
+    feasible = terminal = 0
+    for _ in range(600):
         u0n = rng.normal(scale=80.0, size=3)
         bn = rng.normal(scale=20.0, size=3) * (rng.random(3) > 0.2)  # some joints indifferent
-        s, s_dot = 0.3 + rng.random(), 0.6 * rng.random()
+        s, s_dot = end * rng.uniform(-0.05, 1.05), law.speed * rng.random()
         x = float(f(u0n, bn, [s, s_dot]))
-        assert s_dot + law.dt * x >= -1e-12
+        assert abs(x) <= law.bound * (1 + 1e-12)
+        assert -1e-12 <= s_dot + law.dt * x <= law.speed + 1e-12
         with np.errstate(divide="ignore", invalid="ignore"):
             ends = np.sort(np.c_[(-lim - u0n) / bn, (lim - u0n) / bn], axis=1)
         active = np.abs(bn) > 1e-12
-        lo = ends[active, 0].max(initial=-np.inf)
-        hi = ends[active, 1].min(initial=np.inf)
+        lo = ends[active, 0].max(initial=-1e12)
+        hi = ends[active, 1].min(initial=1e12)
         stuck = np.any(~active & (np.abs(u0n) > lim))
-        if lo <= hi and x >= -s_dot / law.dt and not stuck:
+        lowest = max(-law.bound, -s_dot / law.dt)
+        highest = min(law.bound, (law.speed - s_dot) / law.dt)
+        if lo <= hi and lowest <= lo and hi <= highest and not stuck:
             feasible += 1
+            terminal += s > end - 0.5
             assert lo - 1e-9 <= x <= hi + 1e-9
             u = u0n + bn * x
             assert np.all(np.abs(u) <= lim * (1 + 1e-9))
-            v_top, a_top = (float(y) for y in law._ceiling_at(ca.DM(s)))
-            v_nom = law.speed
-            wanted = a_top + law.speed_gain * (v_top - s_dot) if v_top < v_nom else (
-                law.speed_gain * (v_nom - s_dot))  # fmt: skip
-            wanted = min(wanted, (v_nom - s_dot) / law.dt)
+            wanted = _wanted(law, s, s_dot, lo)
             assert x == pytest.approx(min(max(wanted, lo), hi), rel=1e-9, abs=1e-9)
-    assert feasible > 50
+    assert feasible > 50 and terminal > 10
+
+
+def test_the_terminal_deceleration_is_the_largest_the_nominal_arm_keeps(governed_rtr):
+    """D against its definition, by rnea on the walked joint path: braking at -D from rest
+    and from min(v_nom, v_topp, v_end) keeps the nominal torque within torque_margin x the
+    limits at every grid point where v_end binds (and the one before); at 1.01 D some point
+    does not."""
+    import pinocchio as pin
+
+    law, stage = governed_rtr
+    model, data = stage.robot.model, stage.robot.model.createData()
+    path = law.path
+    limit = law.margins[2] * law.limits.torque
+    remaining = path.s[-1] - path.s
+    ceiling = np.minimum(law.speed, law.profile.timing.s_dot)
+
+    def worst(D):
+        v_end = np.sqrt(2 * D * remaining)
+        binds = v_end <= ceiling
+        binds[:-1] |= binds[1:]
+        top = np.minimum(v_end, ceiling)
+        ratio = 0.0
+        for k in np.flatnonzero(binds):
+            q, d1, d2 = path.q[k], path.dq_ds[k], path.d2q_ds2[k]
+            for v in (0.0, top[k]):
+                tau = pin.rnea(model, data, q, d1 * v, -d1 * D + d2 * v * v)
+                ratio = max(ratio, float(np.max(np.abs(tau) / limit)))
+        return ratio
+
+    assert law.deceleration > 0.1
+    assert worst(law.deceleration) <= 1.0 + 1e-9
+    assert worst(1.01 * law.deceleration) > 1.0
 
 
 def test_the_ceiling_is_the_offline_profile(governed_rtr, rng):
@@ -127,14 +183,22 @@ def test_the_ceiling_is_the_offline_profile(governed_rtr, rng):
     assert float(law._ceiling_at(ca.DM(grid[-1] + 0.5))[0]) == pytest.approx(speed[-1], abs=1e-12)
 
 
-def test_both_engines_agree_and_the_limits_hold():
-    """The shipped example on both engines: the same run to 1e-9 (the compiled engine's
-    slope of u in s_d'' by automatic differentiation, the pinocchio engine's by two
-    evaluations of the law); u within the online limits at every step, s_d never backwards,
-    s_d' under the nominal speed, the tool within 1 mm of the path."""
+@pytest.mark.parametrize(
+    "source, duration, past", [(EXAMPLE, 2.0, 1e-8), (SEGMENT, 0.7, 1e-4)],
+    ids=["helix", "segment"],
+)  # fmt: skip
+def test_both_engines_brake_in_time_within_the_limits(source, duration, past):
+    """The shipped example (2 m of helix) and the finite segment (the whole 0.6 m line, the
+    same payload and limits), to the end and past it, on both engines: the same run to 1e-9
+    (the compiled engine's slope of u in s_d'' by automatic differentiation, the pinocchio
+    engine's by two evaluations of the law); no saturated sample and u within the online
+    limits at every step; s_d never backwards, s_d' under the nominal speed, at rest at the
+    end and past it by at most 1 mm (0 and 1.9e-5 m measured); the tool within 2 mm of the
+    path."""
     runs = {}
     for engine in ("compiled", "pinocchio"):
-        exp = _example([f"simulation.engine={engine}", "simulation.duration=1.2"])
+        overrides = [f"simulation.engine={engine}", f"simulation.duration={duration}"]
+        exp = build_experiment(load_config(source, overrides), source.parent)
         runs[engine] = exp.run()
         assert runs[engine].status == "complete", runs[engine].message
     a, b = runs["compiled"], runs["pinocchio"]
@@ -144,14 +208,15 @@ def test_both_engines_agree_and_the_limits_hold():
     limit = law.online_margin * law.limits.torque
     assert np.all(np.abs(a.u) <= limit * (1 + 1e-9))
     assert not a.saturated.any()
-    s_d = a.xi_d[:, 0]
+    assert np.any(np.isclose(np.abs(a.u), limit, rtol=1e-6))  # the governor did bind
+    s_d, end = a.xi_d[:, 0], float(law.profile.grid[-1])
     assert np.all(np.diff(s_d) >= -1e-12)
     speed = np.diff(s_d) / np.diff(a.t)
     assert speed.max() <= law.speed + 1e-9 and speed.max() > 0.9 * law.speed
-    assert np.abs(a.u).max(axis=0).max() / limit.max() > 0  # (sanity: torques recorded)
-    assert np.any(np.isclose(np.abs(a.u), limit, rtol=1e-6))  # the governor did bind
+    assert -1e-6 < s_d[-1] - end < past  # at the end, past it by at most `past` [m]
+    assert speed[-20:].max() < 1e-6  # at rest
     offset = np.linalg.norm(a.xi[:, 1:] - a.xi_d[:, 1:], axis=1)
-    assert offset.max() < 1e-3
+    assert offset.max() < 2e-3
 
 
 def test_without_the_governor_the_same_arm_saturates():

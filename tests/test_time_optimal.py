@@ -260,3 +260,35 @@ def test_a_tiny_control_period_costs_a_bounded_check(rtr):
         bad = TimeOptimal(2.0)
         with pytest.raises(pf.InvalidParameter, match="dt"):
             bad.prepare(pf.KinematicController(rtr, pf.Helix(), bad), ON_HELIX, 0.0, dt)
+
+
+SEGMENT = ROOT / "configs" / "examples" / "ur5_governed_line.yaml"
+SEGMENT_TIMING = ["timing={kind: time_optimal, distance: 0.6, torque_margin: 0.8, "
+                  "torque_limits: [342.151, 104.078, 25.958]}"]  # fmt: skip
+
+
+def test_a_finite_path_to_its_end():
+    """The whole 0.6-m line (s0 + distance at the segment's end to round-off: the foot point
+    of q0 is 8.8e-11 m): the walk's dq/ds and d2q/ds2 at the last point are the path's (their
+    finite differences over the last grid step, not the zeros of a hold at the end, which bent
+    toppra's last interval until the control-rate check's rescaling left no profile); the
+    profile comes to rest at the end within the limits at the control rate, its limits scaled
+    by 0.99998 at most."""
+    experiment = build_configured(str(SEGMENT), SEGMENT_TIMING)
+    law = experiment.timing
+    path = law.path
+    h = path.s[-1] - path.s[-2]
+    assert path.s[-1] == pytest.approx(0.6, abs=1e-12)
+    slope = (path.q[-1] - path.q[-2]) / h
+    np.testing.assert_allclose(path.dq_ds[-1], slope + 0.5 * h * path.d2q_ds2[-1], atol=1e-3)
+    curvature = (path.dq_ds[-1] - path.dq_ds[-2]) / h
+    np.testing.assert_allclose(path.d2q_ds2[-1], curvature, rtol=0.05, atol=1e-3)
+    assert np.abs(path.dq_ds[-1]).max() > 0.5
+    assert law.profile.timing.s_dot[-1] == 0.0 and law.profile.limit_scale > 0.999
+    assert max(law.profile.worst.values()) <= 1 + 1e-6
+
+
+def test_a_distance_past_a_finite_path_says_by_how_much():
+    """0.7 m on the 0.6-m segment: refused in one line saying by how much, in words."""
+    with pytest.raises(ConfigError, match=r"past the path's end .* by 100 mm; at most 0\.6 m"):
+        build_configured(str(SEGMENT), ["timing.distance=0.7"])

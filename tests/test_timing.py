@@ -94,11 +94,14 @@ def test_symbolic_form_is_the_law(name):
 
 
 def test_held_at_ends():
-    """s_d = 0.5 t on [0, 2] m: held at 0 before t = 0 and at 2 from t = 4 s."""
+    """s_d = 0.5 t on [0, 2] m: held at 0 before t = 0 and at 2 after t = 4 s; at the ends
+    themselves the law's own rate (the walk's dq/ds at a finite path's end is the path's: held
+    there, it was 0 and toppra's last interval bent)."""
     law = ConstantSpeed(0.5)
     t = ca.SX.sym("t")
     f = ca.Function("sd", [t], list(held_at_ends(law.symbolic(t), 0.0, 2.0)))
-    expected = {-1.0: (0.0, 0.0, 0.0), 0.5: (0.25, 0.5, 0.0), 3.9: (1.95, 0.5, 0.0),
-                4.0: (2.0, 0.0, 0.0), 7.0: (2.0, 0.0, 0.0)}  # fmt: skip
+    expected = {-1.0: (0.0, 0.0, 0.0), 0.0: (0.0, 0.5, 0.0), 0.5: (0.25, 0.5, 0.0),
+                3.9: (1.95, 0.5, 0.0), 4.0: (2.0, 0.5, 0.0), 4.001: (2.0, 0.0, 0.0),
+                7.0: (2.0, 0.0, 0.0)}  # fmt: skip
     for tt, sample in expected.items():
         assert [float(x) for x in f(tt)] == pytest.approx(sample, abs=1e-15)

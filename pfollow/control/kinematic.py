@@ -89,8 +89,8 @@ class KinematicStage:
 
     def symbolic_desired_arc_length(self, t) -> TimingSample:
         """s_d(t) and its derivatives as CasADi expressions of the symbol t, held at an end
-        of a finite path once it is reached."""
-        return held_at_ends(self.timing.symbolic(t), self.curve.s_min, self.curve.s_max)
+        of a finite path once it has passed it (:meth:`~pfollow.path.timing.TimingLaw.held`)."""
+        return self.timing.held(self.timing.symbolic(t), self.curve.s_min, self.curve.s_max)
 
     def symbolic_planned_arc_length(self, t) -> TimingSample:
         """As :meth:`symbolic_desired_arc_length`, for s_d(t) as planned before the run

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import casadi as ca
+import numpy as np
 
 from ..exceptions import InvalidParameter
 from ..interface import KINEMATIC_OUTPUTS, ReferenceExpressions, output_shape
@@ -75,11 +76,15 @@ def affine_parts(exprs: list, x) -> tuple[list, list]:
     flat = ca.vertcat(*[ca.vec(e) for e in exprs])
     slope = ca.jtimes(flat, x, ca.DM(1.0))
     if ca.depends_on(slope, x):
-        raise InvalidParameter(
-            "a governed law needs a dynamic law whose torque is affine in theta_ddot_ref "
-            "(and so in s_d''); this one is not",
-            name="timing",
-        )
+        # the graph may name x where it cancels (a product with a term that is zero on this
+        # path: a line's curvature): the second derivative must vanish at sampled points
+        if not _vanishes(ca.jtimes(slope, x, ca.DM(1.0))):
+            raise InvalidParameter(
+                "a governed law needs a dynamic law whose torque is affine in theta_ddot_ref "
+                "(and so in s_d''); this one is not",
+                name="timing",
+            )
+        slope = ca.substitute(slope, x, ca.DM(0.0))
     value = ca.substitute(flat, x, ca.DM(0.0))
     values, slopes, k = [], [], 0
     for e in exprs:
@@ -88,6 +93,29 @@ def affine_parts(exprs: list, x) -> tuple[list, list]:
         slopes.append(ca.reshape(slope[k : k + n], e.shape))
         k += n
     return values, slopes
+
+
+AFFINE_SAMPLES = 8
+"""Seeded random points at which a second derivative that the graph cannot rule out must be
+zero (:func:`affine_parts`)."""
+
+
+def _vanishes(second) -> bool:
+    """Whether the SX expression ``second`` is zero (to 1e-9) at :data:`AFFINE_SAMPLES` seeded
+    random values of its symbols, each in [-1, 1] (non-finite entries, outside an expression's
+    domain, are skipped; some must be finite)."""
+    symbols = ca.symvar(second)
+    evaluate = ca.Function("pfollow_affine_check", symbols, [second])
+    rng = np.random.default_rng(0)
+    finite = 0
+    for _ in range(AFFINE_SAMPLES):
+        values = [rng.uniform(-1.0, 1.0, sym.shape) for sym in symbols]
+        result = np.asarray(evaluate(*values), dtype=float)
+        kept = result[np.isfinite(result)]  # a point outside an expression's domain says nothing
+        finite += kept.size
+        if not np.all(np.abs(kept) <= 1e-9):
+            return False
+    return finite > 0
 
 
 def governed(timing, outs: dict, u, rate, state) -> tuple:

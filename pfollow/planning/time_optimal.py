@@ -51,6 +51,10 @@ MAX_CHECK_SAMPLES = 20_000
 """The most samples of the control-rate check: every control period dt, or more coarsely
 when a profile spans more periods than this (a dt far below what the profile's grid
 resolves adds nothing to the check but time and memory)."""
+END_TOLERANCE = 1e-9
+"""How far [m per m of the path's length, at least 1 m] s0 + distance may pass a finite path's
+end and still mean its end: the foot point of q0 is a projection's result, known to
+round-off (8.8e-11 m on a 0.6-m line)."""
 WALK_STEP = 0.01
 """The largest step [m] of the walk on which the grid's points are then solved."""
 MAX_DISTANCE = MAX_POINTS * WALK_STEP
@@ -191,7 +195,16 @@ def solve_time_optimal(
         algorithm = toppra.algorithm.TOPPRA(
             constraints, hermite, gridpoints=path.s, parametrizer="ParametrizeConstAccel"
         )
-        _, sd, _, K = algorithm.compute_parameterization(start_speed, end_speed, return_data=True)
+        try:
+            _, sd, _, K = algorithm.compute_parameterization(
+                start_speed, end_speed, return_data=True
+            )
+        except ZeroDivisionError as exc:  # toppra's Seidel LP on a degenerate interval
+            raise InvalidParameter(
+                f"toppra's solver failed on this grid of {len(path.s) - 1} intervals "
+                f"({exc}); try another number of intervals",
+                name="grid",
+            ) from exc
         if sd is None or not np.all(np.isfinite(sd)):
             raise _infeasible(K, start_speed, end_speed)
         timing = _profile(path.s, np.maximum(sd, 0.0))
@@ -328,6 +341,7 @@ class TimeOptimal(TimingLaw):
         self.grid = int(grid)
         self.limit_specs = (velocity_limits, torque_limits, acceleration_limits)
         self.profile: TimeOptimalProfile | None = None
+        self.path: JointPath | None = None
         self.limits: JointLimits | None = None
 
     def prepare(self, stage, q0, s0_hint: float = 0.0, dt: float = 1e-3) -> None:
@@ -344,12 +358,16 @@ class TimeOptimal(TimingLaw):
         if start is None:
             start = project(stage.curve, robot.tool_position(np.asarray(q0, float)), s0_hint)
         end = start + self.distance
-        if math.isfinite(stage.curve.s_max) and end > stage.curve.s_max:
-            raise InvalidParameter(
-                f"s0 + distance = {end:.6g} m is past the path's end "
-                f"(s = {stage.curve.s_max:.6g} m); at most {stage.curve.s_max - start:.6g}",
-                name="distance",
-            )
+        s_max = stage.curve.s_max
+        if math.isfinite(s_max) and end > s_max:
+            if end - s_max > END_TOLERANCE * max(1.0, abs(s_max)):
+                raise InvalidParameter(
+                    f"s0 + distance = {end:.6g} m is past the path's end (s = {s_max:.6g} m) "
+                    f"by {_length_in_words(end - s_max)}; at most {s_max - start:.6g} m from "
+                    f"s0 = {start:.6g} m",
+                    name="distance",
+                )
+            end = s_max  # the remaining length, given to round-off (the foot point of q0)
         functions = JointPathFunctions(stage)
         step = min(self.distance / self.grid, WALK_STEP)
         walked = walk_path(functions, q0, start, end, step)
@@ -368,6 +386,7 @@ class TimeOptimal(TimingLaw):
             _store(key, profile)
         _MEMORY[key] = profile
         self.profile = profile
+        self.path = path  # the joint path walked on the profile's grid
 
     def expression(self, t):
         if self.profile is None:
@@ -381,6 +400,15 @@ class TimeOptimal(TimingLaw):
     def __repr__(self) -> str:
         done = "" if self.profile is None else f", {self.profile.traversal_time:.4g} s"
         return f"TimeOptimal(distance={self.distance:g} m{done})"
+
+
+def _length_in_words(length: float) -> str:
+    """A length [m] as a reader says it: in mm below 1 m, in um below 1 mm."""
+    if length >= 1.0:
+        return f"{length:.4g} m"
+    if length >= 1e-3:
+        return f"{length * 1e3:.4g} mm"
+    return f"{length * 1e6:.4g} um"
 
 
 def _number(name: str, value, positive=False, nonnegative=False) -> float:

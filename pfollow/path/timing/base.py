@@ -54,6 +54,12 @@ class TimingLaw(ABC):
         law's :meth:`symbolic` has a clock of its own, set to t here)."""
         return expressions
 
+    def held(self, sample: TimingSample, s_min: float, s_max: float) -> TimingSample:
+        """``sample`` (:meth:`symbolic`'s) on a path [s_min, s_max] [m]: held at an end once it
+        has passed it (:func:`held_at_ends`). A law that comes to rest at its end by itself
+        (:class:`pfollow.planning.Governed`) returns it as it is."""
+        return held_at_ends(sample, s_min, s_max)
+
     def initial_state(self) -> np.ndarray:
         """The values of :attr:`state_names` at t = 0 (empty for a law of time alone)."""
         return np.zeros(0)
@@ -76,9 +82,11 @@ class TimingLaw(ABC):
 
 def held_at_ends(sample: TimingSample, s_min: float, s_max: float) -> TimingSample:
     """``sample`` (CasADi expressions) held at an end of a finite path [s_min, s_max] once it
-    is reached: s_d at the end, its speed and acceleration zero there."""
+    has passed it: s_d at the end, its speed and acceleration zero. At the end itself the law's
+    own rates are kept, so that the joint path's derivatives there (the walk's dq/ds and
+    d2q/ds2, which the time-optimal law interpolates) are the path's, not zero."""
     s, s_dot, s_ddot = sample
-    for end, past in ((s_max, s >= s_max), (s_min, s <= s_min)):
+    for end, past in ((s_max, s > s_max), (s_min, s < s_min)):
         if math.isfinite(end):
             s, s_dot, s_ddot = (
                 ca.if_else(past, end, s),
