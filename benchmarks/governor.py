@@ -20,7 +20,14 @@ tool from the path [m], the largest |s - s_d| [m], the traversal time (s_d withi
 end of the distance) and how far s_d went past that end. Writes docs/figures/governor_ur5.png
 (s_d' and u / limit per joint for (a), (b), (c)) unless --no-figures.
 
-Run: python benchmarks/governor.py [--no-figures]
+With --cases, the comparison like for like (issue 35): every timing from rest to rest over
+the same 2 m, (a') a trapezoidal timing tuned per case (v_max = v_nom, the largest a_max with
+no saturated sample, by bisection) as the plain baseline, (b) and (c) as above, over six
+payload and centre-of-mass cases and three control rates, with the example's limits; the mean
+and the worst of each figure, and where a goal (no saturated sample, path error below 1 mm,
+s_d within 1 mm of the end) is missed.
+
+Run: python benchmarks/governor.py [--no-figures] [--cases]
 """
 
 from __future__ import annotations
@@ -69,10 +76,98 @@ def metrics(experiment, result, distance: float) -> dict:
     }
 
 
+CASES = {
+    "no payload": None,
+    "0.7 kg": (0.7, [0.0, 0.0, 0.05]),
+    "1.47 kg (the example)": (1.47, [0.0, 0.0, 0.05]),
+    "1.47 kg, c off-axis": (1.47, [0.05, 0.0, 0.05]),
+    "2 kg, c at 0.1 m": (2.0, [0.0, 0.0, 0.1]),
+    "3 kg": (3.0, [0.0, 0.0, 0.05]),
+}
+"""The plant's payload per case: (mass [kg], centre of mass in the tool frame [m])."""
+RATES = (0.002, 0.001, 0.0005)
+"""The control periods [s] (500 Hz, 1 kHz, 2 kHz)."""
+
+
+def _payload_keys(case) -> list[str]:
+    if case is None:
+        return ["plant.payload=null"]
+    mass, com = case
+    return [f"plant.payload={{mass: {mass}, com: {com}}}"]
+
+
+def _tuned_trapezoid(common: list[str], v_nom: float, distance: float) -> tuple[float, dict]:
+    """The largest a_max [m/s^2] (bisection on a log scale, 0.3 to 100) whose trapezoid has
+    no saturated sample, and its metrics."""
+    def attempt(a_max):
+        timing = f"timing={{kind: trapezoidal, distance: {distance}, v_max: {v_nom}, a_max: {a_max}}}"
+        exp, res = _run([*common, timing])
+        return metrics(exp, res, distance)
+
+    lo, hi = 0.3, 100.0
+    best = attempt(lo)
+    if best["saturated_samples"]:
+        return lo, best
+    for _ in range(8):
+        middle = float(np.sqrt(lo * hi))
+        m = attempt(middle)
+        if m["saturated_samples"]:
+            hi = middle
+        else:
+            lo, best = middle, m
+    return lo, best
+
+
+def comparison() -> int:
+    """The like-for-like table over :data:`CASES` and :data:`RATES`."""
+    base = build_configured(str(CONFIG), [])
+    law = base.config.timing
+    v_nom, distance = law.speed, law.distance
+    lim = "[" + ", ".join(f"{x:.6g}" for x in law.torque_limits) + "]"
+    optimal = (f"timing={{kind: time_optimal, distance: {distance}, torque_limits: {lim}, "
+               f"torque_margin: {law.torque_margin}}}")  # fmt: skip
+    rows: dict[str, list[dict]] = {"(a') trapezoid, tuned": [], "(b) time-optimal": [],
+                                   "(c) governed": []}  # fmt: skip
+    print("| case | rate [Hz] | timing | saturated | path error [mm] | traversal [s] | "
+          "s_d past the end [mm] |\n|---|---|---|---|---|---|---|")  # fmt: skip
+    for case_name, case in CASES.items():
+        for dt in RATES:
+            common = [*_payload_keys(case), f"simulation.dt={dt}", "simulation.duration=3.0"]
+            a_max, trapezoid = _tuned_trapezoid(common, v_nom, distance)
+            found = {
+                "(a') trapezoid, tuned": trapezoid,
+                "(b) time-optimal": metrics(*_run([*common, optimal]), distance),
+                "(c) governed": metrics(*_run(common), distance),
+            }
+            for name, m in found.items():
+                rows[name].append(m)
+                label = f"{name} (a_max {a_max:.3g})" if name.startswith("(a'") else name
+                print(f"| {case_name} | {1 / dt:.0f} | {label} | {m['saturated_samples']} | "
+                      f"{1e3 * m['path_error']:.3g} | {m['traversal']:.3f} | "
+                      f"{1e3 * m['past_end']:.3g} |", flush=True)  # fmt: skip
+    print(f"\nover {len(CASES)} cases x {len(RATES)} rates (mean / worst):\n")
+    print("| timing | saturated samples | path error [mm] | traversal [s] | s_d past the end [mm] "
+          "| goals missed |\n|---|---|---|---|---|---|")  # fmt: skip
+    for name, ms in rows.items():
+        sat = np.array([m["saturated_samples"] for m in ms], float)
+        err = 1e3 * np.array([m["path_error"] for m in ms])
+        trav = np.array([m["traversal"] for m in ms])
+        past = 1e3 * np.array([m["past_end"] for m in ms])
+        missed = sum(int(m["saturated_samples"] > 0 or m["path_error"] > 1e-3
+                         or abs(m["past_end"]) > 1e-3) for m in ms)  # fmt: skip
+        print(f"| {name} | {sat.mean():.3g} / {sat.max():.0f} | {err.mean():.3g} / {err.max():.3g} "
+              f"| {np.nanmean(trav):.3f} / {np.nanmax(trav):.3f} | {past.mean():.3g} / "
+              f"{np.abs(past).max():.3g} | {missed} of {len(ms)} |")  # fmt: skip
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-figures", action="store_true")
+    parser.add_argument("--cases", action="store_true", help="the comparison over cases")
     args = parser.parse_args(argv)
+    if args.cases:
+        return comparison()
     base = build_configured(str(CONFIG), [])
     law = base.config.timing
     v_nom, distance = law.speed, law.distance

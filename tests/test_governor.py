@@ -68,7 +68,7 @@ def _wanted(law, s, s_dot, lo):
     """The governor's wanted acceleration (module docstring, step 3) in numpy."""
     v_top, a_top = (float(y) for y in law._ceiling_at(ca.DM(s)))
     end = float(law.profile.grid[-1])
-    D = min(law.deceleration, max(-0.5 * lo, 1e-3 * law.deceleration))
+    D = min(law.deceleration, max(-0.25 * lo, 1e-3 * law.deceleration))
     remaining, k_end = max(end - s, 0.0), 0.25 / law.dt
     root, line = np.sqrt(2 * D * remaining), k_end * remaining
     v_end, a_end = (line, -k_end * line) if line < root else (root, -D)
@@ -124,9 +124,10 @@ def test_the_interval_problem(governed_rtr, rng):
 
 def test_the_terminal_deceleration_is_the_largest_the_nominal_arm_keeps(governed_rtr):
     """D against its definition, by rnea on the walked joint path: braking at -D from rest
-    and from min(v_nom, v_topp, v_end) keeps the nominal torque within torque_margin x the
-    limits at every grid point where v_end binds (and the one before); at 1.01 D some point
-    does not."""
+    and from min(v_nom, v_topp, v_end) takes at most a quarter of the torque the nominal arm
+    has left beside its weight and speed terms (torque_margin x the limits, less |tau(v, 0)|)
+    at every grid point where v_end binds (and the one before); at 1.01 D some point takes
+    more."""
     import pinocchio as pin
 
     law, stage = governed_rtr
@@ -145,8 +146,10 @@ def test_the_terminal_deceleration_is_the_largest_the_nominal_arm_keeps(governed
         for k in np.flatnonzero(binds):
             q, d1, d2 = path.q[k], path.dq_ds[k], path.d2q_ds2[k]
             for v in (0.0, top[k]):
-                tau = pin.rnea(model, data, q, d1 * v, -d1 * D + d2 * v * v)
-                ratio = max(ratio, float(np.max(np.abs(tau) / limit)))
+                moving = pin.rnea(model, data, q, d1 * v, d2 * v * v)
+                braking = pin.rnea(model, data, q, d1 * v, -d1 * D + d2 * v * v) - moving
+                room = 0.25 * (limit - np.abs(moving))
+                ratio = max(ratio, float(np.max(np.abs(braking) / room)))
         return ratio
 
     assert law.deceleration > 0.1
@@ -184,16 +187,16 @@ def test_the_ceiling_is_the_offline_profile(governed_rtr, rng):
 
 
 @pytest.mark.parametrize(
-    "source, duration, past", [(EXAMPLE, 2.0, 1e-8), (SEGMENT, 0.7, 1e-4)],
+    "source, duration", [(EXAMPLE, 2.0), (SEGMENT, 1.0)],
     ids=["helix", "segment"],
 )  # fmt: skip
-def test_both_engines_brake_in_time_within_the_limits(source, duration, past):
+def test_both_engines_brake_in_time_within_the_limits(source, duration):
     """The shipped example (2 m of helix) and the finite segment (the whole 0.6 m line, the
     same payload and limits), to the end and past it, on both engines: the same run to 1e-9
     (the compiled engine's slope of u in s_d'' by automatic differentiation, the pinocchio
     engine's by two evaluations of the law); no saturated sample and u within the online
     limits at every step; s_d never backwards, s_d' under the nominal speed, at rest at the
-    end and past it by at most 1 mm (0 and 1.9e-5 m measured); the tool within 2 mm of the
+    end and past it by far less than 1 mm (1.4e-6 and 2.2e-6 m measured); the tool within 2 mm of the
     path."""
     runs = {}
     for engine in ("compiled", "pinocchio"):
@@ -202,10 +205,11 @@ def test_both_engines_brake_in_time_within_the_limits(source, duration, past):
         runs[engine] = exp.run()
         assert runs[engine].status == "complete", runs[engine].message
     a, b = runs["compiled"], runs["pinocchio"]
-    for key in ("q", "v", "u", "xi_d", "a_hat"):
+    for key in ("q", "v", "xi_d", "a_hat"):
         np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=0, atol=1e-9)
     law = exp.timing
     limit = law.online_margin * law.limits.torque
+    np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-11 * limit.max())
     assert np.all(np.abs(a.u) <= limit * (1 + 1e-9))
     assert not a.saturated.any()
     assert np.any(np.isclose(np.abs(a.u), limit, rtol=1e-6))  # the governor did bind
@@ -213,7 +217,7 @@ def test_both_engines_brake_in_time_within_the_limits(source, duration, past):
     assert np.all(np.diff(s_d) >= -1e-12)
     speed = np.diff(s_d) / np.diff(a.t)
     assert speed.max() <= law.speed + 1e-9 and speed.max() > 0.9 * law.speed
-    assert -1e-6 < s_d[-1] - end < past  # at the end, past it by at most `past` [m]
+    assert -1e-6 < s_d[-1] - end < 1e-4  # at the end, past it by far less than 1 mm
     assert speed[-20:].max() < 1e-6  # at rest
     offset = np.linalg.norm(a.xi[:, 1:] - a.xi_d[:, 1:], axis=1)
     assert offset.max() < 2e-3

@@ -78,9 +78,11 @@ UNBOUNDED = 1e12
 """The bound [m/s^2] of s_d'' that a joint whose torque does not depend on it imposes."""
 SLOPE_FLOOR = 1e-12
 """|b_j| [N m s^2/m] below which joint j's torque is taken not to depend on s_d''."""
-BRAKING_SHARE = 0.5
-"""The share of the deceleration the current estimates allow at a sample that the terminal
-ceiling plans with (the rest: what the allowance loses while the arm brakes)."""
+BRAKING_SHARE = 0.25
+"""The share of the braking room that the terminal ceiling plans with: offline, of the torque
+left to the nominal arm beside its weight and speed terms (|A D| <= share (limit - |B v^2 +
+g|)); online, of the deceleration the current estimates allow at the sample. The rest is for
+the feedback, which a hard stop excites, and for what the estimates do not know yet."""
 CEILING_FLOOR = 1e-9
 """A ceiling speed [m/s] at or below which it counts as zero (the profile's start, past the
 end)."""
@@ -209,8 +211,9 @@ class Governed(TimeOptimal):
             binds[:-1] |= binds[1:]  # and the point before each: braking starts between them
             top = np.minimum(v_end, ceiling)
             for speed in (np.zeros_like(v_end), top):
-                tau = -D * A + (speed**2)[:, None] * B + G
-                if np.any(np.abs(tau[binds]) > limit):
+                rest = (speed**2)[:, None] * B + G  # what the motion takes besides braking
+                room = BRAKING_SHARE * (limit - np.abs(rest))
+                if np.any((np.abs(D * A) > room)[binds]):
                     return False
             return True
 
