@@ -99,8 +99,10 @@ def _payload_keys(case) -> list[str]:
 def _tuned_trapezoid(common: list[str], v_nom: float, distance: float) -> tuple[float, dict]:
     """The largest a_max [m/s^2] (bisection on a log scale, 0.3 to 100) whose trapezoid has
     no saturated sample, and its metrics."""
+
     def attempt(a_max):
-        timing = f"timing={{kind: trapezoidal, distance: {distance}, v_max: {v_nom}, a_max: {a_max}}}"
+        timing = (f"timing={{kind: trapezoidal, distance: {distance}, v_max: {v_nom}, "
+                  f"a_max: {a_max}}}")  # fmt: skip
         exp, res = _run([*common, timing])
         return metrics(exp, res, distance)
 

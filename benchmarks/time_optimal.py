@@ -159,8 +159,10 @@ def main() -> None:
         worst_v = max(r["velocity"].max() for r in ratios.values())
         full = build_configured(str(config), ["timing.torque_margin=1", "timing.velocity_margin=1"])
         full_ratios = limit_ratios(full.timing.limits, *_speeds_torques(full.run()))
-        smooth = build_configured(str(config), ["timing.torque_margin=1", "timing.velocity_margin=1",
-                                                "simulation.control=continuous"])  # fmt: skip
+        smooth = build_configured(
+            str(config),
+            ["timing.torque_margin=1", "timing.velocity_margin=1", "simulation.control=continuous"],
+        )
         smooth_ratios = limit_ratios(smooth.timing.limits, *_speeds_torques(smooth.run()))
         print(f"<!-- {name} at margins 1: max |u|/limit {full_ratios['torque'].max():.4f} "
               f"sampled, {smooth_ratios['torque'].max():.4f} under continuous control (the "

@@ -68,9 +68,9 @@ def test_the_payload_plant_with_noise_and_friction(ur5_plant):
     A = motion_regressor(model, motion, 5, kinds, 0.05)
     u_rows = motion.torques(5).reshape(-1)
     true_x = np.r_[plant.standard_parameters, viscous, coulomb]
-    best = u_rows - A @ np.r_[
-        np.linalg.lstsq(A, u_rows, rcond=None)[0]
-    ]  # the standard stack's least squares: the same residual as the base one's
+    best = (
+        u_rows - A @ np.r_[np.linalg.lstsq(A, u_rows, rcond=None)[0]]
+    )  # the standard stack's least squares: the same residual as the base one's
     truth_ratio = np.linalg.norm(u_rows - A @ true_x) / np.linalg.norm(best)
     assert 1.0 <= found.fit_ratio <= truth_ratio
     assert np.all(found.margins > 1e-5)

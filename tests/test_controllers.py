@@ -20,8 +20,8 @@ from pfollow import (
     Simulator,
     StandardParameters,
     lyapunov_v2,
-    lyapunov_weighted,
     lyapunov_v3,
+    lyapunov_weighted,
 )
 
 Q0 = np.array([0.0, -0.9, 1.5])

@@ -80,7 +80,7 @@ def _wanted(law, s, s_dot, lo):
     gain = k_end if terminal and line < root else law.speed_gain
     wanted = a_c * along + gain * (v_c - s_dot)
     if terminal and s_dot > v_end:
-        wanted = min(wanted, -s_dot**2 / (2 * max(end - s, 1e-9)))
+        wanted = min(wanted, -(s_dot**2) / (2 * max(end - s, 1e-9)))
     return wanted
 
 
@@ -196,8 +196,8 @@ def test_both_engines_brake_in_time_within_the_limits(source, duration):
     (the compiled engine's slope of u in s_d'' by automatic differentiation, the pinocchio
     engine's by two evaluations of the law); no saturated sample and u within the online
     limits at every step; s_d never backwards, s_d' under the nominal speed, at rest at the
-    end and past it by far less than 1 mm (1.4e-6 and 2.2e-6 m measured); the tool within 2 mm of the
-    path."""
+    end and past it by far less than 1 mm (1.4e-6 and 2.2e-6 m measured); the tool within
+    2 mm of the path."""
     runs = {}
     for engine in ("compiled", "pinocchio"):
         overrides = [f"simulation.engine={engine}", f"simulation.duration={duration}"]

@@ -64,8 +64,9 @@ def add_identify(sub) -> None:
         help="identify a robot's base parameters from recordings (least squares)",
         description="Least-squares identification of the base parameters from recordings of "
         "q, v and u (the regressor where each torque acted, then its columns and u through "
-        "the same zero-phase low-pass): each estimate with its standard deviation against the URDF's value, "
-        "the condition number, the torque prediction error on a validation recording.",
+        "the same zero-phase low-pass): each estimate with its standard deviation against "
+        "the URDF's value, the condition number, the torque prediction error on a validation "
+        "recording.",
         epilog="example: pfollow identify runs/a.h5 runs/b.h5 --validate runs/c.h5 -o ident",
     )
     p.add_argument("recording", nargs="+", help="HDF5 recordings written by 'pfollow run'")

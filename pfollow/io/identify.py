@@ -218,8 +218,16 @@ def identify_recordings(
             )
     model, plant = _robots(loaded[0], sources[0])
     motions = [  # the validation's too, before any work: its refusal comes at once
-        filtered_motion(r.t, r.q, r.v, r.u, cutoff, source=s, robot=model,
-                        acceleration=acceleration or recorded_acceleration(r.config))
+        filtered_motion(
+            r.t,
+            r.q,
+            r.v,
+            r.u,
+            cutoff,
+            source=s,
+            robot=model,
+            acceleration=acceleration or recorded_acceleration(r.config),
+        )
         for r, s in zip(loaded, sources, strict=True)
     ]
     held_out = motions.pop() if validation is not None else None

@@ -17,9 +17,9 @@ as small as the parameter vector whatever the number of samples. Two problems, i
    the URDF's: the divergence D = tr(J0^-1 J) - log det(J0^-1 J) - 4 less the constant
    log det J0 - 4 (an epsilon-constraint problem; Lee, Wensing and Park, 2020, whose
    divergence this is, regularise the residual with it instead). D is the Bregman divergence
-   of -log det, zero at J_b = J0_b, the same for a small link as for a large, infinite at the boundary of physical
-   bodies, so that the bodies returned are strictly physical: no rod, plate or point mass the
-   data did not ask for).
+   of -log det, zero at J_b = J0_b, the same for a small link as for a large, infinite at the
+   boundary of physical bodies, so that the bodies returned are strictly physical: no rod,
+   plate or point mass the data did not ask for).
 
 What the data determine is then the least-squares estimate constrained to physical bodies;
 what they do not stays as near the URDF as the data allow.

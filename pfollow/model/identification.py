@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -140,10 +141,10 @@ def filtered_motion(
     acceleration: str = "central", robot: Robot | None = None,
 ) -> MotionSamples:  # fmt: skip
     """Samples of a motion ready for least squares: the ``acceleration`` scheme
-    (:data:`ACCELERATIONS`) on the raw samples, then a zero-phase Butterworth low-pass of
-    ``cutoff`` [Hz] for the regressor's columns and u, ``edge`` samples cut at each end after
-    it (default: its memory, three periods of the cutoff). ``t`` must be evenly spaced [s];
-``robot`` interpolates q for ``midpoint`` where q is not a vector (a continuous joint)."""
+        (:data:`ACCELERATIONS`) on the raw samples, then a zero-phase Butterworth low-pass of
+        ``cutoff`` [Hz] for the regressor's columns and u, ``edge`` samples cut at each end after
+        it (default: its memory, three periods of the cutoff). ``t`` must be evenly spaced [s];
+    ``robot`` interpolates q for ``midpoint`` where q is not a vector (a continuous joint)."""
     t, q, v, u = (np.asarray(x, dtype=float) for x in (t, q, v, u))
     if t.ndim != 1 or len(t) < 3 or not (len(q) == len(v) == len(u) == len(t)):
         raise InvalidParameter(
@@ -197,7 +198,7 @@ def _midpoints(q: np.ndarray, nv: int, robot: Robot | None, source: str) -> np.n
         )
     import pinocchio as pin  # deferred, start-up: pinocchio only when used
 
-    return np.array([pin.interpolate(robot.model, a, b, 0.5) for a, b in zip(q[:-1], q[1:])])
+    return np.array([pin.interpolate(robot.model, a, b, 0.5) for a, b in pairwise(q)])
 
 
 @dataclass(frozen=True)
