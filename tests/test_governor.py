@@ -279,3 +279,40 @@ def test_a_pose_task_on_both_engines():
     assert np.all(np.abs(a.u) <= 0.98 * np.array([60, 60, 30, 10, 10, 10]) * (1 + 1e-9))
     speed = np.diff(a.xi_d[:, 0]) / np.diff(a.t)
     assert speed.max() <= 0.2 + 1e-9 and speed.max() > 0.19
+
+
+def _v3(overrides):
+    """V3 (eq. 44) along the shipped example with backstepping, on the true arm (the payload
+    plant), and the run."""
+    from pfollow import lyapunov_v3
+
+    overrides = ["controller.dynamic.backstepping=true", "simulation.integrator=rk4", *overrides]
+    exp = _example(overrides)
+    result = exp.run(progress=None)
+    assert result.status == "complete" and not result.saturated.any()
+    a_true = exp.controller.dynamic.parametrization.values(exp.plant.robot)
+    Gamma = float(exp.config.controller.dynamic.Gamma) * np.eye(len(a_true))
+    return lyapunov_v3(result, exp.plant.robot, a_true, Gamma)
+
+
+def test_v3_does_not_increase_under_continuous_control():
+    """The proposition of docs/theory.md ("The governed path speed"): with backstepping, no
+    clipped command and continuous control, V3' = -e_xi^T Kp e_xi - e_dot^T Kd e_dot whatever
+    s_d'' the governor chooses (the error equations keep their form): V3 never increases along
+    the governed run, where the governor binds from the start, to round-off."""
+    V = _v3(["simulation.control=continuous", "simulation.duration=0.1"])
+    assert np.diff(V).max() <= 1e-9 * V[0]
+    assert V[-1] < 0.9 * V[0]
+
+
+def test_the_sampled_data_effect_on_v3():
+    """Under sampled control (the torque and s_d'' held over each period) V3 rises while the
+    governor switches at the start: by 5.2, 0.48 and 0.055 times V3(0) at 500 Hz, 1 kHz and
+    2 kHz (a trapezoid's at 1 kHz: 0.04). The rise shrinks faster than dt^2 as dt falls: it
+    is the zero-order hold's, not the law's."""
+    rises = []
+    for dt in (0.002, 0.001, 0.0005):
+        V = _v3(["simulation.control=sampled", f"simulation.dt={dt}", "simulation.duration=0.1"])
+        rises.append(V.max() / V[0] - 1.0)
+    assert rises[0] > 4 * rises[1] > 16 * rises[2] > 0
+    assert 0.3 < rises[1] < 0.7
