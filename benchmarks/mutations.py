@@ -35,6 +35,15 @@ class Mutation(NamedTuple):
 
 
 MUTATIONS = (
+    Mutation("governor: no terminal ceiling", "pfollow/planning/governor.py",
+             "        end_binds = v_end <= v_c", "        end_binds = v_end < -1.0",
+             "tests/test_governor.py"),
+    Mutation("governor: the bounds by construction dropped", "pfollow/planning/governor.py",
+             "        return ca.fmin(ca.fmax(chosen, lowest), highest)",
+             "        return chosen", "tests/test_governor.py"),
+    Mutation("timing: held at the end itself", "pfollow/path/timing/base.py",
+             "((s_max, s > s_max), (s_min, s < s_min))",
+             "((s_max, s >= s_max), (s_min, s <= s_min))", "tests/test_timing.py"),
     Mutation("identification: u filtered, the regressor not",
              "pfollow/model/identification.py",
              "    rows = motion.kept(np.concatenate([Y, F], axis=2), stride)",

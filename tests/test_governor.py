@@ -17,6 +17,7 @@ from pfollow.planning import Governed
 
 EXAMPLE = ROOT / "configs" / "examples" / "ur5_governed.yaml"
 SEGMENT = ROOT / "configs" / "examples" / "ur5_governed_line.yaml"
+SPLINE = ROOT / "configs" / "examples" / "rtr_spline_governed.yaml"
 RTR_ON_HELIX = np.array([0.0, -0.9949874377, 1.4706289057])
 LIMITS = [100.0, 800.0, 200.0]
 
@@ -187,17 +188,18 @@ def test_the_ceiling_is_the_offline_profile(governed_rtr, rng):
 
 
 @pytest.mark.parametrize(
-    "source, duration", [(EXAMPLE, 2.0), (SEGMENT, 1.0)],
-    ids=["helix", "segment"],
+    "source, duration, offset", [(EXAMPLE, 2.0, 2e-3), (SEGMENT, 1.0, 2e-3), (SPLINE, 3.3, 0.04)],
+    ids=["helix", "segment", "spline"],
 )  # fmt: skip
-def test_both_engines_brake_in_time_within_the_limits(source, duration):
-    """The shipped example (2 m of helix) and the finite segment (the whole 0.6 m line, the
-    same payload and limits), to the end and past it, on both engines: the same run to 1e-9
+def test_both_engines_brake_in_time_within_the_limits(source, duration, offset):
+    """The shipped example (2 m of helix), the finite segment (the whole 0.6 m line, the same
+    payload and limits) and the RTR's spline to its end (the URDF's efforts; its run starts
+    3.6 cm off the path), to the end and past it, on both engines: the same run to 1e-9
     (the compiled engine's slope of u in s_d'' by automatic differentiation, the pinocchio
     engine's by two evaluations of the law); no saturated sample and u within the online
     limits at every step; s_d never backwards, s_d' under the nominal speed, at rest at the
-    end and past it by far less than 1 mm (1.4e-6 and 2.2e-6 m measured); the tool within
-    2 mm of the path."""
+    end and past it by far less than 1 mm (1.4e-6, 2.2e-6 and 0 m measured); the tool within
+    ``offset`` of the path."""
     runs = {}
     for engine in ("compiled", "pinocchio"):
         overrides = [f"simulation.engine={engine}", f"simulation.duration={duration}"]
@@ -219,8 +221,7 @@ def test_both_engines_brake_in_time_within_the_limits(source, duration):
     assert speed.max() <= law.speed + 1e-9 and speed.max() > 0.9 * law.speed
     assert -1e-6 < s_d[-1] - end < 1e-4  # at the end, past it by far less than 1 mm
     assert speed[-20:].max() < 1e-6  # at rest
-    offset = np.linalg.norm(a.xi[:, 1:] - a.xi_d[:, 1:], axis=1)
-    assert offset.max() < 2e-3
+    assert np.linalg.norm(a.xi[:, 1:] - a.xi_d[:, 1:], axis=1).max() < offset
 
 
 def test_without_the_governor_the_same_arm_saturates():
