@@ -581,15 +581,18 @@ def test_ctrl_c_to_the_process_group_is_quiet(tmp_path):
 
 @pytest.mark.parametrize("command", ["sweep", "tune"])
 def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path, command):
-    """Nothing listens at the address: after a notice and the timeout, one error line naming
-    --scheduler, exit status 2, and a new tuning leaves no study.journal behind."""
+    """Nothing listens at the address: after a notice and the timeout (--connect-timeout 1,
+    not the default 10 s), one error line naming --scheduler and the timeout, exit status 2,
+    and a new tuning leaves no study.journal behind."""
     study = (
         ROOT / "configs" / "sweeps" / ("kp_grid.yaml" if command == "sweep" else "ur5_tune.yaml")
     )
     out = tmp_path / "out"
-    done = pfollow(command, study, "-o", out, "--scheduler", f"tcp://127.0.0.1:{_free_port()}")
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    done = pfollow(command, study, "-o", out, "--scheduler", address, "--connect-timeout", "1")
     errors = [line for line in done.stderr.splitlines() if "error:" in line]
     assert done.returncode == 2 and len(errors) == 1 and "--scheduler" in errors[0], done.stderr
+    assert "within 1 s" in errors[0]
     assert "Traceback" not in done.stderr
     assert not (out / "study.journal").exists()
 

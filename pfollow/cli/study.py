@@ -9,7 +9,7 @@ from pathlib import Path
 from ..exceptions import InvalidParameter
 from ..interrupts import interrupts_now
 from ..io.exit_status import EXIT_INTERRUPTED
-from ..study.extra import require_study
+from ..study.extra import CONNECT_TIMEOUT, require_study
 
 
 def add_study(sub) -> None:
@@ -50,6 +50,10 @@ def _cluster_options(parser, folder: str, resume: str) -> None:
     parser.add_argument(
         "--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT) to submit to"
     )
+    parser.add_argument(
+        "--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="SECONDS",
+        help=f"how long --scheduler may take to answer (default {CONNECT_TIMEOUT:g} s)",
+    )  # fmt: skip
     parser.add_argument("--resume", action="store_true", help=resume)
 
 
@@ -71,7 +75,10 @@ def cmd_sweep(args) -> int:
 
     interrupts_now()
     # a bar where stderr is a terminal (pfollow.progress)
-    summary = run_sweep(sweep, folder, args.workers, args.scheduler, args.resume, None, announce)
+    summary = run_sweep(
+        sweep, folder, args.workers, args.scheduler, args.resume, None, announce,
+        args.connect_timeout,
+    )  # fmt: skip
     rate = summary.ran / summary.wall_time if summary.wall_time > 0 else math.nan
     print(
         f"{Path(args.sweep).stem}: {summary.status}; {summary.ran} runs in "
@@ -108,7 +115,7 @@ def cmd_tune(args) -> int:
     interrupts_now()
     summary = run_tuning(
         tuning, folder, args.workers, args.scheduler, args.resume,
-        lambda info: print(f"pfollow: cluster {info}"),
+        lambda info: print(f"pfollow: cluster {info}"), args.connect_timeout,
     )  # fmt: skip
     print(
         f"{Path(args.tune).stem}: {summary.status}; {summary.ran} trials in "
@@ -135,6 +142,9 @@ def _study_options(args, folder: Path) -> Path:
     # deferred, start-up: casadi, h5py, numpy ... only when used
     from ..io.recording import check_output_folder
 
+    timeout = args.connect_timeout
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise InvalidParameter(f"--connect-timeout: {timeout!r} must be a number of seconds > 0")
     if args.scheduler is not None:
         # deferred, the study extra may be missing; start-up
         from distributed.comm import parse_address, parse_host_port

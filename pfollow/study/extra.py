@@ -5,7 +5,11 @@ from __future__ import annotations
 
 from ..extras import EXTRAS, require_extra
 
-__all__ = ["STUDY_PACKAGES", "require_study"]
+__all__ = ["CONNECT_TIMEOUT", "STUDY_PACKAGES", "require_study"]
+
+CONNECT_TIMEOUT = 10.0
+"""How long [s] a study waits by default for a scheduler given by --scheduler to answer
+(``--connect-timeout``); here, where the command line's start-up may import it."""
 
 STUDY_PACKAGES = EXTRAS["study"]
 """The modules of the ``study`` extra (pyproject.toml's ``[project.optional-dependencies]``)."""

@@ -33,7 +33,7 @@ from ..io.config import ConfigError, parse_config
 from ..io.display import sweep_html
 from ..io.experiment import build_experiment
 from ..progress import progress_bar
-from .extra import require_study
+from .extra import CONNECT_TIMEOUT, require_study
 from .metrics import metric_values
 from .points import sweep_points
 from .spec import Sweep, with_values
@@ -42,8 +42,6 @@ LOG = "results.jsonl"
 TABLE = ("results.csv", "results.parquet")
 WORKERLESS_NOTICE = 10.0
 """How long [s] a sweep waits with no worker before it says so."""
-CONNECT_TIMEOUT = 10
-"""How long [s] a study waits for a scheduler given by --scheduler to answer."""
 TABLE_INTERVAL = 2.0
 """The longest time [s] the results tables lag behind the log during a sweep."""
 
@@ -226,21 +224,24 @@ def run_sweep(
     resume: bool = False,
     progress: Callable[[int, int], None] | None = None,
     announce: Callable[[str], None] | None = None,
+    connect_timeout: float = CONNECT_TIMEOUT,
 ) -> SweepSummary:
     """Run every point of ``sweep`` not yet in ``folder`` (``resume``; without it the folder
     must hold no results). ``workers``: local worker processes (default one per core);
     ``scheduler``: the address of a running Dask scheduler instead. ``progress(done, total)``
     is called as runs finish (None: a bar where someone sees it, :mod:`pfollow.progress`);
-    ``announce`` receives the cluster's description."""
+    ``announce`` receives the cluster's description; ``connect_timeout`` [s] is how long a
+    ``scheduler`` may take to answer."""
+    cluster = (workers, scheduler, connect_timeout)
     if progress is not None:
-        return _run_sweep(sweep, folder, workers, scheduler, resume, progress, announce)
+        return _run_sweep(sweep, folder, cluster, resume, progress, announce)
 
     with progress_bar(None, "sweep", "run") as bar:
         update = (lambda done, total: None) if bar is None else _updater(bar)
-        return _run_sweep(sweep, folder, workers, scheduler, resume, update, announce)
+        return _run_sweep(sweep, folder, cluster, resume, update, announce)
 
 
-def _run_sweep(sweep, folder, workers, scheduler, resume, progress, announce) -> SweepSummary:
+def _run_sweep(sweep, folder, cluster, resume, progress, announce) -> SweepSummary:
     require_study("a sweep")
     folder = Path(folder)
     points = sweep_points(sweep.spec)
@@ -257,7 +258,7 @@ def _run_sweep(sweep, folder, workers, scheduler, resume, progress, announce) ->
     started = time.perf_counter()
     status, ran, info = "complete", 0, ""
     try:
-        with session(workers, scheduler) as (client, info):
+        with session(*cluster) as (client, info):
             address = client.scheduler.address
             _write_json(folder / "cluster.json", {"scheduler": address, "info": info})
             if announce is not None:
@@ -309,10 +310,10 @@ def _updater(bar) -> Callable[[int, int], None]:
     return update
 
 
-def connect(workers: int | None, scheduler: str | None) -> tuple:
+def connect(workers: int | None, scheduler: str | None, timeout: float = CONNECT_TIMEOUT) -> tuple:
     """(client, local cluster or None, description): a client of the scheduler at
-    ``scheduler``, else of a new local cluster of ``workers`` processes (one per core by
-    default) on 127.0.0.1."""
+    ``scheduler`` (which must answer within ``timeout`` [s]), else of a new local cluster of
+    ``workers`` processes (one per core by default) on 127.0.0.1."""
     require_study("a study on Dask")
     import dask  # deferred, the study extra may be missing; start-up
 
@@ -323,10 +324,10 @@ def connect(workers: int | None, scheduler: str | None) -> tuple:
     if scheduler:
         print(f"pfollow: connecting to the scheduler at {scheduler} ...", file=sys.stderr)
         try:
-            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT}s")
+            client = Client(scheduler, timeout=f"{timeout}s")
         except (OSError, TimeoutError) as exc:
             raise InvalidParameter(
-                f"--scheduler: no scheduler answered at {scheduler} within {CONNECT_TIMEOUT} s "
+                f"--scheduler: no scheduler answered at {scheduler} within {timeout:g} s "
                 f"({type(exc).__name__}); start one (dask scheduler) or check the address"
             ) from None
     else:
@@ -382,11 +383,11 @@ def _preload() -> list[str]:
 
 
 @contextmanager
-def session(workers: int | None, scheduler: str | None):
+def session(workers: int | None, scheduler: str | None, timeout: float = CONNECT_TIMEOUT):
     """(client, description) for the time of a study (:func:`connect`): SIGTERM meanwhile
     raises KeyboardInterrupt as Ctrl-C does, and the client (and a local cluster) are closed
     at the end."""
-    client, cluster, info = connect(workers, scheduler)
+    client, cluster, info = connect(workers, scheduler, timeout)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         yield client, info

@@ -39,7 +39,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from ..exceptions import PfollowError
 from ..io.config import ConfigError, parse_config, read_yaml
 from ..progress import progress_bar
-from .extra import require_study
+from .extra import CONNECT_TIMEOUT, require_study
 from .metrics import METRICS
 from .spec import read_base, with_absolute_paths, with_values
 from .sweep import run_values, session
@@ -250,9 +250,11 @@ def run_tuning(
     scheduler: str | None = None,
     resume: bool = False,
     announce=None,
+    connect_timeout: float = CONNECT_TIMEOUT,
 ) -> TuneSummary:
     """Run the study to ``trials`` finished trials, ``len(workers)`` at a time on the
-    cluster; write best.yaml and the figures."""
+    cluster (a ``scheduler`` must answer within ``connect_timeout`` [s]); write best.yaml
+    and the figures."""
     require_study("a tuning")
     import optuna  # deferred, the study extra may be missing; start-up
     from distributed import wait  # deferred, the study extra may be missing; start-up
@@ -290,7 +292,7 @@ def run_tuning(
     pending: dict[Any, Any] = {}  # future -> its optuna trial
     with ExitStack() as stack:
         try:
-            client, info = stack.enter_context(session(workers, scheduler))
+            client, info = stack.enter_context(session(workers, scheduler, connect_timeout))
         except PfollowError:  # no cluster: a new study leaves nothing behind
             if fresh and not study.trials:
                 db.unlink(missing_ok=True)
