@@ -25,7 +25,7 @@ controller:
     Kp: 10.0
   dynamic:
     kind: adaptive
-    Kd: 100.0
+    Kd: 200.0                 # twice the helix example's: the start and the stop within 1 mm
     parametrization: standard
     unknown: [forearm_link]
     Gamma: 30.0

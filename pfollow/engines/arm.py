@@ -14,6 +14,7 @@ expression gives the controller's model (pi = its estimate) and the plant (its t
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -217,17 +218,24 @@ class SymbolicArm:
 
     def mass_matrix(self, q, pi) -> ca.SX:
         """M(q), the Jacobian of M a + D in a (exact: the expression is linear in a)."""
-        a = ca.SX.sym("a", self.nv)
-        zero = ca.DM.zeros(self.nv)
-        M = ca.jacobian(self.rnea(q, zero, a, pi), a)
-        return ca.substitute(M, a, zero)
+
+        def of(q, pi):
+            a = ca.SX.sym("a", self.nv)
+            zero = ca.DM.zeros(self.nv)
+            return ca.substitute(ca.jacobian(self.rnea(q, zero, a, pi), a), a, zero)
+
+        return on_leaves(of, q, pi)
 
     def coriolis_matrix(self, q, v, pi) -> ca.SX:
         """C(q, v), the Christoffel Coriolis matrix: the Jacobian of C(q, v) w in w."""
-        w = ca.SX.sym("w", self.nv)
-        zero = ca.DM.zeros(self.nv)
-        Cw = self.slotine_li_torque(q, v, w, zero, pi) - self.rnea(q, zero, zero, pi)
-        return ca.substitute(ca.jacobian(Cw, w), w, zero)
+
+        def of(q, v, pi):
+            w = ca.SX.sym("w", self.nv)
+            zero = ca.DM.zeros(self.nv)
+            Cw = self.slotine_li_torque(q, v, w, zero, pi) - self.rnea(q, zero, zero, pi)
+            return ca.substitute(ca.jacobian(Cw, w), w, zero)
+
+        return on_leaves(of, q, v, pi)
 
     def energy(self, q, v, pi) -> ca.SX:
         """The kinetic plus potential energy [J] for standard parameters ``pi``: v^T M v / 2
@@ -245,6 +253,25 @@ class SymbolicArm:
         zero = ca.DM.zeros(self.nv)
         bias = self.rnea(q, v, zero, pi)
         return _spd_solve(self.mass_matrix(q, pi), tau - bias)
+
+
+def on_leaves(of: Callable[..., ca.SX], *args) -> ca.SX:
+    """``of(*args)`` differentiated on fresh symbols for the arguments that are expressions,
+    which are then substituted: the automatic differentiation inside ``of`` stops at its
+    arguments. Differentiating through an argument's own expression (a plant's RK4 stage
+    state, which holds the governor's sqrt at rest) multiplies its infinite partial
+    derivatives by structural zeros that CasADi keeps, and 0 * inf is NaN."""
+    leaves, values, call = [], [], []
+    for x in args:
+        if isinstance(x, ca.SX) and not x.is_valid_input():
+            leaf = ca.SX.sym("leaf", x.sparsity())
+            leaves.append(leaf)
+            values.append(x)
+            call.append(leaf)
+        else:
+            call.append(x)
+    out = of(*call)
+    return ca.substitute([out], leaves, values)[0] if leaves else out
 
 
 def _inertia(p) -> tuple[ca.SX, ca.SX, ca.SX]:

@@ -389,13 +389,25 @@ def session(workers: int | None, scheduler: str | None, timeout: float = CONNECT
     at the end."""
     client, cluster, info = connect(workers, scheduler, timeout)
     previous = signal.signal(signal.SIGTERM, _interrupt)
+    tornado_log = logging.getLogger("tornado.application")
+    tornado_log.addFilter(_cancel_race)
     try:
         yield client, info
     finally:
         signal.signal(signal.SIGTERM, previous)
+        tornado_log.removeFilter(_cancel_race)
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _cancel_race(record: logging.LogRecord) -> bool:
+    """False for the one error a Ctrl-C can make distributed log as it stops waiting: its
+    ``sync`` (distributed/utils.py) schedules a ``cancel`` that reads the waited-on future
+    before the coroutine has made it, a NameError that tornado logs with its traceback;
+    nothing is lost (the wait ends with the KeyboardInterrupt either way)."""
+    exc = record.exc_info[1] if record.exc_info else None
+    return not (isinstance(exc, NameError) and "'future'" in str(exc))
 
 
 def _interrupt(signum, frame):
