@@ -58,7 +58,7 @@ _DEFERRED: list[int] = []
 
 
 def defer_interrupt(signum, frame) -> None:
-    """A SIGINT handler for start-up: the signal is remembered and acted on at
+    """A SIGINT (and SIGTERM) handler for start-up: the signal is remembered and acted on at
     :func:`interrupts_now`. CPython can swallow a KeyboardInterrupt raised inside an import,
     or turn it into an ImportError, so start-up (imports, loading the robot, building) is
     never interrupted mid-way."""
@@ -66,12 +66,20 @@ def defer_interrupt(signum, frame) -> None:
 
 
 def interrupts_now() -> None:
-    """From here on Ctrl-C raises KeyboardInterrupt at once (long phases: simulating,
-    serving); a Ctrl-C deferred until now raises it here."""
+    """From here on Ctrl-C (and SIGTERM, where start-up deferred it too) raises
+    KeyboardInterrupt at once (long phases: simulating, serving); a signal deferred until now
+    raises it here."""
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    if signal.getsignal(signal.SIGTERM) is defer_interrupt:
+        signal.signal(signal.SIGTERM, _terminate)
     if _DEFERRED:
         _DEFERRED.clear()
         raise KeyboardInterrupt
+
+
+def _terminate(signum, frame) -> None:
+    """SIGTERM as Ctrl-C: a KeyboardInterrupt (exit status 130, docs/faults.md)."""
+    raise KeyboardInterrupt
 
 
 _HELD: list[int] = []

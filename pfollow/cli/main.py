@@ -28,11 +28,12 @@ rarely; the previous thresholds come back when :func:`main` returns."""
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command line. Heavy modules load inside, so Ctrl-C at any point, start-up
-    included, ends with one line and exit status 130."""
+    """The command line. Heavy modules load inside, so Ctrl-C or SIGTERM at any point,
+    start-up included, ends with one line and exit status 130."""
     debug = "--debug" in (sys.argv[1:] if argv is None else argv)
     warnings.showwarning = _show_warning
     previous = signal.signal(signal.SIGINT, defer_interrupt)
+    previous_term = signal.signal(signal.SIGTERM, defer_interrupt)
     thresholds = gc.get_threshold()
     gc.set_threshold(COMMAND_GC_THRESHOLD, *thresholds[1:])
     try:
@@ -68,17 +69,19 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         forget_deferred()
         signal.signal(signal.SIGINT, previous)
+        signal.signal(signal.SIGTERM, previous_term)
         gc.set_threshold(*thresholds)
 
 
 def entry() -> int:
     """The console script's and ``python -m pfollow``'s :func:`main`, then, its output
-    flushed, a Ctrl-C while the interpreter shuts down ends the process at once with
+    flushed, a Ctrl-C or SIGTERM while the interpreter shuts down ends the process at once with
     exit status 130: the command is over and what it wrote is saved, and a KeyboardInterrupt
     there is a traceback from the interpreter's own shutdown (``threading._shutdown``).
     (:func:`main` restores the caller's handler when it returns: installed first, this one
     leaves no moment between the two where a Ctrl-C would meet Python's default handler.)"""
     signal.signal(signal.SIGINT, _exit_interrupted)
+    signal.signal(signal.SIGTERM, _exit_interrupted)
     status = main()
     _flush()
     return status

@@ -397,38 +397,39 @@ class CompiledEngine:
         X[sl["s"]], X[sl["i"]], X[sl["n"]] = s_hint, 0.0, n_steps
         for event in JOINT_EVENTS:
             X[sl[f"{event.flags}_start"]] = -1.0
-        rows: list[np.ndarray] = []
         handovers = 0
         status, error = "complete", None
         fn = chunk.function
         buffers: dict[str, np.ndarray] = {}
         call = BufferedFunction(fn, buffers)
-        state_in, (states, table_out) = (
-            buffers[fn.name_in(0)],
-            (buffers[fn.name_out(k)] for k in range(2)),
-        )
+        state_in, states = buffers[fn.name_in(0)], buffers[fn.name_out(0)]
         buffers[fn.name_in(1)][:] = self.constants
+        # every recorded row goes straight into one table: the native code writes a chunk's
+        # blocks at the cursor, whose valid rows (a prefix: after a failure or the end, the
+        # blocks are idle) it then passes; room for one chunk past the last sample
+        capacity = n_steps // record_every + 1 + blocks
+        table = np.zeros((capacity, self.row_width))
+        cursor = 0
         raise_held()  # a Ctrl-C while the functions were built ends the run here
         try:
             with interruptible():
                 while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
                     state_in[:] = X
+                    written = table[cursor : cursor + blocks]
+                    call.bind_output(1, written)
                     call()
-                    out = table_out
                     X = np.atleast_2d(states)[-1].copy()  # mapaccum: every block's state
-                    out = np.atleast_2d(out)  # (blocks, row), a vector for a single block
-                    out = out[out[:, 0] == 1.0].copy()
+                    cursor += int(np.count_nonzero(written[:, 0] == 1.0))
                     code = int(X[sl["status"]][0])
                     if code and not code & 8:  # refused or diverged: Pinocchio says why, when
                         X, extra, error = self._handover(X, record_every)
                         handovers += 1
-                        if len(out) and len(extra):  # the sample both engines recorded, once
-                            extra = extra[extra[:, 1] > out[-1, 1]]
-                        out = np.concatenate((out, extra)) if len(extra) else out
-                    if len(out):
-                        rows.append(out)
-                        if progress is not None:
-                            progress(float(out[-1, 1]))
+                        if cursor and len(extra):  # the sample both engines recorded, once
+                            extra = extra[extra[:, 1] > table[cursor - 1, 1]]
+                        table[cursor : cursor + len(extra)] = extra
+                        cursor += len(extra)
+                    if cursor and progress is not None:
+                        progress(float(table[cursor - 1, 1]))
                     if error is not None:
                         break
         except KeyboardInterrupt:
@@ -438,8 +439,7 @@ class CompiledEngine:
             status = "failed"
         elif code:
             status, error = "failed", self._error(X, code)
-        table = np.concatenate(rows) if rows else np.zeros((0, self.row_width))
-        samples = split_rows(table, self.row_shapes)
+        samples = split_rows(table[:cursor], self.row_shapes)
         steps, starts = {}, {}
         for event in JOINT_EVENTS:
             steps[event.flags] = X[sl[f"{event.flags}_count"]].copy()

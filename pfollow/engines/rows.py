@@ -75,6 +75,18 @@ class BufferedFunction:
             arr = _array(buffers, function.name_out(k), function.size_out(k))
             self._buffer.set_res(k, memoryview(arr))  # type: ignore[call-arg, arg-type]
 
+    def bind_output(self, k: int, array: np.ndarray) -> None:
+        """Let output ``k`` be written into ``array`` from now on (C-contiguous, of the
+        output's size: a slice of rows of a larger table, which the native code then fills
+        in place)."""
+        rows, cols = self.function.size_out(k)
+        if array.size != rows * cols or not array.flags.c_contiguous or array.dtype != float:
+            raise ValueError(
+                f"output {self.function.name_out(k)!r} needs {rows * cols} contiguous floats, "
+                f"got an array of shape {array.shape}"
+            )
+        self._buffer.set_res(k, memoryview(array))  # type: ignore[call-arg, arg-type]
+
     def __call__(self) -> None:
         self._trigger()
 

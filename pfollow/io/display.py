@@ -81,10 +81,11 @@ def summary_lines(rec: Recording) -> list[str]:
             f"  the path ended: s_d reached its end (s = {rec.s_d[-1]:.4g} m) at t = {t_end:.4g} s "
             "and was held there"
         )
+    final_error = rec.a_hat[-1] - rec.a_true if len(rec.t) else ()  # (a_tilde's last row)
     for j, name in enumerate(rec.estimate_names if len(rec.t) else ()):
         lines.append(
             f"  estimate {name}: {rec.a_hat[-1, j]:.6g} (true {rec.a_true[j]:.6g}, "
-            f"error {rec.a_tilde[-1, j]:+.3e})"
+            f"error {final_error[j]:+.3e})"
         )
     for body, c in rec.consistency.items():
         lowest = "" if math.isnan(c.lowest) else (
@@ -145,9 +146,10 @@ def recording_html(rec: Recording, figure: bool = True) -> str:
         # deferred, start-up: casadi only when used
         from ..simulation.excitation import parameter_unit
 
+        final_error = rec.a_hat[-1] - rec.a_true  # (a_tilde's last row)
         rows = [
             (name, parameter_unit(name), f"{rec.a_hat[-1, j]:.6g}", f"{rec.a_true[j]:.6g}",
-             f"{rec.a_tilde[-1, j]:+.3e}")
+             f"{final_error[j]:+.3e}")
             for j, name in enumerate(rec.estimate_names)
         ]  # fmt: skip
         parts.append(_table(rows, ("estimate", "unit", "final", "true", "error")))

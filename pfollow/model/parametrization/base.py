@@ -132,15 +132,23 @@ class Parametrization(ABC):
         each row of ``a_hat`` (N x k) [kg m^2 for the spatial part; >= 0: physically
         consistent]; empty when the estimates are not standard parameters of bodies."""
         rows = np.reshape(a_hat, (-1, self.size))
-        estimates = self.standard_estimate(rows) if len(rows) else None
-        if estimates is None:
+        if not len(rows) or self._parameters_function is None:
             return {}
         names = self.model.parameter_names
         bodies = {nm.split(".")[0] for nm in self.estimate_names}  # friction names: no body
         starts = sorted(names.index(f"{b}.m") for b in bodies if f"{b}.m" in names)
+        if not starts:
+            return {}
+        affine = self._affine_parameters
+        if affine is not None:  # the estimated bodies' columns of pi0 + S a_hat alone
+            cols = np.concatenate([np.arange(i, i + 10) for i in starts]).astype(int)
+            part = affine[0][cols] + rows @ affine[1][cols].T
+            columns = {i: part[:, 10 * n : 10 * n + 10] for n, i in enumerate(starts)}
+        else:
+            estimates = self.standard_estimate(rows)
+            columns = {i: estimates[:, i : i + 10] for i in starts}
         return {
-            names[i].split(".")[0]: np.atleast_1d(consistency_margin(estimates[:, i : i + 10]))
-            for i in starts
+            names[i].split(".")[0]: np.atleast_1d(consistency_margin(columns[i])) for i in starts
         }
 
     def consistency(self, t: np.ndarray, a_hat: np.ndarray) -> dict[str, Consistency]:
