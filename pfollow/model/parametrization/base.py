@@ -145,7 +145,7 @@ class Parametrization(ABC):
             part = affine[0][cols] + rows @ affine[1][cols].T
             columns = {i: part[:, 10 * n : 10 * n + 10] for n, i in enumerate(starts)}
         else:
-            estimates = self.standard_estimate(rows)
+            estimates = np.asarray(self.standard_estimate(rows))  # (not None: a function)
             columns = {i: estimates[:, i : i + 10] for i in starts}
         return {
             names[i].split(".")[0]: np.atleast_1d(consistency_margin(columns[i])) for i in starts
