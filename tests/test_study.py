@@ -608,6 +608,26 @@ def test_a_sweep_whose_every_point_is_invalid_is_an_error(tmp_path):
     assert set(load_sweep(out)["status"]) == {"invalid"}
 
 
+def test_only_distributeds_cancel_race_is_kept_from_the_log():
+    """The filter the study's session puts on tornado's log drops the NameError that
+    distributed's sync logs when Ctrl-C lands before its future exists, and nothing else."""
+    import logging
+
+    from pfollow.study.sweep import _cancel_race
+
+    def record(exc: BaseException) -> logging.LogRecord:
+        return logging.LogRecord("tornado.application", logging.ERROR, __file__, 1,
+                                 "Exception in callback", None, (type(exc), exc, None))  # fmt: skip
+
+    race = NameError("cannot access free variable 'future' where it is not associated with a "
+                     "value in enclosing scope")  # fmt: skip
+    assert not _cancel_race(record(race))
+    assert _cancel_race(record(NameError("name 'other' is not defined")))
+    assert _cancel_race(record(RuntimeError("'future'")))
+    plain = logging.LogRecord("tornado.application", logging.ERROR, __file__, 1, "x", None, None)
+    assert _cancel_race(plain)
+
+
 def test_a_sweep_without_workers_says_so_and_stops_on_ctrl_c(tmp_path):
     """A scheduler with no worker: the sweep says so after WORKERLESS_NOTICE seconds and
     waits; Ctrl-C then ends it with exit status 130 and no traceback."""

@@ -389,13 +389,13 @@ def session(workers: int | None, scheduler: str | None, timeout: float = CONNECT
     at the end."""
     client, cluster, info = connect(workers, scheduler, timeout)
     previous = signal.signal(signal.SIGTERM, _interrupt)
-    tornado_log = logging.getLogger("tornado.application")
-    tornado_log.addFilter(_cancel_race)
+    # kept for the rest of the process: the loop's thread logs the race after the
+    # KeyboardInterrupt has left this block
+    logging.getLogger("tornado.application").addFilter(_cancel_race)
     try:
         yield client, info
     finally:
         signal.signal(signal.SIGTERM, previous)
-        tornado_log.removeFilter(_cancel_race)
         client.close()
         if cluster is not None:
             cluster.close()
