@@ -19,6 +19,7 @@ from pfollow.io.recording import (
 from pfollow.model.pseudo_inertia import (
     consistency_margin,
     log_cholesky_from_standard,
+    margin_summary,
     pseudo_inertia,
     standard_from_log_cholesky,
 )
@@ -56,6 +57,33 @@ def test_an_impossible_body_is_inconsistent(rng):
     q = random_body(rng)
     q[0] = -1.0  # negative mass
     assert consistency_margin(q) < 0
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_margin_summary_is_every_row_computed(seed):
+    """The summary from references every 32 rows and Weyl's bound: the same rows below each
+    threshold, the same lowest value (to the bit) at the same first row as lambda_min of
+    every row, on random walks of estimates that leave consistency and come back, with
+    jumps, ties (repeated rows) and thresholds at the values themselves."""
+    rng = np.random.default_rng(seed)
+    p0 = random_body(rng)
+    scale = 0.05 * np.abs(p0) + 1e-3 * np.abs(p0).max()
+    steps = rng.normal(size=(3000, 10)) * scale
+    steps[rng.integers(0, 3000, 5)] *= 30  # jumps
+    p = np.empty((3000, 10))
+    p[0] = p0
+    for k in range(1, 3000):  # drawn back to the body: in and out of consistency
+        p[k] = p[k - 1] + 0.02 * (p0 - p[k - 1]) + steps[k]
+    p[1000:1100] = p[999]  # a stretch of equal rows
+    margins = consistency_margin(p)
+    assert (margins < 0).any() and (margins > 0).any()
+    for threshold in (-1e-12, 0.0, float(np.median(margins)), float(margins.min()),
+                      float(margins.max()) + 1.0, float(margins[1050])):  # fmt: skip
+        summary = margin_summary(p, threshold)
+        np.testing.assert_array_equal(summary.below, margins < threshold)
+        assert summary.lowest == margins.min() and summary.lowest_row == int(np.argmin(margins))
+    one = margin_summary(p[:1], 0.0)
+    assert (one.lowest, one.lowest_row) == (float(margins[0]), 0)
 
 
 def test_log_cholesky_round_trip_and_every_theta_is_a_body(rng):

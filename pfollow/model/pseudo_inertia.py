@@ -17,6 +17,8 @@ positive definite J has exactly one theta.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import casadi as ca
 import numpy as np
 
@@ -49,6 +51,58 @@ def consistency_margin(p):
     (a number for p of one body, an array for rows p)."""
     margin = np.linalg.eigvalsh(pseudo_inertia(p))[..., 0]
     return float(margin) if margin.ndim == 0 else margin
+
+
+REFERENCE_STRIDE = 32
+"""Every how many rows :func:`margin_summary` computes lambda_min outright."""
+
+
+class MarginSummary(NamedTuple):
+    """What a run's summary says of a body's margins lambda_min(J) over its rows."""
+
+    below: np.ndarray
+    """Per row, whether lambda_min < the threshold (booleans)."""
+    lowest: float
+    """The lowest lambda_min [kg m^2]."""
+    lowest_row: int
+    """Its row (the first, where several share it)."""
+
+
+def margin_summary(p: np.ndarray, threshold: float) -> MarginSummary:
+    """:func:`consistency_margin` of rows p (N x 10) summarised, the same numbers without
+    an eigenvalue problem per row: lambda_min outright every :data:`REFERENCE_STRIDE` rows,
+    and for the others Weyl's bound |lambda_min(J) - lambda_min(J_ref)| <= ||J - J_ref||_F
+    (J_ref the reference before), computed outright only where the bound cannot tell the
+    row's side of ``threshold`` or whether it could be the lowest. Exact: every value it
+    reports is one :func:`consistency_margin` computes, and every row it decides by the bound
+    is decided rightly (the bound widened by a round-off margin)."""
+    J = pseudo_inertia(np.asarray(p, float).reshape(-1, 10))
+    n = len(J)
+    if n == 0:
+        raise ValueError("margin_summary needs at least one row")
+    refs = np.arange(0, n, REFERENCE_STRIDE)
+    exact = np.full(n, np.nan)
+    exact[refs] = np.linalg.eigvalsh(J[refs])[:, 0]
+    ref = (np.arange(n) // REFERENCE_STRIDE) * REFERENCE_STRIDE
+    flat = J.reshape(n, 16)
+    size = np.sqrt(np.einsum("ij,ij->i", flat, flat))
+    diff = flat - flat[ref]
+    spread = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+    spread = spread * (1 + 1e-12) + 1e-13 * (size + size[ref])
+    low, high = exact[ref] - spread, exact[ref] + spread
+
+    def fill(rows: np.ndarray) -> None:
+        rows = rows[np.isnan(exact[rows])]
+        if len(rows):
+            exact[rows] = np.linalg.eigvalsh(J[rows])[:, 0]
+
+    fill(np.flatnonzero((low < threshold) & (high >= threshold)))  # either side
+    fill(np.flatnonzero(low <= np.nanmin(exact)))  # could be the lowest (ties included)
+    known = ~np.isnan(exact)
+    below = np.where(known, exact < threshold, high < threshold)
+    lowest = float(np.nanmin(exact))
+    row = int(np.flatnonzero(known & (exact == lowest))[0])
+    return MarginSummary(below, lowest, row)
 
 
 def standard_from_log_cholesky(theta):

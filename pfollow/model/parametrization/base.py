@@ -14,6 +14,7 @@ from ...exceptions import NoSymbolicForm
 from ..consistency import Consistency
 from ..pseudo_inertia import (
     consistency_margin,
+    margin_summary,
 )
 from ..robot import Robot
 
@@ -127,10 +128,9 @@ class Parametrization(ABC):
             return None
         return ca.Function("pfollow_standard_estimate", [a], [pi])
 
-    def consistency_margins(self, a_hat: np.ndarray) -> dict[str, np.ndarray]:
-        """Per body with unknown parameters, lambda_min of its estimated pseudo-inertia at
-        each row of ``a_hat`` (N x k) [kg m^2 for the spatial part; >= 0: physically
-        consistent]; empty when the estimates are not standard parameters of bodies."""
+    def estimated_bodies(self, a_hat: np.ndarray) -> dict[str, np.ndarray]:
+        """Per body with unknown parameters, its standard parameters (N x 10) at each row of
+        ``a_hat`` (N x k); empty when the estimates are not standard parameters of bodies."""
         rows = np.reshape(a_hat, (-1, self.size))
         if not len(rows) or self._parameters_function is None:
             return {}
@@ -141,35 +141,44 @@ class Parametrization(ABC):
             return {}
         affine = self._affine_parameters
         if affine is not None:  # the estimated bodies' columns of pi0 + S a_hat alone
-            cols = np.concatenate([np.arange(i, i + 10) for i in starts]).astype(int)
+            cols = np.concatenate([np.arange(i, i + 10) for i in starts])
             part = affine[0][cols] + rows @ affine[1][cols].T
-            columns = {i: part[:, 10 * n : 10 * n + 10] for n, i in enumerate(starts)}
-        else:
-            estimates = np.asarray(self.standard_estimate(rows))  # (not None: a function)
-            columns = {i: estimates[:, i : i + 10] for i in starts}
+            return {
+                names[i].split(".")[0]: part[:, 10 * n : 10 * n + 10] for n, i in enumerate(starts)
+            }
+        estimates = np.asarray(self.standard_estimate(rows))  # (not None: a function)
+        return {names[i].split(".")[0]: estimates[:, i : i + 10] for i in starts}
+
+    def consistency_margins(self, a_hat: np.ndarray) -> dict[str, np.ndarray]:
+        """Per body with unknown parameters, lambda_min of its estimated pseudo-inertia at
+        each row of ``a_hat`` (N x k) [kg m^2 for the spatial part; >= 0: physically
+        consistent]; empty when the estimates are not standard parameters of bodies."""
         return {
-            names[i].split(".")[0]: np.atleast_1d(consistency_margin(columns[i])) for i in starts
+            body: np.atleast_1d(consistency_margin(p))
+            for body, p in self.estimated_bodies(a_hat).items()
         }
 
     def consistency(self, t: np.ndarray, a_hat: np.ndarray) -> dict[str, Consistency]:
         """Per body with unknown parameters, how physically consistent the estimated body
         stayed over the samples (t, a_hat) (N, N x k): a :class:`Consistency` (the first and
         total time its pseudo-inertia was not positive semi-definite, and its lowest
-        lambda_min with the time of it). Empty when the estimates are not standard
-        parameters (:meth:`standard_estimate`)."""
+        lambda_min with the time of it; :func:`~pfollow.model.pseudo_inertia.margin_summary`,
+        the numbers :meth:`consistency_margins` gives). Empty when the estimates are not
+        standard parameters (:meth:`standard_estimate`)."""
         n = len(t)
-        margins = self.consistency_margins(np.reshape(a_hat, (n, self.size))) if n else {}
+        bodies = self.estimated_bodies(np.reshape(a_hat, (n, self.size))) if n else {}
         dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if n > 1 else 0.0)) if n else t
         names = self.model.parameter_names
         out = {}
-        for body, margin in margins.items():
+        for body, p in bodies.items():
             i = names.index(f"{body}.m")
             # a margin below -1e-12 of the body's scale: round-off of a consistent body is not
             scale = max(1.0, float(np.abs(self.model.standard_parameters[i : i + 10]).max()))
-            bad = margin < -1e-12 * scale
+            summary = margin_summary(p, -1e-12 * scale)
+            bad = summary.below
             first = float(t[bad][0]) if bad.any() else float("nan")
-            low = int(np.argmin(margin))
-            out[body] = Consistency(first, float(dt[bad].sum()), float(margin[low]), float(t[low]))
+            low = summary.lowest_row
+            out[body] = Consistency(first, float(dt[bad].sum()), summary.lowest, float(t[low]))
         return out
 
     @cached_property
