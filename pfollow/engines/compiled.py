@@ -314,6 +314,9 @@ class CompiledEngine:
 
     # ------------------------------------------------------------------ running
     def _block_function(self, record_every: int, blocks: int) -> Build:
+        """The chunk: ``blocks`` blocks of :func:`samples_per_block` samples, each sample one
+        step with its row and ``record_every - 1`` steps without; a block after the end or
+        a failure is skipped whole (its rows are zeros: not valid)."""
         key = (record_every, blocks)
         if key not in self._blocks and (found := self._from_cache(key)) is not None:
             self._blocks[key] = found
@@ -322,18 +325,25 @@ class CompiledEngine:
             P = ca.MX.sym("constants", len(self.constants))
             X1, row = self.step_function(X, P)
             X1 = _advanced(self.advance_function, record_every - 1)(X1, P)
-            busy = ca.Function("pfollow_busy", [X, P], [X1, row])
+            sample = ca.Function("pfollow_sample", [X, P], [X1, row])
+            group = samples_per_block(record_every)
+            if group > 1:  # a sample's steps are idle after the end or a failure
+                states, rows = sample.mapaccum("pfollow_samples", group)(X, ca.repmat(P, 1, group))
+                sample = ca.Function("pfollow_group", [X, P], [states[:, -1], rows])
+            busy = sample
             if self.use_compiler is False or find_compiler() is None:
                 # on the virtual machine one flat SX function per block runs about 15 %
                 # faster than the fold of calls (generated C is indifferent, and 10x larger)
                 busy = busy.expand()
-            idle = ca.Function("pfollow_idle", [X, P], [X, ca.DM.zeros(row.shape)])
+            width = row.shape[0]
+            idle = ca.Function("pfollow_idle", [X, P], [X, ca.DM.zeros(width, group)])
             # a real branch in the generated code: blocks after the end or a failure are free
             maybe = ca.Function.if_else("pfollow_maybe", busy, idle)
             sl = self.layout.slices()
             active = ca.logic_and(X[sl["status"]] == 0, X[sl["i"]] <= X[sl["n"]])
             block = ca.Function("pfollow_block", [X, P], list(maybe(active, X, P)))
-            blocks_out = block.mapaccum("pfollow_blocks", blocks)(X, ca.repmat(P, 1, blocks))
+            n_blocks = max(1, blocks // group)
+            blocks_out = block.mapaccum("pfollow_blocks", n_blocks)(X, ca.repmat(P, 1, n_blocks))
             chunk = ca.Function("pfollow_chunk", [X, P], list(blocks_out))
             self._blocks[key] = built = build(chunk, self.use_compiler)
             self._keep(key, built)
@@ -407,7 +417,8 @@ class CompiledEngine:
         # every recorded row goes straight into one table: the native code writes a chunk's
         # blocks at the cursor, whose valid rows (a prefix: after a failure or the end, the
         # blocks are idle) it then passes; room for one chunk past the last sample
-        capacity = n_steps // record_every + 1 + blocks
+        per_chunk = fn.size_out(1)[1]  # rows: blocks x samples per block
+        capacity = n_steps // record_every + 1 + per_chunk
         table = np.zeros((capacity, self.row_width))
         cursor = 0
         raise_held()  # a Ctrl-C while the functions were built ends the run here
@@ -415,7 +426,7 @@ class CompiledEngine:
             with interruptible():
                 while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
                     state_in[:] = X
-                    written = table[cursor : cursor + blocks]
+                    written = table[cursor : cursor + per_chunk]
                     call.bind_output(1, written)
                     call()
                     X = np.atleast_2d(states)[-1].copy()  # mapaccum: every block's state
@@ -490,6 +501,18 @@ class CompiledEngine:
             return as_simulation_error(exc, t)
         reasons = "; ".join(msg for bit, msg in STEP_HEALTH_BITS.items() if code & bit)
         return SimulationError(t, f"{reasons} (compiled engine; the Pinocchio engine disagrees)")
+
+
+SAMPLE_GROUP_STEPS = 16
+"""About how many steps one block of the chunk takes when every step or every few are
+recorded: a block's fixed cost in the generated code (the branch that skips blocks after the
+end, the state it hands on) is then shared by several samples."""
+
+
+def samples_per_block(record_every: int) -> int:
+    """How many recorded samples one block of the chunk computes (1 from
+    :data:`SAMPLE_GROUP_STEPS` steps per sample on)."""
+    return max(1, SAMPLE_GROUP_STEPS // max(1, record_every))
 
 
 FOLD_LENGTH = 1000
