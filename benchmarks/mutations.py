@@ -108,8 +108,8 @@ MUTATIONS = (
              "rate = rate - kappa * (constant(self.Gamma, \"Gamma\") @ phi) * eps",
              "rate = rate - kappa * phi * eps", "tests/test_composite.py"),
     Mutation("Slotine-Li: the gravity-free copy's sign", "pfollow/engines/arm.py",
-             "zero = ca.DM.zeros(self.nv)\n        Cw = self.slotine_li_torque(q, v, w, zero, pi)",
-             "zero = ca.DM.zeros(self.nv)\n        Cw = -self.slotine_li_torque(q, v, w, zero, pi)",
+             "            Cw = self.slotine_li_torque(q, v, w, zero, pi)",
+             "            Cw = -self.slotine_li_torque(q, v, w, zero, pi)",
              "tests/test_engines_arm.py"),
 )  # fmt: skip
 
