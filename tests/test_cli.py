@@ -36,12 +36,12 @@ def test_the_parser_imports_nothing_heavy():
 def test_a_command_collects_garbage_rarely_and_restores_the_collector():
     """A command's imports leave some 10^5 long-lived objects; at Python's default threshold
     the collector walked them about 120 times before ``check`` began (0.03-0.04 s). During
-    :func:`pfollow.cli.main.main` it runs a hundred times more rarely, and afterwards the
+    :func:`pfollow.cli.command_line.main` it runs a hundred times more rarely, and afterwards the
     previous thresholds are back."""
     code = (
         "import gc, sys; before = gc.get_threshold(); runs = []; "
         "gc.callbacks.append(lambda phase, info: runs.append(1) if phase == 'start' else None); "
-        "from pfollow.cli.main import main; imported = len(runs); "
+        "from pfollow.cli.command_line import main; imported = len(runs); "
         f"status = main(['check', {str(CONFIG)!r}]); "
         "print(status, len(runs) - imported, gc.get_threshold() == before, file=sys.stderr)"
     )
@@ -152,7 +152,7 @@ def test_ctrl_c_after_the_command_ends_the_process_quietly():
     threading._shutdown) ends the process at once: exit status 130, the output kept, no
     traceback. Here the signal is sent right after the command returns, deterministically."""
     code = (
-        "import os, signal, sys, time; from pfollow.cli.main import entry; "
+        "import os, signal, sys, time; from pfollow.cli.command_line import entry; "
         f"sys.argv = ['pfollow', 'inspect', {str(ROOT / 'urdf' / 'rtr.urdf')!r}]; "
         "status = entry(); os.kill(os.getpid(), signal.SIGINT); time.sleep(5); "
         "print('not reached')"

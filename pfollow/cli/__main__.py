@@ -2,6 +2,6 @@
 
 import sys
 
-from .main import entry
+from . import entry
 
 sys.exit(entry())
