@@ -629,22 +629,20 @@ def test_only_distributeds_cancel_race_is_kept_from_the_log():
 
 
 def test_a_sweep_without_workers_says_so_and_stops_on_ctrl_c(tmp_path):
-    """A scheduler with no worker: the sweep says so after WORKERLESS_NOTICE seconds and
-    waits; Ctrl-C then ends it with exit status 130 and no traceback."""
-    from pfollow.study.sweep import WORKERLESS_NOTICE
-
+    """A scheduler with no worker: the sweep says so after --connect-timeout seconds (1 here)
+    and waits; Ctrl-C then ends it with exit status 130 and no traceback."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     scheduler = _start_scheduler(port)
     try:
         path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.2, 0.4]}})
         cmd = [sys.executable, "-m", "pfollow.cli", "sweep", str(path), "-o",
-               str(tmp_path / "out"), "--scheduler", address]  # fmt: skip
+               str(tmp_path / "out"), "--scheduler", address, "--connect-timeout", "1"]  # fmt: skip
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         lines: queue.Queue = queue.Queue()
         reader = threading.Thread(target=lambda: [lines.put(x) for x in proc.stderr], daemon=True)
         reader.start()
-        seen, deadline = [], time.monotonic() + WORKERLESS_NOTICE + 30
+        seen, deadline = [], time.monotonic() + 1 + 30
         while not any("no worker is connected" in x for x in seen):  # the notice, then Ctrl-C
             assert time.monotonic() < deadline and proc.poll() is None, seen
             with contextlib.suppress(queue.Empty):

@@ -115,12 +115,15 @@ def test_mesh_robot_page(ur5_recording, tmp_path):
     """The UR5's meshes ship with example-robot-data and are embedded in the page."""
     # 12 s played at real time; the meshes take a few seconds to load, so compare late frames
     # (the arm turns by about 0.7 rad about its base between them)
+    # (a quarter of the usual window: software WebGL draws the meshes at a third less cost;
+    # measured 9976 and 2540 changed pixels at the full and the quarter size)
     page = export_html(load_recording(ur5_recording), tmp_path / "ur5.html", speed=1.0)
     assert page.stat().st_size < 20e6
-    a = browser.screenshot(page.as_uri(), tmp_path / "a.png", 4000)
-    b = browser.screenshot(page.as_uri(), tmp_path / "b.png", 10000)
+    size = (browser.SIZE[0] // 2, browser.SIZE[1] // 2)
+    a = browser.screenshot(page.as_uri(), tmp_path / "a.png", 4000, size)
+    b = browser.screenshot(page.as_uri(), tmp_path / "b.png", 10000, size)
     assert a.std() > 20 and browser.colour_pixels(a, AMBER) > 5
-    assert browser.changed_pixels(a, b).sum() > 2000  # the meshes move
+    assert browser.changed_pixels(a, b).sum() > 500  # the meshes move
 
 
 def test_paper_run_page_is_a_few_mb(tmp_path_factory, tmp_path):

@@ -52,7 +52,8 @@ def _cluster_options(parser, folder: str, resume: str) -> None:
     )
     parser.add_argument(
         "--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="SECONDS",
-        help=f"how long --scheduler may take to answer (default {CONNECT_TIMEOUT:g} s)",
+        help=f"how long --scheduler may take to answer, and a sweep waits with no worker "
+        f"before it says so (default {CONNECT_TIMEOUT:g} s)",
     )  # fmt: skip
     parser.add_argument("--resume", action="store_true", help=resume)
 

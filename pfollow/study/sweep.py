@@ -40,8 +40,6 @@ from .spec import Sweep, with_values
 
 LOG = "results.jsonl"
 TABLE = ("results.csv", "results.parquet")
-WORKERLESS_NOTICE = 10.0
-"""How long [s] a sweep waits with no worker before it says so."""
 TABLE_INTERVAL = 2.0
 """The longest time [s] the results tables lag behind the log during a sweep."""
 
@@ -231,7 +229,8 @@ def run_sweep(
     ``scheduler``: the address of a running Dask scheduler instead. ``progress(done, total)``
     is called as runs finish (None: a bar where someone sees it, :mod:`pfollow.progress`);
     ``announce`` receives the cluster's description; ``connect_timeout`` [s] is how long a
-    ``scheduler`` may take to answer."""
+    ``scheduler`` may take to answer, and how long the sweep waits with no worker before it
+    says so."""
     cluster = (workers, scheduler, connect_timeout)
     if progress is not None:
         return _run_sweep(sweep, folder, cluster, resume, progress, announce)
@@ -273,7 +272,7 @@ def _run_sweep(sweep, folder, cluster, resume, progress, announce) -> SweepSumma
             _end_with_newline(folder / LOG)  # a line cut by a crash takes no row with it
             last_table = time.perf_counter()
             with (folder / LOG).open("a") as log:
-                for future in _as_completed(client, futures, address):
+                for future in _as_completed(client, futures, address, cluster[2]):
                     try:
                         row = future.result()
                     except Exception as exc:  # a bug or a lost worker: a row, not the end
@@ -414,8 +413,8 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
-def _as_completed(client, futures: list, address: str):
-    """The futures as they finish; while none finishes for :data:`WORKERLESS_NOTICE` seconds
+def _as_completed(client, futures: list, address: str, notice: float):
+    """The futures as they finish; while none finishes for ``notice`` seconds
     and the scheduler has no worker, say so once on stderr (the sweep waits for a worker to
     join: Ctrl-C stops it, and --resume goes on later)."""
     from distributed import wait  # deferred, the study extra may be missing; start-up
@@ -423,7 +422,7 @@ def _as_completed(client, futures: list, address: str):
     pending, told = set(futures), False
     while pending:
         try:
-            finished, pending = wait(pending, timeout=WORKERLESS_NOTICE,
+            finished, pending = wait(pending, timeout=notice,
                                      return_when="FIRST_COMPLETED")  # fmt: skip
         except TimeoutError:
             if not told and not client.scheduler_info().get("workers"):
