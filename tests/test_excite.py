@@ -18,6 +18,17 @@ from pfollow.model.identifiability import base_parameters
 from pfollow.model.identification import filtered_motion, identify_base
 
 EXAMPLES = ROOT / "configs" / "examples"
+DESIGNS: dict[str, object] = {}
+"""The designed excitation of each example, made once per test process: the design is most
+of a test's time, and the tests that read one share it (one xdist group)."""
+
+
+def _design(example: str):
+    if example not in DESIGNS:
+        DESIGNS[example] = excitation_config(
+            str(EXAMPLES / f"{example}.yaml"), "excite", periods=2, starts=1, seed=1, compare=True
+        )
+    return DESIGNS[example]
 
 
 def _noisy_identification(result, model, seed=3):
@@ -30,14 +41,14 @@ def _noisy_identification(result, model, seed=3):
     return identify_base(model, [filtered_motion(result.t, q, v, u)], base_parameters(model))
 
 
+@pytest.mark.xdist_group("designs")
 @pytest.mark.parametrize("example", ["ur5_payload", "panda_payload"])
 def test_the_designed_run_identifies_the_base_parameters(example, tmp_path):
     """Condition number at least 10x below the helix run's of the same 20 s; every base
     parameter of the payload plant within 1 % of its value, or within 3 standard deviations
     where the noise allows no better (the truth's zeros and the smallest combinations: at
     most three parameters)."""
-    source = EXAMPLES / f"{example}.yaml"
-    made = excitation_config(str(source), "excite", periods=2, starts=1, seed=1, compare=True)
+    made = _design(example)
     assert made.design.condition_number * 10 < made.helix_condition_number
     path = tmp_path / "excite.yaml"
     path.write_text(yaml.safe_dump(made.config, sort_keys=False))
@@ -94,11 +105,11 @@ def _final_path_error(source, overrides) -> float:
     return float(np.linalg.norm(result.e_xi[-1, 1:]))
 
 
+@pytest.mark.xdist_group("designs")
 def test_identify_reads_the_excitation_run(tmp_path):
     """The recording of the written config is what identify reads: well conditioned, and its
     own torques predicted (noise-free: the fit itself)."""
-    source = EXAMPLES / "ur5_payload.yaml"
-    made = excitation_config(str(source), "excite", periods=1, starts=1, seed=2)
+    made = _design("ur5_payload")
     path = tmp_path / "excite.yaml"
     path.write_text(yaml.safe_dump(made.config, sort_keys=False))
     rec = tmp_path / "excite.h5"
