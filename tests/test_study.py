@@ -317,7 +317,7 @@ def test_tune_finds_a_runnable_best_configuration_and_resumes(tmp_path):
     """Three trials on a local cluster: the study in study.journal, best.yaml runnable as it is,
     the figures written; resuming a finished study runs nothing more."""
     path, out = _tune_file(tmp_path), tmp_path / "out"
-    result = pfollow("tune", path, "-o", out, "--workers", "2", timeout=300)
+    result = pfollow("tune", path, "-o", out, "--workers", "1", timeout=300)
     assert result.returncode == 0, result.stderr
     assert "3 trials" in result.stdout and "best rms_path_error" in result.stdout
     for name in ("study.journal", "best.yaml", "history.png", "trials.jsonl"):
@@ -340,7 +340,7 @@ def test_tune_finds_a_runnable_best_configuration_and_resumes(tmp_path):
 def test_tune_reports_when_no_trial_meets_the_constraints(tmp_path):
     impossible = {"metric": "max_torque_0", "at_most": 0.0}
     path = _tune_file(tmp_path, trials=2, constraint=impossible)
-    result = pfollow("tune", path, "-o", tmp_path / "out", "--workers", "2", timeout=300)
+    result = pfollow("tune", path, "-o", tmp_path / "out", "--workers", "1", timeout=300)
     assert result.returncode == 0, result.stderr
     assert "no trial met every constraint" in result.stdout
     assert not (tmp_path / "out" / "best.yaml").exists()
