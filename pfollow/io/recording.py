@@ -257,10 +257,11 @@ def write_output(path: Path, write: Callable[[IO[bytes]], object], what: str) ->
         raise OutputError(f"{path}: cannot write {what} ({_why(exc)})") from None
 
 
-def _hdf5_bytes(recording: Recording, compression: str = "none") -> bytes:
+def _hdf5_bytes(recording: Recording, compression: str = "none") -> memoryview:
     """The recording as the bytes of an HDF5 file (written in memory, so that a disk fault
     reaches Python as an OSError and never the HDF5 library mid-write), its series stored as
-    ``compression`` says (:data:`COMPRESSIONS`)."""
+    ``compression`` says (:data:`COMPRESSIONS`); a view of the memory file's own buffer (no
+    copy of a file that may be hundreds of MB)."""
     packed = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
     filters = packed if compression == "gzip" else {}
     buffer = io.BytesIO()
@@ -308,7 +309,7 @@ def _hdf5_bytes(recording: Recording, compression: str = "none") -> bytes:
         seal = _seal(zlib.crc32(view[SEAL_SIZE:]))
     buffer.seek(0)
     buffer.write(seal)
-    return buffer.getvalue()
+    return buffer.getbuffer()
 
 
 def _seal(crc: int) -> bytes:
