@@ -18,12 +18,15 @@ from .path.curves import PathPoint
 
 __all__ = [
     "KINEMATIC_OUTPUTS",
+    "MARGIN_OUTPUTS",
     "Arm",
     "KinematicReference",
     "Output",
     "PlantArm",
     "ReferenceExpressions",
     "StageOutputs",
+    "margin_order",
+    "margins_below",
     "output_shape",
     "point_outputs",
 ]
@@ -144,6 +147,27 @@ named ``margin_<name>``; the controller refuses a state where one is below
 ``singular_tolerance``."""
 
 MARGIN_PREFIX = "margin_"
+
+MARGIN_OUTPUTS = tuple(o.name for o in KINEMATIC_OUTPUTS if o.name.startswith(MARGIN_PREFIX))
+"""The singularity margins' lines of :data:`KINEMATIC_OUTPUTS`, in the table's order: every
+engine's health check and the exported controller's status read them from here, so a new
+margin is one line (with a default that is healthy, for the stages that do not compute it)."""
+
+
+def margin_order(preferred: tuple[str, ...]) -> tuple[str, ...]:
+    """Every margin's name (without the prefix): a stage's ``preferred`` order first (which
+    of two failing margins its error names), then the table's others."""
+    names = tuple(n[len(MARGIN_PREFIX) :] for n in MARGIN_OUTPUTS)
+    return (*preferred, *(n for n in names if n not in preferred))
+
+
+def margins_below(outputs: dict, tolerance) -> Any:
+    """1 where any margin among ``outputs`` (by name, CasADi expressions) is below
+    ``tolerance``, else 0."""
+    below: Any = ca.SX(0)
+    for name in MARGIN_OUTPUTS:
+        below = ca.logic_or(below, outputs[name] < tolerance)
+    return below
 
 
 def output_shape(output: Output, nv: int, task: int) -> tuple[int, ...]:

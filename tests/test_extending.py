@@ -114,8 +114,12 @@ def test_both_engines_run_the_new_dynamic_law():
 
 
 NEW_OUTPUT = """    Output("tool_speed", (), "m/s", "the tool's speed |J v|", True, float("nan")),
+    Output("margin_reach", (), "-", "a test's margin, singular from t = 0.4 s", False, 1.0),
 """
-NEW_EXPRESSION = "            tool_speed=ca.norm_2(J @ v),\n"
+NEW_EXPRESSION = (
+    "            tool_speed=ca.norm_2(J @ v),\n"
+    "            margin_reach=ca.if_else(t < 0.4, 1.0, 0.0),\n"
+)
 RUN_WITH_THE_NEW_OUTPUT = f"""
 import sys, numpy as np, pfollow, yaml
 from pfollow.io.config import parse_config
@@ -142,7 +146,13 @@ for kind, build in stages.items():
     for engine in ("pinocchio", "compiled"):
         e = build(["simulation.duration=0.5", f"simulation.engine={{engine}}"])
         result = e.run(progress=None)
-        assert result.ok and result.engine.name == engine, (kind, engine, result.message)
+        assert result.engine.name == engine, (kind, engine)
+        if kind == "path":  # the new margin, from the table: refused at t = 0.4 s, named
+            assert result.status == "failed" and "'reach'" in result.message, result.message
+            assert type(result.error).__name__ == "SingularConfiguration", result.error
+            assert abs(result.error.time - 0.4) < 2e-3, (engine, result.error.time)
+        else:  # the table's default margin is healthy
+            assert result.ok, (kind, engine, result.message)
         if kind == "path":  # the stage that computes it: |J v| on Pinocchio
             speed = [np.linalg.norm(e.model.jacobian_position_world_aligned(q) @ v)
                      for q, v in zip(result.q, result.v)]
@@ -158,10 +168,13 @@ print("ok", pfollow.__file__)
 def test_a_new_kinematic_output_is_one_line_and_its_expression(tmp_path):
     """docs/extending.md's recipe, on a copy of the package: one line in
     interface.KINEMATIC_OUTPUTS (with a default) and its expression in the position task's
-    ``symbolic`` alone. Every registered stage kind (path, pose, joint trajectory) then runs
-    on both engines: the position task's records, buffers, rows, result and recording file
-    carry the value (checked against |J v| on Pinocchio), the others the table's default
-    (NaN), and a recording written before the line existed reads it as NaN. Without a
+    ``symbolic`` alone, for an output and for a singularity margin. Every registered stage
+    kind (path, pose, joint trajectory) then runs on both engines: the position task's
+    records, buffers, rows, result and recording file carry the value (checked against |J v|
+    on Pinocchio), the others the table's default (NaN), and a recording written before the
+    line existed reads it as NaN; the new margin is enforced where it falls below the
+    tolerance (the run fails there on both engines, the error naming it) and its healthy
+    default lets the other stages run. Without a
     default and without the expression, the stage's record refuses to be built."""
     import shutil
     import subprocess

@@ -60,8 +60,9 @@ class KinematicStage:
 
     task_dimension = 3
     margin_order: tuple[str, ...] = ("jacobian", "path")
-    """The singularity margins (the outputs ``margin_<name>``), in the order they are
-    checked."""
+    """The singularity margins this stage names first, in the order they are checked (the
+    outputs ``margin_<name>``; the table's others after them,
+    :func:`pfollow.interface.margin_order`)."""
     Kp = Gain()
     """The task-error gain [1/s] (read-only; assign a new one)."""
 
@@ -137,6 +138,12 @@ class KinematicStage:
         return coordinates(self.curve.symbolic_frame(s), p)
 
 
+def margin_message(margin: str, value: float) -> str:
+    """What :class:`~pfollow.exceptions.SingularConfiguration` says of a margin a stage has
+    no words of its own for (a line ``margin_<name>`` added to the kinematic outputs)."""
+    return f"the singularity margin {margin!r} is {value:.3g}, below the singular tolerance"
+
+
 class KinematicController(KinematicStage):
     """theta_dot_ref = J^-1 P^-1 (xi_dot_d - Kp e_xi - R), e_xi = xi - xi_d (eq. 27).
 
@@ -190,6 +197,8 @@ class KinematicController(KinematicStage):
         """What :class:`SingularConfiguration` says when ``margin`` is ``value`` at xi."""
         if margin == "jacobian":
             return f"the arm's position Jacobian J is singular (|det J|/prod|J_i| = {value:.3g})"
+        if margin != "path":
+            return margin_message(margin, value)
         return (
             f"P is singular in the {self.kinematics.name!r} form (margin {value:.3g}; "
             f"q2 = {xi[1]:.3g} m)"

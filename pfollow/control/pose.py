@@ -15,6 +15,7 @@ from .kinematic import (
     ORTHOGONAL,
     KinematicStage,
     jacobian_ratio,
+    margin_message,
     solve_rate,
 )
 
@@ -77,6 +78,8 @@ class PoseKinematicController(KinematicStage):
         """What :class:`SingularConfiguration` says when ``margin`` is ``value`` at xi."""
         if margin == "jacobian":
             return f"the 6-D task Jacobian is singular (|det A|/prod|A_i| = {value:.3g})"
+        if margin != "path":
+            return margin_message(margin, value)
         return f"the tool is at a centre of curvature of the path (h = {value:.3g})"
 
     def symbolic(self, arm: Arm, t, q, v, s) -> ReferenceExpressions:

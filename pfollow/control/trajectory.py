@@ -30,7 +30,7 @@ from ..interface import Arm, ReferenceExpressions
 from ..model.fourier_trajectory import FourierTrajectory
 from ..model.robot import Robot
 from ..path.timing import TimingLaw, TimingSample
-from .kinematic import KinematicStage
+from .kinematic import KinematicStage, margin_message
 
 __all__ = ["JointTrajectoryController"]
 
@@ -93,7 +93,7 @@ class JointTrajectoryController(KinematicStage):
     symbolic_planned_arc_length = symbolic_desired_arc_length
 
     def singularity_message(self, margin: str, value: float, xi) -> str:
-        return f"margin {margin} is {value:.3g}"  # (never: the joint-space law has none)
+        return margin_message(margin, value)
 
     def symbolic(self, arm: Arm, t, q, v, s) -> ReferenceExpressions:
         """The reference as CasADi expressions of the symbols t, q, v (s is unused)."""

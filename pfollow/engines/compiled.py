@@ -8,7 +8,7 @@ the generated code. Between chunks Python updates the progress bar and sees Ctrl
 interrupted run keeps every sample up to its last chunk.
 
 No exception can rise inside native code, so the state carries its health: every step
-computes a status code (:data:`STEP_HEALTH_BITS`) and the first unhealthy step freezes the state.
+computes a status code (:class:`StepHealth`) and the first unhealthy step freezes the state.
 The Python side then evaluates that step once more with the Pinocchio engine: if it raises,
 that is the run's error, the same the ``pinocchio`` engine raises at the same time; if it does
 not (its projection falls back to a sampled search, which native code cannot do), Python
@@ -26,6 +26,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import IntFlag
 from typing import TYPE_CHECKING, NamedTuple
 
 import casadi as ca
@@ -39,6 +40,7 @@ from ..exceptions import (
     SimulationError,
     as_simulation_error,
 )
+from ..interface import margins_below
 from ..interrupts import interruptible, raise_held
 from .arm import CheckedArms
 from .cascade import all_finite, controller_function
@@ -59,16 +61,32 @@ from .series import RECORDED_OUTPUTS
 if TYPE_CHECKING:
     from .pinocchio import PinocchioEngine
 
+
+class StepHealth(IntFlag):
+    """The health of a step of the compiled loop, the state's ``status``: 0 when healthy (not
+    the exported controller's sample status, :data:`pfollow.export.STATUS_BITS`, whose bits
+    mean other things). Which margin was singular, and why, the Pinocchio engine says when it
+    evaluates that step again (:meth:`CompiledEngine._error`)."""
+
+    PROJECTION = 1
+    """the projection onto the path did not converge"""
+    SINGULAR = 2
+    """a singularity margin (any line ``margin_<name>`` of the kinematic outputs) is below the
+    tolerance"""
+    COMMAND = 8
+    """the control torque or the controller state's rate is not finite"""
+    STATE = 16
+    """the state diverged (NaN or infinite, or a joint speed beyond MAX_JOINT_SPEED)"""
+
+
 STEP_HEALTH_BITS = {
-    1: "the projection onto the path did not converge",
-    2: "the position Jacobian J is singular",
-    4: "the path coordinates are singular (a centre of curvature)",
-    8: "the control torque or the controller state's rate is not finite",
-    16: "the state diverged (NaN or infinite, or a joint speed beyond MAX_JOINT_SPEED)",
+    StepHealth.PROJECTION: "the projection onto the path did not converge",
+    StepHealth.SINGULAR: "a singularity margin is below the tolerance",
+    StepHealth.COMMAND: "the control torque or the controller state's rate is not finite",
+    StepHealth.STATE: "the state diverged (NaN or infinite, or a joint speed beyond "
+    "MAX_JOINT_SPEED)",
 }
-"""The health of a step of the compiled loop; a sum of these bits, 0 when healthy (not the
-exported controller's sample status, :data:`pfollow.export.STATUS_BITS`, whose bits mean other
-things)."""
+"""What each :class:`StepHealth` bit says in an error."""
 
 
 @dataclass
@@ -247,13 +265,13 @@ class CompiledEngine:
         def evaluate(tt, qq, vv, xx, hint):
             args = {"t": tt, "q": qq, "v": vv, "x": xx, "s_hint": hint}
             out = controller.call({**args, "constants": controller_constants}, True, False)
-            bad_jacobian = out["margin_jacobian"] < tol
-            code = (1 - out["converged"]) + 2 * bad_jacobian + 4 * (out["margin_path"] < tol)
+            code = int(StepHealth.PROJECTION) * (1 - out["converged"])
+            code = code + int(StepHealth.SINGULAR) * margins_below(out, tol)
             return out["s"], out, code
 
         s, out, code = evaluate(t, q, v, x, s_hint)
         u, rate, s_dot = out["u"], out["x_rate"], out["s_dot"]
-        code = code + 8 * (1 - all_finite(ca.vertcat(u, rate)))
+        code = code + int(StepHealth.COMMAND) * (1 - all_finite(ca.vertcat(u, rate)))
         acc = plant.symbolic(plant_arm, t, q, v, u)
         flags = plant.symbolic_event_flags(q, u)
 
@@ -301,7 +319,7 @@ class CompiledEngine:
             moved(warm_start(s, s_dot, dt), s_hint),
             i + ca.logic_or(advance, done),
             n,
-            ca.if_else(failed, ca.if_else(code != 0, code, 16), status),
+            ca.if_else(failed, ca.if_else(code != 0, code, int(StepHealth.STATE)), status),
             *[moved(new, X[sl[name]]) for name, new in counters],
         )  # fmt: skip
         parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v}
@@ -432,7 +450,7 @@ class CompiledEngine:
                     X = np.atleast_2d(states)[-1].copy()  # mapaccum: every block's state
                     cursor += int(np.count_nonzero(written[:, 0] == 1.0))
                     code = int(X[sl["status"]][0])
-                    if code and not code & 8:  # refused or diverged: Pinocchio says why, when
+                    if code and not code & StepHealth.COMMAND:  # refused, diverged: Pinocchio says
                         X, extra, error = self._handover(X, record_every)
                         handovers += 1
                         if cursor and len(extra):  # the sample both engines recorded, once
@@ -490,10 +508,11 @@ class CompiledEngine:
         sl = self.layout.slices()
         dt = self.settings.dt
         t = X[sl["i"]][0] * dt
-        if code == 16:
-            return NonFiniteState(t + dt, STEP_HEALTH_BITS[16], self.settings.likely_cause())
-        if code == 8:
-            return NonFiniteState(t, STEP_HEALTH_BITS[8])
+        if code == StepHealth.STATE:
+            message = STEP_HEALTH_BITS[StepHealth.STATE]
+            return NonFiniteState(t + dt, message, self.settings.likely_cause())
+        if code == StepHealth.COMMAND:
+            return NonFiniteState(t, STEP_HEALTH_BITS[StepHealth.COMMAND])
         q, v, x = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["x"]].copy()
         try:
             self.pinocchio().evaluate(t, q, v, x, float(X[sl["s"]][0]))

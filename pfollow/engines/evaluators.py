@@ -23,7 +23,7 @@ from ..exceptions import (
     SingularConfiguration,
 )
 from ..interface import KINEMATIC_OUTPUTS as OUTPUTS
-from ..interface import KinematicReference, Output
+from ..interface import KinematicReference, Output, margin_order, margins_below
 from ..model.robot import polarised
 from .cascade import all_finite, kinematic_outputs, reference_symbols
 from .codegen import build
@@ -188,8 +188,9 @@ class KinematicFunction:
         if regressor_velocities:
             outs["velocity_plus"], outs["velocity_minus"] = polarised(v, outs["theta_dot_ref"])
         tol = stage.singular_tolerance
-        healthy = ca.logic_and(outs["converged"], outs["margin_jacobian"] >= tol)
-        outs["kinematic_healthy"] = ca.logic_and(healthy, outs["margin_path"] >= tol)
+        outs["kinematic_healthy"] = ca.logic_and(
+            outs["converged"], ca.logic_not(margins_below(outs, tol))
+        )
         used = arm.used(outs.values(), KINEMATIC_QUANTITIES)
         inputs = {"t": t, "q": q, "v": v, "s_hint": s_hint, **governed}
         inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
@@ -223,7 +224,7 @@ class KinematicFunction:
         if not B["converged"][0]:  # Newton from the hint failed: search, then once more
             B["s_hint"][0] = stage.search_foot_point(B["p"], s_hint)
             self._function()
-        for margin in stage.margin_order:
+        for margin in margin_order(stage.margin_order):
             value = float(B[f"margin_{margin}"][0])
             if not value >= stage.singular_tolerance:
                 raise SingularConfiguration(t, stage.singularity_message(margin, value, B["xi"]))

@@ -20,6 +20,7 @@ from ..constants import constant, lift_constants
 from ..engines.arm import CheckedArms
 from ..engines.cascade import all_finite, controller_function
 from ..exceptions import InvalidParameter, ProjectionError
+from ..interface import margins_below
 
 STATUS_BITS = {
     1: ("PROJECTION_NOT_CONVERGED", "the projection onto the path did not converge"),
@@ -126,7 +127,7 @@ def controller_export(
     tol = ctl.kinematic.singular_tolerance
     input_ok = all_finite(ca.vertcat(t, q, v, x, hint, P, period))
     output_ok = all_finite(ca.vertcat(u, rate))
-    ill = ca.logic_or(out["margin_jacobian"] < tol, out["margin_path"] < tol)
+    ill = margins_below(out, tol)
     step = s_dot * period  # the foot point's predicted move, trusted within the window
     window = ctl.kinematic.projection_window
     status = (1 - out["converged"]) + 2 * ill + 4 * (1 - input_ok) + 8 * limited
