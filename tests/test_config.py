@@ -71,9 +71,12 @@ def test_wrong_type():
 
 def test_missing_key_and_bad_choice():
     data = paper_config_dict()
-    del data["simulation"]["q0"]
-    with pytest.raises(ConfigError, match="simulation.q0: required"):
+    del data["simulation"]["duration"]
+    with pytest.raises(ConfigError, match="simulation.duration: required"):
         parse_config(data)
+    data = paper_config_dict()
+    del data["simulation"]["q0"]  # optional: pfollow finds one (tests/test_start.py)
+    assert parse_config(data).simulation.q0 is None
     data = paper_config_dict()
     data["simulation"]["integrator"] = "rk45"
     with pytest.raises(ConfigError, match="simulation.integrator.*'rk4' or 'euler'"):

@@ -65,6 +65,8 @@ def _run_command(args) -> int:
     out = check_output_path(args.output or config.output.path or f"runs/{experiment.name}.h5")
     _stability_warning(experiment)
     if not args.quiet:
+        if experiment.found_q0:
+            print(f"pfollow: {found_q0_line(experiment)}", file=sys.stderr)
         print(
             f"pfollow: running {experiment.name} ({config.simulation.duration:g} s simulated, "
             f"dt = {config.simulation.dt:g} s) -> {out}",
@@ -119,6 +121,15 @@ def _run_command(args) -> int:
         interrupts_now()
         serve(recording, announce=lambda msg: print(msg, flush=True))
     return 0 if result.ok else EXIT_FAILED
+
+
+def found_q0_line(experiment) -> str:
+    """What a command says of the q0 pfollow found (no ``simulation.q0`` given)."""
+    values = ", ".join(f"{x:.6g}" for x in experiment.q0)
+    return (
+        f"simulation.q0 not given: found [{values}] (the tool on the path's start, within the "
+        "joint limits; the recording's config names it)"
+    )
 
 
 def _save(recording, out: Path):
@@ -205,6 +216,8 @@ def cmd_check(args) -> int:
     bound = _stability_warning(experiment, strict=args.strict)
     plan = _plan_warnings(experiment, args.config, strict=args.strict)
     print(dump_config(experiment.config), end="")
+    if experiment.found_q0:
+        print(f"# {found_q0_line(experiment)}")
     print(f"# stability of the e_dot loop: {bound.describe()}")
     events = None if plan is None else len(plan.events)
     print(

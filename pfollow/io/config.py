@@ -175,7 +175,7 @@ class SimulationConfig(Section):
     control: Literal["continuous", "sampled"] = "continuous"
     engine: Literal["auto", "compiled", "pinocchio"] = "auto"
     compiler: Literal["auto", "required", "none"] = "auto"
-    q0: list[float]
+    q0: list[float] | None = None
     v0: list[float] | None = None
     s0: float = 0.0
 

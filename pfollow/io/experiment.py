@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from dataclasses import fields as dataclass_fields
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from .. import schema
@@ -37,6 +38,7 @@ from ..path.curves import (
 )
 from ..path.timing import TimingLaw
 from ..planning.feasibility import SINGULARITY_THRESHOLD, PathPlan, default_limits, plan_path
+from ..planning.start import start_on_path
 from ..progress import progress_bar
 from ..schema import BuildContext
 from ..simulation.excitation import excitation_of
@@ -64,6 +66,10 @@ class Experiment:
     parametrization: Parametrization | None
     q0: np.ndarray
     """The initial configuration (size nq)."""
+    found_q0: bool = False
+    """Whether pfollow found q0 (no ``simulation.q0`` given: the inverse kinematics onto the
+    path's start, :func:`pfollow.planning.start.start_on_path`); the resolved configuration
+    then names it."""
 
     @property
     def name(self) -> str:
@@ -210,7 +216,13 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path | None = Non
         kinematic = _path_stage(config, model, curve, _timing(config))
     timing = kinematic.timing
     sim = config.simulation
-    q0 = initial_configuration(model, sim.q0)
+    found_q0 = sim.q0 is None
+    if found_q0:
+        with config_keys("simulation"):
+            q0 = _start_configuration(kinematic, sim.s0)
+        sim.q0 = q0.tolist()  # the resolved config (and so the recording) names the q0 used
+    else:
+        q0 = initial_configuration(model, sim.q0)
     with config_keys("timing"):
         timing.prepare(kinematic, q0, sim.s0, sim.dt)
     with config_keys("controller.dynamic", names="controller.dynamic.unknown"):
@@ -231,7 +243,16 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path | None = Non
         )  # fmt: skip
         simulator.plan(sim.duration, config.output.record_every)
     experiment = Experiment(
-        config, model, plant, curve, timing, controller, simulator, parametrization, q0
+        config,
+        model,
+        plant,
+        curve,
+        timing,
+        controller,
+        simulator,
+        parametrization,
+        q0,
+        found_q0,
     )
     simulator.failure_cause = experiment.explain_failure
     return experiment
@@ -307,6 +328,23 @@ def _trajectory_stage(
         trajectory = FourierTrajectory(tc.period, *coefficients)
     with config_keys("controller.kinematic", trajectory="trajectory.centre"):
         return JointTrajectoryController(model, trajectory, Kp=kin_cfg.Kp)
+
+
+def _start_configuration(kinematic: KinematicStage, s0: float) -> np.ndarray:
+    """q0 where none is given: a joint trajectory's q_d(0); for a path, the inverse kinematics
+    onto the point the stage asks at t = 0 (s_d(0); ``s0`` for a timing law fitted to q0's
+    foot point, the time-optimal and governed laws), within the joint limits."""
+    trajectory = getattr(kinematic, "trajectory", None)
+    if trajectory is not None:
+        return np.asarray(trajectory.sample(0.0)[0][0], float)
+    timing, curve = kinematic.timing, kinematic.curve
+    fitted = type(timing).prepare is not TimingLaw.prepare
+    s = float(s0)
+    if not fitted:  # s_d(0) of a law of time alone
+        t = ca.SX.sym("t")
+        s = float(ca.Function("pfollow_s_d", [t], [kinematic.symbolic_desired_arc_length(t).s])(0))
+    s = min(max(s, curve.s_min), curve.s_max)
+    return start_on_path(kinematic, s).q0
 
 
 def initial_configuration(robot: Robot, values) -> np.ndarray:

@@ -1,0 +1,103 @@
+"""Where a run starts when its configuration gives no ``simulation.q0`` (issue 33, item 5):
+the inverse kinematics onto the path's start, within the joint limits.
+
+The target is what the kinematic stage asks at t = 0: the tool at p_d = r(s) + q2d U1 + q3d U2
+(the desired offsets in the normal plane), with s = s_d(0), the path frame's orientation for a
+6-D task too (the stage's own ``orientation_error``, log3(R_d^T R)). A timing law fitted to the
+start (time-optimal, governed: they start at q0's foot point) starts at ``simulation.s0``. The
+residual is written from the stage's outputs (:data:`pfollow.interface.KINEMATIC_OUTPUTS`), so
+every stage that gives them is served alike, and solved by bounded least squares
+(``scipy.optimize.least_squares``, its Jacobian by automatic differentiation) from the
+robot's reference configuration: the middle of its joint limits (0 for a joint without).
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import NamedTuple
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..engines.arm import SymbolicArm
+from ..exceptions import InvalidParameter
+from ..model.robot import Robot
+from ..path.timing import Polynomial
+
+__all__ = ["START_TOLERANCE", "StartConfiguration", "reference_configuration", "start_on_path"]
+
+START_TOLERANCE = 1e-9
+"""The largest residual [m, rad] of a start configuration that counts as on the path."""
+
+
+class StartConfiguration(NamedTuple):
+    """The start found."""
+
+    q0: np.ndarray
+    """The configuration [rad, m] (nq values)."""
+    s: float
+    """The arc length [m] of the path point it reaches."""
+    residual: float
+    """|p - p_d| and |log3(R_d^T R)| at q0, the larger [m, rad]."""
+
+
+def reference_configuration(robot: Robot) -> np.ndarray:
+    """The middle of each joint's position limits; a joint without finite limits (a
+    continuous one) at its neutral value."""
+    model = robot.model
+    lower, upper = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
+    q = np.asarray(robot.neutral(), float).copy()
+    bounded = np.isfinite(lower) & np.isfinite(upper) & (upper - lower < 1e10)
+    q[bounded] = 0.5 * (lower[bounded] + upper[bounded])
+    return q
+
+
+def start_on_path(stage, s: float, reference: np.ndarray | None = None) -> StartConfiguration:
+    """The configuration within the joint limits nearest ``reference`` (by default
+    :func:`reference_configuration`) that puts the tool where ``stage`` asks at the path's
+    arc length ``s`` [m]. Raises :class:`InvalidParameter` about ``q0`` when none is within
+    :data:`START_TOLERANCE`."""
+    robot: Robot = stage.robot
+    if robot.nq != robot.nv:
+        raise InvalidParameter(
+            "finding a start needs an arm without continuous joints; give it", name="q0"
+        )
+    reference = reference_configuration(robot) if reference is None else reference
+    at_s = copy.copy(stage)  # the same stage, s_d held at s (a law fitted to q0 needs q0)
+    at_s.timing = Polynomial([float(s)])
+    arm = SymbolicArm(robot)
+    t, sym_s = ca.SX.sym("t"), ca.SX.sym("s")
+    q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+    ref = at_s.symbolic(arm, t, q, v, sym_s)
+    offsets = ca.vertcat(0.0, *getattr(stage, "offsets", (0.0, 0.0)))
+    error = ref.p - ref.r - ref.rotation @ offsets
+    if stage.task_dimension == 6:
+        error = ca.vertcat(error, ref.orientation_error)
+    parts = ca.Function("pfollow_start_parts", [t, q, v, sym_s], [error, ca.jacobian(error, q)])
+    rest = np.zeros(robot.nv)
+
+    def function(x):  # at t = 0, at rest, at the path point s
+        return parts(0.0, x, rest, float(s))
+
+    model = robot.model
+    lower = np.maximum(np.asarray(model.lowerPositionLimit, float), -1e10)
+    upper = np.minimum(np.asarray(model.upperPositionLimit, float), 1e10)
+    x0 = np.clip(reference, lower, upper)
+    fit = least_squares(
+        lambda x: np.asarray(function(x)[0]).ravel(),
+        x0,
+        jac=lambda x: np.asarray(function(x)[1]),
+        bounds=(lower, upper),
+        xtol=1e-15, ftol=1e-15, gtol=1e-15,
+    )  # fmt: skip
+    e = np.asarray(function(fit.x)[0]).ravel()
+    residual = max(float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])) if e.size > 3 else 0)
+    if not residual <= START_TOLERANCE:
+        raise InvalidParameter(
+            f"none given, and no configuration within the joint limits puts the tool at the "
+            f"path's start (s = {s:.4g} m; the closest is {residual * 1e3:.3g} mm off); give "
+            "one",
+            name="q0",
+        )
+    return StartConfiguration(fit.x, float(s), residual)
