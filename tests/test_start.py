@@ -8,10 +8,11 @@ import pytest
 import yaml
 from conftest import ROOT, pfollow
 
+from pfollow import Robot
 from pfollow.io.config import parse_config, read_yaml
 from pfollow.io.experiment import build_experiment
 from pfollow.io.recording import load_recording, recording_from_result, save_recording
-from pfollow.planning.start import reference_configuration, start_on_path
+from pfollow.planning.start import reference_configuration, srdf_posture, start_on_path
 
 CONFIGS = ROOT / "configs"
 
@@ -61,6 +62,36 @@ def test_the_start_is_the_nearest_to_the_reference():
     assert found.residual < 1e-12 and found.s == 0.0
     p = stage.robot.tool_position(found.q0)
     np.testing.assert_allclose(p, stage.curve.position(0.0), atol=1e-9)
+
+
+def test_the_reference_is_the_srdfs_posture_where_one_is_shipped(tmp_path):
+    """The Panda ships panda.srdf beside its URDF: its "default" group_state, for the joints
+    the locked model keeps; the UR5's URDF has none of its name: the middle of the limits; an
+    SRDF written beside a copy of the RTR's URDF is read (its first group_state, no
+    "default")."""
+    locked = {"panda_joint3": 0.0, "panda_joint5": 0.0, "panda_joint6": 1.8, "panda_joint7": 0.785,
+              "panda_finger_joint1": 0.02, "panda_finger_joint2": 0.02}  # fmt: skip
+    panda = Robot.from_example("panda", "panda_hand_tcp", locked)
+    assert srdf_posture(panda)["panda_joint4"] == pytest.approx(-2.35619)
+    np.testing.assert_allclose(reference_configuration(panda), [0.0, -0.785398, -2.35619])
+    ur5 = Robot.from_example("ur5", "tool0")
+    assert srdf_posture(ur5) == {}
+    model = ur5.model
+    np.testing.assert_allclose(
+        reference_configuration(ur5), (model.lowerPositionLimit + model.upperPositionLimit) / 2
+    )
+    (tmp_path / "urdf").mkdir()
+    (tmp_path / "srdf").mkdir()
+    urdf = tmp_path / "urdf" / "rtr.urdf"
+    urdf.write_text((ROOT / "urdf" / "rtr.urdf").read_text())
+    (tmp_path / "srdf" / "rtr.srdf").write_text(
+        '<robot name="rtr"><group_state name="up" group="arm">'
+        '<joint name="joint2" value="0.7"/><joint name="joint3" value="1.2"/>'
+        "</group_state></robot>"
+    )
+    rtr = Robot.from_urdf(urdf, "tool")
+    assert srdf_posture(rtr) == {"joint2": 0.7, "joint3": 1.2}
+    assert reference_configuration(rtr)[1:].tolist() == [0.7, 1.2]
 
 
 def test_a_joint_trajectory_starts_at_its_first_point():

@@ -8,13 +8,16 @@ start (time-optimal, governed: they start at q0's foot point) starts at ``simula
 residual is written from the stage's outputs (:data:`pfollow.interface.KINEMATIC_OUTPUTS`), so
 every stage that gives them is served alike, and solved by bounded least squares
 (``scipy.optimize.least_squares``, its Jacobian by automatic differentiation) from the
-robot's reference configuration: the middle of its joint limits (0 for a joint without).
+robot's reference configuration: the SRDF's named posture where one is shipped beside the
+URDF, else the middle of its joint limits (the neutral value for a joint without).
 """
 
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 from typing import NamedTuple
+from xml.etree import ElementTree
 
 import casadi as ca
 import numpy as np
@@ -25,7 +28,10 @@ from ..exceptions import InvalidParameter
 from ..model.robot import Robot
 from ..path.timing import Polynomial
 
-__all__ = ["START_TOLERANCE", "StartConfiguration", "reference_configuration", "start_on_path"]
+__all__ = [
+    "START_TOLERANCE", "StartConfiguration", "reference_configuration", "srdf_posture",
+    "start_on_path",
+]  # fmt: skip
 
 START_TOLERANCE = 1e-9
 """The largest residual [m, rad] of a start configuration that counts as on the path."""
@@ -43,14 +49,48 @@ class StartConfiguration(NamedTuple):
 
 
 def reference_configuration(robot: Robot) -> np.ndarray:
-    """The middle of each joint's position limits; a joint without finite limits (a
-    continuous one) at its neutral value."""
+    """Where the search for a start begins: the SRDF's named posture where the robot ships
+    one (:func:`srdf_posture`), for the joints it names; elsewhere the middle of each joint's
+    position limits, and a joint without finite limits at its neutral value."""
     model = robot.model
     lower, upper = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
     q = np.asarray(robot.neutral(), float).copy()
     bounded = np.isfinite(lower) & np.isfinite(upper) & (upper - lower < 1e10)
     q[bounded] = 0.5 * (lower[bounded] + upper[bounded])
+    for name, value in srdf_posture(robot).items():
+        if model.existJointName(name):
+            joint = model.joints[model.getJointId(name)]
+            if joint.nq == 1:
+                q[joint.idx_q] = value
     return q
+
+
+def srdf_posture(robot: Robot) -> dict[str, float]:
+    """The joint values of the SRDF's named posture (its ``group_state`` "default", else its
+    first) where the robot's URDF has an SRDF beside it, as example-robot-data and ROS
+    description packages lay them out (``<package>/srdf/<name>.srdf`` for
+    ``<package>/urdf/<name>.urdf``); empty where there is none."""
+    if robot.urdf_path is None:
+        return {}
+    urdf = Path(robot.urdf_path)
+    srdf = urdf.parent.parent / "srdf" / f"{urdf.stem}.srdf"
+    if not srdf.is_file():
+        return {}
+    try:
+        root = ElementTree.parse(srdf).getroot()
+    except ElementTree.ParseError:
+        return {}
+    states = root.findall("group_state")
+    chosen = next((g for g in states if g.get("name") == "default"), states[0] if states else None)
+    if chosen is None:
+        return {}
+    out = {}
+    for joint in chosen.findall("joint"):
+        try:
+            out[str(joint.get("name"))] = float(str(joint.get("value")).split()[0])
+        except ValueError:
+            continue
+    return out
 
 
 def start_on_path(stage, s: float, reference: np.ndarray | None = None) -> StartConfiguration:
