@@ -111,6 +111,15 @@ MUTATIONS = (
              "            Cw = self.slotine_li_torque(q, v, w, zero, pi)",
              "            Cw = -self.slotine_li_torque(q, v, w, zero, pi)",
              "tests/test_engines_arm.py"),
+    Mutation("margins: the table's last margin skipped", "pfollow/interface.py",
+             "    for name in MARGIN_OUTPUTS:\n", "    for name in MARGIN_OUTPUTS[:-1]:\n",
+             "tests/test_simulation.py"),
+    Mutation("margin summary: Weyl's bound halved", "pfollow/model/pseudo_inertia.py",
+             "    spread = spread * (1 + 1e-12)", "    spread = 0.5 * spread * (1 + 1e-12)",
+             "tests/test_pseudo_inertia.py"),
+    Mutation("start: the desired offsets ignored", "pfollow/planning/start.py",
+             "    error = ref.p - ref.r - ref.rotation @ offsets", "    error = ref.p - ref.r",
+             "tests/test_start.py"),
 )  # fmt: skip
 
 

@@ -50,6 +50,20 @@ def test_the_start_found_is_on_the_path_within_the_limits(relative, tmp_path):
     np.testing.assert_array_equal(rec.q[0], q0)
 
 
+def test_the_start_keeps_the_desired_offsets():
+    """With offsets (q2d, q3d) = (0.05, -0.03) m the run starts at xi = (s_d(0), q2d, q3d):
+    e_xi(0) = 0 to 1e-9, the tool 5.8 cm from the path."""
+    path = CONFIGS / "paper" / "linear_one_param.yaml"
+    data = read_yaml(path)
+    del data["simulation"]["q0"]
+    data["controller"]["kinematic"]["offsets"] = [0.05, -0.03]
+    data["simulation"].update({"duration": 0.05, "engine": "pinocchio"})
+    result = build_experiment(parse_config(data, str(path)), path.parent).run(progress=None)
+    assert result.ok, result.message
+    np.testing.assert_allclose(result.xi[0, 1:], [0.05, -0.03], atol=1e-9)
+    assert np.abs(result.e_xi[0]).max() < 1e-9
+
+
 def test_the_start_is_the_nearest_to_the_reference():
     """From the middle of the limits the fit ends at the RTR's elbow branch nearest it; from a
     reference on the other branch it ends on that one (the same point, another q)."""
