@@ -83,12 +83,13 @@ COMPOSITE = ROOT / "configs" / "examples" / "ur5_payload_composite.yaml"
 GOVERNED = ROOT / "configs" / "examples" / "ur5_governed.yaml"
 GOVERNED_SEGMENT = ROOT / "configs" / "examples" / "ur5_governed_line.yaml"
 GOVERNED_SPLINE = ROOT / "configs" / "examples" / "rtr_spline_governed.yaml"
+GUARDED = ROOT / "configs" / "examples" / "ur5_payload_guarded.yaml"
 
 
 @pytest.mark.parametrize(
     "path",
     [PAPER_CONFIGS / "robust_friction.yaml", UR5_POSE, COMPOSITE, GOVERNED, GOVERNED_SEGMENT,
-     GOVERNED_SPLINE],
+     GOVERNED_SPLINE, GUARDED],
     ids=lambda p: p.stem,
 )  # fmt: skip
 def test_closed_loop_with_the_plant_reproduces_the_run(path, tmp_path):

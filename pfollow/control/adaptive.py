@@ -19,6 +19,7 @@ from ..model.parametrization import (
 from ..schema import DynamicSection, GainValue, register
 from .base import DynamicController
 from .gains import Gain, gain_matrix
+from .guard import AdaptationGuard, GuardConfig
 
 
 class AdaptiveController(DynamicController):
@@ -34,6 +35,8 @@ class AdaptiveController(DynamicController):
         initial_estimates: a_hat(0): k values (default zeros), or ``"nominal"`` for the values
             in the controller's model (e.g. the arm without its unknown payload).
         backstepping: see :class:`DynamicController`.
+        guard: projection, dead zone and leakage on d a_hat/dt
+            (:class:`~pfollow.control.guard.AdaptationGuard`; None: eq. (37) as it is).
     """
 
     Gamma = Gain()
@@ -46,6 +49,7 @@ class AdaptiveController(DynamicController):
         Gamma=None,
         initial_estimates: Sequence[float] | None = None,
         backstepping: bool = False,
+        guard: AdaptationGuard | None = None,
     ):
         super().__init__(parametrization.model, Kd, backstepping)
         self.parametrization = parametrization
@@ -77,9 +81,35 @@ class AdaptiveController(DynamicController):
                 name="initial_estimates",
             )
         self._a0 = a0
+        self.guard = guard if guard is not None and guard.active and k else None
+        """The guard on the estimates' rate (None: none)."""
+        self.resolved_guard = (  # the guard's box and layers on these estimates
+            None
+            if self.guard is None
+            else self.guard.resolve(
+                self.estimate_names, parametrization.model_values, a0, self.Gamma
+            )
+        )
 
     def initial_estimates(self) -> np.ndarray:
         return self._a0.copy()
+
+    def symbolic(self, arm, q, v, ref, x) -> tuple:
+        """(u, d x/dt): :meth:`DynamicController.symbolic` on the estimates x[:k], the
+        law's other terms (:meth:`symbolic_extension`), then the guard on d a_hat/dt."""
+        k = self.n_estimates
+        a_hat = x[:k]
+        u, rate = super().symbolic(arm, q, v, ref, a_hat)
+        rate, internal = self.symbolic_extension(arm, q, v, ref, x, u, rate)
+        if self.resolved_guard is not None:
+            rate = self.resolved_guard.symbolic_rate(rate, a_hat, v - ref.theta_dot_ref)
+        return u, ca.vertcat(rate, internal) if self.state_names else rate
+
+    def symbolic_extension(self, arm, q, v, ref, x, u, rate) -> tuple:
+        """(d a_hat/dt, d z/dt): a subclass's additions to eq. (37)'s ``rate`` and the rate
+        of its internal states z = x[k:] (:attr:`state_names`), at the torque ``u``; here
+        ``rate`` unchanged and no internal state."""
+        return rate, ca.DM.zeros(0)
 
     def symbolic_model_torque(self, arm, q, v, ref, a_hat, e_dot):
         """Eq. (36) with Y1 = d tau / d a_hat, and eq. (37) as -Gamma Y1^T e_dot by reverse-
@@ -107,6 +137,8 @@ class AdaptiveConfig(DynamicSection):
     unknowns (:class:`~pfollow.model.parametrization.FrictionParameters`)."""
     friction_smoothing: float = Field(0.0, ge=0)
     """eps [rad/s]: the Coulomb column tanh(v / eps); 0: sign(v)."""
+    guard: GuardConfig | None = None
+    """Projection, dead zone and leakage (:mod:`pfollow.control.guard`)."""
 
 
 def adaptive_arguments(c, model) -> dict:
@@ -121,6 +153,7 @@ def adaptive_arguments(c, model) -> dict:
         Gamma=c.Gamma,
         initial_estimates=c.initial_estimates,
         backstepping=c.backstepping,
+        guard=None if getattr(c, "guard", None) is None else c.guard.build(),
     )
 
 

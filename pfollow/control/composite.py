@@ -54,14 +54,15 @@ class CompositeAdaptiveController(AdaptiveController):
         filter_bandwidth: lambda, the power filter's bandwidth [1/s], > 0.
         prediction_gain: kappa >= 0, the weight of the prediction error [1/W]; 0 gives the
             plain law.
-        Kd, Gamma, initial_estimates, backstepping: as :class:`AdaptiveController`.
+        Kd, Gamma, initial_estimates, backstepping, guard: as :class:`AdaptiveController`.
     """
 
     def __init__(
         self, parametrization, Kd=None, Gamma=None, initial_estimates=None,
         backstepping: bool = False, filter_bandwidth: float = 5.0, prediction_gain: float = 1.0,
+        guard=None,
     ):  # fmt: skip
-        super().__init__(parametrization, Kd, Gamma, initial_estimates, backstepping)
+        super().__init__(parametrization, Kd, Gamma, initial_estimates, backstepping, guard)
         for name, value, low in (("filter_bandwidth", filter_bandwidth, 0.0),
                                  ("prediction_gain", prediction_gain, None)):  # fmt: skip
             value = float(value)
@@ -119,13 +120,13 @@ class CompositeAdaptiveController(AdaptiveController):
             )
         return D[list(self._dissipative)] if self._dissipative else ca.SX.zeros(0)
 
-    def symbolic(self, arm, q, v, ref, x) -> tuple:
-        """(u, d x / dt) for the state x = (a_hat, F, F0, P, G): the module's law, with G the
-        filtered dissipation regressor of the friction estimates (empty without them)."""
+    def symbolic_extension(self, arm, q, v, ref, x, u, rate) -> tuple:
+        """(d a_hat/dt, d z/dt) for the state x = (a_hat, F, F0, P, G): the module's law,
+        with G the filtered dissipation regressor of the friction estimates (empty without
+        them)."""
         k, d = self.n_estimates, len(self._dissipative)
         a_hat, F, F0, P = x[:k], x[k : 2 * k], x[2 * k], x[2 * k + 1]
         G = x[2 * k + 2 : 2 * k + 2 + d]
-        u, rate = super().symbolic(arm, q, v, ref, a_hat)
         E0, E1 = self._energy_terms(arm, q, v)
         lam = constant(self.filter_bandwidth, "filter_bandwidth")
         kappa = constant(self.prediction_gain, "prediction_gain")
@@ -139,7 +140,7 @@ class CompositeAdaptiveController(AdaptiveController):
         filters = [lam * (E1 - F), lam * (E0 - F0), lam * (ca.dot(v, u) - P)]
         if d:
             filters.append(lam * (self._dissipation_terms(v) - G))
-        return u, ca.vertcat(rate, *filters)
+        return rate, ca.vertcat(*filters)
 
     def initial_internal_state(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """F(0) = E1, F0(0) = E0 at the initial state (so that y_hat(0) = y(0) = 0 for the

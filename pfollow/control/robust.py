@@ -13,6 +13,7 @@ from ..exceptions import InvalidParameter
 from ..schema import DynamicSection, GainValue, PerJoint, register
 from .adaptive import AdaptiveController, adaptive_arguments
 from .gains import Gain, nonnegative_vector
+from .guard import GuardConfig
 
 
 class RobustController(AdaptiveController):
@@ -42,8 +43,9 @@ class RobustController(AdaptiveController):
         Gamma=None,
         initial_estimates=None,
         backstepping: bool = False,
+        guard=None,
     ):
-        super().__init__(parametrization, Kd, Gamma, initial_estimates, backstepping)
+        super().__init__(parametrization, Kd, Gamma, initial_estimates, backstepping, guard)
         nv = parametrization.model.nv
         self.Ks = nonnegative_vector(Ks, nv, "Ks")
         if np.any(self.Ks <= 0.0):
@@ -88,6 +90,8 @@ class RobustConfig(DynamicSection):
     scales: list[float] | None = None
     Gamma: GainValue | None = None
     initial_estimates: list[float] | Literal["nominal"] | None = None
+    guard: GuardConfig | None = None
+    """Projection, dead zone and leakage (:mod:`pfollow.control.guard`)."""
 
 
 register(

@@ -32,11 +32,12 @@ def config_keys(section: str, **renames: str):
         raise
     except PfollowError as exc:
         text = exc.render(PARAMETER_KEYS)
-        # a name that is a key already (``plant.torque_limits``) stays as it is
+        # a name that is a key already (``plant.torque_limits``) stays as it is; one dotted
+        # within the section (``guard.dead_zone``) is prefixed like a plain parameter
         if (
             isinstance(exc, InvalidParameter)
             and exc.names
-            and all(name.isidentifier() for name in exc.names)
+            and all(name.split(".")[0] not in ExperimentConfig.model_fields for name in exc.names)
         ):
             keys = (renames.get(n, f"{section}.{n}") for n in exc.names)
             text = exc.renamed(keys, PARAMETER_KEYS)
