@@ -1,7 +1,8 @@
 """The pinocchio engine: the simulation loop stepped in Python, the arm's quantities from
 Pinocchio, the stages' algebra from their expressions (:mod:`.evaluators`): per step the
 controller, then the plant's applied torque (limits, disturbance); ``pin.aba`` gives the
-acceleration.
+acceleration, or MuJoCo steps the plant over the period
+(:class:`~pfollow.model.mujoco_plant.MujocoStepper`, ``plant.physics: mujoco``).
 """
 
 from __future__ import annotations
@@ -79,6 +80,9 @@ class PinocchioEngine:
             self.builds.append(self._euler.build)
         """How each function came to run."""
         self._plant_model, self._plant_data = robot.model, robot.model.createData()
+        physics = plant.physics
+        self._mujoco = None if physics is None else physics.stepper(robot, settings.dt)
+        """MuJoCo's step of the plant (``plant.physics: mujoco``), else None: Pinocchio's."""
         self.estimates = len(ctl.estimate_names)
         """How many of the state's entries are the estimates (recorded)."""
         self.shapes = row_shapes(robot.nq, robot.nv, self.estimates)
@@ -127,6 +131,11 @@ class PinocchioEngine:
         """One step from the evaluated state (t, q, v, x): (q, v, x) after it."""
         settings, B = self.settings, self.buffers
         dt = settings.dt
+        if self._mujoco is not None:  # MuJoCo's integrator, the applied torque held
+            q_new, v_new = self._mujoco.step(q, v, B["applied_torque"])
+            x_new = x + dt * B["x_rate"]
+            self._check(t + dt, q_new, v_new, x_new)
+            return q_new, v_new, x_new
         if settings.integrator == "euler":  # q, v, x and the rate are in the buffers
             B["acceleration"][:] = pin.aba(
                 self._plant_model, self._plant_data, q, v, B["applied_torque"]

@@ -153,6 +153,14 @@ class PlantRobotConfig(Section):
         return self
 
 
+class MujocoConfig(Section):
+    """``plant.mujoco``: MuJoCo's integrator and step (with ``plant.physics: mujoco``)."""
+
+    integrator: Literal["RK4", "implicitfast", "Euler"] = "RK4"
+    timestep: float | None = Field(None, gt=0)
+    """MuJoCo's step [s], a divisor of simulation.dt; null: simulation.dt."""
+
+
 class PlantConfig(Section):
     """The true robot: the controller's model (or ``robot``, an arm of its own) plus a payload
     and a structural disturbance."""
@@ -166,6 +174,10 @@ class PlantConfig(Section):
         Field(description="'urdf', 'none' or a list of limits, one per joint [N m, N]"),
     ] = "none"
     joint_limits: Literal["urdf", "none"] = "urdf"
+    physics: Literal["pinocchio", "mujoco"] = "pinocchio"
+    """What integrates the true arm: Pinocchio's forward dynamics with the engine's
+    integrator, or MuJoCo (``plant.mujoco``; sampled control)."""
+    mujoco: MujocoConfig | None = None
 
 
 class SimulationConfig(Section):

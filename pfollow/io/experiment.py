@@ -30,6 +30,7 @@ from ..model.disturbances import (
     ViscousFriction,
 )
 from ..model.fourier_trajectory import FourierTrajectory
+from ..model.mujoco_plant import MujocoPhysics
 from ..model.parametrization import Parametrization
 from ..model.plant import Plant
 from ..model.robot import Robot
@@ -44,7 +45,7 @@ from ..schema import BuildContext
 from ..simulation.excitation import excitation_of
 from ..simulation.simulator import SimulationResult, Simulator
 from .builders import build_curve, config_keys, load_robot, plant_robot
-from .config import ConfigError, ExperimentConfig, TrajectoryConfig, load_config
+from .config import ConfigError, ExperimentConfig, MujocoConfig, TrajectoryConfig, load_config
 from .keys import PARAMETER_KEYS
 from .recorded_files import recorded_config
 
@@ -414,9 +415,24 @@ def build_plant(config: ExperimentConfig, model: Robot, base_dir: str | Path = "
                 )
             )
     disturbance = None if not terms else terms[0] if len(terms) == 1 else DisturbanceSum(terms)
+    physics = None
+    if pc.physics == "mujoco":
+        m = pc.mujoco or MujocoConfig.model_validate({})
+        with config_keys("plant"):
+            physics = MujocoPhysics(m.integrator, m.timestep)
+            physics.substeps(config.simulation.dt)  # refused here, not when the run starts
+    elif pc.mujoco is not None:
+        raise ConfigError(
+            "plant.mujoco: set for MuJoCo's integrator, but plant.physics is "
+            "'pinocchio'; set plant.physics: mujoco or remove plant.mujoco"
+        )
     with config_keys("plant"):
         return Plant(
-            robot, disturbance, torque_limits=pc.torque_limits, joint_limits=pc.joint_limits
+            robot,
+            disturbance,
+            torque_limits=pc.torque_limits,
+            joint_limits=pc.joint_limits,
+            physics=physics,
         )
 
 

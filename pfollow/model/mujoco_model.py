@@ -1,5 +1,5 @@
-"""The robot as a MuJoCo model: an independent physics engine for the plant (issue 34's first
-step; the plant that steps it comes next).
+"""The robot as a MuJoCo model: an independent physics engine for the plant
+(:mod:`pfollow.model.mujoco_plant` steps it).
 
 :func:`mujoco_model` writes the kinematic tree of a :class:`~pfollow.model.Robot`'s Pinocchio
 model (so its locked joints and any payload are already in it) into an ``MjSpec`` body by
@@ -26,7 +26,13 @@ import pinocchio as pin
 from ..exceptions import MissingExtra, UnsupportedRobot
 from .robot import SUPPORTED_JOINTS, Robot
 
-__all__ = ["INERTIA_BOUND", "MASS_BOUND", "mujoco_configuration", "mujoco_model"]
+__all__ = [
+    "INERTIA_BOUND",
+    "MASS_BOUND",
+    "mujoco_configuration",
+    "mujoco_model",
+    "pinocchio_configuration",
+]
 
 MASS_BOUND = 1e-9
 """The least body mass MuJoCo is given [kg] (``compiler.boundmass``)."""
@@ -34,7 +40,7 @@ INERTIA_BOUND = 1e-12
 """The least principal inertia MuJoCo is given [kg m^2] (``compiler.boundinertia``)."""
 
 
-def _mujoco() -> Any:
+def load_mujoco() -> Any:
     try:
         import mujoco  # deferred, start-up: and the mujoco extra may be missing
     except ImportError:
@@ -63,7 +69,7 @@ def mujoco_model(robot: Robot, timestep: float = 0.001) -> Any:
     """The ``mujoco.MjModel`` of ``robot`` (its Pinocchio model: locked joints and payload
     included), gravity as Pinocchio's, ``timestep`` [s] as MuJoCo's step; no geometry, no
     contacts. Joints, bodies and degrees of freedom in Pinocchio's order."""
-    mujoco = _mujoco()
+    mujoco = load_mujoco()
     model = robot.model
     spec = mujoco.MjSpec()
     spec.compiler.boundmass = MASS_BOUND
@@ -109,4 +115,19 @@ def mujoco_configuration(robot: Robot, q: np.ndarray) -> np.ndarray:
         joint = model.joints[i]
         a, b = joint.idx_q, joint.idx_v
         out[b] = np.arctan2(q[a + 1], q[a]) if joint.nq == 2 else q[a]
+    return out
+
+
+def pinocchio_configuration(robot: Robot, qpos: np.ndarray) -> np.ndarray:
+    """Pinocchio's configuration q of MuJoCo's ``qpos`` (:func:`mujoco_configuration`
+    inverted): (cos, sin) of a continuous joint's angle, the value itself for the others."""
+    model, qpos = robot.model, np.asarray(qpos, float)
+    out = np.empty(model.nq)
+    for i in range(1, model.njoints):
+        joint = model.joints[i]
+        a, b = joint.idx_q, joint.idx_v
+        if joint.nq == 2:
+            out[a], out[a + 1] = np.cos(qpos[b]), np.sin(qpos[b])
+        else:
+            out[a] = qpos[b]
     return out

@@ -13,6 +13,7 @@ from ..constants import constant
 from ..exceptions import InvalidParameter
 from .disturbances import Disturbance
 from .limits import per_joint_limits, position_limits
+from .mujoco_plant import MujocoPhysics
 from .robot import Robot
 
 
@@ -26,6 +27,10 @@ class Plant:
             limit per joint [N m, N]; the applied torque is clip(u, -limit, limit).
         joint_limits: ``"urdf"`` to watch the URDF's finite position limits (reported as
             the ``beyond_limits`` event, not enforced), None or ``"none"`` not to.
+        physics: None to integrate the rigid-body dynamics with Pinocchio (``pin.aba``, the
+            engine's integrator), or a :class:`~pfollow.model.mujoco_plant.MujocoPhysics` to
+            step them with MuJoCo (sampled control only; the applied torque held over each
+            control period).
     """
 
     def __init__(
@@ -34,8 +39,11 @@ class Plant:
         disturbance: Disturbance | None = None,
         torque_limits: str | Sequence[float] | None = None,
         joint_limits: str | None = None,
+        physics: MujocoPhysics | None = None,
     ):
         self.robot = robot
+        self.physics = physics
+        """None (Pinocchio) or the :class:`~pfollow.model.mujoco_plant.MujocoPhysics`."""
         self.disturbance = disturbance
         self._model = robot.model
         self._data = robot.model.createData()

@@ -186,6 +186,18 @@ class Simulator:
             raise InvalidParameter(f"{control!r} is not one of {CONTROL_MODES}", name="control")
         if engine not in ENGINES:
             raise InvalidParameter(f"{engine!r} is not one of {ENGINES}", name="engine")
+        if plant.physics is not None and control != "sampled":
+            raise InvalidParameter(
+                f"{control!r}: a MuJoCo plant steps its own integrator with the torque held over "
+                "each control period, so the control must be 'sampled'",
+                name="control",
+            )
+        if plant.physics is not None and engine == "compiled":
+            raise InvalidParameter(
+                "'compiled' does not step a MuJoCo plant yet (its C loop would call MuJoCo's "
+                "library); 'pinocchio' or 'auto' steps it, the controller from its expressions",
+                name="engine",
+            )
         self.plant = plant
         self.controller = controller
         self.engine = engine
@@ -320,6 +332,9 @@ class Simulator:
         symbolic form, or an arm the symbolic model does not match, selects pinocchio and
         the reason is kept in the result's ``engine.fallback``."""
         if self.engine == "pinocchio" or self._fallback:
+            return None
+        if self.plant.physics is not None:
+            self._fallback = "the MuJoCo plant steps on the pinocchio engine"
             return None
         if self._compiled is None:
             try:
