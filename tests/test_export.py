@@ -108,6 +108,23 @@ def test_closed_loop_with_the_plant_reproduces_the_run(path, tmp_path):
     assert np.all(loop["status"] == 0) and np.ptp(rec.q, axis=0).max() > 1e-3
 
 
+def test_closed_loop_on_mujoco_s_c_library_reproduces_the_python_run(tmp_path):
+    """The export in a C loop with MuJoCo's C library, as the wheel ships it (the UR5 example
+    with its unknown payload on ``plant.physics: mujoco``, 1 kHz): the Python run on the
+    MuJoCo plant (the pinocchio engine calling MuJoCo's Python binding) to 1e-9, although the
+    estimates and the torques move by far more."""
+    payload = ROOT / "configs" / "examples" / "ur5_payload.yaml"
+    exp, rec = recorded(payload, 1.0, [*SAMPLED, "plant.physics=mujoco"])
+    export = write_export(exp, tmp_path / "e", with_plant=True)
+    assert (tmp_path / "e" / "pfollow_plant.mjb").is_file() and export.plant_flags
+    loop = closed_loop(export, len(rec.t))
+    for key in ("q", "v", "u"):
+        np.testing.assert_allclose(loop[key], getattr(rec, key), rtol=0, atol=1e-9)
+    estimates = rec.a_hat.reshape(len(rec.t), -1)
+    np.testing.assert_allclose(loop["x"], estimates, rtol=0, atol=1e-9)
+    assert np.ptp(estimates, axis=0).max() > 1e-3 and np.all(loop["status"] == 0)
+
+
 def test_bad_input_returns_a_status_under_sanitizers(tmp_path):
     """NaN and infinite inputs and a state far off the path: a status word, finite torques,
     the estimates held, and no report from AddressSanitizer or UBSan."""

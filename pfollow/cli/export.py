@@ -31,7 +31,8 @@ def add_export_c(sub) -> None:
     )  # fmt: skip
     export.add_argument(
         "--with-plant", action="store_true",
-        help="also write NAME_plant.[ch], the simulated arm, for closed-loop tests on a PC",
+        help="also write NAME_plant.[ch], the simulated arm, for closed-loop tests on a PC "
+        "(with plant.physics: mujoco, MuJoCo's C library on NAME_plant.mjb)",
     )  # fmt: skip
     export.add_argument(
         "--unhealthy-torque", default="auto", choices=["auto", "clip", "zero", "raw"],

@@ -49,10 +49,11 @@ class ReplayCheck:
 
 def compile_harness(
     export: Export, harness: str, out: Path, flags=STRICT_FLAGS, sources: tuple[str, ...] = (),
-    cc: str | None = None,
+    cc: str | None = None, link: tuple[str, ...] = (),
 ) -> Path:  # fmt: skip
     """Compile the harness ``harness`` (a template of ``templates/``) with the export's
-    sources into ``out`` (with ``cc``, default the system's compiler); raises
+    sources into ``out`` (with ``cc``, default the system's compiler; ``link``: more
+    arguments, a library's); raises
     :class:`EngineError` without a C compiler or when the build fails (its first error
     line)."""
     cc = cc or find_compiler()
@@ -63,7 +64,7 @@ def compile_harness(
     source = out.parent / f"{out.name}.c"
     source.write_text(Template(text).safe_substitute(fields))
     files = [str(export.folder / f"{export.name}.c"), *sources, str(source)]
-    cmd = [cc, *flags, f"-I{export.folder}", *files, "-lm", "-o", str(out)]
+    cmd = [cc, *flags, f"-I{export.folder}", *files, *link, "-lm", "-o", str(out)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         lines = [ln for ln in (proc.stderr or proc.stdout).splitlines() if "error" in ln]
@@ -165,7 +166,9 @@ def closed_loop(export: Export, steps: int, flags=STRICT_FLAGS) -> dict[str, np.
     nq, nv, na = ctl.nq, ctl.nv, len(ctl.initial_state)
     plant = str(export.folder / f"{export.name}_plant.c")
     with tempfile.TemporaryDirectory(prefix="pfollow-loop-") as tmp:
-        exe = compile_harness(export, "closed_loop.c", Path(tmp) / "loop", flags, (plant,))
+        exe = compile_harness(
+            export, "closed_loop.c", Path(tmp) / "loop", flags, (plant,), link=export.plant_flags
+        )
         out = Path(tmp) / "out.bin"
         proc = subprocess.run([str(exe), str(steps), str(out)], capture_output=True, text=True)
         if proc.returncode != 0:

@@ -20,6 +20,7 @@ import numpy as np
 from .. import __version__
 from ..engines.arm import CheckedArms
 from ..exceptions import InvalidParameter
+from ..model.mujoco_model import load_mujoco, mujoco_library
 from .function import HOLDING, STATUS_BITS, ControllerExport, controller_export
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
@@ -40,6 +41,9 @@ class Export:
     controller: ControllerExport
     plant: bool
     """Whether ``NAME_plant.[ch]`` (the simulated arm, for closed-loop tests) were written."""
+    plant_flags: tuple[str, ...] = ()
+    """What a build of ``NAME_plant.c`` adds to the compiler's command: for a MuJoCo plant,
+    the wheel's header folder, its shared library and the run-time path to it."""
 
     @property
     def prefix(self) -> str:
@@ -91,18 +95,72 @@ def write_export(
         "CMakeLists.txt": _template("CMakeLists.txt", fields),
         "README.md": _readme(ctl, name, config),
     }
+    plant_flags: tuple[str, ...] = ()
     if with_plant:
-        plant = plant_function(experiment, f"{P}plant_eval")
-        plant_fields = {**fields, **_work(plant), "FUNCTION": f"{P}plant_eval"}
+        physics = experiment.simulator.plant.physics
+        if physics is None:
+            plant = plant_function(experiment, f"{P}plant_eval")
+            template, extra = "plant.c", dict[str, str]()
+        else:
+            plant = applied_torque_function(experiment, f"{P}plant_eval")
+            mjb = folder.absolute() / f"{name}_plant.mjb"
+            extra, plant_flags = _mujoco_plant(experiment, mjb)
+            template = "mujoco_plant.c"
+        plant_fields = {**fields, **_work(plant), "FUNCTION": f"{P}plant_eval", **extra}
         files[f"{name}_plant.h"] = _template("plant.h", plant_fields)
         files[f"{name}_plant.c"] = _source(plant, f"{name}_plant", f'#include "{name}_plant.h"\n')
-        files[f"{name}_plant.c"] += _template("plant.c", plant_fields)
+        files[f"{name}_plant.c"] += _template(template, plant_fields)
     written = []
     for filename, text in files.items():
         path = folder / filename
         path.write_text(text)
         written.append(path)
-    return Export(folder, name, tuple(written), ctl, with_plant)
+    if plant_flags:
+        written.append(folder / f"{name}_plant.mjb")
+    return Export(folder, name, tuple(written), ctl, with_plant, plant_flags)
+
+
+def applied_torque_function(experiment, name: str) -> ca.Function:
+    """The plant's applied torque (t, q, v, u) -> tau: the command after the torque limits,
+    minus the disturbance (:meth:`~pfollow.model.plant.Plant.symbolic_applied_torque`), which
+    a MuJoCo plant holds over the period."""
+    plant = experiment.simulator.plant
+    robot = plant.robot
+    t, u = ca.SX.sym("t"), ca.SX.sym("u", robot.nv)
+    q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+    tau = plant.symbolic_applied_torque(t, q, v, u)
+    return ca.Function(name, [t, q, v, u], [tau], ["t", "q", "v", "u"], ["tau"], {"cse": True})
+
+
+def _mujoco_plant(experiment, mjb: Path) -> tuple[dict, tuple[str, ...]]:
+    """Write the MuJoCo model of the plant (integrator and timestep as configured) to
+    ``mjb``; the template's fields (the steps per period, the configuration's maps between
+    Pinocchio's q and MuJoCo's qpos) and the compiler's flags for MuJoCo's C library."""
+    sim = experiment.simulator
+    plant = sim.plant
+    stepper = plant.physics.stepper(plant.robot, sim.dt)
+    mjb.parent.mkdir(parents=True, exist_ok=True)
+    load_mujoco().mj_saveModel(stepper.model, str(mjb), None)
+    model = plant.robot.model
+    to_qpos, from_qpos = [], []
+    for i in range(1, model.njoints):
+        joint = model.joints[i]
+        a, b = joint.idx_q, joint.idx_v
+        if joint.nq == 2:  # a continuous joint: (cos, sin) in q, the angle in qpos
+            to_qpos.append(f"    d->qpos[{b}] = atan2(q[{a + 1}], q[{a}]);")
+            from_qpos.append(f"    q[{a}] = cos(d->qpos[{b}]);")
+            from_qpos.append(f"    q[{a + 1}] = sin(d->qpos[{b}]);")
+        else:
+            to_qpos.append(f"    d->qpos[{b}] = q[{a}];")
+            from_qpos.append(f"    q[{a}] = d->qpos[{b}];")
+    include, library = mujoco_library()
+    fields = {
+        "MJB": str(mjb),
+        "SUBSTEPS": str(stepper.substeps),
+        "TO_QPOS": "\n".join(to_qpos),
+        "FROM_QPOS": "\n".join(from_qpos),
+    }
+    return fields, (f"-isystem{include}", str(library), f"-Wl,-rpath,{library.parent}")
 
 
 def plant_function(experiment, name: str) -> ca.Function:

@@ -18,6 +18,7 @@ Needs the ``mujoco`` extra (``pip install "pfollow[mujoco]"``).
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,6 +31,7 @@ __all__ = [
     "INERTIA_BOUND",
     "MASS_BOUND",
     "mujoco_configuration",
+    "mujoco_library",
     "mujoco_model",
     "pinocchio_configuration",
 ]
@@ -46,6 +48,19 @@ def load_mujoco() -> Any:
     except ImportError:
         raise MissingExtra("a MuJoCo plant", "mujoco", ["mujoco"]) from None
     return mujoco
+
+
+def mujoco_library() -> tuple[Path, Path]:
+    """(the folder that holds ``mujoco/mujoco.h``, the shared library ``libmujoco.so.*``) of
+    the installed wheel, which ships both: what a C program that calls MuJoCo compiles and
+    links with."""
+    folder = Path(load_mujoco().__file__).parent
+    libraries = sorted(folder.glob("libmujoco.so*")) + sorted(folder.glob("libmujoco*.dylib"))
+    header = folder / "include" / "mujoco" / "mujoco.h"
+    if not libraries or not header.is_file():
+        raise MissingExtra("MuJoCo's C library and header (the wheel ships them)", "mujoco",
+                           ["mujoco"])  # fmt: skip
+    return header.parent.parent, libraries[0]
 
 
 def _joint_kind(model, i: int) -> tuple[str, np.ndarray]:

@@ -1,6 +1,6 @@
-/* The export in closed loop with the plant of the compiled engine (${NAME}_plant.c).
- * usage: closed_loop STEPS OUTPUT. From the configuration's q0 at rest, STEPS periods of:
- * the controller's sample, then the plant's semi-implicit Euler step under its torque.
+/* The export in closed loop with the simulated arm (${NAME}_plant.c: the compiled engine's
+ * plant, or MuJoCo's). usage: closed_loop STEPS OUTPUT. From the configuration's q0 at rest,
+ * STEPS periods of: the controller's sample, then the plant's period under its torque.
  * OUTPUT: STEPS rows of (t, q[NQ], v[NV], x[NX], u[NV], status), each before its step. */
 #include <stdio.h>
 #include <stdlib.h>
