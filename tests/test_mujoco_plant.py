@@ -66,7 +66,8 @@ def test_substeps_and_implicitfast_are_close_but_not_the_same():
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
-        (["plant.physics=mujoco"], "simulation.control: 'continuous': a MuJoCo plant steps its"),
+        (["plant.physics=mujoco"],
+         "simulation.control: 'continuous': with a MuJoCo plant the torque is held"),
         (["plant.physics=mujoco", "simulation.control=sampled", "simulation.engine=compiled"],
          "simulation.engine: 'compiled' does not step a MuJoCo plant yet"),
         (["plant.physics=mujoco", "simulation.control=sampled", "plant.mujoco.timestep=0.0003"],

@@ -251,6 +251,7 @@ def test_one_declaration_of_the_series():
     from pfollow import Recording, SimulationResult
     from pfollow.engines.events import JOINT_EVENTS
     from pfollow.engines.series import RECORDED
+    from pfollow.io.recording import MEASURED_SERIES
 
     names = {sr.name for sr in RECORDED}
     result_fields = {f.name for f in dataclasses.fields(SimulationResult)}
@@ -260,9 +261,10 @@ def test_one_declaration_of_the_series():
         f.name for f in dataclasses.fields(SimulationResult) if f.type.startswith("np.ndarray")
     }
     events = {key for e in JOINT_EVENTS for key in (e.flags, e.time, e.start)}
-    assert per_sample - names - events == set()
+    assert per_sample - names - events == set(MEASURED_SERIES)  # with sensors only
+    assert set(MEASURED_SERIES) <= recording_fields
     doc = (ROOT / "docs" / "recording.md").read_text()
-    assert all(f"`{name}`" in doc for name in names)
+    assert all(f"`{name}`" in doc for name in (*names, *MEASURED_SERIES))
 
 
 def test_the_engine_report_is_saved_whole(tmp_path):

@@ -151,7 +151,8 @@ class SymbolicArm:
 
     # --------------------------------------------------------------- dynamics
     def rnea(self, q, v, a, pi, gravity: bool = True) -> ca.SX:
-        """M(q) a + C(q, v) v [+ D(q)] for standard parameters ``pi`` (10 per body)."""
+        """M(q) a + C(q, v) v [+ D(q)] for standard parameters ``pi`` (10 per body), M with
+        the joints' armature (rotor inertia) on its diagonal."""
         local = self._local_placements(q)
         n = len(self.joints)
         vel: list[Any] = [None] * n  # (linear, angular) of each body, filled in order
@@ -197,6 +198,9 @@ class SymbolicArm:
                 parent = force[joint.parent - 1]
                 parent[0] = parent[0] + fp_lin
                 parent[1] = parent[1] + R @ f_ang + ca.cross(p, fp_lin)
+        armature = np.asarray(self.robot.model.armature, float)
+        for j in np.flatnonzero(armature):  # the rotors' inertia, as Pinocchio's rnea adds it
+            tau[j] = tau[j] + float(armature[j]) * a[int(j)]
         return ca.vertcat(*tau)
 
     @staticmethod
@@ -340,6 +344,7 @@ def _check_function(arm: SymbolicArm) -> ca.Function:
     same kinematic structure (a sweep over payloads traces it once)."""
     parts = [np.array([arm.nq, arm.nv, arm.tool_joint], float), arm.gravity]
     parts += [arm.tool_rotation.ravel(), arm.tool_translation]
+    parts += [np.asarray(arm.robot.model.armature, float)]  # baked into rnea
     for j in arm.joints:
         parts += [np.array([j.parent, j.idx_q, j.idx_v], float), j.rotation.ravel()]
         parts += [j.translation, j.axis, np.frombuffer(j.kind.encode(), np.uint8).astype(float)]
@@ -381,6 +386,11 @@ class CheckedArms:
         return self.arms[id(robot)]
 
 
+def _symmetric(upper: np.ndarray) -> np.ndarray:
+    """The symmetric matrix of which ``upper`` holds the upper triangle (``pin.crba``)."""
+    return np.triu(upper) + np.triu(upper, 1).T
+
+
 def check_against_pinocchio(
     arm: SymbolicArm, samples: int = 8, seed: int = 0, tolerance: float = CHECK_TOLERANCE
 ) -> ModelCheck:
@@ -411,7 +421,9 @@ def check_against_pinocchio(
             "g": pin.computeGeneralizedGravity(model, data, qs),
             "forward dynamics": pin.aba(model, data, qs, vs, acc),
             "regressor": robot.regressor(qs, vs, ws, acc),
-            "energy": pin.computeKineticEnergy(model, data, qs, vs)
+            # v^T M v / 2 from crba, not computeKineticEnergy: Pinocchio 4.1's leaves out the
+            # armature of a JointModelRevoluteUnaligned (the RTR's third joint)
+            "energy": 0.5 * float(vs @ _symmetric(pin.crba(model, data, qs)) @ vs)
             + pin.computePotentialEnergy(model, data, qs),
         }
         for (name, expected), got in zip(ref.items(), out, strict=True):

@@ -50,6 +50,9 @@ class StepOutcome(NamedTuple):
     event_start: dict[str, np.ndarray]
     state: tuple
     """(q, v, x, s_hint, next step index) where the run stopped (x: the controller's state)."""
+    measured: tuple[np.ndarray, np.ndarray] | None = None
+    """(q, v) as the controller measured them at each recorded sample, with a drive's sensors
+    (``plant.sensors``); None without."""
 
 
 class PinocchioEngine:
@@ -83,6 +86,12 @@ class PinocchioEngine:
         physics = plant.physics
         self._mujoco = None if physics is None else physics.stepper(robot, settings.dt)
         """MuJoCo's step of the plant (``plant.physics: mujoco``), else None: Pinocchio's."""
+        self._disturbed: ca.Function | None = None
+        if plant.drive is not None and plant.disturbance is not None:
+            tau = ca.SX.sym("tau", robot.nv)
+            self._disturbed = ca.Function(
+                "pfollow_disturbed", [t, q, v, tau], [plant.symbolic_disturbed_torque(t, q, v, tau)]
+            )
         self.estimates = len(ctl.estimate_names)
         """How many of the state's entries are the estimates (recorded)."""
         self.shapes = row_shapes(robot.nq, robot.nv, self.estimates)
@@ -147,6 +156,42 @@ class PinocchioEngine:
             return q_new, v_new, x_new
         return self._step_rk4(t, q, v, x)
 
+    def _applied(self, t: float, q, v, tau: np.ndarray) -> np.ndarray:
+        """The torque on the rigid bodies when the drive delivers ``tau``: tau - delta."""
+        if self._disturbed is None:
+            return tau
+        return np.asarray(self._disturbed(t, q, v, tau), float).ravel()
+
+    def _step_driven(self, t: float, q, v, x, drive) -> tuple:
+        """One period behind a drive (:class:`~pfollow.model.drive.DriveState`): the limited
+        command through the delay line and the actuator, held over the period, on MuJoCo or
+        by the configured integrator (the controller's rate held: sampled control)."""
+        settings, B = self.settings, self.buffers
+        dt, plant = settings.dt, settings.plant
+        rate = B["x_rate"].copy()
+        tau = drive.torque(plant.limit(B["u"]))
+        if self._mujoco is not None:
+            q_new, v_new = self._mujoco.step(q, v, self._applied(t, q, v, tau))
+            x_new = x + dt * rate
+        else:
+            model, data = self._plant_model, self._plant_data
+
+            def acceleration(tt, qq, vv):
+                return pin.aba(model, data, qq, vv, self._applied(tt, qq, vv, tau)).copy()
+
+            integrate_ = plant.robot.integrate
+            if settings.integrator == "euler":
+                q_new, v_new, x_new = euler_step(
+                    dt, q, v, x, acceleration(t, q, v), rate, integrate_
+                )
+            else:
+                q_new, v_new, x_new = rk4_step(
+                    dt, t, q, v, x, acceleration(t, q, v), rate,
+                    lambda tt, qq, vv, xx: (acceleration(tt, qq, vv), rate), integrate_,
+                )  # fmt: skip
+        self._check(t + dt, q_new, v_new, x_new)
+        return q_new, v_new, x_new
+
     def _step_rk4(self, t: float, q, v, x) -> tuple:
         """Classical Runge-Kutta (:func:`~pfollow.engines.loop.rk4_step`); under sampled
         control u and the estimate rate are held over the step, under continuous control the
@@ -210,6 +255,12 @@ class PinocchioEngine:
         n_rec = 0
         status, error = "complete", None
         q, v, x = np.array(q, float), np.array(v, float), np.array(x, float)
+        drive_model = self.settings.plant.drive
+        drive = (
+            None if drive_model is None else drive_model.start(self.settings.plant.robot, dt, q, v)
+        )
+        measured: tuple[list, list] = ([], [])
+        q_seen, v_seen = q, v
         i = first
         t = i * dt
         raise_held()  # a Ctrl-C while the functions were built ends the run here
@@ -217,7 +268,9 @@ class PinocchioEngine:
             with interruptible():
                 while i <= last:
                     t = i * dt
-                    self.evaluate(t, q, v, x, s_hint)
+                    if drive is not None:
+                        q_seen, v_seen = drive.measure(q, v)
+                    self.evaluate(t, q_seen, v_seen, x, s_hint)
                     if i % record_every == 0:
                         out = table[n_rec]
                         out[0] = 1.0
@@ -232,6 +285,9 @@ class PinocchioEngine:
                         for event in JOINT_EVENTS:
                             out[cols[event.flags]] = B[event.flags]
                         n_rec += 1
+                        if drive is not None:
+                            measured[0].append(q_seen)
+                            measured[1].append(v_seen)
                         if progress is not None:
                             progress(t)
                     if i == n_steps:
@@ -243,7 +299,11 @@ class PinocchioEngine:
                                 counts[name], starts[name], B[name], t, NUMERIC
                             )
                     s_now, s_dot = float(B["s"][0]), float(B["s_dot"][0])
-                    q, v, x = self.step(t, q, v, x)
+                    if drive is None:
+                        q, v, x = self.step(t, q, v, x)
+                        q_seen, v_seen = q, v
+                    else:
+                        q, v, x = self._step_driven(t, q, v, x, drive)
                     s_hint = warm_start(s_now, s_dot, dt)
                     i += 1
         except PfollowError as exc:
@@ -253,4 +313,9 @@ class PinocchioEngine:
         except KeyboardInterrupt:
             status = "interrupted"
         first_times = {name: np.where(start < 0, math.nan, start) for name, start in starts.items()}
-        return StepOutcome(table[:n_rec], status, error, counts, first_times, (q, v, x, s_hint, i))
+        seen = None
+        if drive is not None:
+            nq = len(q)
+            seen = (np.reshape(measured[0], (-1, nq)), np.reshape(measured[1], (-1, nv)))
+        state = (q, v, x, s_hint, i)
+        return StepOutcome(table[:n_rec], status, error, counts, first_times, state, seen)

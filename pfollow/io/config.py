@@ -161,6 +161,25 @@ class MujocoConfig(Section):
     """MuJoCo's step [s], a divisor of simulation.dt; null: simulation.dt."""
 
 
+class SensorsConfig(Section):
+    """``plant.sensors``: encoders and the velocity measurement (:mod:`pfollow.model.drive`)."""
+
+    position_resolution: PerJoint | None = None
+    """Encoder counts per turn (per metre for a prismatic joint); null: exact."""
+    position_noise: PerJoint = 0.0
+    velocity_noise: PerJoint = 0.0
+    velocity: Literal["measured", "differentiated"] = "measured"
+    velocity_cutoff: float = Field(100.0, gt=0)
+    seed: int = 0
+
+
+class ActuatorConfig(Section):
+    """``plant.actuator``: the drive's torque response."""
+
+    bandwidth: float | None = Field(None, gt=0)
+    """f_b [Hz] of a first-order torque response; null: instantaneous."""
+
+
 class PlantConfig(Section):
     """The true robot: the controller's model (or ``robot``, an arm of its own) plus a payload
     and a structural disturbance."""
@@ -174,6 +193,12 @@ class PlantConfig(Section):
         Field(description="'urdf', 'none' or a list of limits, one per joint [N m, N]"),
     ] = "none"
     joint_limits: Literal["urdf", "none"] = "urdf"
+    armature: PerJoint | None = None
+    """Rotor inertia per joint [kg m^2, kg] that the true arm has and the model does not."""
+    sensors: SensorsConfig | None = None
+    delay_samples: Annotated[int, Field(ge=0)] = 0
+    """Control periods between a measurement and the torque computed from it."""
+    actuator: ActuatorConfig | None = None
     physics: Literal["pinocchio", "mujoco"] = "pinocchio"
     """What integrates the true arm: Pinocchio's forward dynamics with the engine's
     integrator, or MuJoCo (``plant.mujoco``; sampled control)."""

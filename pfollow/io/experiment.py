@@ -29,6 +29,7 @@ from ..model.disturbances import (
     SinusoidalTorque,
     ViscousFriction,
 )
+from ..model.drive import Drive, Sensors
 from ..model.fourier_trajectory import FourierTrajectory
 from ..model.mujoco_plant import MujocoPhysics
 from ..model.parametrization import Parametrization
@@ -415,6 +416,22 @@ def build_plant(config: ExperimentConfig, model: Robot, base_dir: str | Path = "
                 )
             )
     disturbance = None if not terms else terms[0] if len(terms) == 1 else DisturbanceSum(terms)
+    if pc.armature is not None:
+        with config_keys("plant"):
+            robot = robot.with_armature(pc.armature)
+    drive = None
+    if pc.sensors is not None or pc.delay_samples or pc.actuator is not None:
+        sc = pc.sensors
+        sensors = None
+        with config_keys("plant"):
+            if sc is not None:
+                sensors = Sensors(
+                    sc.position_resolution, sc.position_noise, sc.velocity_noise,
+                    sc.velocity, sc.velocity_cutoff, sc.seed,
+                )  # fmt: skip
+            bandwidth = None if pc.actuator is None else pc.actuator.bandwidth
+            drive = Drive(sensors, pc.delay_samples, bandwidth)
+            drive.start(robot, config.simulation.dt, robot.neutral(), np.zeros(robot.nv))  # checks
     physics = None
     if pc.physics == "mujoco":
         m = pc.mujoco or MujocoConfig.model_validate({})
@@ -433,6 +450,7 @@ def build_plant(config: ExperimentConfig, model: Robot, base_dir: str | Path = "
             torque_limits=pc.torque_limits,
             joint_limits=pc.joint_limits,
             physics=physics,
+            drive=drive,
         )
 
 

@@ -68,6 +68,10 @@ class RecordingData:
     """Per joint, total time outside its position limits [s] (counted every step)."""
     limit_start: np.ndarray | None = None
     """Per joint, first time it left its position limits [s], NaN if never."""
+    q_measured: np.ndarray | None = None
+    """(N, nq) the positions the controller measured (``plant.sensors``); None without."""
+    v_measured: np.ndarray | None = None
+    """(N, nv) the velocities the controller measured; None without sensors."""
     path_range: tuple[float, float] = (-np.inf, np.inf)
     """(s_min, s_max) of the path [m]; infinite for an unbounded curve."""
     status: str = "complete"

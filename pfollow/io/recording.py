@@ -46,6 +46,10 @@ SERIES = (*(sr.name for sr in RECORDED), "s", "s_d")
 """Datasets with one row per recorded sample: the simulation's (:data:`pfollow.engines.series.
 RECORDED`) and the arc lengths s = xi_1, s_d = xi_d,1 written for convenience."""
 
+MEASURED_SERIES = {"q_measured": ("N", "nq"), "v_measured": ("N", "nv")}
+"""What the controller measured, written where the run had sensors (``plant.sensors``):
+absent, the measured state is the true one."""
+
 FIRST_SERIES = (
     "t", "q", "v", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation", "a_hat", "s", "s_d",
 )  # fmt: skip
@@ -190,7 +194,7 @@ def recording_from_result(result, experiment) -> Recording:
     path_range = (-np.inf, np.inf) if curve is None else (float(curve.s_min), float(curve.s_max))
     config = experiment.config.model_dump(mode="json")  # (what dump_config writes)
     return Recording(
-        **{key: getattr(result, key) for key in SERIES},
+        **{key: getattr(result, key) for key in (*SERIES, *MEASURED_SERIES)},
         a_true=experiment.a_true,
         estimate_names=list(experiment.estimate_names),
         joint_names=joints,
@@ -266,7 +270,7 @@ def _hdf5_bytes(recording: Recording, compression: str = "none") -> memoryview:
     filters = packed if compression == "gzip" else {}
     buffer = io.BytesIO()
     with h5py.File(buffer, "w", userblock_size=SEAL_SIZE) as f:
-        for key in SERIES:
+        for key in (*SERIES, *MEASURED_SERIES):
             data = getattr(recording, key)
             if data is None:
                 continue
@@ -366,6 +370,7 @@ SHAPES = {
     **{sr.name: ("N", *sr.shape) for sr in RECORDED},
     "s": ("N",),
     "s_d": ("N",),
+    **MEASURED_SERIES,
     "a_true": ("k",),
     **{event.flags: ("N", "nv") for event in JOINT_EVENTS},
     **{event.time: ("nv",) for event in JOINT_EVENTS},

@@ -12,6 +12,7 @@ import pinocchio as pin
 from ..constants import constant
 from ..exceptions import InvalidParameter
 from .disturbances import Disturbance
+from .drive import Drive
 from .limits import per_joint_limits, position_limits
 from .mujoco_plant import MujocoPhysics
 from .robot import Robot
@@ -31,6 +32,9 @@ class Plant:
             engine's integrator), or a :class:`~pfollow.model.mujoco_plant.MujocoPhysics` to
             step them with MuJoCo (sampled control only; the applied torque held over each
             control period).
+        drive: sensors, delay and actuator between the controller and the arm
+            (:class:`~pfollow.model.drive.Drive`; None: the controller sees the true state and
+            its torque acts at once).
     """
 
     def __init__(
@@ -40,10 +44,13 @@ class Plant:
         torque_limits: str | Sequence[float] | None = None,
         joint_limits: str | None = None,
         physics: MujocoPhysics | None = None,
+        drive: Drive | None = None,
     ):
         self.robot = robot
         self.physics = physics
         """None (Pinocchio) or the :class:`~pfollow.model.mujoco_plant.MujocoPhysics`."""
+        self.drive = drive if drive is not None and drive.active else None
+        """The :class:`~pfollow.model.drive.Drive`, or None."""
         self.disturbance = disturbance
         self._model = robot.model
         self._data = robot.model.createData()
@@ -84,6 +91,20 @@ class Plant:
         if self.disturbance is not None:
             tau = tau - self.disturbance.symbolic(t, q, v)
         return tau
+
+    def symbolic_disturbed_torque(self, t, q, v, tau) -> ca.SX:
+        """tau - delta(t, q, v) [N m, N]: what drives the rigid-body dynamics when the
+        actuator delivers tau (the command already limited, delayed and filtered by the
+        drive)."""
+        if self.disturbance is None:
+            return tau
+        return tau - self.disturbance.symbolic(t, q, v)
+
+    def limit(self, u: np.ndarray) -> np.ndarray:
+        """clip(u, -limit, limit) [N m, N] on numbers (u itself without limits)."""
+        if self.torque_limits is None:
+            return np.asarray(u, float)
+        return np.clip(u, -self.torque_limits, self.torque_limits)
 
     def symbolic(self, arm, t, q, v, u) -> ca.SX:
         """The acceleration as a CasADi expression: the forward dynamics of ``arm`` (the

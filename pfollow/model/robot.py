@@ -16,7 +16,14 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import FrameNotFound, ModelError, RobotNotFound, UnsupportedRobot, literal
+from ..exceptions import (
+    FrameNotFound,
+    InvalidParameter,
+    ModelError,
+    RobotNotFound,
+    UnsupportedRobot,
+    literal,
+)
 from .inertia import (
     check_model_inertias,
     check_urdf_inertials,
@@ -237,6 +244,22 @@ class Robot:
         payload = pin.Inertia(float(mass), np.asarray(com, dtype=float), rot)
         model = pin.Model(self.model)
         model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + f.placement.act(payload)
+        return self._variant(model)
+
+    def with_armature(self, armature) -> Robot:
+        """A copy whose joints have the rotor inertia ``armature`` added (a number or one
+        per joint [kg m^2, kg], >= 0): M(q) + diag(armature), in Pinocchio's ``crba``,
+        ``aba`` and ``rnea`` as in MuJoCo's ``armature``."""
+        values = np.asarray(armature, dtype=float)
+        values = np.broadcast_to(values, (self.nv,)) if values.ndim == 0 else values
+        if values.shape != (self.nv,) or not np.all(np.isfinite(values)) or np.any(values < 0):
+            raise InvalidParameter(
+                f"{armature!r}: expected a number or {self.nv} numbers >= 0, one per joint "
+                "[kg m^2, kg]",
+                name="armature",
+            )
+        model = pin.Model(self.model)
+        model.armature = model.armature + values
         return self._variant(model)
 
     def _variant(self, model: pin.Model) -> Robot:

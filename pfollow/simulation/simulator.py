@@ -97,6 +97,11 @@ class SimulationResult:
     """Per joint, when it first left its limits [s] (NaN if never)."""
     engine: EngineReport = field(default_factory=EngineReport)
     """How the run was computed (:class:`~pfollow.simulation.engine_report.EngineReport`)."""
+    q_measured: np.ndarray | None = None
+    """(N, nq) the positions the controller measured (``plant.sensors``: quantised, noisy);
+    None without sensors, where they are ``q``."""
+    v_measured: np.ndarray | None = None
+    """(N, nv) the velocities the controller measured; None without sensors."""
 
     @property
     def ok(self) -> bool:
@@ -186,16 +191,17 @@ class Simulator:
             raise InvalidParameter(f"{control!r} is not one of {CONTROL_MODES}", name="control")
         if engine not in ENGINES:
             raise InvalidParameter(f"{engine!r} is not one of {ENGINES}", name="engine")
-        if plant.physics is not None and control != "sampled":
+        what = _stepped_in_python(plant)
+        if what and control != "sampled":
             raise InvalidParameter(
-                f"{control!r}: a MuJoCo plant steps its own integrator with the torque held over "
-                "each control period, so the control must be 'sampled'",
+                f"{control!r}: with {what} the torque is held over each control period, so the "
+                "control must be 'sampled'",
                 name="control",
             )
-        if plant.physics is not None and engine == "compiled":
+        if what and engine == "compiled":
             raise InvalidParameter(
-                "'compiled' does not step a MuJoCo plant yet (its C loop would call MuJoCo's "
-                "library); 'pinocchio' or 'auto' steps it, the controller from its expressions",
+                f"'compiled' does not step {what} yet (its C loop would call it); 'pinocchio' "
+                "or 'auto' steps it, the controller from its expressions",
                 name="engine",
             )
         self.plant = plant
@@ -298,7 +304,11 @@ class Simulator:
             cached=all(b.cached for b in builds),
             fallback=self._fallback or "",
         )
-        return self._result(samples, run, wall, info, run.event_steps, run.event_start)
+        result = self._result(samples, run, wall, info, run.event_steps, run.event_start)
+        drive = self.plant.drive
+        if run.measured is not None and drive is not None and drive.sensors is not None:
+            result.q_measured, result.v_measured = run.measured
+        return result
 
     def pinocchio_engine(self):
         """The :class:`~pfollow.engines.pinocchio.PinocchioEngine` of this simulator, built
@@ -333,8 +343,9 @@ class Simulator:
         the reason is kept in the result's ``engine.fallback``."""
         if self.engine == "pinocchio" or self._fallback:
             return None
-        if self.plant.physics is not None:
-            self._fallback = "the MuJoCo plant steps on the pinocchio engine"
+        what = _stepped_in_python(self.plant)
+        if what:
+            self._fallback = f"the pinocchio engine steps {what}"
             return None
         if self._compiled is None:
             try:
@@ -419,3 +430,14 @@ def _vector(value, n: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise InvalidParameter(f"{arr.tolist()} has non-finite values", name=name)
     return arr.copy()
+
+
+def _stepped_in_python(plant: Plant) -> str:
+    """What of ``plant`` only the pinocchio engine steps (a MuJoCo plant, a drive), in words;
+    "" for none."""
+    parts = []
+    if plant.physics is not None:
+        parts.append("a MuJoCo plant")
+    if plant.drive is not None:
+        parts.append("a drive (plant.sensors, plant.delay_samples, plant.actuator)")
+    return " and ".join(parts)
