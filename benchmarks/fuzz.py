@@ -150,6 +150,7 @@ def fuzz_surfaces(args, tallies: dict[str, Tally]) -> None:
         export_cases,
         folder_damages,
         make_good_studies,
+        plant_cases,
         run_case,
         run_cases,
         study_case,
@@ -174,6 +175,7 @@ def fuzz_surfaces(args, tallies: dict[str, Tally]) -> None:
         case()
 
     each("run", args.runs, run_cases(), lambda c: [run_case(c, folder)])
+    each("plant", args.plants, plant_cases(), lambda c: [run_case(c, folder)])
     each("export", args.exports, export_cases(), lambda c: [export_case(*c, folder)])
     with study_cluster() as address:
         write_study_base(folder)
@@ -193,13 +195,14 @@ def main() -> int:
     parser.add_argument("--configs", type=int, default=2000)
     parser.add_argument("--recordings", type=int, default=500)
     parser.add_argument("--runs", type=int, default=1000)
+    parser.add_argument("--plants", type=int, default=1000)
     parser.add_argument("--sweeps", type=int, default=1000)
     parser.add_argument("--tunings", type=int, default=1000)
     parser.add_argument("--folders", type=int, default=1000)
     parser.add_argument("--exports", type=int, default=1000)
     parser.add_argument(
         "--only", nargs="*", default=[],
-        help="fuzz only these: check recordings run sweep tune folders export",
+        help="fuzz only these: check recordings run plant sweep tune folders export",
     )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0, help="0: hypothesis's fixed sequence")
     parser.add_argument("--save", type=Path, help="folder for the failing config cases")

@@ -68,7 +68,7 @@ MUTATIONS = (
     Mutation("export: HOLDING without 16", "pfollow/export/function.py",
              "HOLDING = 1 | 2 | 4 | 16", "HOLDING = 1 | 2 | 4", "tests/test_export.py"),
     Mutation("recording: orientation_error not saved", "pfollow/io/recording.py",
-             "        for key in SERIES:\n            data = getattr",
+             "        for key in (*SERIES, *MEASURED_SERIES):\n            data = getattr",
              "        for key in (k for k in SERIES if k != 'orientation_error'):\n"
              "            data = getattr", "tests/test_recording.py"),
     Mutation("recording: torque columns swapped", "pfollow/io/recording.py",
@@ -120,6 +120,24 @@ MUTATIONS = (
     Mutation("start: the desired offsets ignored", "pfollow/planning/start.py",
              "    error = ref.p - ref.r - ref.rotation @ offsets", "    error = ref.p - ref.r",
              "tests/test_start.py"),
+    Mutation("guard: the lower bound's outward direction flipped", "pfollow/control/guard.py",
+             "active = ca.logic_and(depth < 1, parts[i] < 0)",
+             "active = ca.logic_and(depth < 1, parts[i] > 0)", "tests/test_guard.py"),
+    Mutation("guard: the leakage pulls toward zero", "pfollow/control/guard.py",
+             '(a_hat - constant(self.nominal, "a_0"))', "a_hat", "tests/test_guard.py"),
+    Mutation("drive: the actuator's start torque acts, not its period mean",
+             "pfollow/model/drive.py",
+             "mean = w + (self._torque - w) * ((1.0 - self._decay) / a_dt)",
+             "mean = self._torque", "tests/test_drive.py"),
+    Mutation("drive: the differentiated velocity unfiltered", "pfollow/model/drive.py",
+             "self._v_filtered + self._alpha * (raw - self._v_filtered)", "raw",
+             "tests/test_drive.py"),
+    Mutation("symbolic arm: the armature's sign", "pfollow/engines/arm.py",
+             "tau[j] + float(armature[j]) * a[int(j)]", "tau[j] - float(armature[j]) * a[int(j)]",
+             "tests/test_drive.py"),
+    Mutation("MuJoCo plant: one step whatever the timestep", "pfollow/model/mujoco_plant.py",
+             "for _ in range(self.substeps):", "for _ in range(1):",
+             "tests/test_mujoco_plant.py"),
 )  # fmt: skip
 
 

@@ -56,6 +56,25 @@ SPECIAL = {
     "simulation.q0": [[0, -0.9, -1e-300], [0, 0, 2.6906], [1e300, 0, 0], [math.nan] * 3,
                       [0.0] * 6, [0.1] * 7, []],
     "controller.kinematic.offsets": [[0, 1e300], [0, 0.05], [0, -0.05], [math.inf, 0]],
+    # a plant that is not the model (issue 34): MuJoCo, the drive, the armature, the guards
+    "simulation.control": ["sampled", "continuous"],
+    "plant.physics": ["mujoco", "pinocchio", "bullet"],
+    "plant.mujoco": [{"integrator": "Euler"}, {"integrator": "implicitfast", "timestep": 2.5e-4},
+                     {"timestep": 3e-4}, {"timestep": 0}, {"integrator": "x"}],
+    "plant.armature": [0.05, 0.0, -1, [1, 2], 1e300, math.nan],
+    "plant.delay_samples": [0, 1, 3, 1.5, -1, "x", 10**9],
+    "plant.actuator": [{"bandwidth": 100}, {"bandwidth": 1e-300}, {"bandwidth": 0},
+                       {"bandwidth": math.nan}, {"bw": 1}],
+    "plant.sensors": [{"position_resolution": 131072, "velocity": "differentiated"},
+                      {"position_noise": 1e-5, "velocity_noise": 1e-3, "seed": 7},
+                      {"position_noise": -1}, {"position_resolution": 0},
+                      {"position_resolution": 1e-300}, {"velocity_noise": 1e300},
+                      {"velocity": "x"}, {"seed": -5}, {"position_resolution": [1, 2]},
+                      {"velocity_cutoff": 0}],
+    "controller.dynamic.guard": [{"dead_zone": 0.01}, {"leakage": 0.1}, {"leakage": -1},
+                                 {"projection": {"fraction": 0.5}},
+                                 {"projection": {"bounds": {"x": [0, 1]}}},
+                                 {"projection": {"boundary_layer": 2}}],
 }  # fmt: skip
 
 
@@ -82,6 +101,25 @@ def run_cases(draw) -> list[str]:
         if key in ("simulation.duration",) and not (isinstance(new, float) and new < 0.1):
             continue  # a fuzzed run stays short
         overrides += ["--set", f"{key}={_flow(new)}"]
+    return [name, *overrides]
+
+
+PLANT_KEYS = ("simulation.control", "plant.physics", "plant.mujoco", "plant.armature",
+              "plant.delay_samples", "plant.actuator", "plant.sensors",
+              "controller.dynamic.guard")  # fmt: skip
+"""The keys of a plant that is not the model (issue 34), fuzzed on their own by
+:func:`plant_cases`."""
+
+
+@st.composite
+def plant_cases(draw) -> list[str]:
+    """``pfollow run`` arguments: a shipped config with one to four of :data:`PLANT_KEYS`
+    set to a good or a bad value (MuJoCo, a drive, the armature, a guard), sampled control
+    three times in four."""
+    name = draw(st.sampled_from(sorted(BASES)))
+    overrides = ["--set", "simulation.control=sampled"] if draw(st.integers(0, 3)) else []
+    for key in draw(st.lists(st.sampled_from(PLANT_KEYS), min_size=1, max_size=4)):
+        overrides += ["--set", f"{key}={_flow(draw(st.sampled_from(SPECIAL[key])))}"]
     return [name, *overrides]
 
 

@@ -171,6 +171,8 @@ def test_armature_is_the_model_s_on_every_engine(rtr):
         (["plant.sensors={velocity: guessed}"], "plant.sensors.velocity"),
         (["plant.delay_samples=1.5"], "plant.delay_samples"),
         (["plant.delay_samples=-1"], "plant.delay_samples"),
+        (["plant.delay_samples=1000000000"], "plant.delay_samples"),
+        (["plant.sensors={seed: -5}"], "plant.sensors.seed"),
         (["plant.actuator.bandwidth=0"], "plant.actuator.bandwidth"),
         (["plant.armature=[1, 2]"], r"plant.armature: \[1.0, 2.0\]|plant.armature"),
         (["plant.armature=-1"], "plant.armature"),
@@ -179,13 +181,21 @@ def test_armature_is_the_model_s_on_every_engine(rtr):
         (["plant.delay_samples=1", "simulation.engine=compiled"],
          "simulation.engine: 'compiled' does not step a drive"),
     ],
-    ids=["noise", "resolution", "velocity", "delay-fraction", "delay-negative", "bandwidth",
+    ids=["noise", "resolution", "velocity", "delay-fraction", "delay-negative", "delay-huge",
+         "seed", "bandwidth",
          "armature-size", "armature-negative", "continuous", "compiled"],
 )  # fmt: skip
 def test_bad_drive_keys_are_one_line(overrides, message):
     extra = [] if any("control" in o for o in overrides) else ["simulation.control=sampled"]
     with pytest.raises(ConfigError, match=message):
         build_experiment(load_config(FIRST, [*extra, *overrides]), FIRST.parent)
+
+
+def test_the_config_s_delay_bound_is_the_drive_s():
+    from pfollow.io.config import MAX_DELAY_SAMPLES
+    from pfollow.model.drive import MAX_DELAY
+
+    assert MAX_DELAY_SAMPLES == MAX_DELAY
 
 
 def test_the_drive_refuses_bad_values_in_python():

@@ -25,6 +25,7 @@ from fuzz_surfaces import (
     export_cases,
     folder_damages,
     make_good_studies,
+    plant_cases,
     run_case,
     run_cases,
     study_case,
@@ -85,6 +86,15 @@ def _passed(outcome) -> bool:
 @fuzz(40)
 @given(case=run_cases())
 def test_runs_under_fuzzed_overrides_end_in_a_status_or_one_line(case):
+    with tempfile.TemporaryDirectory() as folder:
+        outcome = run_case(case, Path(folder))
+    assert _passed(outcome), (case, outcome.stderr, outcome.error)
+
+
+@fuzz(20)
+@given(case=plant_cases())
+def test_runs_on_fuzzed_plants_end_in_a_status_or_one_line(case):
+    """MuJoCo, a drive, the armature and the guards under good and bad values."""
     with tempfile.TemporaryDirectory() as folder:
         outcome = run_case(case, Path(folder))
     assert _passed(outcome), (case, outcome.stderr, outcome.error)

@@ -88,3 +88,19 @@ def test_the_command_line_says_it_in_one_line(tmp_path):
                    "plant.mujoco.integrator=Midpoint", "-o", tmp_path / "x.h5")  # fmt: skip
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "plant.mujoco.integrator" in done.stderr
+
+
+def test_a_mujoco_recording_plots_views_and_exports_like_any_other(tmp_path):
+    """A recording of the UR5 example on MuJoCo with a drive: plot, export-html (the
+    viewer's scene) and export-mcap read it and write their files, exit status 0."""
+    rec = tmp_path / "mj.h5"
+    sensors = "plant.sensors={position_resolution: 131072, velocity: differentiated}"
+    done = pfollow("run", PAYLOAD, "--quiet", "-o", rec, "--set", "simulation.duration=0.3",
+                   "--set", "plant.physics=mujoco", "--set", sensors)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    for command, out in (("plot", tmp_path / "figures"), ("export-html", tmp_path / "v.html"),
+                         ("export-mcap", tmp_path / "r.mcap")):  # fmt: skip
+        done = pfollow(command, rec, "-o", out)
+        assert done.returncode == 0, (command, done.stderr)
+    assert (tmp_path / "figures" / "path.png").is_file()
+    assert (tmp_path / "v.html").stat().st_size > 10_000 and (tmp_path / "r.mcap").stat().st_size

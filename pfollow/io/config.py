@@ -161,6 +161,10 @@ class MujocoConfig(Section):
     """MuJoCo's step [s], a divisor of simulation.dt; null: simulation.dt."""
 
 
+MAX_DELAY_SAMPLES = 100_000  # pfollow.model.drive.MAX_DELAY (not imported: start-up)
+"""The longest delay a drive may have [control periods] (its delay line is that long)."""
+
+
 class SensorsConfig(Section):
     """``plant.sensors``: encoders and the velocity measurement (:mod:`pfollow.model.drive`)."""
 
@@ -170,7 +174,7 @@ class SensorsConfig(Section):
     velocity_noise: PerJoint = 0.0
     velocity: Literal["measured", "differentiated"] = "measured"
     velocity_cutoff: float = Field(100.0, gt=0)
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0)] = 0
 
 
 class ActuatorConfig(Section):
@@ -196,7 +200,7 @@ class PlantConfig(Section):
     armature: PerJoint | None = None
     """Rotor inertia per joint [kg m^2, kg] that the true arm has and the model does not."""
     sensors: SensorsConfig | None = None
-    delay_samples: Annotated[int, Field(ge=0)] = 0
+    delay_samples: Annotated[int, Field(ge=0, le=MAX_DELAY_SAMPLES)] = 0
     """Control periods between a measurement and the torque computed from it."""
     actuator: ActuatorConfig | None = None
     physics: Literal["pinocchio", "mujoco"] = "pinocchio"

@@ -40,6 +40,8 @@ __all__ = ["VELOCITY_SOURCES", "Drive", "DriveState", "Sensors"]
 
 VELOCITY_SOURCES = ("measured", "differentiated")
 """Where the measured velocity comes from."""
+MAX_DELAY = 100_000
+"""The longest delay [control periods]: the delay line holds that many commands."""
 
 
 def _per_joint(value, n: int, name: str, low: float = 0.0) -> np.ndarray:
@@ -77,6 +79,9 @@ class Sensors:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InvalidParameter(f"{seed!r} must be a whole number >= 0", name="sensors.seed")
         if self.velocity not in VELOCITY_SOURCES:
             raise InvalidParameter(
                 f"{self.velocity!r} is not one of {list(VELOCITY_SOURCES)}",
@@ -107,9 +112,10 @@ class Drive:
 
     def __post_init__(self) -> None:
         n = self.delay_samples
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 0 <= n <= MAX_DELAY:
             raise InvalidParameter(
-                f"{n!r} must be a whole number of control periods >= 0", name="delay_samples"
+                f"{n!r} must be a whole number of control periods from 0 to {MAX_DELAY}",
+                name="delay_samples",
             )
         f = self.bandwidth
         if f is not None and not (math.isfinite(f) and f > 0):
