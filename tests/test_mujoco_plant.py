@@ -1,6 +1,9 @@
 """The plant stepped by MuJoCo (``plant.physics: mujoco``): the same runs as Pinocchio's plant
 where the integrators are the same, and the errors of a bad configuration."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from conftest import PAPER_CONFIGS, ROOT, pfollow
@@ -104,3 +107,17 @@ def test_a_mujoco_recording_plots_views_and_exports_like_any_other(tmp_path):
         assert done.returncode == 0, (command, done.stderr)
     assert (tmp_path / "figures" / "path.png").is_file()
     assert (tmp_path / "v.html").stat().st_size > 10_000 and (tmp_path / "r.mcap").stat().st_size
+
+
+def test_a_diverging_mujoco_run_fails_with_its_time_and_writes_no_log(tmp_path):
+    """A velocity noise of 1e300 makes MuJoCo's acceleration NaN: the run fails with a
+    status and keeps what it simulated (not reset to qpos0 by MuJoCo's auto-reset), and
+    MuJoCo's warning is kept, not written to MUJOCO_LOG.TXT in the working folder."""
+    done = subprocess.run(
+        [sys.executable, "-m", "pfollow.cli", "run", str(FIRST), "-o", "x.h5",
+         "--set", "simulation.duration=0.05", "--set", "simulation.control=sampled",
+         "--set", "plant.physics=mujoco", "--set", "plant.sensors={velocity_noise: 1e300}"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 1 and "NaN" in done.stdout + done.stderr, done.stderr
+    assert (tmp_path / "x.h5").is_file() and not (tmp_path / "MUJOCO_LOG.TXT").exists()

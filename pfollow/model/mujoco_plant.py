@@ -97,8 +97,13 @@ class MujocoStepper:
         """The ``mujoco.MjModel``."""
         integrator = f"mjINT_{physics.integrator.upper()}"
         self.model.opt.integrator = getattr(mujoco.mjtIntegrator, integrator)
+        # a diverging state stays NaN (the engine reports it), not silently reset to qpos0
+        self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self.data: Any = mujoco.MjData(self.model)
-        self._step = mujoco.mj_step
+        self._mujoco = mujoco
+        self.warnings: list[str] = []
+        """MuJoCo's warnings during the steps (its own handler would print them and append
+        them to MUJOCO_LOG.TXT in the working folder)."""
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) one control period after (q, v) under the joint torque ``tau`` [N m, N]
@@ -107,6 +112,12 @@ class MujocoStepper:
         d.qpos[:] = mujoco_configuration(self.robot, q)
         d.qvel[:] = v
         d.qfrc_applied[:] = tau
-        for _ in range(self.substeps):
-            self._step(self.model, d)
+        mujoco = self._mujoco
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self.warnings.append)
+        try:
+            for _ in range(self.substeps):
+                mujoco.mj_step(self.model, d)
+        finally:
+            mujoco.set_mju_user_warning(previous)
         return pinocchio_configuration(self.robot, d.qpos), np.array(d.qvel, float)
