@@ -139,6 +139,10 @@ def test_bad_guards_are_refused(rtr):
     with pytest.raises(InvalidParameter, match="a projection needs a diagonal Gamma"):
         _law(rtr, AdaptationGuard(Projection({"link3.m": (0.0, 20.0)})),
              Gamma=[[20.0, 1.0], [1.0, 2.0]])  # fmt: skip
+    from pfollow import RobustController
+
+    with pytest.raises(InvalidParameter, match="guard: the law has no unknown parameters"):
+        RobustController(StandardParameters(rtr, []), guard=AdaptationGuard(leakage=1.0))
     par = StandardParameters(rtr, ["link3.mc_y"])  # nominal 0: a fraction has no room
     with pytest.raises(InvalidParameter, match="around the nominal value 0 of link3.mc_y"):
         AdaptiveController(par, Gamma=1.0, initial_estimates="nominal",

@@ -7,9 +7,11 @@ import sys
 import numpy as np
 import pytest
 from conftest import PAPER_CONFIGS, ROOT, pfollow
+from fuzz_cases import run_cli
 
 from pfollow.io.config import ConfigError, load_config
 from pfollow.io.experiment import build_experiment
+from pfollow.io.recording import recording_from_result, save_recording
 
 FIRST = PAPER_CONFIGS / "linear_one_param.yaml"  # the paper's first experiment (Figs. 4-5)
 PAYLOAD = ROOT / "configs" / "examples" / "ur5_payload.yaml"
@@ -95,16 +97,15 @@ def test_the_command_line_says_it_in_one_line(tmp_path):
 
 def test_a_mujoco_recording_plots_views_and_exports_like_any_other(tmp_path):
     """A recording of the UR5 example on MuJoCo with a drive: plot, export-html (the
-    viewer's scene) and export-mcap read it and write their files, exit status 0."""
-    rec = tmp_path / "mj.h5"
+    viewer's scene) and export-mcap read it and write their files, exit status 0 (the
+    command line in process)."""
     sensors = "plant.sensors={position_resolution: 131072, velocity: differentiated}"
-    done = pfollow("run", PAYLOAD, "--quiet", "-o", rec, "--set", "simulation.duration=0.3",
-                   "--set", "plant.physics=mujoco", "--set", sensors)  # fmt: skip
-    assert done.returncode == 0, done.stderr
+    exp, res = _run(PAYLOAD, "plant.physics=mujoco", sensors, duration=0.3)
+    rec = save_recording(recording_from_result(res, exp), tmp_path / "mj.h5")
     for command, out in (("plot", tmp_path / "figures"), ("export-html", tmp_path / "v.html"),
                          ("export-mcap", tmp_path / "r.mcap")):  # fmt: skip
-        done = pfollow(command, rec, "-o", out)
-        assert done.returncode == 0, (command, done.stderr)
+        outcome = run_cli([command, str(rec), "-o", str(out)])
+        assert outcome.status == 0, (command, outcome.stderr, outcome.error)
     assert (tmp_path / "figures" / "path.png").is_file()
     assert (tmp_path / "v.html").stat().st_size > 10_000 and (tmp_path / "r.mcap").stat().st_size
 

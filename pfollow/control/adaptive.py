@@ -81,7 +81,12 @@ class AdaptiveController(DynamicController):
                 name="initial_estimates",
             )
         self._a0 = a0
-        self.guard = guard if guard is not None and guard.active and k else None
+        if guard is not None and guard.active and not k:
+            raise InvalidParameter(
+                "the law has no unknown parameters to guard; remove it or name `unknown`",
+                name="guard",
+            )
+        self.guard = guard if guard is not None and guard.active else None
         """The guard on the estimates' rate (None: none)."""
         self.resolved_guard = (  # the guard's box and layers on these estimates
             None

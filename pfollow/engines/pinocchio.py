@@ -86,12 +86,17 @@ class PinocchioEngine:
         physics = plant.physics
         self._mujoco = None if physics is None else physics.stepper(robot, settings.dt)
         """MuJoCo's step of the plant (``plant.physics: mujoco``), else None: Pinocchio's."""
-        self._disturbed: ca.Function | None = None
+        self._disturbed: BufferedFunction | None = None
+        self._drive_buffers: dict[str, np.ndarray] = {}
+        """The buffers of :attr:`_disturbed` (its own: t, q, v are the true state's)."""
         if plant.drive is not None and plant.disturbance is not None:
             tau = ca.SX.sym("tau", robot.nv)
-            self._disturbed = ca.Function(
-                "pfollow_disturbed", [t, q, v, tau], [plant.symbolic_disturbed_torque(t, q, v, tau)]
-            )
+            with lift_constants() as lifted:
+                out = {"applied_torque": plant.symbolic_disturbed_torque(t, q, v, tau)}
+            fn = named_function("pfollow_disturbed", {"t": t, "q": q, "v": v, "tau": tau}, out,
+                                lifted)  # fmt: skip
+            self._disturbed = buffered(fn, self._drive_buffers, settings.use_compiler, lifted)
+            self.builds.append(self._disturbed.build)
         self.estimates = len(ctl.estimate_names)
         """How many of the state's entries are the estimates (recorded)."""
         self.shapes = row_shapes(robot.nq, robot.nv, self.estimates)
@@ -160,7 +165,13 @@ class PinocchioEngine:
         """The torque on the rigid bodies when the drive delivers ``tau``: tau - delta."""
         if self._disturbed is None:
             return tau
-        return np.asarray(self._disturbed(t, q, v, tau), float).ravel()
+        D = self._drive_buffers
+        D["t"][0] = t
+        D["q"][:] = q
+        D["v"][:] = v
+        D["tau"][:] = tau
+        self._disturbed()
+        return D["applied_torque"].copy()
 
     def _step_driven(self, t: float, q, v, x, drive) -> tuple:
         """One period behind a drive (:class:`~pfollow.model.drive.DriveState`): the limited
