@@ -10,9 +10,9 @@ control (RK4 at the 1-ms period) on
 the path error is the true tool's distance to the path (not the controller's measured view).
 
 Part 2, the drift: a 2,000-s run of the UR5 payload example on (c) with position and
-velocity noise, on a circle traversed again and again (the helix of the example with zero
-pitch, so the tool stays in reach: it excites the estimates poorly), with the plain law and
-each guard of controller.dynamic.guard; a figure of the estimates and the path error.
+velocity noise, on a circle of 0.1 m traversed again and again (every joint within its
+limits: it excites the estimates poorly), with the plain law and each guard of
+controller.dynamic.guard; a figure of the estimates and the path error.
 
 Run: python benchmarks/plants.py [--part table|drift|both] [-o FOLDER] [--duration 2000]
 """
@@ -62,6 +62,11 @@ GUARDS = {
     "leakage 0.005 /s": ["controller.dynamic.guard={leakage: 0.005}"],
 }
 TRACKED = ("forearm_link.m", "forearm_link.mc_x", "forearm_link.mc_z")
+LAP = 2 * np.pi * 0.1 / 0.05
+"""One lap of the circle at the example's 0.05 m/s [s]: the figure's moving mean."""
+CIRCLE = ["path.radius=0.1", "path.pitch=0.0", "path.origin=[0.35, 0.0, 0.0]", "simulation.q0=null"]
+"""A circle of 0.1 m beside the base (not about its axis, whose joint would turn past its
+limit after one lap), from the q0 that pfollow finds."""
 
 
 def run(path: Path, overrides: list[str]) -> dict:
@@ -72,15 +77,16 @@ def run(path: Path, overrides: list[str]) -> dict:
 
     exp = build_experiment(load_config(path, overrides), path.parent)
     res = exp.run(progress=None)
-    kin = exp.controller.kinematic
     robot = exp.model
-    s, distance, lag = float(res.s[0]), [], []
-    for q, s_d in zip(res.q, res.s_d, strict=True):
-        p = robot.tool_position(q)
-        s = kin.search_foot_point(p, s)
-        distance.append(float(np.linalg.norm(p - exp.curve.position(s))))
-        lag.append(s - s_d)
-    distance_arr = np.array(distance)
+    # the true foot point to first order from the controller's (recorded on its measured
+    # state): s + T . (p_true - p_recorded), then the true tool's distance to r there
+    p_true = np.array([robot.tool_position(q) for q in res.q])
+    dr = exp.curve.derivatives_at(res.s, 1)[1]
+    tangent = dr / np.linalg.norm(dr, axis=1, keepdims=True)
+    s_true = res.s + np.einsum("ij,ij->i", tangent, p_true - res.p)
+    r_true = exp.curve.derivatives_at(s_true, 0)[0]
+    distance_arr = np.linalg.norm(p_true - r_true, axis=1)
+    lag = s_true - res.s_d
     a_true = np.asarray(exp.a_true, float)
     scale = np.maximum(np.abs(a_true), 1e-9)
     saturated = 0 if res.saturated is None else int(res.saturated.any(axis=1).sum())
@@ -120,7 +126,7 @@ def drift(workers: int, duration: float, folder: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    base = [*SAMPLED, *REAL_ARM[:-3], NOISE, *REAL_ARM[-2:], "path.pitch=0.0",
+    base = [*SAMPLED, *REAL_ARM[:-3], NOISE, *REAL_ARM[-2:], *CIRCLE,
             f"simulation.duration={duration}"]  # fmt: skip
     path = EXAMPLES / "ur5_payload.yaml"
     with ProcessPoolExecutor(workers) as pool:
@@ -132,27 +138,41 @@ def drift(workers: int, duration: float, folder: Path) -> None:
         + " |"
     )
     print("|---|---|---|---|" + "---|" * len(TRACKED))
+    notes: list[str] = []
     for (label, _), r in zip(GUARDS.items(), results, strict=True):
         late = r["t"] >= r["t"][-1] - 500.0
         ends = []
+        lap = LAP / (r["t"][1] - r["t"][0])  # samples per lap of the circle
         for ax, name in zip(axes, TRACKED, strict=False):
             i = r["names"].index(name)
-            ax.plot(r["t"], r["a_hat"][:, i], lw=0.9, label=label)
+            line = ax.plot(r["t"], r["a_hat"][:, i], lw=0.3, alpha=0.35)[0]
+            mean = np.convolve(r["a_hat"][:, i], np.ones(int(lap)) / int(lap), mode="valid")
+            ax.plot(r["t"][: len(mean)] + LAP / 2, mean, lw=1.2, color=line.get_color(),
+                    label=label)  # fmt: skip
             ax.axhline(r["a_true"][i], color="k", lw=0.6, ls=":")
             ax.set_ylabel(name.split(".")[1])
             ends.append(f"{r['a_hat'][-1, i]:.3f} ({r['a_true'][i]:.3f})")
         axes[-1].semilogy(r["t"], np.maximum(r["distance"], 1e-7), lw=0.6, label=label)
+        drifts = []
+        for name in TRACKED:  # the lap mean's change from t = 100 s to the end: the drift
+            i = r["names"].index(name)
+            mean = np.convolve(r["a_hat"][:, i], np.ones(int(lap)) / int(lap), mode="valid")
+            start = int(np.searchsorted(r["t"], 100.0))
+            drifts.append(f"{name.split('.')[1]} {mean[-1] - mean[min(start, len(mean) - 1)]:+.4f}")
+        notes.append(f"{label}: lap mean from t = 100 s to the end: {', '.join(drifts)}")
         rms = np.sqrt(np.mean(r["distance"][late] ** 2))
         print(
             f"| {label} | {r['status']} | {1e3 * rms:.3g} | {1e3 * r['final']:.3g} | "
             + " | ".join(ends)
             + " |"
         )
+    print("\n".join(notes))
     axes[0].legend(fontsize=7, ncol=2)
     axes[-1].set_ylabel("distance to path [m]")
     axes[-1].set_xlabel("t [s]")
-    fig.suptitle(f"UR5, 2 kg payload, a circle for {duration:g} s on MuJoCo with a real drive "
-                 "and sensor noise: the estimates (dotted: true)", fontsize=9)  # fmt: skip
+    fig.suptitle(f"UR5, 2 kg payload, a 0.1-m circle for {duration:g} s on MuJoCo with a real "
+                 "drive and sensor noise\nthe estimates (faint: every sample; bold: the mean "
+                 "over a lap; dotted: the true value)", fontsize=9)  # fmt: skip
     fig.tight_layout()
     out = folder / "plants_drift.png"
     fig.savefig(out, dpi=100)
