@@ -10,16 +10,28 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from conftest import PAPER_CONFIGS, ROOT
 
 from pfollow import Diverged, SingularConfiguration, load_recording
 from pfollow.engines import codegen
 from pfollow.engines.events import JOINT_EVENTS
 from pfollow.exceptions import EngineError, ModelError
-from pfollow.io.config import load_config
+from pfollow.io.config import ConfigError, load_config
 from pfollow.io.experiment import build_experiment
 
 CONFIGS = sorted(p for p in (ROOT / "configs").glob("*/*.yaml") if p.parent.name != "sweeps")
+
+
+def _pinocchio_only(path: Path) -> bool:
+    """A config whose plant only the pinocchio engine steps: MuJoCo or a drive."""
+    plant = yaml.safe_load(path.read_text()).get("plant") or {}
+    drive = ("sensors", "delay_samples", "actuator")
+    return plant.get("physics") == "mujoco" or any(plant.get(k) for k in drive)
+
+
+PINOCCHIO_ONLY = [p for p in CONFIGS if _pinocchio_only(p)]
+CONFIGS = [p for p in CONFIGS if not _pinocchio_only(p)]
 SERIES = ("q", "v", "a_hat", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation",
           "orientation_error")  # fmt: skip
 
@@ -51,6 +63,17 @@ def test_engines_agree_on_every_config(path):
         if getattr(ref, event.flags) is not None:
             np.testing.assert_array_equal(getattr(fast, event.flags), getattr(ref, event.flags))
             np.testing.assert_allclose(getattr(fast, event.time), getattr(ref, event.time))
+
+
+@pytest.mark.parametrize("path", PINOCCHIO_ONLY, ids=lambda p: p.stem)
+def test_a_config_only_the_pinocchio_engine_steps_is_refused_by_the_compiled_one(path):
+    """MuJoCo and a drive run on the pinocchio engine: ``auto`` selects it and says why,
+    ``compiled`` is one line naming simulation.engine."""
+    with pytest.raises(ConfigError, match="simulation.engine: 'compiled' does not step a"):
+        build_experiment(load_config(path, ["simulation.engine=compiled"]), path.parent)
+    exp = build_experiment(load_config(path, ["simulation.duration=0.01"]), path.parent)
+    res = exp.run(progress=None)
+    assert res.engine.name == "pinocchio" and "the pinocchio engine steps" in res.engine.fallback
 
 
 def test_virtual_machine_gives_the_same_run():
