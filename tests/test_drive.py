@@ -166,7 +166,8 @@ def test_armature_is_the_model_s_on_every_engine(rtr):
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
-        (["plant.sensors={position_noise: -1}"], "plant.sensors.position_noise: -1"),
+        (["plant.sensors={position_noise: -1}"],
+         "plant.sensors.position_noise: expected a number >= 0 or 3 of them, got -1"),
         (["plant.sensors={position_resolution: 0}"], "plant.sensors.position_resolution: 0"),
         (["plant.sensors={velocity: guessed}"], "plant.sensors.velocity"),
         (["plant.delay_samples=1.5"], "plant.delay_samples"),
@@ -204,5 +205,5 @@ def test_the_drive_refuses_bad_values_in_python():
     with pytest.raises(InvalidParameter, match="sensors.velocity_cutoff: 0.0 must be"):
         Sensors(velocity_cutoff=0.0)
     robot = Robot.from_urdf(RTR_URDF, "tool")
-    with pytest.raises(InvalidParameter, match="position_noise: .* expected a number or 3"):
+    with pytest.raises(InvalidParameter, match="position_noise: expected a number >= 0 or 3"):
         Drive(Sensors(position_noise=[1.0, 2.0])).start(robot, 1e-3, robot.neutral(), np.zeros(3))

@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InvalidParameter
+from ..validation import nonnegative_vector
 from .robot import Robot
 
 __all__ = ["VELOCITY_SOURCES", "Drive", "DriveState", "Sensors"]
@@ -42,19 +43,6 @@ VELOCITY_SOURCES = ("measured", "differentiated")
 """Where the measured velocity comes from."""
 MAX_DELAY = 100_000
 """The longest delay [control periods]: the delay line holds that many commands."""
-
-
-def _per_joint(value, n: int, name: str, low: float = 0.0) -> np.ndarray:
-    array = np.broadcast_to(np.asarray(value, float), (n,)) if np.ndim(value) == 0 else None
-    if array is None:
-        array = np.asarray(value, float)
-        if array.shape != (n,):
-            raise InvalidParameter(
-                f"{list(value)!r}: expected a number or {n} numbers, one per joint", name=name
-            )
-    if not np.all(np.isfinite(array)) or np.any(array < low):
-        raise InvalidParameter(f"{value!r} must be finite numbers >= {low:g}", name=name)
-    return np.array(array, float)
 
 
 @dataclass(frozen=True)
@@ -148,7 +136,7 @@ class DriveState:
         self._plain = model.nq == model.nv  # no continuous joint: q holds the angles
         self._quantum = None
         if s is not None and s.position_resolution is not None:
-            counts = _per_joint(s.position_resolution, nv, "sensors.position_resolution")
+            counts = nonnegative_vector(s.position_resolution, nv, "sensors.position_resolution")
             if np.any(counts <= 0):
                 raise InvalidParameter(
                     f"{s.position_resolution!r} must be > 0 counts per turn (per metre)",
@@ -159,12 +147,12 @@ class DriveState:
         self._q_noise = (
             np.zeros(nv)
             if s is None
-            else _per_joint(s.position_noise, nv, "sensors.position_noise")
+            else nonnegative_vector(s.position_noise, nv, "sensors.position_noise")
         )
         self._v_noise = (
             np.zeros(nv)
             if s is None
-            else _per_joint(s.velocity_noise, nv, "sensors.velocity_noise")
+            else nonnegative_vector(s.velocity_noise, nv, "sensors.velocity_noise")
         )
         self._rng = np.random.default_rng(0 if s is None else s.seed)
         self._differentiated = s is not None and s.velocity == "differentiated"

@@ -18,12 +18,12 @@ import pinocchio as pin
 
 from ..exceptions import (
     FrameNotFound,
-    InvalidParameter,
     ModelError,
     RobotNotFound,
     UnsupportedRobot,
     literal,
 )
+from ..validation import nonnegative_vector
 from .inertia import (
     check_model_inertias,
     check_urdf_inertials,
@@ -250,14 +250,7 @@ class Robot:
         """A copy whose joints have the rotor inertia ``armature`` added (a number or one
         per joint [kg m^2, kg], >= 0): M(q) + diag(armature), in Pinocchio's ``crba``,
         ``aba`` and ``rnea`` as in MuJoCo's ``armature``."""
-        values = np.asarray(armature, dtype=float)
-        values = np.broadcast_to(values, (self.nv,)) if values.ndim == 0 else values
-        if values.shape != (self.nv,) or not np.all(np.isfinite(values)) or np.any(values < 0):
-            raise InvalidParameter(
-                f"{armature!r}: expected a number or {self.nv} numbers >= 0, one per joint "
-                "[kg m^2, kg]",
-                name="armature",
-            )
+        values = nonnegative_vector(armature, self.nv, "armature")
         model = pin.Model(self.model)
         model.armature = model.armature + values
         return self._variant(model)
