@@ -145,11 +145,8 @@ class PinocchioEngine:
         """One step from the evaluated state (t, q, v, x): (q, v, x) after it."""
         settings, B = self.settings, self.buffers
         dt = settings.dt
-        if self._mujoco is not None:  # MuJoCo's integrator, the applied torque held
-            q_new, v_new = self._mujoco.step(q, v, B["applied_torque"])
-            x_new = x + dt * B["x_rate"]
-            self._check(t + dt, q_new, v_new, x_new)
-            return q_new, v_new, x_new
+        if self._mujoco is not None:
+            return self._step_mujoco(self._mujoco, t, q, v, x, B["applied_torque"], B["x_rate"])
         if settings.integrator == "euler":  # q, v, x and the rate are in the buffers
             B["acceleration"][:] = pin.aba(
                 self._plant_model, self._plant_data, q, v, B["applied_torque"]
@@ -160,6 +157,14 @@ class PinocchioEngine:
                 self._check(t + dt, q_new, v_new, x_new)
             return q_new, v_new, x_new
         return self._step_rk4(t, q, v, x)
+
+    def _step_mujoco(self, stepper, t: float, q, v, x, applied, rate) -> tuple:
+        """One period on MuJoCo's integrator (``stepper``) with the torque ``applied`` held,
+        the controller's state advanced by its held ``rate``."""
+        q_new, v_new = stepper.step(q, v, applied)
+        x_new = x + self.settings.dt * rate
+        self._check(t + self.settings.dt, q_new, v_new, x_new)
+        return q_new, v_new, x_new
 
     def _applied(self, t: float, q, v, tau: np.ndarray) -> np.ndarray:
         """The torque on the rigid bodies when the drive delivers ``tau``: tau - delta."""
@@ -182,24 +187,21 @@ class PinocchioEngine:
         rate = B["x_rate"].copy()
         tau = drive.torque(plant.limit(B["u"]))
         if self._mujoco is not None:
-            q_new, v_new = self._mujoco.step(q, v, self._applied(t, q, v, tau))
-            x_new = x + dt * rate
+            applied = self._applied(t, q, v, tau)
+            return self._step_mujoco(self._mujoco, t, q, v, x, applied, rate)
+        model, data = self._plant_model, self._plant_data
+
+        def acceleration(tt, qq, vv):
+            return pin.aba(model, data, qq, vv, self._applied(tt, qq, vv, tau)).copy()
+
+        integrate_ = plant.robot.integrate
+        if settings.integrator == "euler":
+            q_new, v_new, x_new = euler_step(dt, q, v, x, acceleration(t, q, v), rate, integrate_)
         else:
-            model, data = self._plant_model, self._plant_data
-
-            def acceleration(tt, qq, vv):
-                return pin.aba(model, data, qq, vv, self._applied(tt, qq, vv, tau)).copy()
-
-            integrate_ = plant.robot.integrate
-            if settings.integrator == "euler":
-                q_new, v_new, x_new = euler_step(
-                    dt, q, v, x, acceleration(t, q, v), rate, integrate_
-                )
-            else:
-                q_new, v_new, x_new = rk4_step(
-                    dt, t, q, v, x, acceleration(t, q, v), rate,
-                    lambda tt, qq, vv, xx: (acceleration(tt, qq, vv), rate), integrate_,
-                )  # fmt: skip
+            q_new, v_new, x_new = rk4_step(
+                dt, t, q, v, x, acceleration(t, q, v), rate,
+                lambda tt, qq, vv, xx: (acceleration(tt, qq, vv), rate), integrate_,
+            )  # fmt: skip
         self._check(t + dt, q_new, v_new, x_new)
         return q_new, v_new, x_new
 

@@ -35,6 +35,7 @@ import pinocchio as pin
 
 from ..exceptions import InvalidParameter
 from ..validation import nonnegative_vector
+from .mujoco_model import mujoco_configuration, pinocchio_configuration
 from .robot import Robot
 
 __all__ = ["VELOCITY_SOURCES", "Drive", "DriveState", "Sensors"]
@@ -129,11 +130,6 @@ class DriveState:
         model = robot.model
         nv = model.nv
         s = drive.sensors
-        self._slots = [
-            (model.joints[i].idx_q, model.joints[i].idx_v, model.joints[i].nq)
-            for i in range(1, model.njoints)
-        ]
-        self._plain = model.nq == model.nv  # no continuous joint: q holds the angles
         self._quantum = None
         if s is not None and s.position_resolution is not None:
             counts = nonnegative_vector(s.position_resolution, nv, "sensors.position_resolution")
@@ -169,24 +165,12 @@ class DriveState:
         """(q_m, v_m): what the controller sees of the true state (q, v) this period."""
         if self.drive.sensors is None:
             return q, v
-        if self._plain:  # one coordinate per joint: q is the angles
-            angles = np.array(q, float)
-        else:
-            angles = np.empty(self.robot.nv)
-            for a, b, nq in self._slots:  # a continuous joint's (cos, sin) as its angle
-                angles[b] = math.atan2(q[a + 1], q[a]) if nq == 2 else q[a]
+        # one angle per joint, a continuous joint's (cos, sin) included: MuJoCo's convention
+        angles = mujoco_configuration(self.robot, q)
         if self._quantum is not None:
             angles = self._quantum * np.round(angles / self._quantum)
         angles = angles + self._q_noise * self._rng.standard_normal(len(angles))
-        if self._plain:
-            q_m = angles
-        else:
-            q_m = np.empty_like(q)
-            for a, b, nq in self._slots:
-                if nq == 2:
-                    q_m[a], q_m[a + 1] = math.cos(angles[b]), math.sin(angles[b])
-                else:
-                    q_m[a] = angles[b]
+        q_m = pinocchio_configuration(self.robot, angles)
         noise = self._v_noise * self._rng.standard_normal(len(v))
         if self._differentiated:
             if self._q_last is not None:

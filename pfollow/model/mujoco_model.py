@@ -125,6 +125,8 @@ def mujoco_configuration(robot: Robot, q: np.ndarray) -> np.ndarray:
     """MuJoCo's ``qpos`` of Pinocchio's configuration q: an angle for a continuous joint's
     (cos, sin), the value itself for the others."""
     model, q = robot.model, np.asarray(q, float)
+    if model.nq == model.nv:  # no continuous joint: q is already one value per joint
+        return q.copy()
     out = np.empty(model.nv)
     for i in range(1, model.njoints):
         joint = model.joints[i]
@@ -137,6 +139,8 @@ def pinocchio_configuration(robot: Robot, qpos: np.ndarray) -> np.ndarray:
     """Pinocchio's configuration q of MuJoCo's ``qpos`` (:func:`mujoco_configuration`
     inverted): (cos, sin) of a continuous joint's angle, the value itself for the others."""
     model, qpos = robot.model, np.asarray(qpos, float)
+    if model.nq == model.nv:
+        return qpos.copy()
     out = np.empty(model.nq)
     for i in range(1, model.njoints):
         joint = model.joints[i]

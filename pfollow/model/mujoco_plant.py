@@ -100,7 +100,6 @@ class MujocoStepper:
         # a diverging state stays NaN (the engine reports it), not silently reset to qpos0
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self.data: Any = mujoco.MjData(self.model)
-        self._plain = robot.nq == robot.nv  # qpos is q (no continuous joint's (cos, sin))
         self._mujoco = mujoco
         self.warnings: list[str] = []
         """MuJoCo's warnings during the steps (its own handler would print them and append
@@ -110,7 +109,7 @@ class MujocoStepper:
         """(q, v) one control period after (q, v) under the joint torque ``tau`` [N m, N]
         held over it."""
         d = self.data
-        d.qpos[:] = q if self._plain else mujoco_configuration(self.robot, q)
+        d.qpos[:] = mujoco_configuration(self.robot, q)
         d.qvel[:] = v
         d.qfrc_applied[:] = tau
         mujoco = self._mujoco
@@ -121,7 +120,4 @@ class MujocoStepper:
                 mujoco.mj_step(self.model, d)
         finally:
             mujoco.set_mju_user_warning(previous)
-        q_new = (
-            np.array(d.qpos, float) if self._plain else pinocchio_configuration(self.robot, d.qpos)
-        )
-        return q_new, np.array(d.qvel, float)
+        return pinocchio_configuration(self.robot, d.qpos), np.array(d.qvel, float)
