@@ -13,6 +13,9 @@ from pfollow.model.excitation_design import design_excitation
 from pfollow.model.identifiability import base_parameters
 from pfollow.model.identification import filtered_motion, identify_base
 
+pytestmark = pytest.mark.xdist_group("ur5-design")
+"""The tests share one design (a module fixture): on one worker, not twice."""
+
 PAYLOAD = ROOT / "configs" / "examples" / "ur5_payload.yaml"
 
 

@@ -113,6 +113,7 @@ def study_folder(tmp_path_factory, cluster):
     return folder
 
 
+@pytest.mark.xdist_group("study-cluster")  # one cluster (a module fixture)
 @fuzz(40)
 @given(text=study_texts())
 def test_fuzzed_sweep_files_run_or_are_refused_in_one_line(text, study_folder, cluster):
@@ -120,6 +121,7 @@ def test_fuzzed_sweep_files_run_or_are_refused_in_one_line(text, study_folder, c
     assert _passed(outcome), (text, outcome.stderr, outcome.error)
 
 
+@pytest.mark.xdist_group("study-cluster")  # one cluster (a module fixture)
 @fuzz(25)
 @given(text=study_texts(tuning=True))
 def test_fuzzed_tuning_files_run_or_are_refused_in_one_line(text, study_folder, cluster):
@@ -132,6 +134,7 @@ def good_studies(tmp_path_factory, cluster):
     return make_good_studies(tmp_path_factory.mktemp("fuzz-good"), cluster)
 
 
+@pytest.mark.xdist_group("study-cluster")  # one cluster (a module fixture)
 @fuzz(30)
 @given(case=folder_damages())
 def test_damaged_study_folders_resume_and_plot_or_are_refused_in_one_line(

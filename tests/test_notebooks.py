@@ -9,6 +9,9 @@ import browser
 import pytest
 from conftest import ROOT
 
+pytestmark = pytest.mark.xdist_group("notebooks")
+"""The tests share one execution of the notebooks (a module fixture): on one worker, not twice."""
+
 NOTEBOOKS = sorted((ROOT / "docs" / "notebooks").glob("*.ipynb"))
 needs_chromium = pytest.mark.skipif(browser.chromium() is None, reason="Chromium not installed")
 

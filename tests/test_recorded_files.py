@@ -12,6 +12,9 @@ from conftest import RTR_URDF, paper_config_dict, pfollow, write_config
 from pfollow.io.recorded_files import RecordedFileUsed, _meshes_absolute, recorded_config
 from pfollow.io.recording import load_recording
 
+pytestmark = pytest.mark.xdist_group("recorded-files")
+"""The tests share one recording (a module fixture): on one worker, not twice."""
+
 
 @pytest.fixture(scope="module")
 def moved_run(tmp_path_factory):

@@ -21,7 +21,6 @@ from xml.etree import ElementTree
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..engines.arm import SymbolicArm
 from ..exceptions import InvalidParameter
@@ -124,6 +123,8 @@ def start_on_path(stage, s: float, reference: np.ndarray | None = None) -> Start
     lower = np.maximum(np.asarray(model.lowerPositionLimit, float), -1e10)
     upper = np.minimum(np.asarray(model.upperPositionLimit, float), 1e10)
     x0 = np.clip(reference, lower, upper)
+    from scipy.optimize import least_squares  # deferred, start-up: scipy.optimize (0.5 s)
+
     fit = least_squares(
         lambda x: np.asarray(function(x)[0]).ravel(),
         x0,
