@@ -26,6 +26,7 @@ from ..exceptions import ModelError, UnsupportedRobot, literal
 from ..model.robot import SUPPORTED_JOINTS, Robot, polarised
 from ..rotation import axis_rotation
 from .joints import configuration_rate, integrate, joint_slots
+from .signals import Quantity, Sig
 
 
 @dataclass(frozen=True)
@@ -351,7 +352,7 @@ def _check_function(arm: SymbolicArm) -> ca.Function:
     key = np.concatenate(parts).tobytes()
     if key not in _CHECK_FUNCTIONS:
         nq, nv = arm.nq, arm.nv
-        q, v, w, a = (ca.SX.sym(n, k) for n, k in (("q", nq), ("v", nv), ("w", nv), ("a", nv)))
+        q, v, w, a = (ca.SX.sym(n, k) for n, k in ((Sig.Q, nq), (Sig.V, nv), ("w", nv), ("a", nv)))
         pi = ca.SX.sym("pi", len(arm.parameters))
         p, J, drift = arm.tool_jacobian(q, v)
         zero = ca.DM.zeros(nv)
@@ -413,12 +414,12 @@ def check_against_pinocchio(
         pin.computeJointJacobiansTimeVariation(model, data, qs, vs)
         pin.updateFramePlacements(model, data)
         ref = {
-            "p": data.oMf[robot.frame_id].translation,
-            "J": pin.getFrameJacobian(model, data, robot.frame_id, lwa),
+            Quantity.P: data.oMf[robot.frame_id].translation,
+            Quantity.J: pin.getFrameJacobian(model, data, robot.frame_id, lwa),
             "dJ/dt v": pin.getFrameJacobianTimeVariation(model, data, robot.frame_id, lwa) @ vs,
-            "M": pin.crba(model, data, qs),
-            "C": pin.computeCoriolisMatrix(model, data, qs, vs),
-            "g": pin.computeGeneralizedGravity(model, data, qs),
+            Quantity.M: pin.crba(model, data, qs),
+            Quantity.C: pin.computeCoriolisMatrix(model, data, qs, vs),
+            Quantity.G: pin.computeGeneralizedGravity(model, data, qs),
             "forward dynamics": pin.aba(model, data, qs, vs, acc),
             "regressor": robot.regressor(qs, vs, ws, acc),
             # v^T M v / 2 from crba, not computeKineticEnergy: Pinocchio 4.1's leaves out the

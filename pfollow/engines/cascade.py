@@ -15,8 +15,9 @@ import numpy as np
 
 from ..exceptions import InvalidParameter
 from ..interface import KINEMATIC_OUTPUTS, ReferenceExpressions, output_shape
+from .signals import Sig
 
-OUTPUT_NAMES = (*(o.name for o in KINEMATIC_OUTPUTS), "converged")
+OUTPUT_NAMES = (*(o.name for o in KINEMATIC_OUTPUTS), Sig.CONVERGED)
 """What :func:`kinematic_outputs` gives, by name: the stage's outputs
 (:data:`pfollow.interface.KINEMATIC_OUTPUTS`) and whether the projection converged (and
 ``s_ddot_d``, the governed law's s_d'' [m/s^2], on the compiled engine's cascade with a
@@ -34,7 +35,7 @@ def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, ReferenceE
     :class:`~pfollow.interface.ReferenceExpressions` the dynamic stage reads. The foot point
     is a pure symbol while the stage is traced (automatic differentiation by s needs one) and
     substituted afterwards."""
-    s_sym = ca.SX.sym("s")
+    s_sym = ca.SX.sym(Sig.S)
     traced = kinematic.symbolic(arm, t, q, v, s_sym)
     s, converged = kinematic.symbolic_foot_point(traced.p, s_hint)
 
@@ -42,7 +43,7 @@ def kinematic_outputs(kinematic, arm, t, q, v, s_hint) -> tuple[dict, ReferenceE
         return kinematic.timing.at_time([ca.substitute(ca.SX(x), s_sym, s)], t)[0]
 
     ref = ReferenceExpressions(**{name: at_foot(x) for name, x in traced.as_dict().items()})
-    return {**ref.as_dict(), "converged": converged}, ref
+    return {**ref.as_dict(), Sig.CONVERGED: converged}, ref
 
 
 def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
@@ -54,8 +55,8 @@ def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
     being recorded) holds once the controller is traced."""
     kinematic, dynamic = controller.kinematic, controller.dynamic
     nq, nv, k = kinematic.robot.nq, kinematic.robot.nv, controller.state_size
-    t, hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
-    q, v, x = ca.SX.sym("q", nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
+    t, hint = ca.SX.sym(Sig.T), ca.SX.sym(Sig.S_HINT)
+    q, v, x = ca.SX.sym(Sig.Q, nq), ca.SX.sym(Sig.V, nv), ca.SX.sym(Sig.X, k)
     outs, ref = kinematic_outputs(kinematic, arm_of(kinematic.robot), t, q, v, hint)
     n_law = dynamic.n_states
     u, rate = dynamic.symbolic(arm_of(dynamic.model), q, v, ref, x[:n_law])
@@ -64,7 +65,7 @@ def controller_function(controller, arm_of: Callable, lifted) -> ca.Function:
     outs.update(u=u, x_rate=ca.reshape(rate, k, 1))
     return ca.Function(
         "pfollow_controller", [t, q, v, x, hint, lifted.symbols], list(outs.values()),
-        ["t", "q", "v", "x", "s_hint", "constants"], list(outs),
+        [Sig.T, Sig.Q, Sig.V, Sig.X, Sig.S_HINT, Sig.CONSTANTS], list(outs),
     )  # fmt: skip
 
 
@@ -135,7 +136,7 @@ def governed(timing, outs: dict, u, rate, state) -> tuple:
     exprs = ca.substitute([*exprs, sdd], [z], [state])
     *values, u, rate, sdd = exprs
     outs = dict(zip(names, values, strict=True))
-    outs["s_ddot_d"] = sdd
+    outs[Sig.S_DDOT_D] = sdd
     return outs, u, ca.vertcat(rate, state[1], sdd)
 
 

@@ -27,7 +27,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntFlag
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -53,10 +53,11 @@ from .engine_cache import (
     load_function,
     store_function,
 )
-from .events import JOINT_EVENTS
+from .events import JOINT_EVENTS, JointEvent
 from .loop import LoopSettings, count_events, diverged, euler_step, rk4_step, warm_start
 from .rows import BufferedFunction, row, row_shapes, split_rows
 from .series import RECORDED_OUTPUTS
+from .signals import COMPILED_STATE, Sig, event_counters, signal_shape
 
 if TYPE_CHECKING:
     from .pinocchio import PinocchioEngine
@@ -89,6 +90,16 @@ STEP_HEALTH_BITS = {
 """What each :class:`StepHealth` bit says in an error."""
 
 
+def _count(event: JointEvent) -> str:
+    """The compiled state's entry of ``event``'s flagged step counts."""
+    return event_counters(event.flags)[0][0]
+
+
+def _start(event: JointEvent) -> str:
+    """The compiled state's entry of ``event``'s first flagged times."""
+    return event_counters(event.flags)[1][0]
+
+
 @dataclass
 class _Layout:
     nq: int
@@ -96,12 +107,11 @@ class _Layout:
     k: int
 
     def slices(self) -> dict[str, slice]:
-        names = [("q", self.nq), ("v", self.nv), ("x", self.k), ("s", 1), ("i", 1), ("n", 1)]
-        names += [("status", 1)]
-        for event in JOINT_EVENTS:
-            names += [(f"{event.flags}_count", self.nv), (f"{event.flags}_start", self.nv)]
+        """Each entry of the state vector (:data:`~pfollow.engines.signals.COMPILED_STATE`)."""
+        sizes = {"nq": self.nq, "nv": self.nv, "k": self.k}
         out, pos = {}, 0
-        for name, size in names:
+        for name, _ in COMPILED_STATE:
+            size = math.prod(signal_shape(name, sizes))
             out[name] = slice(pos, pos + size)
             pos += size
         return out
@@ -257,20 +267,21 @@ class CompiledEngine:
         plant_arm = arm(plant.robot)
         tol = settings.controller.kinematic.singular_tolerance
         X = ca.SX.sym("X", lay.size)
-        q, v, x, s_hint = X[sl["q"]], X[sl["v"]], X[sl["x"]], X[sl["s"]]
-        i, n, status = X[sl["i"]], X[sl["n"]], X[sl["status"]]
+        q, v, x, s_hint = X[sl[Sig.Q]], X[sl[Sig.V]], X[sl[Sig.X]], X[sl[Sig.S_HINT]]
+        i, n, status = X[sl[Sig.STEP]], X[sl[Sig.LAST_STEP]], X[sl[Sig.STATUS]]
         dt = settings.dt
         t = i * dt
 
         def evaluate(tt, qq, vv, xx, hint):
-            args = {"t": tt, "q": qq, "v": vv, "x": xx, "s_hint": hint}
-            out = controller.call({**args, "constants": controller_constants}, True, False)
-            code = int(StepHealth.PROJECTION) * (1 - out["converged"])
+            args: dict[str, Any] = {Sig.T: tt, Sig.Q: qq, Sig.V: vv, Sig.X: xx, Sig.S_HINT: hint}
+            args[Sig.CONSTANTS] = controller_constants
+            out = controller.call(args, True, False)
+            code = int(StepHealth.PROJECTION) * (1 - out[Sig.CONVERGED])
             code = code + int(StepHealth.SINGULAR) * margins_below(out, tol)
-            return out["s"], out, code
+            return out[Sig.S], out, code
 
         s, out, code = evaluate(t, q, v, x, s_hint)
-        u, rate, s_dot = out["u"], out["x_rate"], out["s_dot"]
+        u, rate, s_dot = out[Sig.U], out[Sig.X_RATE], out[Sig.S_DOT]
         code = code + int(StepHealth.COMMAND) * (1 - all_finite(ca.vertcat(u, rate)))
         acc = plant.symbolic(plant_arm, t, q, v, u)
         flags = plant.symbolic_event_flags(q, u)
@@ -285,7 +296,7 @@ class CompiledEngine:
                 uu, rr = u, rate
                 if not sampled:
                     _, o, c = evaluate(tt, qq, vv, xx, warm_start(s, s_dot, tt - t))
-                    uu, rr = o["u"], o["x_rate"]
+                    uu, rr = o[Sig.U], o[Sig.X_RATE]
                     codes.append(c)
                 return plant.symbolic(plant_arm, tt, qq, vv, uu), rr
 
@@ -300,9 +311,9 @@ class CompiledEngine:
         advance = ca.logic_and(stepping, step_bad == 0)
         counters = []
         for event in JOINT_EVENTS:
-            count, start = X[sl[f"{event.flags}_count"]], X[sl[f"{event.flags}_start"]]
+            count, start = X[sl[_count(event)]], X[sl[_start(event)]]
             count, first = count_events(count, start, flags[event.flags], t)
-            counters += [(f"{event.flags}_count", count), (f"{event.flags}_start", first)]
+            counters += [(_count(event), count), (_start(event), first)]
         # the next state: advanced; or, at a failure, frozen with its status; or, after the
         # last evaluation, the same with the step index past the end; or (idle) unchanged
         failed = ca.logic_and(ca.logic_not(advance), ca.logic_and(active, code != 0))
@@ -322,8 +333,8 @@ class CompiledEngine:
             ca.if_else(failed, ca.if_else(code != 0, code, int(StepHealth.STATE)), status),
             *[moved(new, X[sl[name]]) for name, new in counters],
         )  # fmt: skip
-        parts = {**out, "valid": evaluated_ok, "t": t, "q": q, "v": v}
-        parts["a_hat"] = x[: self.estimates]
+        parts = {**out, Sig.VALID: evaluated_ok, Sig.T: t, Sig.Q: q, Sig.V: v}
+        parts[Sig.A_HAT] = x[: self.estimates]
         for output in RECORDED_OUTPUTS:  # a matrix row by row
             if len(output.shape) == 2:
                 parts[output.name] = ca.reshape(out[output.name].T, -1, 1)
@@ -340,7 +351,7 @@ class CompiledEngine:
             self._blocks[key] = found
         if key not in self._blocks:
             X = ca.MX.sym("X", self.layout.size)
-            P = ca.MX.sym("constants", len(self.constants))
+            P = ca.MX.sym(Sig.CONSTANTS, len(self.constants))
             X1, row = self.step_function(X, P)
             X1 = _advanced(self.advance_function, record_every - 1)(X1, P)
             sample = ca.Function("pfollow_sample", [X, P], [X1, row])
@@ -358,7 +369,7 @@ class CompiledEngine:
             # a real branch in the generated code: blocks after the end or a failure are free
             maybe = ca.Function.if_else("pfollow_maybe", busy, idle)
             sl = self.layout.slices()
-            active = ca.logic_and(X[sl["status"]] == 0, X[sl["i"]] <= X[sl["n"]])
+            active = ca.logic_and(X[sl[Sig.STATUS]] == 0, X[sl[Sig.STEP]] <= X[sl[Sig.LAST_STEP]])
             block = ca.Function("pfollow_block", [X, P], list(maybe(active, X, P)))
             n_blocks = max(1, blocks // group)
             blocks_out = block.mapaccum("pfollow_blocks", n_blocks)(X, ca.repmat(P, 1, n_blocks))
@@ -421,10 +432,10 @@ class CompiledEngine:
         chunk = self._block_function(record_every, blocks)
         build_seconds = time.perf_counter() - started
         X = np.zeros(lay.size)
-        X[sl["q"]], X[sl["v"]], X[sl["x"]] = q, v, x
-        X[sl["s"]], X[sl["i"]], X[sl["n"]] = s_hint, 0.0, n_steps
+        X[sl[Sig.Q]], X[sl[Sig.V]], X[sl[Sig.X]] = q, v, x
+        X[sl[Sig.S_HINT]], X[sl[Sig.STEP]], X[sl[Sig.LAST_STEP]] = s_hint, 0.0, n_steps
         for event in JOINT_EVENTS:
-            X[sl[f"{event.flags}_start"]] = -1.0
+            X[sl[_start(event)]] = -1.0
         handovers = 0
         status, error = "complete", None
         fn = chunk.function
@@ -442,14 +453,14 @@ class CompiledEngine:
         raise_held()  # a Ctrl-C while the functions were built ends the run here
         try:
             with interruptible():
-                while X[sl["status"]][0] == 0 and X[sl["i"]][0] <= n_steps:
+                while X[sl[Sig.STATUS]][0] == 0 and X[sl[Sig.STEP]][0] <= n_steps:
                     state_in[:] = X
                     written = table[cursor : cursor + per_chunk]
                     call.bind_output(1, written)
                     call()
                     X = np.atleast_2d(states)[-1].copy()  # mapaccum: every block's state
                     cursor += int(np.count_nonzero(written[:, 0] == 1.0))
-                    code = int(X[sl["status"]][0])
+                    code = int(X[sl[Sig.STATUS]][0])
                     if code and not code & StepHealth.COMMAND:  # refused, diverged: Pinocchio says
                         X, extra, error = self._handover(X, record_every)
                         handovers += 1
@@ -463,7 +474,7 @@ class CompiledEngine:
                         break
         except KeyboardInterrupt:
             status = "interrupted"
-        code = int(X[sl["status"]][0])
+        code = int(X[sl[Sig.STATUS]][0])
         if error is not None:
             status = "failed"
         elif code:
@@ -471,8 +482,8 @@ class CompiledEngine:
         samples = split_rows(table[:cursor], self.row_shapes)
         steps, starts = {}, {}
         for event in JOINT_EVENTS:
-            steps[event.flags] = X[sl[f"{event.flags}_count"]].copy()
-            start = X[sl[f"{event.flags}_start"]].copy()
+            steps[event.flags] = X[sl[_count(event)]].copy()
+            start = X[sl[_start(event)]].copy()
             start[start < 0] = math.nan
             starts[event.flags] = start
         return EngineRun(samples, status, error, steps, starts, chunk, build_seconds, handovers)
@@ -482,24 +493,24 @@ class CompiledEngine:
         sample: (state to resume from, rows recorded meanwhile, error or None)."""
         sl = self.layout.slices()
         X = X.copy()
-        i, n = int(X[sl["i"]][0]), int(X[sl["n"]][0])
-        counts = {e.flags: X[sl[f"{e.flags}_count"]].copy() for e in JOINT_EVENTS}
-        starts = {e.flags: X[sl[f"{e.flags}_start"]].copy() for e in JOINT_EVENTS}
+        i, n = int(X[sl[Sig.STEP]][0]), int(X[sl[Sig.LAST_STEP]][0])
+        counts = {e.flags: X[sl[_count(e)]].copy() for e in JOINT_EVENTS}
+        starts = {e.flags: X[sl[_start(e)]].copy() for e in JOINT_EVENTS}
         for start in starts.values():
             start[start < 0] = math.nan
         until = (i // record_every + 1) * record_every
         out = self.pinocchio().run(
-            X[sl["q"]], X[sl["v"]], X[sl["x"]], float(X[sl["s"]][0]), n, record_every,
+            X[sl[Sig.Q]], X[sl[Sig.V]], X[sl[Sig.X]], float(X[sl[Sig.S_HINT]][0]), n, record_every,
             first=i, until=until, counters=(counts, starts),
         )  # fmt: skip
         if out.status == "interrupted":
             raise KeyboardInterrupt
         q, v, x, s_hint, i = out.state
-        X[sl["q"]], X[sl["v"]], X[sl["x"]], X[sl["s"]] = q, v, x, s_hint
-        X[sl["i"]], X[sl["status"]] = i, 0.0
+        X[sl[Sig.Q]], X[sl[Sig.V]], X[sl[Sig.X]], X[sl[Sig.S_HINT]] = q, v, x, s_hint
+        X[sl[Sig.STEP]], X[sl[Sig.STATUS]] = i, 0.0
         for e in JOINT_EVENTS:
-            X[sl[f"{e.flags}_count"]] = out.event_steps[e.flags]
-            X[sl[f"{e.flags}_start"]] = np.nan_to_num(out.event_start[e.flags], nan=-1.0)
+            X[sl[_count(e)]] = out.event_steps[e.flags]
+            X[sl[_start(e)]] = np.nan_to_num(out.event_start[e.flags], nan=-1.0)
         return X, out.rows, out.error
 
     def _error(self, X: np.ndarray, code: int) -> PfollowError:
@@ -507,15 +518,15 @@ class CompiledEngine:
         evaluating that step once more in Python."""
         sl = self.layout.slices()
         dt = self.settings.dt
-        t = X[sl["i"]][0] * dt
+        t = X[sl[Sig.STEP]][0] * dt
         if code == StepHealth.STATE:
             message = STEP_HEALTH_BITS[StepHealth.STATE]
             return NonFiniteState(t + dt, message, self.settings.likely_cause())
         if code == StepHealth.COMMAND:
             return NonFiniteState(t, STEP_HEALTH_BITS[StepHealth.COMMAND])
-        q, v, x = X[sl["q"]].copy(), X[sl["v"]].copy(), X[sl["x"]].copy()
+        q, v, x = X[sl[Sig.Q]].copy(), X[sl[Sig.V]].copy(), X[sl[Sig.X]].copy()
         try:
-            self.pinocchio().evaluate(t, q, v, x, float(X[sl["s"]][0]))
+            self.pinocchio().evaluate(t, q, v, x, float(X[sl[Sig.S_HINT]][0]))
         except PfollowError as exc:
             return as_simulation_error(exc, t)
         reasons = "; ".join(msg for bit, msg in STEP_HEALTH_BITS.items() if code & bit)

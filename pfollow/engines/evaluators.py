@@ -27,8 +27,9 @@ from ..interface import KinematicReference, Output, margin_order, margins_below
 from ..model.robot import polarised
 from .cascade import all_finite, kinematic_outputs, reference_symbols
 from .codegen import build
-from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, SYMBOL_NAMES, MeasuredArm
+from .measured import DYNAMIC_QUANTITIES, KINEMATIC_QUANTITIES, MeasuredArm
 from .rows import BufferedFunction
+from .signals import QUANTITY_SIGNALS, Quantity, Sig, signal_buffers
 
 LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -80,8 +81,8 @@ def _put_polarised(buffers: dict, v, v_ref) -> None:
     """(v +- v_ref)/2 (:func:`pfollow.model.robot.polarised`) into the buffers that Pinocchio's
     regressor reads."""
     plus, minus = polarised(np.asarray(v, float), np.asarray(v_ref, float))
-    _put(buffers, "velocity_plus", plus)
-    _put(buffers, "velocity_minus", minus)
+    _put(buffers, Sig.VELOCITY_PLUS, plus)
+    _put(buffers, Sig.VELOCITY_MINUS, minus)
 
 
 class _Measurement:
@@ -94,10 +95,10 @@ class _Measurement:
         self.views = {}
         for name in used:
             arr = buffers.setdefault(
-                SYMBOL_NAMES[name], np.zeros(tuple(reversed(arm.shapes[name])))
+                QUANTITY_SIGNALS[name], np.zeros(tuple(reversed(arm.shapes[name])))
             )
             self.views[name] = arr.T if arr.ndim == 2 else arr  # the quantity itself
-        if "Y_minus" in used:
+        if Quantity.Y_MINUS in used:
             self.model_no_gravity = robot.model_no_gravity
             self.data_no_gravity = robot.model_no_gravity.createData()
             self.zero = np.zeros(robot.nv)
@@ -109,8 +110,8 @@ class _Measurement:
         kinematic pass: ``computeCoriolisMatrix`` leaves the joint placements, Jacobians and
         their time variation in the data as ``computeJointJacobiansTimeVariation`` does, so
         one pass serves both stages (the engine-agreement tests would see a difference)."""
-        if "C" in other.views and self.views:
-            self.coriolis = other.views.pop("C")
+        if Quantity.C in other.views and self.views:
+            self.coriolis = other.views.pop(Quantity.C)
 
     def kinematics(self, q: np.ndarray, v: np.ndarray) -> None:
         """p, R, J, dJ/dt at (q, v), those asked for (and C, see :meth:`take_coriolis`)."""
@@ -122,16 +123,16 @@ class _Measurement:
             self.coriolis[:] = pin.computeCoriolisMatrix(model, data, q, v)
         else:
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        if "p" in views or "R" in views:
+        if Quantity.P in views or Quantity.R in views:
             placement = pin.updateFramePlacement(model, data, fid)
-            if "p" in views:
-                views["p"][:] = placement.translation
-            if "R" in views:
-                views["R"][:] = placement.rotation
-        if "J" in views:
-            views["J"][:] = pin.getFrameJacobian(model, data, fid, LOCAL_WORLD_ALIGNED)
-        if "J_dot" in views:
-            views["J_dot"][:] = pin.getFrameJacobianTimeVariation(
+            if Quantity.P in views:
+                views[Quantity.P][:] = placement.translation
+            if Quantity.R in views:
+                views[Quantity.R][:] = placement.rotation
+        if Quantity.J in views:
+            views[Quantity.J][:] = pin.getFrameJacobian(model, data, fid, LOCAL_WORLD_ALIGNED)
+        if Quantity.J_DOT in views:
+            views[Quantity.J_DOT][:] = pin.getFrameJacobianTimeVariation(
                 model, data, fid, LOCAL_WORLD_ALIGNED
             )
 
@@ -139,22 +140,22 @@ class _Measurement:
         """M, C, g at (q, v) and the regressor's two parts at the reference, those asked
         for (the kinematic function leaves (v +- v_ref)/2 and a_ref in the buffers)."""
         model, data, views, B = self.model, self.data, self.views, self.buffers
-        if "M" in views:
-            views["M"][:] = pin.crba(model, data, q)
-        if "C" in views:
-            views["C"][:] = pin.computeCoriolisMatrix(model, data, q, v)
-        if "g" in views:
-            views["g"][:] = pin.computeGeneralizedGravity(model, data, q)
-        if "Y_plus" in views:
-            views["Y_plus"][:] = pin.computeJointTorqueRegressor(
-                model, data, q, B["velocity_plus"], B["theta_ddot_ref"]
+        if Quantity.M in views:
+            views[Quantity.M][:] = pin.crba(model, data, q)
+        if Quantity.C in views:
+            views[Quantity.C][:] = pin.computeCoriolisMatrix(model, data, q, v)
+        if Quantity.G in views:
+            views[Quantity.G][:] = pin.computeGeneralizedGravity(model, data, q)
+        if Quantity.Y_PLUS in views:
+            views[Quantity.Y_PLUS][:] = pin.computeJointTorqueRegressor(
+                model, data, q, B[Sig.VELOCITY_PLUS], B[Sig.THETA_DDOT_REF]
             )
-        if "Y_minus" in views:
-            views["Y_minus"][:] = pin.computeJointTorqueRegressor(
-                self.model_no_gravity, self.data_no_gravity, q, B["velocity_minus"], self.zero
+        if Quantity.Y_MINUS in views:
+            views[Quantity.Y_MINUS][:] = pin.computeJointTorqueRegressor(
+                self.model_no_gravity, self.data_no_gravity, q, B[Sig.VELOCITY_MINUS], self.zero
             )
-        if "E" in views:
-            views["E"][:] = pin.computeKineticEnergyRegressor(
+        if Quantity.E in views:
+            views[Quantity.E][:] = pin.computeKineticEnergyRegressor(
                 model, data, q, v
             ) + pin.computePotentialEnergyRegressor(model, data, q)
 
@@ -174,8 +175,8 @@ class KinematicFunction:
     ):
         self.stage = stage
         robot = stage.robot
-        t, s_hint = ca.SX.sym("t"), ca.SX.sym("s_hint")
-        q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+        t, s_hint = ca.SX.sym(Sig.T), ca.SX.sym(Sig.S_HINT)
+        q, v = ca.SX.sym(Sig.Q, robot.nq), ca.SX.sym(Sig.V, robot.nv)
         arm = MeasuredArm(robot, q, v)
         timing = stage.timing
         with lift_constants() as lifted:
@@ -183,17 +184,19 @@ class KinematicFunction:
         governed = {}
         if timing.state_names:  # (s_d, s_d') and s_d'' as inputs; d theta_ddot_ref / d s_d''
             sdd = timing.acceleration_symbol
-            governed = {"timing_state": timing.state_symbols, "s_ddot_d": sdd}
-            outs["theta_ddot_ref_slope"] = ca.jacobian(outs["theta_ddot_ref"], sdd)
+            governed = {Sig.TIMING_STATE: timing.state_symbols, Sig.S_DDOT_D: sdd}
+            outs[Sig.THETA_DDOT_REF_SLOPE] = ca.jacobian(outs[Sig.THETA_DDOT_REF], sdd)
         if regressor_velocities:
-            outs["velocity_plus"], outs["velocity_minus"] = polarised(v, outs["theta_dot_ref"])
+            outs[Sig.VELOCITY_PLUS], outs[Sig.VELOCITY_MINUS] = polarised(
+                v, outs[Sig.THETA_DOT_REF]
+            )
         tol = stage.singular_tolerance
-        outs["kinematic_healthy"] = ca.logic_and(
-            outs["converged"], ca.logic_not(margins_below(outs, tol))
+        outs[Sig.KINEMATIC_HEALTHY] = ca.logic_and(
+            outs[Sig.CONVERGED], ca.logic_not(margins_below(outs, tol))
         )
         used = arm.used(outs.values(), KINEMATIC_QUANTITIES)
-        inputs = {"t": t, "q": q, "v": v, "s_hint": s_hint, **governed}
-        inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
+        inputs = {Sig.T: t, Sig.Q: q, Sig.V: v, Sig.S_HINT: s_hint, **governed}
+        inputs.update({QUANTITY_SIGNALS[n]: arm.symbols[n] for n in used})
         self.buffers = buffers
         fn = named_function("pfollow_kinematic", inputs, outs, lifted)
         self._function = buffered(fn, buffers, use_compiler, lifted)
@@ -213,21 +216,21 @@ class KinematicFunction:
         """The stage at time t [s] and state (q, v), the foot point found from ``s_hint``.
         Raises :class:`ProjectionError` or :class:`SingularConfiguration`."""
         B, stage = self.buffers, self.stage
-        B["t"][0] = t
-        B["q"][:] = q
-        B["v"][:] = v
-        B["s_hint"][0] = s_hint
+        B[Sig.T][0] = t
+        B[Sig.Q][:] = q
+        B[Sig.V][:] = v
+        B[Sig.S_HINT][0] = s_hint
         self._measure.kinematics(q, v)
         self._function()
-        if B["kinematic_healthy"][0]:
+        if B[Sig.KINEMATIC_HEALTHY][0]:
             return
-        if not B["converged"][0]:  # Newton from the hint failed: search, then once more
-            B["s_hint"][0] = stage.search_foot_point(B["p"], s_hint)
+        if not B[Sig.CONVERGED][0]:  # Newton from the hint failed: search, then once more
+            B[Sig.S_HINT][0] = stage.search_foot_point(B[Quantity.P], s_hint)
             self._function()
         for margin in margin_order(stage.margin_order):
             value = float(B[f"margin_{margin}"][0])
             if not value >= stage.singular_tolerance:
-                raise SingularConfiguration(t, stage.singularity_message(margin, value, B["xi"]))
+                raise SingularConfiguration(t, stage.singularity_message(margin, value, B[Sig.XI]))
 
     def reference(self, t: float, q, v, s_hint: float) -> KinematicReference:
         """:meth:`evaluate`, as a record."""
@@ -275,30 +278,30 @@ class DynamicFunction:
         robot = dynamic.model
         nv, n_law = robot.nv, dynamic.n_states
         k = n_law + timing_states
-        t = ca.SX.sym("t")
-        q, v, x = ca.SX.sym("q", robot.nq), ca.SX.sym("v", nv), ca.SX.sym("x", k)
+        t = ca.SX.sym(Sig.T)
+        q, v, x = ca.SX.sym(Sig.Q, robot.nq), ca.SX.sym(Sig.V, nv), ca.SX.sym(Sig.X, k)
         ref, ref_symbols = reference_symbols(nv, task_dimension)
         if timing_states:  # a governed law's (s_d, s_d') follow the law's states
-            ref_symbols["s_ddot_d"] = ca.SX.sym("s_ddot_d")
+            ref_symbols[Sig.S_DDOT_D] = ca.SX.sym(Sig.S_DDOT_D)
         arm = MeasuredArm(robot, q, v, ref.theta_dot_ref, ref.theta_ddot_ref)
         with lift_constants() as lifted:
             u, rate = dynamic.symbolic(arm, q, v, ref, x[:n_law])
             if timing_states:
-                rate = ca.vertcat(rate, x[n_law + 1], ref_symbols["s_ddot_d"])
+                rate = ca.vertcat(rate, x[n_law + 1], ref_symbols[Sig.S_DDOT_D])
             outputs = {
-                "u": u,
-                "x_rate": ca.reshape(rate, k, 1),
-                "command_finite": all_finite(ca.vertcat(u, rate)),
+                Sig.U: u,
+                Sig.X_RATE: ca.reshape(rate, k, 1),
+                Sig.COMMAND_FINITE: all_finite(ca.vertcat(u, rate)),
             }
             if plant is not None:
-                outputs["applied_torque"] = plant.symbolic_applied_torque(t, q, v, u)
+                outputs[Sig.APPLIED_TORQUE] = plant.symbolic_applied_torque(t, q, v, u)
                 flags = plant.symbolic_event_flags(q, u)
                 outputs.update(flags)
-                outputs["any_event"] = ca.sum1(ca.vertcat(*flags.values()))
+                outputs[Sig.ANY_EVENT] = ca.sum1(ca.vertcat(*flags.values()))
         used = arm.used([u, rate], DYNAMIC_QUANTITIES)
-        inputs = {"t": t, "q": q, "v": v, "x": x, **ref_symbols}
-        inputs.update({SYMBOL_NAMES[n]: arm.symbols[n] for n in used})
-        self.uses_regressor = "Y_plus" in used or "Y_minus" in used
+        inputs = {Sig.T: t, Sig.Q: q, Sig.V: v, Sig.X: x, **ref_symbols}
+        inputs.update({QUANTITY_SIGNALS[n]: arm.symbols[n] for n in used})
+        self.uses_regressor = Quantity.Y_PLUS in used or Quantity.Y_MINUS in used
         """Whether the kinematic function must leave (v +- v_ref)/2 for the regressor."""
         self.buffers = buffers
         fn = named_function("pfollow_dynamic", inputs, outputs, lifted)
@@ -320,33 +323,46 @@ class DynamicFunction:
         states) and the kinematic stage's output ``ref``."""
         B = self.buffers
         q, v = np.asarray(q, float), np.asarray(v, float)
-        B["q"][:], B["v"][:] = q, v
+        B[Sig.Q][:], B[Sig.V][:] = q, v
         for output in OUTPUTS:
             _write(B, output, getattr(ref, output.name))
         if self.uses_regressor:
             _put_polarised(B, v, ref.theta_dot_ref)
         self.evaluate(0.0, q, v, x)
-        return B["u"].copy(), B["x_rate"].copy()
+        return B[Sig.U].copy(), B[Sig.X_RATE].copy()
 
     def evaluate(self, t: float, q: np.ndarray, v: np.ndarray, x) -> None:
         """The stage at (t, q, v, x) after the kinematic stage's evaluation at (t, q, v).
         Raises :class:`NonFiniteState` if the torque or the state's rate is not finite."""
         B = self.buffers
-        B["x"][:] = x
+        B[Sig.X][:] = x
         self._measure.dynamics(q, v)
         self._function()
-        if not B["command_finite"][0]:
+        if not B[Sig.COMMAND_FINITE][0]:
             raise NonFiniteState(
                 t, "the control torque or the controller state's rate is not finite"
             )
+
+
+def step_sizes(controller) -> dict[str, int]:
+    """The sizes of ``controller``'s signals (the symbols of
+    :attr:`~pfollow.engines.signals.Signal.shape`)."""
+    robot = controller.kinematic.robot
+    return {
+        "nq": robot.nq, "nv": robot.nv, "k": controller.state_size,
+        "task": controller.kinematic.task_dimension,
+        "estimates": len(controller.estimate_names),
+        "parameters": len(controller.dynamic.model.standard_parameters),
+    }  # fmt: skip
 
 
 class ControllerFunctions:
     """Both stages of ``controller`` on Pinocchio's numbers, sharing their buffers."""
 
     def __init__(self, controller, plant=None, use_compiler: bool | None = False):
-        self.buffers: dict[str, np.ndarray] = {}
         task = controller.kinematic.task_dimension
+        self.buffers: dict[str, np.ndarray] = signal_buffers(step_sizes(controller))
+        """Every signal of the step (:data:`~pfollow.engines.signals.SIGNALS`), by name."""
         timing = controller.kinematic.timing
         self.dynamic = DynamicFunction(
             controller.dynamic, task, self.buffers, plant, use_compiler, len(timing.state_names)
@@ -362,12 +378,12 @@ class ControllerFunctions:
         (:meth:`evaluate`), None for a law of time alone."""
         if timing.state_names:
             nv = controller.dynamic.model.nv
-            u0, b = ca.SX.sym("governor_u0", nv), ca.SX.sym("governor_slope", nv)
+            u0, b = ca.SX.sym(Sig.GOVERNOR_U0, nv), ca.SX.sym(Sig.GOVERNOR_SLOPE, nv)
             z = timing.state_symbols
             with lift_constants() as lifted:
                 sdd = timing.symbolic_acceleration(u0, b, z[0], z[1])
-            inputs = {"governor_u0": u0, "governor_slope": b, "timing_state": z}
-            fn = named_function("pfollow_governor", inputs, {"s_ddot_d": sdd}, lifted)
+            inputs = {Sig.GOVERNOR_U0: u0, Sig.GOVERNOR_SLOPE: b, Sig.TIMING_STATE: z}
+            fn = named_function("pfollow_governor", inputs, {Sig.S_DDOT_D: sdd}, lifted)
             self.governor = buffered(fn, self.buffers, use_compiler, lifted)
 
     @property
@@ -392,17 +408,17 @@ class ControllerFunctions:
         affine in theta_ddot_ref); the governor's s_d''; the dynamic stage once more there,
         which leaves u, the state's rate and the plant's torque as for any law."""
         B = self.buffers
-        B["timing_state"][:] = x[self._law_states :]
-        B["s_ddot_d"][0] = 0.0
+        B[Sig.TIMING_STATE][:] = x[self._law_states :]
+        B[Sig.S_DDOT_D][0] = 0.0
         self.kinematic.evaluate(t, q, v, s_hint)
-        a_ref, slope = B["theta_ddot_ref"].copy(), B["theta_ddot_ref_slope"]
+        a_ref, slope = B[Sig.THETA_DDOT_REF].copy(), B[Sig.THETA_DDOT_REF_SLOPE]
         self.dynamic.evaluate(t, q, v, x)
-        B["governor_u0"][:] = B["u"]
-        B["theta_ddot_ref"][:] = a_ref + slope
+        B[Sig.GOVERNOR_U0][:] = B[Sig.U]
+        B[Sig.THETA_DDOT_REF][:] = a_ref + slope
         self.dynamic.evaluate(t, q, v, x)
-        B["governor_slope"][:] = B["u"] - B["governor_u0"]
+        B[Sig.GOVERNOR_SLOPE][:] = B[Sig.U] - B[Sig.GOVERNOR_U0]
         governor()  # writes s_d'' into the buffer the stages read
-        B["theta_ddot_ref"][:] = a_ref + slope * B["s_ddot_d"][0]
+        B[Sig.THETA_DDOT_REF][:] = a_ref + slope * B[Sig.S_DDOT_D][0]
         self.dynamic.evaluate(t, q, v, x)
 
 
@@ -410,18 +426,20 @@ def evaluate_measured(robot, expressions: Callable, q, v, v_ref, a_ref, a_hat) -
     """``expressions(arm, q, v, v_ref, a_ref, a_hat)`` (CasADi expressions on the
     :class:`MeasuredArm` of ``robot``) at these numbers, as arrays."""
     nq, nv, k = robot.nq, robot.nv, len(a_hat)
-    shapes = {"q": nq, "v": nv, "theta_dot_ref": nv, "theta_ddot_ref": nv, "a_hat": k}
+    shapes = {Sig.Q: nq, Sig.V: nv, Sig.THETA_DOT_REF: nv, Sig.THETA_DDOT_REF: nv, Sig.A_HAT: k}
     sym = {name: ca.SX.sym(name, n) for name, n in shapes.items()}  # in the argument order
-    arm = MeasuredArm(robot, sym["q"], sym["v"], sym["theta_dot_ref"], sym["theta_ddot_ref"])
+    arm = MeasuredArm(
+        robot, sym[Sig.Q], sym[Sig.V], sym[Sig.THETA_DOT_REF], sym[Sig.THETA_DDOT_REF]
+    )
     outs = expressions(arm, *sym.values())
     used = arm.used(outs, DYNAMIC_QUANTITIES)
-    inputs = {**sym, **{SYMBOL_NAMES[n]: arm.symbols[n] for n in used}}
+    inputs = {**sym, **{QUANTITY_SIGNALS[n]: arm.symbols[n] for n in used}}
     fn = named_function("pfollow_measured", inputs, {f"out{i}": x for i, x in enumerate(outs)})
     B: dict[str, np.ndarray] = {}
     call = BufferedFunction(fn, B)
     q, v = np.asarray(q, float), np.asarray(v, float)
-    B["q"][:], B["v"][:], B["a_hat"][:] = q, v, a_hat
-    B["theta_dot_ref"][:], B["theta_ddot_ref"][:] = v_ref, a_ref
+    B[Sig.Q][:], B[Sig.V][:], B[Sig.A_HAT][:] = q, v, a_hat
+    B[Sig.THETA_DOT_REF][:], B[Sig.THETA_DDOT_REF][:] = v_ref, a_ref
     _put_polarised(B, v, v_ref)
     _Measurement(arm, used, B).dynamics(q, v)
     call()

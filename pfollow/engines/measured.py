@@ -30,20 +30,19 @@ from ..exceptions import NoSymbolicForm
 from ..model.robot import Robot
 from ..rotation import skew
 from .joints import configuration_rate, joint_slots
+from .signals import QUANTITY_SIGNALS, Quantity, signal_shape
 
-KINEMATIC_QUANTITIES = ("p", "R", "J", "J_dot")
+KINEMATIC_QUANTITIES = (Quantity.P, Quantity.R, Quantity.J, Quantity.J_DOT)
 """What the kinematic stage may ask of the arm, in this order."""
-DYNAMIC_QUANTITIES = ("M", "C", "g", "Y_plus", "Y_minus", "E")
+DYNAMIC_QUANTITIES = (
+    Quantity.M,
+    Quantity.C,
+    Quantity.G,
+    Quantity.Y_PLUS,
+    Quantity.Y_MINUS,
+    Quantity.E,
+)
 """What the dynamic stage may ask of the arm, in this order."""
-
-
-SYMBOL_NAMES = {
-    "p": "tool_position", "R": "tool_rotation", "J": "tool_jacobian",
-    "J_dot": "tool_jacobian_dot", "M": "mass_matrix", "C": "coriolis_matrix",
-    "g": "gravity_torque", "Y_plus": "regressor_plus", "Y_minus": "regressor_minus",
-    "E": "energy_regressor",
-}  # fmt: skip
-"""The name of each quantity's symbol (a function input of the pinocchio engine)."""
 
 
 def _constant(x) -> np.ndarray | None:
@@ -75,16 +74,15 @@ class MeasuredArm:
         self.parameters = np.asarray(robot.standard_parameters, float).copy()
         self.q, self.v, self.v_ref, self.a_ref = q, v, v_ref, a_ref
         nv = self.nv
+        sizes = {"nv": nv, "parameters": len(self.parameters)}
         self.shapes: dict[str, tuple[int, ...]] = {
-            "p": (3,), "R": (3, 3), "J": (6, nv), "J_dot": (6, nv),
-            "M": (nv, nv), "C": (nv, nv), "g": (nv,), "Y_plus": (nv, len(self.parameters)),
-            "Y_minus": (nv, len(self.parameters)), "E": (len(self.parameters),),
-        }  # fmt: skip
+            name: signal_shape(QUANTITY_SIGNALS[name], sizes) for name in Quantity
+        }
         """Each quantity's shape, as Pinocchio gives it."""
         self.symbols = {
-            name: ca.SX.sym(SYMBOL_NAMES[name], *shape) for name, shape in self.shapes.items()
+            name: ca.SX.sym(QUANTITY_SIGNALS[name], *shape) for name, shape in self.shapes.items()
         }
-        """Each quantity's symbol (a column for a vector), named by :data:`SYMBOL_NAMES`."""
+        """Each quantity's symbol (a column for a vector), named by :data:`QUANTITY_SIGNALS`."""
         self.slots = joint_slots(model)
 
     def _refuse(self, what: str):
@@ -108,12 +106,12 @@ class MeasuredArm:
     def tool_pose(self, q) -> tuple[ca.SX, ca.SX]:
         """(R, p): the tool frame's rotation (tool to world) and position [m]."""
         self._at_state(q)
-        return self.symbols["R"], self.symbols["p"]
+        return self.symbols[Quantity.R], self.symbols[Quantity.P]
 
     def tool_jacobian(self, q, v) -> tuple[ca.SX, ca.SX, ca.SX]:
         """(p, J, dJ/dt v) as :meth:`SymbolicArm.tool_jacobian`."""
         self._at_state(q, v)
-        return self.symbols["p"], self.symbols["J"], self.symbols["J_dot"] @ v
+        return self.symbols[Quantity.P], self.symbols[Quantity.J], self.symbols[Quantity.J_DOT] @ v
 
     def configuration_rate(self, q, v) -> ca.SX:
         """dq/dt for joint velocities v (:func:`.joints.configuration_rate`)."""
@@ -125,12 +123,12 @@ class MeasuredArm:
         Pinocchio's dJ/dt."""
         self._at_state(q, v)
         sym = self.symbols
-        J = sym["J"]
-        R_dot = skew(J[3:, :] @ v) @ sym["R"]
-        x = ca.vertcat(t, q, s, sym["p"], ca.vec(sym["R"]), ca.vec(J))
+        J = sym[Quantity.J]
+        R_dot = skew(J[3:, :] @ v) @ sym[Quantity.R]
+        x = ca.vertcat(t, q, s, sym[Quantity.P], ca.vec(sym[Quantity.R]), ca.vec(J))
         dx = ca.vertcat(
             1.0, self.configuration_rate(q, v), s_dot, J[:3, :] @ v, ca.vec(R_dot),
-            ca.vec(sym["J_dot"]),
+            ca.vec(sym[Quantity.J_DOT]),
         )  # fmt: skip
         return ca.jtimes(expr, x, dx)
 
@@ -140,14 +138,14 @@ class MeasuredArm:
         self._at_state(q)
         if not self._model_parameters(pi):
             self._refuse("M for parameters other than the model's")
-        return self.symbols["M"]
+        return self.symbols[Quantity.M]
 
     def coriolis_matrix(self, q, v, pi) -> ca.SX:
         """C(q, v) of the model's parameters."""
         self._at_state(q, v)
         if not self._model_parameters(pi):
             self._refuse("C for parameters other than the model's")
-        return self.symbols["C"]
+        return self.symbols[Quantity.C]
 
     def rnea(self, q, v, a, pi, gravity: bool = True) -> ca.SX:
         """M a + C(q, v) v [+ g] of the model's parameters, at the state's v or at rest."""
@@ -156,7 +154,7 @@ class MeasuredArm:
         rest = _constant(v)
         if rest is None or np.any(rest):
             tau = tau + self.coriolis_matrix(q, v, pi) @ v
-        return tau + self.symbols["g"] if gravity else tau
+        return tau + self.symbols[Quantity.G] if gravity else tau
 
     def slotine_li_torque(self, q, v, v_ref, a_ref, pi) -> ca.SX:
         """M(q) a_ref + C(q, v) v_ref + g(q): from M, C, g for the model's parameters; for
@@ -165,18 +163,18 @@ class MeasuredArm:
         self._at_state(q, v)
         if self._model_parameters(pi):
             sym = self.symbols
-            return sym["M"] @ a_ref + sym["C"] @ v_ref + sym["g"]
+            return sym[Quantity.M] @ a_ref + sym[Quantity.C] @ v_ref + sym[Quantity.G]
         if self.v_ref is None or not (
             ca.is_equal(v_ref, self.v_ref, 1) and ca.is_equal(a_ref, self.a_ref, 1)
         ):
             self._refuse("a regressor at other than the kinematic stage's reference")
-        return (self.symbols["Y_plus"] - self.symbols["Y_minus"]) @ pi
+        return (self.symbols[Quantity.Y_PLUS] - self.symbols[Quantity.Y_MINUS]) @ pi
 
     def energy(self, q, v, pi) -> ca.SX:
         """The kinetic plus potential energy [J] at the state, for any parameters ``pi``:
         Pinocchio's energy regressors (kinetic at (q, v), potential at q) times pi."""
         self._at_state(q, v)
-        return ca.dot(self.symbols["E"], pi)
+        return ca.dot(self.symbols[Quantity.E], pi)
 
     def used(self, expressions, names) -> tuple[str, ...]:
         """Which of the quantities ``names`` the ``expressions`` depend on."""

@@ -22,7 +22,7 @@ from ..exceptions import (
     as_simulation_error,
 )
 from ..interrupts import interruptible, raise_held
-from .evaluators import ControllerFunctions, buffered, named_function
+from .evaluators import ControllerFunctions, buffered, named_function, step_sizes
 from .events import JOINT_EVENTS
 from .joints import integrate, joint_slots
 from .loop import (
@@ -37,6 +37,7 @@ from .loop import (
 )
 from .rows import BufferedFunction, row_shapes
 from .series import RECORDED_OUTPUTS
+from .signals import Sig, signal_buffers
 
 
 class StepOutcome(NamedTuple):
@@ -69,11 +70,11 @@ class PinocchioEngine:
         robot = plant.robot
         self.controller = ControllerFunctions(ctl, plant, settings.use_compiler)
         self.buffers = self.controller.buffers
-        t, u = ca.SX.sym("t"), ca.SX.sym("u", robot.nv)
-        q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
-        inputs = {"t": t, "q": q, "v": v, "u": u}
+        t, u = ca.SX.sym(Sig.T), ca.SX.sym(Sig.U, robot.nv)
+        q, v = ca.SX.sym(Sig.Q, robot.nq), ca.SX.sym(Sig.V, robot.nv)
+        inputs = {Sig.T: t, Sig.Q: q, Sig.V: v, Sig.U: u}
         with lift_constants() as lifted:
-            outputs = {"applied_torque": plant.symbolic_applied_torque(t, q, v, u)}
+            outputs = {Sig.APPLIED_TORQUE: plant.symbolic_applied_torque(t, q, v, u)}
         fn = named_function("pfollow_plant", inputs, outputs, lifted)
         self._plant = buffered(fn, self.buffers, settings.use_compiler, lifted)
         self.builds = [*self.controller.builds, self._plant.build]
@@ -87,14 +88,14 @@ class PinocchioEngine:
         self._mujoco = None if physics is None else physics.stepper(robot, settings.dt)
         """MuJoCo's step of the plant (``plant.physics: mujoco``), else None: Pinocchio's."""
         self._disturbed: BufferedFunction | None = None
-        self._drive_buffers: dict[str, np.ndarray] = {}
+        self._drive_buffers = signal_buffers(step_sizes(ctl))
         """The buffers of :attr:`_disturbed` (its own: t, q, v are the true state's)."""
         if plant.drive is not None and plant.disturbance is not None:
-            tau = ca.SX.sym("tau", robot.nv)
+            tau = ca.SX.sym(Sig.TAU, robot.nv)
             with lift_constants() as lifted:
-                out = {"applied_torque": plant.symbolic_disturbed_torque(t, q, v, tau)}
-            fn = named_function("pfollow_disturbed", {"t": t, "q": q, "v": v, "tau": tau}, out,
-                                lifted)  # fmt: skip
+                out = {Sig.APPLIED_TORQUE: plant.symbolic_disturbed_torque(t, q, v, tau)}
+            inputs = {Sig.T: t, Sig.Q: q, Sig.V: v, Sig.TAU: tau}
+            fn = named_function("pfollow_disturbed", inputs, out, lifted)
             self._disturbed = buffered(fn, self._drive_buffers, settings.use_compiler, lifted)
             self.builds.append(self._disturbed.build)
         self.estimates = len(ctl.estimate_names)
@@ -106,16 +107,16 @@ class PinocchioEngine:
         """Semi-implicit Euler from the acceleration and the estimate rate
         (:func:`~pfollow.engines.loop.euler_step`), with the new state's health
         (:func:`~pfollow.engines.loop.diverged`), as one function."""
-        q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
-        acc, rate = ca.SX.sym("acceleration", robot.nv), ca.SX.sym("x_rate", k)
-        x = ca.SX.sym("x", k)
+        q, v = ca.SX.sym(Sig.Q, robot.nq), ca.SX.sym(Sig.V, robot.nv)
+        acc, rate = ca.SX.sym(Sig.ACCELERATION, robot.nv), ca.SX.sym(Sig.X_RATE, k)
+        x = ca.SX.sym(Sig.X, k)
         slots = joint_slots(robot.model)
         q_next, v_next, x_next = euler_step(
             self.settings.dt, q, v, x, acc, rate, lambda y, dy: integrate(slots, y, dy)
         )
         healthy = 1 - diverged(q_next, v_next, x_next)
-        inputs = {"q": q, "v": v, "x": x, "acceleration": acc, "x_rate": rate}
-        outputs = {"q_next": q_next, "v_next": v_next, "x_next": x_next, "healthy": healthy}
+        inputs = {Sig.Q: q, Sig.V: v, Sig.X: x, Sig.ACCELERATION: acc, Sig.X_RATE: rate}
+        outputs = {Sig.Q_NEXT: q_next, Sig.V_NEXT: v_next, Sig.X_NEXT: x_next, Sig.HEALTHY: healthy}
         fn = named_function("pfollow_euler", inputs, outputs)
         return buffered(fn, self.buffers, self.settings.use_compiler)
 
@@ -135,25 +136,25 @@ class PinocchioEngine:
     def _acceleration(self, t, q, v) -> np.ndarray:
         """The plant's acceleration under the command in the ``u`` buffer."""
         B = self.buffers
-        B["t"][0] = t
-        B["q"][:] = q
-        B["v"][:] = v
+        B[Sig.T][0] = t
+        B[Sig.Q][:] = q
+        B[Sig.V][:] = v
         self._plant()
-        return pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
+        return pin.aba(self._plant_model, self._plant_data, q, v, B[Sig.APPLIED_TORQUE]).copy()
 
     def step(self, t: float, q, v, x) -> tuple:
         """One step from the evaluated state (t, q, v, x): (q, v, x) after it."""
         settings, B = self.settings, self.buffers
         dt = settings.dt
         if self._mujoco is not None:
-            return self._step_mujoco(self._mujoco, t, q, v, x, B["applied_torque"], B["x_rate"])
+            return self._step_mujoco(self._mujoco, t, q, v, x, B[Sig.APPLIED_TORQUE], B[Sig.X_RATE])
         if settings.integrator == "euler":  # q, v, x and the rate are in the buffers
-            B["acceleration"][:] = pin.aba(
-                self._plant_model, self._plant_data, q, v, B["applied_torque"]
+            B[Sig.ACCELERATION][:] = pin.aba(
+                self._plant_model, self._plant_data, q, v, B[Sig.APPLIED_TORQUE]
             )
             self._euler()
-            q_new, v_new, x_new = B["q_next"].copy(), B["v_next"].copy(), B["x_next"].copy()
-            if not B["healthy"][0]:
+            q_new, v_new, x_new = B[Sig.Q_NEXT].copy(), B[Sig.V_NEXT].copy(), B[Sig.X_NEXT].copy()
+            if not B[Sig.HEALTHY][0]:
                 self._check(t + dt, q_new, v_new, x_new)
             return q_new, v_new, x_new
         return self._step_rk4(t, q, v, x)
@@ -171,12 +172,12 @@ class PinocchioEngine:
         if self._disturbed is None:
             return tau
         D = self._drive_buffers
-        D["t"][0] = t
-        D["q"][:] = q
-        D["v"][:] = v
-        D["tau"][:] = tau
+        D[Sig.T][0] = t
+        D[Sig.Q][:] = q
+        D[Sig.V][:] = v
+        D[Sig.TAU][:] = tau
         self._disturbed()
-        return D["applied_torque"].copy()
+        return D[Sig.APPLIED_TORQUE].copy()
 
     def _step_driven(self, t: float, q, v, x, drive) -> tuple:
         """One period behind a drive (:class:`~pfollow.model.drive.DriveState`): the limited
@@ -184,8 +185,8 @@ class PinocchioEngine:
         by the configured integrator (the controller's rate held: sampled control)."""
         settings, B = self.settings, self.buffers
         dt, plant = settings.dt, settings.plant
-        rate = B["x_rate"].copy()
-        tau = drive.torque(plant.limit(B["u"]))
+        rate = B[Sig.X_RATE].copy()
+        tau = drive.torque(plant.limit(B[Sig.U]))
         if self._mujoco is not None:
             applied = self._applied(t, q, v, tau)
             return self._step_mujoco(self._mujoco, t, q, v, x, applied, rate)
@@ -211,18 +212,18 @@ class PinocchioEngine:
         controller is evaluated at every stage (its foot point warm-started along the
         predicted s, :func:`~pfollow.engines.loop.warm_start`)."""
         settings, B = self.settings, self.buffers
-        u, rate = B["u"].copy(), B["x_rate"].copy()
-        acc = pin.aba(self._plant_model, self._plant_data, q, v, B["applied_torque"]).copy()
+        u, rate = B[Sig.U].copy(), B[Sig.X_RATE].copy()
+        acc = pin.aba(self._plant_model, self._plant_data, q, v, B[Sig.APPLIED_TORQUE]).copy()
         sampled = settings.control == "sampled"
-        s, s_dot = float(B["s"][0]), float(B["s_dot"][0])
+        s, s_dot = float(B[Sig.S][0]), float(B[Sig.S_DOT][0])
 
         def slopes(tt, qq, vv, xx):
             if sampled:
-                B["u"][:] = u
+                B[Sig.U][:] = u
                 return self._acceleration(tt, qq, vv), rate
             self.evaluate(tt, qq, vv, xx, warm_start(s, s_dot, tt - t))
-            acc_ = pin.aba(self._plant_model, self._plant_data, qq, vv, B["applied_torque"])
-            return acc_.copy(), B["x_rate"].copy()
+            acc_ = pin.aba(self._plant_model, self._plant_data, qq, vv, B[Sig.APPLIED_TORQUE])
+            return acc_.copy(), B[Sig.X_RATE].copy()
 
         integrate_ = settings.plant.robot.integrate
         q_new, v_new, x_new = rk4_step(settings.dt, t, q, v, x, acc, rate, slopes, integrate_)
@@ -287,11 +288,11 @@ class PinocchioEngine:
                     if i % record_every == 0:
                         out = table[n_rec]
                         out[0] = 1.0
-                        out[cols["t"]] = t
-                        out[cols["q"]] = q
-                        out[cols["v"]] = v
-                        out[cols["a_hat"]] = x[: self.estimates]
-                        out[cols["u"]] = B["u"]
+                        out[cols[Sig.T]] = t
+                        out[cols[Sig.Q]] = q
+                        out[cols[Sig.V]] = v
+                        out[cols[Sig.A_HAT]] = x[: self.estimates]
+                        out[cols[Sig.U]] = B[Sig.U]
                         for output in RECORDED_OUTPUTS:  # a matrix row by row
                             value = B[output.name]
                             out[cols[output.name]] = value.T.ravel() if value.ndim == 2 else value
@@ -306,12 +307,12 @@ class PinocchioEngine:
                     if i == n_steps:
                         i += 1
                         break
-                    if B["any_event"][0]:
+                    if B[Sig.ANY_EVENT][0]:
                         for name in plant_events:
                             counts[name], starts[name] = count_events(
                                 counts[name], starts[name], B[name], t, NUMERIC
                             )
-                    s_now, s_dot = float(B["s"][0]), float(B["s_dot"][0])
+                    s_now, s_dot = float(B[Sig.S][0]), float(B[Sig.S_DOT][0])
                     if drive is None:
                         q, v, x = self.step(t, q, v, x)
                         q_seen, v_seen = q, v

@@ -11,9 +11,10 @@ import numpy as np
 
 from .events import JOINT_EVENTS
 from .series import RECORDED, resolve
+from .signals import Sig
 
 ROW_FIELDS = (
-    ("valid", ()),
+    (Sig.VALID, ()),
     *((sr.name, sr.shape) for sr in RECORDED),
     *((event.flags, ("nv",)) for event in JOINT_EVENTS),
 )
@@ -42,7 +43,7 @@ def split_rows(table: np.ndarray, shapes: dict[str, tuple[int, ...]]) -> dict[st
         w = math.prod(shape)
         samples[name] = table[:, pos : pos + w].reshape(len(table), *shape)
         pos += w
-    del samples["valid"]
+    del samples[Sig.VALID]
     for event in JOINT_EVENTS:
         samples[event.flags] = samples[event.flags] > 0.5
     return samples

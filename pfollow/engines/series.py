@@ -10,6 +10,7 @@ import math
 from typing import NamedTuple
 
 from ..interface import KINEMATIC_OUTPUTS
+from .signals import Sig
 
 
 class Series(NamedTuple):
@@ -23,12 +24,12 @@ class Series(NamedTuple):
 
 
 RECORDED = (
-    Series("t", (), "s", "time"),
-    Series("q", ("nq",), "rad, m", "joint positions"),
-    Series("v", ("nv",), "rad/s, m/s", "joint velocities"),
-    Series("u", ("nv",), "N m, N", "commanded torques"),
+    Series(Sig.T, (), "s", "time"),
+    Series(Sig.Q, ("nq",), "rad, m", "joint positions"),
+    Series(Sig.V, ("nv",), "rad/s, m/s", "joint velocities"),
+    Series(Sig.U, ("nv",), "N m, N", "commanded torques"),
     *(Series(o.name, o.shape, o.unit, o.doc) for o in KINEMATIC_OUTPUTS if o.recorded),
-    Series("a_hat", ("k",), "parameter units", "parameter estimates"),
+    Series(Sig.A_HAT, ("k",), "parameter units", "parameter estimates"),
 )
 """What a simulation records at every recorded sample, in this order: the state, the
 command, the kinematic stage's outputs marked ``recorded`` in their table
