@@ -83,6 +83,11 @@ class KinematicStage:
         self.singular_tolerance = float(singular_tolerance)
         self._evaluator: tuple[int, KinematicFunction] | None = None
 
+    def singularity_message(self, margin: str, value: float, xi) -> str:
+        """What :class:`SingularConfiguration` says when ``margin`` is ``value`` at xi; a
+        stage with words of its own for its margins says them instead."""
+        return margin_message(margin, value)
+
     def symbolic(self, arm: Arm, t, q, v, s) -> ReferenceExpressions:
         """Every output of :data:`~pfollow.interface.KINEMATIC_OUTPUTS` at time t, state
         (q, v) and foot point s, as CasADi expressions on ``arm``: each task gives its own."""

@@ -30,7 +30,7 @@ from ..interface import Arm, ReferenceExpressions
 from ..model.fourier_trajectory import FourierTrajectory
 from ..model.robot import Robot
 from ..path.timing import TimingLaw, TimingSample
-from .kinematic import KinematicStage, margin_message
+from .kinematic import KinematicStage
 
 __all__ = ["JointTrajectoryController"]
 
@@ -91,9 +91,6 @@ class JointTrajectoryController(KinematicStage):
         return TimingSample(ca.SX(0.0), ca.SX(0.0), ca.SX(0.0))
 
     symbolic_planned_arc_length = symbolic_desired_arc_length
-
-    def singularity_message(self, margin: str, value: float, xi) -> str:
-        return margin_message(margin, value)
 
     def symbolic(self, arm: Arm, t, q, v, s) -> ReferenceExpressions:
         """The reference as CasADi expressions of the symbols t, q, v (s is unused)."""

@@ -12,12 +12,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
 
 from ..exceptions import Diverged, NonFiniteState
+from .protocols import ControllerProtocol, PlantProtocol
 from .stability import MAX_JOINT_SPEED
 
 __all__ = [
@@ -38,10 +39,10 @@ __all__ = [
 class LoopSettings:
     """What an engine's loop is configured with (:class:`~pfollow.Simulator` makes it)."""
 
-    plant: Any
-    """The :class:`~pfollow.Plant` stepped."""
-    controller: Any
-    """The :class:`~pfollow.control.PathFollowingController` that commands it."""
+    plant: PlantProtocol
+    """The plant stepped (:class:`~pfollow.Plant`)."""
+    controller: ControllerProtocol
+    """The cascade that commands it (:class:`~pfollow.control.PathFollowingController`)."""
     dt: float
     """The step [s]."""
     integrator: str
