@@ -4,9 +4,12 @@ one, per step of the difference, against the floor of bench_step.py (one rnea, o
 Euler step in a Python loop) measured alternately in the same run, and the fixed cost (the
 short run's wall time). The RTR is the paper's first run under sampled control with the Euler
 integrator (the configuration bench_step.py times); the UR5 is the 6-D example
-(configs/examples/ur5_pose_payload.yaml). Goals: 0.1 x floor (RTR), 0.5 x floor (UR5).
+(configs/examples/ur5_pose_payload.yaml). Each is timed with every step recorded
+(``output.record_every: 1``, the default) and every tenth, and their ratio printed; with
+``--engine pinocchio`` the loop in Python. Goals (issue 36): 0.06 x floor (RTR), 0.2 x floor
+(UR5), at most 1.5 x between record_every 1 and 10; the pinocchio engine at most 2 x floor.
 
-Run: python benchmarks/bench_end_to_end.py [--repeats 3]
+Run: python benchmarks/bench_end_to_end.py [--repeats 3] [--engine compiled|pinocchio]
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ def wall(config: Path, overrides: list[str], duration: float, out: Path) -> floa
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--engine", choices=("compiled", "pinocchio"), default="compiled")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run.h5"
@@ -57,19 +61,29 @@ def main() -> int:
                 model = build_configured(config, []).plant.robot.model
             else:
                 model = pin.buildModelFromUrdf(str(urdf))
-            wall(config, overrides, short, out)  # built, cached
-            per_step, fixed, floors = [], [], []
-            for _ in range(args.repeats):
-                floors.append(floor_step(20000, model))
-                a = wall(config, overrides, short, out)
-                b = wall(config, overrides, long, out)
-                steps = round((long - short) / 1e-3)
-                per_step.append((b - a) / steps)
-                fixed.append(a)
-            f, s = statistics.median(floors), statistics.median(per_step)
-            print(f"{label}: {s * 1e6:.2f} us/step end to end = {s / f:.3f} x floor "
-                  f"({f * 1e6:.2f} us); a {short:g}-s run's wall time "
-                  f"{statistics.median(fixed):.2f} s (medians of {args.repeats})")  # fmt: skip
+            if args.engine == "pinocchio":  # shorter: the loop in Python
+                short, long = short / 20, long / 20
+            overrides = [*overrides, f"simulation.engine={args.engine}"]
+            per_every = {}
+            for every in (1, 10):
+                sets = [*overrides, f"output.record_every={every}"]
+                wall(config, sets, short, out)  # built, cached
+                per_step, fixed, floors = [], [], []
+                for _ in range(args.repeats):
+                    floors.append(floor_step(20000, model))
+                    a = wall(config, sets, short, out)
+                    b = wall(config, sets, long, out)
+                    steps = round((long - short) / 1e-3)
+                    per_step.append((b - a) / steps)
+                    fixed.append(a)
+                f, s = statistics.median(floors), statistics.median(per_step)
+                per_every[every] = s / f
+                head = f"{label}, {args.engine}, record_every {every}"
+                print(f"{head}: {s * 1e6:.2f} us/step end to end = {s / f:.3f} x floor "
+                      f"({f * 1e6:.2f} us); a {short:g}-s run's wall time "
+                      f"{statistics.median(fixed):.2f} s (medians of {args.repeats})")  # fmt: skip
+            print(f"{label}, {args.engine}: record_every 1 / 10 = "
+                  f"{per_every[1] / per_every[10]:.2f}")  # fmt: skip
     return 0
 
 

@@ -87,6 +87,10 @@ def test_every_name_is_declared_once_with_its_shape_and_unit():
     assert ROW_FIELDS[0][0] == Sig.VALID
 
 
+def test_a_name_reads_as_its_string_in_a_message():
+    assert f"{Sig.Q!r} {Sig.Q}" == "'q' q" and repr(Quantity.J_DOT) == "'J_dot'"
+
+
 def test_buffers_take_the_defaults_and_casadis_layout():
     sizes = {"nq": 7, "nv": 6, "k": 4, "task": 6, "estimates": 3, "parameters": 60}
     buffers = signal_buffers(sizes)

@@ -38,7 +38,14 @@ __all__ = [
 ]
 
 
-class Sig(StrEnum):
+class _Name(StrEnum):
+    """A name that is its string everywhere, in a message's ``{name!r}`` too."""
+
+    def __repr__(self) -> str:
+        return repr(self.value)
+
+
+class Sig(_Name):
     """The name of each signal engine code names (its value is the name in :data:`SIGNALS`,
     the CasADi functions' argument names and the buffers' keys)."""
 
@@ -90,7 +97,7 @@ class Sig(StrEnum):
     CONSTANTS = "constants"
 
 
-class Quantity(StrEnum):
+class Quantity(_Name):
     """What a stage may ask of its arm at the state (q, v) (:class:`pfollow.interface.Arm`),
     by the name the engines measure and check it under."""
 
