@@ -25,6 +25,17 @@ def ur5() -> Robot:
     return Robot.from_example("ur5", "tool0")
 
 
+@pytest.fixture(scope="session")
+def scheduler():
+    """The address of a local Dask cluster of one worker, one per test process: the tests of
+    what a study does (its tables, resuming, its journal) submit to it as to any running
+    scheduler (``--scheduler``); the tests of pfollow's own local clusters start theirs."""
+    from fuzz_surfaces import study_cluster
+
+    with study_cluster() as address:
+        yield address
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)

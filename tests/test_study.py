@@ -337,10 +337,10 @@ def test_tune_finds_a_runnable_best_configuration_and_resumes(tmp_path):
     assert refused.returncode == 2 and "--resume" in refused.stderr
 
 
-def test_tune_reports_when_no_trial_meets_the_constraints(tmp_path):
+def test_tune_reports_when_no_trial_meets_the_constraints(tmp_path, scheduler):
     impossible = {"metric": "max_torque_0", "at_most": 0.0}
     path = _tune_file(tmp_path, trials=2, constraint=impossible)
-    result = pfollow("tune", path, "-o", tmp_path / "out", "--workers", "1", timeout=300)
+    result = pfollow("tune", path, "-o", tmp_path / "out", "--scheduler", scheduler, timeout=300)
     assert result.returncode == 0, result.stderr
     assert "no trial met every constraint" in result.stdout
     assert not (tmp_path / "out" / "best.yaml").exists()
@@ -370,7 +370,7 @@ def test_bad_output_and_scheduler_are_one_line_before_any_cluster(tmp_path, comm
     assert not (tmp_path / "out" / "cluster.json").exists()
 
 
-def test_an_axis_of_mixed_kinds_keeps_its_table(tmp_path):
+def test_an_axis_of_mixed_kinds_keeps_its_table(tmp_path, scheduler):
     """Kp as a number and as a diagonal, both valid: every run completes and the Parquet
     table is written (the mixed column as JSON text), with the CSV and the log."""
     import pandas as pd
@@ -378,42 +378,42 @@ def test_an_axis_of_mixed_kinds_keeps_its_table(tmp_path):
     path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.5, [0.5, 0.6, 0.7]]}},
                        duration=0.2)  # fmt: skip
     out = tmp_path / "out"
-    summary = run_sweep(load_sweep_file(path), out, workers=1)
+    summary = run_sweep(load_sweep_file(path), out, scheduler=scheduler)
     assert (summary.ran, summary.failed) == (2, 0)
     table = pd.read_parquet(out / "results.parquet")
     assert len(table) == 2 and list(table["status"]) == ["complete", "complete"]
     assert json.loads(table["controller.kinematic.Kp"][1]) == [0.5, 0.6, 0.7]
 
 
-def test_the_summary_ranks_only_finished_runs(tmp_path):
+def test_the_summary_ranks_only_finished_runs(tmp_path, scheduler):
     """A failed point's metric is NaN: best and worst are of the runs that have one."""
     path = _sweep_file(tmp_path, {"controller.dynamic.Kd": {"grid": [50.0, -1.0, 100.0]}},
                        duration=0.3)  # fmt: skip
-    done = pfollow("sweep", path, "-o", tmp_path / "out", "--workers", "1")
+    done = pfollow("sweep", path, "-o", tmp_path / "out", "--scheduler", scheduler)
     assert done.returncode == 0, done.stderr
     worst = [line for line in done.stdout.splitlines() if "worst by" in line]
     assert len(worst) == 1 and "nan" not in worst[0] and "Kd=100.0" in worst[0]
     assert "dashboard" not in done.stdout or "127.0.0.1" in done.stdout
 
 
-def test_resume_refuses_another_study_and_a_foreign_folder(tmp_path):
+def test_resume_refuses_another_study_and_a_foreign_folder(tmp_path, scheduler):
     """The folder's rows belong to one study (a hash of its axes, metrics and base): resuming
     with an edited grid is refused and sweep.yaml is left as it was; a folder of other files
     is not adopted."""
     path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.3, 3.0]}}, duration=0.2)
     out = tmp_path / "out"
-    assert run_sweep(load_sweep_file(path), out, workers=1).ran == 2
+    assert run_sweep(load_sweep_file(path), out, scheduler=scheduler).ran == 2
     before = (out / "sweep.yaml").read_text()
     edited = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [1.0, 10.0]}},
                          duration=0.2)  # fmt: skip
     with pytest.raises(ConfigError, match="another study"):
-        run_sweep(load_sweep_file(edited), out, workers=1, resume=True)
+        run_sweep(load_sweep_file(edited), out, scheduler=scheduler, resume=True)
     assert (out / "sweep.yaml").read_text() == before
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("my files")
     with pytest.raises(ConfigError, match="holds files but no sweep"):
-        run_sweep(load_sweep_file(path), mine, workers=1, resume=True)
+        run_sweep(load_sweep_file(path), mine, scheduler=scheduler, resume=True)
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
 
 
@@ -430,7 +430,7 @@ def test_the_summary_tells_the_clusters_failures_from_the_runs():
     assert clean.not_complete() == "0 not complete"
 
 
-def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):
+def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path, scheduler):
     """Lines a crash or an editor damaged (a number, an object without point, a non-integer
     point, bytes that are not UTF-8, a status that is not text, a cut last line) and a row the
     cluster failed (status error): --resume runs exactly the points that lack a good row, every
@@ -439,7 +439,7 @@ def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):
                        duration=0.2)  # fmt: skip
     out = tmp_path / "out"
     sweep = load_sweep_file(path)
-    assert run_sweep(sweep, out, workers=1).ran == 3
+    assert run_sweep(sweep, out, scheduler=scheduler).ran == 3
     log = out / "results.jsonl"
     rows = [json.loads(line) for line in log.read_text().splitlines()]
     by_point = {r["point"]: r for r in rows}
@@ -451,14 +451,14 @@ def test_resume_over_a_damaged_log_and_a_lost_worker_row(tmp_path):
         json.dumps(by_point[2]).encode()[:25],
     ])  # fmt: skip
     log.write_bytes(damaged)  # no newline at the end: the last row was cut mid-write
-    again = run_sweep(sweep, out, workers=1, resume=True)
+    again = run_sweep(sweep, out, scheduler=scheduler, resume=True)
     assert again.ran == 2  # point 1 (the lost worker's) and point 2 (cut)
     table = load_sweep(out)
     assert sorted(table["point"]) == [0, 1, 2] and set(table["status"]) == {"complete"}
     assert pfollow("plot", out, "-o", tmp_path / "figs").returncode == 0
 
 
-def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path):
+def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path, scheduler):
     """Two trials, then resumed to four: four distinct points (the sampler does not start
     over); best.yaml names its URDF absolutely, so it checks from another folder; a damaged
     study journal is one line."""
@@ -473,11 +473,11 @@ def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path):
     base["robot"]["urdf"] = "models/rtr.urdf"  # relative to base.yaml
     (tmp_path / "base.yaml").write_text(yaml.safe_dump(base))
     out = tmp_path / "out"
-    assert pfollow("tune", path, "-o", out, "--workers", "1", timeout=300).returncode == 0
+    assert pfollow("tune", path, "-o", out, "--scheduler", scheduler, timeout=300).returncode == 0
     spec = yaml.safe_load(path.read_text())
     spec["trials"] = 4
     path.write_text(yaml.safe_dump(spec))
-    again = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    again = pfollow("tune", path, "-o", out, "--scheduler", scheduler, "--resume", timeout=300)
     assert again.returncode == 0 and "4 in the study" in again.stdout, again.stdout
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     kps = [r["controller.kinematic.Kp"] for r in rows]
@@ -491,20 +491,20 @@ def test_a_resumed_tuning_goes_on_and_best_yaml_runs_from_anywhere(tmp_path):
     broken = tmp_path / "broken"
     broken.mkdir()
     (broken / "study.journal").write_bytes(b"not a journal" * 100)
-    done = pfollow("tune", path, "-o", broken, "--resume", "--workers", "1")
+    done = pfollow("tune", path, "-o", broken, "--resume", "--scheduler", scheduler)
     assert done.returncode == 2 and "not a study" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
     assert (broken / "study.journal").read_bytes() == b"not a journal" * 100  # left as it was
 
 
-def test_a_journal_cut_mid_write_resumes_and_a_damaged_one_is_one_line(tmp_path):
+def test_a_journal_cut_mid_write_resumes_and_a_damaged_one_is_one_line(tmp_path, scheduler):
     """A client killed while it appended to study.journal leaves a last line without its
     end: the resume drops that line (the entry never completed) instead of appending onto it
     (the fuzzer's cut journals became unreadable on the next entry); a line damaged in the
     middle is one line naming the file."""
     path = _tune_file(tmp_path, trials=1)
     out = tmp_path / "out"
-    assert pfollow("tune", path, "-o", out, "--workers", "1", timeout=300).returncode == 0
+    assert pfollow("tune", path, "-o", out, "--scheduler", scheduler, timeout=300).returncode == 0
     journal = out / "study.journal"
     whole = journal.read_bytes()
     lines = whole.splitlines(keepends=True)
@@ -512,18 +512,20 @@ def test_a_journal_cut_mid_write_resumes_and_a_damaged_one_is_one_line(tmp_path)
     spec = yaml.safe_load(path.read_text())
     spec["trials"] = 2
     path.write_text(yaml.safe_dump(spec))
-    again = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    again = pfollow("tune", path, "-o", out, "--scheduler", scheduler, "--resume", timeout=300)
     assert again.returncode == 0 and "2 in the study" in again.stdout, again.stderr
     assert journal.read_bytes().endswith(b"\n")
     damaged = whole.splitlines(keepends=True)
     damaged[1] = damaged[1][:20] + b"\n"
     journal.write_bytes(b"".join(damaged))
-    done = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    done = pfollow("tune", path, "-o", out, "--scheduler", scheduler, "--resume", timeout=300)
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and "study.journal" in lines[0], done.stderr
 
 
-def test_a_tuning_folder_of_an_earlier_version_resumes_from_its_sqlite_database(tmp_path):
+def test_a_tuning_folder_of_an_earlier_version_resumes_from_its_sqlite_database(
+    tmp_path, scheduler
+):
     """Earlier versions kept the study in optuna's SQLite storage, study.db: a folder that
     holds only that resumes from it (its trials count) and goes on writing to it."""
     import optuna
@@ -532,7 +534,7 @@ def test_a_tuning_folder_of_an_earlier_version_resumes_from_its_sqlite_database(
 
     path = _tune_file(tmp_path, trials=1)
     out = tmp_path / "out"
-    assert pfollow("tune", path, "-o", out, "--workers", "1", timeout=300).returncode == 0
+    assert pfollow("tune", path, "-o", out, "--scheduler", scheduler, timeout=300).returncode == 0
     journal = JournalStorage(JournalFileBackend(str(out / "study.journal")))
     optuna.copy_study(from_study_name="pfollow", from_storage=journal,
                       to_storage=f"sqlite:///{out / 'study.db'}")  # fmt: skip
@@ -540,7 +542,7 @@ def test_a_tuning_folder_of_an_earlier_version_resumes_from_its_sqlite_database(
     spec = yaml.safe_load(path.read_text())
     spec["trials"] = 2
     path.write_text(yaml.safe_dump(spec))
-    again = pfollow("tune", path, "-o", out, "--workers", "1", "--resume", timeout=300)
+    again = pfollow("tune", path, "-o", out, "--scheduler", scheduler, "--resume", timeout=300)
     assert again.returncode == 0 and "1 trials in" in again.stdout, again.stdout
     assert "2 in the study" in again.stdout and not (out / "study.journal").exists()
     assert len(optuna.load_study(study_name="pfollow", storage=f"sqlite:///{out / 'study.db'}")
@@ -597,12 +599,12 @@ def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path, command):
     assert not (out / "study.journal").exists()
 
 
-def test_a_sweep_whose_every_point_is_invalid_is_an_error(tmp_path):
+def test_a_sweep_whose_every_point_is_invalid_is_an_error(tmp_path, scheduler):
     """Every Kd negative: the rows are written (with their status and message), and the command
     says in one line that no point could run, exit status 2."""
     path = _sweep_file(tmp_path, {"controller.dynamic.Kd": {"grid": [-1.0, -2.0]}}, duration=0.2)
     out = tmp_path / "out"
-    done = pfollow("sweep", path, "-o", out, "--workers", "1")
+    done = pfollow("sweep", path, "-o", out, "--scheduler", scheduler)
     errors = [line for line in done.stderr.splitlines() if "error:" in line]
     assert done.returncode == 2 and len(errors) == 1 and "every point was invalid" in errors[0]
     assert set(load_sweep(out)["status"]) == {"invalid"}
@@ -659,27 +661,27 @@ def test_a_sweep_without_workers_says_so_and_stops_on_ctrl_c(tmp_path):
         scheduler.wait(timeout=30)
 
 
-def test_a_tuning_whose_every_trial_is_invalid_is_an_error(tmp_path):
+def test_a_tuning_whose_every_trial_is_invalid_is_an_error(tmp_path, scheduler):
     """Kd searched over negative values only: every trial is refused by the configuration, and
     the command says so in one line, exit status 2."""
     path = _tune_file(tmp_path, trials=2)
     spec = yaml.safe_load(path.read_text())
     spec["search"] = {"controller.dynamic.Kd": {"uniform": [-20.0, -10.0]}}
     path.write_text(yaml.safe_dump(spec))
-    done = pfollow("tune", path, "-o", tmp_path / "out", "--workers", "1", timeout=300)
+    done = pfollow("tune", path, "-o", tmp_path / "out", "--scheduler", scheduler, timeout=300)
     errors = [line for line in done.stderr.splitlines() if "error:" in line]
     assert done.returncode == 2 and len(errors) == 1 and "every trial was invalid" in errors[0]
 
 
-def test_a_folder_in_the_place_of_a_studys_file_is_one_line(tmp_path):
+def test_a_folder_in_the_place_of_a_studys_file_is_one_line(tmp_path, scheduler):
     """A damaged study folder (results.csv made a folder): --resume and plot end in one line
     that names the file (exit 2), and the log keeps every row."""
     path = _sweep_file(tmp_path, {"controller.kinematic.Kp": {"grid": [0.3, 1.0]}}, duration=0.2)
     out = tmp_path / "out"
-    assert run_sweep(load_sweep_file(path), out, workers=1).ran == 2
+    assert run_sweep(load_sweep_file(path), out, scheduler=scheduler).ran == 2
     (out / "results.csv").unlink()
     (out / "results.csv").mkdir()
-    done = pfollow("sweep", path, "-o", out, "--resume", "--workers", "1")
+    done = pfollow("sweep", path, "-o", out, "--resume", "--scheduler", scheduler)
     errors = [line for line in done.stderr.splitlines() if "error:" in line]
     assert done.returncode == 2 and len(errors) == 1 and "results.csv" in errors[0], done.stderr
     assert "Is a directory" in errors[0]
