@@ -138,6 +138,12 @@ MUTATIONS = (
     Mutation("MuJoCo plant: one step whatever the timestep", "pfollow/model/mujoco_plant.py",
              "for _ in range(self.substeps):", "for _ in range(1):",
              "tests/test_mujoco_plant.py"),
+    Mutation("redundancy: the joint-limit descent's sign", "pfollow/control/redundancy.py",
+             "z[iv] = -w * (q[iq] - middle) / half", "z[iv] = w * (q[iq] - middle) / half",
+             "tests/test_redundancy.py"),
+    Mutation("redundancy: z not projected into the null space", "pfollow/control/redundancy.py",
+             "y = ca.solve(AAt, w - A @ z)", "y = ca.solve(AAt, w)",
+             "tests/test_redundancy.py"),
 )  # fmt: skip
 
 

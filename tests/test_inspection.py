@@ -124,11 +124,10 @@ def _massless(tmp_path):
     "make, verdict",
     [
         (lambda tmp: "double_pendulum", "2 degrees of freedom"),
-        (lambda tmp: "panda", "9 degrees of freedom"),
         (_floating, "is a JointModelFreeFlyer"),
         (_massless, "the model has no mass"),
     ],
-    ids=["2-joints", "9-joints", "floating-base", "massless"],
+    ids=["2-joints", "floating-base", "massless"],
 )
 def test_inspect_and_check_give_the_same_verdict(tmp_path, make, verdict):
     from pfollow import ModelError, Robot
@@ -138,8 +137,6 @@ def test_inspect_and_check_give_the_same_verdict(tmp_path, make, verdict):
     assert any(verdict in p for p in report.problems), report.problems
     with pytest.raises(ModelError, match=verdict):
         Robot.load(robot, "base_link" if not isinstance(robot, str) else "universe")
-    if "9 degrees" in verdict:  # the remedy names the joints to lock
-        assert any("locked_joints: {panda_joint7: 0.0" in p for p in report.problems)
 
 
 def test_identifiable_prints_the_base_parameters():

@@ -79,17 +79,16 @@ def test_theta_ddot_ref_along_a_simulated_trajectory(ur5):
     np.testing.assert_allclose(fd, tddr[1:-1], atol=1e-3 * np.abs(tddr).max() + 1e-5)
 
 
-def test_joint_count_must_match_the_task(ur5):
-    from pfollow.io.keys import PARAMETER_KEYS
+def test_the_joint_count_against_the_task(ur5):
+    """6 joints on a position path are redundant (the default null space); 3 joints are too
+    few for the 6-D task, and the error names the orientation key."""
 
-    with pytest.raises(
-        InvalidParameter, match=r"orientation \(orientation\).*\(locked_joints\)"
-    ) as e:
-        KinematicController(ur5, HELIX, ConstantSpeed(0.05))
-    assert "controller.kinematic.orientation" in e.value.render(PARAMETER_KEYS)
+    assert KinematicController(ur5, HELIX, ConstantSpeed(0.05)).null_space is not None
     lock = {"wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0}
     reduced = Robot.from_example("ur5", "tool0", locked_joints=lock)
-    with pytest.raises(InvalidParameter, match="needs 6 joints"):
+    assert KinematicController(reduced, HELIX, ConstantSpeed(0.05)).null_space is None
+    with pytest.raises(InvalidParameter, match="it needs at least 6") as e:
         PoseKinematicController(reduced, HELIX, ConstantSpeed(0.05))
+    assert e.value.names == ("orientation",)  # the config names controller.kinematic.orientation
     with pytest.raises(InvalidParameter, match="^orientation: "):
         PoseKinematicController(ur5, HELIX, ConstantSpeed(0.05), orientation="free")

@@ -16,7 +16,6 @@ from pfollow import (
     ModelError,
     Robot,
     RobotNotFound,
-    UnsupportedRobot,
 )
 
 
@@ -181,9 +180,9 @@ def test_malformed_and_missing_urdf(tmp_path):
         Robot.from_urdf(tmp_path / "nowhere.urdf", "tool")
 
 
-def test_redundant_arm_is_rejected():
-    with pytest.raises(UnsupportedRobot, match="locked_joints"):
-        Robot.from_example("panda", "panda_hand_tcp")  # 7 arm joints + 2 fingers
+def test_a_redundant_arm_loads():
+    """9 joints (7 arm joints and 2 fingers): how many a task needs, the stage says."""
+    assert Robot.from_example("panda", "panda_hand_tcp").nv == 9
 
 
 def test_unknown_example_lists_robots():

@@ -21,6 +21,7 @@ from ..path.kinematics import (
 )
 from ..path.timing import TimingLaw, TimingSample, held_at_ends
 from .gains import Gain, gain_matrix, revision
+from .redundancy import NullSpace, check_joints
 
 
 def solve_rate(arm, A, x, b, motion: tuple) -> Any:
@@ -38,6 +39,25 @@ def jacobian_ratio(A) -> Any:
     for i in range(A.shape[1]):
         norms = norms * ca.norm_2(A[:, i])
     return ca.fabs(ca.det(A)) / norms
+
+
+def resolve_null_space(
+    robot: Robot, task: int, what: str, null_space: NullSpace | None, name: str | None = None
+) -> NullSpace | None:
+    """The null-space resolution a stage of a ``task``-D task uses on ``robot``: None for an
+    arm with as many joints as the task (eq. (27) as written), ``null_space`` or the default
+    (:class:`~pfollow.control.redundancy.NullSpace`: joint limits) for a redundant one;
+    fewer joints than the task (an error about ``name``), or a null space asked of an arm
+    without one, is refused."""
+    if not check_joints(robot, task, what, name):
+        if null_space is not None and null_space.terms:
+            raise InvalidParameter(
+                f"{literal(robot.name)} has {robot.nv} joints for {what}, a {task}-D task: "
+                "it has no null space to move in",
+                name="null_space",
+            )
+        return None
+    return NullSpace() if null_space is None else null_space
 
 
 ORTHOGONAL = OrthogonalKinematics()
@@ -181,15 +201,10 @@ class KinematicController(KinematicStage):
         offsets: tuple[float, float] = (0.0, 0.0),
         kinematics: str | PathKinematics = "orthogonal",
         singular_tolerance: float = 1e-6,
+        null_space: NullSpace | None = None,
     ):
-        if robot.nv != 3:
-            raise InvalidParameter(
-                f"{literal(robot.name)} has {robot.nv} joints but a position path is a 3-D "
-                "task: add a tool orientation ({orientation}) for a 6-D task, or lock "
-                f"{robot.nv - 3} joints ({{locked_joints}})",
-                mentions=("orientation", "locked_joints"),
-            )
         super().__init__(robot, curve, timing, Kp, offsets, singular_tolerance)
+        self.null_space = resolve_null_space(robot, 3, "a position path", null_space)
         if isinstance(kinematics, str):
             if kinematics not in KINEMATICS:
                 raise InvalidParameter(
@@ -227,13 +242,19 @@ class KinematicController(KinematicStage):
         e = xi - xi_d
         w = ca.vertcat(sd.s_dot, 0.0, 0.0) - constant(self.Kp, "Kp") @ e
         p_dot_ref = self.kinematics.tool_velocity(coords, w)
-        v_ref = ca.solve(J, p_dot_ref)  # eq. (27)
         P_J = ORTHOGONAL.matrix(coords) @ J  # the actual xi_dot = P J v, either form
         s_dot = P_J[0, :] @ v
+        motion = (t, q, v, s, s_dot)
+        if self.null_space is None:
+            v_ref = ca.solve(J, p_dot_ref)  # eq. (27)
+            a_ref, margin = solve_rate(arm, J, v_ref, p_dot_ref, motion), jacobian_ratio(J)
+        else:  # a redundant arm: J^# p_dot_ref + (I - J^# J) z
+            v_ref, a_ref, margin = self.null_space.reference(arm, self.robot, J, p_dot_ref,
+                                                             motion)  # fmt: skip
         return ReferenceExpressions(
             **point_outputs(coords.point),
             theta_dot_ref=v_ref,
-            theta_ddot_ref=solve_rate(arm, J, v_ref, p_dot_ref, (t, q, v, s, s_dot)),
+            theta_ddot_ref=a_ref,
             xi=xi,
             xi_d=xi_d,
             xi_dot_d=ca.vertcat(sd.s_dot, 0.0, 0.0),
@@ -241,6 +262,6 @@ class KinematicController(KinematicStage):
             p=p,
             task_error=e,
             task_jacobian=P_J,
-            margin_jacobian=jacobian_ratio(J),
+            margin_jacobian=margin,
             margin_path=self.kinematics.singularity_margin(coords),
         )

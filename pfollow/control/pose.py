@@ -16,8 +16,10 @@ from .kinematic import (
     KinematicStage,
     jacobian_ratio,
     margin_message,
+    resolve_null_space,
     solve_rate,
 )
+from .redundancy import NullSpace
 
 ORIENTATION_MODES = ("constant", "path_frame")
 
@@ -59,18 +61,16 @@ class PoseKinematicController(KinematicStage):
         orientation: str = "path_frame",
         rotation=(0.0, 0.0, 0.0),
         singular_tolerance: float = 1e-6,
+        null_space: NullSpace | None = None,
     ):
-        if robot.nv != 6:
-            raise InvalidParameter(
-                f"a path with a tool orientation is a 6-D task "
-                f"and needs 6 joints; {robot.name} has {robot.nv}",
-                name="orientation",
-            )
         if orientation not in ORIENTATION_MODES:
             raise InvalidParameter(
                 f"{orientation!r} is not one of {ORIENTATION_MODES}", name="orientation"
             )
         super().__init__(robot, curve, timing, Kp, offsets, singular_tolerance)
+        self.null_space = resolve_null_space(
+            robot, 6, "a path with a tool orientation", null_space, name="orientation"
+        )
         self.orientation = orientation
         self.R_c = rotation_matrix(rotation)
 
@@ -109,11 +109,16 @@ class PoseKinematicController(KinematicStage):
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = ca.vertcat(xi - xi_d, e_R)
         w = ca.vertcat(sd.s_dot, ca.DM.zeros(5)) - constant(self.Kp, "Kp") @ e
-        v_ref = ca.solve(A, w)
+        motion = (t, q, v, s, s_dot)
+        if self.null_space is None:
+            v_ref = ca.solve(A, w)
+            a_ref, margin = solve_rate(arm, A, v_ref, w, motion), jacobian_ratio(A)
+        else:  # a redundant arm: A^# w + (I - A^# A) z
+            v_ref, a_ref, margin = self.null_space.reference(arm, self.robot, A, w, motion)
         return ReferenceExpressions(
             **point_outputs(pt),
             theta_dot_ref=v_ref,
-            theta_ddot_ref=solve_rate(arm, A, v_ref, w, (t, q, v, s, s_dot)),
+            theta_ddot_ref=a_ref,
             xi=xi,
             xi_d=xi_d,
             xi_dot_d=ca.vertcat(sd.s_dot, 0.0, 0.0),
@@ -122,6 +127,6 @@ class PoseKinematicController(KinematicStage):
             task_error=e,
             task_jacobian=A,
             orientation_error=e_R,
-            margin_jacobian=jacobian_ratio(A),
+            margin_jacobian=margin,
             margin_path=h,
         )

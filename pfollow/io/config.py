@@ -84,6 +84,17 @@ class OrientationConfig(Section):
     rotation: Rotation = (0.0, 0.0, 0.0)
 
 
+class NullSpaceTermConfig(Section):
+    """One term of a redundant arm's secondary objective (:mod:`pfollow.control.redundancy`):
+    ``joint_limits`` (every joint towards the middle of its range, ``weight`` [rad/s, m/s] at a
+    limit) or ``posture`` (towards ``q``, ``weight`` [1/s])."""
+
+    kind: Literal["joint_limits", "posture"]
+    weight: float = Field(default=1.0, ge=0, allow_inf_nan=False)
+    q: list[float] | None = None
+    """The posture [rad, m], one value per joint with one coordinate; ``posture`` only."""
+
+
 class KinematicConfig(Section):
     """The kinematic controller (eq. 27)."""
 
@@ -91,6 +102,13 @@ class KinematicConfig(Section):
     form: Literal["orthogonal", "paper"] = "orthogonal"
     offsets: tuple[float, float] = (0.0, 0.0)
     orientation: OrientationConfig | None = None
+    null_space: list[NullSpaceTermConfig] | None = None
+    """A redundant arm's secondary objective; None: ``joint_limits`` of weight 1; an empty
+    list: none (the minimum-norm solution)."""
+    damping: float = Field(default=0.0, ge=0, allow_inf_nan=False)
+    """A redundant arm's right inverse damped by up to this lambda_max near a singularity."""
+    damping_margin: float = Field(default=0.05, ge=0, allow_inf_nan=False)
+    """The task Jacobian's row margin below which the damping is on."""
 
 
 class TrajectoryConfig(Section):

@@ -20,6 +20,7 @@ from ..control import (
 )
 from ..control.kinematic import KinematicStage
 from ..control.pose import PoseKinematicController
+from ..control.redundancy import JointLimits, NullSpace, Posture, plain_joints
 from ..control.trajectory import JointTrajectoryController
 from ..exceptions import FrameNotFound, PfollowError
 from ..model.disturbances import (
@@ -295,10 +296,11 @@ def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: Ti
     """The kinematic stage of a path: eq. (27), or the 6-D task with an orientation."""
     kin_cfg = config.controller.kinematic
     with config_keys("controller.kinematic", kinematics="controller.kinematic.form"):
+        null_space = _null_space(kin_cfg, model)
         if kin_cfg.orientation is None:
             return KinematicController(
                 model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
-                kinematics=kin_cfg.form,
+                kinematics=kin_cfg.form, null_space=null_space,
             )  # fmt: skip
         if kin_cfg.form != "orthogonal":
             raise ConfigError(
@@ -308,7 +310,34 @@ def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: Ti
         return PoseKinematicController(
             model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
             orientation=kin_cfg.orientation.mode, rotation=kin_cfg.orientation.rotation,
+            null_space=null_space,
         )  # fmt: skip
+
+
+def _null_space(kin_cfg, model: Robot) -> NullSpace | None:
+    """The redundancy's resolution the config asks for (None: the stage's default)."""
+    damping = {"damping": kin_cfg.damping, "damping_margin": kin_cfg.damping_margin}
+    if kin_cfg.null_space is None:
+        return None if kin_cfg.damping == 0 else NullSpace(**damping)
+    terms: list = []
+    for k, term in enumerate(kin_cfg.null_space):
+        key = f"controller.kinematic.null_space[{k}]"
+        if term.kind == "posture":
+            if term.q is None:
+                raise ConfigError(f"{key}.q: a posture term needs q, the configuration to "
+                                  "move towards (one value per joint)")  # fmt: skip
+            joints = plain_joints(model)
+            if len(term.q) != len(joints):
+                raise ConfigError(
+                    f"{key}.q: expected {len(joints)} values (one per joint of {model.name} "
+                    f"with one coordinate), got {len(term.q)}"
+                )
+            terms.append(Posture(term.weight, term.q))
+        elif term.q is not None:
+            raise ConfigError(f"{key}.q: only a posture term takes q")
+        else:
+            terms.append(JointLimits(term.weight))
+    return NullSpace(tuple(terms), **damping)
 
 
 def _trajectory_stage(
@@ -318,7 +347,8 @@ def _trajectory_stage(
     kin_cfg = config.controller.kinematic
     for key, value, default in (
         ("form", kin_cfg.form, "orthogonal"), ("offsets", kin_cfg.offsets, (0.0, 0.0)),
-        ("orientation", kin_cfg.orientation, None),
+        ("orientation", kin_cfg.orientation, None), ("null_space", kin_cfg.null_space, None),
+        ("damping", kin_cfg.damping, 0.0),
     ):  # fmt: skip
         if value != default:
             raise ConfigError(

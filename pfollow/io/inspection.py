@@ -97,16 +97,6 @@ def _vec(x) -> str:
     return "[" + ", ".join(f"{float(v):.4g}" for v in x) + "]"
 
 
-def _remedy(model: pin.Model) -> str:
-    """Which joints to lock for a 3- or 6-joint arm (the last ones, as for a wrist)."""
-    movable = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nv]
-    n = 3 if len(movable) < 6 else 6
-    if len(movable) <= n:
-        return ""
-    extra = movable[n:]
-    return f": e.g. robot.locked_joints: {{{', '.join(f'{name}: 0.0' for name in extra)}}}"
-
-
 @contextmanager
 def _captured_log(name: str):
     """The messages that the logger ``name`` gives meanwhile, as a list, kept off stderr:
@@ -214,7 +204,7 @@ def inspect_robot(robot: str, package_dirs: Sequence[str] = ()) -> Inspection:
         check_arm(model, urdf.stem)
     except ModelError as exc:
         if str(exc) not in problems:  # a body's inertia is listed already
-            problems.append(f"{exc}{_remedy(model) if 'degrees of freedom' in str(exc) else ''}")
+            problems.append(str(exc))
     return Inspection(urdf, model.nq, model.nv, joints, bodies, frames, meshes, problems)
 
 

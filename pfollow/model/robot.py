@@ -21,7 +21,6 @@ from ..exceptions import (
     ModelError,
     RobotNotFound,
     UnsupportedRobot,
-    literal,
 )
 from ..validation import nonnegative_vector
 from .inertia import (
@@ -54,7 +53,8 @@ SUPPORTED_JOINTS = {
 
 TASK_DIMENSIONS = (3, 6)
 """Dimensions of the path-following tasks: the tool's position (3), or position and tool
-orientation (6). A non-redundant arm has as many joints as its task."""
+orientation (6). An arm with more joints than its task is redundant
+(:mod:`pfollow.control.redundancy`); one with fewer, the stage refuses."""
 
 
 class ToolKinematics(NamedTuple):
@@ -70,9 +70,9 @@ class ToolKinematics(NamedTuple):
 
 def check_arm(model: pin.Model, name: str) -> None:
     """Raise unless ``model`` is an arm pfollow can control: revolute, continuous and
-    prismatic joints only (a fixed base), as many degrees of freedom as a task (3 or 6),
-    physically valid inertias with some mass, finite gravity and a mass matrix that is
-    positive definite. :class:`Robot` and ``pfollow inspect`` give the same verdict."""
+    prismatic joints only (a fixed base), physically valid inertias with some mass, finite
+    gravity and a mass matrix that is positive definite. :class:`Robot` and ``pfollow
+    inspect`` give the same verdict."""
     for j in range(1, model.njoints):
         kind = model.joints[j].shortname()
         if kind not in SUPPORTED_JOINTS:
@@ -80,12 +80,10 @@ def check_arm(model: pin.Model, name: str) -> None:
                 f"{name}: joint {model.names[j]!r} is a {kind}; pfollow supports "
                 "fixed-base arms with revolute, continuous and prismatic joints"
             )
-    if model.nv not in TASK_DIMENSIONS:
+    if model.nv < min(TASK_DIMENSIONS):
         raise UnsupportedRobot(
-            f"{literal(name)}: the arm has {model.nv} degrees of freedom; pfollow needs a "
-            "non-redundant arm: 3 joints for a position path, 6 for a path with a tool "
-            "orientation; lock the others ({locked_joints})",
-            mentions=("locked_joints",),
+            f"{name}: the arm has {model.nv} degrees of freedom; the smallest task "
+            f"(the tool's position on a path) needs {min(TASK_DIMENSIONS)}"
         )
     check_model_inertias(model)
     if not np.all(np.isfinite(model.gravity.linear)):
@@ -106,12 +104,12 @@ def polarised(v, v_ref) -> tuple:
 
 
 class Robot:
-    """A fixed-base, non-redundant arm with a named end-effector (tool) frame.
+    """A fixed-base arm with a named end-effector (tool) frame.
 
     The model is validated at construction: finite and physically valid inertias
-    (:func:`pfollow.model.inertia.check_inertia`), supported joint kinds, the frame exists, and the
-    arm has exactly as many degrees of freedom as one of the tasks: 3 (the tool's position) or
-    6 (its pose); which one a run uses, the kinematic stage says.
+    (:func:`pfollow.model.inertia.check_inertia`), supported joint kinds, the frame exists. How
+    many joints a task needs (3 for the tool's position, 6 for its pose; more make the arm
+    redundant), the kinematic stage says.
 
     Args:
         model: a Pinocchio model (it is copied).

@@ -46,6 +46,11 @@ MAX_JOINT_STEP = 0.25
 another branch (or the edge of the reach), and the step is halved."""
 
 
+def _min_norm(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The least-norm x of A x = b for a wide A of full rank (a redundant arm's Newton step)."""
+    return A.T @ np.linalg.solve(A @ A.T, b)
+
+
 @dataclass(frozen=True)
 class JointPath:
     """The joint path along an interval of arc length, as far as the walk got.
@@ -150,8 +155,8 @@ class JointPathFunctions:
                 return q, math.inf
             if norm <= RESIDUAL_TOLERANCE:
                 return q, norm
-            try:
-                step = np.linalg.solve(A, -r)
+            try:  # a redundant arm: the minimum-norm step
+                step = np.linalg.solve(A, -r) if A.shape[0] == A.shape[1] else _min_norm(A, -r)
             except np.linalg.LinAlgError:
                 return q, math.inf
             largest = float(np.max(np.abs(step))) if step.size else 0.0

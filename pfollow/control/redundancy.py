@@ -1,0 +1,189 @@
+"""A redundant arm: more joints than its task has dimensions (issue 33).
+
+Eq. (27) asks for theta_dot_ref with A theta_dot_ref = w, A the task Jacobian (P J for the
+position task, the 6-D task's A for a pose), w = chi_dot_d - Kp e_chi. With n > m joints for
+an m-D task, the solutions are
+
+    theta_dot_ref = A^# w + (I - A^# A) z,     A^# = A^T (A A^T + lambda^2 I)^-1,
+
+the right inverse A^# (the minimum-norm one, lambda = 0; damped, lambda > 0, where the task
+Jacobian nears a singularity) plus any motion z projected into the null space of A, so that
+A theta_dot_ref = w exactly where the damping is off: the task error obeys the paper's
+e_chi' = -Kp e_chi whatever z is. z is the descent of a secondary objective chosen per run
+(:class:`NullSpace`): :class:`JointLimits` (every joint towards the middle of its range) and
+:class:`Posture` (towards a given configuration). theta_ddot_ref is the derivative of the whole
+expression along the motion, by automatic differentiation (``arm.time_derivative``), so it
+carries the null-space term's rate.
+
+The damping: lambda^2 = lambda_max^2 (1 - mu / mu_0)^2 while the scale-free margin
+mu = sqrt(det(A A^T)) / prod_i |A_i| (rows A_i; 1 for orthogonal rows, 0 at a singularity) is
+below mu_0, else 0. While it is on, A theta_dot_ref = A A^T (A A^T + lambda^2 I)^-1 w: the task
+error's rate is no longer -Kp e_chi exactly, the price of a bounded joint speed near the
+singularity (docs/redundancy.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..constants import constant
+from ..exceptions import InvalidParameter
+from ..model.robot import Robot
+
+__all__ = [
+    "JointLimits", "NullSpace", "NullSpaceTerm", "Posture", "check_joints", "plain_joints",
+    "row_margin",
+]  # fmt: skip
+
+
+def plain_joints(robot: Robot) -> list[tuple[int, int, float, float]]:
+    """(q index, v index, lower, upper) of every joint with one coordinate (revolute,
+    prismatic); continuous joints, with a (cos, sin) pair and no limits, are left out."""
+    model, out = robot.model, []
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.nq == 1:
+            lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+            out.append((joint.idx_q, joint.idx_v, float(lo), float(hi)))
+    return out
+
+
+class NullSpaceTerm:
+    """One term of the secondary objective: its descent direction z(q) [rad/s, m/s]."""
+
+    kind = ""
+
+    def __init__(self, weight: float = 1.0):
+        if not (np.isfinite(weight) and weight >= 0):
+            raise InvalidParameter(f"expected a number >= 0, got {weight!r}", name="weight")
+        self.weight = float(weight)
+
+    def descent(self, robot: Robot, q) -> Any:
+        """z(q), as a CasADi column of the arm's nv joints."""
+        raise NotImplementedError
+
+
+class JointLimits(NullSpaceTerm):
+    """Every joint with finite limits towards the middle of its range:
+    z_i = -weight (q_i - m_i) / h_i, m_i the middle and h_i the half range of joint i (the
+    descent of phi = 1/2 sum ((q_i - m_i) / h_i)^2 in the metric diag(h_i^2)); ``weight``
+    [rad/s, m/s] is the speed at which a joint at a limit is pulled back. The default
+    objective of a redundant arm."""
+
+    kind = "joint_limits"
+
+    def descent(self, robot: Robot, q) -> Any:
+        z = ca.SX.zeros(robot.nv)
+        w = constant(self.weight, "null_space.weight")
+        for iq, iv, lo, hi in plain_joints(robot):
+            if np.isfinite(lo) and np.isfinite(hi) and hi > lo:
+                middle, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+                z[iv] = -w * (q[iq] - middle) / half
+        return z
+
+
+class Posture(NullSpaceTerm):
+    """Towards the configuration ``q`` [rad, m]: z_i = -weight (q_i - q_ref_i) [weight: 1/s]
+    for every joint with one coordinate (a continuous joint is left free)."""
+
+    kind = "posture"
+
+    def __init__(self, weight: float = 1.0, q: Sequence[float] = ()):
+        super().__init__(weight)
+        self.q = np.asarray(q, float)
+
+    def descent(self, robot: Robot, q) -> Any:
+        joints = plain_joints(robot)
+        if len(self.q) != len(joints):
+            raise InvalidParameter(
+                f"expected {len(joints)} values (one per joint with one coordinate of "
+                f"{robot.name}), got {len(self.q)}",
+                name="q",
+            )
+        z = ca.SX.zeros(robot.nv)
+        w = constant(self.weight, "null_space.weight")
+        target = constant(self.q, "null_space.q")
+        for k, (iq, iv, _, _) in enumerate(joints):
+            z[iv] = -w * (q[iq] - target[k])
+        return z
+
+
+NULL_SPACE_TERMS = {cls.kind: cls for cls in (JointLimits, Posture)}
+"""The terms a config may name (``controller.kinematic.null_space``)."""
+
+
+def row_margin(A) -> Any:
+    """sqrt(det(A A^T)) / prod_i |A_i| over the rows A_i: in [0, 1] (Hadamard), 1 for
+    orthogonal rows, 0 where A loses rank: the scale-free margin of a wide task Jacobian."""
+    norms = 1.0
+    for i in range(A.shape[0]):
+        norms = norms * ca.norm_2(A[i, :].T)
+    return ca.sqrt(ca.fmax(ca.det(A @ A.T), 0.0)) / norms
+
+
+@dataclass(frozen=True)
+class NullSpace:
+    """The redundancy's resolution: the terms of z and the damping of the right inverse.
+
+    Args:
+        terms: the secondary objective (their descents add up); empty: z = 0, the minimum-norm
+            solution.
+        damping: lambda_max [m/s or rad/s per unit of w]: 0 (default) for the exact right
+            inverse.
+        damping_margin: mu_0, the row margin below which the damping is on.
+    """
+
+    terms: tuple[NullSpaceTerm, ...] = (JointLimits(),)
+    damping: float = 0.0
+    damping_margin: float = 0.05
+
+    def __post_init__(self):
+        for name in ("damping", "damping_margin"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise InvalidParameter(f"expected a number >= 0, got {value!r}", name=name)
+
+    def descent(self, robot: Robot, q) -> Any:
+        """z(q): the sum of the terms' descents."""
+        z = ca.SX.zeros(robot.nv)
+        for term in self.terms:
+            z = z + term.descent(robot, q)
+        return z
+
+    def right_inverse(self, A, w, z) -> tuple[Any, Any]:
+        """(theta_dot_ref, mu): A^# w + (I - A^# A) z and the row margin of A."""
+        m = A.shape[0]
+        mu = row_margin(A)
+        AAt = A @ A.T
+        if self.damping > 0:
+            mu0 = constant(self.damping_margin, "null_space.damping_margin")
+            lam = constant(self.damping, "null_space.damping")
+            gap = ca.fmax(1.0 - mu / mu0, 0.0)
+            AAt = AAt + (lam * gap) ** 2 * ca.SX.eye(m)
+        y = ca.solve(AAt, w - A @ z)  # A^# (w - A z) + z = A^# w + (I - A^# A) z
+        return A.T @ y + z, mu
+
+    def reference(self, arm, robot: Robot, A, w, motion: tuple) -> tuple[Any, Any, Any]:
+        """(theta_dot_ref, theta_ddot_ref, mu) for the task Jacobian A and w at the motion
+        (t, q, v, s, s_dot); theta_ddot_ref by automatic differentiation along it."""
+        q = motion[1]
+        v_ref, mu = self.right_inverse(A, w, self.descent(robot, q))
+        return v_ref, arm.time_derivative(v_ref, *motion), mu
+
+
+def check_joints(robot: Robot, task: int, what: str, name: str | None = None) -> bool:
+    """Whether ``robot`` is redundant for a ``task``-D task (True), exactly determined
+    (False); raise :class:`InvalidParameter` (about ``name``) with fewer joints than the
+    task."""
+    if robot.nv < task:
+        raise InvalidParameter(
+            f"{robot.name} has {robot.nv} joints but {what} is a {task}-D task: it needs at "
+            f"least {task}",
+            name=name,
+        )
+    return robot.nv > task
