@@ -55,13 +55,18 @@ def test_a_mentioned_parameter_is_the_librarys_name_or_the_configs_key():
     assert str(plain) == "x: {not a mention}" and plain.render(PARAMETER_KEYS) == str(plain)
 
 
-def test_a_six_joint_arm_on_a_position_path_names_the_keys_to_change():
-    """The 6-joint UR5 given a position path without locking: the library's message points
-    to its parameters, the configuration's to its keys."""
+def test_a_three_joint_arm_with_an_orientation_names_the_key_to_change():
+    """The UR5 with its wrist locked given a tool orientation (a 6-D task): the library's
+    error is about its ``orientation`` parameter, the configuration's names the key. (A
+    6-joint arm on a position path is redundant, no longer an error: docs/redundancy.md.)"""
     config = paper_config_dict()
-    config["robot"] = {"example": "ur5", "frame": "tool0"}
-    config["simulation"]["q0"] = [0.0, -1.0, 1.5, -1.5, -1.5, 0.0]
+    config["robot"] = {"example": "ur5", "frame": "tool0", "locked_joints": {
+        "wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0}}  # fmt: skip
+    config["controller"]["kinematic"]["orientation"] = {"mode": "path_frame"}
+    config["simulation"]["q0"] = [0.0, -1.0, 1.5]
     with pytest.raises(ConfigError) as info:
         build_experiment(parse_config(config, "t"), ".")
     text = str(info.value)
-    assert "controller.kinematic.orientation" in text and "robot.locked_joints" in text
+    expected = ("controller.kinematic.orientation: ur5 has 3 joints but a path with a tool "
+                "orientation is a 6-D task: it needs at least 6")  # fmt: skip
+    assert text.startswith(expected), text

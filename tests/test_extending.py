@@ -207,7 +207,7 @@ def test_a_new_kinematic_output_is_one_line_and_its_expression(tmp_path):
     assert half.returncode != 0 and "missing outputs ['tool_speed']" in half.stderr
     interface.write_text(text.replace(anchor, NEW_OUTPUT + anchor))
     stage = copy / "control" / "kinematic.py"
-    anchor = "            margin_jacobian=jacobian_ratio(J),"
+    anchor = "            margin_jacobian=margin,"
     text = stage.read_text()
     assert text.count(anchor) == 1
     stage.write_text(text.replace(anchor, NEW_EXPRESSION + anchor))
