@@ -60,6 +60,17 @@ def resolve_null_space(
     return NullSpace() if null_space is None else null_space
 
 
+def task_reference(arm, robot: Robot, null_space: NullSpace | None, A, b, motion: tuple):
+    """(theta_dot_ref, theta_ddot_ref, the Jacobian margin) with A theta_dot_ref = b: A^-1 b,
+    its rate by :func:`solve_rate` and :func:`jacobian_ratio` for a square A; on a redundant
+    arm, ``null_space``'s right inverse plus its null-space motion
+    (:meth:`~pfollow.control.redundancy.NullSpace.reference`) and the row margin."""
+    if null_space is not None:
+        return null_space.reference(arm, robot, A, b, motion)
+    v_ref = ca.solve(A, b)
+    return v_ref, solve_rate(arm, A, v_ref, b, motion), jacobian_ratio(A)
+
+
 ORTHOGONAL = OrthogonalKinematics()
 """The orthogonal form: P of the actual xi_dot = P p_dot, whichever form the reference uses."""
 
@@ -170,7 +181,9 @@ def margin_message(margin: str, value: float) -> str:
 
 
 class KinematicController(KinematicStage):
-    """theta_dot_ref = J^-1 P^-1 (xi_dot_d - Kp e_xi - R), e_xi = xi - xi_d (eq. 27).
+    """theta_dot_ref = J^-1 P^-1 (xi_dot_d - Kp e_xi - R), e_xi = xi - xi_d (eq. 27); on an
+    arm with more than 3 joints, J^-1 is the right inverse J^# and the motion (I - J^# J) z in
+    its null space is added (:mod:`pfollow.control.redundancy`).
 
     theta_ddot_ref is its exact time derivative along the actual motion (q, v), which
     :meth:`symbolic` takes by automatic differentiation of the expression of theta_dot_ref
@@ -188,8 +201,11 @@ class KinematicController(KinematicStage):
         offsets: (q2d, q3d), the desired offsets in the normal plane [m] (usually 0).
         kinematics: ``"orthogonal"`` (default, non-singular on the path) or ``"paper"``
             (eqs. 19-21, singular on the path).
-        singular_tolerance: smallest allowed |det J| / prod |J_i| and singularity margin of
-            the kinematics form; below it :class:`SingularConfiguration` is raised.
+        singular_tolerance: smallest allowed |det J| / prod |J_i| (the row margin on a
+            redundant arm) and singularity margin of the kinematics form; below it
+            :class:`SingularConfiguration` is raised.
+        null_space: a redundant arm's resolution (default: towards the middle of the joint
+            ranges); refused on an arm of 3 joints.
     """
 
     def __init__(
@@ -244,13 +260,9 @@ class KinematicController(KinematicStage):
         p_dot_ref = self.kinematics.tool_velocity(coords, w)
         P_J = ORTHOGONAL.matrix(coords) @ J  # the actual xi_dot = P J v, either form
         s_dot = P_J[0, :] @ v
-        motion = (t, q, v, s, s_dot)
-        if self.null_space is None:
-            v_ref = ca.solve(J, p_dot_ref)  # eq. (27)
-            a_ref, margin = solve_rate(arm, J, v_ref, p_dot_ref, motion), jacobian_ratio(J)
-        else:  # a redundant arm: J^# p_dot_ref + (I - J^# J) z
-            v_ref, a_ref, margin = self.null_space.reference(arm, self.robot, J, p_dot_ref,
-                                                             motion)  # fmt: skip
+        v_ref, a_ref, margin = task_reference(  # eq. (27)
+            arm, self.robot, self.null_space, J, p_dot_ref, (t, q, v, s, s_dot)
+        )
         return ReferenceExpressions(
             **point_outputs(coords.point),
             theta_dot_ref=v_ref,

@@ -14,10 +14,9 @@ from ..rotation import log3
 from .kinematic import (
     ORTHOGONAL,
     KinematicStage,
-    jacobian_ratio,
     margin_message,
     resolve_null_space,
-    solve_rate,
+    task_reference,
 )
 from .redundancy import NullSpace
 
@@ -37,15 +36,17 @@ class PoseKinematicController(KinematicStage):
     so chi_dot = A v with A = [P J_p ; Jlog3(R_e) R^T (J_w - Q w (P J_p)_1)], P the orthogonal
     form of :mod:`pfollow.path.kinematics`. The reference is theta_dot_ref = A^-1 (chi_dot_d -
     Kp e_chi), e_chi = (xi - xi_d, e_R), chi_dot_d = (s_d', 0, 0, 0, 0, 0): the closed loop
-    e_chi' = -Kp e_chi holds for position and orientation. theta_ddot_ref is its exact derivative
+    e_chi' = -Kp e_chi holds for position and orientation (on a redundant arm A^-1 is the right
+    inverse A^#, plus a motion in A's null space). theta_ddot_ref is its exact derivative
     along the actual motion, by automatic differentiation.
 
     Args:
-        robot: a 6-joint arm.
+        robot: an arm of 6 joints or more (more: redundant, :mod:`pfollow.control.redundancy`).
         curve, timing, offsets: as :class:`KinematicController`.
         Kp: positive definite 6x6 gain (scalar, 6 values or a matrix).
         orientation: ``"constant"`` or ``"path_frame"``.
         rotation: R_c, roll-pitch-yaw [rad] or a 3x3 matrix.
+        null_space: a redundant arm's resolution (as :class:`KinematicController`).
     """
 
     task_dimension = 6
@@ -109,12 +110,9 @@ class PoseKinematicController(KinematicStage):
         xi_d = ca.vertcat(sd.s, *self.offsets)
         e = ca.vertcat(xi - xi_d, e_R)
         w = ca.vertcat(sd.s_dot, ca.DM.zeros(5)) - constant(self.Kp, "Kp") @ e
-        motion = (t, q, v, s, s_dot)
-        if self.null_space is None:
-            v_ref = ca.solve(A, w)
-            a_ref, margin = solve_rate(arm, A, v_ref, w, motion), jacobian_ratio(A)
-        else:  # a redundant arm: A^# w + (I - A^# A) z
-            v_ref, a_ref, margin = self.null_space.reference(arm, self.robot, A, w, motion)
+        v_ref, a_ref, margin = task_reference(
+            arm, self.robot, self.null_space, A, w, (t, q, v, s, s_dot)
+        )
         return ReferenceExpressions(
             **point_outputs(pt),
             theta_dot_ref=v_ref,
