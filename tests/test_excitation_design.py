@@ -32,7 +32,7 @@ def ur5_plant():
 @pytest.fixture(scope="module")
 def design(ur5_plant):
     model, _ = ur5_plant
-    return design_excitation(model, period=10.0, harmonics=5, samples=100, starts=2, seed=1)
+    return design_excitation(model, period=10.0, harmonics=5, samples=100, starts=1, seed=1)
 
 
 def test_the_design_keeps_the_limits_and_beats_the_helix(design, ur5_plant):
