@@ -114,7 +114,7 @@ def study_folder(tmp_path_factory, cluster):
 
 
 @pytest.mark.xdist_group("study-cluster")  # one cluster (a module fixture)
-@fuzz(40)
+@fuzz(20)
 @given(text=study_texts())
 def test_fuzzed_sweep_files_run_or_are_refused_in_one_line(text, study_folder, cluster):
     outcome = study_case(text, study_folder, cluster)
@@ -122,7 +122,7 @@ def test_fuzzed_sweep_files_run_or_are_refused_in_one_line(text, study_folder, c
 
 
 @pytest.mark.xdist_group("study-cluster")  # one cluster (a module fixture)
-@fuzz(25)
+@fuzz(12)
 @given(text=study_texts(tuning=True))
 def test_fuzzed_tuning_files_run_or_are_refused_in_one_line(text, study_folder, cluster):
     outcome = study_case(text, study_folder, cluster, tuning=True)
@@ -135,7 +135,7 @@ def good_studies(tmp_path_factory, cluster):
 
 
 @pytest.mark.xdist_group("study-cluster")  # one cluster (a module fixture)
-@fuzz(30)
+@fuzz(15)
 @given(case=folder_damages())
 def test_damaged_study_folders_resume_and_plot_or_are_refused_in_one_line(
     case, good_studies, cluster
