@@ -22,7 +22,8 @@ from pfollow.io.recording import recording_from_result
 pytestmark = pytest.mark.skipif(find_compiler() is None, reason="needs a C compiler")
 
 UR5_POSE = ROOT / "configs" / "examples" / "ur5_pose_payload.yaml"
-CONFIGS = [*sorted(PAPER_CONFIGS.glob("*.yaml")), UR5_POSE]
+PANDA_REDUNDANT = ROOT / "configs" / "examples" / "panda_redundant.yaml"
+CONFIGS = [*sorted(PAPER_CONFIGS.glob("*.yaml")), UR5_POSE, PANDA_REDUNDANT]
 SAMPLED = [
     "simulation.integrator=euler", "simulation.control=sampled", "output.record_every=1",
     "simulation.engine=pinocchio",
@@ -43,11 +44,12 @@ def recorded(path, duration, overrides=SAMPLED):
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
 def test_export_reproduces_the_recorded_torques_and_estimates(path, tmp_path):
-    """Every paper config and the UR5 6-D example, exported and built with -std=c99 -Wall
+    """Every paper config, the UR5 6-D example and the 7-joint Panda (redundant: the right
+    inverse and the null-space motion in C), exported and built with -std=c99 -Wall
     -Wextra -Werror, driven over a recording of every step of the pinocchio engine (sampled
     control, semi-implicit Euler) with its estimates carried from the first sample: torques
     and estimates agree to 1e-9 at every sample."""
-    exp, rec = recorded(path, 1.0 if path == UR5_POSE else 3.0)
+    exp, rec = recorded(path, 1.0 if path in (UR5_POSE, PANDA_REDUNDANT) else 3.0)
     export = write_export(exp, tmp_path / "export", config=str(path))
     check = replay(export, rec, STRICT_FLAGS)
     assert check.carried and check.samples == len(rec.t)
