@@ -53,7 +53,7 @@ def _literals(path: Path) -> list[tuple[int, str]]:
 
 
 def test_the_engines_name_no_signal_by_a_string():
-    names = {s.name for s in SIGNALS} | {name for name, _ in COMPILED_STATE} | set(Quantity)
+    names = {s.name for s in SIGNALS} | set(Quantity)
     found = [
         f"{path.name}:{line}: {text!r}"
         for path in sorted(ENGINES.glob("*.py"))
@@ -73,7 +73,8 @@ def test_the_check_reads_what_it_should():
 def test_every_name_is_declared_once_with_its_shape_and_unit():
     names = [s.name for s in SIGNALS]
     assert len(names) == len(set(names))
-    assert {str(m) for m in Sig} <= set(names) | {n for n, _ in COMPILED_STATE} | {"constants"}
+    assert {str(m) for m in Sig} <= set(names) | {"constants"}
+    assert set(COMPILED_STATE) <= set(names)
     assert all(o.name in BY_NAME for o in KINEMATIC_OUTPUTS)
     assert all(e.flags in BY_NAME for e in JOINT_EVENTS)
     assert set(QUANTITY_SIGNALS) == set(Quantity)
@@ -132,8 +133,8 @@ def test_what_the_engines_build_is_the_table(name):
     if compiled is None:  # MuJoCo and a drive: the pinocchio engine only
         return
     slices = compiled.layout.slices()
-    assert list(slices) == [n for n, _ in COMPILED_STATE]
+    assert list(slices) == list(COMPILED_STATE)
     widths = [math.prod(signal_shape(n, {"nq": sizes["nq"], "nv": sizes["nv"],
-                                         "k": sizes["k"]})) for n, _ in COMPILED_STATE]  # fmt: skip
+                                         "k": sizes["k"]})) for n in COMPILED_STATE]  # fmt: skip
     assert [sl.stop - sl.start for sl in slices.values()] == widths
     assert compiled.layout.size == sum(widths)

@@ -53,11 +53,11 @@ from .engine_cache import (
     load_function,
     store_function,
 )
-from .events import JOINT_EVENTS, JointEvent
+from .events import JOINT_EVENTS
 from .loop import LoopSettings, count_events, diverged, euler_step, rk4_step, warm_start
 from .rows import BufferedFunction, row, row_shapes, split_rows
 from .series import RECORDED_OUTPUTS
-from .signals import COMPILED_STATE, Sig, event_counters, signal_shape
+from .signals import COMPILED_STATE, Sig, event_count, event_start, signal_shape
 
 if TYPE_CHECKING:
     from .pinocchio import PinocchioEngine
@@ -90,16 +90,6 @@ STEP_HEALTH_BITS = {
 """What each :class:`StepHealth` bit says in an error."""
 
 
-def _count(event: JointEvent) -> str:
-    """The compiled state's entry of ``event``'s flagged step counts."""
-    return event_counters(event.flags)[0][0]
-
-
-def _start(event: JointEvent) -> str:
-    """The compiled state's entry of ``event``'s first flagged times."""
-    return event_counters(event.flags)[1][0]
-
-
 @dataclass
 class _Layout:
     nq: int
@@ -110,7 +100,7 @@ class _Layout:
         """Each entry of the state vector (:data:`~pfollow.engines.signals.COMPILED_STATE`)."""
         sizes = {"nq": self.nq, "nv": self.nv, "k": self.k}
         out, pos = {}, 0
-        for name, _ in COMPILED_STATE:
+        for name in COMPILED_STATE:
             size = math.prod(signal_shape(name, sizes))
             out[name] = slice(pos, pos + size)
             pos += size
@@ -311,9 +301,9 @@ class CompiledEngine:
         advance = ca.logic_and(stepping, step_bad == 0)
         counters = []
         for event in JOINT_EVENTS:
-            count, start = X[sl[_count(event)]], X[sl[_start(event)]]
+            count, start = X[sl[event_count(event.flags)]], X[sl[event_start(event.flags)]]
             count, first = count_events(count, start, flags[event.flags], t)
-            counters += [(_count(event), count), (_start(event), first)]
+            counters += [(event_count(event.flags), count), (event_start(event.flags), first)]
         # the next state: advanced; or, at a failure, frozen with its status; or, after the
         # last evaluation, the same with the step index past the end; or (idle) unchanged
         failed = ca.logic_and(ca.logic_not(advance), ca.logic_and(active, code != 0))
@@ -435,7 +425,7 @@ class CompiledEngine:
         X[sl[Sig.Q]], X[sl[Sig.V]], X[sl[Sig.X]] = q, v, x
         X[sl[Sig.S_HINT]], X[sl[Sig.STEP]], X[sl[Sig.LAST_STEP]] = s_hint, 0.0, n_steps
         for event in JOINT_EVENTS:
-            X[sl[_start(event)]] = -1.0
+            X[sl[event_start(event.flags)]] = -1.0
         handovers = 0
         status, error = "complete", None
         fn = chunk.function
@@ -482,8 +472,8 @@ class CompiledEngine:
         samples = split_rows(table[:cursor], self.row_shapes)
         steps, starts = {}, {}
         for event in JOINT_EVENTS:
-            steps[event.flags] = X[sl[_count(event)]].copy()
-            start = X[sl[_start(event)]].copy()
+            steps[event.flags] = X[sl[event_count(event.flags)]].copy()
+            start = X[sl[event_start(event.flags)]].copy()
             start[start < 0] = math.nan
             starts[event.flags] = start
         return EngineRun(samples, status, error, steps, starts, chunk, build_seconds, handovers)
@@ -494,8 +484,8 @@ class CompiledEngine:
         sl = self.layout.slices()
         X = X.copy()
         i, n = int(X[sl[Sig.STEP]][0]), int(X[sl[Sig.LAST_STEP]][0])
-        counts = {e.flags: X[sl[_count(e)]].copy() for e in JOINT_EVENTS}
-        starts = {e.flags: X[sl[_start(e)]].copy() for e in JOINT_EVENTS}
+        counts = {e.flags: X[sl[event_count(e.flags)]].copy() for e in JOINT_EVENTS}
+        starts = {e.flags: X[sl[event_start(e.flags)]].copy() for e in JOINT_EVENTS}
         for start in starts.values():
             start[start < 0] = math.nan
         until = (i // record_every + 1) * record_every
@@ -509,8 +499,8 @@ class CompiledEngine:
         X[sl[Sig.Q]], X[sl[Sig.V]], X[sl[Sig.X]], X[sl[Sig.S_HINT]] = q, v, x, s_hint
         X[sl[Sig.STEP]], X[sl[Sig.STATUS]] = i, 0.0
         for e in JOINT_EVENTS:
-            X[sl[_count(e)]] = out.event_steps[e.flags]
-            X[sl[_start(e)]] = np.nan_to_num(out.event_start[e.flags], nan=-1.0)
+            X[sl[event_count(e.flags)]] = out.event_steps[e.flags]
+            X[sl[event_start(e.flags)]] = np.nan_to_num(out.event_start[e.flags], nan=-1.0)
         return X, out.rows, out.error
 
     def _error(self, X: np.ndarray, code: int) -> PfollowError:

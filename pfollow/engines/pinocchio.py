@@ -88,9 +88,10 @@ class PinocchioEngine:
         self._mujoco = None if physics is None else physics.stepper(robot, settings.dt)
         """MuJoCo's step of the plant (``plant.physics: mujoco``), else None: Pinocchio's."""
         self._disturbed: BufferedFunction | None = None
-        self._drive_buffers = signal_buffers(step_sizes(ctl))
+        self._drive_buffers: dict[str, np.ndarray] = {}
         """The buffers of :attr:`_disturbed` (its own: t, q, v are the true state's)."""
         if plant.drive is not None and plant.disturbance is not None:
+            self._drive_buffers = signal_buffers(step_sizes(ctl))
             tau = ca.SX.sym(Sig.TAU, robot.nv)
             with lift_constants() as lifted:
                 out = {Sig.APPLIED_TORQUE: plant.symbolic_disturbed_torque(t, q, v, tau)}

@@ -10,8 +10,8 @@ import casadi as ca
 import numpy as np
 
 from .events import JOINT_EVENTS
-from .series import RECORDED, resolve
-from .signals import Sig
+from .series import RECORDED
+from .signals import Sig, resolve
 
 ROW_FIELDS = (
     (Sig.VALID, ()),

@@ -10,7 +10,7 @@ import math
 from typing import NamedTuple
 
 from ..interface import KINEMATIC_OUTPUTS
-from .signals import Sig
+from .signals import Sig, resolve
 
 
 class Series(NamedTuple):
@@ -37,12 +37,6 @@ command, the kinematic stage's outputs marked ``recorded`` in their table
 
 RECORDED_OUTPUTS = tuple(o for o in KINEMATIC_OUTPUTS if o.recorded)
 """The kinematic stage's outputs that are recorded series."""
-
-
-def resolve(shape: tuple, sizes: dict[str, int]) -> tuple[int, ...]:
-    """A per-sample shape (:attr:`Series.shape`) in numbers, for the sizes {"nq": ..,
-    "nv": .., "k": ..}."""
-    return tuple(sizes[d] if isinstance(d, str) else d for d in shape)
 
 
 def width(shape: tuple, sizes: dict[str, int]) -> int:

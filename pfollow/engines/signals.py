@@ -32,7 +32,9 @@ __all__ = [
     "Quantity",
     "Sig",
     "Signal",
-    "event_counters",
+    "event_count",
+    "event_start",
+    "resolve",
     "signal_buffers",
     "signal_shape",
 ]
@@ -159,6 +161,17 @@ class Signal(NamedTuple):
 
 _P = Producer
 
+
+def event_count(flags: str) -> str:
+    """The compiled state's entry of the joint event ``flags``'s flagged step counts."""
+    return f"{flags}_count"
+
+
+def event_start(flags: str) -> str:
+    """The compiled state's entry of the joint event ``flags``'s first flagged times."""
+    return f"{flags}_start"
+
+
 SIGNALS: tuple[Signal, ...] = (
     Signal(Sig.T, (), "s", _P.LOOP, "time"),
     Signal(Sig.Q, ("nq",), "rad, m", _P.LOOP, "joint positions (as measured, with a drive)"),
@@ -213,41 +226,40 @@ SIGNALS: tuple[Signal, ...] = (
     Signal(Sig.LAST_STEP, (), "-", _P.LOOP, "the last step's index (the compiled state)"),
     Signal(Sig.STATUS, (), "-", _P.LOOP,
            "the compiled state's health (pfollow.engines.compiled.StepHealth), 0 if healthy"),
+    *(signal for e in JOINT_EVENTS for signal in (
+        Signal(event_count(e.flags), ("nv",), "-", _P.LOOP,
+               f"per joint, the steps {e.label} (the compiled state)"),
+        Signal(event_start(e.flags), ("nv",), "s", _P.LOOP,
+               f"per joint, when first {e.label}, -1 if never (the compiled state)"),
+    )),
 )  # fmt: skip
 """Every signal of a step. A function's other arguments are its lifted constants
 (:mod:`pfollow.constants`, named ``<function>_constants`` or ``constants``), sized by the
 trace."""
 
+
 BY_NAME: dict[str, Signal] = {s.name: s for s in SIGNALS}
 
+COMPILED_STATE: tuple[str, ...] = (
+    Sig.Q, Sig.V, Sig.X, Sig.S_HINT, Sig.STEP, Sig.LAST_STEP, Sig.STATUS,
+    *(name for e in JOINT_EVENTS for name in (event_count(e.flags), event_start(e.flags))),
+)  # fmt: skip
+"""The compiled engine's state vector, in order (each entry's shape is its line of
+:data:`SIGNALS`): the signals it carries from one step to the next, then per joint event its
+flagged step counts and first flagged times (-1 if never)."""
 
-def event_counters(flags: str) -> tuple[tuple[str, tuple], tuple[str, tuple]]:
-    """The compiled state's two entries of the joint event ``flags``: per joint, its
-    flagged step count and its first flagged time [s] (-1 if never)."""
-    return (f"{flags}_count", ("nv",)), (f"{flags}_start", ("nv",))
 
-
-COMPILED_STATE: tuple[tuple[str, tuple], ...] = (
-    (Sig.Q, ("nq",)),
-    (Sig.V, ("nv",)),
-    (Sig.X, ("k",)),
-    (Sig.S_HINT, ()),
-    (Sig.STEP, ()),
-    (Sig.LAST_STEP, ()),
-    (Sig.STATUS, ()),
-    *(entry for e in JOINT_EVENTS for entry in event_counters(e.flags)),
-)
-"""The compiled engine's state vector, in order: the signals it carries from one step to the
-next, then per joint event its flagged step counts and first flagged times (-1 if never)."""
+def resolve(shape: tuple, sizes: dict[str, int]) -> tuple[int, ...]:
+    """A per-instant shape (:attr:`Signal.shape`) in numbers, for ``sizes`` ({"nq": ..,
+    "nv": .., ...}, its symbols)."""
+    return tuple(sizes[d] if isinstance(d, str) else d for d in shape)
 
 
 def signal_shape(name: str, sizes: dict[str, int]) -> tuple[int, ...]:
-    """The shape in numbers of the signal ``name`` (or a compiled-state entry) for ``sizes``
-    (``{"nq": .., "nv": .., ...}``, the symbols of :attr:`Signal.shape`)."""
-    shape = dict(COMPILED_STATE).get(name) if name not in BY_NAME else BY_NAME[name].shape
-    if shape is None:
+    """The shape in numbers of the signal ``name`` for ``sizes`` (:func:`resolve`)."""
+    if name not in BY_NAME:
         raise KeyError(f"{name!r} is not a signal of pfollow.engines.signals.SIGNALS")
-    return tuple(sizes[d] if isinstance(d, str) else d for d in shape)
+    return resolve(BY_NAME[name].shape, sizes)
 
 
 def signal_buffers(sizes: dict[str, int]) -> dict[str, np.ndarray]:
@@ -259,6 +271,6 @@ def signal_buffers(sizes: dict[str, int]) -> dict[str, np.ndarray]:
     for signal in SIGNALS:
         if any(isinstance(d, str) and d not in sizes for d in signal.shape):
             continue
-        shape = signal_shape(signal.name, sizes)
+        shape = resolve(signal.shape, sizes)
         buffers[signal.name] = np.full(tuple(reversed(shape)) or (1,), signal.default or 0.0)
     return buffers
