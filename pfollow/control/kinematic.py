@@ -8,7 +8,7 @@ import casadi as ca
 
 from ..constants import constant
 from ..engines.evaluators import KinematicFunction
-from ..exceptions import InvalidParameter, literal
+from ..exceptions import InvalidParameter
 from ..interface import Arm, KinematicReference, ReferenceExpressions, point_outputs
 from ..model.robot import Robot
 from ..path.curves import Curve, foot_point, project
@@ -21,7 +21,7 @@ from ..path.kinematics import (
 )
 from ..path.timing import TimingLaw, TimingSample, held_at_ends
 from .gains import Gain, gain_matrix, revision
-from .redundancy import NullSpace, check_joints
+from .redundancy import NullSpace, resolve_null_space
 
 
 def solve_rate(arm, A, x, b, motion: tuple) -> Any:
@@ -39,25 +39,6 @@ def jacobian_ratio(A) -> Any:
     for i in range(A.shape[1]):
         norms = norms * ca.norm_2(A[:, i])
     return ca.fabs(ca.det(A)) / norms
-
-
-def resolve_null_space(
-    robot: Robot, task: int, what: str, null_space: NullSpace | None, name: str | None = None
-) -> NullSpace | None:
-    """The null-space resolution a stage of a ``task``-D task uses on ``robot``: None for an
-    arm with as many joints as the task (eq. (27) as written), ``null_space`` or the default
-    (:class:`~pfollow.control.redundancy.NullSpace`: joint limits) for a redundant one;
-    fewer joints than the task (an error about ``name``), or a null space asked of an arm
-    without one, is refused."""
-    if not check_joints(robot, task, what, name):
-        if null_space is not None and null_space.terms:
-            raise InvalidParameter(
-                f"{literal(robot.name)} has {robot.nv} joints for {what}, a {task}-D task: "
-                "it has no null space to move in",
-                name="null_space",
-            )
-        return None
-    return NullSpace() if null_space is None else null_space
 
 
 def task_reference(arm, robot: Robot, null_space: NullSpace | None, A, b, motion: tuple):

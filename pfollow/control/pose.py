@@ -15,10 +15,9 @@ from .kinematic import (
     ORTHOGONAL,
     KinematicStage,
     margin_message,
-    resolve_null_space,
     task_reference,
 )
-from .redundancy import NullSpace
+from .redundancy import NullSpace, resolve_null_space
 
 ORIENTATION_MODES = ("constant", "path_frame")
 

@@ -32,11 +32,12 @@ import casadi as ca
 import numpy as np
 
 from ..constants import constant
-from ..exceptions import InvalidParameter
+from ..engines.joints import joint_slots
+from ..exceptions import InvalidParameter, literal
 from ..model.robot import Robot
 
 __all__ = [
-    "JointLimits", "NullSpace", "NullSpaceTerm", "Posture", "check_joints", "plain_joints",
+    "JointLimits", "NullSpace", "NullSpaceTerm", "Posture", "plain_joints", "resolve_null_space",
     "row_margin",
 ]  # fmt: skip
 
@@ -44,13 +45,12 @@ __all__ = [
 def plain_joints(robot: Robot) -> list[tuple[int, int, float, float]]:
     """(q index, v index, lower, upper) of every joint with one coordinate (revolute,
     prismatic); continuous joints, with a (cos, sin) pair and no limits, are left out."""
-    model, out = robot.model, []
-    for j in range(1, model.njoints):
-        joint = model.joints[j]
-        if joint.nq == 1:
-            lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
-            out.append((joint.idx_q, joint.idx_v, float(lo), float(hi)))
-    return out
+    lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    return [
+        (iq, iv, float(lower[iq]), float(upper[iq]))
+        for iq, iv, continuous in joint_slots(robot.model)
+        if not continuous
+    ]
 
 
 class NullSpaceTerm:
@@ -176,14 +176,25 @@ class NullSpace:
         return v_ref, arm.time_derivative(v_ref, *motion), mu
 
 
-def check_joints(robot: Robot, task: int, what: str, name: str | None = None) -> bool:
-    """Whether ``robot`` is redundant for a ``task``-D task (True), exactly determined
-    (False); raise :class:`InvalidParameter` (about ``name``) with fewer joints than the
-    task."""
+def resolve_null_space(
+    robot: Robot, task: int, what: str, null_space: NullSpace | None, name: str | None = None
+) -> NullSpace | None:
+    """The null-space resolution a stage of a ``task``-D task (``what``) uses on ``robot``:
+    None for an arm with as many joints as the task (eq. (27) as written), ``null_space`` or
+    the default (joint limits) for a redundant one. Fewer joints than the task (an error
+    about ``name``), or a null space asked of an arm without one, are refused."""
     if robot.nv < task:
         raise InvalidParameter(
             f"{robot.name} has {robot.nv} joints but {what} is a {task}-D task: it needs at "
             f"least {task}",
             name=name,
         )
-    return robot.nv > task
+    if robot.nv > task:
+        return NullSpace() if null_space is None else null_space
+    if null_space is not None and null_space.terms:
+        raise InvalidParameter(
+            f"{literal(robot.name)} has {robot.nv} joints for {what}, a {task}-D task: "
+            "it has no null space to move in",
+            name="null_space",
+        )
+    return None
