@@ -64,6 +64,34 @@ def test_the_start_keeps_the_desired_offsets():
     assert np.abs(result.e_xi[0]).max() < 1e-9
 
 
+@pytest.mark.parametrize("posture", [False, True])
+def test_a_redundant_start_is_at_rest_in_the_null_space(posture):
+    """The 7-joint Panda's start (joint-limit objective, or a posture): on the path to 1e-9,
+    and where the null-space flow stops: theta_dot_ref(0) = (I - A^# A) z = 0 (the trapezoidal
+    law starts at rest, s_d'(0) = 0), so the run's reference speed has no step at t = 0 and the
+    path error stays below 1e-6 m. Without an objective the fit ends elsewhere (the flow
+    moved it)."""
+    path = CONFIGS / "examples" / "panda_redundant.yaml"
+    data = read_yaml(path)
+    data["timing"] = {"kind": "trapezoidal", "distance": 1.5, "v_max": 0.05, "a_max": 0.05}
+    data["controller"]["dynamic"] = {"kind": "non_adaptive", "Kd": [20, 20, 20, 20, 4, 4, 0.8]}
+    data.pop("plant")
+    if posture:
+        target = [0.3, -0.4, 0.2, -2.2, 0.1, 1.6, 0.5]
+        data["controller"]["kinematic"]["null_space"] = [{"kind": "posture", "q": target}]
+    data["simulation"].update({"duration": 0.3, "engine": "pinocchio"})
+    experiment = build_experiment(parse_config(data, str(path)), path.parent)
+    stage = experiment.controller.kinematic
+    result = experiment.run(progress=None)
+    assert result.ok, result.message
+    assert np.abs(result.e_xi[0]).max() < 1e-9
+    assert np.abs(result.theta_dot_ref[0]).max() < 1e-8
+    assert np.abs(result.e_xi[:, 1:]).max() < 1e-6
+    stage.null_space = type(stage.null_space)(())  # no objective: the plain fit, not at rest
+    moving = start_on_path(stage, 0.0)
+    assert np.max(np.abs(moving.q0 - experiment.q0)) > 0.05
+
+
 def test_the_start_is_the_nearest_to_the_reference():
     """From the middle of the limits the fit ends at the RTR's elbow branch nearest it; from a
     reference on the other branch it ends on that one (the same point, another q)."""

@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from ..exceptions import ModelError, RobotNotFound, literal
 
-__all__ = ["example_urdf", "locate_urdf", "lock_reference"]
+__all__ = ["example_urdf", "locate_urdf", "lock_reference", "srdf_path"]
 
 
 def example_urdf(name: str) -> tuple[Path, list[str]]:
@@ -76,3 +76,14 @@ def lock_reference(model: pin.Model, locked: Mapping[str, float]) -> tuple[list[
             )  # fmt: skip
         ids.append(j)
     return sorted(ids), q_ref
+
+
+def srdf_path(robot) -> Path | None:
+    """The SRDF beside a robot's URDF, as example-robot-data and ROS description packages lay
+    them out (``<package>/srdf/<name>.srdf`` for ``<package>/urdf/<name>.urdf``); None where
+    there is none (or the robot has no URDF)."""
+    if robot.urdf_path is None:
+        return None
+    urdf = Path(robot.urdf_path)
+    srdf = urdf.parent.parent / "srdf" / f"{urdf.stem}.srdf"
+    return srdf if srdf.is_file() else None

@@ -15,7 +15,6 @@ URDF, else the middle of its joint limits (the neutral value for a joint without
 from __future__ import annotations
 
 import copy
-from pathlib import Path
 from typing import NamedTuple
 from xml.etree import ElementTree
 
@@ -25,6 +24,7 @@ import numpy as np
 from ..engines.arm import SymbolicArm
 from ..exceptions import InvalidParameter
 from ..model.robot import Robot
+from ..model.urdf_files import srdf_path
 from ..path.timing import Polynomial
 
 __all__ = [
@@ -66,14 +66,10 @@ def reference_configuration(robot: Robot) -> np.ndarray:
 
 def srdf_posture(robot: Robot) -> dict[str, float]:
     """The joint values of the SRDF's named posture (its ``group_state`` "default", else its
-    first) where the robot's URDF has an SRDF beside it, as example-robot-data and ROS
-    description packages lay them out (``<package>/srdf/<name>.srdf`` for
-    ``<package>/urdf/<name>.urdf``); empty where there is none."""
-    if robot.urdf_path is None:
-        return {}
-    urdf = Path(robot.urdf_path)
-    srdf = urdf.parent.parent / "srdf" / f"{urdf.stem}.srdf"
-    if not srdf.is_file():
+    first) where the robot's URDF has an SRDF beside it (:func:`srdf_path`); empty where
+    there is none."""
+    srdf = srdf_path(robot)
+    if srdf is None:
         return {}
     try:
         root = ElementTree.parse(srdf).getroot()
@@ -113,7 +109,8 @@ def start_on_path(stage, s: float, reference: np.ndarray | None = None) -> Start
     error = ref.p - ref.r - ref.rotation @ offsets
     if stage.task_dimension == 6:
         error = ca.vertcat(error, ref.orientation_error)
-    parts = ca.Function("pfollow_start_parts", [t, q, v, sym_s], [error, ca.jacobian(error, q)])
+    outputs = [error, ca.jacobian(error, q), ref.theta_dot_ref]
+    parts = ca.Function("pfollow_start_parts", [t, q, v, sym_s], outputs)
     rest = np.zeros(robot.nv)
 
     def function(x):  # at t = 0, at rest, at the path point s
@@ -132,7 +129,10 @@ def start_on_path(stage, s: float, reference: np.ndarray | None = None) -> Start
         bounds=(lower, upper),
         xtol=1e-15, ftol=1e-15, gtol=1e-15,
     )  # fmt: skip
-    e = np.asarray(function(fit.x)[0]).ravel()
+    x = fit.x
+    if getattr(stage, "null_space", None) is not None and stage.null_space.terms:
+        x = _at_rest(function, robot, x, max(t.weight for t in stage.null_space.terms))
+    e = np.asarray(function(x)[0]).ravel()
     residual = max(float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])) if e.size > 3 else 0)
     if not residual <= START_TOLERANCE:
         raise InvalidParameter(
@@ -141,4 +141,35 @@ def start_on_path(stage, s: float, reference: np.ndarray | None = None) -> Start
             "one",
             name="q0",
         )
-    return StartConfiguration(fit.x, float(s), residual)
+    return StartConfiguration(x, float(s), residual)
+
+
+REST_SPEED = 1e-9
+"""The null-space speed [rad/s] below which a redundant arm's start is at rest."""
+REST_ITERATIONS = 5000
+"""The most steps of the null-space flow that :func:`_at_rest` takes."""
+
+
+def _at_rest(function, robot: Robot, x: np.ndarray, weight: float) -> np.ndarray:
+    """A redundant arm's start moved along its null-space flow, the tool held at the path's
+    start, to where the flow stops: the configuration the controller would settle at if s_d
+    stood still there. There theta_dot_ref (at zero error, s_d held) = (I - A^# A) z = 0, so
+    that a run from rest starts without a step in its reference speed. The flow is integrated
+    by explicit steps of 0.5 / weight [s] (stable for the joint-limit and posture terms, whose
+    rates are at most ``weight``), each put back on the path by Newton's method."""
+    if weight <= 0:
+        return x
+    h = 0.5 / weight
+    lower = np.asarray(robot.model.lowerPositionLimit, float)
+    upper = np.asarray(robot.model.upperPositionLimit, float)
+    for _ in range(REST_ITERATIONS):
+        error, jacobian, v_ref = (np.asarray(y) for y in function(x))
+        if np.max(np.abs(v_ref)) < REST_SPEED:
+            break
+        x = np.asarray(robot.integrate(x, h * v_ref.ravel()), float)
+        for _ in range(3):  # back onto the path (the flow leaves it to second order)
+            e = np.asarray(function(x)[0]).ravel()
+            A = np.asarray(function(x)[1])
+            x = np.asarray(robot.integrate(x, -np.linalg.pinv(A) @ e), float)
+        x = np.clip(x, lower, upper)
+    return x
