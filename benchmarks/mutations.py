@@ -68,7 +68,8 @@ MUTATIONS = (
     Mutation("export: HOLDING without 16", "pfollow/export/function.py",
              "HOLDING = 1 | 2 | 4 | 16", "HOLDING = 1 | 2 | 4", "tests/test_export.py"),
     Mutation("recording: orientation_error not saved", "pfollow/io/recording.py",
-             "        for key in (*SERIES, *MEASURED_SERIES):\n            data = getattr",
+             "        for key in (*SERIES, *MEASURED_SERIES, *SCENE_SERIES):\n"
+             "            data = getattr",
              "        for key in (k for k in SERIES if k != 'orientation_error'):\n"
              "            data = getattr", "tests/test_recording.py"),
     Mutation("recording: torque columns swapped", "pfollow/io/recording.py",
@@ -144,6 +145,15 @@ MUTATIONS = (
     Mutation("redundancy: z not projected into the null space", "pfollow/control/redundancy.py",
              "y = ca.solve(AAt, w - A @ z)", "y = ca.solve(AAt, w)",
              "tests/test_redundancy.py"),
+    Mutation("collision: adjacent bodies paired", "pfollow/model/collision.py",
+             "return i == j or model.parents[i] == j or model.parents[j] == i", "return i == j",
+             "tests/test_collision.py"),
+    Mutation("collision: a body's shapes at their largest distance", "pfollow/model/collision.py",
+             "np.minimum.at(out, self._group, raw)", "np.maximum.at(out, self._group, raw)",
+             "tests/test_collision.py"),
+    Mutation("plan: the contact margin ignored", "pfollow/planning/feasibility.py",
+             "plan.distances[order, j] <= plan.contact_margin", "plan.distances[order, j] <= 0",
+             "tests/test_collision.py"),
 )  # fmt: skip
 
 

@@ -156,7 +156,7 @@ def test_quiet_still_reports_a_failure(tmp_path):
         ("simulation.duration=1e6", "output.record_every: recording 1e+08 samples"),
         ("simulation.duration=.inf", "simulation.duration: Input should be a finite number"),
         ("simulation.s0=.nan", "simulation.s0: Input should be a finite number"),
-        ("controller.kinematic.offsets=[.nan,0]", "controller.kinematic.offsets.0: Input"),
+        ("controller.kinematic.offsets=[.nan,0]", "controller.kinematic.offsets[0]: Input"),
         ("path.rotation=[0,.nan,0]", "path.rotation: expected 3 roll-pitch-yaw"),
         ("simulation.q0=[0,0,0]", "fail at its first step: at t = 0 s: the arm's position"),
         ("path.radius=1e9", "path.radius: 1e+09 must be finite and at most 1e+06 m"),

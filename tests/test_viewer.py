@@ -247,3 +247,31 @@ def test_run_then_view(tmp_path):
         os.kill(proc.pid, signal.SIGINT)
         assert proc.wait(timeout=20) == 0
     assert np.isclose(load_recording(tmp_path / "r.h5").t[-1], 0.3)
+
+
+def _purple_pixels(img: np.ndarray) -> int:
+    """Pixels of the obstacles' lit purple (blue above red above green)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return int(((b > r + 15) & (r > g + 20) & (b > 100)).sum())
+
+
+@needs_chromium
+def test_obstacles_are_drawn(rtr_recording, tmp_path_factory, tmp_path):
+    """A ball and a box of the config's scene are drawn (in purple), where the plain run's
+    page has none."""
+    obstacles = (
+        "[{kind: sphere, radius: 0.3, position: [0.0, 1.0, 1.0]},"
+        " {kind: box, size: [0.4, 0.4, 0.4], position: [1.0, -0.5, 0.5]}]"
+    )
+    rec = _record(
+        tmp_path_factory,
+        "paper/linear_one_param.yaml",
+        ["simulation.duration=5", "simulation.integrator=euler", "simulation.control=sampled",
+         "simulation.dt=0.002", "output.record_every=5", f"scene.obstacles={obstacles}"],
+        "rtr_obstacles",
+    )  # fmt: skip
+    with_page = export_html(load_recording(rec), tmp_path / "with.html")
+    plain_page = export_html(load_recording(rtr_recording), tmp_path / "plain.html")
+    drawn = browser.screenshot(with_page.as_uri(), tmp_path / "with.png", 1500)
+    plain = browser.screenshot(plain_page.as_uri(), tmp_path / "plain.png", 1500)
+    assert _purple_pixels(drawn) > 2000 and _purple_pixels(plain) < 50

@@ -15,6 +15,7 @@
   as in the paper's eq. (59).
   The paper gives no joint limits. These admit its experiments, whose helix takes joint 1
   to 7.1 rad and joint 2 to 6.1 m in 100 s (pfollow reports a run leaving them).
+  The collision geometry is the visual one of links 1-3 (the column and the two rods).
 -->
 <robot name="rtr">
   <link name="base_link">
@@ -40,6 +41,10 @@
       <geometry><cylinder radius="0.05" length="10.0"/></geometry>
       <material name="steel"><color rgba="0.7 0.7 0.75 1"/></material>
     </visual>
+    <collision>
+      <origin xyz="0 0 3" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="10.0"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint2" type="prismatic">
@@ -62,6 +67,10 @@
       <geometry><cylinder radius="0.045" length="0.9"/></geometry>
       <material name="blue"><color rgba="0.2 0.4 0.8 1"/></material>
     </visual>
+    <collision>
+      <origin xyz="0.45 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.045" length="0.9"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint3" type="revolute">
@@ -84,6 +93,10 @@
       <geometry><cylinder radius="0.04" length="1.0"/></geometry>
       <material name="orange"><color rgba="0.9 0.5 0.1 1"/></material>
     </visual>
+    <collision>
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.04" length="1.0"/></geometry>
+    </collision>
   </link>
 
   <joint name="tool_joint" type="fixed">

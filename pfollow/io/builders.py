@@ -1,6 +1,7 @@
 """The parts of an experiment that a config names and that more than the experiment needs:
-the robot (:func:`load_robot`) and the path (:func:`build_curve`); the viewer rebuilds a
-recording's scene from them, :mod:`pfollow.io.experiment` builds the whole run."""
+the robot (:func:`load_robot`), the path (:func:`build_curve`) and the obstacles
+(:func:`build_obstacles`); the viewer rebuilds a recording's scene from them,
+:mod:`pfollow.io.experiment` builds the whole run."""
 
 from __future__ import annotations
 
@@ -11,13 +12,14 @@ import numpy as np
 
 from .. import schema
 from ..exceptions import FrameNotFound, InvalidParameter, PfollowError, RobotNotFound
+from ..model.collision import Obstacle
 from ..model.robot import Robot
 from ..path.curves import Curve, ParallelTransport, Placed, rotation_matrix
 from ..schema import BuildContext
 from .config import ConfigError, ExperimentConfig, RobotConfig
 from .keys import PARAMETER_KEYS
 
-__all__ = ["build_curve", "config_keys", "load_robot", "plant_robot"]
+__all__ = ["build_curve", "build_obstacles", "config_keys", "load_robot", "plant_robot"]
 
 
 @contextmanager
@@ -116,3 +118,18 @@ def build_curve(config: ExperimentConfig, base_dir: str | Path = ".") -> Curve:
 def _is_identity(origin, rotation) -> bool:
     """Whether a placement (origin, roll-pitch-yaw or matrix) leaves the curve where it is."""
     return not any(origin) and bool(np.allclose(rotation_matrix(rotation), np.eye(3), atol=0.0))
+
+
+def build_obstacles(config: ExperimentConfig) -> tuple[Obstacle, ...]:
+    """The obstacles of the config's ``scene`` (none without one)."""
+    if config.scene is None:
+        return ()
+    obstacles = []
+    for k, oc in enumerate(config.scene.obstacles):
+        key = f"scene.obstacles[{k}]"
+        with config_keys(key, rotation=f"{key}.orientation"):
+            obstacle = Obstacle(
+                oc.kind, oc.position, oc.orientation, oc.radius, oc.size, oc.length, oc.name
+            )
+            obstacles.append(obstacle)
+    return tuple(obstacles)

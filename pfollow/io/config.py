@@ -29,7 +29,7 @@ from .. import (
 from ..exceptions import PfollowError
 from ..path import curves, timing  # noqa: F401 - importing a family registers its kinds
 from ..planning import governor, time_optimal  # noqa: F401 - register their timing.kind
-from ..schema import GainValue, Matrix3, PerJoint, Rotation, Section
+from ..schema import GainValue, Matrix3, PerJoint, Rotation, Section, Vector3
 
 Gain = GainValue
 
@@ -245,6 +245,45 @@ class OutputConfig(Section):
     compression: Literal["none", "gzip"] = "none"
 
 
+PositiveLength = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class ObstacleConfig(Section):
+    """A fixed obstacle in the world frame (:class:`pfollow.model.collision.Obstacle`)."""
+
+    kind: Literal["sphere", "box", "cylinder", "capsule"]
+    name: str | None = None
+    radius: PositiveLength | None = None
+    """sphere, cylinder, capsule [m]."""
+    size: tuple[PositiveLength, PositiveLength, PositiveLength] | None = None
+    """box: its side lengths along its local x, y, z [m]."""
+    length: PositiveLength | None = None
+    """cylinder, capsule: along its local z [m] (a capsule's without its half-spheres)."""
+    position: Vector3 = (0.0, 0.0, 0.0)
+    orientation: Rotation = (0.0, 0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _its_sizes(self):
+        wanted = {"sphere": ("radius",), "box": ("size",)}.get(self.kind, ("radius", "length"))
+        for key in ("radius", "size", "length"):
+            given = getattr(self, key) is not None
+            if given and key not in wanted:
+                raise ValueError(f"a {self.kind} has no {key!r}; it takes {' and '.join(wanted)}")
+            if not given and key in wanted:
+                raise ValueError(f"a {self.kind} needs {' and '.join(map(repr, wanted))} [m]")
+        return self
+
+
+class SceneConfig(Section):
+    """Collisions along the path: the URDF's collision geometry and obstacles."""
+
+    obstacles: list[ObstacleConfig] = Field(default_factory=list)
+    self_collision: bool = True
+    """Whether the arm's bodies are checked against each other too."""
+    margin: float = Field(default=0.0, ge=0, allow_inf_nan=False)
+    """The distance [m] at or below which two bodies count as in contact."""
+
+
 class ExperimentConfig(Section):
     """A whole experiment, as read from one YAML file."""
 
@@ -258,6 +297,9 @@ class ExperimentConfig(Section):
     plant: PlantConfig = PlantConfig()
     simulation: SimulationConfig
     output: OutputConfig = OutputConfig()
+    scene: SceneConfig | None = None
+    """Collisions, checked by ``pfollow plan`` and ``check`` and recorded by a run; none
+    without it."""
     _folder: Path | None = PrivateAttr(default=None)
 
     @property
@@ -415,8 +457,14 @@ def _clean(loc) -> tuple[list[str], bool]:
         ):
             in_union = in_union or p not in KIND_NAMES
             continue
-        parts.append(str(p))
+        parts.append(f"[{p}]" if isinstance(p, int) else str(p))
     return parts, in_union
+
+
+def _key(parts: list[str]) -> str:
+    """``scene.obstacles[0].radius`` from its parts (an item of a list as ``[k]``, as the
+    library's own messages name it)."""
+    return "".join(p if p.startswith("[") or not k else f".{p}" for k, p in enumerate(parts))
 
 
 def _describe(exc: ValidationError, data: Any = None) -> str:
@@ -429,12 +477,12 @@ def _describe(exc: ValidationError, data: Any = None) -> str:
     expected = _field_description(err["loc"])
     shape = err["type"] in {"missing", "too_short", "too_long"} and isinstance(err["loc"][-1], int)
     if expected and (in_union or shape):  # the whole value, under its own key
-        while parts and parts[-1].isdigit():
+        while parts and parts[-1].startswith("["):
             parts.pop()
         value = _value_at(data, parts, value)
-        key = ".".join(parts)
+        key = _key(parts)
         return f"{key}: expected {expected} (got {shown_value(value)})"
-    key = ".".join(parts) or "(top level)"
+    key = _key(parts) or "(top level)"
     shown = "" if isinstance(value, dict) else f" (got {shown_value(value)})"
     if err["type"] == "extra_forbidden":
         valid = _fields_at(err["loc"][:-1])
@@ -470,8 +518,8 @@ def _value_at(data: Any, parts: list[str], default: Any) -> Any:
     for part in parts:
         if isinstance(node, dict) and part in node:
             node = node[part]
-        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
+        elif isinstance(node, list) and part.startswith("[") and int(part[1:-1]) < len(node):
+            node = node[int(part[1:-1])]
         else:
             return default
     return node

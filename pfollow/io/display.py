@@ -55,7 +55,8 @@ def _error_line(rec: Recording, e: np.ndarray) -> str:
 
 def summary_lines(rec: Recording) -> list[str]:
     """The run's summary as ``pfollow run`` prints it: status and speed, the final path
-    errors, the engine, the joint events, the path's end, each estimate against its true
+    errors, the engine, the joint events, the smallest distance to an obstacle, the path's end,
+    each estimate against its true
     value, the estimates' physical consistency."""
     e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
     lines = [
@@ -75,6 +76,12 @@ def summary_lines(rec: Recording) -> list[str]:
             )
         if not hits:
             lines.append(f"  {event.never}")
+    if rec.clearance is not None and len(rec.t):
+        k = int(np.argmin(rec.clearance))
+        lines.append(
+            f"  smallest distance to an obstacle: {1e3 * rec.clearance[k]:.4g} mm at t = "
+            f"{rec.t[k]:.4g} s" + (" (in contact)" if rec.clearance[k] <= 0 else "")
+        )
     t_end = rec.path_end_time
     if t_end is not None:
         lines.append(

@@ -23,6 +23,7 @@ from ..control.pose import PoseKinematicController
 from ..control.redundancy import JointLimits, NullSpace, Posture, plain_joints
 from ..control.trajectory import JointTrajectoryController
 from ..exceptions import FrameNotFound, PfollowError
+from ..model.collision import CollisionModel
 from ..model.disturbances import (
     CoulombFriction,
     Disturbance,
@@ -46,7 +47,7 @@ from ..progress import progress_bar
 from ..schema import BuildContext
 from ..simulation.excitation import excitation_of
 from ..simulation.simulator import SimulationResult, Simulator
-from .builders import build_curve, config_keys, load_robot, plant_robot
+from .builders import build_curve, build_obstacles, config_keys, load_robot, plant_robot
 from .config import ConfigError, ExperimentConfig, MujocoConfig, TrajectoryConfig, load_config
 from .keys import PARAMETER_KEYS
 from .recorded_files import recorded_config
@@ -69,6 +70,8 @@ class Experiment:
     parametrization: Parametrization | None
     q0: np.ndarray
     """The initial configuration (size nq)."""
+    collisions: CollisionModel | None = None
+    """The collision geometry and obstacles of ``scene`` (None without one)."""
     found_q0: bool = False
     """Whether pfollow found q0 (no ``simulation.q0`` given: the inverse kinematics onto the
     path's start, :func:`pfollow.planning.start.start_on_path`); the resolved configuration
@@ -115,7 +118,8 @@ class Experiment:
         """What this run asks of the arm (:func:`pfollow.planning.plan_path`): the joint path
         over the arc length s_d covers, from the foot point of q0, against the limits that
         the run uses: the time-optimal law's own, else the plant's torque limits (the URDF's
-        effort where the plant has none) and the URDF's speed and position limits.
+        effort where the plant has none) and the URDF's speed and position limits; with a
+        ``scene``, the distances of its pairs against its ``margin``.
 
         Args:
             step: the walk's largest step in s [m] (default: 1/200 of the arc length
@@ -132,9 +136,10 @@ class Experiment:
         if step is None:
             span = abs(self.timing(sim.duration).s - self.timing(0.0).s)
             step = min(max(span / 200, 1e-3), 0.01)
+        margin = 0.0 if self.config.scene is None else self.config.scene.margin
         return plan_path(
             self.controller.kinematic, self.q0, sim.duration, sim.dt, limits, sim.s0, step,
-            singularity_threshold, s_range,
+            singularity_threshold, s_range, collisions=self.collisions, contact_margin=margin,
         )  # fmt: skip
 
     def explain_failure(self, t: float) -> str | None:
@@ -255,6 +260,7 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path | None = Non
         simulator,
         parametrization,
         q0,
+        _collisions(config, model),
         found_q0,
     )
     simulator.failure_cause = experiment.explain_failure
@@ -264,11 +270,11 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path | None = Non
 def engine_key(config: ExperimentConfig, base_dir: str | Path, robots) -> str:
     """Every input of an experiment's trace, for the engine cache
     (:mod:`pfollow.engines.engine_cache`): the resolved configuration but its ``name``,
-    ``description`` and ``output`` (which no stage reads; the engine keys each recording
+    ``description``, ``scene`` and ``output`` (which no stage reads; the engine keys each recording
     interval itself), and the contents of every file it names (a string of it that is a
     file, relative to ``base_dir`` or not) and of the ``robots``' URDFs. Empty (nothing
     cached) when a robot has no URDF file."""
-    dump = config.model_dump(mode="json", exclude={"name", "description", "output"})
+    dump = config.model_dump(mode="json", exclude={"name", "description", "output", "scene"})
     h = hashlib.sha256(json.dumps(dump, sort_keys=True).encode())
     files = {r.urdf_path for r in robots}
     if None in files:
@@ -290,6 +296,15 @@ def engine_key(config: ExperimentConfig, base_dir: str | Path, robots) -> str:
         if content is not None:
             h.update(b"\0" + name.encode() + b"\0" + hashlib.sha256(content).digest())
     return h.hexdigest()
+
+
+def _collisions(config: ExperimentConfig, model: Robot) -> CollisionModel | None:
+    """The collision model of the config's ``scene`` (None without one)."""
+    if config.scene is None:
+        return None
+    obstacles = build_obstacles(config)
+    with config_keys("scene"):
+        return CollisionModel(model, obstacles, config.scene.self_collision)
 
 
 def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: TimingLaw):

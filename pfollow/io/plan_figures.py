@@ -1,5 +1,6 @@
 """Figures of a :class:`~pfollow.planning.PathPlan` along s: the singularity margins, the joint
-positions against their limits, and the joint speeds and torques against theirs. Plots compute
+positions against their limits, the joint speeds and torques against theirs and, with a
+collision model, the distances of the closest pairs. Plots compute
 nothing: every curve is a series of the plan."""
 
 from __future__ import annotations
@@ -40,8 +41,9 @@ def _per_joint(ax, plan: PathPlan, values: np.ndarray, limits, unit: str, title:
 
 
 def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path]:
-    """Write margins.png, positions.png and limits.png (speeds and torques) to ``out_dir``;
-    a red dotted line marks each event's s. Returns the files written."""
+    """Write margins.png, positions.png, limits.png (speeds and torques) and, with a
+    collision model, distances.png to ``out_dir``; a red dotted line marks each event's s.
+    Returns the files written."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     s = plan.path.s
@@ -89,7 +91,31 @@ def plot_plan(plan: PathPlan, out_dir: str | Path, title: str = "") -> list[Path
     bottom.set_xlabel("s [m]")
     top.set_title(f"{title}: at the timing law's speed, against the limits".strip(": "))
     written.append(_save(fig, out / "limits.png"))
+    if plan.distances is not None and len(s):
+        written.append(_distances(plan, out / "distances.png", title))
     return written
+
+
+SHOWN_PAIRS = 8
+"""The most pairs drawn in distances.png: those that come closest."""
+
+
+def _distances(plan: PathPlan, path: Path, title: str) -> Path:
+    distances = plan.distances if plan.distances is not None else np.zeros((0, 0))
+    fig = Figure(figsize=(8, 3.5))
+    ax = fig.subplots()
+    closest = sorted(plan.smallest_distances().items(), key=lambda x: x[1][0])[:SHOWN_PAIRS]
+    index = {pair: j for j, pair in enumerate(plan.pairs)}
+    for pair, _ in closest:
+        ax.plot(plan.path.s, 1e3 * distances[:, index[pair]], lw=1.2, label=pair.label)
+    ax.axhline(1e3 * plan.contact_margin, color="tab:red", lw=0.8, ls="--", label="contact")
+    _events(ax, plan, ("collision",))
+    ax.set_xlabel("s [m]")
+    ax.set_ylabel("distance [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title(f"{title}: the {len(closest)} closest of {len(plan.pairs)} pairs".strip(": "))
+    return _save(fig, path)
 
 
 def _save(fig, path: Path) -> Path:

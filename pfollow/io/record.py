@@ -72,6 +72,9 @@ class RecordingData:
     """(N, nq) the positions the controller measured (``plant.sensors``); None without."""
     v_measured: np.ndarray | None = None
     """(N, nv) the velocities the controller measured; None without sensors."""
+    clearance: np.ndarray | None = None
+    """(N,) the smallest distance of the arm to any obstacle at each sample [m] (the config's
+    ``scene.obstacles``); None without obstacles."""
     path_range: tuple[float, float] = (-np.inf, np.inf)
     """(s_min, s_max) of the path [m]; infinite for an unbounded curve."""
     status: str = "complete"

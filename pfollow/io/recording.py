@@ -50,6 +50,10 @@ MEASURED_SERIES = {"q_measured": ("N", "nq"), "v_measured": ("N", "nv")}
 """What the controller measured, written where the run had sensors (``plant.sensors``):
 absent, the measured state is the true one."""
 
+SCENE_SERIES = {"clearance": ("N",)}
+"""Of the run's scene (``scene.obstacles``), written where it has obstacles: the smallest
+distance of the arm to any obstacle at each recorded sample [m], from the recorded q."""
+
 FIRST_SERIES = (
     "t", "q", "v", "u", "xi", "xi_d", "theta_dot_ref", "p", "r", "rotation", "a_hat", "s", "s_d",
 )  # fmt: skip
@@ -195,6 +199,7 @@ def recording_from_result(result, experiment) -> Recording:
     config = experiment.config.model_dump(mode="json")  # (what dump_config writes)
     return Recording(
         **{key: getattr(result, key) for key in (*SERIES, *MEASURED_SERIES)},
+        clearance=_clearance(experiment, result.q),
         a_true=experiment.a_true,
         estimate_names=list(experiment.estimate_names),
         joint_names=joints,
@@ -220,6 +225,14 @@ def recording_from_result(result, experiment) -> Recording:
         pinocchio_version=pin.__version__,
         created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
     )
+
+
+def _clearance(experiment, q: np.ndarray) -> np.ndarray | None:
+    """The smallest distance to an obstacle at each sample (None without obstacles)."""
+    collisions = experiment.collisions
+    if collisions is None or not collisions.obstacles:
+        return None
+    return collisions.obstacle_clearance(q)
 
 
 SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
@@ -270,7 +283,7 @@ def _hdf5_bytes(recording: Recording, compression: str = "none") -> memoryview:
     filters = packed if compression == "gzip" else {}
     buffer = io.BytesIO()
     with h5py.File(buffer, "w", userblock_size=SEAL_SIZE) as f:
-        for key in (*SERIES, *MEASURED_SERIES):
+        for key in (*SERIES, *MEASURED_SERIES, *SCENE_SERIES):
             data = getattr(recording, key)
             if data is None:
                 continue
@@ -371,6 +384,7 @@ SHAPES = {
     "s": ("N",),
     "s_d": ("N",),
     **MEASURED_SERIES,
+    **SCENE_SERIES,
     "a_true": ("k",),
     **{event.flags: ("N", "nv") for event in JOINT_EVENTS},
     **{event.time: ("nv",) for event in JOINT_EVENTS},

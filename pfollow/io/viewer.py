@@ -18,15 +18,16 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, cast
+from typing import IO, TYPE_CHECKING, NamedTuple, cast
 
 import numpy as np
 import pinocchio as pin
 
 from ..exceptions import PfollowError
+from ..model.collision import Obstacle
 from ..model.robot import Robot
 from ..path.curves import Curve
-from .builders import build_curve, load_robot
+from .builders import build_curve, build_obstacles, load_robot
 from .config import ConfigError
 from .recorded_files import recorded_config
 
@@ -37,6 +38,7 @@ HOST = "127.0.0.1"
 PATH_COLOR = 0xFFB000  # amber: stands out on the blue sky
 TRACE_COLOR = 0xD62728  # red
 FOOT_COLOR = 0x2CA02C  # green
+OBSTACLE_COLOR = 0x9467BD  # purple, a little translucent
 
 
 class ViewerError(PfollowError):
@@ -120,9 +122,19 @@ def _check_port_free(port: int) -> None:
             ) from None
 
 
-def scene_inputs(rec: Recording) -> tuple[Robot, Curve | None]:
-    """The robot and the path a recording names (its resolved configuration; no path for a
-    joint trajectory)."""
+class Scene(NamedTuple):
+    """What a recording's view draws besides its series."""
+
+    robot: Robot
+    curve: Curve | None
+    """The path (None for a joint trajectory)."""
+    obstacles: tuple[Obstacle, ...] = ()
+    """The configuration's ``scene.obstacles``."""
+
+
+def scene_inputs(rec: Recording) -> Scene:
+    """The robot, the path and the obstacles a recording names (its resolved configuration;
+    no path for a joint trajectory)."""
     source = rec.path or "recording"
     if len(rec.t) == 0:
         raise ViewerError(
@@ -133,6 +145,7 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve | None]:
         config = recorded_config(rec.config, rec.files, str(source))
         robot = load_robot(config, "/")
         curve = None if config.trajectory is not None else build_curve(config, "/")
+        obstacles = build_obstacles(config)
     except ConfigError as exc:
         raise ViewerError(f"{source}: cannot rebuild the robot it names: {exc}") from exc
     if rec.q.shape[1] != robot.nq or len(rec.joint_units) != robot.nv:
@@ -140,7 +153,7 @@ def scene_inputs(rec: Recording) -> tuple[Robot, Curve | None]:
             f"{source}: dataset 'q' has {rec.q.shape[1]} columns for {len(rec.joint_units)} "
             f"joints, but the robot it names ({robot.name}) has nq = {robot.nq}, nv = {robot.nv}"
         )
-    return robot, curve
+    return Scene(robot, curve, obstacles)
 
 
 def _desired_trace(rec: Recording, robot: Robot, curve: Curve | None) -> np.ndarray:
@@ -165,12 +178,10 @@ MAX_TRACE_POINTS = 20_000
 """The most points of the tool's trace drawn (every n-th recorded sample beyond)."""
 
 
-def build_scene(
-    vis, rec: Recording, robot: Robot, curve: Curve | None, fps: float = 30.0, speed: float = 1.0
-):
+def build_scene(vis, rec: Recording, scene: Scene, fps: float = 30.0, speed: float = 1.0):
     """Draw the recording into the Meshcat visualizer ``vis`` and return its animation: the
     path (for a joint trajectory, the tool's desired trace p(q_d(t)) instead, and no foot
-    point), the tool's trace, the arm."""
+    point), the tool's trace, the obstacles, the arm."""
     from meshcat import geometry as g  # deferred, start-up: meshcat only when used
     from meshcat.animation import Animation  # deferred, start-up: meshcat.animation only when used
 
@@ -182,6 +193,7 @@ def build_scene(
 
     if not (fps > 0 and speed > 0):
         raise ViewerError(f"--fps {fps} and --speed {speed} must be > 0")
+    robot, curve = scene.robot, scene.curve
     visual = robot.visual_model()
     viz = MeshcatVisualizer(robot.model, pin.GeometryModel(), visual)  # no collision meshes
     viz.initViewer(viewer=vis)
@@ -204,6 +216,8 @@ def build_scene(
             g.Sphere(0.15 * scale), g.MeshLambertMaterial(color=FOOT_COLOR)
         )
         vis["pfollow/frame"].set_object(g.triad(scale=2.0 * scale))
+    for k, obstacle in enumerate(scene.obstacles):
+        _draw_obstacle(vis[f"pfollow/obstacles/{k}"], obstacle, g)
     _camera(vis, path, rec.p)
 
     model, data = robot.model, robot.model.createData()
@@ -238,6 +252,32 @@ def build_scene(
     return anim
 
 
+Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+"""A rotation about x by +90 degrees: three.js's cylinders stand along their y axis, an
+obstacle's along its z."""
+
+
+def _draw_obstacle(node, obstacle: Obstacle, g) -> None:
+    """One obstacle under ``node`` (a capsule as a cylinder and two spheres), placed."""
+    material = g.MeshLambertMaterial(color=OBSTACLE_COLOR, opacity=0.8, transparent=True)
+    pose = obstacle.placement.homogeneous
+    if obstacle.kind == "sphere":
+        node.set_object(g.Sphere(obstacle.radius), material)
+    elif obstacle.kind == "box":
+        node.set_object(g.Box(list(obstacle.size or ())), material)
+    else:
+        radius, length = float(obstacle.radius or 0), float(obstacle.length or 0)
+        node["body"].set_object(g.Cylinder(length, radius), material)
+        node["body"].set_transform(Y_TO_Z)
+        if obstacle.kind == "capsule":
+            for end, sign in (("top", 1.0), ("bottom", -1.0)):
+                node[end].set_object(g.Sphere(radius), material)
+                T = np.eye(4)
+                T[2, 3] = sign * length / 2
+                node[end].set_transform(T)
+    node.set_transform(pose)
+
+
 def _camera(vis, path: np.ndarray, trace: np.ndarray) -> None:
     """Place Meshcat's orbit camera to see the robot's base and the start of the path.
 
@@ -256,10 +296,10 @@ def _camera(vis, path: np.ndarray, trace: np.ndarray) -> None:
 def static_page(rec: Recording, fps: float = 25.0, speed: float = 1.0) -> str:
     """The scene and animation of ``rec`` as one self-contained HTML page (a Meshcat server on
     127.0.0.1 builds it, then stops)."""
-    robot, curve = scene_inputs(rec)
+    scene = scene_inputs(rec)
     with MeshcatServer() as server:
         vis = server.visualizer()
-        build_scene(vis, rec, robot, curve, fps=fps, speed=speed)
+        build_scene(vis, rec, scene, fps=fps, speed=speed)
         return vis.static_html()
 
 
@@ -281,11 +321,11 @@ def serve(
     announce=print,
 ) -> None:
     """Show ``rec`` on a Meshcat server on 127.0.0.1 until Ctrl-C (then stop it cleanly)."""
-    robot, curve = scene_inputs(rec)
+    scene = scene_inputs(rec)
     server = MeshcatServer(port).start()
     try:
         vis = server.visualizer()
-        build_scene(vis, rec, robot, curve, fps=fps, speed=speed)
+        build_scene(vis, rec, scene, fps=fps, speed=speed)
         announce(f"pfollow: viewer at {server.web_url} (Ctrl-C to stop)")
         if open_browser:
             import webbrowser  # deferred, start-up: webbrowser only when used

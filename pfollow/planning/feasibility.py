@@ -6,7 +6,10 @@ following it at the timing law's speed takes: the joint positions, the joint spe
 q' s_d', and the torque of the controller's model, tau = rnea(q, q' s_d', q' s_d'' + q'' s_d'^2)
 (Pinocchio's inverse dynamics). It reports the first place (s, and the time t at which s_d
 reaches it) where the path leaves the reach, a singularity margin falls below its threshold,
-or a limit is crossed, and the smallest margins along the way (:class:`PathPlan`).
+or a limit is crossed, and the smallest margins along the way (:class:`PathPlan`). Given a
+:class:`~pfollow.model.collision.CollisionModel`, it also sets the distance of every pair of
+bodies (and of the arm to each obstacle) at each point of the walk against a contact margin,
+and reports the first contact of each pair.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import numpy as np
 from ..control.kinematic import KinematicStage
 from ..engines.rows import evaluate_samples
 from ..exceptions import InvalidParameter, ProjectionError
+from ..model.collision import CollisionModel, CollisionPair
 from ..model.limits import JointLimits, joint_limits, per_joint_limits
 from ..path.curves import project
 from .walk import JointPath, JointPathFunctions, walk_path
@@ -36,7 +40,9 @@ MAX_TIME_SAMPLES = 200_001
 FAILURE_SLACK = 1.0
 """A run that fails up to this long [s] before s_d reaches a place where the path leaves the
 reach or passes a singularity is taken to fail there (the tool may lead s_d)."""
-EVENT_KINDS = ("reach", "singularity", "joint_limit", "velocity_limit", "torque_limit")
+EVENT_KINDS = (
+    "reach", "singularity", "joint_limit", "velocity_limit", "torque_limit", "collision",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -50,13 +56,16 @@ class PlanEvent:
     t: float | None
     """When s_d reaches s [s], None if it never does within the run."""
     value: float
-    """The quantity there (margin, position, speed or torque, in the joint's units)."""
+    """The quantity there (margin, position, speed or torque, in the joint's units; the
+    distance [m] for ``collision``)."""
     limit: float
-    """The threshold or limit it crosses."""
+    """The threshold or limit it crosses (the contact margin [m] for ``collision``)."""
     joint: str | None = None
     """The joint, for limits; the margin's name for ``singularity``."""
     at_start: bool = False
     """For ``reach``: no configuration puts the tool on the path where the run starts."""
+    pair: CollisionPair | None = None
+    """For ``collision``: the two bodies (or a body and an obstacle)."""
 
     @property
     def when(self) -> str:
@@ -77,6 +86,12 @@ class PlanEvent:
             return (
                 f"the {self.joint} singularity margin falls to {self.value:.3g} (below "
                 f"{self.limit:.3g}) at {self.when}"
+            )
+        if self.kind == "collision" and self.pair is not None:
+            what = "touch" if self.limit == 0 else f"come within {self.limit * 1e3:.3g} mm"
+            return (
+                f"{self.pair.first} and {self.pair.second} {what} (distance "
+                f"{self.value * 1e3:.3g} mm) at {self.when}"
             )
         if self.kind == "joint_limit":
             return (
@@ -113,7 +128,15 @@ class PathPlan:
     s_range: tuple[float, float]
     """The arc length the run's s_d covers [m]."""
     events: tuple[PlanEvent, ...] = field(default=())
-    """The first event of each kind (per joint for limits), in order of s from s_start."""
+    """The first event of each kind (per joint for limits, per pair for collisions), in order
+    of s from s_start."""
+    pairs: tuple[CollisionPair, ...] = ()
+    """The pairs whose distances are checked (none without a collision model)."""
+    distances: np.ndarray | None = None
+    """The distance of each pair at each point (N x pairs) [m]; None without a collision
+    model."""
+    contact_margin: float = 0.0
+    """The distance [m] at or below which a pair counts as in contact."""
 
     @property
     def feasible(self) -> bool:
@@ -141,6 +164,16 @@ class PathPlan:
                 k = int(np.argmin(m))
                 out[name] = (float(m[k]), float(self.path.s[k]))
         return out
+
+    def smallest_distances(self) -> dict[CollisionPair, tuple[float, float]]:
+        """(the smallest distance [m], the s where it is [m]) of each pair."""
+        if self.distances is None or not len(self.path):
+            return {}
+        k = np.argmin(self.distances, axis=0)
+        return {
+            pair: (float(self.distances[k[j], j]), float(self.path.s[k[j]]))
+            for j, pair in enumerate(self.pairs)
+        }
 
     def worst_ratios(self) -> dict[str, np.ndarray]:
         """max |speed| / limit and max |torque| / limit per joint, over the points that s_d
@@ -179,6 +212,15 @@ class PathPlan:
             lines.append(f"not walked further: {self.path.stopped}; give a --step or --range")
         for name, (value, s) in self.smallest_margins().items():
             lines.append(f"smallest {name} margin: {value:.3g} at s = {s:.6g} m")
+        smallest = self.smallest_distances()
+        for obstacle in (False, True):
+            among = [(d, s, p) for p, (d, s) in smallest.items() if p.obstacle == obstacle]
+            if among:
+                d, s, p = min(among, key=lambda x: x[0])
+                lines.append(
+                    f"smallest distance {'to an obstacle' if obstacle else 'between bodies'}:"
+                    f" {d * 1e3:.3g} mm ({p.label}) at s = {s:.6g} m ({len(among)} pairs)"
+                )
         for key, ratio in self.worst_ratios().items():
             j = int(np.argmax(ratio))
             lines.append(
@@ -186,7 +228,10 @@ class PathPlan:
                 + ", ".join(f"{r:.3g}" for r in ratio)
             )
         if self.feasible:
-            lines.append("feasible: within reach, margins and limits along the whole run")
+            lines.append(
+                "feasible: within reach, margins and limits along the whole run"
+                + (", without contact" if self.distances is not None else "")
+            )
         for event in self.events:
             lines.append(f"{event.kind}: {event.describe()}")
         return "\n".join(lines)
@@ -211,6 +256,7 @@ class PathPlan:
                     "value": e.value,
                     "limit": e.limit,
                     "at_start": e.at_start,
+                    "pair": None if e.pair is None else [e.pair.first, e.pair.second],
                     "message": e.describe(),
                 }
                 for e in self.events
@@ -219,6 +265,21 @@ class PathPlan:
                 k: {"value": v, "s": s} for k, (v, s) in self.smallest_margins().items()
             },
             "worst_ratios": self.worst_ratios(),
+            "collisions": None
+            if self.distances is None
+            else {
+                "margin": self.contact_margin,
+                "pairs": [
+                    {
+                        "first": p.first,
+                        "second": p.second,
+                        "obstacle": p.obstacle,
+                        "smallest": d,
+                        "s": s,
+                    }
+                    for p, (d, s) in self.smallest_distances().items()
+                ],
+            },
             "limits": {
                 "lower": lim.lower,
                 "upper": lim.upper,
@@ -234,6 +295,7 @@ class PathPlan:
                 "velocity": self.velocity,
                 "torque": self.torque,
                 "margins": p.margins,
+                "distances": self.distances,
             },
         }
         return _plain(data)
@@ -264,6 +326,8 @@ def plan_path(
     s_range: tuple[float, float] | None = None,
     functions: JointPathFunctions | None = None,
     max_points: int = MAX_WALK_POINTS,
+    collisions: CollisionModel | None = None,
+    contact_margin: float = 0.0,
 ) -> PathPlan:
     """Walk the joint path of ``stage`` over a run of ``duration`` [s] from q0, and set what
     it asks against ``limits`` (the URDF's position limits, and the URDF's speed and torque
@@ -281,10 +345,16 @@ def plan_path(
         functions: the stage's walk functions, if already built.
         max_points: the most points of each walk (ahead of s_start, and behind it): a bound
             on the plan's time; a walk cut there says so (:attr:`PathPlan.summary`).
+        collisions: the arm's collision geometry and obstacles: every pair's distance at
+            every point of the walk (between points, a contact may pass unseen: the walk's
+            step bounds each joint's move to 0.25 rad and s's to ``step``).
+        contact_margin: the distance [m] at or below which a pair is in contact.
     """
     for name, value in (("duration", duration), ("dt", dt), ("step", step)):
         if not (math.isfinite(value) and value > 0):
             raise InvalidParameter(f"{value!r} must be a finite number > 0", name=name)
+    if not (math.isfinite(contact_margin) and contact_margin >= 0):
+        raise InvalidParameter(f"{contact_margin!r} must be a number >= 0 [m]", name="margin")
     if not (math.isfinite(singularity_threshold) and 0 <= singularity_threshold < 1):
         raise InvalidParameter(
             f"{singularity_threshold!r} must be in [0, 1)", name="singularity_threshold"
@@ -319,6 +389,13 @@ def plan_path(
     torque = torque.reshape(len(path), robot.nv)
     plan = PathPlan(path, t, s_dot, s_ddot, velocity, torque, limits, singularity_threshold,
                     float(s_start), (lo, hi))  # fmt: skip
+    if collisions is not None:
+        plan = replace(
+            plan,
+            pairs=collisions.pairs,
+            distances=collisions.distances_along(path.q).reshape(len(path), len(collisions.pairs)),
+            contact_margin=float(contact_margin),
+        )
     return replace(plan, events=_events(plan, pieces, times, s_d))
 
 
@@ -445,6 +522,14 @@ def _events(plan: PathPlan, pieces, times, s_d) -> tuple[PlanEvent, ...]:
         for kind, (pos, value, crossed) in first.items():
             s, t = at(int(order[pos]))
             events.append(PlanEvent(kind, s, t, value, crossed, joint))
+    if plan.distances is not None:
+        for j, pair in enumerate(plan.pairs):
+            hits = np.flatnonzero(plan.distances[order, j] <= plan.contact_margin)
+            if hits.size:
+                k = int(order[hits[0]])
+                s, t = at(k)
+                d = float(plan.distances[k, j])
+                events.append(PlanEvent("collision", s, t, d, plan.contact_margin, pair=pair))
     return tuple(
         sorted(events, key=lambda e: (math.inf if e.t is None else e.t, abs(e.s - plan.s_start)))
     )
