@@ -163,13 +163,12 @@ def _at_rest(function, robot: Robot, x: np.ndarray, weight: float) -> np.ndarray
     lower = np.asarray(robot.model.lowerPositionLimit, float)
     upper = np.asarray(robot.model.upperPositionLimit, float)
     for _ in range(REST_ITERATIONS):
-        error, jacobian, v_ref = (np.asarray(y) for y in function(x))
+        v_ref = np.asarray(function(x)[2])
         if np.max(np.abs(v_ref)) < REST_SPEED:
             break
         x = np.asarray(robot.integrate(x, h * v_ref.ravel()), float)
         for _ in range(3):  # back onto the path (the flow leaves it to second order)
-            e = np.asarray(function(x)[0]).ravel()
-            A = np.asarray(function(x)[1])
-            x = np.asarray(robot.integrate(x, -np.linalg.pinv(A) @ e), float)
+            e, A, _ = (np.asarray(y) for y in function(x))
+            x = np.asarray(robot.integrate(x, -np.linalg.pinv(A) @ e.ravel()), float)
         x = np.clip(x, lower, upper)
     return x
