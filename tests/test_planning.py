@@ -8,11 +8,13 @@ explain (the four shipped examples that leave the arm's reach when run for 300 s
 
 import numpy as np
 import pytest
+import yaml
 from conftest import ROOT, RTR_URDF, paper_config_dict, pfollow, write_config
 from finite_difference import derivative
 
 import pfollow as pf
-from pfollow.io.experiment import build_configured
+from pfollow.io.config import parse_config
+from pfollow.io.experiment import build_configured, build_experiment
 from pfollow.path.curves import rotation_matrix
 from pfollow.planning import JointPathFunctions, plan_path, walk_path
 from pfollow.planning.walk import RESIDUAL_TOLERANCE
@@ -268,3 +270,30 @@ def test_each_point_of_the_path_is_timed_up_to_the_last_sample():
     t = _first_times(s, times, s_d)
     np.testing.assert_array_equal(t[1:6], [0.0, 0.5, 1.0, 2.5, 3.0])
     assert np.isnan(t[0]) and np.isnan(t[6])  # never reached
+
+
+def test_a_redundant_plan_walks_the_run_s_joint_path():
+    """The 7-joint Panda (joint-limit objective, a trapezoidal law from rest): the plan walks
+    in time the run's own null-space flow, so the walked q and the run's q at the same times
+    (and so the same s) agree to 1e-5 rad, the order of the run's path error; the walk along
+    s (the null-space motion per metre) misses by more than 0.01 rad."""
+    path = ROOT / "configs" / "examples" / "panda_redundant.yaml"
+    data = yaml.safe_load(path.read_text())
+    data["timing"] = {"kind": "trapezoidal", "distance": 1.5, "v_max": 0.05, "a_max": 0.05}
+    data["controller"]["dynamic"] = {"kind": "non_adaptive", "Kd": [20, 20, 20, 20, 4, 4, 0.8]}
+    data.pop("plant")
+    data["simulation"].update({"duration": 6.0, "engine": "pinocchio", "integrator": "rk4",
+                               "control": "continuous"})  # fmt: skip
+    data["output"] = {"record_every": 1}
+    experiment = build_experiment(parse_config(data, str(path)), path.parent)
+    plan = experiment.plan()
+    assert plan.path.t is not None and plan.path.t[-1] == pytest.approx(6.0)
+    run = experiment.run(progress=None)
+    assert np.abs(run.e_xi[:, 1:]).max() < 1e-7
+    q_run = np.array([np.interp(plan.path.t, run.t, run.q[:, j]) for j in range(7)]).T
+    assert np.abs(q_run - plan.path.q).max() < 1e-5
+    np.testing.assert_allclose(plan.velocity, plan.path.velocity)
+    functions = JointPathFunctions(experiment.controller.kinematic)
+    along_s = walk_path(functions, experiment.q0, 0.0, float(plan.path.s[-1]), 0.01)
+    q_s = np.array([np.interp(plan.path.s, along_s.s, along_s.q[:, j]) for j in range(7)]).T
+    assert np.abs(q_s - plan.path.q).max() > 0.01

@@ -26,7 +26,7 @@ from ..exceptions import InvalidParameter, ProjectionError
 from ..model.collision import CollisionModel, CollisionPair
 from ..model.limits import JointLimits, joint_limits, per_joint_limits
 from ..path.curves import project
-from .walk import JointPath, JointPathFunctions, walk_path
+from .walk import TIME_STEP_WEIGHT, JointPath, JointPathFunctions, walk_in_time, walk_path
 
 __all__ = ["PathPlan", "PlanEvent", "default_limits", "plan_path"]
 
@@ -369,20 +369,29 @@ def plan_path(
         s_start = s0_hint
     times, s_d = _timing_samples(stage, duration, dt)
     lo, hi = (float(s_d.min()), float(s_d.max())) if s_range is None else map(float, s_range)
-    if s_range is not None:
-        s_start = min(max(s_start, lo), hi)
-    ahead = walk_path(functions, q0, s_start, max(hi, s_start), step, max_points=max_points)
-    pieces = [ahead]
-    if lo < s_start and len(ahead):
-        pieces.insert(0, walk_path(functions, ahead.q[0], s_start, lo, step, max_points=max_points))
-    path = _joined(pieces)
-    t = _first_times(path.s, times, s_d)
-    reached = np.isfinite(t)
-    rates = _timing_rates(stage, np.where(reached, t, 0.0))
-    s_dot = np.where(reached, rates[0], 0.0)
-    s_ddot = np.where(reached, rates[1], 0.0)
-    velocity = path.dq_ds * s_dot[:, None]
-    accel = path.dq_ds * s_ddot[:, None] + path.d2q_ds2 * (s_dot**2)[:, None]
+    weight = time_walk_weight(stage)
+    if s_range is None and weight is not None:  # a redundant arm: the run's own flow
+        max_step = min(0.02, TIME_STEP_WEIGHT / weight) if weight > 0 else 0.02
+        path = walk_in_time(functions, q0, duration, step, max_step, max_points=max_points)
+        pieces = [path]
+        t, velocity, accel = (np.asarray(x) for x in (path.t, path.velocity, path.acceleration))
+        s_dot, s_ddot = _timing_rates(stage, t)
+    else:
+        if s_range is not None:
+            s_start = min(max(s_start, lo), hi)
+        ahead = walk_path(functions, q0, s_start, max(hi, s_start), step, max_points=max_points)
+        pieces = [ahead]
+        if lo < s_start and len(ahead):
+            behind = walk_path(functions, ahead.q[0], s_start, lo, step, max_points=max_points)
+            pieces.insert(0, behind)
+        path = _joined(pieces)
+        t = _first_times(path.s, times, s_d)
+        reached = np.isfinite(t)
+        rates = _timing_rates(stage, np.where(reached, t, 0.0))
+        s_dot = np.where(reached, rates[0], 0.0)
+        s_ddot = np.where(reached, rates[1], 0.0)
+        velocity = path.dq_ds * s_dot[:, None]
+        accel = path.dq_ds * s_ddot[:, None] + path.d2q_ds2 * (s_dot**2)[:, None]
     torque = np.array(
         [robot.inverse_dynamics(q, v, a) for q, v, a in zip(path.q, velocity, accel, strict=True)]
     )
@@ -397,6 +406,17 @@ def plan_path(
             contact_margin=float(contact_margin),
         )
     return replace(plan, events=_events(plan, pieces, times, s_d))
+
+
+def time_walk_weight(stage: KinematicStage) -> float | None:
+    """The null-space objective's largest weight where the plan of ``stage`` walks in time
+    (:func:`~.walk.walk_in_time`): a redundant arm with an objective, whose joint path depends
+    on the timing law, on a law planned before the run (a governed law's s_d depends on the
+    run: walked along s); None where it walks along s."""
+    null_space = getattr(stage, "null_space", None)
+    if null_space is None or not null_space.terms or hasattr(stage.timing, "state_symbols"):
+        return None
+    return max(term.weight for term in null_space.terms)
 
 
 def default_limits(robot, torque: np.ndarray | None = None) -> JointLimits:

@@ -11,13 +11,19 @@ with the timing law replaced by s_d(t) = t:
   (eq. 12), the offsets in the normal plane and, for a 6-D task, the orientation error;
 - eq. (27) with xi_dot_d = (1, 0, 0) and Kp = 0 gives theta_dot_ref = dq/ds, and
   theta_ddot_ref along v = dq/ds (so s_dot = 1, s_ddot = 0) gives d2q/ds2.
+
+A redundant arm's joint path depends on the timing law, not only on the path: its null-space
+motion z is per second, not per metre, and goes on where s_d stands still. :func:`walk_in_time`
+follows it as the run does at zero error: dq/dt = theta_dot_ref(t, q) with the run's own s_d(t)
+and Kp = 0, integrated by the classical Runge-Kutta method, each step put back on the path at
+s_d(t) by Newton's method (issue 33, item 2).
 """
 
 from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -29,7 +35,7 @@ from ..exceptions import InvalidParameter
 from ..path.timing.profiles import ConstantSpeed
 from ..progress import progress_bar
 
-__all__ = ["JointPath", "JointPathFunctions", "resample", "walk_path"]
+__all__ = ["JointPath", "JointPathFunctions", "resample", "walk_in_time", "walk_path"]
 
 RESIDUAL_TOLERANCE = 1e-9
 """Largest task residual [m, rad] at which a point of the joint path is solved."""
@@ -77,6 +83,13 @@ class JointPath:
     """Why the walk ended before ``target`` (None if it got there)."""
     truncated: bool = False
     """Whether it ended at its bound on points, not at the end of the reach."""
+    t: np.ndarray | None = None
+    """For a walk in time (:func:`walk_in_time`): the time of each point [s]; None for a walk
+    along s."""
+    velocity: np.ndarray | None = None
+    """For a walk in time: theta_dot_ref at each point (N x nv) [rad/s, m/s]."""
+    acceleration: np.ndarray | None = None
+    """For a walk in time: theta_ddot_ref at each point (N x nv) [rad/s^2, m/s^2]."""
 
     @property
     def complete(self) -> bool:
@@ -136,6 +149,40 @@ class JointPathFunctions:
         self._derivatives = BufferedFunction(self.derivatives, self._buffers)
         self.arm = arm
         self.nq, self.nv = nq, nv
+        self.stage = stage
+        self._timed: BufferedFunction | None = None
+
+    def timed_rates(self, q: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
+        """(s_d, s_d', s_d'', theta_dot_ref, theta_ddot_ref, margins) at time t [s] and q on
+        the path at s_d(t), with the stage's own timing law and Kp = 0 (built on first use)."""
+        if self._timed is None:
+            self._timed = BufferedFunction(self._timed_function(), self._buffers)
+        buffers = self._buffers
+        buffers["q"][:], buffers["t"][:] = q, t
+        self._timed()
+        names = ("s_d", "s_d_dot", "s_d_ddot", "v_ref", "a_ref", "timed_margins")
+        return tuple(np.atleast_1d(buffers[n]).copy() for n in names)
+
+    def _timed_function(self) -> ca.Function:
+        stage, arm = self.stage, self.arm
+        timed = copy.copy(stage)
+        timed.Kp = np.zeros_like(stage.Kp)
+        q, v = ca.SX.sym("q", self.nq), ca.SX.sym("v", self.nv)
+        s, t = ca.SX.sym("s"), ca.SX.sym("t")
+        ref = timed.symbolic(arm, t, q, v, s)
+        sample = stage.symbolic_desired_arc_length(t)
+
+        def on_path(x):  # at zero error: the foot point is s_d(t)
+            return ca.substitute(x, s, sample.s)
+
+        v_ref = on_path(ref.theta_dot_ref)
+        a_ref = ca.substitute(on_path(ref.theta_ddot_ref), v, v_ref)
+        margins = on_path(ca.vertcat(*[ref.margins[n] for n in self.margin_names]))
+        outputs = [sample.s, sample.s_dot, sample.s_ddot, v_ref, a_ref, margins]
+        names = ["s_d", "s_d_dot", "s_d_ddot", "v_ref", "a_ref", "timed_margins"]
+        return ca.Function(
+            "pfollow_walk_timed", [q, t], [ca.densify(x) for x in outputs], ["q", "t"], names
+        )
 
     def solve(
         self, q: np.ndarray, s: float, iterations: int = NEWTON_ITERATIONS
@@ -262,6 +309,95 @@ def _walk(functions, rows, q, s, s_start, s_end, step, stop_margin, max_points, 
         rows.append((s, q, d1, d2, m, norm))
         h = min(step, 2 * h)
     return _joint_path(functions, rows, s_end, stopped)
+
+
+TIME_STEP_WEIGHT = 0.05
+"""The time walk's largest step is this over the null-space objective's largest weight [s]."""
+
+
+def walk_in_time(
+    functions: JointPathFunctions,
+    q_start,
+    t_end: float,
+    step: float = 0.01,
+    max_step: float = 0.02,
+    max_points: int = MAX_POINTS,
+) -> JointPath:
+    """Follow the run's kinematic loop at zero error from t = 0 to ``t_end`` [s]: dq/dt =
+    theta_dot_ref(t, q) (eq. 27 with the null-space motion, the stage's own s_d(t), Kp = 0)
+    by the classical Runge-Kutta method from ``q_start`` (solved onto the path at s_d(0)
+    first), each step's end put back on the path at s_d(t) by Newton's method. Steps of at
+    most ``max_step`` [s], ``step`` [m] of s and :data:`MAX_JOINT_STEP` per joint; halved where
+    the solve fails, and the walk stops (saying why) below :data:`MIN_STEP_FRACTION` of
+    ``max_step`` or after ``max_points`` points."""
+    for name, value in (("t_end", t_end), ("step", step), ("max_step", max_step)):
+        if not (math.isfinite(value) and value > 0):
+            raise InvalidParameter(f"{value!r} must be a finite number > 0", name=name)
+    rows: list[tuple] = []
+    stopped: str | None = None
+    s0 = float(functions.timed_rates(np.asarray(q_start, float), 0.0)[0][0])
+    q, norm = functions.solve(np.asarray(q_start, dtype=float), s0, FIRST_ITERATIONS)
+    if norm > RESIDUAL_TOLERANCE:
+        stopped = f"no configuration of the arm puts the tool on the path at s = {s0:.6g} m"
+        return _timed_path(functions, rows, s0, stopped)
+    t, h = 0.0, max_step
+    rows.append((t, q, *functions.timed_rates(q, t), norm))
+    robot = functions.arm.robot
+    while t_end - t > 1e-12:
+        if len(rows) >= max_points:
+            stopped = f"the walk stopped after {len(rows)} points at t = {t:.6g} s (its bound)"
+            return _timed_path(functions, rows, float(rows[-1][2][0]), stopped, truncated=True)
+        h_try = min(h, t_end - t)
+        q_new, norm = _runge_kutta(functions, robot, q, t, h_try)
+        jump = np.max(np.abs(_difference(functions, q, q_new))) if functions.nv else 0.0
+        ahead = functions.timed_rates(q_new, t + h_try) if norm <= RESIDUAL_TOLERANCE else None
+        ds = math.inf if ahead is None else abs(float(ahead[0][0]) - float(rows[-1][2][0]))
+        if ahead is None or jump > MAX_JOINT_STEP or ds > step * (1 + 1e-9):
+            if h_try <= max_step * MIN_STEP_FRACTION:
+                stopped = f"no solution near the joint path beyond t = {t:.6g} s"
+                break
+            h = h_try / 2
+            continue
+        t, q = t + h_try, q_new
+        rows.append((t, q, *ahead, norm))
+        h = min(max_step, 2 * h)
+    return _timed_path(functions, rows, float(rows[-1][2][0]), stopped)
+
+
+def _runge_kutta(functions, robot, q, t, h) -> tuple[np.ndarray, float]:
+    """One classical Runge-Kutta step of dq/dt = theta_dot_ref(t, q), put back on the path
+    at s_d(t + h): (q, the residual's norm)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        k1 = functions.timed_rates(q, t)[3]
+        k2 = functions.timed_rates(np.asarray(robot.integrate(q, 0.5 * h * k1)), t + h / 2)[3]
+        k3 = functions.timed_rates(np.asarray(robot.integrate(q, 0.5 * h * k2)), t + h / 2)[3]
+        k4 = functions.timed_rates(np.asarray(robot.integrate(q, h * k3)), t + h)[3]
+        move = h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    if not np.all(np.isfinite(move)):
+        return q, math.inf
+    guess = np.asarray(robot.integrate(q, move), float)
+    s_next = float(functions.timed_rates(guess, t + h)[0][0])
+    return functions.solve(guess, s_next)
+
+
+def _timed_path(functions, rows, target: float, stopped, truncated: bool = False) -> JointPath:
+    """A :class:`JointPath` of the rows (t, q, s_d, s_d', s_d'', v, a, margins, norm) of a
+    walk in time; dq/ds and d2q/ds2 where s_d' > 0 (NaN where s_d stands still)."""
+    if not rows:
+        empty = _joint_path(functions, [], target, stopped)
+        nv = functions.nv
+        return replace(empty, t=np.zeros(0), velocity=np.zeros((0, nv)),
+                       acceleration=np.zeros((0, nv)))  # fmt: skip
+    t, q, s, s_dot, s_ddot, v, a, m, norm = (np.array(x) for x in zip(*rows, strict=True))
+    s, s_dot, s_ddot = s[:, 0], s_dot[:, 0], s_ddot[:, 0]
+    moving = s_dot > 1e-12
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rate = np.where(moving, s_dot, np.nan)[:, None]
+        dq_ds = v / rate
+        d2q_ds2 = (a - dq_ds * s_ddot[:, None]) / rate**2
+    margins = {n: m[:, i].copy() for i, n in enumerate(functions.margin_names)}
+    return JointPath(s, q, dq_ds, d2q_ds2, margins, norm, target, stopped, truncated,
+                     t=t, velocity=v, acceleration=a)  # fmt: skip
 
 
 def resample(functions: JointPathFunctions, path: JointPath, s: np.ndarray) -> JointPath:
