@@ -7,6 +7,7 @@ meshes' own (BVH) distance for the Panda, and the SRDF's disabled pairs.
 
 import math
 
+import casadi as ca
 import coal
 import numpy as np
 import pinocchio as pin
@@ -146,6 +147,40 @@ def test_srdf_and_adjacent_pairs_are_left_out(panda):
     assert all(p.obstacle for p in only_obstacles.pairs) and len(only_obstacles.pairs) == 11
 
 
+@pytest.mark.parametrize(
+    "obstacle",
+    [Obstacle("sphere", (0.1, 0.2, 0.3), radius=0.2),
+     Obstacle("box", (0.1, 0.2, 0.3), (0.3, 0.2, 0.1), size=(0.2, 0.4, 0.6)),
+     Obstacle("cylinder", (0.0, 0.0, 0.5), (0.5, 0.0, 0.0), radius=0.1, length=0.4),
+     Obstacle("capsule", (0.0, 0.0, 0.5), (0.0, 0.5, 0.0), radius=0.1, length=0.4)],
+    ids=lambda o: o.kind,
+)  # fmt: skip
+def test_signed_distance_is_coal_s_outside_and_negative_inside(obstacle, rng):
+    """The clearance term's symbolic distance of a point to each obstacle kind: coal's
+    distance of a point (a sphere of 1e-6 m) outside, to 1e-9 m, its gradient a unit vector;
+    at the centre, minus the distance to the nearest face."""
+    x = ca.SX.sym("x", 3)
+    d = obstacle.signed_distance(x)
+    f = ca.Function("d", [x], [d, ca.gradient(d, x)])
+    outside = 0
+    for p in rng.uniform(-1.0, 1.5, (300, 3)):
+        value, grad = (np.asarray(y).ravel() for y in f(p))
+        own = coal.distance(
+            coal.Sphere(1e-6), coal.Transform3s(np.eye(3), p), obstacle.shape(),
+            _coal(obstacle.placement), coal.DistanceRequest(), coal.DistanceResult(),
+        ) + 1e-6  # fmt: skip
+        if own > 1e-6:
+            assert value[0] == pytest.approx(own, abs=1e-9)
+            assert np.linalg.norm(grad) == pytest.approx(1.0, abs=1e-6)
+            outside += 1
+    assert outside > 100
+    depth = {"sphere": obstacle.radius, "box": min(obstacle.size or (0,)) / 2,
+             "cylinder": min(obstacle.radius or 0, (obstacle.length or 0) / 2),
+             "capsule": obstacle.radius}[obstacle.kind]  # fmt: skip
+    at_centre = float(f(np.asarray(obstacle.position))[0])
+    assert at_centre == pytest.approx(-depth, abs=2e-9)  # (the norms' smoothing: 1e-9 m)
+
+
 def test_obstacle_clearance_is_the_smallest_obstacle_distance(rtr_scene, rng):
     qs = rng.uniform([-np.pi, -0.5, -np.pi], [np.pi, 1.5, np.pi], (20, 3))
     expected = rtr_scene.distances_along(qs)[:, rtr_scene.obstacle_pairs].min(axis=1)
@@ -158,11 +193,13 @@ def test_obstacle_clearance_is_the_smallest_obstacle_distance(rtr_scene, rng):
         ({"kind": "cone", "radius": 1.0}, "kind", "'sphere', 'box', 'cylinder', 'capsule'"),
         ({"kind": "sphere"}, "radius", "needs radius"),
         ({"kind": "sphere", "radius": -0.1}, "radius", "must be > 0"),
+        ({"kind": "sphere", "radius": 1e300}, "radius", "<= 1000"),
+        ({"kind": "sphere", "radius": 0.1, "position": (1e300, 0, 0)}, "position", "within"),
         ({"kind": "sphere", "radius": 0.1, "size": (1, 1, 1)}, "size", "has no size"),
         ({"kind": "box", "size": (1.0, 0.0, 1.0)}, "size", "must be > 0"),
         ({"kind": "box", "size": (1.0, 1.0)}, "size", "3 side lengths"),
         ({"kind": "capsule", "radius": 0.1}, "length", "needs length"),
-        ({"kind": "sphere", "radius": 0.1, "position": (0, 0)}, "position", "3 finite"),
+        ({"kind": "sphere", "radius": 0.1, "position": (0, 0)}, "position", "3 numbers"),
         ({"kind": "sphere", "radius": 0.1, "rotation": ((1, 0, 0),) * 3}, "rotation", "rotation"),
     ],
 )

@@ -8,7 +8,9 @@ with fewer joints than its task, and a null space asked of an arm without one, a
 
 import re
 
+import casadi as ca
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 from conftest import ROOT
@@ -16,10 +18,18 @@ from finite_difference import derivative
 
 from pfollow import Helix, KinematicController, Robot
 from pfollow.control.pose import PoseKinematicController
-from pfollow.control.redundancy import JointLimits, NullSpace, Posture, row_margin
+from pfollow.control.redundancy import (
+    Clearance,
+    JointLimits,
+    Manipulability,
+    NullSpace,
+    Posture,
+    row_margin,
+)
 from pfollow.exceptions import InvalidParameter, UnsupportedRobot
 from pfollow.io.config import ConfigError, load_config, parse_config
 from pfollow.io.experiment import build_experiment
+from pfollow.model.collision import Obstacle, covering_spheres
 from pfollow.path.curves.placement import Placed
 from pfollow.path.timing import ConstantSpeed
 
@@ -42,7 +52,16 @@ def _xi(stage, q, s_hint) -> np.ndarray:
     return stage.reference(0.0, q, np.zeros(len(q)), s_hint).xi
 
 
-@pytest.mark.parametrize("terms", [(), (JointLimits(2.0),), (Posture(0.5, Q0),)])
+BALL = Obstacle("sphere", (0.0, 0.0, 0.9), radius=0.19, name="ball")
+"""The ball of configs/examples/panda_clearance.yaml: link 4 within 2 cm of it at Q0."""
+
+
+@pytest.mark.parametrize(
+    "terms",
+    [(), (JointLimits(2.0),), (Posture(0.5, Q0),), (Manipulability(3.0),),
+     (JointLimits(1.0), Clearance(1.0, [BALL], 0.1))],
+    ids=["minimum_norm", "joint_limits", "posture", "manipulability", "clearance"],
+)  # fmt: skip
 def test_theta_dot_ref_moves_xi_as_the_paper_asks(panda, rng, terms):
     """d xi / dt along theta_dot_ref (central differences of the projected xi) equals
     xi_dot_d - Kp e_xi; theta_ddot_ref equals the derivative of theta_dot_ref along the
@@ -163,6 +182,9 @@ def test_too_few_joints_and_a_null_space_without_one_are_refused(panda):
 
 
 @pytest.mark.parametrize(("term", "message"), [
+    ({"kind": "clearance"}, "null_space[0]: a clearance term keeps away from scene.obstacles"),
+    ({"kind": "posture", "distance": 0.1}, "null_space[0].distance: only a clearance term"),
+    ({"kind": "clearance", "distance": -0.1}, "null_space[0].distance: Input should be greater"),
     ({"kind": "posture"}, "null_space[0].q: a posture term needs q"),
     ({"kind": "posture", "q": [0.0, 1.0]}, "null_space[0].q: expected 7 values"),
     ({"kind": "joint_limits", "q": [0.0]}, "null_space[0].q: only a posture term takes q"),
@@ -173,3 +195,93 @@ def test_bad_null_space_terms_are_one_line_naming_the_key(term, message):
                  f"controller.kinematic.null_space={flow}"]  # fmt: skip
     with pytest.raises(ConfigError, match=re.escape(message)):
         build_experiment(load_config(PANDA, overrides), PANDA.parent)
+
+
+def _descent(panda, term) -> ca.Function:
+    q = ca.SX.sym("q", panda.nq)
+    return ca.Function("z", [q], [term.descent(panda, q)])
+
+
+def test_the_manipulability_term_ascends_yoshikawa_s_measure(panda, rng):
+    """z = weight grad m, m = sqrt(det(J J^T)) of Pinocchio's position Jacobian: finite
+    differences of m along each joint."""
+    term = Manipulability(3.0)
+    z = _descent(panda, term)
+
+    def m(q):
+        J = panda.jacobian_position_world_aligned(q)
+        return np.sqrt(np.linalg.det(J @ J.T))
+
+    for _ in range(3):
+        q = Q0 + rng.normal(scale=0.2, size=7)
+        grad = [derivative(lambda h, i=i: m(q + h * np.eye(7)[i]), 0.0) for i in range(7)]
+        np.testing.assert_allclose(np.asarray(z(q)).ravel(), 3.0 * np.array(grad), atol=1e-7)
+
+
+def test_the_clearance_term_descends_its_potential(panda, rng):
+    """z = -grad phi, phi = weight d0/3 sum_k (1 - d_k/d0)_+^3 with d_k = |c_k - c| - R - r_k
+    for the covering spheres (centres by Pinocchio's forward kinematics) and the ball: finite
+    differences of phi; zero where every sphere is beyond d0."""
+    spheres = covering_spheres(panda)
+    term = Clearance(2.0, [BALL], 0.1, spheres)
+    z = _descent(panda, term)
+    model, data = panda.model, panda.model.createData()
+    centre = np.asarray(BALL.position)
+
+    def phi(q):
+        pin.forwardKinematics(model, data, q)
+        total = 0.0
+        for sp in spheres:
+            c = data.oMi[sp.joint].act(sp.centre)
+            d = np.linalg.norm(c - centre) - BALL.radius - sp.radius
+            total += 2.0 * 0.1 / 3 * max(1 - d / 0.1, 0.0) ** 3
+        return total
+
+    active = 0
+    for _ in range(4):
+        q = Q0 + rng.normal(scale=0.1, size=7)
+        grad = np.array([derivative(lambda h, i=i: phi(q + h * np.eye(7)[i]), 0.0, 1e-6)
+                         for i in range(7)])  # fmt: skip
+        np.testing.assert_allclose(np.asarray(z(q)).ravel(), -grad, atol=1e-6)
+        active += np.abs(grad).max() > 1e-3
+    assert active >= 2  # the ball is within reach of the term at most samples
+    far = Clearance(2.0, [Obstacle("sphere", (3.0, 3.0, 3.0), radius=0.1)], 0.1, spheres)
+    np.testing.assert_array_equal(np.asarray(_descent(panda, far)(Q0)).ravel(), 0.0)
+
+
+def test_the_covering_spheres_hold_every_shape(panda):
+    """Every vertex of each moving body's collision hull lies in one of its spheres."""
+    from pfollow.model.collision import CollisionModel
+
+    spheres = covering_spheres(panda)
+    geometry = CollisionModel(panda).geometry
+    checked = 0
+    for obj in geometry.geometryObjects:
+        if obj.parentJoint == 0 or not hasattr(obj.geometry, "points"):
+            continue
+        points = np.asarray(obj.geometry.points())
+        in_joint = (obj.placement.rotation @ points.T).T + obj.placement.translation
+        own = [sp for sp in spheres if sp.joint == obj.parentJoint]
+        gaps = np.min([np.linalg.norm(in_joint - sp.centre, axis=1) - sp.radius for sp in own],
+                      axis=0)  # fmt: skip
+        assert gaps.max() <= 1e-12
+        checked += 1
+    assert checked == 8  # the hulls of links 1-7 and the hand
+
+
+def test_the_clearance_example_keeps_the_elbow_off_the_ball(tmp_path):
+    """configs/examples/panda_clearance.yaml over its first 16 s (past the closest approach):
+    its plan (which walks the run's own null-space flow) keeps every body at least 45 mm from
+    the ball; without the clearance term link 4 goes 15 mm into it."""
+    path = ROOT / "configs" / "examples" / "panda_clearance.yaml"
+    overrides = ["simulation.duration=16"]
+    plan = build_experiment(load_config(path, overrides), path.parent).plan()
+    without = build_experiment(
+        load_config(path, [*overrides, "controller.kinematic.null_space=[{kind: joint_limits}]"]),
+        path.parent,
+    ).plan()
+    clear = min(d for p, (d, _) in plan.smallest_distances().items() if p.obstacle)
+    hit = [e for e in without.events if e.kind == "collision"]
+    assert clear > 0.045 and plan.feasible
+    assert hit and hit[0].pair.first == "panda_link4"
+    assert min(d for p, (d, _) in without.smallest_distances().items() if p.obstacle) < -0.015

@@ -10,10 +10,11 @@ the right inverse A^# (the minimum-norm one, lambda = 0; damped, lambda > 0, whe
 Jacobian nears a singularity) plus any motion z projected into the null space of A, so that
 A theta_dot_ref = w exactly where the damping is off: the task error obeys the paper's
 e_chi' = -Kp e_chi whatever z is. z is the descent of a secondary objective chosen per run
-(:class:`NullSpace`): :class:`JointLimits` (every joint towards the middle of its range) and
-:class:`Posture` (towards a given configuration). theta_ddot_ref is the derivative of the whole
-expression along the motion, by automatic differentiation (``arm.time_derivative``), so it
-carries the null-space term's rate.
+(:class:`NullSpace`): :class:`JointLimits` (every joint towards the middle of its range),
+:class:`Posture` (towards a given configuration), :class:`Manipulability` (away from the tool
+position's singularities) and :class:`Clearance` (away from obstacles). theta_ddot_ref is the
+derivative of the whole expression along the motion, by automatic differentiation
+(``arm.time_derivative``), so it carries the null-space term's rate.
 
 The damping: lambda^2 = lambda_max^2 (1 - mu / mu_0)^2 while the scale-free margin
 mu = sqrt(det(A A^T)) / prod_i |A_i| (rows A_i; 1 for orthogonal rows, 0 at a singularity) is
@@ -32,13 +33,15 @@ import casadi as ca
 import numpy as np
 
 from ..constants import constant
+from ..engines.arm import SymbolicArm
 from ..engines.joints import joint_slots
 from ..exceptions import InvalidParameter, literal
+from ..model.collision import CoveringSphere, Obstacle, covering_spheres
 from ..model.robot import Robot
 
 __all__ = [
-    "JointLimits", "NullSpace", "NullSpaceTerm", "Posture", "plain_joints", "resolve_null_space",
-    "row_margin",
+    "Clearance", "JointLimits", "Manipulability", "NullSpace", "NullSpaceTerm", "Posture",
+    "plain_joints", "resolve_null_space", "row_margin",
 ]  # fmt: skip
 
 
@@ -113,7 +116,91 @@ class Posture(NullSpaceTerm):
         return z
 
 
-NULL_SPACE_TERMS = {cls.kind: cls for cls in (JointLimits, Posture)}
+def _tangent_gradient(robot: Robot, q, potential) -> Any:
+    """The gradient of ``potential`` (a CasADi function of q) in the joints' tangent space
+    (nv values: a continuous joint's angle, not its (cos, sin)), at q, by automatic
+    differentiation."""
+    arm = SymbolicArm(robot)
+    q_sym, dq = ca.SX.sym("q", robot.nq), ca.SX.sym("dq", robot.nv)
+    moved = ca.substitute(potential(arm, q_sym), q_sym, arm.integrate(q_sym, dq))
+    gradient = ca.substitute(ca.gradient(moved, dq), dq, ca.DM.zeros(robot.nv))
+    return ca.substitute(gradient, q_sym, q)
+
+
+class Manipulability(NullSpaceTerm):
+    """Away from singularities of the tool's position: z = weight grad m(q), the ascent of
+    Yoshikawa's measure m = sqrt(det(J J^T)) of the tool's 3 x n position Jacobian [m^3]
+    (``weight`` [rad^2/(m^3 s)]: a joint speed per unit of m's gradient)."""
+
+    kind = "manipulability"
+
+    def descent(self, robot: Robot, q) -> Any:
+        def measure(arm, x):
+            _, J, _ = arm.tool_jacobian(x, ca.SX.sym("v", robot.nv))
+            Jp = J[:3, :]
+            return ca.sqrt(ca.fmax(ca.det(Jp @ Jp.T), 0.0) + 1e-30)
+
+        w = constant(self.weight, "null_space.weight")
+        return w * _tangent_gradient(robot, q, measure)
+
+
+class Clearance(NullSpaceTerm):
+    """Away from obstacles: the arm as spheres covering its bodies
+    (:func:`~pfollow.model.collision.covering_spheres`), d_k the signed distance of sphere k
+    to its nearest obstacle's surface, and z = weight sum_k (1 - d_k / d0)_+^2 grad d_k: the
+    descent of phi = weight d0 / 3 sum_k (1 - d_k / d0)_+^3, zero beyond ``distance`` d0 [m]
+    and continuous with its gradient there. At contact (d_k = 0) a joint moves at ``weight``
+    times d_k's gradient [m/rad]: ``weight`` [rad^2/(m s)], about the joint speed [rad/s] per
+    metre of lever arm.
+
+    Args:
+        weight: the gain.
+        obstacles: the scene's obstacles.
+        distance: d0, the distance within which an obstacle pushes [m].
+        spheres: the arm's covering spheres (default: from its URDF's collision geometry).
+    """
+
+    kind = "clearance"
+
+    def __init__(
+        self,
+        weight: float = 1.0,
+        obstacles: Sequence[Obstacle] = (),
+        distance: float = 0.1,
+        spheres: Sequence[CoveringSphere] | None = None,
+    ):
+        super().__init__(weight)
+        if not (np.isfinite(distance) and distance > 0):
+            raise InvalidParameter(f"expected a number > 0 [m], got {distance!r}", name="distance")
+        if not obstacles:
+            raise InvalidParameter(
+                "a clearance term needs obstacles to keep away from (none given)",
+                name="obstacles",
+            )
+        self.obstacles = tuple(obstacles)
+        self.distance = float(distance)
+        self.spheres = None if spheres is None else tuple(spheres)
+
+    def descent(self, robot: Robot, q) -> Any:
+        spheres = covering_spheres(robot) if self.spheres is None else self.spheres
+        d0 = constant(self.distance, "null_space.distance")
+
+        def potential(arm, x):
+            world = arm.placements(x)
+            phi = 0.0
+            for sphere in spheres:
+                R, p = world[sphere.joint - 1]
+                centre = R @ ca.DM(sphere.centre) + p
+                for obstacle in self.obstacles:
+                    d = obstacle.signed_distance(centre) - sphere.radius
+                    phi = phi + d0 / 3 * ca.fmax(1.0 - d / d0, 0.0) ** 3
+            return phi
+
+        w = constant(self.weight, "null_space.weight")
+        return -w * _tangent_gradient(robot, q, potential)
+
+
+NULL_SPACE_TERMS = {cls.kind: cls for cls in (JointLimits, Posture, Manipulability, Clearance)}
 """The terms a config may name (``controller.kinematic.null_space``)."""
 
 

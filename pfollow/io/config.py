@@ -7,6 +7,7 @@ size of Kd, frame names) are checked when the experiment is built
 
 from __future__ import annotations
 
+import re
 import reprlib
 from collections.abc import Sequence
 from pathlib import Path
@@ -29,7 +30,7 @@ from .. import (
 from ..exceptions import PfollowError
 from ..path import curves, timing  # noqa: F401 - importing a family registers its kinds
 from ..planning import governor, time_optimal  # noqa: F401 - register their timing.kind
-from ..schema import GainValue, Matrix3, PerJoint, Rotation, Section, Vector3
+from ..schema import GainValue, Matrix3, PerJoint, Rotation, Section
 
 Gain = GainValue
 
@@ -87,12 +88,16 @@ class OrientationConfig(Section):
 class NullSpaceTermConfig(Section):
     """One term of a redundant arm's secondary objective (:mod:`pfollow.control.redundancy`):
     ``joint_limits`` (every joint towards the middle of its range, ``weight`` [rad/s, m/s] at a
-    limit) or ``posture`` (towards ``q``, ``weight`` [1/s])."""
+    limit), ``posture`` (towards ``q``, ``weight`` [1/s]), ``manipulability`` (away from the
+    tool position's singularities) or ``clearance`` (away from ``scene.obstacles``, within
+    ``distance``)."""
 
-    kind: Literal["joint_limits", "posture"]
+    kind: Literal["joint_limits", "posture", "manipulability", "clearance"]
     weight: float = Field(default=1.0, ge=0, allow_inf_nan=False)
     q: list[float] | None = None
     """The posture [rad, m], one value per joint with one coordinate; ``posture`` only."""
+    distance: float | None = Field(default=None, gt=0, allow_inf_nan=False)
+    """The distance [m] within which an obstacle pushes (default 0.1); ``clearance`` only."""
 
 
 class KinematicConfig(Section):
@@ -245,7 +250,9 @@ class OutputConfig(Section):
     compression: Literal["none", "gzip"] = "none"
 
 
-PositiveLength = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+PositiveLength = Annotated[float, Field(gt=0, le=1000.0, allow_inf_nan=False)]
+"""A size of an obstacle [m] (at most :data:`pfollow.model.collision.MAX_EXTENT`)."""
+Coordinate = Annotated[float, Field(ge=-1000.0, le=1000.0, allow_inf_nan=False)]
 
 
 class ObstacleConfig(Section):
@@ -259,7 +266,7 @@ class ObstacleConfig(Section):
     """box: its side lengths along its local x, y, z [m]."""
     length: PositiveLength | None = None
     """cylinder, capsule: along its local z [m] (a capsule's without its half-spheres)."""
-    position: Vector3 = (0.0, 0.0, 0.0)
+    position: tuple[Coordinate, Coordinate, Coordinate] = (0.0, 0.0, 0.0)
     orientation: Rotation = (0.0, 0.0, 0.0)
 
     @model_validator(mode="after")
@@ -280,7 +287,7 @@ class SceneConfig(Section):
     obstacles: list[ObstacleConfig] = Field(default_factory=list)
     self_collision: bool = True
     """Whether the arm's bodies are checked against each other too."""
-    margin: float = Field(default=0.0, ge=0, allow_inf_nan=False)
+    margin: float = Field(default=0.0, ge=0, le=1000.0, allow_inf_nan=False)
     """The distance [m] at or below which two bodies count as in contact."""
 
 
@@ -406,8 +413,13 @@ def _expanded_size(data: Any, limit: int) -> int:
     return size(data)
 
 
+_ITEM = re.compile(r"^(?P<key>[^\[\]]+)\[(?P<index>\d+)\]$")
+"""A part of an override's key that names an item of a list: ``obstacles[0]``."""
+
+
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
-    """Apply ``KEY=VALUE`` overrides; KEY is dotted, VALUE is parsed as YAML."""
+    """Apply ``KEY=VALUE`` overrides; KEY is dotted, an item of a list named ``key[k]``
+    (``scene.obstacles[0].radius``); VALUE is parsed as YAML."""
     for item in overrides:
         key, sep, text = item.partition("=")
         if not sep or not key:
@@ -415,15 +427,35 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
                 f"--set {shown_value(item)}: expected KEY=VALUE, e.g. simulation.duration=20"
             )
         value = safe_yaml(text, f"--set {shown_value(item)}")
-        node = data
-        parts = key.split(".")
-        for part in parts[:-1]:
-            child = node.get(part)
-            if not isinstance(child, dict):
-                child = {}
+        node: Any = data
+        parts: list[Any] = []
+        for part in key.split("."):
+            found = _ITEM.match(part)
+            parts += [found["key"], int(found["index"])] if found else [part]
+        for depth, part in enumerate(parts[:-1]):
+            if isinstance(part, int):
+                if not isinstance(node, list) or part >= len(node):
+                    size = len(node) if isinstance(node, list) else 0
+                    raise ConfigError(
+                        f"--set {shown_value(item)}: {'.'.join(map(str, parts[:depth]))} has "
+                        f"{size} items; [{part}] is not one of them"
+                    )
+                node = node[part]
+                continue
+            child = node.get(part) if isinstance(node, dict) else None
+            if not isinstance(child, dict | list) or (
+                isinstance(child, dict) and isinstance(parts[depth + 1], int)
+            ):
+                child = [] if isinstance(parts[depth + 1], int) else {}
                 node[part] = child
             node = child
-        node[parts[-1]] = value
+        last = parts[-1]
+        if isinstance(last, int) and (not isinstance(node, list) or last >= len(node)):
+            size = len(node) if isinstance(node, list) else 0
+            raise ConfigError(
+                f"--set {shown_value(item)}: the list has {size} items; [{last}] is not one of them"
+            )
+        node[last] = value
     return data
 
 

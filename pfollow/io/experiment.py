@@ -20,7 +20,14 @@ from ..control import (
 )
 from ..control.kinematic import KinematicStage
 from ..control.pose import PoseKinematicController
-from ..control.redundancy import JointLimits, NullSpace, Posture, plain_joints
+from ..control.redundancy import (
+    Clearance,
+    JointLimits,
+    Manipulability,
+    NullSpace,
+    Posture,
+    plain_joints,
+)
 from ..control.trajectory import JointTrajectoryController
 from ..exceptions import FrameNotFound, PfollowError
 from ..model.collision import CollisionModel
@@ -311,7 +318,7 @@ def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: Ti
     """The kinematic stage of a path: eq. (27), or the 6-D task with an orientation."""
     kin_cfg = config.controller.kinematic
     with config_keys("controller.kinematic", kinematics="controller.kinematic.form"):
-        null_space = _null_space(kin_cfg, model)
+        null_space = _null_space(config, model)
         if kin_cfg.orientation is None:
             return KinematicController(
                 model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
@@ -329,14 +336,18 @@ def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: Ti
         )  # fmt: skip
 
 
-def _null_space(kin_cfg, model: Robot) -> NullSpace | None:
+def _null_space(config: ExperimentConfig, model: Robot) -> NullSpace | None:
     """The redundancy's resolution the config asks for (None: the stage's default)."""
-    damping = {"damping": kin_cfg.damping, "damping_margin": kin_cfg.damping_margin}
+    kin_cfg = config.controller.kinematic
+    damping, margin = kin_cfg.damping, kin_cfg.damping_margin
     if kin_cfg.null_space is None:
-        return None if kin_cfg.damping == 0 else NullSpace(**damping)
+        return None if damping == 0 else NullSpace(damping=damping, damping_margin=margin)
     terms: list = []
     for k, term in enumerate(kin_cfg.null_space):
         key = f"controller.kinematic.null_space[{k}]"
+        for option, kind in (("q", "posture"), ("distance", "clearance")):
+            if getattr(term, option) is not None and term.kind != kind:
+                raise ConfigError(f"{key}.{option}: only a {kind} term takes {option}")
         if term.kind == "posture":
             if term.q is None:
                 raise ConfigError(f"{key}.q: a posture term needs q, the configuration to "
@@ -348,11 +359,19 @@ def _null_space(kin_cfg, model: Robot) -> NullSpace | None:
                     f"with one coordinate), got {len(term.q)}"
                 )
             terms.append(Posture(term.weight, term.q))
-        elif term.q is not None:
-            raise ConfigError(f"{key}.q: only a posture term takes q")
+        elif term.kind == "clearance":
+            obstacles = build_obstacles(config)
+            if not obstacles:
+                raise ConfigError(
+                    f"{key}: a clearance term keeps away from scene.obstacles, and there are none"
+                )
+            with config_keys(key):
+                terms.append(Clearance(term.weight, obstacles, term.distance or 0.1))
+        elif term.kind == "manipulability":
+            terms.append(Manipulability(term.weight))
         else:
             terms.append(JointLimits(term.weight))
-    return NullSpace(tuple(terms), **damping)
+    return NullSpace(tuple(terms), damping=damping, damping_margin=margin)
 
 
 def _trajectory_stage(

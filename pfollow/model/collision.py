@@ -18,8 +18,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
+import casadi as ca
 import coal
 import numpy as np
 import pinocchio as pin
@@ -30,8 +31,14 @@ from .robot import Robot
 from .urdf_files import lock_reference, srdf_path
 from .urdf_native import native_call
 
-__all__ = ["OBSTACLE_KINDS", "CollisionModel", "CollisionPair", "Obstacle"]
+__all__ = [
+    "OBSTACLE_KINDS", "CollisionModel", "CollisionPair", "CoveringSphere", "Obstacle",
+    "covering_spheres",
+]  # fmt: skip
 
+MAX_EXTENT = 1000.0
+"""The largest size and the farthest position of an obstacle [m] (coal's GJK loses its
+precision beyond, and no arm reaches there)."""
 OBSTACLE_KINDS = ("sphere", "box", "cylinder", "capsule")
 """The obstacle shapes: a sphere (``radius``), a box (``size``, its three side lengths), a
 cylinder and a capsule (``radius`` and ``length`` along their local z axis; a capsule's
@@ -83,12 +90,13 @@ class Obstacle:
                         f" number{'s' if count == 3 else ''} > 0 [m]), got {value!r}",
                         name=key,
                     )
-                if not np.all(np.isfinite(values) & (values > 0)):
-                    raise InvalidParameter(f"{value!r} must be > 0 [m]", name=key)
+                if not np.all(np.isfinite(values) & (values > 0) & (values <= MAX_EXTENT)):
+                    raise InvalidParameter(f"{value!r} must be > 0 and <= {MAX_EXTENT:g} [m]",
+                                           name=key)  # fmt: skip
         p = np.asarray(self.position, float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
+        if p.shape != (3,) or not np.all(np.isfinite(p) & (np.abs(p) <= MAX_EXTENT)):
             raise InvalidParameter(
-                f"{self.position!r} is not 3 finite numbers [m]", name="position"
+                f"{self.position!r} is not 3 numbers within +-{MAX_EXTENT:g} [m]", name="position"
             )
         rotation_matrix(self.rotation)  # validated: rpy or an orthonormal matrix
 
@@ -105,6 +113,31 @@ class Obstacle:
             return coal.Box(*map(float, self.size))  # type: ignore[arg-type]
         cls = coal.Cylinder if self.kind == "cylinder" else coal.Capsule
         return cls(float(self.radius or 0), float(self.length or 0))
+
+    def signed_distance(self, x) -> Any:
+        """The signed distance [m] of the point x (world frame; a CasADi column or 3
+        numbers) to the obstacle: > 0 outside, < 0 inside, its gradient a unit vector almost
+        everywhere. Exact for every kind; the norms are smoothed by 1e-9 m so that the
+        gradient is finite at a centre (where it is any direction)."""
+        R = rotation_matrix(self.rotation)
+        local = ca.DM(R.T) @ (x - ca.DM(np.asarray(self.position, float)))
+        if self.kind == "sphere":
+            return _norm(local) - float(self.radius or 0)
+        if self.kind == "capsule":
+            half = 0.5 * float(self.length or 0)
+            axial = ca.fmin(ca.fmax(local[2], -half), half)
+            return _norm(ca.vertcat(local[0], local[1], local[2] - axial)) - float(self.radius or 0)
+        if self.kind == "box":
+            gap = ca.fabs(local) - ca.DM(0.5 * np.asarray(self.size, float))
+        else:  # cylinder: radial and axial gaps
+            gap = ca.vertcat(
+                _norm(local[:2]) - float(self.radius or 0),
+                ca.fabs(local[2]) - 0.5 * float(self.length or 0),
+            )
+        inside = gap[0]
+        for k in range(1, gap.shape[0]):
+            inside = ca.fmax(inside, gap[k])
+        return _norm(ca.fmax(gap, 0.0)) + ca.fmin(inside, 0.0)
 
 
 class CollisionPair(NamedTuple):
@@ -262,3 +295,54 @@ def _adjacent(model: pin.Model, a: pin.GeometryObject, b: pin.GeometryObject) ->
     """Whether two bodies move together or on the two sides of one joint."""
     i, j = a.parentJoint, b.parentJoint
     return i == j or model.parents[i] == j or model.parents[j] == i
+
+
+def _norm(x) -> Any:
+    """|x|, smoothed by 1e-9 m so that its gradient is finite at 0 (CasADi)."""
+    return ca.sqrt(ca.sumsqr(x) + 1e-18)
+
+
+class CoveringSphere(NamedTuple):
+    """A sphere that moves with a body, one of those covering its collision geometry."""
+
+    joint: int
+    """The joint whose frame carries it (the body's)."""
+    centre: np.ndarray
+    """Its centre in that joint's frame [m]."""
+    radius: float
+    """[m]."""
+    body: str
+
+
+def covering_spheres(robot: Robot) -> tuple[CoveringSphere, ...]:
+    """Spheres that cover each moving body's collision shapes: each shape's bounding box in
+    its own frame, cut along its longest side into n slabs no longer than the box is wide
+    (n = ceil(half length / rho), rho the half diagonal of the other two sides), each slab in
+    the sphere through its corners (radius sqrt(rho^2 + (half length / n)^2)). A sphere holds
+    its slab, so a sphere's distance to an obstacle is never larger than the body's. Shapes on
+    the base (joint 0) are left out: they do not move. Raises :class:`ModelError` without
+    collision geometry."""
+    geometry = _robot_geometry(robot)
+    _convex_hulls(geometry)
+    out = []
+    for obj in geometry.geometryObjects:
+        if obj.parentJoint == 0:
+            continue
+        shape = obj.geometry
+        shape.computeLocalAABB()
+        lo, hi = np.asarray(shape.aabb_local.min_, float), np.asarray(shape.aabb_local.max_, float)
+        centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        axis = int(np.argmax(half))
+        rho = float(np.hypot(*np.delete(half, axis)))
+        n = max(1, math.ceil(half[axis] / max(rho, 1e-6)))
+        slab = half[axis] / n
+        radius = math.hypot(rho, slab)
+        for k in range(n):
+            local = centre.copy()
+            local[axis] = lo[axis] + (2 * k + 1) * slab
+            centre_in_joint = np.asarray(obj.placement.act(local), float)
+            body = _body_name(robot.model, obj)
+            out.append(CoveringSphere(int(obj.parentJoint), centre_in_joint, radius, body))
+    if not out and not len(geometry.geometryObjects):
+        raise ModelError(f"{robot.urdf_path or robot.name}: the URDF has no collision geometry")
+    return tuple(out)
