@@ -63,8 +63,10 @@ def log3(R) -> Any:
     """
     c = ca.fmin(ca.fmax(0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0), -1.0), 1.0)
     x = 1.0 - c
-    theta = ca.acos(c)
     small = x < SMALL
+    # acos's derivative is infinite at c = 1: near the identity its branch is not taken, but
+    # CasADi's if_else adds both branches' derivatives (0 * inf = NaN), so it gets c = 0 there
+    theta = ca.acos(ca.if_else(small, 0.0, c))
     safe = ca.if_else(small, 1.0, theta / ca.sin(ca.if_else(small, 1.0, theta)))
     factor = ca.if_else(small, 1.0 + x / 3.0 + 2.0 * x**2 / 15.0, safe)
     return factor * vee(R)

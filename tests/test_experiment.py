@@ -187,10 +187,11 @@ def test_continuous_joints_integrate_on_the_manifold(integrator):
 
 
 EXAMPLES = sorted((ROOT / "configs" / "examples").glob("*.yaml"))
-PAYLOAD_TRANSIENT = {"panda_redundant": 6e-3}
+PAYLOAD_TRANSIENT = {"panda_redundant": 6e-3, "panda_pose_payload": 6e-3}
 """The largest path error [m] of an example whose unknown payload the estimates start without
 (1 mm where not named): the 7-joint Panda carries the 1 kg on its lightest link (link 7), where
-the wrist's gains are low (dt lambda_max(M^-1 Kd) < 2), so its transient peaks at 5.6 mm."""
+the wrist's gains are low (dt lambda_max(M^-1 Kd) < 2), so its transient peaks at 5.6 mm (5.2
+mm with the hand's orientation held)."""
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)

@@ -285,3 +285,15 @@ def test_the_clearance_example_keeps_the_elbow_off_the_ball(tmp_path):
     assert clear > 0.045 and plan.feasible
     assert hit and hit[0].pair.first == "panda_link4"
     assert min(d for p, (d, _) in without.smallest_distances().items() if p.obstacle) < -0.015
+
+
+def test_the_6d_panda_plan_is_finite_on_the_path():
+    """configs/examples/panda_pose_payload.yaml (7 joints, a 6-D task): its plan walks the
+    run's flow from a start on the path, where the orientation error is zero to rounding;
+    every margin, speed and torque is finite (log3's acos, whose derivative is infinite at
+    the identity, made them NaN there) and no limit is reached."""
+    path = ROOT / "configs" / "examples" / "panda_pose_payload.yaml"
+    plan = build_experiment(load_config(path, ["simulation.duration=3"]), path.parent).plan()
+    assert len(plan.path) > 100 and plan.feasible
+    for values in (*plan.path.margins.values(), plan.velocity, plan.torque):
+        assert np.all(np.isfinite(values))
