@@ -222,6 +222,26 @@ def test_locked_joints_reduce_the_model():
     assert geom.ngeoms == 7 and all(o.parentJoint <= 3 for o in geom.geometryObjects)
 
 
+def test_a_locked_joint_named_as_a_link():
+    """The SO-100's jaw joint and its fixed-jaw link are both ``gripper``: locked, the joint
+    is renamed ``gripper_joint`` (Pinocchio's reduction could not tell their frames apart);
+    the link keeps its name as the tool frame, at Pinocchio's place for the full arm, and the
+    visual and collision geometry reduce alike."""
+    from pfollow.model.collision import CollisionModel
+
+    so100 = Robot.from_example("so100", "gripper", locked_joints={"gripper": 0.0})
+    assert so100.nv == 5 and "gripper_joint" in [f.name for f in so100.model.frames]
+    full = pin.buildModelFromUrdf(so100.urdf_path)
+    q = np.array([0.3, 1.2, -0.8, 0.2, 0.5])
+    data = full.createData()
+    pin.framesForwardKinematics(full, data, np.append(q, 0.0))
+    body = next(i for i, f in enumerate(full.frames)
+                if f.name == "gripper" and f.type == pin.FrameType.BODY)  # fmt: skip
+    np.testing.assert_allclose(so100.tool_position(q), data.oMf[body].translation, atol=1e-12)
+    assert all(o.parentJoint <= 5 for o in so100.visual_model().geometryObjects)
+    assert CollisionModel(so100).pairs
+
+
 def test_unknown_locked_joint_lists_joints():
     """The library names its own parameter; the configuration layer's key comes from the
     error's mentions, not from its text."""

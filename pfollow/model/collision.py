@@ -28,7 +28,7 @@ import pinocchio as pin
 from ..exceptions import InvalidParameter, ModelError
 from ..path.curves.placement import rotation_matrix
 from .robot import Robot
-from .urdf_files import lock_reference, srdf_path
+from .urdf_files import reduced_model, srdf_path
 from .urdf_native import native_call
 
 __all__ = [
@@ -271,8 +271,7 @@ def _robot_geometry(robot: Robot) -> pin.GeometryModel:
     except (ValueError, RuntimeError) as exc:
         raise ModelError(f"{urdf}: cannot load the collision geometry ({exc})") from exc
     if robot.locked_joints:
-        ids, q_ref = lock_reference(full, robot.locked_joints)
-        _, geometry = pin.buildReducedModel(full, geometry, ids, q_ref)
+        _, geometry = reduced_model(full, robot.locked_joints, geometry)
     return geometry
 
 

@@ -30,7 +30,7 @@ from .inertia import (
     standard_parameters,
 )
 from .meshes import warn_missing_meshes
-from .urdf_files import example_urdf, lock_reference
+from .urdf_files import example_urdf, reduced_model
 from .urdf_native import native_call
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -175,8 +175,7 @@ class Robot:
         warn_missing_meshes(path, [str(d) for d in package_dirs])
         locked = dict(locked_joints or {})
         if locked:
-            ids, q_ref = lock_reference(model, locked)
-            model = pin.buildReducedModel(model, ids, q_ref)
+            model = reduced_model(model, locked)
         return cls(
             model,
             frame,
@@ -278,8 +277,7 @@ class Robot:
         except (ValueError, RuntimeError) as exc:
             raise ModelError(f"{self.urdf_path}: cannot load the visual geometry ({exc})") from exc
         if self.locked_joints:
-            ids, q_ref = lock_reference(full, self.locked_joints)
-            _, geom = pin.buildReducedModel(full, geom, ids, q_ref)
+            _, geom = reduced_model(full, self.locked_joints, geom)
         return geom
 
     # ------------------------------------------------------------- properties

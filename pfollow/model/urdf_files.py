@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from ..exceptions import ModelError, RobotNotFound, literal
 
-__all__ = ["example_urdf", "locate_urdf", "lock_reference", "srdf_path"]
+__all__ = ["example_urdf", "locate_urdf", "lock_reference", "reduced_model", "srdf_path"]
 
 
 def example_urdf(name: str) -> tuple[Path, list[str]]:
@@ -76,6 +76,27 @@ def lock_reference(model: pin.Model, locked: Mapping[str, float]) -> tuple[list[
             )  # fmt: skip
         ids.append(j)
     return sorted(ids), q_ref
+
+
+def reduced_model(model: pin.Model, locked: Mapping[str, float], geometry=None):
+    """``pin.buildReducedModel`` with the ``locked`` joints fixed at their values: the reduced
+    model, or (model, geometry) with a ``geometry`` model reduced alike. A locked joint named
+    as a link (the SO-100's joint and link ``gripper``) is renamed ``<name>_joint`` first:
+    Pinocchio's reduction cannot tell their frames apart."""
+    ids, q_ref = lock_reference(model, locked)
+    model = pin.Model(model)
+    bodies = {f.name for f in model.frames if f.type == pin.FrameType.BODY}
+    for j in ids:
+        name = model.names[j]
+        if name in bodies:
+            model.names[j] = f"{name}_joint"
+            for i, frame in enumerate(model.frames):
+                if frame.type == pin.FrameType.JOINT and frame.name == name:
+                    frame.name = f"{name}_joint"
+                    model.frames[i] = frame
+    if geometry is None:
+        return pin.buildReducedModel(model, ids, q_ref)
+    return pin.buildReducedModel(model, geometry, ids, q_ref)
 
 
 def srdf_path(robot) -> Path | None:
