@@ -156,19 +156,28 @@ def _at_rest(function, robot: Robot, x: np.ndarray, weight: float) -> np.ndarray
     stood still there. There theta_dot_ref (at zero error, s_d held) = (I - A^# A) z = 0, so
     that a run from rest starts without a step in its reference speed. The flow is integrated
     by explicit steps of 0.5 / weight [s] (stable for the joint-limit and posture terms, whose
-    rates are at most ``weight``), each put back on the path by Newton's method."""
+    rates are at most ``weight``), each put back on the path by Newton's method. Where a step
+    cannot be put back (near a singularity, or out of the limits), the flow stops at the last
+    configuration on the path."""
     if weight <= 0:
         return x
     h = 0.5 / weight
     lower = np.asarray(robot.model.lowerPositionLimit, float)
     upper = np.asarray(robot.model.upperPositionLimit, float)
     for _ in range(REST_ITERATIONS):
-        v_ref = np.asarray(function(x)[2])
-        if np.max(np.abs(v_ref)) < REST_SPEED:
+        v_ref = np.asarray(function(x)[2]).ravel()
+        if not np.all(np.isfinite(v_ref)) or np.max(np.abs(v_ref)) < REST_SPEED:
             break
-        x = np.asarray(robot.integrate(x, h * v_ref.ravel()), float)
+        y = np.clip(np.asarray(robot.integrate(x, h * v_ref), float), lower, upper)
         for _ in range(3):  # back onto the path (the flow leaves it to second order)
-            e, A, _ = (np.asarray(y) for y in function(x))
-            x = np.asarray(robot.integrate(x, -np.linalg.pinv(A) @ e.ravel()), float)
-        x = np.clip(x, lower, upper)
+            e, A, _ = (np.asarray(z) for z in function(y))
+            try:
+                y = np.asarray(robot.integrate(y, -np.linalg.lstsq(A, e.ravel())[0]), float)
+            except np.linalg.LinAlgError:
+                return x
+        e = np.asarray(function(y)[0]).ravel()
+        inside = np.all((y >= lower) & (y <= upper))
+        if not (np.all(np.isfinite(e)) and np.linalg.norm(e) <= START_TOLERANCE and inside):
+            return x
+        x = y
     return x
