@@ -248,8 +248,10 @@ def test_both_arms_are_the_arm_a_stage_is_written_on(rtr):
     """The Arm protocol (pfollow/interface.py) is what a stage may ask: both engines' arms
     have every member, with the protocol's parameters; only the compiled engine's symbolic
     arm is a PlantArm (the pinocchio engine steps the plant with Pinocchio); and every arm
-    operation that the stages' code calls (control/, the parametrisations, the plant) is in
-    the protocol, read from their source."""
+    operation that the stages' code calls on the arm it is given (control/, the
+    parametrisations, the plant) is in the protocol, read from their source. The null-space
+    terms whose gradients need the kinematics as expressions of q (clearance, manipulability)
+    write them on a SymbolicArm of their own, named ``kinematics``, in one place."""
     import inspect
     import re
 
@@ -275,3 +277,5 @@ def test_both_arms_are_the_arm_a_stage_is_written_on(rtr):
     data = {"robot", "nq", "nv", "parameters"}
     assert called, "the scan found no arm calls"
     assert called <= members | plant | data, called - (members | plant | data)
+    own = {path.name for path in sources if "SymbolicArm(" in path.read_text()}
+    assert own == {"redundancy.py"}, own

@@ -117,12 +117,14 @@ class Posture(NullSpaceTerm):
 
 
 def _tangent_gradient(robot: Robot, q, potential) -> Any:
-    """The gradient of ``potential`` (a CasADi function of q) in the joints' tangent space
-    (nv values: a continuous joint's angle, not its (cos, sin)), at q, by automatic
-    differentiation."""
-    arm = SymbolicArm(robot)
+    """The gradient of ``potential`` (a CasADi function of the kinematics and q) in the
+    joints' tangent space (nv values: a continuous joint's angle, not its (cos, sin)), at q,
+    by automatic differentiation. The gradient needs the kinematics as expressions of q, so
+    the potential is written on a :class:`~pfollow.engines.arm.SymbolicArm` of its own in both
+    engines (the pinocchio engine's arm gives Pinocchio's numbers, which have no gradient)."""
+    kinematics = SymbolicArm(robot)
     q_sym, dq = ca.SX.sym("q", robot.nq), ca.SX.sym("dq", robot.nv)
-    moved = ca.substitute(potential(arm, q_sym), q_sym, arm.integrate(q_sym, dq))
+    moved = ca.substitute(potential(kinematics, q_sym), q_sym, kinematics.integrate(q_sym, dq))
     gradient = ca.substitute(ca.gradient(moved, dq), dq, ca.DM.zeros(robot.nv))
     return ca.substitute(gradient, q_sym, q)
 
@@ -135,8 +137,8 @@ class Manipulability(NullSpaceTerm):
     kind = "manipulability"
 
     def descent(self, robot: Robot, q) -> Any:
-        def measure(arm, x):
-            _, J, _ = arm.tool_jacobian(x, ca.SX.sym("v", robot.nv))
+        def measure(kinematics, x):
+            _, J, _ = kinematics.tool_jacobian(x, ca.SX.sym("v", robot.nv))
             Jp = J[:3, :]
             return ca.sqrt(ca.fmax(ca.det(Jp @ Jp.T), 0.0) + 1e-30)
 
@@ -185,8 +187,8 @@ class Clearance(NullSpaceTerm):
         spheres = covering_spheres(robot) if self.spheres is None else self.spheres
         d0 = constant(self.distance, "null_space.distance")
 
-        def potential(arm, x):
-            world = arm.placements(x)
+        def potential(kinematics, x):
+            world = kinematics.placements(x)
             phi = 0.0
             for sphere in spheres:
                 R, p = world[sphere.joint - 1]
