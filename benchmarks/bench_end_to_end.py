@@ -6,10 +6,14 @@ short run's wall time). The RTR is the paper's first run under sampled control w
 integrator (the configuration bench_step.py times); the UR5 is the 6-D example
 (configs/examples/ur5_pose_payload.yaml). Each is timed with every step recorded
 (``output.record_every: 1``, the default) and every tenth, and their ratio printed; with
-``--engine pinocchio`` the loop in Python. Goals (issue 36): 0.06 x floor (RTR), 0.2 x floor
-(UR5), at most 1.5 x between record_every 1 and 10; the pinocchio engine at most 2 x floor.
+``--engine pinocchio`` the loop in Python. The Panda is the 7-joint example
+(configs/examples/panda_redundant.yaml: a 3-D path, the joint-limit objective, the adaptive
+law), against the floor of its own 7-joint model. Goals (issue 36): 0.06 x floor (RTR), 0.2 x
+floor (UR5), at most 1.5 x between record_every 1 and 10; the pinocchio engine at most 2 x
+floor; (issue 33) the Panda at most 0.5 x floor.
 
 Run: python benchmarks/bench_end_to_end.py [--repeats 3] [--engine compiled|pinocchio]
+[--case RTR|UR5|Panda ...]
 """
 
 from __future__ import annotations
@@ -35,6 +39,9 @@ CASES = {
     "UR5 6-D example": (
         ROOT / "configs" / "examples" / "ur5_pose_payload.yaml", [], (5.0, 180.0), None,
     ),
+    "Panda 7 joints, joint-limit objective, adaptive": (
+        ROOT / "configs" / "examples" / "panda_redundant.yaml", [], (5.0, 180.0), None,
+    ),
 }  # fmt: skip
 
 
@@ -50,10 +57,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--engine", choices=("compiled", "pinocchio"), default="compiled")
+    parser.add_argument("--case", nargs="*", help="the cases whose label starts so (all)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run.h5"
         for label, (config, overrides, (short, long), urdf) in CASES.items():
+            if args.case and not any(label.startswith(c) for c in args.case):
+                continue
             model = None
             if urdf is None:
                 from pfollow.io.experiment import build_configured
