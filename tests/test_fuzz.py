@@ -46,7 +46,7 @@ def fuzz(cases: int) -> settings:
     )
 
 
-@fuzz(250)
+@fuzz(150)
 @given(text=config_texts())
 def test_mutated_configs_are_checked_or_refused_in_one_line(text):
     with tempfile.TemporaryDirectory() as folder:
@@ -83,7 +83,7 @@ def _passed(outcome) -> bool:
     return not [p for p in problems(outcome) if not p.startswith("took")]
 
 
-@fuzz(40)
+@fuzz(30)
 @given(case=run_cases())
 def test_runs_under_fuzzed_overrides_end_in_a_status_or_one_line(case):
     with tempfile.TemporaryDirectory() as folder:

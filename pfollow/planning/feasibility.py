@@ -371,7 +371,7 @@ def plan_path(
     lo, hi = (float(s_d.min()), float(s_d.max())) if s_range is None else map(float, s_range)
     weight = time_walk_weight(stage)
     if s_range is None and weight is not None:  # a redundant arm: the run's own flow
-        max_step = min(0.02, TIME_STEP_WEIGHT / weight) if weight > 0 else 0.02
+        max_step = min(0.05, TIME_STEP_WEIGHT / weight) if weight > 0 else 0.05
         path = walk_in_time(functions, q0, duration, step, max_step, max_points=max_points)
         pieces = [path]
         t, velocity, accel = (np.asarray(x) for x in (path.t, path.velocity, path.acceleration))

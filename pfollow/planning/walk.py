@@ -150,20 +150,36 @@ class JointPathFunctions:
         self.arm = arm
         self.nq, self.nv = nq, nv
         self.stage = stage
-        self._timed: BufferedFunction | None = None
+        self._timed: tuple[BufferedFunction, BufferedFunction] | None = None
 
     def timed_rates(self, q: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
         """(s_d, s_d', s_d'', theta_dot_ref, theta_ddot_ref, margins) at time t [s] and q on
         the path at s_d(t), with the stage's own timing law and Kp = 0 (built on first use)."""
-        if self._timed is None:
-            self._timed = BufferedFunction(self._timed_function(), self._buffers)
+        full = self._timed_functions()[1]
         buffers = self._buffers
         buffers["q"][:], buffers["t"][:] = q, t
-        self._timed()
+        full()
         names = ("s_d", "s_d_dot", "s_d_ddot", "v_ref", "a_ref", "timed_margins")
         return tuple(np.atleast_1d(buffers[n]).copy() for n in names)
 
-    def _timed_function(self) -> ca.Function:
+    def timed_velocity(self, q: np.ndarray, t: float) -> tuple[float, np.ndarray]:
+        """(s_d, theta_dot_ref) of :meth:`timed_rates` alone (the Runge-Kutta stages')."""
+        light = self._timed_functions()[0]
+        buffers = self._buffers
+        buffers["q"][:], buffers["t"][:] = q, t
+        light()
+        return float(np.atleast_1d(buffers["s_d_only"])[0]), buffers["v_ref_only"].copy()
+
+    def _timed_functions(self) -> tuple[BufferedFunction, BufferedFunction]:
+        if self._timed is None:
+            light, full = self._timed_function()
+            self._timed = (
+                BufferedFunction(light, self._buffers),
+                BufferedFunction(full, self._buffers),
+            )
+        return self._timed
+
+    def _timed_function(self) -> tuple[ca.Function, ca.Function]:
         stage, arm = self.stage, self.arm
         timed = copy.copy(stage)
         timed.Kp = np.zeros_like(stage.Kp)
@@ -180,9 +196,14 @@ class JointPathFunctions:
         margins = on_path(ca.vertcat(*[ref.margins[n] for n in self.margin_names]))
         outputs = [sample.s, sample.s_dot, sample.s_ddot, v_ref, a_ref, margins]
         names = ["s_d", "s_d_dot", "s_d_ddot", "v_ref", "a_ref", "timed_margins"]
-        return ca.Function(
+        light = ca.Function(
+            "pfollow_walk_timed_velocity", [q, t], [ca.densify(sample.s), ca.densify(v_ref)],
+            ["q", "t"], ["s_d_only", "v_ref_only"],
+        )  # fmt: skip
+        full = ca.Function(
             "pfollow_walk_timed", [q, t], [ca.densify(x) for x in outputs], ["q", "t"], names
         )
+        return light, full
 
     def solve(
         self, q: np.ndarray, s: float, iterations: int = NEWTON_ITERATIONS
@@ -311,7 +332,7 @@ def _walk(functions, rows, q, s, s_start, s_end, step, stop_margin, max_points, 
     return _joint_path(functions, rows, s_end, stopped)
 
 
-TIME_STEP_WEIGHT = 0.05
+TIME_STEP_WEIGHT = 0.1
 """The time walk's largest step is this over the null-space objective's largest weight [s]."""
 
 
@@ -335,7 +356,7 @@ def walk_in_time(
             raise InvalidParameter(f"{value!r} must be a finite number > 0", name=name)
     rows: list[tuple] = []
     stopped: str | None = None
-    s0 = float(functions.timed_rates(np.asarray(q_start, float), 0.0)[0][0])
+    s0 = functions.timed_velocity(np.asarray(q_start, float), 0.0)[0]
     q, norm = functions.solve(np.asarray(q_start, dtype=float), s0, FIRST_ITERATIONS)
     if norm > RESIDUAL_TOLERANCE:
         stopped = f"no configuration of the arm puts the tool on the path at s = {s0:.6g} m"
@@ -367,17 +388,20 @@ def walk_in_time(
 def _runge_kutta(functions, robot, q, t, h) -> tuple[np.ndarray, float]:
     """One classical Runge-Kutta step of dq/dt = theta_dot_ref(t, q), put back on the path
     at s_d(t + h): (q, the residual's norm)."""
+
+    def rate(x, at):
+        return functions.timed_velocity(np.asarray(x, float), at)[1]
+
     with np.errstate(over="ignore", invalid="ignore"):
-        k1 = functions.timed_rates(q, t)[3]
-        k2 = functions.timed_rates(np.asarray(robot.integrate(q, 0.5 * h * k1)), t + h / 2)[3]
-        k3 = functions.timed_rates(np.asarray(robot.integrate(q, 0.5 * h * k2)), t + h / 2)[3]
-        k4 = functions.timed_rates(np.asarray(robot.integrate(q, h * k3)), t + h)[3]
+        k1 = rate(q, t)
+        k2 = rate(robot.integrate(q, 0.5 * h * k1), t + h / 2)
+        k3 = rate(robot.integrate(q, 0.5 * h * k2), t + h / 2)
+        k4 = rate(robot.integrate(q, h * k3), t + h)
         move = h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     if not np.all(np.isfinite(move)):
         return q, math.inf
     guess = np.asarray(robot.integrate(q, move), float)
-    s_next = float(functions.timed_rates(guess, t + h)[0][0])
-    return functions.solve(guess, s_next)
+    return functions.solve(guess, functions.timed_velocity(guess, t + h)[0])
 
 
 def _timed_path(functions, rows, target: float, stopped, truncated: bool = False) -> JointPath:
