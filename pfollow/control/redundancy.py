@@ -70,6 +70,12 @@ class NullSpaceTerm:
         """z(q), as a CasADi column of the arm's nv joints."""
         raise NotImplementedError
 
+    def rate(self, robot: Robot) -> float:
+        """How fast the flow dq/dt = z(q) pulls a joint back [1/s]: the largest eigenvalue
+        of -dz/dq where it is known (the joint-limit and posture terms), else the weight;
+        what a step of that flow must stay under to be stable (:func:`NullSpace.rate`)."""
+        return self.weight
+
 
 class JointLimits(NullSpaceTerm):
     """Every joint with finite limits towards the middle of its range:
@@ -79,6 +85,11 @@ class JointLimits(NullSpaceTerm):
     objective of a redundant arm."""
 
     kind = "joint_limits"
+
+    def rate(self, robot: Robot) -> float:
+        halves = [0.5 * (hi - lo) for _, _, lo, hi in plain_joints(robot)
+                  if np.isfinite(lo) and np.isfinite(hi) and hi > lo]  # fmt: skip
+        return self.weight / min(halves) if halves else 0.0
 
     def descent(self, robot: Robot, q) -> Any:
         z = ca.SX.zeros(robot.nv)
@@ -236,6 +247,11 @@ class NullSpace:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise InvalidParameter(f"expected a number >= 0, got {value!r}", name=name)
+
+    def rate(self, robot: Robot) -> float:
+        """The sum of the terms' rates [1/s]: a bound on how fast the null-space flow
+        moves, which the walk's and the start's steps keep under."""
+        return sum(term.rate(robot) for term in self.terms)
 
     def descent(self, robot: Robot, q) -> Any:
         """z(q): the sum of the terms' descents."""

@@ -369,9 +369,9 @@ def plan_path(
         s_start = s0_hint
     times, s_d = _timing_samples(stage, duration, dt)
     lo, hi = (float(s_d.min()), float(s_d.max())) if s_range is None else map(float, s_range)
-    weight = time_walk_weight(stage)
-    if s_range is None and weight is not None:  # a redundant arm: the run's own flow
-        max_step = min(0.05, TIME_STEP_WEIGHT / weight) if weight > 0 else 0.05
+    rate = time_walk_rate(stage)
+    if s_range is None and rate is not None:  # a redundant arm: the run's own flow
+        max_step = min(0.05, TIME_STEP_WEIGHT / rate) if rate > 0 else 0.05
         path = walk_in_time(functions, q0, duration, step, max_step, max_points=max_points)
         pieces = [path]
         t, velocity, accel = (np.asarray(x) for x in (path.t, path.velocity, path.acceleration))
@@ -408,15 +408,16 @@ def plan_path(
     return replace(plan, events=_events(plan, pieces, times, s_d))
 
 
-def time_walk_weight(stage: KinematicStage) -> float | None:
-    """The null-space objective's largest weight where the plan of ``stage`` walks in time
-    (:func:`~.walk.walk_in_time`): a redundant arm with an objective, whose joint path depends
-    on the timing law, on a law planned before the run (a governed law's s_d depends on the
-    run: walked along s); None where it walks along s."""
+def time_walk_rate(stage: KinematicStage) -> float | None:
+    """The null-space flow's rate [1/s] (:meth:`~pfollow.control.redundancy.NullSpace.rate`)
+    where the plan of ``stage`` walks in time (:func:`~.walk.walk_in_time`): a redundant arm
+    with an objective, whose joint path depends on the timing law, on a law planned before the
+    run (a governed law's s_d depends on the run: walked along s); None where it walks
+    along s."""
     null_space = getattr(stage, "null_space", None)
     if null_space is None or not null_space.terms or hasattr(stage.timing, "state_symbols"):
         return None
-    return max(term.weight for term in null_space.terms)
+    return null_space.rate(stage.robot)
 
 
 def default_limits(robot, torque: np.ndarray | None = None) -> JointLimits:

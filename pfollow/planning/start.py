@@ -131,7 +131,7 @@ def start_on_path(stage, s: float, reference: np.ndarray | None = None) -> Start
     )  # fmt: skip
     x = fit.x
     if getattr(stage, "null_space", None) is not None and stage.null_space.terms:
-        x = _at_rest(function, robot, x, max(t.weight for t in stage.null_space.terms))
+        x = _at_rest(function, robot, x, stage.null_space.rate(robot))
     e = np.asarray(function(x)[0]).ravel()
     residual = max(float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])) if e.size > 3 else 0)
     if not residual <= START_TOLERANCE:
@@ -144,37 +144,108 @@ def start_on_path(stage, s: float, reference: np.ndarray | None = None) -> Start
     return StartConfiguration(x, float(s), residual)
 
 
-REST_SPEED = 1e-9
-"""The null-space speed [rad/s] below which a redundant arm's start is at rest."""
-REST_ITERATIONS = 5000
-"""The most steps of the null-space flow that :func:`_at_rest` takes."""
+REST_STEP = 1e-10
+"""The null-space flow's step [rad] below which a redundant arm's start is at rest (its speed
+below 2e-10 rad/s per unit of the flow's rate)."""
+REST_ITERATIONS = 100
+"""The most Gauss-Newton steps that :func:`_at_rest` takes."""
 
 
-def _at_rest(function, robot: Robot, x: np.ndarray, weight: float) -> np.ndarray:
-    """A redundant arm's start moved along its null-space flow, the tool held at the path's
-    start, to where the flow stops: the configuration the controller would settle at if s_d
-    stood still there. There theta_dot_ref (at zero error, s_d held) = (I - A^# A) z = 0, so
-    that a run from rest starts without a step in its reference speed. The flow is integrated
-    by explicit steps of 0.5 / weight [s] (stable for the joint-limit and posture terms, whose
-    rates are at most ``weight``), each put back on the path by Newton's method. Where a step
-    cannot be put back (near a singularity, or out of the limits), the flow stops at the last
-    configuration on the path."""
-    if weight <= 0:
-        return x
-    h = 0.5 / weight
+def _at_rest(function, robot: Robot, x0: np.ndarray, rate: float) -> np.ndarray:
+    """A redundant arm's start moved, the tool held at the path's start, to where its
+    null-space flow stops: the configuration the controller would settle at if s_d stood
+    still there. There theta_dot_ref (at zero error, s_d held) = (I - A^# A) z = 0, so that a
+    run from rest starts without a step in its reference speed. Found by Gauss-Newton steps
+    (their Jacobian by forward differences in the joints' tangent space, halved until the
+    residual falls) on the task error and h theta_dot_ref together, h = 0.5 / ``rate`` [s]
+    (:meth:`~pfollow.control.redundancy.NullSpace.rate`): h theta_dot_ref is the step the
+    flow would take, below :data:`REST_STEP` at rest. The flow itself is stiff (a joint of a
+    small range is pulled back fast, the others slowly): explicit steps of it took thousands.
+    Gauss-Newton finds any point where the flow stops; one that the flow leaves (an unstable
+    equilibrium: the linearised flow on the null space of the task Jacobian has an eigenvalue
+    > 0) is refused, and the flow is then followed by explicit steps from ``x0``
+    (:func:`_flow`). Where neither stays within the limits on the path, ``x0`` is kept."""
+    if rate <= 0:
+        return x0
+    h = 0.5 / rate
     lower = np.asarray(robot.model.lowerPositionLimit, float)
     upper = np.asarray(robot.model.upperPositionLimit, float)
+    nv = robot.nv
+
+    def residual(y):
+        e, _, v = (np.asarray(z).ravel() for z in function(y))
+        return np.concatenate([e, h * v])
+
+    x, F = x0, residual(x0)
+    J = np.zeros((len(F), nv))
     for _ in range(REST_ITERATIONS):
+        if not np.all(np.isfinite(F)) or np.max(np.abs(F[-nv:])) < REST_STEP:
+            break
+        eps = 1e-7
+        J = np.column_stack([(residual(robot.integrate(x, eps * d)) - F) / eps for d in np.eye(nv)])
+        try:
+            dx = -np.linalg.lstsq(J, F, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            break
+        step, accepted = 1.0, False
+        for _ in range(20):
+            y = np.asarray(robot.integrate(x, step * dx), float)
+            if np.all((y >= lower) & (y <= upper)):
+                Fy = residual(y)
+                if np.all(np.isfinite(Fy)) and np.linalg.norm(Fy) < np.linalg.norm(F):
+                    accepted = True
+                    break
+            step /= 2
+        if not accepted:
+            break
+        x, F = y, Fy
+    for _ in range(5):  # exactly back onto the path (min-norm Newton steps)
+        e, A, _ = (np.asarray(z) for z in function(x))
+        if not np.all(np.isfinite(e)) or np.linalg.norm(e) <= 1e-13:
+            break
+        x = np.asarray(robot.integrate(x, -np.linalg.lstsq(A, e.ravel(), rcond=None)[0]), float)
+    e, A, v = (np.asarray(z) for z in function(x))
+    inside = np.all((x >= lower) & (x <= upper))
+    on_path = np.all(np.isfinite(e)) and np.linalg.norm(e) <= START_TOLERANCE and inside
+    at_rest = np.all(np.isfinite(v)) and h * np.max(np.abs(v)) < 1e3 * REST_STEP
+    if on_path and at_rest and _stable(J[-nv:] / h, A):
+        return x
+    return _flow(function, robot, x0, h, lower, upper)
+
+
+def _stable(M: np.ndarray, A: np.ndarray) -> bool:
+    """Whether the flow dq/dt = v(q), linearised (dv/dq = ``M``), is stable on the null space
+    of the task Jacobian ``A``: no eigenvalue of its restriction there above 1e-9."""
+    _, sv, vt = np.linalg.svd(A)
+    basis = vt[int(np.sum(sv > 1e-12 * max(sv.max(), 1.0))) :].T
+    if not basis.size:
+        return True
+    restricted = basis.T @ M @ basis
+    return bool(
+        np.all(np.isfinite(restricted)) and np.linalg.eigvals(restricted).real.max() <= 1e-9
+    )
+
+
+FLOW_ITERATIONS = 5000
+"""The most explicit steps that :func:`_flow` takes."""
+
+
+def _flow(function, robot: Robot, x: np.ndarray, h: float, lower, upper) -> np.ndarray:
+    """The null-space flow from x by explicit steps of h [s], each put back on the path by
+    Newton's method, to where its step falls below :data:`REST_STEP` (or the last
+    configuration on the path within the limits)."""
+    for _ in range(FLOW_ITERATIONS):
         v_ref = np.asarray(function(x)[2]).ravel()
-        if not np.all(np.isfinite(v_ref)) or np.max(np.abs(v_ref)) < REST_SPEED:
+        if not np.all(np.isfinite(v_ref)) or h * np.max(np.abs(v_ref)) < REST_STEP:
             break
         y = np.clip(np.asarray(robot.integrate(x, h * v_ref), float), lower, upper)
         for _ in range(3):  # back onto the path (the flow leaves it to second order)
             e, A, _ = (np.asarray(z) for z in function(y))
             try:
-                y = np.asarray(robot.integrate(y, -np.linalg.lstsq(A, e.ravel())[0]), float)
+                step = np.linalg.lstsq(A, e.ravel(), rcond=None)[0]
             except np.linalg.LinAlgError:
                 return x
+            y = np.asarray(robot.integrate(y, -step), float)
         e = np.asarray(function(y)[0]).ravel()
         inside = np.all((y >= lower) & (y <= upper))
         if not (np.all(np.isfinite(e)) and np.linalg.norm(e) <= START_TOLERANCE and inside):

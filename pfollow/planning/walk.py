@@ -333,7 +333,8 @@ def _walk(functions, rows, q, s, s_start, s_end, step, stop_margin, max_points, 
 
 
 TIME_STEP_WEIGHT = 0.1
-"""The time walk's largest step is this over the null-space objective's largest weight [s]."""
+"""The time walk's largest step is this over the null-space flow's rate [s] (RK4 is stable
+below 2.8 / rate)."""
 
 
 def walk_in_time(
