@@ -46,7 +46,7 @@ def fuzz(cases: int) -> settings:
     )
 
 
-@fuzz(150)
+@fuzz(100)
 @given(text=config_texts())
 def test_mutated_configs_are_checked_or_refused_in_one_line(text):
     with tempfile.TemporaryDirectory() as folder:

@@ -108,6 +108,7 @@ def test_exported_page_draws_and_animates(rtr_recording, tmp_path):
     a = browser.screenshot(page.as_uri(), tmp_path / "a.png", 1500)
     b = browser.screenshot(page.as_uri(), tmp_path / "b.png", 4000)
     _check_rtr_frames(a, b)
+    assert _purple_pixels(a) < 50 and _purple_pixels(b) < 50  # no obstacles: none drawn
 
 
 @needs_chromium
@@ -256,9 +257,9 @@ def _purple_pixels(img: np.ndarray) -> int:
 
 
 @needs_chromium
-def test_obstacles_are_drawn(rtr_recording, tmp_path_factory, tmp_path):
+def test_obstacles_are_drawn(tmp_path_factory, tmp_path):
     """A ball and a box of the config's scene are drawn (in purple), where the plain run's
-    page has none."""
+    page has none (test_exported_page_draws_and_animates)."""
     obstacles = (
         "[{kind: sphere, radius: 0.3, position: [0.0, 1.0, 1.0]},"
         " {kind: box, size: [0.4, 0.4, 0.4], position: [1.0, -0.5, 0.5]}]"
@@ -271,7 +272,5 @@ def test_obstacles_are_drawn(rtr_recording, tmp_path_factory, tmp_path):
         "rtr_obstacles",
     )  # fmt: skip
     with_page = export_html(load_recording(rec), tmp_path / "with.html")
-    plain_page = export_html(load_recording(rtr_recording), tmp_path / "plain.html")
     drawn = browser.screenshot(with_page.as_uri(), tmp_path / "with.png", 1500)
-    plain = browser.screenshot(plain_page.as_uri(), tmp_path / "plain.png", 1500)
-    assert _purple_pixels(drawn) > 2000 and _purple_pixels(plain) < 50
+    assert _purple_pixels(drawn) > 2000  # the RTR's own page has none (the test above)
