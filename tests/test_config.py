@@ -160,6 +160,23 @@ def test_overrides():
         apply_overrides({}, ["simulation.duration"])
 
 
+def test_overrides_name_list_items():
+    """``key[k]`` sets an item of a list; an item past the end, or a key inside a number, is
+    one line naming the key; a key inside a list replaces it by a section (which the schema
+    then refuses), as a key inside a number's place always did."""
+    data = apply_overrides(paper_config_dict(), ["simulation.q0[1]=0.1"])
+    assert data["simulation"]["q0"] == [0.0, 0.1, 1.5]
+    with pytest.raises(ConfigError, match=r"simulation.q0 has 3 items; \[5\] is not one"):
+        apply_overrides(paper_config_dict(), ["simulation.q0[5]=0.1"])
+    with pytest.raises(ConfigError, match=r"description has 0 items; \[0\]"):
+        apply_overrides(paper_config_dict(), ["description[0]=1"])
+    with pytest.raises(ConfigError, match=r"simulation.q0\[1\] is -0.9, not a section"):
+        apply_overrides(paper_config_dict(), ["simulation.q0[1].x=1"])
+    assert apply_overrides(paper_config_dict(), ["simulation.q0.x=1"])["simulation"]["q0"] == {
+        "x": 1
+    }
+
+
 def test_yaml_is_loaded_safely(tmp_path):
     path = tmp_path / "evil.yaml"
     path.write_text("robot: !!python/object/apply:os.system ['echo pwned']\n")

@@ -427,35 +427,32 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
                 f"--set {shown_value(item)}: expected KEY=VALUE, e.g. simulation.duration=20"
             )
         value = safe_yaml(text, f"--set {shown_value(item)}")
-        node: Any = data
         parts: list[Any] = []
         for part in key.split("."):
             found = _ITEM.match(part)
             parts += [found["key"], int(found["index"])] if found else [part]
-        for depth, part in enumerate(parts[:-1]):
-            if isinstance(part, int):
-                if not isinstance(node, list) or part >= len(node):
-                    size = len(node) if isinstance(node, list) else 0
-                    raise ConfigError(
-                        f"--set {shown_value(item)}: {'.'.join(map(str, parts[:depth]))} has "
-                        f"{size} items; [{part}] is not one of them"
-                    )
+        node: Any = data
+        for depth, part in enumerate(parts):
+            if isinstance(part, int) and not (isinstance(node, list) and part < len(node)):
+                where = _key([f"[{p}]" if isinstance(p, int) else p for p in parts[:depth]])
+                size = len(node) if isinstance(node, list) else 0
+                raise ConfigError(
+                    f"--set {shown_value(item)}: {where} has {size} items; [{part}] is not one "
+                    "of them"
+                )
+            if isinstance(part, str) and not isinstance(node, dict):
+                where = _key([f"[{p}]" if isinstance(p, int) else p for p in parts[:depth]])
+                raise ConfigError(
+                    f"--set {shown_value(item)}: {where} is {shown_value(node)}, not a section"
+                )
+            if depth == len(parts) - 1:
+                node[part] = value
+            elif isinstance(part, str) and isinstance(parts[depth + 1], str):
+                if not isinstance(node.get(part), dict):  # a new or replaced section
+                    node[part] = {}
                 node = node[part]
-                continue
-            child = node.get(part) if isinstance(node, dict) else None
-            if not isinstance(child, dict | list) or (
-                isinstance(child, dict) and isinstance(parts[depth + 1], int)
-            ):
-                child = [] if isinstance(parts[depth + 1], int) else {}
-                node[part] = child
-            node = child
-        last = parts[-1]
-        if isinstance(last, int) and (not isinstance(node, list) or last >= len(node)):
-            size = len(node) if isinstance(node, list) else 0
-            raise ConfigError(
-                f"--set {shown_value(item)}: the list has {size} items; [{last}] is not one of them"
-            )
-        node[last] = value
+            else:  # the list an item of which the next part names (or an error there)
+                node = node[part] if isinstance(part, int) else node.get(part)
     return data
 
 
