@@ -254,7 +254,13 @@ def test_the_covering_spheres_hold_every_shape(panda):
     from pfollow.model.collision import CollisionModel
 
     spheres = covering_spheres(panda)
-    geometry = CollisionModel(panda).geometry
+    scene = CollisionModel(panda, [BALL])
+    geometry = scene.geometry
+    shared = covering_spheres(panda, geometry)  # the scene's geometry: the same spheres
+    assert [(s.joint, s.radius, s.body) for s in shared] == [
+        (s.joint, s.radius, s.body) for s in spheres
+    ]
+    np.testing.assert_array_equal([s.centre for s in shared], [s.centre for s in spheres])
     checked = 0
     for obj in geometry.geometryObjects:
         if obj.parentJoint == 0 or not hasattr(obj.geometry, "points"):

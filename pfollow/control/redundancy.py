@@ -170,7 +170,8 @@ class Clearance(NullSpaceTerm):
         weight: the gain.
         obstacles: the scene's obstacles.
         distance: d0, the distance within which an obstacle pushes [m].
-        spheres: the arm's covering spheres (default: from its URDF's collision geometry).
+        spheres: the arm's covering spheres (default: from its URDF's collision geometry,
+            read at the first descent and kept).
     """
 
     kind = "clearance"
@@ -195,7 +196,9 @@ class Clearance(NullSpaceTerm):
         self.spheres = None if spheres is None else tuple(spheres)
 
     def descent(self, robot: Robot, q) -> Any:
-        spheres = covering_spheres(robot) if self.spheres is None else self.spheres
+        if self.spheres is None:  # read once: every trace of the stage asks again
+            self.spheres = covering_spheres(robot)
+        spheres = self.spheres
         d0 = constant(self.distance, "null_space.distance")
 
         def potential(kinematics, x):

@@ -30,7 +30,7 @@ from ..control.redundancy import (
 )
 from ..control.trajectory import JointTrajectoryController
 from ..exceptions import FrameNotFound, PfollowError
-from ..model.collision import CollisionModel
+from ..model.collision import CollisionModel, covering_spheres
 from ..model.disturbances import (
     CoulombFriction,
     Disturbance,
@@ -223,12 +223,13 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path | None = Non
     folder. Invalid values raise :class:`ConfigError` naming the key."""
     base_dir = Path(base_dir if base_dir is not None else config.folder or ".")
     model = load_robot(config, base_dir)
+    collisions = _collisions(config, model)
     kinematic: KinematicStage
     if config.trajectory is not None:
         curve, kinematic = None, _trajectory_stage(config, model, config.trajectory)
     else:
         curve = build_curve(config, base_dir)
-        kinematic = _path_stage(config, model, curve, _timing(config))
+        kinematic = _path_stage(config, model, curve, _timing(config), collisions)
     timing = kinematic.timing
     sim = config.simulation
     found_q0 = sim.q0 is None
@@ -267,7 +268,7 @@ def build_experiment(config: ExperimentConfig, base_dir: str | Path | None = Non
         simulator,
         parametrization,
         q0,
-        _collisions(config, model),
+        collisions,
         found_q0,
     )
     simulator.failure_cause = experiment.explain_failure
@@ -314,11 +315,17 @@ def _collisions(config: ExperimentConfig, model: Robot) -> CollisionModel | None
         return CollisionModel(model, obstacles, config.scene.self_collision)
 
 
-def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: TimingLaw):
+def _path_stage(
+    config: ExperimentConfig,
+    model: Robot,
+    curve: Curve,
+    timing: TimingLaw,
+    collisions: CollisionModel | None,
+):
     """The kinematic stage of a path: eq. (27), or the 6-D task with an orientation."""
     kin_cfg = config.controller.kinematic
     with config_keys("controller.kinematic", kinematics="controller.kinematic.form"):
-        null_space = _null_space(config, model)
+        null_space = _null_space(config, model, collisions)
         if kin_cfg.orientation is None:
             return KinematicController(
                 model, curve, timing, Kp=kin_cfg.Kp, offsets=kin_cfg.offsets,
@@ -336,8 +343,12 @@ def _path_stage(config: ExperimentConfig, model: Robot, curve: Curve, timing: Ti
         )  # fmt: skip
 
 
-def _null_space(config: ExperimentConfig, model: Robot) -> NullSpace | None:
-    """The redundancy's resolution the config asks for (None: the stage's default)."""
+def _null_space(
+    config: ExperimentConfig, model: Robot, collisions: CollisionModel | None
+) -> NullSpace | None:
+    """The redundancy's resolution the config asks for (None: the stage's default); a
+    clearance term keeps away from the obstacles of ``collisions``, the scene's model, its
+    covering spheres taken from that model's geometry."""
     kin_cfg = config.controller.kinematic
     damping, margin = kin_cfg.damping, kin_cfg.damping_margin
     if kin_cfg.null_space is None:
@@ -360,13 +371,15 @@ def _null_space(config: ExperimentConfig, model: Robot) -> NullSpace | None:
                 )
             terms.append(Posture(term.weight, term.q))
         elif term.kind == "clearance":
-            obstacles = build_obstacles(config)
-            if not obstacles:
+            if collisions is None or not collisions.obstacles:
                 raise ConfigError(
                     f"{key}: a clearance term keeps away from scene.obstacles, and there are none"
                 )
+            spheres = covering_spheres(model, collisions.geometry)
             with config_keys(key):
-                terms.append(Clearance(term.weight, obstacles, term.distance or 0.1))
+                terms.append(
+                    Clearance(term.weight, collisions.obstacles, term.distance or 0.1, spheres)
+                )
         elif term.kind == "manipulability":
             terms.append(Manipulability(term.weight))
         else:

@@ -313,19 +313,24 @@ class CoveringSphere(NamedTuple):
     body: str
 
 
-def covering_spheres(robot: Robot) -> tuple[CoveringSphere, ...]:
-    """Spheres that cover each moving body's collision shapes: each shape's bounding box in
-    its own frame, cut along its longest side into n slabs no longer than the box is wide
-    (n = ceil(half length / rho), rho the half diagonal of the other two sides), each slab in
-    the sphere through its corners (radius sqrt(rho^2 + (half length / n)^2)). A sphere holds
+def covering_spheres(
+    robot: Robot, geometry: pin.GeometryModel | None = None
+) -> tuple[CoveringSphere, ...]:
+    """Spheres that cover each moving body's collision shapes (those of ``geometry``, a
+    :attr:`CollisionModel.geometry` of ``robot``; by default read from its URDF, each mesh
+    as its convex hull): each shape's bounding box in its own frame, cut along its longest
+    side into n slabs no longer than the box is wide (n = ceil(half length / rho), rho the
+    half diagonal of the other two sides), each slab in the sphere through its corners
+    (radius sqrt(rho^2 + (half length / n)^2)). A sphere holds
     its slab, so a sphere's distance to an obstacle is never larger than the body's. Shapes on
     the base (joint 0) are left out: they do not move. Raises :class:`ModelError` without
     collision geometry."""
-    geometry = _robot_geometry(robot)
-    _convex_hulls(geometry)
+    if geometry is None:
+        geometry = _robot_geometry(robot)
+        _convex_hulls(geometry)
     out = []
     for obj in geometry.geometryObjects:
-        if obj.parentJoint == 0:
+        if obj.parentJoint == 0:  # the base, and the obstacles of a collision model
             continue
         shape = obj.geometry
         shape.computeLocalAABB()
