@@ -177,14 +177,11 @@ def _at_rest(function, robot: Robot, x0: np.ndarray, rate: float) -> np.ndarray:
         return np.concatenate([e, h * v])
 
     x, F = x0, residual(x0)
-    J = np.zeros((len(F), nv))
     for _ in range(REST_ITERATIONS):
         if not np.all(np.isfinite(F)) or np.max(np.abs(F[-nv:])) < REST_STEP:
             break
-        eps = 1e-7
-        J = np.column_stack([(residual(robot.integrate(x, eps * d)) - F) / eps for d in np.eye(nv)])
         try:
-            dx = -np.linalg.lstsq(J, F, rcond=None)[0]
+            dx = -np.linalg.lstsq(_jacobian(residual, robot, x, F), F, rcond=None)[0]
         except np.linalg.LinAlgError:
             break
         step, accepted = 1.0, False
@@ -199,18 +196,44 @@ def _at_rest(function, robot: Robot, x0: np.ndarray, rate: float) -> np.ndarray:
         if not accepted:
             break
         x, F = y, Fy
-    for _ in range(5):  # exactly back onto the path (min-norm Newton steps)
-        e, A, _ = (np.asarray(z) for z in function(x))
+    end = _onto_path(function, robot, x, 5)
+    if end is not None and _on_path(function, end, lower, upper):
+        F = residual(end)
+        at_rest = np.max(np.abs(F[-nv:])) < 1e3 * REST_STEP
+        M = _jacobian(residual, robot, end, F)[-nv:] / h  # d theta_dot_ref / dq, where it stops
+        if at_rest and _stable(M, np.asarray(function(end)[1])):
+            return end
+    return _flow(function, robot, x0, h, lower, upper)
+
+
+def _jacobian(residual, robot: Robot, x: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """d residual / dq at x (where it is F), by forward differences of 1e-7 in the joints'
+    tangent space."""
+    eps = 1e-7
+    steps = np.eye(robot.nv)
+    return np.column_stack([(residual(robot.integrate(x, eps * d)) - F) / eps for d in steps])
+
+
+def _onto_path(function, robot: Robot, y: np.ndarray, steps: int) -> np.ndarray | None:
+    """y put back onto the path by up to ``steps`` minimum-norm Newton steps on the task
+    error (None where a step cannot be solved)."""
+    for _ in range(steps):
+        e, A, _ = (np.asarray(z) for z in function(y))
         if not np.all(np.isfinite(e)) or np.linalg.norm(e) <= 1e-13:
             break
-        x = np.asarray(robot.integrate(x, -np.linalg.lstsq(A, e.ravel(), rcond=None)[0]), float)
-    e, A, v = (np.asarray(z) for z in function(x))
+        try:
+            step = np.linalg.lstsq(A, e.ravel(), rcond=None)[0]
+        except np.linalg.LinAlgError:
+            return None
+        y = np.asarray(robot.integrate(y, -step), float)
+    return y
+
+
+def _on_path(function, x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """Whether x puts the tool on the path (to :data:`START_TOLERANCE`) within the limits."""
+    e = np.asarray(function(x)[0]).ravel()
     inside = np.all((x >= lower) & (x <= upper))
-    on_path = np.all(np.isfinite(e)) and np.linalg.norm(e) <= START_TOLERANCE and inside
-    at_rest = np.all(np.isfinite(v)) and h * np.max(np.abs(v)) < 1e3 * REST_STEP
-    if on_path and at_rest and _stable(J[-nv:] / h, A):
-        return x
-    return _flow(function, robot, x0, h, lower, upper)
+    return bool(np.all(np.isfinite(e)) and np.linalg.norm(e) <= START_TOLERANCE and inside)
 
 
 def _stable(M: np.ndarray, A: np.ndarray) -> bool:
@@ -239,16 +262,8 @@ def _flow(function, robot: Robot, x: np.ndarray, h: float, lower, upper) -> np.n
         if not np.all(np.isfinite(v_ref)) or h * np.max(np.abs(v_ref)) < REST_STEP:
             break
         y = np.clip(np.asarray(robot.integrate(x, h * v_ref), float), lower, upper)
-        for _ in range(3):  # back onto the path (the flow leaves it to second order)
-            e, A, _ = (np.asarray(z) for z in function(y))
-            try:
-                step = np.linalg.lstsq(A, e.ravel(), rcond=None)[0]
-            except np.linalg.LinAlgError:
-                return x
-            y = np.asarray(robot.integrate(y, -step), float)
-        e = np.asarray(function(y)[0]).ravel()
-        inside = np.all((y >= lower) & (y <= upper))
-        if not (np.all(np.isfinite(e)) and np.linalg.norm(e) <= START_TOLERANCE and inside):
+        y = _onto_path(function, robot, y, 3)  # the flow leaves the path to second order
+        if y is None or not _on_path(function, y, lower, upper):
             return x
         x = y
     return x
