@@ -370,25 +370,24 @@ def walk_in_time(
             stopped = f"the walk stopped after {len(rows)} points at t = {t:.6g} s (its bound)"
             return _timed_path(functions, rows, float(rows[-1][2][0]), stopped, truncated=True)
         h_try = min(h, t_end - t)
-        q_new, norm = _runge_kutta(functions, robot, q, t, h_try)
+        q_new, s_new, norm = _runge_kutta(functions, robot, q, t, h_try)
         jump = np.max(np.abs(_difference(functions, q, q_new))) if functions.nv else 0.0
-        ahead = functions.timed_rates(q_new, t + h_try) if norm <= RESIDUAL_TOLERANCE else None
-        ds = math.inf if ahead is None else abs(float(ahead[0][0]) - float(rows[-1][2][0]))
-        if ahead is None or jump > MAX_JOINT_STEP or ds > step * (1 + 1e-9):
+        ds = abs(s_new - float(rows[-1][2][0]))
+        if norm > RESIDUAL_TOLERANCE or jump > MAX_JOINT_STEP or ds > step * (1 + 1e-9):
             if h_try <= max_step * MIN_STEP_FRACTION:
                 stopped = f"no solution near the joint path beyond t = {t:.6g} s"
                 break
             h = h_try / 2
             continue
         t, q = t + h_try, q_new
-        rows.append((t, q, *ahead, norm))
+        rows.append((t, q, *functions.timed_rates(q, t), norm))  # the rates of a kept point
         h = min(max_step, 2 * h)
     return _timed_path(functions, rows, float(rows[-1][2][0]), stopped)
 
 
-def _runge_kutta(functions, robot, q, t, h) -> tuple[np.ndarray, float]:
+def _runge_kutta(functions, robot, q, t, h) -> tuple[np.ndarray, float, float]:
     """One classical Runge-Kutta step of dq/dt = theta_dot_ref(t, q), put back on the path
-    at s_d(t + h): (q, the residual's norm)."""
+    at s_d(t + h): (q, s_d(t + h), the residual's norm)."""
 
     def rate(x, at):
         return functions.timed_velocity(np.asarray(x, float), at)[1]
@@ -399,10 +398,11 @@ def _runge_kutta(functions, robot, q, t, h) -> tuple[np.ndarray, float]:
         k3 = rate(robot.integrate(q, 0.5 * h * k2), t + h / 2)
         k4 = rate(robot.integrate(q, h * k3), t + h)
         move = h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    s_next = functions.timed_velocity(q, t + h)[0]  # s_d depends on t alone
     if not np.all(np.isfinite(move)):
-        return q, math.inf
-    guess = np.asarray(robot.integrate(q, move), float)
-    return functions.solve(guess, functions.timed_velocity(guess, t + h)[0])
+        return q, s_next, math.inf
+    q_next, norm = functions.solve(np.asarray(robot.integrate(q, move), float), s_next)
+    return q_next, s_next, norm
 
 
 def _timed_path(functions, rows, target: float, stopped, truncated: bool = False) -> JointPath:
