@@ -28,6 +28,7 @@ from .. import (
     schema,
 )
 from ..exceptions import PfollowError
+from ..model.collision import MAX_EXTENT, OBSTACLE_SIZES
 from ..path import curves, timing  # noqa: F401 - importing a family registers its kinds
 from ..planning import governor, time_optimal  # noqa: F401 - register their timing.kind
 from ..schema import GainValue, Matrix3, PerJoint, Rotation, Section
@@ -250,9 +251,9 @@ class OutputConfig(Section):
     compression: Literal["none", "gzip"] = "none"
 
 
-PositiveLength = Annotated[float, Field(gt=0, le=1000.0, allow_inf_nan=False)]
+PositiveLength = Annotated[float, Field(gt=0, le=MAX_EXTENT, allow_inf_nan=False)]
 """A size of an obstacle [m] (at most :data:`pfollow.model.collision.MAX_EXTENT`)."""
-Coordinate = Annotated[float, Field(ge=-1000.0, le=1000.0, allow_inf_nan=False)]
+Coordinate = Annotated[float, Field(ge=-MAX_EXTENT, le=MAX_EXTENT, allow_inf_nan=False)]
 
 
 class ObstacleConfig(Section):
@@ -271,7 +272,7 @@ class ObstacleConfig(Section):
 
     @model_validator(mode="after")
     def _its_sizes(self):
-        wanted = {"sphere": ("radius",), "box": ("size",)}.get(self.kind, ("radius", "length"))
+        wanted = OBSTACLE_SIZES[self.kind]
         for key in ("radius", "size", "length"):
             given = getattr(self, key) is not None
             if given and key not in wanted:
@@ -287,7 +288,7 @@ class SceneConfig(Section):
     obstacles: list[ObstacleConfig] = Field(default_factory=list)
     self_collision: bool = True
     """Whether the arm's bodies are checked against each other too."""
-    margin: float = Field(default=0.0, ge=0, le=1000.0, allow_inf_nan=False)
+    margin: float = Field(default=0.0, ge=0, le=MAX_EXTENT, allow_inf_nan=False)
     """The distance [m] at or below which two bodies count as in contact."""
 
 

@@ -56,8 +56,7 @@ def _error_line(rec: Recording, e: np.ndarray) -> str:
 def summary_lines(rec: Recording) -> list[str]:
     """The run's summary as ``pfollow run`` prints it: status and speed, the final path
     errors, the engine, the joint events, the smallest distance to an obstacle, the path's end,
-    each estimate against its true
-    value, the estimates' physical consistency."""
+    each estimate against its true value, the estimates' physical consistency."""
     e = rec.e_xi[-1] if len(rec.t) else np.full(3, np.nan)
     lines = [
         f"{rec.name}: {rec.message}; {rec.simulated_time:.3g} s simulated in "

@@ -32,17 +32,22 @@ from .urdf_files import reduced_model, srdf_path
 from .urdf_native import native_call
 
 __all__ = [
-    "OBSTACLE_KINDS", "CollisionModel", "CollisionPair", "CoveringSphere", "Obstacle",
-    "covering_spheres",
+    "MAX_EXTENT", "OBSTACLE_KINDS", "OBSTACLE_SIZES", "CollisionModel", "CollisionPair",
+    "CoveringSphere", "Obstacle", "covering_spheres",
 ]  # fmt: skip
 
 MAX_EXTENT = 1000.0
 """The largest size and the farthest position of an obstacle [m] (coal's GJK loses its
 precision beyond, and no arm reaches there)."""
-OBSTACLE_KINDS = ("sphere", "box", "cylinder", "capsule")
-"""The obstacle shapes: a sphere (``radius``), a box (``size``, its three side lengths), a
-cylinder and a capsule (``radius`` and ``length`` along their local z axis; a capsule's
-``length`` is its cylinder's, without the two half-spheres)."""
+OBSTACLE_SIZES = {
+    "sphere": ("radius",), "box": ("size",), "cylinder": ("radius", "length"),
+    "capsule": ("radius", "length"),
+}  # fmt: skip
+"""The sizes each obstacle shape takes: a sphere its ``radius``, a box its ``size`` (its three
+side lengths), a cylinder and a capsule their ``radius`` and ``length`` along their local z
+axis (a capsule's ``length`` is its cylinder's, without the two half-spheres)."""
+OBSTACLE_KINDS = tuple(OBSTACLE_SIZES)
+"""The obstacle shapes (:data:`OBSTACLE_SIZES`)."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +79,7 @@ class Obstacle:
                 + ", ".join(repr(k) for k in OBSTACLE_KINDS),
                 name="kind",
             )
-        wanted = {"sphere": ("radius",), "box": ("size",)}.get(self.kind, ("radius", "length"))
+        wanted = OBSTACLE_SIZES[self.kind]
         for key in ("radius", "size", "length"):
             value = getattr(self, key)
             if key not in wanted and value is not None:
